@@ -1,0 +1,58 @@
+"""Auxiliary positive functions and the APF subtask input (paper Section 3).
+
+y_i = exp(-k_s beta_i(q))                         (22)
+J_si = d y_i / d q = -k_s y_i d beta_i / d q      (27)
+g = -k_s sum_i [J_si N]^T y_i = -k_s N^T JJ^T y   (26) with W = I, (45) with fuzzy W
+e_N = N (g - qd)                                   (20)
+
+N = I - J_w+ J. For W = I, N is symmetric and (26), (28) and Section 5.1's
+form g = -k_s sum_i N J_si^T y_i coincide. For a weighted N they differ:
+(45) as printed has N^T, Section 5.1 writes N. ``projection="eq45"`` (default)
+follows (45), the form whose Lyapunov argument (51) is a negative
+semi-definite term; ``projection="sec51"`` follows Section 5.1.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.validation import FloatArray
+
+Projection = Literal["eq45", "sec51"]
+
+
+def auxiliary_signals(beta: FloatArray, ks: float) -> FloatArray:
+    """y_i = exp(-k_s beta_i) (22), dimensionless."""
+    return np.exp(-ks * beta)
+
+
+def apf_jacobians(y: FloatArray, beta_gradient: FloatArray, ks: float) -> FloatArray:
+    """J_si = -k_s y_i d beta_i/dq (27), stacked as the rows of JJ, shape (j, n)."""
+    return -ks * y[:, None] * beta_gradient
+
+
+def subtask_input(
+    y: FloatArray,
+    js: FloatArray,
+    projector: FloatArray,
+    ks: float,
+    projection: Projection = "eq45",
+) -> FloatArray:
+    """g = -k_s sum_i [J_si N]^T y_i (26)/(45), rad/s.
+
+    ``projection="sec51"`` uses -k_s sum_i N J_si^T y_i (Section 5.1's form).
+    """
+    h = js.T @ y
+    if projection == "eq45":
+        return -ks * (projector.T @ h)
+    if projection == "sec51":
+        return -ks * (projector @ h)
+    raise SelfmotionError(f"unknown projection {projection!r}: use 'eq45' or 'sec51'")
+
+
+def null_space_velocity_error(projector: FloatArray, g: FloatArray, qd: FloatArray) -> FloatArray:
+    """e_N = N (g - qd) (20), rad/s."""
+    return projector @ (g - qd)

@@ -1,0 +1,87 @@
+"""Helpers shared by the sub-commands (output folders, z files, option flags)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from selfmotion.controllers import ControllerOptions
+from selfmotion.errors import SelfmotionError
+from selfmotion.fuzzy.membership import check_z
+from selfmotion.validation import FloatArray
+
+
+def prepare_output_dir(path: str | Path) -> Path:
+    """Create ``path`` if needed and check that files can be written in it."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".selfmotion-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise SelfmotionError(
+            f"cannot write to output folder {out}: {exc.strerror or exc}"
+        ) from None
+    return out
+
+
+def load_z(path: str | Path) -> FloatArray:
+    """z1..z6 from a JSON file: a list of 6 numbers, or an object with "z" or "best_z"."""
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except OSError as exc:
+        raise SelfmotionError(f"cannot read z file {p}: {exc.strerror or exc}") from None
+    except json.JSONDecodeError as exc:
+        raise SelfmotionError(f"z file {p} is not valid JSON: {exc}") from None
+    if isinstance(data, dict):
+        for key in ("best_z", "z"):
+            if key in data:
+                data = data[key]
+                break
+        else:
+            raise SelfmotionError(f"z file {p} has neither a 'z' nor a 'best_z' entry")
+    try:
+        z = np.asarray(data, dtype=float)
+    except (TypeError, ValueError):
+        raise SelfmotionError(f"z in {p} must be 6 numbers") from None
+    return check_z(z)
+
+
+def add_controller_options(parser: argparse.ArgumentParser) -> None:
+    """Flags for the choices the paper leaves open (docs/discrete_time.md, docs/fuzzy.md)."""
+    g = parser.add_argument_group("controller choices the paper leaves open")
+    g.add_argument(
+        "--projection",
+        choices=["eq45", "sec51"],
+        default="eq45",
+        help="g = -ks N^T JJ^T y as in (45) (default) or -ks N JJ^T y as in Sec. 5.1",
+    )
+    g.add_argument(
+        "--membership",
+        choices=["triangular", "gaussian"],
+        default="triangular",
+        help="membership family for Fig. 2 (default triangular)",
+    )
+    g.add_argument(
+        "--w-iterations",
+        type=int,
+        default=1,
+        help="passes of the W <-> e_N fixed point per step (default 1)",
+    )
+    g.add_argument("--no-feedforward", action="store_true", help="drop M qdd_ref from Y phi (41)")
+
+
+def controller_options(args: argparse.Namespace) -> ControllerOptions:
+    if args.w_iterations < 1:
+        raise SelfmotionError("--w-iterations must be >= 1")
+    return ControllerOptions(
+        projection=args.projection,
+        membership=args.membership,
+        w_iterations=args.w_iterations,
+        feedforward_acceleration=not args.no_feedforward,
+    )

@@ -1,0 +1,145 @@
+"""``selfmotion reproduce``: the paper's Section 5.1 simulation, both controllers."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from selfmotion.commands.common import (
+    add_controller_options,
+    controller_options,
+    load_z,
+    prepare_output_dir,
+)
+from selfmotion.controllers import Kind, run_scenario
+from selfmotion.errors import SelfmotionError
+from selfmotion.report import figures
+from selfmotion.report.summary import summarize
+from selfmotion.scenarios.paper import paper_scenario
+from selfmotion.sim.log import RunLog
+
+NAME = "reproduce"
+HELP = "Reproduce the paper's simulation (Section 5.1): Figs. 4(a), 4(b), 5 and a summary."
+
+# Section 5.1 of the paper, for the side-by-side table.
+PAPER_CLAIMS: dict[str, dict[str, Any]] = {
+    "conventional": {
+        "status": "stopped",
+        "stop_time": 0.4816,
+        "stop_joint": 1,
+        "note": "q1 reaches its limit -2.6 rad",
+    },
+    "proposed": {
+        "status": "completed",
+        "stop_time": None,
+        "stop_joint": None,
+        "note": "all beta_i > 0, tracking error converges to zero",
+    },
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--out", default="reproduction", help="output folder (default ./reproduction)"
+    )
+    parser.add_argument(
+        "--mode", default="dynamic", help="dynamic (torque-level, default) or kinematic (qd = q_r)"
+    )
+    parser.add_argument("--z", metavar="FILE", help="JSON file with z1..z6 (e.g. tuning.json)")
+    parser.add_argument("--dt", type=float, default=1e-3, help="control period in s (default 1e-3)")
+    add_controller_options(parser)
+
+
+def _fmt(v: Any, digits: int = 4) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.{digits}g}"
+    if isinstance(v, list):
+        return "min " + f"{min(v):.4g}"
+    return str(v)
+
+
+def summary_markdown(summary: dict[str, Any]) -> str:
+    rows = [
+        ("status", "status"),
+        ("stop time (s)", "stop_time"),
+        ("stop reason", "stop_reason"),
+        ("stop joint", "stop_joint"),
+        ("min over i of min_t beta_i", "min_beta"),
+        ("min limit margin (rad)", "min_limit_margin"),
+        ("final error norm (m)", "final_error"),
+        ("cost C (33)", "cost_C"),
+        ("wall time (s)", "wall_time"),
+    ]
+    conv, prop = summary["conventional"], summary["proposed"]
+    pc, pp = PAPER_CLAIMS["conventional"], PAPER_CLAIMS["proposed"]
+    lines = [
+        f"# Reproduction of Section 5.1 ({summary['mode']} mode)",
+        "",
+        "| quantity | conventional (ours) | conventional (paper) "
+        "| proposed (ours) | proposed (paper) |",
+        "|---|---|---|---|---|",
+    ]
+    for label, key in rows:
+        lines.append(
+            f"| {label} | {_fmt(conv.get(key))} | {_fmt(pc.get(key)) if key in pc else ''} "
+            f"| {_fmt(prop.get(key))} | {_fmt(pp.get(key)) if key in pp else ''} |"
+        )
+    lines += [
+        "",
+        f"Paper, conventional: {pc['note']}, stops at t = 0.4816 s.",
+        f"Paper, proposed: {pp['note']}.",
+        "",
+        "min_beta per subtask (beta_1..beta_8):",
+        "",
+        f"- conventional: {', '.join(f'{v:.4f}' for v in conv['min_beta'])}",
+        f"- proposed: {', '.join(f'{v:.4f}' for v in prop['min_beta'])}",
+        "",
+        f"Choices: {json.dumps(summary['choices'])}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.mode not in ("dynamic", "kinematic"):
+        raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
+    out = prepare_output_dir(args.out)
+    options = controller_options(args)
+    scenario = paper_scenario(dt=args.dt)
+    if args.z:
+        scenario = scenario.with_(z=load_z(args.z))
+    robot = scenario.robot
+    results = {}
+    summary: dict[str, Any] = {
+        "mode": args.mode,
+        "scenario": scenario.name,
+        "z": [float(v) for v in scenario.z],
+        "dt": scenario.dt,
+        "choices": {
+            "projection": options.projection,
+            "membership": options.membership,
+            "w_iterations": options.w_iterations,
+            "feedforward_acceleration": options.feedforward_acceleration,
+        },
+    }
+    kinds: tuple[Kind, ...] = ("conventional", "proposed")
+    for kind in kinds:
+        result = run_scenario(scenario, kind, args.mode, options)
+        results[kind] = result
+        result.log.save(out / f"{kind}.npz")
+        summary[kind] = summarize(result, robot.lower, robot.upper)
+    summary["paper"] = PAPER_CLAIMS
+    logs: dict[str, RunLog] = {k: r.log for k, r in results.items()}
+    tag = f"{args.mode} simulation"
+    figures.joint_angles(logs, robot.lower, robot.upper, out / "fig4a.png", f"Fig. 4(a), {tag}")
+    figures.subtask_functions(logs, out / "fig4b.png", f"Fig. 4(b), {tag}")
+    figures.tracking_errors(logs, out / "fig5.png", f"Fig. 5, {tag}")
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    md = summary_markdown(summary)
+    (out / "summary.md").write_text(md)
+    print(md)
+    print(f"wrote {out}/fig4a.png, fig4b.png, fig5.png, summary.json, summary.md")
+    return 0

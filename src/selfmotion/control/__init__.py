@@ -1,0 +1,20 @@
+"""Controllers: velocity-level resolvers (16) and the task-space torque law (37)-(41)."""
+
+from selfmotion.control.apf import ApfResolver, ApfSettings
+from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
+from selfmotion.control.torque import ControlOutput, TaskSpaceController, TorqueGains
+from selfmotion.control.weights import IdentityWeights, WeightPolicy
+
+__all__ = [
+    "ApfResolver",
+    "ApfSettings",
+    "ControlOutput",
+    "IdentityWeights",
+    "Resolution",
+    "Resolver",
+    "ResolverInput",
+    "StepStatus",
+    "TaskSpaceController",
+    "TorqueGains",
+    "WeightPolicy",
+]

@@ -1,0 +1,142 @@
+"""The task-space torque controller of the paper's Section 4.2, eqs. (34)-(41).
+
+e = x_d - x                                        (34)
+r = qd_ref - qd,  qd_ref = J_w+ (alpha e + xd_d) + N g   (37)
+tau = Y phi + K r + J^T e                           (41)
+Y phi = M qdd_ref + Vm qd_ref + G + F(qd)            (40), from the model
+
+qdd_ref = d/dt qd_ref is the backward difference of qd_ref over one control
+period (zero at the first step, when there is no previous reference); see
+docs/discrete_time.md. Any resolver can supply qd_ref, so the baselines run
+in the same loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
+from selfmotion.robot.model import Kinematics, RobotModel
+from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
+from selfmotion.validation import FloatArray, check_positive
+
+
+@dataclass(frozen=True)
+class TorqueGains:
+    """K of (41), diagonal (N m s/rad), one entry per joint or a scalar."""
+
+    k: tuple[float, ...] | float = 40.0
+    feedforward_acceleration: bool = True
+
+    def vector(self, n: int) -> FloatArray:
+        k = np.broadcast_to(np.asarray(self.k, dtype=float), (n,)).copy()
+        for v in k:
+            check_positive(float(v), "K")
+        return k
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """One control step: the command and what produced it.
+
+    tau: joint torque (41), N m; velocity_gain: K, which a plant may apply
+    implicitly (tau is then tau - K (qd_next - qd)); qd_ref: rad/s; x, e: m;
+    w, e_n: as in Resolution; subtasks: beta at q; status and message.
+    """
+
+    tau: FloatArray
+    velocity_gain: FloatArray
+    qd_ref: FloatArray
+    x: FloatArray
+    e: FloatArray
+    w: FloatArray
+    e_n: FloatArray
+    subtasks: SubtaskValues
+    status: StepStatus
+    message: str = ""
+
+
+class TaskSpaceController:
+    """Wraps a velocity-level resolver into the torque law (41).
+
+    ``model`` is the controller's own model of the arm (it may differ from the
+    plant's). ``subtasks`` are evaluated at every step and handed to the
+    resolver and to the log.
+    """
+
+    def __init__(
+        self,
+        model: RobotModel,
+        resolver: Resolver,
+        subtasks: list[Subtask],
+        gains: TorqueGains,
+        name: str | None = None,
+    ) -> None:
+        self.model = model
+        self.resolver = resolver
+        self.subtasks = subtasks
+        self.gains = gains
+        self.name = name or resolver.name
+        self._k = gains.vector(model.n)
+        self._qd_ref_prev: FloatArray | None = None
+
+    def reset(self) -> None:
+        self.resolver.reset()
+        self._qd_ref_prev = None
+
+    def resolve(
+        self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
+    ) -> tuple[Kinematics, ResolverInput, Resolution]:
+        """The velocity-level part alone (used by the kinematic mode too)."""
+        kin = self.model.kinematics(q)
+        e = x_d - kin.x
+        sub = evaluate_subtasks(self.subtasks, q, kin)
+        inp = ResolverInput(t=t, q=q, qd=qd, kin=kin, x_d=x_d, xd_d=xd_d, e=e, subtasks=sub, dt=dt)
+        return kin, inp, self.resolver.resolve(inp)
+
+    def step(
+        self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
+    ) -> ControlOutput:
+        """tau of (41) at the measured state (q, qd)."""
+        kin, inp, res = self.resolve(t, q, qd, x_d, xd_d, dt)
+        n = q.size
+        if res.status is not StepStatus.OK:
+            return ControlOutput(
+                tau=np.zeros(n),
+                velocity_gain=self._k,
+                qd_ref=res.qd_ref,
+                x=kin.x,
+                e=inp.e,
+                w=res.w,
+                e_n=res.e_n,
+                subtasks=inp.subtasks,
+                status=res.status,
+                message=res.message,
+            )
+        qd_ref = res.qd_ref
+        if self._qd_ref_prev is None or not self.gains.feedforward_acceleration:
+            qdd_ref = np.zeros(n)
+        else:
+            qdd_ref = (qd_ref - self._qd_ref_prev) / dt
+        self._qd_ref_prev = qd_ref
+        m = self.model
+        y_phi = (
+            m.mass_matrix(q) @ qdd_ref
+            + m.coriolis_matrix(q, qd) @ qd_ref
+            + m.gravity(q)
+            + m.friction(qd)
+        )
+        tau = y_phi + self._k * (qd_ref - qd) + kin.jacobian.T @ inp.e
+        return ControlOutput(
+            tau=tau,
+            velocity_gain=self._k,
+            qd_ref=qd_ref,
+            x=kin.x,
+            e=inp.e,
+            w=res.w,
+            e_n=res.e_n,
+            subtasks=inp.subtasks,
+            status=StepStatus.OK,
+        )

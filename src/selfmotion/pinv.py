@@ -1,0 +1,59 @@
+"""Weighted pseudo-inverse (6) and null-space projector of (16).
+
+J_w+ = W^-1 J^T (J W^-1 J^T)^-1 solves min 1/2 qd^T W qd s.t. xd = J qd (7).
+It is computed by a linear solve with A = J W^-1 J^T, never by inverting A.
+
+Identities that hold for any W = diag(w) > 0 (tests check them):
+J J_w+ = I (8), J J_w+ J = J and J_w+ J J_w+ = J_w+ (9), N^2 = N (11),
+J N = 0 (12), N J_w+ = 0 (14), and W N symmetric. The paper's (10) and (13)
+(symmetry of J_w+ J and of N) hold only for W = I.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.validation import FloatArray
+
+# Reciprocal condition of A = J W^-1 J^T below which J is treated as singular.
+SINGULAR_RCOND = 1e-12
+
+
+class SingularJacobianError(SelfmotionError):
+    """J W^-1 J^T is singular (or numerically so): J has lost rank."""
+
+
+@dataclass(frozen=True)
+class WeightedPinv:
+    """J_w+ (6), shape (n, m), and N = I - J_w+ J, shape (n, n)."""
+
+    pinv: FloatArray
+    projector: FloatArray
+
+
+def weighted_pinv(jacobian: FloatArray, w: FloatArray) -> WeightedPinv:
+    """J_w+ = W^-1 J^T (J W^-1 J^T)^-1 (6) and N = I_n - J_w+ J (16).
+
+    Args:
+        jacobian: J, shape (m, n) with m <= n.
+        w: the diagonal of W, shape (n,), every entry > 0.
+
+    Raises:
+        SingularJacobianError: when J W^-1 J^T is singular.
+    """
+    if not np.all(w > 0.0) or not np.all(np.isfinite(w)):
+        raise SelfmotionError(f"every weight w_i must be positive and finite, got {w}")
+    jw = jacobian / w  # J W^-1
+    a = jw @ jacobian.T
+    scale = np.trace(a)
+    if not np.isfinite(scale) or np.linalg.det(a) <= SINGULAR_RCOND * scale ** a.shape[0]:
+        raise SingularJacobianError(
+            "the Jacobian is singular: det(J W^-1 J^T) is zero to working precision"
+        )
+    # A is symmetric, so (A^-1 J W^-1)^T = W^-1 J^T A^-1 = J_w+.
+    pinv: FloatArray = np.asarray(np.linalg.solve(a, jw), dtype=float).T
+    projector = np.eye(jacobian.shape[1]) - pinv @ jacobian
+    return WeightedPinv(pinv=pinv, projector=projector)

@@ -1,0 +1,1 @@
+"""Reports read logs and write figures and tables; nothing here runs a controller."""

@@ -1,0 +1,171 @@
+"""Kinematic and dynamic model of a serial arm (paper eqs. (1)-(3)) on Pinocchio.
+
+Only the end-effector *position* is a task (m = 3), as in the paper's Section 5.
+Units: rad, rad/s, m, N m, kg m^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.validation import FloatArray, as_vector
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Forward kinematics at one configuration.
+
+    Attributes:
+        x: end-effector position f(q) (1), shape (3,), m.
+        jacobian: position Jacobian J = df/dq (2), shape (3, n), m/rad.
+        axes: joint axes z_i in the world frame, shape (3, n).
+    """
+
+    x: FloatArray
+    jacobian: FloatArray
+    axes: FloatArray
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """Terms of M(q) qdd + Vm(q, qd) qd + G(q) + F(qd) = tau (3).
+
+    Attributes:
+        mass: M(q) including rotor inertia, (n, n), kg m^2.
+        coriolis: Vm(q, qd) with Mdot - 2 Vm skew-symmetric, (n, n).
+        gravity: G(q), (n,), N m.
+    """
+
+    mass: FloatArray
+    coriolis: FloatArray
+    gravity: FloatArray
+
+
+class RobotModel:
+    """A serial revolute arm with a position task at frame ``ee_frame``.
+
+    Friction is F(qd) = B qd + F_c sign(qd) with B = ``model.damping`` and F_c =
+    ``model.friction``. Rotor inertia is ``model.armature`` (added to M by
+    Pinocchio's CRBA).
+    """
+
+    def __init__(self, model: pin.Model, ee_frame: str = "ee") -> None:
+        if not model.existFrame(ee_frame):
+            raise SelfmotionError(f"the model has no frame named {ee_frame!r}")
+        if model.nq != model.nv:
+            raise SelfmotionError("only arms with nq == nv (revolute/prismatic joints) are handled")
+        self.model = model
+        self.data = model.createData()
+        self.ee_frame = ee_frame
+        self.ee_id = model.getFrameId(ee_frame)
+        self.n = int(model.nv)
+        self.lower: FloatArray = np.array(model.lowerPositionLimit, dtype=float)
+        self.upper: FloatArray = np.array(model.upperPositionLimit, dtype=float)
+        if not np.all(self.upper > self.lower):
+            raise SelfmotionError("every joint needs an upper limit above its lower limit")
+        self.viscous: FloatArray = np.array(model.damping, dtype=float)
+        self.coulomb: FloatArray = np.array(model.friction, dtype=float)
+        self._ee_joint = model.frames[self.ee_id].parentJoint
+        self._joint_ids = list(range(1, model.njoints))
+        self.name = str(model.name)
+
+    # ------------------------------------------------------------------ checks
+    def check_configuration(self, q: ArrayLike, name: str = "q") -> FloatArray:
+        """Return q as a vector, raising if it has NaN or lies outside the limits."""
+        qv = as_vector(q, self.n, name)
+        bad = np.flatnonzero((qv < self.lower) | (qv > self.upper))
+        if bad.size:
+            i = int(bad[0])
+            raise SelfmotionError(
+                f"{name}[{i + 1}] = {qv[i]:.4f} rad is outside the joint limits "
+                f"[{self.lower[i]:.4f}, {self.upper[i]:.4f}]"
+            )
+        return qv
+
+    # -------------------------------------------------------------- kinematics
+    def kinematics(self, q: FloatArray) -> Kinematics:
+        """x = f(q) (1), J = df/dq (2) and the joint axes, in one pass."""
+        m, d = self.model, self.data
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacement(m, d, self.ee_id)
+        jac = pin.getFrameJacobian(m, d, self.ee_id, pin.LOCAL_WORLD_ALIGNED)[:3]
+        axes = np.empty((3, self.n))
+        for k, jid in enumerate(self._joint_ids):
+            axes[:, k] = d.oMi[jid].rotation[:, 2]
+        return Kinematics(
+            x=np.array(d.oMf[self.ee_id].translation), jacobian=np.array(jac), axes=axes
+        )
+
+    def forward_kinematics(self, q: FloatArray) -> FloatArray:
+        """x = f(q) (1), m."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return np.array(self.data.oMf[self.ee_id].translation)
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """Position Jacobian J(q) (2), shape (3, n)."""
+        return self.kinematics(q).jacobian
+
+    def jacobian_hessian(self, kin: Kinematics) -> FloatArray:
+        """H[:, j, k] = d J[:, j] / d q_k for revolute joints, shape (3, n, n).
+
+        Column j of J is z_j x (p - o_j). Joint k <= j turns z_j and p - o_j about
+        z_k, so dJ_j/dq_k = z_k x J_j; joint k > j only moves p, so
+        dJ_j/dq_k = z_j x J_k. Tests compare this with Pinocchio's kinematic
+        Hessian and with finite differences.
+        """
+        z, jac = kin.axes, kin.jacobian
+        hess = np.empty((3, self.n, self.n))
+        for j in range(self.n):
+            for k in range(self.n):
+                hess[:, j, k] = (
+                    np.cross(z[:, k], jac[:, j]) if k <= j else np.cross(z[:, j], jac[:, k])
+                )
+        return hess
+
+    def jacobian_derivative(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """dJ/dt along the motion (q, qd), shape (3, n)."""
+        m, d = self.model, self.data
+        pin.computeJointJacobiansTimeVariation(m, d, q, qd)
+        pin.updateFramePlacements(m, d)
+        dj = pin.getFrameJacobianTimeVariation(m, d, self.ee_id, pin.LOCAL_WORLD_ALIGNED)
+        return np.array(dj[:3])
+
+    # ---------------------------------------------------------------- dynamics
+    def mass_matrix(self, q: FloatArray) -> FloatArray:
+        """M(q) including rotor inertia (3), symmetric, kg m^2."""
+        mass = pin.crba(self.model, self.data, q)
+        return np.triu(mass) + np.triu(mass, 1).T
+
+    def coriolis_matrix(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """Vm(q, qd) of (3), chosen so that Mdot - 2 Vm is skew-symmetric."""
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, qd))
+
+    def gravity(self, q: FloatArray) -> FloatArray:
+        """G(q) of (3), N m."""
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, q))
+
+    def friction(self, qd: FloatArray) -> FloatArray:
+        """F(qd) = B qd + F_c sign(qd) of (3), N m."""
+        return self.viscous * qd + self.coulomb * np.sign(qd)
+
+    def dynamics(self, q: FloatArray, qd: FloatArray) -> Dynamics:
+        """M, Vm and G at (q, qd) in one call."""
+        mass = self.mass_matrix(q)
+        cor = self.coriolis_matrix(q, qd)
+        grav = self.gravity(q)
+        return Dynamics(mass=mass, coriolis=cor, gravity=grav)
+
+    def bias(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """Vm(q, qd) qd + G(q) (Pinocchio's non-linear effects), N m."""
+        return np.array(pin.nonLinearEffects(self.model, self.data, q, qd))
+
+    def forward_dynamics(self, q: FloatArray, qd: FloatArray, tau: FloatArray) -> FloatArray:
+        """qdd from (3) with friction: M^-1 (tau - Vm qd - G - F(qd))."""
+        rhs = tau - self.bias(q, qd) - self.friction(qd)
+        qdd: FloatArray = np.asarray(np.linalg.solve(self.mass_matrix(q), rhs), dtype=float)
+        return qdd

@@ -1,0 +1,86 @@
+"""The log of one run: every signal at every control step, saved as .npz."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.validation import FloatArray
+
+_ARRAYS = ("t", "q", "qd", "qd_ref", "tau", "w", "beta", "x", "x_d", "e", "e_n")
+
+
+@dataclass
+class RunLog:
+    """Time series of a run; row k is control step k (t = k dt).
+
+    t (s); q (rad); qd, qd_ref (rad/s); tau (N m, NaN in kinematic mode);
+    w (diagonal of W); beta (subtask functions); x, x_d, e (m); e_n (rad/s).
+    ``meta`` holds the controller name, mode, dt and the stop event.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qd_ref: FloatArray
+    tau: FloatArray
+    w: FloatArray
+    beta: FloatArray
+    x: FloatArray
+    x_d: FloatArray
+    e: FloatArray
+    e_n: FloatArray
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def allocate(cls, rows: int, n: int, n_beta: int, m: int = 3) -> RunLog:
+        nan = np.nan
+        return cls(
+            t=np.full(rows, nan),
+            q=np.full((rows, n), nan),
+            qd=np.full((rows, n), nan),
+            qd_ref=np.full((rows, n), nan),
+            tau=np.full((rows, n), nan),
+            w=np.full((rows, n), nan),
+            beta=np.full((rows, n_beta), nan),
+            x=np.full((rows, m), nan),
+            x_d=np.full((rows, m), nan),
+            e=np.full((rows, m), nan),
+            e_n=np.full((rows, n), nan),
+        )
+
+    def truncate(self, rows: int) -> None:
+        for name in _ARRAYS:
+            setattr(self, name, getattr(self, name)[:rows])
+
+    @property
+    def dt(self) -> float:
+        return float(self.meta.get("dt", self.t[1] - self.t[0] if self.t.size > 1 else 0.0))
+
+    def cost(self) -> float:
+        """C = integral of qd^T W qd dt (33), rectangle rule over the logged steps."""
+        rows = np.isfinite(self.w).all(axis=1)
+        integrand = np.einsum("ki,ki,ki->k", self.qd[rows], self.w[rows], self.qd[rows])
+        return float(integrand.sum() * self.dt)
+
+    def save(self, path: str | Path) -> Path:
+        p = Path(path)
+        arrays: dict[str, Any] = {name: getattr(self, name) for name in _ARRAYS}
+        arrays["meta_json"] = np.array(json.dumps(self.meta))
+        np.savez_compressed(p, **arrays)
+        return p if p.suffix == ".npz" else p.with_suffix(p.suffix + ".npz")
+
+    @classmethod
+    def load(cls, path: str | Path) -> RunLog:
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                fields = {name: np.array(data[name]) for name in _ARRAYS}
+                meta = json.loads(str(data["meta_json"]))
+        except (OSError, KeyError, ValueError) as exc:
+            raise SelfmotionError(f"cannot read run log {path}: {exc}") from None
+        return cls(**fields, meta=meta)

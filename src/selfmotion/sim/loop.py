@@ -1,0 +1,162 @@
+"""The closed loop: controller and plant step together and write a log.
+
+Order of one step k (t = k dt): measure (q_k, qd_k); the controller forms its
+command from them and x_d(t_k); the log records both; the plant applies the
+command for dt; the safety monitor inspects the step. A run ends at t_final,
+at the first safety stop, or when the controller reports a status other than
+OK; the log always holds everything up to that point and ``stop`` says why.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from selfmotion.control.base import StepStatus
+from selfmotion.control.torque import ControlOutput, TaskSpaceController
+from selfmotion.scenarios.trajectory import Trajectory
+from selfmotion.sim.log import RunLog
+from selfmotion.sim.plant import Plant
+from selfmotion.sim.safety import SafetyMonitor, StopEvent
+from selfmotion.subtasks.base import evaluate_subtasks
+from selfmotion.validation import FloatArray
+
+Status = Literal["completed", "stopped"]
+
+
+@dataclass
+class RunResult:
+    """A run's log, how it ended, and its wall time (s)."""
+
+    log: RunLog
+    status: Status
+    stop: StopEvent | None
+    wall_time: float
+
+
+def simulate(
+    controller: TaskSpaceController,
+    plant: Plant,
+    trajectory: Trajectory,
+    q0: FloatArray,
+    qd0: FloatArray,
+    t_final: float,
+    dt: float,
+    monitor: SafetyMonitor | None = None,
+    mode: str = "dynamic",
+) -> RunResult:
+    """Run ``controller`` on ``plant`` from (q0, qd0) for t in [0, t_final]."""
+    start = time.perf_counter()
+    steps = round(t_final / dt)
+    model = controller.model
+    n = model.n
+    n_beta = sum(s.size for s in controller.subtasks)
+    log = RunLog.allocate(steps + 2, n, n_beta)
+    controller.reset()
+    plant.reset(q0, qd0)
+    stop: StopEvent | None = None
+    rows = 0
+    for k in range(steps + 1):
+        t = k * dt
+        q, qd = plant.q, plant.qd
+        x_d, xd_d = trajectory(t)
+        if plant.needs_torque:
+            out = controller.step(t, q, qd, x_d, xd_d, dt)
+        else:
+            out = _kinematic_output(controller, t, q, qd, x_d, xd_d, dt)
+        _record(log, rows, t, q, qd, x_d, out)
+        rows += 1
+        if out.status is not StepStatus.OK:
+            stop = StopEvent(t, out.status.value, None, None, out.message)
+            break
+        if k == steps:
+            break
+        plant.apply(out, dt)
+        if monitor is not None:
+            stop = monitor.check(t, q, t + dt, plant.q, out.tau if plant.needs_torque else None)
+        if stop is not None:
+            _record_terminal(log, rows, t + dt, plant.q, plant.qd, trajectory, controller)
+            rows += 1
+            break
+    log.truncate(rows)
+    log.meta.update(
+        controller=controller.name,
+        mode=mode,
+        dt=dt,
+        t_final=t_final,
+        stop=None if stop is None else stop.to_dict(),
+        n=n,
+    )
+    status: Status = "completed" if stop is None else "stopped"
+    return RunResult(log=log, status=status, stop=stop, wall_time=time.perf_counter() - start)
+
+
+def _kinematic_output(
+    controller: TaskSpaceController,
+    t: float,
+    q: FloatArray,
+    qd: FloatArray,
+    x_d: FloatArray,
+    xd_d: FloatArray,
+    dt: float,
+) -> ControlOutput:
+    kin, inp, res = controller.resolve(t, q, qd, x_d, xd_d, dt)
+    n = q.size
+    return ControlOutput(
+        tau=np.full(n, np.nan),
+        velocity_gain=np.zeros(n),
+        qd_ref=res.qd_ref,
+        x=kin.x,
+        e=inp.e,
+        w=res.w,
+        e_n=res.e_n,
+        subtasks=inp.subtasks,
+        status=res.status,
+        message=res.message,
+    )
+
+
+def _record(
+    log: RunLog,
+    k: int,
+    t: float,
+    q: FloatArray,
+    qd: FloatArray,
+    x_d: FloatArray,
+    out: ControlOutput,
+) -> None:
+    log.t[k] = t
+    log.q[k] = q
+    log.qd[k] = qd
+    log.qd_ref[k] = out.qd_ref
+    log.tau[k] = out.tau
+    log.w[k] = out.w
+    log.beta[k] = out.subtasks.beta
+    log.x[k] = out.x
+    log.x_d[k] = x_d
+    log.e[k] = out.e
+    log.e_n[k] = out.e_n
+
+
+def _record_terminal(
+    log: RunLog,
+    k: int,
+    t: float,
+    q: FloatArray,
+    qd: FloatArray,
+    trajectory: Trajectory,
+    controller: TaskSpaceController,
+) -> None:
+    """The state where the run stopped (no command is formed from it)."""
+    kin = controller.model.kinematics(q)
+    x_d, _ = trajectory(t)
+    log.t[k] = t
+    log.q[k] = q
+    log.qd[k] = qd
+    log.beta[k] = evaluate_subtasks(controller.subtasks, q, kin).beta
+    log.x[k] = kin.x
+    log.x_d[k] = x_d
+    log.e[k] = x_d - kin.x

@@ -1,0 +1,90 @@
+"""Plants: what the controller's command does to the arm over one control period.
+
+* :class:`RigidBodyPlant` integrates (3) on a Pinocchio model. The velocity
+  feedback K r of (41) is stiff at the WAM's wrist (M_77 ~ 4e-4 kg m^2 against
+  K = 40 N m s/rad: explicit Euler needs dt < 2 M_77/K ~ 2e-5 s), so the plant
+  applies the command's velocity gain and its own viscous friction implicitly
+  (linearly implicit Euler): with D = K + B,
+  (M + h D) qd+ = (M + h D) qd + h (tau - Vm qd - G - F(qd)),  q+ = q + h qd+.
+  The torque actually applied is tau - K (qd+ - qd), i.e. the law (41) with r
+  evaluated at the end of the step, as an analogue velocity loop would. The
+  control period is split into ``substeps`` plant steps with tau held.
+* :class:`KinematicPlant` sets qd = qd_ref and q+ = q + dt qd_ref (the paper's
+  velocity-domain view, Section 3).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from selfmotion.control.torque import ControlOutput
+from selfmotion.robot.model import RobotModel
+from selfmotion.validation import FloatArray
+
+
+class Plant(Protocol):
+    """Something the loop can drive: holds (q, qd) and applies a command."""
+
+    needs_torque: bool
+    q: FloatArray
+    qd: FloatArray
+
+    def reset(self, q0: FloatArray, qd0: FloatArray) -> None: ...
+
+    def apply(self, command: ControlOutput, dt: float) -> None: ...
+
+
+class RigidBodyPlant:
+    """Rigid-body dynamics (3) of ``model``, with the stiff feedback implicit."""
+
+    needs_torque = True
+
+    def __init__(self, model: RobotModel, substeps: int = 1) -> None:
+        if substeps < 1:
+            raise ValueError("substeps must be >= 1")
+        self.model = model
+        self.substeps = substeps
+        self.q = np.zeros(model.n)
+        self.qd = np.zeros(model.n)
+        self.applied_tau = np.zeros(model.n)
+
+    def reset(self, q0: FloatArray, qd0: FloatArray) -> None:
+        self.q = np.array(q0, dtype=float)
+        self.qd = np.array(qd0, dtype=float)
+
+    def apply(self, command: ControlOutput, dt: float) -> None:
+        h = dt / self.substeps
+        m = self.model
+        gain = command.velocity_gain
+        damping = gain + m.viscous
+        qd_cmd = self.qd.copy()  # the velocity the controller measured
+        for _ in range(self.substeps):
+            mass = m.mass_matrix(self.q)
+            # tau held, K r re-evaluated implicitly at the end of each substep
+            tau = command.tau - gain * (self.qd - qd_cmd)
+            rhs = tau - m.bias(self.q, self.qd) - m.friction(self.qd)
+            lhs = mass + h * np.diag(damping)
+            qd_new = self.qd + h * np.linalg.solve(lhs, rhs)
+            self.applied_tau = command.tau - gain * (qd_new - qd_cmd)
+            self.qd = qd_new
+            self.q = self.q + h * qd_new
+
+
+class KinematicPlant:
+    """qd = qd_ref, q+ = q + dt qd_ref: the resolved rates are followed exactly."""
+
+    needs_torque = False
+
+    def __init__(self, n: int) -> None:
+        self.q = np.zeros(n)
+        self.qd = np.zeros(n)
+
+    def reset(self, q0: FloatArray, qd0: FloatArray) -> None:
+        self.q = np.array(q0, dtype=float)
+        self.qd = np.array(qd0, dtype=float)
+
+    def apply(self, command: ControlOutput, dt: float) -> None:
+        self.qd = np.array(command.qd_ref, dtype=float)
+        self.q = self.q + dt * self.qd
