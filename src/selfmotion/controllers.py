@@ -33,6 +33,8 @@ class ControllerOptions:
     membership: str = "triangular"
     grid_points: int = 401
     feedforward_acceleration: bool = True
+    reference_hold: str = "midpoint"
+    fuzzy_input_scale: float = 1.0
 
 
 def paper_subtasks(scenario: Scenario) -> list[Subtask]:
@@ -56,11 +58,17 @@ def build_controller(
     if kind == "conventional":
         weights = IdentityWeights()
     elif kind == "proposed":
-        weights = FuzzyWeights(scenario.z, family_by_name(opts.membership), opts.grid_points)
+        weights = FuzzyWeights(
+            scenario.z, family_by_name(opts.membership), opts.grid_points, opts.fuzzy_input_scale
+        )
     else:
         raise SelfmotionError(f"unknown controller {kind!r}: use 'conventional' or 'proposed'")
     resolver = ApfResolver(settings, weights, name=kind)
-    gains = TorqueGains(k=scenario.k_gain, feedforward_acceleration=opts.feedforward_acceleration)
+    gains = TorqueGains(
+        k=scenario.k_gain,
+        feedforward_acceleration=opts.feedforward_acceleration,
+        reference_hold=opts.reference_hold,
+    )
     return TaskSpaceController(scenario.robot, resolver, paper_subtasks(scenario), gains, name=kind)
 
 

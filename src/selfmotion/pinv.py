@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from selfmotion.errors import SelfmotionError
+from selfmotion.linalg import NotPositiveDefiniteError, spd_solve
 from selfmotion.validation import FloatArray
 
 # Reciprocal condition of A = J W^-1 J^T below which J is treated as singular.
@@ -44,16 +45,34 @@ def weighted_pinv(jacobian: FloatArray, w: FloatArray) -> WeightedPinv:
     Raises:
         SingularJacobianError: when J W^-1 J^T is singular.
     """
-    if not np.all(w > 0.0) or not np.all(np.isfinite(w)):
+    if not (w.min() > 0.0 and np.isfinite(w).all()):
         raise SelfmotionError(f"every weight w_i must be positive and finite, got {w}")
     jw = jacobian / w  # J W^-1
     a = jw @ jacobian.T
-    scale = np.trace(a)
-    if not np.isfinite(scale) or np.linalg.det(a) <= SINGULAR_RCOND * scale ** a.shape[0]:
+    scale = float(a.trace())
+    if not np.isfinite(scale) or det_small(a) <= SINGULAR_RCOND * scale ** a.shape[0]:
         raise SingularJacobianError(
             "the Jacobian is singular: det(J W^-1 J^T) is zero to working precision"
         )
     # A is symmetric, so (A^-1 J W^-1)^T = W^-1 J^T A^-1 = J_w+.
-    pinv: FloatArray = np.asarray(np.linalg.solve(a, jw), dtype=float).T
-    projector = np.eye(jacobian.shape[1]) - pinv @ jacobian
+    try:
+        pinv: FloatArray = spd_solve(a, jw).T
+    except NotPositiveDefiniteError:
+        raise SingularJacobianError(
+            "the Jacobian is singular: J W^-1 J^T is not positive definite"
+        ) from None
+    projector = -(pinv @ jacobian)
+    projector.flat[:: jacobian.shape[1] + 1] += 1.0
     return WeightedPinv(pinv=pinv, projector=projector)
+
+
+def det_small(a: FloatArray) -> float:
+    """det(a) by the rule of Sarrus for 3x3 (the common case), else LAPACK."""
+    if a.shape == (3, 3):
+        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
+        return (
+            a00 * (a11 * a22 - a12 * a21)
+            - a01 * (a10 * a22 - a12 * a20)
+            + a02 * (a10 * a21 - a11 * a20)
+        )
+    return float(np.linalg.det(a))

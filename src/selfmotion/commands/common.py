@@ -52,6 +52,14 @@ def load_z(path: str | Path) -> FloatArray:
     return check_z(z)
 
 
+def parse_vector(text: str, name: str) -> FloatArray:
+    """A comma-separated list of numbers ("nan" is parsed, then rejected downstream)."""
+    try:
+        return np.array([float(v) for v in text.split(",")], dtype=float)
+    except ValueError:
+        raise SelfmotionError(f"{name} must be comma-separated numbers, got {text!r}") from None
+
+
 def add_controller_options(parser: argparse.ArgumentParser) -> None:
     """Flags for the choices the paper leaves open (docs/discrete_time.md, docs/fuzzy.md)."""
     g = parser.add_argument_group("controller choices the paper leaves open")
@@ -73,6 +81,19 @@ def add_controller_options(parser: argparse.ArgumentParser) -> None:
         default=1,
         help="passes of the W <-> e_N fixed point per step (default 1)",
     )
+    g.add_argument(
+        "--hold",
+        choices=["midpoint", "zoh"],
+        default="midpoint",
+        help="velocity command held over a control period: reference extrapolated to the "
+        "middle of the period (default) or plain zero-order hold",
+    )
+    g.add_argument(
+        "--fuzzy-input-scale",
+        type=float,
+        default=1.0,
+        help="multiply |e_N| by this before the fuzzy rules (1 = rad/s; 57.29578 = deg/s)",
+    )
     g.add_argument("--no-feedforward", action="store_true", help="drop M qdd_ref from Y phi (41)")
 
 
@@ -84,4 +105,6 @@ def controller_options(args: argparse.Namespace) -> ControllerOptions:
         membership=args.membership,
         w_iterations=args.w_iterations,
         feedforward_acceleration=not args.no_feedforward,
+        reference_hold=args.hold,
+        fuzzy_input_scale=args.fuzzy_input_scale,
     )

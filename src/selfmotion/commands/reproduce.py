@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from typing import Any
 
@@ -10,6 +11,7 @@ from selfmotion.commands.common import (
     add_controller_options,
     controller_options,
     load_z,
+    parse_vector,
     prepare_output_dir,
 )
 from selfmotion.controllers import Kind, run_scenario
@@ -48,6 +50,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--z", metavar="FILE", help="JSON file with z1..z6 (e.g. tuning.json)")
     parser.add_argument("--dt", type=float, default=1e-3, help="control period in s (default 1e-3)")
+    parser.add_argument(
+        "--q0",
+        metavar="Q",
+        help="start configuration instead of (64): comma-separated joint angles in rad",
+    )
     add_controller_options(parser)
 
 
@@ -111,6 +118,8 @@ def run(args: argparse.Namespace) -> int:
     scenario = paper_scenario(dt=args.dt)
     if args.z:
         scenario = scenario.with_(z=load_z(args.z))
+    if args.q0:
+        scenario = scenario.with_(q0=parse_vector(args.q0, "--q0"))
     robot = scenario.robot
     results = {}
     summary: dict[str, Any] = {
@@ -118,12 +127,7 @@ def run(args: argparse.Namespace) -> int:
         "scenario": scenario.name,
         "z": [float(v) for v in scenario.z],
         "dt": scenario.dt,
-        "choices": {
-            "projection": options.projection,
-            "membership": options.membership,
-            "w_iterations": options.w_iterations,
-            "feedforward_acceleration": options.feedforward_acceleration,
-        },
+        "choices": dataclasses.asdict(options),
     }
     kinds: tuple[Kind, ...] = ("conventional", "proposed")
     for kind in kinds:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
+from selfmotion.errors import SelfmotionError
 from selfmotion.robot.model import Kinematics, RobotModel
 from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
 from selfmotion.validation import FloatArray, check_positive
@@ -29,6 +30,13 @@ class TorqueGains:
 
     k: tuple[float, ...] | float = 40.0
     feedforward_acceleration: bool = True
+    reference_hold: str = "midpoint"
+
+    def __post_init__(self) -> None:
+        if self.reference_hold not in ("zoh", "midpoint"):
+            raise SelfmotionError(
+                f"unknown reference_hold {self.reference_hold!r}: use 'zoh' or 'midpoint'"
+            )
 
     def vector(self, n: int) -> FloatArray:
         k = np.broadcast_to(np.asarray(self.k, dtype=float), (n,)).copy()
@@ -86,21 +94,40 @@ class TaskSpaceController:
         self.resolver.reset()
         self._qd_ref_prev = None
 
-    def resolve(
+    def reference(
         self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
-    ) -> tuple[Kinematics, ResolverInput, Resolution]:
-        """The velocity-level part alone (used by the kinematic mode too)."""
+    ) -> tuple[Kinematics, ResolverInput, Resolution, FloatArray, FloatArray]:
+        """The velocity-level part: resolver output, the held command and qdd_ref.
+
+        Returns (kin, input, resolution, qd_cmd, qdd_ref). qdd_ref is the
+        backward difference of the resolver's qd_ref (zero at the first step).
+        With ``reference_hold="midpoint"`` the command held over the coming
+        period is qd_cmd = qd_ref + (dt/2) qdd_ref, the reference extrapolated
+        to the middle of the hold interval, which removes the half-period
+        delay of a zero-order hold (the loop then converges as dt^2 instead of
+        dt); with "zoh" qd_cmd = qd_ref.
+        """
         kin = self.model.kinematics(q)
         e = x_d - kin.x
         sub = evaluate_subtasks(self.subtasks, q, kin)
         inp = ResolverInput(t=t, q=q, qd=qd, kin=kin, x_d=x_d, xd_d=xd_d, e=e, subtasks=sub, dt=dt)
-        return kin, inp, self.resolver.resolve(inp)
+        res = self.resolver.resolve(inp)
+        if res.status is not StepStatus.OK or self._qd_ref_prev is None:
+            qdd_ref = np.zeros(q.size)
+        else:
+            qdd_ref = (res.qd_ref - self._qd_ref_prev) / dt
+        if res.status is StepStatus.OK:
+            self._qd_ref_prev = res.qd_ref
+        qd_cmd = res.qd_ref
+        if self.gains.reference_hold == "midpoint":
+            qd_cmd = res.qd_ref + 0.5 * dt * qdd_ref
+        return kin, inp, res, qd_cmd, qdd_ref
 
     def step(
         self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
     ) -> ControlOutput:
         """tau of (41) at the measured state (q, qd)."""
-        kin, inp, res = self.resolve(t, q, qd, x_d, xd_d, dt)
+        kin, inp, res, qd_cmd, qdd_ref = self.reference(t, q, qd, x_d, xd_d, dt)
         n = q.size
         if res.status is not StepStatus.OK:
             return ControlOutput(
@@ -115,24 +142,20 @@ class TaskSpaceController:
                 status=res.status,
                 message=res.message,
             )
-        qd_ref = res.qd_ref
-        if self._qd_ref_prev is None or not self.gains.feedforward_acceleration:
+        if not self.gains.feedforward_acceleration:
             qdd_ref = np.zeros(n)
-        else:
-            qdd_ref = (qd_ref - self._qd_ref_prev) / dt
-        self._qd_ref_prev = qd_ref
         m = self.model
         y_phi = (
             m.mass_matrix(q) @ qdd_ref
-            + m.coriolis_matrix(q, qd) @ qd_ref
+            + m.coriolis_matrix(q, qd) @ qd_cmd
             + m.gravity(q)
             + m.friction(qd)
         )
-        tau = y_phi + self._k * (qd_ref - qd) + kin.jacobian.T @ inp.e
+        tau = y_phi + self._k * (qd_cmd - qd) + kin.jacobian.T @ inp.e
         return ControlOutput(
             tau=tau,
             velocity_gain=self._k,
-            qd_ref=qd_ref,
+            qd_ref=qd_cmd,
             x=kin.x,
             e=inp.e,
             w=res.w,

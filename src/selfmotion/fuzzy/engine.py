@@ -53,24 +53,29 @@ class MamdaniEngine:
         self._rule_err = np.array([r.error for r in self.rules])
         self._rule_tot = np.array([r.total for r in self.rules])
         self._rule_out = np.array([r.weight for r in self.rules])
+        self._rules_by_output = [
+            (o, np.flatnonzero(self._rule_out == o))
+            for o in range(len(sets.weight))
+            if np.any(self._rule_out == o)
+        ]
 
     def strengths(self, x1: FloatArray, x2: float) -> FloatArray:
         """Rule firing strengths min(mu_a(x1), mu_b(x2)), shape (len(x1), n_rules)."""
-        mu1 = np.vstack([mu(x1) for mu in self.sets.error])  # (n_err, n)
-        mu2 = np.array([float(mu(x2)) for mu in self.sets.total])  # (n_tot,)
-        return np.minimum(mu1[self._rule_err].T, mu2[self._rule_tot][None, :])
+        mu1 = np.array([mu(x1) for mu in self.sets.error])  # (n_err, n)
+        mu2 = np.array([mu(x2) for mu in self.sets.total])  # (n_tot,)
+        return np.minimum(mu1[self._rule_err].T, mu2[self._rule_tot])
 
     def infer(self, x1: FloatArray, x2: float) -> FloatArray:
         """Crisp output for every entry of x1 (shared x2), by the centroid (32)."""
         fire = self.strengths(x1, x2)
-        n_out = self._out_mu.shape[0]
-        per_set = np.zeros((fire.shape[0], n_out))
-        for o in range(n_out):
-            mask = self._rule_out == o
-            if np.any(mask):
-                per_set[:, o] = fire[:, mask].max(axis=1)
-        agg = (per_set[:, :, None] * self._out_mu[None, :, :]).max(axis=1)  # (n, G)
+        agg: FloatArray | None = None
+        for o, rules in self._rules_by_output:
+            scaled = np.multiply.outer(fire[:, rules].max(axis=1), self._out_mu[o])
+            agg = scaled if agg is None else np.maximum(agg, scaled, out=agg)
+        if agg is None:
+            raise SelfmotionError("the rule base is empty")
         area = agg.sum(axis=1)
-        if np.any(area <= 0.0):
+        if not area.min() > 0.0:
             raise SelfmotionError("no fuzzy rule fired: the input sets do not cover the input")
-        return (agg @ self.grid) / area
+        crisp: FloatArray = (agg @ self.grid) / area
+        return crisp

@@ -15,7 +15,7 @@ from selfmotion.fuzzy.membership import (
     check_z,
     triangular_family,
 )
-from selfmotion.validation import FloatArray
+from selfmotion.validation import FloatArray, check_positive
 
 S, M, L = 0, 1, 2
 ERR_SMALL, ERR_LARGE = 0, 1
@@ -41,11 +41,17 @@ class FuzzyWeights:
         z: FloatArray = PAPER_Z,
         family: MembershipFamily = triangular_family,
         grid_points: int = 401,
+        input_scale: float = 1.0,
     ) -> None:
         self.z = check_z(z)
         self.engine = MamdaniEngine(family(self.z), TABLE_I, grid_points)
+        self.input_scale = check_positive(input_scale, "fuzzy input scale")
 
     def __call__(self, e_n: FloatArray) -> FloatArray:
-        """Diagonal of W for the null-space velocity error e_N (rad/s)."""
-        a = np.abs(e_n)
+        """Diagonal of W for the null-space velocity error e_N (rad/s).
+
+        The inputs are |e_N(i)| and sum |e_N(i)| multiplied by ``input_scale``
+        (1 = rad/s, the default; 180/pi reads them in deg/s).
+        """
+        a = np.abs(e_n) * self.input_scale
         return self.engine.infer(a, float(a.sum()))

@@ -21,6 +21,11 @@ def _style(name: str) -> dict[str, Any]:
     return dict(STYLE.get(name, dict(color="k", ls="-")))
 
 
+def _horizon(logs: Mapping[str, RunLog]) -> float:
+    """The planned horizon of the runs (s), so stopped runs show how early they stopped."""
+    return max(float(log.meta.get("t_final", log.t[-1])) for log in logs.values())
+
+
 def _stop_mark(ax: plt.Axes, log: RunLog, name: str) -> None:
     stop = log.meta.get("stop")
     if stop:
@@ -46,6 +51,7 @@ def joint_angles(
         ax.set_ylim(lower[i] - pad, upper[i] + pad)
     axes[0].legend(fontsize=7, loc="upper right", ncol=3)
     axes[-1].set_xlabel("t (s)")
+    axes[-1].set_xlim(0.0, _horizon(logs))
     fig.suptitle(title + " (dash-dot: joint limits, dotted: stop)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -69,6 +75,7 @@ def subtask_functions(logs: Mapping[str, RunLog], path: Path, title: str) -> Pat
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7, loc="upper right", ncol=3)
     axes[-1].set_xlabel("t (s)")
+    axes[-1].set_xlim(0.0, _horizon(logs))
     fig.suptitle(
         title + r" ($\beta_1..\beta_7$ joint limits (62), $\beta_8$ manipulability (63))",
         fontsize=9,
@@ -91,6 +98,7 @@ def tracking_errors(logs: Mapping[str, RunLog], path: Path, title: str) -> Path:
         ax.set_ylabel(f"$e_{i + 1}$ (m)")
     axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("t (s)")
+    axes[-1].set_xlim(0.0, _horizon(logs))
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -71,7 +71,7 @@ class RobotModel:
         self.viscous: FloatArray = np.array(model.damping, dtype=float)
         self.coulomb: FloatArray = np.array(model.friction, dtype=float)
         self._ee_joint = model.frames[self.ee_id].parentJoint
-        self._joint_ids = list(range(1, model.njoints))
+        self._lower_idx = np.tril_indices(self.n, -1)
         self.name = str(model.name)
 
     # ------------------------------------------------------------------ checks
@@ -89,16 +89,17 @@ class RobotModel:
 
     # -------------------------------------------------------------- kinematics
     def kinematics(self, q: FloatArray) -> Kinematics:
-        """x = f(q) (1), J = df/dq (2) and the joint axes, in one pass."""
+        """x = f(q) (1), J = df/dq (2) and the joint axes, in one pass.
+
+        For revolute joints the angular rows of the world-aligned frame
+        Jacobian are the joint axes z_i, so they come for free.
+        """
         m, d = self.model, self.data
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacement(m, d, self.ee_id)
-        jac = pin.getFrameJacobian(m, d, self.ee_id, pin.LOCAL_WORLD_ALIGNED)[:3]
-        axes = np.empty((3, self.n))
-        for k, jid in enumerate(self._joint_ids):
-            axes[:, k] = d.oMi[jid].rotation[:, 2]
+        jac6 = pin.getFrameJacobian(m, d, self.ee_id, pin.LOCAL_WORLD_ALIGNED)
         return Kinematics(
-            x=np.array(d.oMf[self.ee_id].translation), jacobian=np.array(jac), axes=axes
+            x=np.array(d.oMf[self.ee_id].translation), jacobian=jac6[:3], axes=jac6[3:]
         )
 
     def forward_kinematics(self, q: FloatArray) -> FloatArray:
@@ -138,8 +139,10 @@ class RobotModel:
     # ---------------------------------------------------------------- dynamics
     def mass_matrix(self, q: FloatArray) -> FloatArray:
         """M(q) including rotor inertia (3), symmetric, kg m^2."""
-        mass = pin.crba(self.model, self.data, q)
-        return np.triu(mass) + np.triu(mass, 1).T
+        mass = np.array(pin.crba(self.model, self.data, q))
+        # CRBA fills the upper triangle only.
+        mass[self._lower_idx] = mass.T[self._lower_idx]
+        return mass
 
     def coriolis_matrix(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         """Vm(q, qd) of (3), chosen so that Mdot - 2 Vm is skew-symmetric."""

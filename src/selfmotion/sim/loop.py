@@ -103,12 +103,12 @@ def _kinematic_output(
     xd_d: FloatArray,
     dt: float,
 ) -> ControlOutput:
-    kin, inp, res = controller.resolve(t, q, qd, x_d, xd_d, dt)
+    kin, inp, res, qd_cmd, _ = controller.reference(t, q, qd, x_d, xd_d, dt)
     n = q.size
     return ControlOutput(
         tau=np.full(n, np.nan),
         velocity_gain=np.zeros(n),
-        qd_ref=res.qd_ref,
+        qd_ref=qd_cmd,
         x=kin.x,
         e=inp.e,
         w=res.w,

@@ -20,6 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from selfmotion.control.torque import ControlOutput
+from selfmotion.linalg import spd_solve
 from selfmotion.robot.model import RobotModel
 from selfmotion.validation import FloatArray
 
@@ -65,8 +66,8 @@ class RigidBodyPlant:
             # tau held, K r re-evaluated implicitly at the end of each substep
             tau = command.tau - gain * (self.qd - qd_cmd)
             rhs = tau - m.bias(self.q, self.qd) - m.friction(self.qd)
-            lhs = mass + h * np.diag(damping)
-            qd_new = self.qd + h * np.linalg.solve(lhs, rhs)
+            mass.flat[:: m.n + 1] += h * damping
+            qd_new = self.qd + h * spd_solve(mass, rhs)
             self.applied_tau = command.tau - gain * (qd_new - qd_cmd)
             self.qd = qd_new
             self.q = self.q + h * qd_new

@@ -1,0 +1,66 @@
+"""The command line: the reproduction end to end and bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from selfmotion.cli import main
+
+
+def test_reproduce_writes_figures_and_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "repro"
+    assert main(["reproduce", "--out", str(out)]) == 0
+    for name in ("fig4a.png", "fig4b.png", "fig5.png", "summary.json", "summary.md"):
+        assert (out / name).stat().st_size > 0
+    summary = json.loads((out / "summary.json").read_text())
+    for kind in ("conventional", "proposed"):
+        s = summary[kind]
+        assert s["status"] in ("completed", "stopped")
+        assert (s["stop_time"] is None) == (s["status"] == "completed")
+        assert len(s["min_beta"]) == 8
+        for key in ("stop_reason", "stop_joint", "min_limit_margin", "final_error", "cost_C"):
+            assert key in s
+    assert summary["conventional"]["stop_joint"] == 1
+    printed = capsys.readouterr().out
+    assert "0.4816" in printed  # the paper's figure is shown beside ours
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "selfmotion.cli", *args], capture_output=True, text=True, timeout=120
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["reproduce", "--mode", "fast"], "unknown --mode 'fast'"),
+        (["reproduce", "--q0=nan,0,0,0,0,0,0"], "q0 contains NaN"),
+        (["reproduce", "--q0=-3,0,0,0,0,0,0"], "q0[1] = -3.0000 rad is outside the joint limits"),
+        (["reproduce", "--z", "/nonexistent/z.json"], "cannot read z file"),
+    ],
+)
+def test_bad_input_gives_one_line_and_exit_code_2(
+    tmp_path: Path, args: list[str], message: str
+) -> None:
+    proc = run_cli(*args, "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0]
+    assert "Traceback" not in proc.stderr
+
+
+def test_unwritable_output_folder(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    proc = run_cli("reproduce", "--out", str(blocker / "sub"))
+    assert proc.returncode == 2
+    assert "cannot write to output folder" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
