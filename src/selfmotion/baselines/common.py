@@ -1,0 +1,122 @@
+"""Pieces shared by the baseline resolvers: the task velocity, damped inverses,
+joint-limit criteria and the "no reference" answer.
+
+Every baseline tracks the same closed-loop task velocity as the APF
+controllers (the first term of the paper's (37)):
+
+    v = xd_d + alpha e,   e = x_d - x  (34)        (m/s)
+
+so the only difference between methods is how v and the subtasks are mapped
+to qd_ref (rad/s).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from selfmotion.control.base import Resolution, ResolverInput, StepStatus
+from selfmotion.errors import SelfmotionError
+from selfmotion.validation import FloatArray, check_positive
+
+# A weight / criterion value that stands for "infinite" at a joint limit, so
+# that W stays finite (the weighted pseudo-inverse (6) needs 0 < w_i < inf).
+WEIGHT_CAP = 1e8
+
+
+def task_velocity(inp: ResolverInput, alpha: FloatArray) -> FloatArray:
+    """v = xd_d + alpha e (m/s), the closed-loop task velocity of (37)."""
+    return inp.xd_d + alpha * inp.e
+
+
+def alpha_vector(alpha: tuple[float, ...] | float) -> FloatArray:
+    """alpha as a (3,) vector of positive gains (1/s)."""
+    a = np.broadcast_to(np.asarray(alpha, dtype=float), (3,)).copy()
+    for v in a:
+        check_positive(float(v), "alpha")
+    return a
+
+
+def damped_inverse(jacobian: FloatArray, damping: float) -> FloatArray:
+    """J^# = J^T (J J^T + lambda^2 I)^-1 (damped least squares), shape (n, m).
+
+    With damping = 0 this is the Moore-Penrose inverse of a full-row-rank J.
+    """
+    m = jacobian.shape[0]
+    a = jacobian @ jacobian.T + damping**2 * np.eye(m)
+    inv: FloatArray = np.asarray(np.linalg.solve(a, jacobian), dtype=float).T
+    return inv
+
+
+def no_reference(
+    inp: ResolverInput,
+    message: str,
+    w: FloatArray | None = None,
+    status: StepStatus = StepStatus.SINGULAR,
+) -> Resolution:
+    """No reference could be formed (SINGULAR by default): zero qd_ref and the reason."""
+    n = inp.q.size
+    return Resolution(
+        qd_ref=np.zeros(n),
+        w=np.ones(n) if w is None else w,
+        e_n=np.zeros(n),
+        status=status,
+        message=message,
+    )
+
+
+def check_limits(lower: FloatArray, upper: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """lower, upper as float vectors with upper > lower everywhere."""
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    if lo.shape != hi.shape or lo.ndim != 1:
+        raise SelfmotionError("joint limits must be two vectors of the same length")
+    if not np.all(np.isfinite(lo)) or not np.all(np.isfinite(hi)) or not np.all(hi > lo):
+        raise SelfmotionError("every joint needs finite limits with upper > lower")
+    return lo, hi
+
+
+def range_criterion_gradient(q: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
+    """Gradient of Liegeois' joint-range criterion (dimensionless per rad).
+
+    H(q) = (1/n) sum_i ((q_i - a_i) / (a_i - q_i^max))^2, a_i = (q_i^max + q_i^min)/2,
+    dH/dq_i = 2 (q_i - a_i) / (n (q_i^max - a_i)^2).
+    """
+    mid = 0.5 * (upper + lower)
+    half = 0.5 * (upper - lower)
+    grad: FloatArray = 2.0 * (q - mid) / (q.size * half**2)
+    return grad
+
+
+def range_criterion(q: FloatArray, lower: FloatArray, upper: FloatArray) -> float:
+    """Liegeois' H(q) = (1/n) sum_i ((q_i - a_i) / (a_i - q_i^max))^2 (dimensionless)."""
+    mid = 0.5 * (upper + lower)
+    half = 0.5 * (upper - lower)
+    return float(np.mean(((q - mid) / half) ** 2))
+
+
+def zghal_criterion(q: FloatArray, lower: FloatArray, upper: FloatArray) -> float:
+    """Zghal et al.'s H(q) = sum_i (q_i^max - q_i^min)^2 / [4 (q_i^max - q_i)(q_i - q_i^min)].
+
+    1 per joint at mid-range, infinite at a limit (dimensionless).
+    """
+    span = upper - lower
+    den = 4.0 * (upper - q) * (q - lower)
+    with np.errstate(divide="ignore"):
+        terms = np.where(den > 0.0, span**2 / np.where(den > 0.0, den, 1.0), np.inf)
+    return float(terms.sum())
+
+
+def zghal_gradient(q: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
+    """dH/dq_i = span_i^2 (2 q_i - q_i^max - q_i^min) / [4 (q_i^max - q_i)^2 (q_i - q_i^min)^2].
+
+    Capped at +-WEIGHT_CAP at or beyond a limit (1/rad).
+    """
+    span = upper - lower
+    u = upper - q
+    lo = q - lower
+    den = 4.0 * u**2 * lo**2
+    inside = (u > 0.0) & (lo > 0.0)
+    num = span**2 * (2.0 * q - upper - lower)
+    grad = np.where(inside, num / np.where(inside, den, 1.0), np.sign(num) * WEIGHT_CAP)
+    clipped: FloatArray = np.clip(grad, -WEIGHT_CAP, WEIGHT_CAP)
+    return clipped

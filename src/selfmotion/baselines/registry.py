@@ -1,0 +1,161 @@
+"""One registry for every redundancy-resolution method: name -> factory(scenario) -> Resolver.
+
+Built-in entries (see docs/baselines.md for equations and parameters):
+
+========================  ==================================================
+conventional              APF, W = I (the paper's (26))
+proposed                  fuzzy weighted APF, g as printed in (45)
+proposed_sec51            fuzzy weighted APF, g as written in Section 5.1
+gradient_projection       Liegeois 1977
+wln                       Chan and Dubey 1995
+wln_nullspace             WLN + weighted null-space term (manipulability)
+dls                       damped least squares, variable damping
+task_priority             Chiaverini 1997, APF subtasks as secondary task
+qp                        QP differential IK (pink/mink formulation)
+========================  ==================================================
+
+A user adds a method with :func:`register`::
+
+    from selfmotion.baselines import registry
+    registry.register("mine", lambda scenario: MyResolver(scenario.robot), "my method")
+
+Every method is run inside the same :class:`TaskSpaceController` (torque law
+(41)) with the paper's subtasks (62), (63) evaluated and logged, so beta_i
+and the success criteria mean the same thing for all of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from selfmotion.apf import Projection
+from selfmotion.baselines.dls import DlsResolver, DlsSettings
+from selfmotion.baselines.gradient_projection import (
+    GradientProjectionResolver,
+    GradientProjectionSettings,
+)
+from selfmotion.baselines.qp import QpResolver, QpSettings, velocity_limits
+from selfmotion.baselines.task_priority import TaskPriorityResolver, TaskPrioritySettings
+from selfmotion.baselines.wln import WlnResolver, WlnSettings
+from selfmotion.baselines.wln_nullspace import WlnNullspaceResolver, WlnNullspaceSettings
+from selfmotion.control.base import Resolver
+from selfmotion.control.torque import TaskSpaceController, TorqueGains
+from selfmotion.controllers import ControllerOptions, Kind, build_controller, paper_subtasks
+from selfmotion.errors import SelfmotionError
+from selfmotion.scenarios.paper import Scenario
+
+ResolverFactory = Callable[[Scenario], Resolver]
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A registered method: its factory and a one-line description."""
+
+    name: str
+    factory: ResolverFactory
+    description: str
+
+
+_REGISTRY: dict[str, Entry] = {}
+
+
+def register(
+    name: str, factory: ResolverFactory, description: str = "", replace: bool = False
+) -> None:
+    """Add a method under ``name`` (letters, digits, '_' and '-')."""
+    if not name or not all(c.isalnum() or c in "_-" for c in name):
+        raise SelfmotionError(f"invalid method name {name!r}: use letters, digits, '_' or '-'")
+    if name in _REGISTRY and not replace:
+        raise SelfmotionError(f"a method named {name!r} is already registered")
+    _REGISTRY[name] = Entry(name, factory, description)
+
+
+def unregister(name: str) -> None:
+    """Remove a method (KeyError-free: unknown names raise SelfmotionError)."""
+    entry(name)
+    del _REGISTRY[name]
+
+
+def names() -> list[str]:
+    """Registered method names, in registration order."""
+    return list(_REGISTRY)
+
+
+def entry(name: str) -> Entry:
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise SelfmotionError(
+            f"unknown controller {name!r}; known: {', '.join(_REGISTRY)}"
+        ) from None
+
+
+def build_resolver(name: str, scenario: Scenario) -> Resolver:
+    """A fresh resolver of method ``name`` for ``scenario``."""
+    resolver = entry(name).factory(scenario)
+    resolver.name = name
+    return resolver
+
+
+def build_task_controller(name: str, scenario: Scenario) -> TaskSpaceController:
+    """Method ``name`` inside the torque law (41) with the paper's subtasks and K."""
+    resolver = build_resolver(name, scenario)
+    gains = TorqueGains(k=scenario.k_gain)
+    return TaskSpaceController(scenario.robot, resolver, paper_subtasks(scenario), gains, name=name)
+
+
+# ----------------------------------------------------------------- built-ins
+def _alpha(s: Scenario) -> tuple[float, ...]:
+    return tuple(float(a) for a in s.alpha)
+
+
+def _apf(kind: Kind, projection: Projection) -> ResolverFactory:
+    def factory(s: Scenario) -> Resolver:
+        return build_controller(s, kind, ControllerOptions(projection=projection)).resolver
+
+    return factory
+
+
+def _register_builtins() -> None:
+    register("conventional", _apf("conventional", "eq45"), "APF, W = I (26)")
+    register("proposed", _apf("proposed", "eq45"), "fuzzy weighted APF, (45) as printed")
+    register("proposed_sec51", _apf("proposed", "sec51"), "fuzzy weighted APF, g of Section 5.1")
+    register(
+        "gradient_projection",
+        lambda s: GradientProjectionResolver(
+            s.robot.lower, s.robot.upper, GradientProjectionSettings(alpha=_alpha(s))
+        ),
+        "Liegeois gradient projection, joint-range criterion",
+    )
+    register(
+        "wln",
+        lambda s: WlnResolver(s.robot.lower, s.robot.upper, WlnSettings(alpha=_alpha(s))),
+        "Chan-Dubey weighted least-norm",
+    )
+    register(
+        "wln_nullspace",
+        lambda s: WlnNullspaceResolver(
+            s.robot.lower, s.robot.upper, WlnNullspaceSettings(alpha=_alpha(s))
+        ),
+        "WLN + weighted null-space term (manipulability)",
+    )
+    register("dls", lambda s: DlsResolver(DlsSettings(alpha=_alpha(s))), "variable-damping DLS")
+    register(
+        "task_priority",
+        lambda s: TaskPriorityResolver(TaskPrioritySettings(alpha=_alpha(s), ks=s.ks)),
+        "Chiaverini SR task priority, APF subtasks secondary",
+    )
+    register(
+        "qp",
+        lambda s: QpResolver(
+            s.robot.lower,
+            s.robot.upper,
+            velocity_limits(s.robot.model.velocityLimit),
+            QpSettings(alpha=_alpha(s)),
+        ),
+        "QP differential IK, hard position/velocity limits (pink/mink)",
+    )
+
+
+_register_builtins()

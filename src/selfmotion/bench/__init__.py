@@ -1,0 +1,1 @@
+"""The benchmark: every registered controller on many seeded scenarios, in parallel."""

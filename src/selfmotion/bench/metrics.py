@@ -1,0 +1,123 @@
+"""What one benchmark run is scored on (one row of the per-run table).
+
+success = completed (t_final reached, no stop) AND every logged q inside its
+limits AND every beta_i > 0 at every logged step AND |e(t_end)| < tolerance.
+
+rms_error = sqrt(mean_k |e_k|^2) (m) over the logged steps; cost_w is the
+paper's (33) C = int qd^T W qd dt with each method's own W (as logged, so it
+is not comparable across methods whose W differ in scale); cost_qd is the
+same integral with W = I (rad^2/s), comparable across methods; peak_torque
+is max_k,i |tau_i| (N m, NaN in kinematic mode); min_manipulability is
+min_k sqrt(det(J J^T)) (m^3, the last beta column of the paper's subtasks).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from selfmotion.report.summary import limit_margin
+from selfmotion.sim.loop import RunResult
+from selfmotion.validation import FloatArray
+
+DEFAULT_TOLERANCE = 0.01  # m: final tracking error under which a run counts as successful
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """The scores of one run; see the module docstring."""
+
+    scenario: str
+    family: str
+    controller: str
+    mode: str
+    status: str
+    stop_reason: str
+    stop_time: float
+    stop_joint: int
+    t_end: float
+    completed: bool
+    within_limits: bool
+    beta_positive: bool
+    final_error: float
+    rms_error: float
+    success: bool
+    limit_violation: bool
+    min_limit_margin: float
+    min_beta: float
+    min_manipulability: float
+    cost_w: float
+    cost_qd: float
+    peak_torque: float
+    resolve_us_median: float
+    resolve_us_p95: float
+    step_us_median: float
+    step_us_p95: float
+    wall_time: float
+
+    def row(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def score_run(
+    result: RunResult,
+    lower: FloatArray,
+    upper: FloatArray,
+    *,
+    scenario: str,
+    family: str,
+    controller: str,
+    mode: str,
+    tolerance: float = DEFAULT_TOLERANCE,
+    resolve_us: tuple[float, float] = (float("nan"), float("nan")),
+    step_us: tuple[float, float] = (float("nan"), float("nan")),
+) -> RunMetrics:
+    """RunMetrics of ``result`` (a run of ``controller`` on ``scenario``)."""
+    log = result.log
+    stop = result.stop
+    q = log.q[np.isfinite(log.q).all(axis=1)]
+    margin = float(np.min(limit_margin(q, lower, upper))) if q.size else float("nan")
+    beta = log.beta[np.isfinite(log.beta).all(axis=1)]
+    min_beta = float(np.min(beta)) if beta.size else float("nan")
+    e = log.e[np.isfinite(log.e).all(axis=1)]
+    err = np.linalg.norm(e, axis=1)
+    final_error = float(err[-1]) if err.size else float("nan")
+    rms = float(np.sqrt(np.mean(err**2))) if err.size else float("nan")
+    qd = log.qd[np.isfinite(log.qd).all(axis=1)]
+    cost_qd = float(np.einsum("ki,ki->", qd, qd) * log.dt)
+    tau = log.tau[np.isfinite(log.tau).all(axis=1)]
+    peak = float(np.max(np.abs(tau))) if tau.size else float("nan")
+    completed = result.status == "completed"
+    within = bool(margin >= 0.0)
+    positive = bool(min_beta > 0.0)
+    return RunMetrics(
+        scenario=scenario,
+        family=family,
+        controller=controller,
+        mode=mode,
+        status=result.status,
+        stop_reason="" if stop is None else stop.reason,
+        stop_time=float("nan") if stop is None else float(stop.time),
+        stop_joint=0 if stop is None or stop.joint is None else int(stop.joint),
+        t_end=float(log.t[-1]),
+        completed=completed,
+        within_limits=within,
+        beta_positive=positive,
+        final_error=final_error,
+        rms_error=rms,
+        success=bool(completed and within and positive and final_error < tolerance),
+        limit_violation=stop is not None and stop.reason == "joint_limit",
+        min_limit_margin=margin,
+        min_beta=min_beta,
+        min_manipulability=float(np.min(beta[:, -1])) if beta.size else float("nan"),
+        cost_w=log.cost(),
+        cost_qd=cost_qd,
+        peak_torque=peak,
+        resolve_us_median=resolve_us[0],
+        resolve_us_p95=resolve_us[1],
+        step_us_median=step_us[0],
+        step_us_p95=step_us[1],
+        wall_time=float(result.wall_time),
+    )

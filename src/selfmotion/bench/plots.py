@@ -1,0 +1,81 @@
+"""Comparison plots of a benchmark: success rates and error distributions."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+
+def success_rates(summary: dict[str, Any], path: Path, title: str) -> Path:
+    """Bar chart: success and completed rate per controller."""
+    cs = summary["controllers"]
+    names = list(cs)
+    x = np.arange(len(names))
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(names)), 4.0))
+    ax.bar(x - 0.2, [cs[n]["success_rate"] * 100 for n in names], 0.4, label="success")
+    ax.bar(x + 0.2, [cs[n]["completed_rate"] * 100 for n in names], 0.4, label="completed")
+    ax.set_xticks(x, names, rotation=30, ha="right")
+    ax.set_ylabel("% of scenarios")
+    ax.set_ylim(0, 100)
+    ax.set_title(title)
+    ax.legend()
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def error_distributions(
+    rows: Sequence[dict[str, Any]], controllers: Sequence[str], path: Path, title: str
+) -> Path:
+    """Box plots (log scale) of RMS and final tracking error per controller."""
+    fig, axes = plt.subplots(1, 2, figsize=(max(8.0, 1.4 * len(controllers)), 4.2), sharey=True)
+    for ax, key, label in zip(
+        axes, ("rms_error", "final_error"), ("RMS error (m)", "final error (m)"), strict=True
+    ):
+        data = [
+            np.clip(
+                [r[key] for r in rows if r["controller"] == c and np.isfinite(r[key])], 1e-6, None
+            )
+            for c in controllers
+        ]
+        ax.boxplot(data, tick_labels=list(controllers), showfliers=True)
+        ax.set_yscale("log")
+        ax.set_title(label)
+        ax.tick_params(axis="x", rotation=45)
+        for lbl in ax.get_xticklabels():
+            lbl.set_horizontalalignment("right")
+        ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def margin_distributions(
+    rows: Sequence[dict[str, Any]], controllers: Sequence[str], path: Path, title: str
+) -> Path:
+    """Box plots of the minimum joint-limit margin (rad) per controller."""
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(controllers)), 4.0))
+    data = [[r["min_limit_margin"] for r in rows if r["controller"] == c] for c in controllers]
+    ax.boxplot(data, tick_labels=list(controllers))
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylabel("min limit margin (rad)")
+    ax.set_title(title)
+    ax.tick_params(axis="x", rotation=30)
+    for lbl in ax.get_xticklabels():
+        lbl.set_horizontalalignment("right")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -1,0 +1,100 @@
+"""``selfmotion benchmark``: every controller on many seeded scenarios, in parallel."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+from selfmotion.baselines import registry
+from selfmotion.bench import plots
+from selfmotion.bench.metrics import DEFAULT_TOLERANCE
+from selfmotion.bench.runner import MODES, BenchmarkConfig, controllers_for, run_benchmark
+from selfmotion.bench.summary import summarize_runs, write_summary, write_table
+from selfmotion.commands.common import prepare_output_dir
+from selfmotion.errors import SelfmotionError
+from selfmotion.scenarios.generate import GeneratorSettings
+
+NAME = "benchmark"
+HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--robot", default="wam", help="wam (default), panda, or a URDF file (with --ee-frame)"
+    )
+    parser.add_argument("--ee-frame", help="task frame of a URDF arm (default: its last frame)")
+    parser.add_argument("--scenarios", type=int, default=200, help="number of scenarios (200)")
+    parser.add_argument("--seed", type=int, default=0, help="scenario seed (0)")
+    parser.add_argument(
+        "--controllers",
+        nargs="+",
+        metavar="NAME",
+        help=f"methods to run (default all: {', '.join(registry.names())})",
+    )
+    parser.add_argument("--mode", default="dynamic", help="dynamic (default) or kinematic")
+    parser.add_argument(
+        "--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (default 2)"
+    )
+    parser.add_argument("--t-final", type=float, default=5.0, help="horizon per scenario, s (5)")
+    parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (1e-3)")
+    parser.add_argument(
+        "--tolerance",
+        type=float,
+        default=DEFAULT_TOLERANCE,
+        help=f"final-error tolerance for success, m ({DEFAULT_TOLERANCE})",
+    )
+    parser.add_argument("--out", default="benchmark", help="output folder (default ./benchmark)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.mode not in MODES:
+        raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
+    out = prepare_output_dir(args.out)
+    controllers = controllers_for(args.controllers)
+    config = BenchmarkConfig(
+        robot=args.robot,
+        ee_frame=args.ee_frame,
+        scenarios=args.scenarios,
+        seed=args.seed,
+        controllers=controllers,
+        mode=args.mode,
+        workers=args.workers,
+        tolerance=args.tolerance,
+        generator=GeneratorSettings(t_final=args.t_final, dt=args.dt),
+    ).validated()
+    result = run_benchmark(config, progress=not args.no_progress)
+    written = write_table(result.rows, out)
+    summary = summarize_runs(result.rows, controllers)
+    meta = {
+        "robot": args.robot,
+        "ee_frame": args.ee_frame,
+        "scenarios": args.scenarios,
+        "seed": args.seed,
+        "mode": args.mode,
+        "t_final": args.t_final,
+        "dt": args.dt,
+        "tolerance": args.tolerance,
+        "workers": args.workers,
+        "controllers": list(controllers),
+        "wall_time_s": result.wall_time,
+        "cpu_count": os.cpu_count(),
+    }
+    written += write_summary(summary, meta, out)
+    tag = f"{args.robot}, {args.scenarios} scenarios, {args.mode}"
+    written.append(plots.success_rates(summary, out / "success.png", f"Success rate ({tag})"))
+    written.append(
+        plots.error_distributions(
+            result.rows, controllers, out / "errors.png", f"Tracking errors ({tag})"
+        )
+    )
+    written.append(
+        plots.margin_distributions(
+            result.rows, controllers, out / "margins.png", f"Joint-limit margin ({tag})"
+        )
+    )
+    print((out / "summary.md").read_text())
+    print(json.dumps({"wall_time_s": round(result.wall_time, 1)}))
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0

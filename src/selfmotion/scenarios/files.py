@@ -1,0 +1,277 @@
+"""Scenario files (TOML) that users write by hand, validated with clear errors.
+
+Format (units in the key names' comments; every key except those marked
+optional is required)::
+
+    name = "my-run"              # optional, default: the file name
+    t_final = 10.0               # s
+    dt = 0.001                   # s, optional (default 0.001)
+    plant_substeps = 1           # optional
+
+    [robot]
+    name = "wam"                 # "wam" or "panda", or instead:
+    # urdf = "arm.urdf"          # a URDF path (relative to this file)
+    # ee_frame = "tool0"         # with urdf: the task frame (default: last frame)
+
+    [start]
+    q0 = [-2.0, -1.0, -2.0, 2.5, -3.0, 0.0, 0.5]   # rad (or q0_deg, in degrees)
+    qd0 = [0, 0, 0, 0, 0, 0, 0]                    # rad/s, optional (default 0)
+
+    [trajectory]
+    type = "lissajous"           # x_i = centre_i + amplitude_i sin(omega_i t + phase_i)
+    centre = [-0.1, 0.3, 0.3]    # m
+    amplitude = [0.1, 0.0, 0.2]  # m
+    omega = [0.2, 0.0, 0.1]      # rad/s
+    phase = [0.0, 0.0, 1.5708]   # rad, optional
+    # or: type = "line", start = [..] (m), end = [..] (m), period = 6.0 (s)
+
+    [gains]                      # optional table, the paper's Section 5.1 values by default
+    alpha = [2.0, 2.0, 2.0]      # 1/s
+    ks = 5.0
+    k_gain = 40.0                # N m s/rad
+    z = [1.8959, 0.1002, 8.0866, 0.1508, 0.3145, 0.6014]
+
+Checks: unknown keys and tables (with the allowed ones listed), wrong types
+and lengths, q0 outside the joint limits, lengths that look like
+millimetres (|value| > 10 m), angles that look like degrees, and targets
+beyond the arm's reach (selfmotion.scenarios.reach). Every message names the
+file and the key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.fuzzy.membership import PAPER_Z, check_z
+from selfmotion.robot.model import RobotModel
+from selfmotion.robot.urdf import load_urdf, panda
+from selfmotion.robot.wam import wam7
+from selfmotion.scenarios.line import StraightLine
+from selfmotion.scenarios.paper import Scenario
+from selfmotion.scenarios.reach import check_reachable
+from selfmotion.scenarios.trajectory import Lissajous, Trajectory
+from selfmotion.validation import FloatArray
+
+_TOP = {"name", "t_final", "dt", "plant_substeps", "robot", "start", "trajectory", "gains"}
+_ROBOT = {"name", "urdf", "ee_frame"}
+_START = {"q0", "q0_deg", "qd0"}
+_LISSAJOUS = {"type", "centre", "amplitude", "omega", "phase"}
+_LINE = {"type", "start", "end", "period"}
+_GAINS = {"alpha", "ks", "k_gain", "z"}
+_MAX_LENGTH_M = 10.0
+
+
+class _Reader:
+    """Typed access to one TOML table with errors that name the file and key."""
+
+    def __init__(self, path: Path, table: dict[str, Any], prefix: str, allowed: set[str]) -> None:
+        self.path, self.table, self.prefix = path, table, prefix
+        unknown = sorted(set(table) - allowed)
+        if unknown:
+            where = f"[{prefix}]" if prefix else "the top level"
+            raise self.error(
+                f"unknown key {unknown[0]!r} in {where}; allowed: {', '.join(sorted(allowed))}"
+            )
+
+    def error(self, message: str) -> SelfmotionError:
+        return SelfmotionError(f"{self.path}: {message}")
+
+    def key(self, k: str) -> str:
+        return f"{self.prefix}.{k}" if self.prefix else k
+
+    def has(self, k: str) -> bool:
+        return k in self.table
+
+    def number(self, k: str, default: float | None = None, positive: bool = True) -> float:
+        if k not in self.table:
+            if default is None:
+                raise self.error(f"missing required key {self.key(k)!r}")
+            return default
+        v = self.table[k]
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.error(f"{self.key(k)} must be a number, got {v!r}")
+        if not np.isfinite(v) or (positive and v <= 0):
+            raise self.error(f"{self.key(k)} must be a positive finite number, got {v!r}")
+        return float(v)
+
+    def vector(self, k: str, size: int, default: FloatArray | None = None) -> FloatArray:
+        if k not in self.table:
+            if default is None:
+                raise self.error(f"missing required key {self.key(k)!r}")
+            return default
+        v = self.table[k]
+        if not isinstance(v, list) or not all(
+            isinstance(x, int | float) and not isinstance(x, bool) for x in v
+        ):
+            raise self.error(f"{self.key(k)} must be a list of {size} numbers, got {v!r}")
+        if len(v) != size:
+            raise self.error(f"{self.key(k)} must have {size} entries, got {len(v)}")
+        arr = np.asarray(v, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            raise self.error(f"{self.key(k)} contains NaN or infinite entries")
+        return arr
+
+    def text(self, k: str, default: str | None = None) -> str:
+        if k not in self.table:
+            if default is None:
+                raise self.error(f"missing required key {self.key(k)!r}")
+            return default
+        v = self.table[k]
+        if not isinstance(v, str):
+            raise self.error(f"{self.key(k)} must be a string, got {v!r}")
+        return v
+
+    def sub(self, k: str, allowed: set[str], required: bool = True) -> _Reader | None:
+        if k not in self.table:
+            if required:
+                raise self.error(f"missing required table [{k}]")
+            return None
+        v = self.table[k]
+        if not isinstance(v, dict):
+            raise self.error(f"{k} must be a table ([{k}]), got {v!r}")
+        return _Reader(self.path, v, k, allowed)
+
+
+def _lengths(r: _Reader, k: str, v: FloatArray) -> FloatArray:
+    if np.any(np.abs(v) > _MAX_LENGTH_M):
+        raise r.error(
+            f"{r.key(k)} = {v.tolist()} has entries over {_MAX_LENGTH_M} m: "
+            "lengths are in m (not mm)"
+        )
+    return v
+
+
+def _robot(r: _Reader, path: Path) -> RobotModel:
+    if r.has("urdf"):
+        if r.has("name"):
+            raise r.error("give either robot.name or robot.urdf, not both")
+        urdf = Path(r.text("urdf"))
+        if not urdf.is_absolute():
+            urdf = path.parent / urdf
+        frame = r.text("ee_frame") if r.has("ee_frame") else None
+        return load_urdf(urdf, frame)
+    if r.has("ee_frame"):
+        raise r.error("robot.ee_frame is only used with robot.urdf")
+    name = r.text("name")
+    if name == "wam":
+        return wam7()
+    if name == "panda":
+        return panda()
+    raise r.error(f"robot.name must be 'wam' or 'panda' (or give robot.urdf), got {name!r}")
+
+
+def _trajectory(r: _Reader) -> Trajectory:
+    kind = r.text("type")
+    if kind == "lissajous":
+        _Reader(r.path, r.table, r.prefix, _LISSAJOUS)
+        centre = _lengths(r, "centre", r.vector("centre", 3))
+        amp = _lengths(r, "amplitude", r.vector("amplitude", 3))
+        omega = r.vector("omega", 3)
+        phase = r.vector("phase", 3, np.zeros(3))
+        return Lissajous(
+            centre=_triple(centre),
+            amplitude=_triple(amp),
+            omega=_triple(omega),
+            phase=_triple(phase),
+        )
+    if kind == "line":
+        _Reader(r.path, r.table, r.prefix, _LINE)
+        start = _lengths(r, "start", r.vector("start", 3))
+        end = _lengths(r, "end", r.vector("end", 3))
+        period = r.number("period")
+        if np.allclose(start, end):
+            raise r.error("trajectory.start and trajectory.end must differ")
+        return StraightLine(start=_triple(start), end=_triple(end), period=period)
+    raise r.error(f"trajectory.type must be 'lissajous' or 'line', got {kind!r}")
+
+
+def _triple(v: FloatArray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _start(r: _Reader, robot: RobotModel) -> tuple[FloatArray, FloatArray]:
+    n = robot.n
+    if r.has("q0") == r.has("q0_deg"):
+        raise r.error("give exactly one of start.q0 (rad) and start.q0_deg (degrees)")
+    if r.has("q0"):
+        q0 = r.vector("q0", n)
+        if np.any(np.abs(q0) > 2.0 * np.pi):
+            raise r.error(
+                f"start.q0 = {q0.tolist()} has entries beyond 2 pi: q0 is in rad "
+                "(use start.q0_deg for degrees)"
+            )
+    else:
+        q0 = np.deg2rad(r.vector("q0_deg", n))
+    qd0 = r.vector("qd0", n, np.zeros(n))
+    bad = np.flatnonzero((q0 < robot.lower) | (q0 > robot.upper))
+    if bad.size:
+        i = int(bad[0])
+        raise r.error(
+            f"start.q0[{i}] = {q0[i]:.4f} rad is outside joint {i + 1}'s limits "
+            f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] rad"
+        )
+    return q0, qd0
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; raise SelfmotionError naming the problem."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except OSError as exc:
+        raise SelfmotionError(f"cannot read scenario file {p}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SelfmotionError(f"{p}: not valid TOML: {exc}") from None
+    top = _Reader(p, data, "", _TOP)
+    robot_r = top.sub("robot", _ROBOT)
+    start_r = top.sub("start", _START)
+    traj_r = top.sub("trajectory", _LISSAJOUS | _LINE)
+    gains_r = top.sub("gains", _GAINS, required=False)
+    assert robot_r is not None and start_r is not None and traj_r is not None
+    t_final = top.number("t_final")
+    dt = top.number("dt", 1e-3)
+    if dt > t_final:
+        raise top.error(f"dt = {dt} s must not exceed t_final = {t_final} s")
+    substeps = top.number("plant_substeps", 1.0)
+    if substeps != int(substeps):
+        raise top.error(f"plant_substeps must be a whole number, got {substeps}")
+    robot = _robot(robot_r, p)
+    q0, qd0 = _start(start_r, robot)
+    trajectory = _trajectory(traj_r)
+    try:
+        check_reachable(robot, trajectory, t_final)
+    except SelfmotionError as exc:
+        raise top.error(str(exc)) from None
+    alpha: tuple[float, float, float] = (2.0, 2.0, 2.0)
+    ks, k_gain, z = 5.0, 40.0, PAPER_Z.copy()
+    if gains_r is not None:
+        a = gains_r.vector("alpha", 3, np.array(alpha))
+        if np.any(a <= 0):
+            raise gains_r.error("gains.alpha entries must be positive (1/s)")
+        alpha = _triple(a)
+        ks = gains_r.number("ks", ks)
+        k_gain = gains_r.number("k_gain", k_gain)
+        try:
+            z = check_z(gains_r.vector("z", 6, z))
+        except SelfmotionError as exc:
+            raise gains_r.error(f"gains.z: {exc}") from None
+    name = top.text("name", p.stem)
+    return Scenario(
+        name=name,
+        robot=robot,
+        trajectory=trajectory,
+        q0=q0,
+        qd0=qd0,
+        t_final=t_final,
+        dt=dt,
+        alpha=alpha,
+        ks=ks,
+        k_gain=k_gain,
+        z=z,
+        plant_substeps=int(substeps),
+    ).validated()

@@ -1,0 +1,185 @@
+"""Seeded random scenarios: start configurations inside the limits and
+reachable task trajectories around them.
+
+Scenario i of a benchmark is drawn from its own generator
+``np.random.default_rng([seed, i])``, so it does not depend on how many
+scenarios are asked for. Families, in turn (i mod 4):
+
+* ``figure8``: a figure-eight x_a = A sin(w t), x_b = B sin(2 w t) in a random
+  axis plane around x(q_c) for a random q_c;
+* ``line``: a there-and-back straight line (StraightLine) from near x(q_c) in
+  a random direction;
+* ``toward_limit``: q_c with one joint 5-15 % of its range from a limit and a
+  line along that joint's Jacobian column in the direction that drives the
+  joint toward the limit (the minimum-norm solution moves it there);
+* ``near_singular``: q_c the lowest-manipulability of 32 random
+  configurations (above 5 % of their median, so J is not singular at t = 0)
+  and a line pointing away from the first joint (stretching the arm).
+
+Every trajectory starts ``start_error`` (uniform in [0, start_error_max], m)
+away from x(q0) in a random direction, so the controller has an initial
+error to close. Sizes (m) and periods (s, hence speeds) are uniform in the
+settings' ranges. A draw whose trajectory leaves 0.9 x the reach bound
+(selfmotion.scenarios.reach) is redrawn, up to 50 times.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.robot.model import RobotModel
+from selfmotion.scenarios.line import StraightLine
+from selfmotion.scenarios.paper import Scenario
+from selfmotion.scenarios.reach import check_reachable, reach_bound
+from selfmotion.scenarios.trajectory import Lissajous, Trajectory
+from selfmotion.subtasks.manipulability import manipulability
+from selfmotion.validation import FloatArray, check_positive
+
+FAMILIES = ("figure8", "line", "toward_limit", "near_singular")
+_MAX_TRIES = 50
+_REACH_MARGIN = 0.9
+
+
+@dataclass(frozen=True)
+class GeneratorSettings:
+    """Ranges the scenarios are drawn from.
+
+    t_final, dt: horizon and control period (s); size: figure-eight amplitude
+    or line length range (m); period: trajectory period range (s);
+    start_error_max: largest initial task error (m); inner: fraction of each
+    joint range q_c is drawn from (centred).
+    """
+
+    t_final: float = 5.0
+    dt: float = 1e-3
+    size: tuple[float, float] = (0.03, 0.15)
+    period: tuple[float, float] = (3.0, 12.0)
+    start_error_max: float = 0.05
+    inner: float = 0.8
+    families: tuple[str, ...] = FAMILIES
+
+    def __post_init__(self) -> None:
+        check_positive(self.t_final, "t_final")
+        check_positive(self.dt, "dt")
+        for lo_hi, what in ((self.size, "size"), (self.period, "period")):
+            if not 0.0 < lo_hi[0] <= lo_hi[1]:
+                raise SelfmotionError(f"{what} range must satisfy 0 < low <= high, got {lo_hi}")
+        if self.start_error_max < 0.0:
+            raise SelfmotionError("start_error_max must be >= 0")
+        if not 0.0 < self.inner <= 1.0:
+            raise SelfmotionError("inner must be in (0, 1]")
+        unknown = [f for f in self.families if f not in FAMILIES]
+        if unknown or not self.families:
+            raise SelfmotionError(f"unknown scenario families {unknown}; known: {FAMILIES}")
+
+
+def _unit(rng: np.random.Generator) -> FloatArray:
+    v = rng.normal(size=3)
+    u: FloatArray = v / np.linalg.norm(v)
+    return u
+
+
+def _inner_configuration(robot: RobotModel, rng: np.random.Generator, inner: float) -> FloatArray:
+    mid = 0.5 * (robot.lower + robot.upper)
+    half = 0.5 * inner * (robot.upper - robot.lower)
+    q: FloatArray = mid + half * rng.uniform(-1.0, 1.0, robot.n)
+    return q
+
+
+def _triple(v: FloatArray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _line(x0: FloatArray, direction: FloatArray, length: float, period: float) -> StraightLine:
+    end = x0 + length * direction
+    return StraightLine(start=_triple(x0), end=_triple(end), period=period)
+
+
+def _draw(
+    robot: RobotModel, family: str, rng: np.random.Generator, s: GeneratorSettings
+) -> tuple[FloatArray, Trajectory]:
+    size = float(rng.uniform(*s.size))
+    period = float(rng.uniform(*s.period))
+    offset = float(rng.uniform(0.0, s.start_error_max)) * _unit(rng)
+    if family == "near_singular":
+        cands = np.array([_inner_configuration(robot, rng, s.inner) for _ in range(32)])
+        w = np.array([manipulability(robot.kinematics(q).jacobian) for q in cands])
+        ok = w > 0.05 * np.median(w)
+        q0 = cands[ok][int(np.argmin(w[ok]))]
+    else:
+        q0 = _inner_configuration(robot, rng, s.inner)
+    kin = robot.kinematics(q0)
+    x0 = kin.x + offset
+    if family == "figure8":
+        a, b = rng.choice(3, size=2, replace=False)
+        amp = np.zeros(3)
+        omega = np.zeros(3)
+        amp[a], amp[b] = size, size * float(rng.uniform(0.5, 1.0))
+        omega[a] = 2.0 * np.pi / period
+        omega[b] = 2.0 * omega[a]
+        traj: Trajectory = Lissajous(
+            centre=_triple(x0),
+            amplitude=_triple(amp),
+            omega=_triple(omega),
+        )
+    elif family == "line":
+        traj = _line(x0, _unit(rng), size, period)
+    elif family == "toward_limit":
+        i = int(rng.integers(robot.n))
+        span = robot.upper[i] - robot.lower[i]
+        frac = float(rng.uniform(0.05, 0.15))
+        to_lower = bool(rng.integers(2))
+        q0[i] = robot.lower[i] + frac * span if to_lower else robot.upper[i] - frac * span
+        kin = robot.kinematics(q0)
+        x0 = kin.x + offset
+        col = kin.jacobian[:, i] * (-1.0 if to_lower else 1.0)
+        norm = float(np.linalg.norm(col))
+        direction = col / norm if norm > 1e-9 else _unit(rng)
+        traj = _line(x0, direction, 2.0 * size, period)
+    elif family == "near_singular":
+        base, _ = reach_bound(robot)
+        radial = kin.x - base
+        direction = radial / max(float(np.linalg.norm(radial)), 1e-9)
+        traj = _line(x0, direction, size, period)
+    else:  # pragma: no cover - families are validated
+        raise SelfmotionError(f"unknown family {family!r}")
+    return q0, traj
+
+
+def generate_scenario(
+    robot: RobotModel, seed: int, index: int, settings: GeneratorSettings | None = None
+) -> Scenario:
+    """Scenario ``index`` of the seeded family cycle (see the module docstring)."""
+    s = settings or GeneratorSettings()
+    family = s.families[index % len(s.families)]
+    rng = np.random.default_rng([seed, index])
+    for _ in range(_MAX_TRIES):
+        q0, traj = _draw(robot, family, rng, s)
+        try:
+            check_reachable(robot, traj, s.t_final, margin=_REACH_MARGIN)
+        except SelfmotionError:
+            continue
+        return Scenario(
+            name=f"{robot.name}-{index:04d}-{family}",
+            robot=robot,
+            trajectory=traj,
+            q0=q0,
+            qd0=np.zeros(robot.n),
+            t_final=s.t_final,
+            dt=s.dt,
+        ).validated()
+    raise SelfmotionError(
+        f"could not draw a reachable {family} scenario for {robot.name} in {_MAX_TRIES} tries"
+    )
+
+
+def generate_scenarios(
+    robot: RobotModel, count: int, seed: int, settings: GeneratorSettings | None = None
+) -> list[Scenario]:
+    """Scenarios 0..count-1 for ``seed``."""
+    if count < 1:
+        raise SelfmotionError(f"need at least one scenario, got {count}")
+    return [generate_scenario(robot, seed, i, settings) for i in range(count)]
