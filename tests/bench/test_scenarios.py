@@ -26,20 +26,24 @@ def test_generation_is_seeded_per_index(wam):
 
 def test_generated_scenarios_are_valid_and_reachable(wam):
     s = GeneratorSettings(t_final=4.0, start_error_max=0.05)
-    for i in range(12):
+    for i in range(10):
         sc = generate_scenario(wam, 1, i, s)
-        assert sc.name.endswith(FAMILIES[i % 4])
+        assert sc.name.endswith(FAMILIES[i % len(FAMILIES)])
         assert np.all(sc.q0 > wam.lower) and np.all(sc.q0 < wam.upper)
         check_reachable(wam, sc.trajectory, sc.t_final, margin=0.9)
         start_error = np.linalg.norm(sc.trajectory(0.0)[0] - wam.kinematics(sc.q0).x)
-        assert start_error <= 0.05 + 1e-12
+        if sc.name.endswith("large_error"):
+            assert s.large_error_range[0] <= start_error <= s.large_error_range[1] + 1e-12
+        else:
+            assert start_error <= 0.05 + 1e-12
 
 
 def test_toward_limit_scenarios_start_near_a_limit(wam):
-    for i in (2, 6, 10):
+    for i in (2, 7, 12):
         sc = generate_scenario(wam, 5, i)
+        assert sc.name.endswith("toward_limit")
         frac = np.minimum(sc.q0 - wam.lower, wam.upper - sc.q0) / (wam.upper - wam.lower)
-        assert frac.min() <= 0.15 + 1e-12
+        assert frac.min() <= 0.10 + 1e-12
 
 
 def test_straight_line_velocity_is_the_derivative():

@@ -23,9 +23,10 @@ def success_rates(summary: dict[str, Any], path: Path, title: str) -> Path:
     ax.bar(x + 0.2, [cs[n]["completed_rate"] * 100 for n in names], 0.4, label="completed")
     ax.set_xticks(x, names, rotation=30, ha="right")
     ax.set_ylabel("% of scenarios")
-    ax.set_ylim(0, 100)
+    ax.set_ylim(0, 118)
+    ax.set_yticks(range(0, 101, 20))
     ax.set_title(title)
-    ax.legend()
+    ax.legend(loc="upper right", ncol=2)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -36,7 +37,10 @@ def success_rates(summary: dict[str, Any], path: Path, title: str) -> Path:
 def error_distributions(
     rows: Sequence[dict[str, Any]], controllers: Sequence[str], path: Path, title: str
 ) -> Path:
-    """Box plots (log scale) of RMS and final tracking error per controller."""
+    """Box plots (log scale) of RMS and final tracking error per controller.
+
+    Errors below 1e-6 m are drawn at 1e-6 m (the plot's floor).
+    """
     fig, axes = plt.subplots(1, 2, figsize=(max(8.0, 1.4 * len(controllers)), 4.2), sharey=True)
     for ax, key, label in zip(
         axes, ("rms_error", "final_error"), ("RMS error (m)", "final error (m)"), strict=True

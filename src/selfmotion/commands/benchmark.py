@@ -36,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (default 2)"
     )
-    parser.add_argument("--t-final", type=float, default=5.0, help="horizon per scenario, s (5)")
+    parser.add_argument("--t-final", type=float, default=4.0, help="horizon per scenario, s (4)")
     parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (1e-3)")
     parser.add_argument(
         "--tolerance",

@@ -3,21 +3,25 @@ reachable task trajectories around them.
 
 Scenario i of a benchmark is drawn from its own generator
 ``np.random.default_rng([seed, i])``, so it does not depend on how many
-scenarios are asked for. Families, in turn (i mod 4):
+scenarios are asked for. Families, in turn (i mod 5):
 
 * ``figure8``: a figure-eight x_a = A sin(w t), x_b = B sin(2 w t) in a random
   axis plane around x(q_c) for a random q_c;
 * ``line``: a there-and-back straight line (StraightLine) from near x(q_c) in
   a random direction;
-* ``toward_limit``: q_c with one joint 5-15 % of its range from a limit and a
-  line along that joint's Jacobian column in the direction that drives the
-  joint toward the limit (the minimum-norm solution moves it there);
+* ``toward_limit``: q_c with one joint 2-10 % of its range from a limit and a
+  line (2-3 x size long) along that joint's Jacobian column in the direction
+  that drives the joint toward the limit (the minimum-norm solution moves it
+  there);
 * ``near_singular``: q_c the lowest-manipulability of 32 random
   configurations (above 5 % of their median, so J is not singular at t = 0)
-  and a line pointing away from the first joint (stretching the arm).
+  and a line pointing away from the first joint (stretching the arm);
+* ``large_error``: a figure-eight as above whose start lies 0.2-0.45 m from
+  x(q0) (``large_error_range``), the regime of the paper's Section 5 scenario
+  (0.458 m): the initial transient is fast and drives joints hard.
 
-Every trajectory starts ``start_error`` (uniform in [0, start_error_max], m)
-away from x(q0) in a random direction, so the controller has an initial
+Every other trajectory starts ``start_error`` (uniform in [0, start_error_max],
+m) away from x(q0) in a random direction, so the controller has an initial
 error to close. Sizes (m) and periods (s, hence speeds) are uniform in the
 settings' ranges. A draw whose trajectory leaves 0.9 x the reach bound
 (selfmotion.scenarios.reach) is redrawn, up to 50 times.
@@ -38,7 +42,7 @@ from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 from selfmotion.subtasks.manipulability import manipulability
 from selfmotion.validation import FloatArray, check_positive
 
-FAMILIES = ("figure8", "line", "toward_limit", "near_singular")
+FAMILIES = ("figure8", "line", "toward_limit", "near_singular", "large_error")
 _MAX_TRIES = 50
 _REACH_MARGIN = 0.9
 
@@ -49,22 +53,28 @@ class GeneratorSettings:
 
     t_final, dt: horizon and control period (s); size: figure-eight amplitude
     or line length range (m); period: trajectory period range (s);
-    start_error_max: largest initial task error (m); inner: fraction of each
-    joint range q_c is drawn from (centred).
+    start_error_max: largest initial task error (m) except for the
+    ``large_error`` family, whose start error is drawn from large_error_range
+    (m); inner: fraction of each joint range q_c is drawn from (centred).
     """
 
-    t_final: float = 5.0
+    t_final: float = 4.0
     dt: float = 1e-3
     size: tuple[float, float] = (0.03, 0.15)
     period: tuple[float, float] = (3.0, 12.0)
     start_error_max: float = 0.05
+    large_error_range: tuple[float, float] = (0.2, 0.45)
     inner: float = 0.8
     families: tuple[str, ...] = FAMILIES
 
     def __post_init__(self) -> None:
         check_positive(self.t_final, "t_final")
         check_positive(self.dt, "dt")
-        for lo_hi, what in ((self.size, "size"), (self.period, "period")):
+        for lo_hi, what in (
+            (self.size, "size"),
+            (self.period, "period"),
+            (self.large_error_range, "large_error_range"),
+        ):
             if not 0.0 < lo_hi[0] <= lo_hi[1]:
                 raise SelfmotionError(f"{what} range must satisfy 0 < low <= high, got {lo_hi}")
         if self.start_error_max < 0.0:
@@ -103,7 +113,10 @@ def _draw(
 ) -> tuple[FloatArray, Trajectory]:
     size = float(rng.uniform(*s.size))
     period = float(rng.uniform(*s.period))
-    offset = float(rng.uniform(0.0, s.start_error_max)) * _unit(rng)
+    if family == "large_error":
+        offset = float(rng.uniform(*s.large_error_range)) * _unit(rng)
+    else:
+        offset = float(rng.uniform(0.0, s.start_error_max)) * _unit(rng)
     if family == "near_singular":
         cands = np.array([_inner_configuration(robot, rng, s.inner) for _ in range(32)])
         w = np.array([manipulability(robot.kinematics(q).jacobian) for q in cands])
@@ -113,7 +126,7 @@ def _draw(
         q0 = _inner_configuration(robot, rng, s.inner)
     kin = robot.kinematics(q0)
     x0 = kin.x + offset
-    if family == "figure8":
+    if family in ("figure8", "large_error"):
         a, b = rng.choice(3, size=2, replace=False)
         amp = np.zeros(3)
         omega = np.zeros(3)
@@ -130,7 +143,7 @@ def _draw(
     elif family == "toward_limit":
         i = int(rng.integers(robot.n))
         span = robot.upper[i] - robot.lower[i]
-        frac = float(rng.uniform(0.05, 0.15))
+        frac = float(rng.uniform(0.02, 0.10))
         to_lower = bool(rng.integers(2))
         q0[i] = robot.lower[i] + frac * span if to_lower else robot.upper[i] - frac * span
         kin = robot.kinematics(q0)
@@ -138,7 +151,7 @@ def _draw(
         col = kin.jacobian[:, i] * (-1.0 if to_lower else 1.0)
         norm = float(np.linalg.norm(col))
         direction = col / norm if norm > 1e-9 else _unit(rng)
-        traj = _line(x0, direction, 2.0 * size, period)
+        traj = _line(x0, direction, float(rng.uniform(2.0, 3.0)) * size, period)
     elif family == "near_singular":
         base, _ = reach_bound(robot)
         radial = kin.x - base
