@@ -1,0 +1,126 @@
+"""uDEAS vs differential evolution vs CMA-ES at equal evaluation budgets.
+
+    python benchmarks/bench_tune.py functions [--seeds 5]
+    flock /tmp/selfmotion-heavy.lock python benchmarks/bench_tune.py controller \
+        [--budget 150] [--workers 2] [--projection sec51]
+
+"functions": sphere, Rosenbrock, Rastrigin in 2, 4 and 6 dimensions, several
+seeds; prints the median and worst final value and the median number of
+evaluations to reach f <= 1e-6 (docs/tuning.md §4). "controller": the tuning
+cost of selfmotion.tune.cost on the paper's scenario, one seed, every method
+on the same local process pool; prints the best cost each method reached and
+the wall time, and writes the traces to --json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from selfmotion.controllers import ControllerOptions
+from selfmotion.fuzzy.membership import PAPER_Z, Z_LOWER, Z_UPPER
+from selfmotion.tune.baselines import (
+    MethodResult,
+    evaluations_to_reach,
+    run_cmaes,
+    run_de,
+    run_udeas,
+)
+from selfmotion.tune.cost import ControllerCost, CostSpec, ScenarioSource
+from selfmotion.tune.functions import problems
+from selfmotion.tune.parallel import make_engine
+from selfmotion.validation import FloatArray
+
+TARGET = 1e-6
+
+
+def _batch(f: Callable[[FloatArray], float]) -> Callable[[Sequence[FloatArray]], list[float]]:
+    return lambda xs: [f(x) for x in xs]
+
+
+def functions(seeds: int, budgets: dict[int, int]) -> None:
+    print(f"| function | n | budget | method | median f | worst f | runs with f <= {TARGET:g} "
+          "| median evals to f <= 1e-6 |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n, budget in budgets.items():
+        for prob in problems(n):
+            lb, ub = prob.bounds()
+            for name in ("uDEAS", "DE (scipy)", "CMA-ES (cma)"):
+                res: list[MethodResult] = []
+                for seed in range(seeds):
+                    obj = _batch(prob)
+                    if name == "uDEAS":
+                        per = 1 + 3 * n * 14
+                        r = run_udeas(obj, lb, ub, budget, seed, restarts=max(1, budget // per))
+                    elif name == "DE (scipy)":
+                        r = run_de(obj, lb, ub, budget, seed)
+                    else:
+                        r = run_cmaes(obj, lb, ub, budget, seed)
+                    res.append(r)
+                fs = [r.f for r in res]
+                hits = [evaluations_to_reach(r.trace, TARGET) for r in res]
+                ok = [h for h in hits if h is not None]
+                med_hit = f"{statistics.median(ok):.0f}" if len(ok) * 2 > len(hits) else "-"
+                print(f"| {prob.name} | {n} | {budget} | {name} | {statistics.median(fs):.3g} "
+                      f"| {max(fs):.3g} | {len(ok)}/{len(hits)} | {med_hit} |")
+        sys.stdout.flush()
+
+
+def controller(budget: int, workers: int, projection: str, seed: int, out: Path | None) -> None:
+    spec = CostSpec(source=ScenarioSource(), options=ControllerOptions(projection=projection))  # type: ignore[arg-type]
+    fn = ControllerCost(spec)
+    report: dict[str, object] = {"budget": budget, "workers": workers, "projection": projection,
+                                 "seed": seed}
+    with make_engine("local", workers) as engine:
+        def obj(xs: Sequence[FloatArray]) -> list[float]:
+            return [r.value for r in engine.map(fn, xs)]
+
+        paper = obj([PAPER_Z])[0]
+        report["paper_z_cost"] = paper
+        print(f"paper z* cost: {paper:.6g}")
+        print("| method | best cost | best z | evaluations | wall time (s) |")
+        print("|---|---|---|---|---|")
+        for name in ("uDEAS", "DE (scipy)", "CMA-ES (cma)"):
+            t0 = time.perf_counter()
+            if name == "uDEAS":
+                r = run_udeas(obj, Z_LOWER, Z_UPPER, budget, seed, restarts=1)
+            elif name == "DE (scipy)":
+                r = run_de(obj, Z_LOWER, Z_UPPER, budget, seed)
+            else:
+                r = run_cmaes(obj, Z_LOWER, Z_UPPER, budget, seed)
+            wall = time.perf_counter() - t0
+            z = ", ".join(f"{v:.4f}" for v in r.x)
+            print(f"| {name} | {r.f:.6g} | [{z}] | {r.evaluations} | {wall:.0f} |")
+            sys.stdout.flush()
+            report[name] = {"f": r.f, "x": np.asarray(r.x).tolist(),
+                            "evaluations": r.evaluations, "wall_time_s": wall, "trace": r.trace}
+    if out is not None:
+        out.write_text(json.dumps(report, indent=1))
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("which", choices=["functions", "controller"])
+    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--budget", type=int, default=150)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--projection", default="sec51", choices=["eq45", "sec51"])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", type=Path)
+    a = p.parse_args()
+    if a.which == "functions":
+        functions(a.seeds, {2: 2000, 4: 5000, 6: 10000})
+    else:
+        controller(a.budget, a.workers, a.projection, a.seed, a.json)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,121 @@
+"""``selfmotion tune``: uDEAS tuning of z1..z6 (paper Section 5.1), in parallel."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from tqdm import tqdm
+
+from selfmotion.commands.common import (
+    add_controller_options,
+    controller_options,
+    prepare_output_dir,
+)
+from selfmotion.errors import SelfmotionError
+from selfmotion.tune.cost import (
+    DEFAULT_ERROR_TOLERANCE,
+    DEFAULT_PENALTY_BASE,
+    CostResult,
+    CostSpec,
+    ScenarioSource,
+    file_source,
+)
+from selfmotion.tune.parallel import make_engine
+from selfmotion.tune.report import write_tuning
+from selfmotion.tune.tuner import GracefulInterrupt, estimated_evaluations, tune
+from selfmotion.tune.udeas import UdeasSettings
+
+NAME = "tune"
+HELP = "Tune the fuzzy membership parameters z1..z6 with uDEAS (minimise C (33))."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", metavar="FILE", help="scenario file (default: the paper's)")
+    parser.add_argument("--restarts", type=int, default=10, help="multistarts (default 10)")
+    parser.add_argument("--initial-length", type=int, default=2, help="m0 in bits (default 2)")
+    parser.add_argument("--max-length", type=int, default=16, help="m_max in bits (default 16)")
+    parser.add_argument("--budget", type=int, help="cap on distinct simulations (default none)")
+    parser.add_argument(
+        "--history-depth", type=int, help="history check at this depth (default off)"
+    )
+    parser.add_argument("--workers", type=int, help="parallel workers (default: all cores)")
+    parser.add_argument(
+        "--engine", choices=["local", "dask", "ray"], default="local",
+        help="local processes (default), Dask distributed, or Ray",
+    )
+    parser.add_argument("--address", help="scheduler/cluster address for --engine dask|ray")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--dt", type=float, help="control period in s (default: the scenario's)")
+    parser.add_argument(
+        "--t-final", type=float, help="run length in s (default: the scenario's; paper: 10 s)"
+    )
+    parser.add_argument(
+        "--error-tolerance", type=float, default=DEFAULT_ERROR_TOLERANCE,
+        help=f"final tracking error (m) above which a run is infeasible "
+        f"(default {DEFAULT_ERROR_TOLERANCE:g})",
+    )
+    parser.add_argument(
+        "--penalty-base", type=float, default=DEFAULT_PENALTY_BASE,
+        help=f"B of the infeasibility penalty (default {DEFAULT_PENALTY_BASE:g})",
+    )
+    parser.add_argument("--out", default="tuning", help="output folder (default ./tuning)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_controller_options(parser)
+
+
+def _spec(args: argparse.Namespace) -> CostSpec:
+    if args.dt is not None and (not math.isfinite(args.dt) or args.dt <= 0.0):
+        raise SelfmotionError(f"--dt must be a positive number, got {args.dt}")
+    if args.t_final is not None and (not math.isfinite(args.t_final) or args.t_final <= 0.0):
+        raise SelfmotionError(f"--t-final must be a positive number, got {args.t_final}")
+    if args.scenario:
+        source = file_source(args.scenario, args.dt, args.t_final)
+    else:
+        source = ScenarioSource(kind="paper", dt=args.dt, t_final=args.t_final)
+    spec = CostSpec(
+        source=source,
+        options=controller_options(args),
+        error_tolerance=args.error_tolerance,
+        penalty_base=args.penalty_base,
+    )
+    source.build()  # fail here, with one message, rather than in every worker
+    return spec.validated()
+
+
+def run(args: argparse.Namespace) -> int:
+    settings = UdeasSettings(
+        initial_length=args.initial_length,
+        max_length=args.max_length,
+        restarts=args.restarts,
+        budget=args.budget,
+        seed=args.seed,
+        history_depth=args.history_depth,
+    ).validated()
+    spec = _spec(args)
+    out = prepare_output_dir(args.out)
+    total = estimated_evaluations(settings)
+    bar = tqdm(
+        total=total, unit="run", desc="tuning", disable=args.no_progress, file=sys.stderr,
+        dynamic_ncols=True,
+    )
+
+    def progress(r: CostResult, best: float) -> None:
+        if bar.n + 1 > bar.total:
+            bar.total = bar.n + 1
+        bar.set_postfix_str(f"best {best:.5g}, last {r.outcome}", refresh=False)
+        bar.update(1)
+
+    with GracefulInterrupt() as interrupt:
+        with make_engine(args.engine, args.workers, args.address) as engine:
+            result = tune(spec, settings, engine, progress, interrupt=interrupt)
+            workers = engine.workers
+    bar.close()
+    data = write_tuning(result, spec, out, args.engine, workers)
+    z = ", ".join(f"{v:.4f}" for v in data["best_z"])
+    print(f"status: {result.status}; {result.evaluations} runs in {result.wall_time:.1f} s")
+    print(f"best z = [{z}]")
+    print(f"cost = {data['cost']}, outcome = {data['outcome']}, C = {data['cost_C']}")
+    print(f"wrote {out}/tuning.json, runs.csv, convergence.png")
+    return 0 if result.status != "interrupted" else 130

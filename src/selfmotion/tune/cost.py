@@ -1,0 +1,232 @@
+"""The tuning cost: C = integral of qd^T W qd dt (33) over one closed-loop run,
+with an explicit, ordered penalty for runs that fail (docs/tuning.md §3).
+
+A run is *feasible* when it reaches t_final without a stop and its final
+tracking error |e(t_final)| is at most ``error_tolerance`` (m). Then the cost
+is C itself. Otherwise it is a penalty above every feasible cost, ordered by
+how early and how badly the run failed (B = ``penalty_base``):
+
+* lost the task (completed, |e(t_final)| = e_f > tol):
+  B (1 + (1 - tol / e_f)), in [B, 2B): larger final errors cost more;
+* stopped at t_s (joint limit, singular Jacobian, non-finite state, ...):
+  B (3 - t_s / t_final), in (2B, 3B]: earlier stops cost more.
+
+So any feasible run beats any run that loses the task, which beats any run
+that stops, and within each class the order is graded (not flat), which gives
+the search a slope towards feasibility. The ordering holds as long as every
+feasible C is below B; ``CostResult.above_base`` flags a feasible C >= B.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from selfmotion.controllers import ControllerOptions, Mode, run_scenario
+from selfmotion.errors import SelfmotionError
+from selfmotion.fuzzy.membership import Z_LOWER, Z_UPPER
+from selfmotion.scenarios.paper import Scenario, paper_scenario
+from selfmotion.sim.loop import RunResult
+from selfmotion.validation import FloatArray, check_positive
+
+Outcome = Literal["feasible", "lost_task", "stopped"]
+
+DEFAULT_ERROR_TOLERANCE = 1e-3
+"""m: the final tracking error a feasible run must not exceed (our choice)."""
+
+DEFAULT_PENALTY_BASE = 1e4
+"""B: above every feasible C we have seen on the paper's scenario (C ~ 1-10)."""
+
+
+@dataclass(frozen=True)
+class ScenarioSource:
+    """Where the tuned scenario comes from, in a form any worker can rebuild.
+
+    kind "paper": :func:`paper_scenario`; kind "file": the TOML scenario file
+    at the absolute ``path`` (selfmotion.scenarios.files), which every worker
+    reads itself, so a remote cluster needs the file at the same path.
+    ``dt`` (s) and ``t_final`` (s), if given, replace the scenario's.
+    """
+
+    kind: Literal["paper", "file"] = "paper"
+    path: str = ""
+    dt: float | None = None
+    t_final: float | None = None
+
+    @property
+    def name(self) -> str:
+        return "paper" if self.kind == "paper" else self.path
+
+    def build(self) -> Scenario:
+        if self.kind == "paper":
+            scenario = paper_scenario()
+        else:
+            from selfmotion.scenarios.files import load_scenario
+
+            scenario = load_scenario(self.path)
+        changes: dict[str, object] = {}
+        if self.dt is not None:
+            changes["dt"] = check_positive(self.dt, "dt")
+        if self.t_final is not None:
+            changes["t_final"] = check_positive(self.t_final, "t_final")
+        return scenario.with_(**changes) if changes else scenario
+
+
+def file_source(
+    path: str | Path, dt: float | None = None, t_final: float | None = None
+) -> ScenarioSource:
+    """A :class:`ScenarioSource` for a scenario file, checked here once."""
+    p = Path(path)
+    if not p.is_file():
+        raise SelfmotionError(f"cannot read scenario file {p}: no such file")
+    source = ScenarioSource(kind="file", path=str(p.resolve()), dt=dt, t_final=t_final)
+    source.build()
+    return source
+
+
+@dataclass(frozen=True)
+class CostSpec:
+    """Everything that defines the cost of a candidate z (hashable, picklable).
+
+    error_tolerance in m; penalty_base B is dimensionless like C (rad^2/s).
+    """
+
+    source: ScenarioSource = field(default_factory=ScenarioSource)
+    options: ControllerOptions = field(default_factory=ControllerOptions)
+    mode: Mode = "dynamic"
+    error_tolerance: float = DEFAULT_ERROR_TOLERANCE
+    penalty_base: float = DEFAULT_PENALTY_BASE
+
+    def validated(self) -> CostSpec:
+        check_positive(self.error_tolerance, "error tolerance")
+        check_positive(self.penalty_base, "penalty base")
+        if self.mode not in ("dynamic", "kinematic"):
+            raise SelfmotionError(f"unknown mode {self.mode!r}: use 'dynamic' or 'kinematic'")
+        return self
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "scenario": self.source.name,
+            "dt": self.source.dt,
+            "t_final": self.source.t_final,
+            "note": "dt/t_final null: the scenario's own",
+            "mode": self.mode,
+            "options": asdict(self.options),
+            "error_tolerance_m": self.error_tolerance,
+            "penalty_base": self.penalty_base,
+        }
+
+
+@dataclass(frozen=True)
+class CostResult:
+    """The cost of one z: ``value`` (what the tuner minimises), C (33) over the
+    logged run (rad^2/s, W-weighted), outcome, stop time (s) and reason, final
+    tracking error (m), simulated time reached (s), wall time (s)."""
+
+    z: tuple[float, ...]
+    value: float
+    cost_c: float
+    outcome: Outcome
+    stop_time: float | None
+    stop_reason: str | None
+    final_error: float
+    t_end: float
+    wall_time: float
+    above_base: bool = False
+
+    @property
+    def feasible(self) -> bool:
+        return self.outcome == "feasible"
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["z"] = list(self.z)
+        d["feasible"] = self.feasible
+        return d
+
+
+def penalised_value(
+    cost_c: float,
+    completed: bool,
+    t_end: float,
+    t_final: float,
+    final_error: float,
+    error_tolerance: float,
+    penalty_base: float,
+) -> tuple[float, Outcome]:
+    """The tuner's cost and the outcome class (module docstring)."""
+    if not completed or not np.isfinite(final_error):
+        frac = min(max(t_end / t_final, 0.0), 1.0)
+        return penalty_base * (3.0 - frac), "stopped"
+    if final_error > error_tolerance:
+        return penalty_base * (2.0 - error_tolerance / final_error), "lost_task"
+    return cost_c, "feasible"
+
+
+def result_cost(
+    z: FloatArray, run: RunResult, t_final: float, spec: CostSpec, wall_time: float
+) -> CostResult:
+    """Classify a finished run and price it."""
+    log = run.log
+    final_error = float(np.linalg.norm(log.e[-1])) if log.e.size else float("inf")
+    completed = run.status == "completed"
+    t_end = float(run.stop.time) if run.stop is not None else float(log.t[-1])
+    c = log.cost()
+    value, outcome = penalised_value(
+        c, completed, t_end, t_final, final_error, spec.error_tolerance, spec.penalty_base
+    )
+    return CostResult(
+        z=tuple(float(v) for v in z),
+        value=float(value),
+        cost_c=c,
+        outcome=outcome,
+        stop_time=None if run.stop is None else float(run.stop.time),
+        stop_reason=None if run.stop is None else run.stop.reason,
+        final_error=final_error,
+        t_end=t_end,
+        wall_time=wall_time,
+        above_base=outcome == "feasible" and c >= spec.penalty_base,
+    )
+
+
+_SCENARIOS: dict[ScenarioSource, Scenario] = {}
+
+
+def _scenario(source: ScenarioSource) -> Scenario:
+    """The scenario of ``source``, built once per process."""
+    if source not in _SCENARIOS:
+        _SCENARIOS[source] = source.build()
+    return _SCENARIOS[source]
+
+
+def check_box(z: FloatArray) -> FloatArray:
+    """z as 6 floats inside the Section 5.1 ranges [Z_LOWER, Z_UPPER], or raise."""
+    zz = np.asarray(z, dtype=float).reshape(-1)
+    if zz.shape != (6,) or not np.all(np.isfinite(zz)):
+        raise SelfmotionError(f"z must be 6 finite numbers, got {z!r}")
+    if np.any(zz < Z_LOWER) or np.any(zz > Z_UPPER):
+        raise SelfmotionError(f"z = {zz.tolist()} lies outside the ranges of Section 5.1")
+    return zz
+
+
+def evaluate(spec: CostSpec, z: FloatArray) -> CostResult:
+    """Run the proposed controller with membership parameters z and price it."""
+    zz = check_box(z)
+    scenario = _scenario(spec.source).with_(z=zz)
+    start = time.perf_counter()
+    run = run_scenario(scenario, "proposed", spec.mode, spec.options)
+    return result_cost(zz, run, scenario.t_final, spec, time.perf_counter() - start)
+
+
+@dataclass(frozen=True)
+class ControllerCost:
+    """Picklable callable z -> CostResult for the engines (one spec, any worker)."""
+
+    spec: CostSpec
+
+    def __call__(self, z: FloatArray) -> CostResult:
+        return evaluate(self.spec, z)
