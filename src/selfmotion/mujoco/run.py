@@ -1,0 +1,124 @@
+"""One closed-loop run of a controller on the MuJoCo WAM with its safety system."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from selfmotion.controllers import ControllerOptions, Kind, build_controller
+from selfmotion.errors import SelfmotionError
+from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
+from selfmotion.mujoco.plant import EncoderModel, MujocoPlant, VelocityLoop
+from selfmotion.mujoco.safety import WamSafetySystem
+from selfmotion.robot.wam import FAULT_CURRENT_A
+from selfmotion.scenarios.paper import Scenario
+from selfmotion.sim.loop import RunResult, simulate
+from selfmotion.validation import FloatArray
+
+# Our default for the fault rule's filter (docs/experiment.md): the literal,
+# instantaneous 3.91 A rule trips in the first physics step for both
+# controllers, which the real arm evidently did not; 50 ms treats the level as
+# a (thermal) limit on a filtered current. fault_filter=0 is the literal rule.
+DEFAULT_FAULT_FILTER = 0.05
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """The MuJoCo stand-in for the real arm (units: s, A, N m, kg).
+
+    dt of the scenario is the control period (2 ms = 500 Hz for the experiment);
+    ``substeps`` physics steps per period. See :class:`MujocoPlant`,
+    :class:`PlantDifferences`, :class:`EncoderModel`, :class:`WamSafetySystem`.
+    """
+
+    differences: PlantDifferences = field(default_factory=PlantDifferences)
+    encoder: EncoderModel = field(default_factory=EncoderModel)
+    velocity_loop: VelocityLoop = "analog"
+    substeps: int = 4
+    fault_current: float = FAULT_CURRENT_A
+    fault_filter: float = DEFAULT_FAULT_FILTER
+    current_fault: bool = True
+    stop_at_joint_limit: bool = True
+
+    def to_dict(self) -> dict[str, Any]:
+        d = self.differences
+        return {
+            "velocity_loop": self.velocity_loop,
+            "substeps": self.substeps,
+            "coulomb_Nm": list(d.coulomb),
+            "payload_kg": d.payload_mass,
+            "payload_com_m": list(d.payload_com),
+            "link_mass_scale": list(d.link_mass_scale),
+            "encoder_counts": self.encoder.counts,
+            "velocity_cutoff_rad_s": self.encoder.cutoff,
+            "fault_current_A": self.fault_current,
+            "fault_filter_s": self.fault_filter,
+            "current_fault": self.current_fault,
+            "joint_limit_stop": self.stop_at_joint_limit,
+        }
+
+
+@dataclass
+class ExperimentRun:
+    """A run's result and the motor currents the safety system saw.
+
+    current_t (s), current (A, per control step the signed current of largest
+    magnitude over its physics steps, one column per motor).
+    """
+
+    result: RunResult
+    current_t: FloatArray
+    current: FloatArray
+
+    def first_overcurrent(self, level: float = FAULT_CURRENT_A) -> dict[str, Any] | None:
+        """When the *instantaneous* |I| first exceeded ``level`` (A), or None: the
+        time the literal rule would have tripped (resolution: one control step)."""
+        over = np.abs(self.current) > level
+        rows = np.flatnonzero(over.any(axis=1))
+        if rows.size == 0:
+            return None
+        k = int(rows[0])
+        motor = int(np.argmax(np.where(over[k], np.abs(self.current[k]), -1.0)))
+        return {"time": float(self.current_t[k]), "motor": motor + 1,
+                "value": float(self.current[k, motor])}  # fmt: skip
+
+
+def run_on_mujoco(
+    scenario: Scenario,
+    kind: Kind,
+    options: ControllerOptions | None = None,
+    config: ExperimentConfig | None = None,
+) -> ExperimentRun:
+    """The paper's controller ``kind`` (nominal Pinocchio model) on the MuJoCo arm."""
+    cfg = config or ExperimentConfig()
+    if cfg.substeps < 1:
+        raise SelfmotionError(f"substeps must be >= 1, got {cfg.substeps}")
+    controller = build_controller(scenario, kind, options)
+    model = build_wam7_model(cfg.differences, timestep=scenario.dt / cfg.substeps)
+    plant = MujocoPlant(model, cfg.substeps, cfg.encoder, cfg.velocity_loop)
+    robot = scenario.robot
+    monitor = WamSafetySystem(
+        plant,
+        robot.lower,
+        robot.upper,
+        fault_current=cfg.fault_current,
+        current_fault=cfg.current_fault,
+        stop_at_joint_limit=cfg.stop_at_joint_limit,
+        fault_filter=cfg.fault_filter,
+    )
+    result = simulate(
+        controller,
+        plant,
+        scenario.trajectory,
+        scenario.q0,
+        scenario.qd0,
+        scenario.t_final,
+        scenario.dt,
+        monitor,
+        "mujoco",
+    )
+    result.log.meta["plant"] = cfg.to_dict()
+    t, current = monitor.currents()
+    return ExperimentRun(result=result, current_t=t, current=current)
