@@ -178,3 +178,27 @@ def _keys():
         "step_us_median",
         "step_us_p95",
     )
+
+
+def test_the_table_reads_back_and_pairwise_counts(tmp_path):
+    from selfmotion.bench.summary import pairwise, read_table, write_table
+
+    rows = run_benchmark(
+        BenchmarkConfig(
+            scenarios=2,
+            controllers=("conventional", "dls"),
+            mode="kinematic",
+            workers=1,
+            generator=SHORT,
+        ),
+        progress=False,
+    ).rows
+    write_table(rows, tmp_path)
+    back = read_table(tmp_path / "runs.csv")
+    assert [r["final_error"] for r in back] == [r["final_error"] for r in rows]
+    assert [r["success"] for r in back] == [r["success"] for r in rows]
+    wl = pairwise(back, ("conventional", "dls"), "conventional")
+    assert wl["conventional"] == {"wins": 0, "losses": 0}
+    ok = {(r["controller"], r["scenario"]): r["success"] for r in back}
+    scen = {r["scenario"] for r in back}
+    assert wl["dls"]["wins"] == sum(ok["dls", s] and not ok["conventional", s] for s in scen)

@@ -55,6 +55,24 @@ def write_table(rows: Sequence[dict[str, Any]], out: Path) -> list[Path]:
     return paths
 
 
+def read_table(path: Path) -> list[dict[str, Any]]:
+    """Rows of a runs.csv written by :func:`write_table`, with bools and numbers restored."""
+    rows: list[dict[str, Any]] = []
+    with path.open(newline="") as fh:
+        for raw in csv.DictReader(fh):
+            row: dict[str, Any] = {}
+            for k, v in raw.items():
+                if v in ("True", "False"):
+                    row[k] = v == "True"
+                else:
+                    try:
+                        row[k] = float(v) if k != "stop_joint" else int(v)
+                    except ValueError:
+                        row[k] = v
+            rows.append(row)
+    return rows
+
+
 def _median(values: list[float]) -> float:
     finite = [v for v in values if isinstance(v, int | float) and math.isfinite(v)]
     return float(np.median(finite)) if finite else float("nan")
@@ -78,11 +96,33 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def pairwise(
+    rows: Sequence[dict[str, Any]], controllers: Sequence[str], reference: str
+) -> dict[str, dict[str, int]]:
+    """Per controller c: scenarios where c succeeds and ``reference`` fails ("wins"),
+    and the reverse ("losses"), over the scenarios both were run on."""
+    ok = {(r["controller"], r["scenario"]): bool(r["success"]) for r in rows}
+    scen = sorted({r["scenario"] for r in rows})
+    out: dict[str, dict[str, int]] = {}
+    for c in controllers:
+        both = [s for s in scen if (c, s) in ok and (reference, s) in ok]
+        out[c] = {
+            "wins": sum(ok[(c, s)] and not ok[(reference, s)] for s in both),
+            "losses": sum(ok[(reference, s)] and not ok[(c, s)] for s in both),
+        }
+    return out
+
+
 def summarize_runs(rows: Sequence[dict[str, Any]], controllers: Sequence[str]) -> dict[str, Any]:
-    """{"controllers": {name: aggregate}, "families": {family: {name: aggregate}}}."""
+    """{"controllers": {name: aggregate}, "families": {family: {name: aggregate}},
+    "vs_conventional": pairwise(...)} (the last only when "conventional" was run)."""
     by_c = {c: [r for r in rows if r["controller"] == c] for c in controllers}
     families = sorted({r["family"] for r in rows})
+    extra: dict[str, Any] = {}
+    if "conventional" in controllers:
+        extra["vs_conventional"] = pairwise(rows, controllers, "conventional")
     return {
+        **extra,
         "controllers": {c: aggregate(rs) for c, rs in by_c.items() if rs},
         "families": {
             f: {c: aggregate([r for r in rs if r["family"] == f]) for c, rs in by_c.items() if rs}
@@ -123,6 +163,18 @@ def summary_markdown(summary: dict[str, Any], header: str) -> str:
     for name in cs:
         cells = [f"{fams[f][name]['success_rate']:.0%}" if name in fams[f] else "-" for f in fams]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if "vs_conventional" in summary:
+        lines += [
+            "",
+            "Against the conventional APF controller, scenario by scenario (wins: this "
+            "controller succeeds where the conventional one fails; losses: the reverse):",
+            "",
+            "| controller | wins | losses |",
+            "|---|---|---|",
+        ]
+        for name, wl in summary["vs_conventional"].items():
+            if name != "conventional":
+                lines.append(f"| {name} | {wl['wins']} | {wl['losses']} |")
     lines.append("")
     return "\n".join(lines)
 
