@@ -141,9 +141,12 @@ def run(args: argparse.Namespace) -> int:
     figures.joint_angles(logs, robot.lower, robot.upper, out / "fig4a.png", f"Fig. 4(a), {tag}")
     figures.subtask_functions(logs, out / "fig4b.png", f"Fig. 4(b), {tag}")
     figures.tracking_errors(logs, out / "fig5.png", f"Fig. 5, {tag}")
+    figures.weights_and_null_space_error(
+        logs["proposed"], out / "weights.png", f"Proposed controller: fuzzy weights and e_N, {tag}"
+    )
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     md = summary_markdown(summary)
     (out / "summary.md").write_text(md)
     print(md)
-    print(f"wrote {out}/fig4a.png, fig4b.png, fig5.png, summary.json, summary.md")
+    print(f"wrote {out}/fig4a.png, fig4b.png, fig5.png, weights.png, summary.json, summary.md")
     return 0

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -14,11 +15,21 @@ import matplotlib.pyplot as plt
 from selfmotion.sim.log import RunLog
 from selfmotion.validation import FloatArray
 
-STYLE = {"conventional": dict(color="tab:red", ls="--"), "proposed": dict(color="tab:blue", ls="-")}
+# The conventional run is drawn above the proposed one: until it stops the two
+# often coincide, and a dashed line on top keeps both visible.
+STYLE = {
+    "conventional": dict(color="tab:red", ls="--", lw=1.8, zorder=3),
+    "proposed": dict(color="tab:blue", ls="-", lw=1.3, zorder=2),
+}
+
+
+def _label(name: str, log: RunLog) -> str:
+    stop = log.meta.get("stop")
+    return f"{name} (stopped at {stop['time']:.3f} s)" if stop else f"{name} (completed)"
 
 
 def _style(name: str) -> dict[str, Any]:
-    return dict(STYLE.get(name, dict(color="k", ls="-")))
+    return dict(STYLE.get(name, dict(color="k", ls="-", lw=1.3)))
 
 
 def _horizon(logs: Mapping[str, RunLog]) -> float:
@@ -41,7 +52,7 @@ def joint_angles(
     axes: Any = axes_
     for i, ax in enumerate(axes):
         for name, log in logs.items():
-            ax.plot(log.t, log.q[:, i], label=name, lw=1.3, **_style(name))
+            ax.plot(log.t, log.q[:, i], label=_label(name, log), **_style(name))
             _stop_mark(ax, log, name)
         for bound in (lower[i], upper[i]):
             ax.axhline(bound, color="0.3", lw=0.8, ls="-.")
@@ -67,7 +78,7 @@ def subtask_functions(logs: Mapping[str, RunLog], path: Path, title: str) -> Pat
     axes: Any = axes_
     for i, ax in enumerate(axes):
         for name, log in logs.items():
-            ax.plot(log.t, log.beta[:, i], label=name, lw=1.3, **_style(name))
+            ax.plot(log.t, log.beta[:, i], label=_label(name, log), **_style(name))
             _stop_mark(ax, log, name)
         ax.axhline(0.0, color="0.3", lw=0.8, ls="-.")
         label = f"$\\beta_{i + 1}$" + (r" (m$^3$)" if i == j - 1 else "")
@@ -92,13 +103,36 @@ def tracking_errors(logs: Mapping[str, RunLog], path: Path, title: str) -> Path:
     axes: Any = axes_
     for i, ax in enumerate(axes):
         for name, log in logs.items():
-            ax.plot(log.t, log.e[:, i], label=name, lw=1.3, **_style(name))
+            ax.plot(log.t, log.e[:, i], label=_label(name, log), **_style(name))
             _stop_mark(ax, log, name)
         ax.axhline(0.0, color="0.3", lw=0.6)
         ax.set_ylabel(f"$e_{i + 1}$ (m)")
     axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("t (s)")
     axes[-1].set_xlim(0.0, _horizon(logs))
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def weights_and_null_space_error(log: RunLog, path: Path, title: str) -> Path:
+    """w_i(t) of W and |e_N(i)|(t) (20) for one run: what the fuzzy rules saw and did."""
+    fig, axes_ = plt.subplots(2, 1, figsize=(7, 5.2), sharex=True)
+    axes: Any = axes_
+    n = log.w.shape[1]
+    for i in range(n):
+        axes[0].plot(log.t, log.w[:, i], lw=1.1, label=f"$w_{i + 1}$")
+        axes[1].semilogy(log.t, np.abs(log.e_n[:, i]) + 1e-12, lw=1.1, label=f"$|e_{{N{i + 1}}}|$")
+    axes[1].semilogy(log.t, np.abs(log.e_n).sum(axis=1) + 1e-12, "k--", lw=1.2, label="sum")
+    axes[0].set_ylabel("$w_i$")
+    axes[1].set_ylabel("$|\\dot e_N(i)|$ (rad/s)")
+    axes[1].set_ylim(1e-6, None)
+    axes[0].legend(fontsize=7, ncol=7, loc="upper right")
+    axes[1].legend(fontsize=7, ncol=4, loc="upper right")
+    axes[-1].set_xlabel("t (s)")
+    axes[-1].set_xlim(0.0, float(log.meta.get("t_final", log.t[-1])))
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
