@@ -18,6 +18,7 @@ from typing import Literal
 
 import numpy as np
 
+from selfmotion import kernels
 from selfmotion.errors import SelfmotionError
 from selfmotion.validation import FloatArray
 
@@ -45,12 +46,12 @@ def subtask_input(
 
     ``projection="sec51"`` uses -k_s sum_i N J_si^T y_i (Section 5.1's form).
     """
-    h = js.T @ y
-    if projection == "eq45":
-        return -ks * (projector.T @ h)
-    if projection == "sec51":
-        return -ks * (projector @ h)
-    raise SelfmotionError(f"unknown projection {projection!r}: use 'eq45' or 'sec51'")
+    if projection not in ("eq45", "sec51"):
+        raise SelfmotionError(f"unknown projection {projection!r}: use 'eq45' or 'sec51'")
+    g: FloatArray = kernels.subtask_input(
+        np.ascontiguousarray(y), np.ascontiguousarray(js), projector, ks, projection == "eq45"
+    )
+    return g
 
 
 def null_space_velocity_error(projector: FloatArray, g: FloatArray, qd: FloatArray) -> FloatArray:

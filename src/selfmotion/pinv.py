@@ -15,12 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from selfmotion import kernels
 from selfmotion.errors import SelfmotionError
-from selfmotion.linalg import NotPositiveDefiniteError, spd_solve
 from selfmotion.validation import FloatArray
-
-# Reciprocal condition of A = J W^-1 J^T below which J is treated as singular.
-SINGULAR_RCOND = 1e-12
 
 
 class SingularJacobianError(SelfmotionError):
@@ -38,6 +35,9 @@ class WeightedPinv:
 def weighted_pinv(jacobian: FloatArray, w: FloatArray) -> WeightedPinv:
     """J_w+ = W^-1 J^T (J W^-1 J^T)^-1 (6) and N = I_n - J_w+ J (16).
 
+    A = J W^-1 J^T is factorised by Cholesky (``kernels.cholesky_solve``); a
+    pivot below 1e-12 trace(A)/m means J has lost rank.
+
     Args:
         jacobian: J, shape (m, n) with m <= n.
         w: the diagonal of W, shape (n,), every entry > 0.
@@ -47,32 +47,9 @@ def weighted_pinv(jacobian: FloatArray, w: FloatArray) -> WeightedPinv:
     """
     if not (w.min() > 0.0 and np.isfinite(w).all()):
         raise SelfmotionError(f"every weight w_i must be positive and finite, got {w}")
-    jw = jacobian / w  # J W^-1
-    a = jw @ jacobian.T
-    scale = float(a.trace())
-    if not np.isfinite(scale) or det_small(a) <= SINGULAR_RCOND * scale ** a.shape[0]:
-        raise SingularJacobianError(
-            "the Jacobian is singular: det(J W^-1 J^T) is zero to working precision"
-        )
-    # A is symmetric, so (A^-1 J W^-1)^T = W^-1 J^T A^-1 = J_w+.
-    try:
-        pinv: FloatArray = spd_solve(a, jw).T
-    except NotPositiveDefiniteError:
-        raise SingularJacobianError(
-            "the Jacobian is singular: J W^-1 J^T is not positive definite"
-        ) from None
-    projector = -(pinv @ jacobian)
-    projector.flat[:: jacobian.shape[1] + 1] += 1.0
+    pinv, projector, ok = kernels.weighted_pinv(
+        np.ascontiguousarray(jacobian, dtype=float), np.ascontiguousarray(w, dtype=float)
+    )
+    if not ok:
+        raise SingularJacobianError("the Jacobian is singular: J W^-1 J^T is not positive definite")
     return WeightedPinv(pinv=pinv, projector=projector)
-
-
-def det_small(a: FloatArray) -> float:
-    """det(a) by the rule of Sarrus for 3x3 (the common case), else LAPACK."""
-    if a.shape == (3, 3):
-        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
-        return (
-            a00 * (a11 * a22 - a12 * a21)
-            - a01 * (a10 * a22 - a12 * a20)
-            + a02 * (a10 * a21 - a11 * a20)
-        )
-    return float(np.linalg.det(a))

@@ -108,3 +108,34 @@ def test_bad_gains_are_rejected() -> None:
         )
     with pytest.raises(SelfmotionError, match="reference_hold"):
         TorqueGains(reference_hold="foh")
+
+
+class _OpaqueFuzzy:
+    """The paper's fuzzy weights behind a plain policy, so the resolver takes its
+    generic (public-function) path instead of the fused compiled kernel."""
+
+    adaptive = True
+
+    def __init__(self, inner: FuzzyWeights) -> None:
+        self._inner = inner
+
+    def __call__(self, e_n: np.ndarray) -> np.ndarray:
+        return self._inner(e_n)
+
+
+@pytest.mark.parametrize("projection", ["eq45", "sec51"])
+def test_fused_kernel_matches_the_generic_path(projection: str) -> None:
+    from selfmotion.sim import RigidBodyPlant, simulate
+
+    sc = paper_scenario().with_(t_final=0.3)
+    runs = []
+    for opaque in (False, True):
+        c = build_controller(sc, "proposed")
+        weights = c.resolver.weights
+        settings = ApfSettings(ks=sc.ks, projection=projection, w_iterations=2)
+        c.resolver = ApfResolver(settings, _OpaqueFuzzy(weights) if opaque else weights)
+        runs.append(simulate(c, RigidBodyPlant(sc.robot), sc.trajectory, sc.q0, sc.qd0, 0.3, DT))
+    fused, generic = runs
+    np.testing.assert_allclose(fused.log.q, generic.log.q, atol=1e-10)
+    np.testing.assert_allclose(fused.log.w, generic.log.w, atol=1e-10)
+    np.testing.assert_allclose(fused.log.e_n, generic.log.e_n, atol=1e-10)

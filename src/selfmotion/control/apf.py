@@ -11,10 +11,12 @@ W_{k-1}, W_k = fuzzy(e_N), and this is repeated ``w_iterations`` times
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
+from selfmotion import kernels
 from selfmotion.apf import (
     Projection,
     apf_jacobians,
@@ -25,6 +27,8 @@ from selfmotion.apf import (
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
 from selfmotion.control.weights import IdentityWeights, WeightPolicy
 from selfmotion.errors import SelfmotionError
+from selfmotion.fuzzy.engine import MamdaniEngine
+from selfmotion.fuzzy.weights import FuzzyWeights
 from selfmotion.pinv import SingularJacobianError, WeightedPinv, weighted_pinv
 from selfmotion.validation import FloatArray, check_positive
 
@@ -86,15 +90,49 @@ class ApfResolver:
         s = self.settings
         n = inp.q.size
         y = auxiliary_signals(inp.subtasks.beta, s.ks)
-        js = apf_jacobians(y, inp.subtasks.gradient, s.ks)
         w = np.ones(n) if self._w_prev is None else self._w_prev
+        fuzzy = getattr(self.weights, "engine", None)
+        if self.weights.adaptive and fuzzy is None:
+            return self._resolve_generic(inp, y, w)
+        engine = fuzzy if fuzzy is not None else _identity_engine()
+        qd_ref, w_new, e_n, status = kernels.apf_resolve(
+            inp.kin.jacobian,
+            np.ascontiguousarray(inp.subtasks.gradient),
+            y,
+            np.ascontiguousarray(inp.qd, dtype=float),
+            inp.xd_d + self._alpha * inp.e,
+            s.ks,
+            s.projection == "eq45",
+            w,
+            s.w_iterations,
+            float(getattr(self.weights, "input_scale", 1.0)),
+            engine.arrays,
+            bool(self.weights.adaptive),
+        )
+        if status == 1:
+            return Resolution(
+                qd_ref=np.zeros(n),
+                w=w,
+                e_n=np.zeros(n),
+                status=StepStatus.SINGULAR,
+                message="the Jacobian is singular: J W^-1 J^T is not positive definite",
+            )
+        if status == 2:
+            raise SelfmotionError("no fuzzy rule fired: the input sets do not cover the input")
+        self._w_prev = w_new
+        return Resolution(qd_ref=qd_ref, w=w_new, e_n=e_n)
+
+    def _resolve_generic(self, inp: ResolverInput, y: FloatArray, w: FloatArray) -> Resolution:
+        """The same steps for a user's weight policy, through the public functions."""
+        s = self.settings
+        n = inp.q.size
+        js = apf_jacobians(y, inp.subtasks.gradient, s.ks)
         try:
             terms = self._terms(inp, y, js, w)
-            if self.weights.adaptive:
-                for _ in range(s.w_iterations):
-                    e_n = null_space_velocity_error(terms.pinv.projector, terms.g, inp.qd)
-                    w = self.weights(e_n)
-                    terms = self._terms(inp, y, js, w)
+            for _ in range(s.w_iterations):
+                e_n = null_space_velocity_error(terms.pinv.projector, terms.g, inp.qd)
+                w = self.weights(e_n)
+                terms = self._terms(inp, y, js, w)
         except SingularJacobianError as exc:
             return Resolution(
                 qd_ref=np.zeros(n),
@@ -106,3 +144,9 @@ class ApfResolver:
         self._w_prev = w
         e_n = null_space_velocity_error(terms.pinv.projector, terms.g, inp.qd)
         return Resolution(qd_ref=terms.qd_ref, w=w, e_n=e_n)
+
+
+@functools.cache
+def _identity_engine() -> MamdaniEngine:
+    """A fuzzy engine whose arrays fill the kernel's slot when W = I (never evaluated)."""
+    return FuzzyWeights().engine

@@ -12,9 +12,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
+from selfmotion import kernels
 from selfmotion.errors import SelfmotionError
-from selfmotion.fuzzy.membership import FuzzySets
+from selfmotion.fuzzy.membership import FuzzySets, PiecewiseLinear
 from selfmotion.validation import FloatArray
 
 
@@ -27,12 +29,23 @@ class Rule:
     weight: int
 
 
+def _pad(sets: Sequence[PiecewiseLinear]) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+    """Breakpoints of several sets as padded rows, with each row's length."""
+    width = max(mu.xs.size for mu in sets)
+    xs = np.zeros((len(sets), width))
+    ys = np.zeros((len(sets), width))
+    for i, mu in enumerate(sets):
+        xs[i, : mu.xs.size] = mu.xs
+        ys[i, : mu.ys.size] = mu.ys
+    return xs, ys, np.array([mu.xs.size for mu in sets], dtype=np.int64)
+
+
 class MamdaniEngine:
     """Min / prod / max / centroid inference over a fixed rule base.
 
     Product implication followed by max aggregation equals scaling each output
-    set by the largest strength among the rules that name it, so the engine
-    works per output set: (n, n_out, grid) instead of (n, n_rules, grid).
+    set by the largest strength among the rules that name it; the compiled
+    kernel (``kernels.mamdani``) aggregates that way, one joint at a time.
     """
 
     def __init__(self, sets: FuzzySets, rules: Sequence[Rule], grid_points: int = 401) -> None:
@@ -49,15 +62,26 @@ class MamdaniEngine:
                 raise SelfmotionError(f"rule {r} names a set that does not exist")
         lo, hi = sets.universe
         self.grid: FloatArray = np.linspace(lo, hi, grid_points)
-        self._out_mu = np.vstack([mu(self.grid) for mu in sets.weight])  # (n_out, G)
-        self._rule_err = np.array([r.error for r in self.rules])
-        self._rule_tot = np.array([r.total for r in self.rules])
-        self._rule_out = np.array([r.weight for r in self.rules])
-        self._rules_by_output = [
-            (o, np.flatnonzero(self._rule_out == o))
-            for o in range(len(sets.weight))
-            if np.any(self._rule_out == o)
-        ]
+        self._out_mu = np.ascontiguousarray(np.vstack([mu(self.grid) for mu in sets.weight]))
+        self._rule_err = np.array([r.error for r in self.rules], dtype=np.int64)
+        self._rule_tot = np.array([r.total for r in self.rules], dtype=np.int64)
+        self._rule_out = np.array([r.weight for r in self.rules], dtype=np.int64)
+        err_xs, err_ys, err_len = _pad(sets.error)
+        tot_xs, tot_ys, tot_len = _pad(sets.total)
+        # The engine as plain arrays, the form kernels.mamdani takes.
+        self.arrays = (
+            err_xs,
+            err_ys,
+            err_len,
+            tot_xs,
+            tot_ys,
+            tot_len,
+            self._out_mu,
+            self.grid,
+            self._rule_err,
+            self._rule_tot,
+            self._rule_out,
+        )
 
     def strengths(self, x1: FloatArray, x2: float) -> FloatArray:
         """Rule firing strengths min(mu_a(x1), mu_b(x2)), shape (len(x1), n_rules)."""
@@ -67,15 +91,10 @@ class MamdaniEngine:
 
     def infer(self, x1: FloatArray, x2: float) -> FloatArray:
         """Crisp output for every entry of x1 (shared x2), by the centroid (32)."""
-        fire = self.strengths(x1, x2)
-        agg: FloatArray | None = None
-        for o, rules in self._rules_by_output:
-            scaled = np.multiply.outer(fire[:, rules].max(axis=1), self._out_mu[o])
-            agg = scaled if agg is None else np.maximum(agg, scaled, out=agg)
-        if agg is None:
-            raise SelfmotionError("the rule base is empty")
-        area = agg.sum(axis=1)
-        if not area.min() > 0.0:
+        crisp, fired = kernels.mamdani(
+            np.ascontiguousarray(x1, dtype=float), float(x2), *self.arrays
+        )
+        if not fired:
             raise SelfmotionError("no fuzzy rule fired: the input sets do not cover the input")
-        crisp: FloatArray = (agg @ self.grid) / area
-        return crisp
+        result: FloatArray = crisp
+        return result

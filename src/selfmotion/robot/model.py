@@ -99,7 +99,9 @@ class RobotModel:
         pin.updateFramePlacement(m, d, self.ee_id)
         jac6 = pin.getFrameJacobian(m, d, self.ee_id, pin.LOCAL_WORLD_ALIGNED)
         return Kinematics(
-            x=np.array(d.oMf[self.ee_id].translation), jacobian=jac6[:3], axes=jac6[3:]
+            x=np.array(d.oMf[self.ee_id].translation),
+            jacobian=np.ascontiguousarray(jac6[:3]),
+            axes=np.ascontiguousarray(jac6[3:]),
         )
 
     def forward_kinematics(self, q: FloatArray) -> FloatArray:

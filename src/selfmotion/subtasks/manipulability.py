@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from selfmotion.linalg import NotPositiveDefiniteError, spd_solve
-from selfmotion.pinv import det_small
+from selfmotion import kernels
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
 from selfmotion.validation import FloatArray
@@ -20,21 +19,7 @@ from selfmotion.validation import FloatArray
 
 def manipulability(jacobian: FloatArray) -> float:
     """beta_8 = sqrt(det(J J^T)) (63)."""
-    return float(np.sqrt(max(det_small(jacobian @ jacobian.T), 0.0)))
-
-
-def cross_columns(u: FloatArray, v: FloatArray) -> FloatArray:
-    """Column-wise cross products u_j x v_j of two (3, n) arrays.
-
-    Written out because numpy.cross spends most of its time reshaping.
-    """
-    return np.array(
-        [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ]
-    )
+    return float(np.sqrt(max(np.linalg.det(jacobian @ jacobian.T), 0.0)))
 
 
 class ManipulabilitySubtask:
@@ -44,22 +29,7 @@ class ManipulabilitySubtask:
     size = 1
 
     def evaluate(self, q: FloatArray, kin: Kinematics) -> SubtaskValues:
-        jac, z = kin.jacobian, kin.axes
-        a = jac @ jac.T
-        det = det_small(a)
-        beta = float(np.sqrt(max(det, 0.0)))
-        if det <= 0.0:
-            return SubtaskValues(beta=np.array([beta]), gradient=np.zeros((1, jac.shape[1])))
-        try:
-            b = spd_solve(a, jac)
-        except NotPositiveDefiniteError:
-            return SubtaskValues(beta=np.array([beta]), gradient=np.zeros((1, jac.shape[1])))
-        c = cross_columns(jac, b)  # (3, n): J_j x B_j
-        suffix = np.cumsum(c[:, ::-1], axis=1)[:, ::-1]  # S_k
-        d = cross_columns(b, z)  # (3, n): B_j x z_j
-        prefix = np.zeros_like(d)
-        np.cumsum(d[:, :-1], axis=1, out=prefix[:, 1:])  # P_k
-        grad = beta * ((z * suffix).sum(axis=0) + (jac * prefix).sum(axis=0))
+        beta, grad = kernels.manipulability(kin.jacobian, kin.axes)
         return SubtaskValues(beta=np.array([beta]), gradient=grad[None, :])
 
     def labels(self) -> list[str]:

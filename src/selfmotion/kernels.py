@@ -1,0 +1,224 @@
+"""Compiled kernels for the per-step linear algebra of the APF controllers.
+
+A 10 s run is 10,000 control steps, and tuning (uDEAS) and benchmarking run
+thousands of them; in plain numpy each step spends most of its time in the
+per-call overhead of ~60 small array operations. These functions are the
+single implementation of the equations they state: the public functions in
+``pinv``, ``apf``, ``subtasks.manipulability`` and ``fuzzy.engine`` call
+them, and the APF resolver calls the fused ``apf_resolve`` which is built
+from the same pieces. They are compiled with numba (cached on disk after the
+first call in a fresh install).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# Reciprocal pivot bound below which J W^-1 J^T is treated as singular.
+SINGULAR_RCOND = 1e-12
+
+
+@njit(cache=True)
+def cholesky_solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, bool]:
+    """x with a x = b for symmetric positive definite a (Cholesky); ok=False if a is not.
+
+    A pivot below SINGULAR_RCOND * trace(a)/m counts as a failure, so a
+    numerically singular matrix is reported rather than solved.
+    """
+    m = a.shape[0]
+    low = np.zeros((m, m))
+    scale = 0.0
+    for i in range(m):
+        scale += a[i, i]
+    tol = SINGULAR_RCOND * scale / m
+    for j in range(m):
+        s = a[j, j]
+        for k in range(j):
+            s -= low[j, k] * low[j, k]
+        if not s > tol:
+            return np.zeros_like(b), False
+        low[j, j] = np.sqrt(s)
+        for i in range(j + 1, m):
+            t = a[i, j]
+            for k in range(j):
+                t -= low[i, k] * low[j, k]
+            low[i, j] = t / low[j, j]
+    x = b.copy()
+    ncol = x.shape[1]
+    for c in range(ncol):
+        for i in range(m):  # forward: L z = b
+            t = x[i, c]
+            for k in range(i):
+                t -= low[i, k] * x[k, c]
+            x[i, c] = t / low[i, i]
+        for i in range(m - 1, -1, -1):  # backward: L^T x = z
+            t = x[i, c]
+            for k in range(i + 1, m):
+                t -= low[k, i] * x[k, c]
+            x[i, c] = t / low[i, i]
+    return x, True
+
+
+@njit(cache=True)
+def weighted_pinv(jac: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """J_w+ = W^-1 J^T (J W^-1 J^T)^-1 (6) and N = I - J_w+ J; ok=False if singular."""
+    n = jac.shape[1]
+    jw = jac / w  # J W^-1 (broadcast over rows)
+    a = jw @ jac.T
+    x, ok = cholesky_solve(a, jw)  # A^-1 J W^-1 = (J_w+)^T
+    pinv = x.T.copy()
+    proj = -(pinv @ jac)
+    for i in range(n):
+        proj[i, i] += 1.0
+    return pinv, proj, ok
+
+
+@njit(cache=True)
+def subtask_input(
+    y: np.ndarray, js: np.ndarray, proj: np.ndarray, ks: float, transpose: bool
+) -> np.ndarray:
+    """g = -k_s N^T JJ^T y (45) if transpose, else -k_s N JJ^T y (Section 5.1)."""
+    h = js.T @ y
+    if transpose:
+        return -ks * (proj.T @ h)
+    return -ks * (proj @ h)
+
+
+@njit(cache=True)
+def manipulability(jac: np.ndarray, axes: np.ndarray) -> tuple[float, np.ndarray]:
+    """beta_8 = sqrt(det J J^T) (63) and its gradient for revolute joints.
+
+    d beta/d q_k = beta (z_k . S_k + J_k . P_k), S_k = sum_{j>=k} J_j x B_j,
+    P_k = sum_{j<k} B_j x z_j, B = (J J^T)^-1 J.
+    """
+    n = jac.shape[1]
+    a = jac @ jac.T
+    det = np.linalg.det(a)
+    grad = np.zeros(n)
+    if not det > 0.0:
+        return 0.0, grad
+    beta = np.sqrt(det)
+    b, ok = cholesky_solve(a, jac)
+    if not ok:
+        return beta, grad
+    s_k = np.zeros((3, n))
+    s0 = s1 = s2 = 0.0
+    for k in range(n - 1, -1, -1):  # suffix sums of J_j x B_j
+        s0 += jac[1, k] * b[2, k] - jac[2, k] * b[1, k]
+        s1 += jac[2, k] * b[0, k] - jac[0, k] * b[2, k]
+        s2 += jac[0, k] * b[1, k] - jac[1, k] * b[0, k]
+        s_k[0, k], s_k[1, k], s_k[2, k] = s0, s1, s2
+    p0 = p1 = p2 = 0.0  # prefix sums of B_j x z_j
+    for k in range(n):
+        zs = axes[0, k] * s_k[0, k] + axes[1, k] * s_k[1, k] + axes[2, k] * s_k[2, k]
+        jp = jac[0, k] * p0 + jac[1, k] * p1 + jac[2, k] * p2
+        grad[k] = beta * (zs + jp)
+        p0 += b[1, k] * axes[2, k] - b[2, k] * axes[1, k]
+        p1 += b[2, k] * axes[0, k] - b[0, k] * axes[2, k]
+        p2 += b[0, k] * axes[1, k] - b[1, k] * axes[0, k]
+    return beta, grad
+
+
+@njit(cache=True)
+def _interp_rows(
+    x: float, xs: np.ndarray, ys: np.ndarray, lens: np.ndarray, out: np.ndarray
+) -> None:
+    for s in range(xs.shape[0]):
+        k = lens[s]
+        out[s] = np.interp(x, xs[s, :k], ys[s, :k])
+
+
+@njit(cache=True)
+def mamdani(
+    x1: np.ndarray,
+    x2: float,
+    err_xs: np.ndarray,
+    err_ys: np.ndarray,
+    err_len: np.ndarray,
+    tot_xs: np.ndarray,
+    tot_ys: np.ndarray,
+    tot_len: np.ndarray,
+    out_mu: np.ndarray,
+    grid: np.ndarray,
+    rule_err: np.ndarray,
+    rule_tot: np.ndarray,
+    rule_out: np.ndarray,
+) -> tuple[np.ndarray, bool]:
+    """Min / product / max / centroid (Table II, (31), (32)) for every x1[i] with shared x2.
+
+    Input sets are piecewise linear (padded rows of breakpoints); output sets
+    are sampled on ``grid`` (out_mu, shape (n_out, G)). ok=False if no rule fires.
+    """
+    n = x1.size
+    n_out, n_grid = out_mu.shape
+    mu2 = np.zeros(tot_xs.shape[0])
+    _interp_rows(x2, tot_xs, tot_ys, tot_len, mu2)
+    mu1 = np.zeros(err_xs.shape[0])
+    result = np.zeros(n)
+    level = np.zeros(n_out)
+    for i in range(n):
+        _interp_rows(x1[i], err_xs, err_ys, err_len, mu1)
+        level[:] = 0.0
+        for r in range(rule_err.size):
+            s = min(mu1[rule_err[r]], mu2[rule_tot[r]])
+            if s > level[rule_out[r]]:
+                level[rule_out[r]] = s
+        num = 0.0
+        den = 0.0
+        for g in range(n_grid):
+            v = 0.0
+            for o in range(n_out):
+                c = level[o] * out_mu[o, g]
+                if c > v:
+                    v = c
+            num += v * grid[g]
+            den += v
+        if not den > 0.0:
+            return result, False
+        result[i] = num / den
+    return result, True
+
+
+@njit(cache=True)
+def apf_resolve(
+    jac: np.ndarray,
+    beta_gradient: np.ndarray,
+    y: np.ndarray,
+    qd: np.ndarray,
+    task_velocity: np.ndarray,
+    ks: float,
+    transpose: bool,
+    w_start: np.ndarray,
+    iterations: int,
+    input_scale: float,
+    fuzzy: tuple,  # the engine's arrays, or an empty tuple-like marker when not adaptive
+    adaptive: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """q_r = J_w+ v + N g (16)/(37) with g of (45), and W from the fuzzy rules.
+
+    v = xd_d + alpha e. With ``adaptive``, each of ``iterations`` passes sets
+    W = fuzzy(e_N) with e_N = N (g - qd) (20) evaluated with the previous W.
+    Returns (q_r, w, e_N, status) with status 0 = ok, 1 = singular J, 2 = no
+    fuzzy rule fired.
+    """
+    js = -ks * (y.reshape(-1, 1) * beta_gradient)  # (27)
+    w = w_start.copy()
+    pinv, proj, ok = weighted_pinv(jac, w)
+    if not ok:
+        return np.zeros(qd.size), w, np.zeros(qd.size), 1
+    g = subtask_input(y, js, proj, ks, transpose)
+    if adaptive:
+        for _ in range(iterations):
+            e_n = proj @ (g - qd)
+            a = np.abs(e_n) * input_scale
+            w, fired = mamdani(a, a.sum(), *fuzzy)
+            if not fired:
+                return np.zeros(qd.size), w_start, e_n, 2
+            pinv, proj, ok = weighted_pinv(jac, w)
+            if not ok:
+                return np.zeros(qd.size), w, np.zeros(qd.size), 1
+            g = subtask_input(y, js, proj, ks, transpose)
+    qd_ref = pinv @ task_velocity + proj @ g
+    e_n = proj @ (g - qd)
+    return qd_ref, w, e_n, 0
