@@ -37,8 +37,8 @@ def _start_on_reference(s: Scenario) -> Scenario:
 
     c = build_controller(s, "conventional")
     x_d, xd_d = s.trajectory(0.0)
-    _, _, res, _, _ = c.reference(0.0, s.q0, np.zeros(s.robot.n), x_d, xd_d, s.dt)
-    return s.with_(qd0=res.qd_ref)
+    ref = c.reference(0.0, s.q0, np.zeros(s.robot.n), x_d, xd_d, s.dt)
+    return s.with_(qd0=ref.res.qd_ref)
 
 
 def default_variants() -> list[Variant]:

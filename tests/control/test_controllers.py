@@ -22,16 +22,18 @@ def test_reference_tracks_the_task_and_moves_in_the_null_space() -> None:
     sc = paper_scenario()
     c = build_controller(sc, "proposed")
     x_d, xd_d = sc.trajectory(0.0)
-    kin, inp, res, _, _ = c.reference(0.0, sc.q0, np.zeros(7), x_d, xd_d, DT)
-    np.testing.assert_allclose(kin.jacobian @ res.qd_ref, xd_d + 2.0 * inp.e, atol=1e-10)
+    ref = c.reference(0.0, sc.q0, np.zeros(7), x_d, xd_d, DT)
+    np.testing.assert_allclose(
+        ref.kin.jacobian @ ref.res.qd_ref, xd_d + 2.0 * ref.inp.e, atol=1e-10
+    )
 
 
 def test_conventional_resolver_uses_identity_weights() -> None:
     sc = paper_scenario()
     c = build_controller(sc, "conventional")
     x_d, xd_d = sc.trajectory(0.0)
-    _, _, res, _, _ = c.reference(0.0, sc.q0, np.zeros(7), x_d, xd_d, DT)
-    np.testing.assert_allclose(res.w, 1.0)
+    ref = c.reference(0.0, sc.q0, np.zeros(7), x_d, xd_d, DT)
+    np.testing.assert_allclose(ref.res.w, 1.0)
 
 
 def test_fuzzy_weights_follow_the_previous_step_e_n() -> None:
@@ -40,7 +42,8 @@ def test_fuzzy_weights_follow_the_previous_step_e_n() -> None:
     c = build_controller(sc, "proposed")
     x_d, xd_d = sc.trajectory(0.0)
     qd = np.array([0.5, -0.3, 0.2, 0.0, 0.1, 0.0, 0.0])
-    kin, inp, res, _, _ = c.reference(0.0, sc.q0, qd, x_d, xd_d, DT)
+    ref = c.reference(0.0, sc.q0, qd, x_d, xd_d, DT)
+    kin, inp, res = ref.kin, ref.inp, ref.res
     # First step: W_{-1} = I.
     n_ = weighted_pinv(kin.jacobian, np.ones(7)).projector
     from selfmotion.apf import apf_jacobians, auxiliary_signals, subtask_input
@@ -63,7 +66,8 @@ def test_torque_law_41_from_its_terms() -> None:
     c2 = build_controller(sc, "conventional")
     c2.step(0.0, sc.q0, qd, x_d, xd_d, DT)
     out = c.step(DT, q1, qd, x_d1, xd_d1, DT)
-    kin, inp, res, qd_cmd, qdd_ref = c2.reference(DT, q1, qd, x_d1, xd_d1, DT)
+    ref = c2.reference(DT, q1, qd, x_d1, xd_d1, DT)
+    kin, inp, res, qd_cmd, qdd_ref = ref.kin, ref.inp, ref.res, ref.qd_cmd, ref.qdd_ref
     expected = (
         robot.mass_matrix(q1) @ qdd_ref
         + robot.coriolis_matrix(q1, qd) @ qd_cmd

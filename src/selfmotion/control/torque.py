@@ -66,6 +66,37 @@ class ControlOutput:
     message: str = ""
 
 
+@dataclass(frozen=True)
+class Reference:
+    """The velocity-level part of one step.
+
+    kin, inp, res: kinematics, resolver input and resolver answer at q_k;
+    qd_cmd: the velocity command held over the coming period (rad/s);
+    qdd_ref: backward difference of the resolver's qd_ref (rad/s^2).
+    """
+
+    kin: Kinematics
+    inp: ResolverInput
+    res: Resolution
+    qd_cmd: FloatArray
+    qdd_ref: FloatArray
+
+    def output(self, tau: FloatArray, velocity_gain: FloatArray) -> ControlOutput:
+        """The step's ControlOutput with this torque (N m) and velocity gain."""
+        return ControlOutput(
+            tau=tau,
+            velocity_gain=velocity_gain,
+            qd_ref=self.qd_cmd,
+            x=self.kin.x,
+            e=self.inp.e,
+            w=self.res.w,
+            e_n=self.res.e_n,
+            subtasks=self.inp.subtasks,
+            status=self.res.status,
+            message=self.res.message,
+        )
+
+
 class TaskSpaceController:
     """Wraps a velocity-level resolver into the torque law (41).
 
@@ -96,10 +127,10 @@ class TaskSpaceController:
 
     def reference(
         self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
-    ) -> tuple[Kinematics, ResolverInput, Resolution, FloatArray, FloatArray]:
+    ) -> Reference:
         """The velocity-level part: resolver output, the held command and qdd_ref.
 
-        Returns (kin, input, resolution, qd_cmd, qdd_ref). qdd_ref is the
+        qdd_ref is the
         backward difference of the resolver's qd_ref (zero at the first step).
         With ``reference_hold="midpoint"`` the command held over the coming
         period is qd_cmd = qd_ref + (dt/2) qdd_ref, the reference extrapolated
@@ -121,45 +152,23 @@ class TaskSpaceController:
         qd_cmd = res.qd_ref
         if self.gains.reference_hold == "midpoint":
             qd_cmd = res.qd_ref + 0.5 * dt * qdd_ref
-        return kin, inp, res, qd_cmd, qdd_ref
+        return Reference(kin=kin, inp=inp, res=res, qd_cmd=qd_cmd, qdd_ref=qdd_ref)
 
     def step(
         self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
     ) -> ControlOutput:
         """tau of (41) at the measured state (q, qd)."""
-        kin, inp, res, qd_cmd, qdd_ref = self.reference(t, q, qd, x_d, xd_d, dt)
+        ref = self.reference(t, q, qd, x_d, xd_d, dt)
         n = q.size
-        if res.status is not StepStatus.OK:
-            return ControlOutput(
-                tau=np.zeros(n),
-                velocity_gain=self._k,
-                qd_ref=res.qd_ref,
-                x=kin.x,
-                e=inp.e,
-                w=res.w,
-                e_n=res.e_n,
-                subtasks=inp.subtasks,
-                status=res.status,
-                message=res.message,
-            )
-        if not self.gains.feedforward_acceleration:
-            qdd_ref = np.zeros(n)
+        if ref.res.status is not StepStatus.OK:
+            return ref.output(np.zeros(n), self._k)
+        qdd_ref = ref.qdd_ref if self.gains.feedforward_acceleration else np.zeros(n)
         m = self.model
         y_phi = (
             m.mass_matrix(q) @ qdd_ref
-            + m.coriolis_matrix(q, qd) @ qd_cmd
+            + m.coriolis_matrix(q, qd) @ ref.qd_cmd
             + m.gravity(q)
             + m.friction(qd)
         )
-        tau = y_phi + self._k * (qd_cmd - qd) + kin.jacobian.T @ inp.e
-        return ControlOutput(
-            tau=tau,
-            velocity_gain=self._k,
-            qd_ref=qd_cmd,
-            x=kin.x,
-            e=inp.e,
-            w=res.w,
-            e_n=res.e_n,
-            subtasks=inp.subtasks,
-            status=StepStatus.OK,
-        )
+        tau = y_phi + self._k * (ref.qd_cmd - qd) + ref.kin.jacobian.T @ ref.inp.e
+        return ref.output(tau, self._k)

@@ -103,20 +103,9 @@ def _kinematic_output(
     xd_d: FloatArray,
     dt: float,
 ) -> ControlOutput:
-    kin, inp, res, qd_cmd, _ = controller.reference(t, q, qd, x_d, xd_d, dt)
     n = q.size
-    return ControlOutput(
-        tau=np.full(n, np.nan),
-        velocity_gain=np.zeros(n),
-        qd_ref=qd_cmd,
-        x=kin.x,
-        e=inp.e,
-        w=res.w,
-        e_n=res.e_n,
-        subtasks=inp.subtasks,
-        status=res.status,
-        message=res.message,
-    )
+    ref = controller.reference(t, q, qd, x_d, xd_d, dt)
+    return ref.output(np.full(n, np.nan), np.zeros(n))
 
 
 def _record(
