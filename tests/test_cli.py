@@ -45,6 +45,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
         (["reproduce", "--q0=nan,0,0,0,0,0,0"], "q0 contains NaN"),
         (["reproduce", "--q0=-3,0,0,0,0,0,0"], "q0[1] = -3.0000 rad is outside the joint limits"),
         (["reproduce", "--z", "/nonexistent/z.json"], "cannot read z file"),
+        (["reproduce", "--torque-limit", "1,2"], "--torque-limit needs 7 positive numbers"),
     ],
 )
 def test_bad_input_gives_one_line_and_exit_code_2(
@@ -64,3 +65,13 @@ def test_unwritable_output_folder(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert "cannot write to output folder" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_torque_limit_stops_both_runs(tmp_path: Path) -> None:
+    """The paper's law asks ~100 N m at J2 at t = 0 (K r with the arm at rest)."""
+    out = tmp_path / "tl"
+    assert main(["reproduce", "--out", str(out), "--torque-limit=25,20,15,15,5,5,5"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for kind in ("conventional", "proposed"):
+        assert summary[kind]["stop_reason"] == "torque_limit"
+        assert summary[kind]["stop_time"] == 0.0

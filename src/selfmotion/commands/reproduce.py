@@ -7,6 +7,8 @@ import dataclasses
 import json
 from typing import Any
 
+import numpy as np
+
 from selfmotion.commands.common import (
     add_controller_options,
     controller_options,
@@ -50,6 +52,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--z", metavar="FILE", help="JSON file with z1..z6 (e.g. tuning.json)")
     parser.add_argument("--dt", type=float, default=1e-3, help="control period in s (default 1e-3)")
+    parser.add_argument(
+        "--torque-limit",
+        metavar="TAU",
+        help="also stop a run when |tau_i| exceeds these limits: comma-separated N m, "
+        "one per joint (dynamic mode)",
+    )
     parser.add_argument(
         "--q0",
         metavar="Q",
@@ -121,6 +129,11 @@ def run(args: argparse.Namespace) -> int:
     if args.q0:
         scenario = scenario.with_(q0=parse_vector(args.q0, "--q0"))
     robot = scenario.robot
+    torque_limit = None
+    if args.torque_limit:
+        torque_limit = parse_vector(args.torque_limit, "--torque-limit")
+        if torque_limit.shape != (robot.n,) or not np.all(torque_limit > 0.0):
+            raise SelfmotionError(f"--torque-limit needs {robot.n} positive numbers")
     results = {}
     summary: dict[str, Any] = {
         "mode": args.mode,
@@ -128,10 +141,11 @@ def run(args: argparse.Namespace) -> int:
         "z": [float(v) for v in scenario.z],
         "dt": scenario.dt,
         "choices": dataclasses.asdict(options),
+        "torque_limit": None if torque_limit is None else torque_limit.tolist(),
     }
     kinds: tuple[Kind, ...] = ("conventional", "proposed")
     for kind in kinds:
-        result = run_scenario(scenario, kind, args.mode, options)
+        result = run_scenario(scenario, kind, args.mode, options, torque_limit)
         results[kind] = result
         result.log.save(out / f"{kind}.npz")
         summary[kind] = summarize(result, robot.lower, robot.upper)
