@@ -75,3 +75,18 @@ def test_torque_limit_stops_both_runs(tmp_path: Path) -> None:
     for kind in ("conventional", "proposed"):
         assert summary[kind]["stop_reason"] == "torque_limit"
         assert summary[kind]["stop_time"] == 0.0
+
+
+def test_reproduce_on_a_user_scenario_file(tmp_path: Path) -> None:
+    scenario = tmp_path / "line.toml"
+    scenario.write_text(
+        'name = "line"\nt_final = 0.5\n\n[robot]\nname = "wam"\n\n[start]\n'
+        "q0 = [0.0, 0.5, 0.0, 1.5, 0.0, 0.3, 0.0]\n\n[trajectory]\n"
+        'type = "line"\nstart = [0.3, 0.0, 0.5]\nend = [0.4, 0.2, 0.4]\nperiod = 6.0\n'
+    )
+    out = tmp_path / "o"
+    assert main(["reproduce", "--scenario", str(scenario), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "line" and summary["paper"] is None
+    assert summary["proposed"]["t_end"] == pytest.approx(0.5)
+    assert "paper" not in (out / "summary.md").read_text().splitlines()[2]

@@ -26,6 +26,8 @@ from selfmotion.sim.log import RunLog
 NAME = "reproduce"
 HELP = "Reproduce the paper's simulation (Section 5.1): Figs. 4(a), 4(b), 5 and a summary."
 
+DEFAULT_DT = 1e-3
+
 # Section 5.1 of the paper, for the side-by-side table.
 PAPER_CLAIMS: dict[str, dict[str, Any]] = {
     "conventional": {
@@ -51,7 +53,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--mode", default="dynamic", help="dynamic (torque-level, default) or kinematic (qd = q_r)"
     )
     parser.add_argument("--z", metavar="FILE", help="JSON file with z1..z6 (e.g. tuning.json)")
-    parser.add_argument("--dt", type=float, default=1e-3, help="control period in s (default 1e-3)")
+    parser.add_argument(
+        "--scenario",
+        metavar="FILE",
+        help="a TOML scenario file (docs/benchmark.md) instead of the paper's Section 5",
+    )
+    parser.add_argument(
+        "--dt", type=float, default=DEFAULT_DT, help="control period in s (default 1e-3)"
+    )
     parser.add_argument(
         "--torque-limit",
         metavar="TAU",
@@ -77,6 +86,7 @@ def _fmt(v: Any, digits: int = 4) -> str:
 
 
 def summary_markdown(summary: dict[str, Any]) -> str:
+    """The summary table; the paper's figures stand beside ours for the paper's scenario."""
     rows = [
         ("status", "status"),
         ("stop time (s)", "stop_time"),
@@ -89,25 +99,39 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         ("wall time (s)", "wall_time"),
     ]
     conv, prop = summary["conventional"], summary["proposed"]
-    pc, pp = PAPER_CLAIMS["conventional"], PAPER_CLAIMS["proposed"]
-    lines = [
-        f"# Reproduction of Section 5.1 ({summary['mode']} mode)",
-        "",
-        "| quantity | conventional (ours) | conventional (paper) "
-        "| proposed (ours) | proposed (paper) |",
-        "|---|---|---|---|---|",
-    ]
-    for label, key in rows:
-        lines.append(
-            f"| {label} | {_fmt(conv.get(key))} | {_fmt(pc.get(key)) if key in pc else ''} "
-            f"| {_fmt(prop.get(key))} | {_fmt(pp.get(key)) if key in pp else ''} |"
-        )
+    paper = summary.get("paper")
+    if paper:
+        pc, pp = paper["conventional"], paper["proposed"]
+        lines = [
+            f"# Reproduction of Section 5.1 ({summary['mode']} mode)",
+            "",
+            "| quantity | conventional (ours) | conventional (paper) "
+            "| proposed (ours) | proposed (paper) |",
+            "|---|---|---|---|---|",
+        ]
+        for label, key in rows:
+            lines.append(
+                f"| {label} | {_fmt(conv.get(key))} | {_fmt(pc.get(key)) if key in pc else ''} "
+                f"| {_fmt(prop.get(key))} | {_fmt(pp.get(key)) if key in pp else ''} |"
+            )
+        lines += [
+            "",
+            f"Paper, conventional: {pc['note']}, stops at t = 0.4816 s.",
+            f"Paper, proposed: {pp['note']}.",
+        ]
+    else:
+        lines = [
+            f"# Conventional and proposed controllers on scenario {summary['scenario']!r} "
+            f"({summary['mode']} mode)",
+            "",
+            "| quantity | conventional | proposed |",
+            "|---|---|---|",
+        ]
+        for label, key in rows:
+            lines.append(f"| {label} | {_fmt(conv.get(key))} | {_fmt(prop.get(key))} |")
     lines += [
         "",
-        f"Paper, conventional: {pc['note']}, stops at t = 0.4816 s.",
-        f"Paper, proposed: {pp['note']}.",
-        "",
-        "min_beta per subtask (beta_1..beta_8):",
+        "min_beta per subtask:",
         "",
         f"- conventional: {', '.join(f'{v:.4f}' for v in conv['min_beta'])}",
         f"- proposed: {', '.join(f'{v:.4f}' for v in prop['min_beta'])}",
@@ -123,7 +147,14 @@ def run(args: argparse.Namespace) -> int:
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
     out = prepare_output_dir(args.out)
     options = controller_options(args)
-    scenario = paper_scenario(dt=args.dt)
+    if args.scenario:
+        from selfmotion.scenarios.files import load_scenario
+
+        scenario = load_scenario(args.scenario)
+        if args.dt != DEFAULT_DT:
+            scenario = scenario.with_(dt=args.dt)
+    else:
+        scenario = paper_scenario(dt=args.dt)
     if args.z:
         scenario = scenario.with_(z=load_z(args.z))
     if args.q0:
@@ -149,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
         results[kind] = result
         result.log.save(out / f"{kind}.npz")
         summary[kind] = summarize(result, robot.lower, robot.upper)
-    summary["paper"] = PAPER_CLAIMS
+    summary["paper"] = None if args.scenario else PAPER_CLAIMS
     logs: dict[str, RunLog] = {k: r.log for k, r in results.items()}
     tag = f"{args.mode} simulation"
     figures.joint_angles(logs, robot.lower, robot.upper, out / "fig4a.png", f"Fig. 4(a), {tag}")
