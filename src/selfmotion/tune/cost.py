@@ -125,7 +125,8 @@ class CostSpec:
 class CostResult:
     """The cost of one z: ``value`` (what the tuner minimises), C (33) over the
     logged run (rad^2/s, W-weighted), outcome, stop time (s) and reason, final
-    tracking error (m), simulated time reached (s), wall time (s)."""
+    tracking error (m), simulated time reached (s), wall and CPU time of the
+    run (s; CPU time is the figure that does not grow when others share the cores)."""
 
     z: tuple[float, ...]
     value: float
@@ -137,6 +138,7 @@ class CostResult:
     t_end: float
     wall_time: float
     above_base: bool = False
+    cpu_time: float = 0.0
 
     @property
     def feasible(self) -> bool:
@@ -168,7 +170,12 @@ def penalised_value(
 
 
 def result_cost(
-    z: FloatArray, run: RunResult, t_final: float, spec: CostSpec, wall_time: float
+    z: FloatArray,
+    run: RunResult,
+    t_final: float,
+    spec: CostSpec,
+    wall_time: float,
+    cpu_time: float = 0.0,
 ) -> CostResult:
     """Classify a finished run and price it."""
     log = run.log
@@ -190,6 +197,7 @@ def result_cost(
         t_end=t_end,
         wall_time=wall_time,
         above_base=outcome == "feasible" and c >= spec.penalty_base,
+        cpu_time=cpu_time,
     )
 
 
@@ -217,9 +225,10 @@ def evaluate(spec: CostSpec, z: FloatArray) -> CostResult:
     """Run the proposed controller with membership parameters z and price it."""
     zz = check_box(z)
     scenario = _scenario(spec.source).with_(z=zz)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     run = run_scenario(scenario, "proposed", spec.mode, spec.options)
-    return result_cost(zz, run, scenario.t_final, spec, time.perf_counter() - start)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    return result_cost(zz, run, scenario.t_final, spec, wall, cpu)
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,8 @@ def tuning_dict(result: TuningResult, spec: CostSpec, engine: str, workers: int)
         "evaluations": result.evaluations,
         "requests": result.requests,
         "wall_time_s": result.wall_time,
+        "run_cpu_time_s": sum(r.cpu_time for r in result.runs),
+        "run_wall_time_s": sum(r.wall_time for r in result.runs),
         "feasible_runs": sum(r.feasible for r in result.runs),
         "runs": len(result.runs),
         "history": [[h.evaluations, _finite(h.best_f)] for h in result.history],
@@ -71,37 +73,56 @@ def tuning_dict(result: TuningResult, spec: CostSpec, engine: str, workers: int)
 def write_runs_csv(result: TuningResult, path: Path) -> Path:
     """One row per simulation, in completion order."""
     fields = ["z1", "z2", "z3", "z4", "z5", "z6", "value", "cost_C", "outcome",
-              "stop_time", "stop_reason", "final_error", "t_end", "wall_time"]
+              "stop_time", "stop_reason", "final_error", "t_end", "wall_time", "cpu_time"]
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(fields)
         for r in result.runs:
             w.writerow([*r.z, r.value, r.cost_c, r.outcome, r.stop_time, r.stop_reason,
-                        r.final_error, r.t_end, r.wall_time])
+                        r.final_error, r.t_end, r.wall_time, r.cpu_time])
     return path
 
 
 def convergence_plot(result: TuningResult, spec: CostSpec, path: Path, title: str) -> Path:
-    """Best cost against distinct evaluations, every run's cost behind it, and
-    the penalty bands (B, 2B, 3B) marked."""
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    values = [r.value for r in result.runs]
-    if values:
-        ax.scatter(range(1, len(values) + 1), values, s=4, color="0.7", label="each run")
-    if result.history:
-        xs = [h.evaluations for h in result.history] + [max(result.evaluations, 1)]
-        ys = [h.best_f for h in result.history] + [result.history[-1].best_f]
-        ax.step(xs, ys, where="post", color="tab:blue", lw=1.8, label="best so far")
+    """Top: C (33) of every feasible run and the best feasible C so far, against
+    the evaluation count. Bottom: every run's tuner cost on a log scale with the
+    penalty bands [B, 2B) lost task and (2B, 3B] stopped (docs/tuning.md §3)."""
+    fig, (top, bottom) = plt.subplots(
+        2, 1, figsize=(7.5, 6.2), sharex=True, gridspec_kw={"height_ratios": [3, 2]}
+    )
+    k = list(range(1, len(result.runs) + 1))
+    feas = [(i, r.cost_c) for i, r in zip(k, result.runs, strict=True) if r.feasible]
+    if feas:
+        top.scatter(*zip(*feas, strict=True), s=5, color="0.6", label="feasible run")
+        best, xs, ys = float("inf"), [], []
+        for i, c in feas:
+            if c < best:
+                best = c
+                xs.append(i)
+                ys.append(c)
+        xs.append(len(result.runs))
+        ys.append(best)
+        top.step(xs, ys, where="post", color="tab:blue", lw=1.8, label="best feasible so far")
+        top.set_title(f"{title}: best C = {best:.5g}, {len(feas)}/{len(result.runs)} feasible")
+        top.legend(loc="upper right", fontsize=8)
+    else:
+        top.text(0.5, 0.5, "no feasible run", ha="center", va="center", transform=top.transAxes)
+        top.set_title(f"{title}: no feasible run in {len(result.runs)}")
+    top.set_ylabel("C (33) of feasible runs")
+    top.grid(True, alpha=0.3)
+    colours = {"feasible": "tab:blue", "lost_task": "tab:orange", "stopped": "tab:red"}
+    for outcome, colour in colours.items():
+        pts = [(i, r.value) for i, r in zip(k, result.runs, strict=True) if r.outcome == outcome]
+        if pts:
+            bottom.scatter(*zip(*pts, strict=True), s=4, color=colour, label=outcome)
     b = spec.penalty_base
-    for k, lab in ((1, "lost task"), (2, "stopped")):
-        ax.axhline(k * b, color="tab:red", lw=0.8, ls=":")
-        ax.text(1, k * b * 1.05, f"{lab} (>= {k}B)", color="tab:red", fontsize=8)
-    ax.set_yscale("log")
-    ax.set_xlabel("distinct cost evaluations (closed-loop runs)")
-    ax.set_ylabel("cost: C (33) if feasible, else penalty")
-    ax.set_title(title)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
+    for m in (1, 2, 3):
+        bottom.axhline(m * b, color="0.3", lw=0.7, ls=":")
+    bottom.set_yscale("log")
+    bottom.set_ylabel("tuner cost (penalty if infeasible)")
+    bottom.set_xlabel("distinct cost evaluations (closed-loop runs)")
+    bottom.grid(True, which="major", alpha=0.3)
+    bottom.legend(loc="center right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -115,6 +136,5 @@ def write_tuning(
     data = tuning_dict(result, spec, engine, workers)
     (out / "tuning.json").write_text(json.dumps(data, indent=2))
     write_runs_csv(result, out / "runs.csv")
-    convergence_plot(result, spec, out / "convergence.png",
-                     f"uDEAS on {spec.source.name} ({result.status})")
+    convergence_plot(result, spec, out / "convergence.png", f"uDEAS ({result.status})")
     return data

@@ -77,9 +77,11 @@ def tune(
     def batch(points: Sequence[FloatArray]) -> list[float]:
         nonlocal best_value
 
-        def done(_: int, r: CostResult) -> None:
+        finished: dict[int, CostResult] = {}
+
+        def done(i: int, r: CostResult) -> None:
             nonlocal best_value
-            runs.append(r)
+            finished[i] = r
             best_value = min(best_value, r.value)
             if progress is not None:
                 progress(r, best_value)
@@ -93,6 +95,8 @@ def tune(
         finally:
             if interrupt is not None:
                 interrupt.in_batch = False
+            # In evaluation (input) order, so runs[k] is evaluation k + 1.
+            runs.extend(finished[i] for i in sorted(finished))
         return [r.value for r in results]
 
     start = time.perf_counter()
