@@ -119,3 +119,20 @@ def test_scene_draws_the_target_path() -> None:
 def test_bad_input_exits_2(tmp_path: Path, flags: list[str], capsys: pytest.CaptureFixture) -> None:
     assert main(["experiment", "--out", str(tmp_path / "bad"), *SHORT, *flags]) == 2
     assert capsys.readouterr().err.startswith("selfmotion: error:")
+
+
+def test_motors_off_after_a_stop_falls_under_gravity() -> None:
+    from selfmotion.mujoco.run import ExperimentConfig, run_on_mujoco
+    from selfmotion.scenarios.paper import paper_scenario
+
+    scenario = paper_scenario(dt=2e-3).with_(t_final=0.1)
+    literal = ExperimentConfig(fault_filter=0.0)  # trips in the first control step
+    run = run_on_mujoco(scenario, "conventional", config=literal, coast_time=0.1)
+    assert run.result.status == "stopped" and run.coast is not None
+    coast = run.coast
+    assert coast.t.size == 51 and np.all(np.isfinite(coast.q))
+    assert coast.t[0] == pytest.approx(run.result.log.t[-1])
+    assert np.abs(coast.q[-1] - coast.q[0]).max() > 1e-2  # nothing holds the arm up
+    # a completed run has nothing to coast
+    done = run_on_mujoco(scenario.with_(t_final=0.02), "proposed", coast_time=0.1)
+    assert done.result.status == "completed" and done.coast is None

@@ -9,6 +9,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from selfmotion.commands.common import (
     add_controller_options,
     controller_options,
@@ -51,7 +53,8 @@ PAPER_CLAIMS: dict[str, dict[str, Any]] = {
     },
 }
 GIF_FPS = 10.0
-PANEL = (400, 300)
+PANEL = (400, 300)  # motion.gif, per controller (px)
+FIG8_PANEL = (640, 480)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -86,6 +89,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=0.05,
         help="time constant (s) of the filter on |I| for the 3.91 A rule; 0 = instantaneous "
         "(default 0.05)",
+    )
+    g.add_argument(
+        "--coast",
+        type=float,
+        default=1.0,
+        help="after a safety stop, simulate the arm with motors off for this many s (Fig. 6a; "
+        "default 1)",
     )
     g.add_argument("--no-current-fault", action="store_true", help="disable the 3.91 A rule")
     g.add_argument("--no-joint-limit-stop", action="store_true", help="disable the limit stop")
@@ -197,15 +207,18 @@ def _render(
     from selfmotion.mujoco import render
     from selfmotion.mujoco.mjcf import build_wam7_model
 
+    model = build_wam7_model(config.differences)
+    ordered = {k: logs[k] for k in ("proposed", "conventional")}
     try:
-        scene = render.ArmScene(
-            build_wam7_model(config.differences), *PANEL, factory=render.make_renderer
-        )
+        scene = render.ArmScene(model, *FIG8_PANEL, factory=render.make_renderer)
     except render.RenderUnavailable as exc:
         return {"status": "unavailable", "message": str(exc)}
     try:
-        ordered = {k: logs[k] for k in ("proposed", "conventional")}
         render.write_fig8(scene, ordered, t_final, out / "fig8.png")
+    finally:
+        scene.close()
+    scene = render.ArmScene(model, *PANEL, factory=render.make_renderer)
+    try:
         _, frames = render.write_motion_gif(scene, ordered, t_final, out / "motion.gif", GIF_FPS)
     finally:
         scene.close()
@@ -213,7 +226,7 @@ def _render(
 
 
 def run(args: argparse.Namespace) -> int:
-    from selfmotion.mujoco.figures import motor_currents
+    from selfmotion.mujoco.figures import joint_angles_after_stop, motor_currents
     from selfmotion.mujoco.run import run_on_mujoco
 
     check_positive(args.dt, "--dt")
@@ -238,13 +251,19 @@ def run(args: argparse.Namespace) -> int:
             "feedforward_acceleration": options.feedforward_acceleration,
         },
         "plant": config.to_dict(),
+        "coast_after_stop_s": args.coast,
     }
+    if not args.coast >= 0.0:
+        raise SelfmotionError("--coast must be >= 0 s")
     logs: dict[str, RunLog] = {}
+    coasts: dict[str, RunLog] = {}
     currents: dict[str, tuple[FloatArray, FloatArray]] = {}
     stops: dict[str, float | None] = {}
     kinds: tuple[Kind, ...] = ("conventional", "proposed")
     for kind in kinds:
-        run_ = run_on_mujoco(scenario, kind, options, config)
+        run_ = run_on_mujoco(scenario, kind, options, config, args.coast)
+        if run_.coast is not None:
+            coasts[kind] = run_.coast
         result = run_.result
         logs[kind] = result.log
         result.log.save(out / f"{kind}.npz")
@@ -258,10 +277,13 @@ def run(args: argparse.Namespace) -> int:
         s["first_overcurrent"] = run_.first_overcurrent(config.fault_current)
         summary[kind] = s
         currents[kind] = (run_.current_t, run_.current)
+        np.savez_compressed(out / f"{kind}_currents.npz", t=run_.current_t, current=run_.current)
         stops[kind] = None if result.stop is None else float(result.stop.time)
     summary["paper"] = PAPER_CLAIMS
     tag = "MuJoCo WAM"
-    figures.joint_angles(logs, robot.lower, robot.upper, out / "fig6a.png", f"Fig. 6(a), {tag}")
+    joint_angles_after_stop(
+        logs, coasts, robot.lower, robot.upper, out / "fig6a.png", f"Fig. 6(a), {tag}"
+    )
     figures.subtask_functions(logs, out / "fig6b.png", f"Fig. 6(b), {tag}")
     figures.tracking_errors(logs, out / "fig7.png", f"Fig. 7, {tag}")
     motor_currents(
@@ -282,6 +304,7 @@ def run(args: argparse.Namespace) -> int:
     (out / "summary.md").write_text(md)
     print(md)
     written = ["fig6a.png", "fig6b.png", "fig7.png", "currents.png", "summary.json", "summary.md"]
+    written += ["conventional.npz", "proposed.npz", "*_currents.npz"]
     if summary["render"]["status"] == "ok":
         written += ["fig8.png", "motion.gif"]
     print(f"wrote {out}/" + ", ".join(written))

@@ -66,8 +66,8 @@ RendererFactory = Callable[[mujoco.MjModel, int, int], mujoco.Renderer]
 class View:
     """A free camera (m, degrees): looks at ``lookat`` from ``distance``."""
 
-    lookat: tuple[float, float, float] = (-0.05, 0.15, 0.2)
-    distance: float = 1.5
+    lookat: tuple[float, float, float] = (-0.05, 0.12, 0.2)
+    distance: float = 1.2
     azimuth: float = 100.0
     elevation: float = -18.0
 
@@ -136,9 +136,9 @@ class ArmScene:
             for g in range(start, scene.ngeom):
                 scene.geoms[g].rgba[3] = alpha
         if path is not None:
-            self._polyline(scene, thin(path), 0.004, PATH_RGBA)
+            self._polyline(scene, thin(path), 0.006, PATH_RGBA)
         if trace is not None:
-            self._polyline(scene, thin(trace), 0.003, TRACE_RGBA)
+            self._polyline(scene, thin(trace), 0.004, TRACE_RGBA)
         if target is not None:
             self._sphere(scene, target, 0.015, TARGET_RGBA)
         return np.array(self.renderer.render(), dtype=np.uint8)

@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from selfmotion.control.base import StepStatus
+from selfmotion.control.torque import ControlOutput
 from selfmotion.controllers import ControllerOptions, Kind, build_controller
 from selfmotion.errors import SelfmotionError
 from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
@@ -14,7 +16,9 @@ from selfmotion.mujoco.plant import EncoderModel, MujocoPlant, VelocityLoop
 from selfmotion.mujoco.safety import WamSafetySystem
 from selfmotion.robot.wam import FAULT_CURRENT_A
 from selfmotion.scenarios.paper import Scenario
+from selfmotion.sim.log import RunLog
 from selfmotion.sim.loop import RunResult, simulate
+from selfmotion.subtasks.base import SubtaskValues
 from selfmotion.validation import FloatArray
 
 # Our default for the fault rule's filter (docs/experiment.md): the literal,
@@ -65,12 +69,16 @@ class ExperimentRun:
     """A run's result and the motor currents the safety system saw.
 
     current_t (s), current (A, per control step the signed current of largest
-    magnitude over its physics steps, one column per motor).
+    magnitude over its physics steps, one column per motor). ``coast``: after a
+    safety stop, the arm with its motors off (zero torque) for ``coast_time``
+    (true q, qd; as the paper's arm "continued only by gravitational force"),
+    or None.
     """
 
     result: RunResult
     current_t: FloatArray
     current: FloatArray
+    coast: RunLog | None = None
 
     def first_overcurrent(self, level: float = FAULT_CURRENT_A) -> dict[str, Any] | None:
         """When the *instantaneous* |I| first exceeded ``level`` (A), or None: the
@@ -85,13 +93,45 @@ class ExperimentRun:
                 "value": float(self.current[k, motor])}  # fmt: skip
 
 
+def motors_off(plant: MujocoPlant, t0: float, duration: float, dt: float) -> RunLog:
+    """Zero torque and no servo for ``duration`` s from the plant's state: the arm
+    moves under gravity, friction and its joint stops only. Logs true q, qd."""
+    steps = max(round(duration / dt), 0)
+    n = plant.n
+    log = RunLog.allocate(steps + 1, n, 0)
+    idle = ControlOutput(
+        tau=np.zeros(n),
+        velocity_gain=np.zeros(n),
+        qd_ref=np.zeros(n),
+        x=np.full(3, np.nan),
+        e=np.full(3, np.nan),
+        w=np.full(n, np.nan),
+        e_n=np.full(n, np.nan),
+        subtasks=SubtaskValues(beta=np.zeros(0), gradient=np.zeros((0, n))),
+        status=StepStatus.OK,
+    )
+    for k in range(steps + 1):
+        log.t[k] = t0 + k * dt
+        log.q[k] = plant.true_q
+        log.qd[k] = plant.true_qd
+        if k < steps:
+            plant.apply(idle, dt)
+            if plant.diverged:
+                log.truncate(k + 1)
+                break
+    log.meta.update(mode="mujoco", dt=dt, t_final=t0 + duration, stop=None, n=n)
+    return log
+
+
 def run_on_mujoco(
     scenario: Scenario,
     kind: Kind,
     options: ControllerOptions | None = None,
     config: ExperimentConfig | None = None,
+    coast_time: float = 0.0,
 ) -> ExperimentRun:
-    """The paper's controller ``kind`` (nominal Pinocchio model) on the MuJoCo arm."""
+    """The paper's controller ``kind`` (nominal Pinocchio model) on the MuJoCo arm;
+    after a safety stop (other than a blow-up), ``coast_time`` s with motors off."""
     cfg = config or ExperimentConfig()
     if cfg.substeps < 1:
         raise SelfmotionError(f"substeps must be >= 1, got {cfg.substeps}")
@@ -121,4 +161,9 @@ def run_on_mujoco(
     )
     result.log.meta["plant"] = cfg.to_dict()
     t, current = monitor.currents()
-    return ExperimentRun(result=result, current_t=t, current=current)
+    coast = None
+    stop = result.stop
+    if coast_time > 0.0 and stop is not None and stop.reason != "non_finite":
+        coast = motors_off(plant, float(result.log.t[-1]), coast_time, scenario.dt)
+        coast.meta["controller"] = f"{kind}, motors off"
+    return ExperimentRun(result=result, current_t=t, current=current, coast=coast)
