@@ -28,8 +28,14 @@ def _mujoco_terms(
     data.qpos[:] = q
     data.qvel[:] = qd
     mujoco.mj_forward(model, data)
+    # M column by column (mj_mulM has the same signature in MuJoCo 3 and 4)
     mass = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, mass)
+    for j in range(model.nv):
+        unit = np.zeros(model.nv)
+        unit[j] = 1.0
+        column = np.zeros(model.nv)
+        mujoco.mj_mulM(model, data, column, unit)
+        mass[:, j] = column
     return mass, np.array(data.qfrc_bias), np.array(data.site("ee").xpos)
 
 
