@@ -53,8 +53,9 @@ _INSTABILITY_WARNINGS = (
 )
 
 # Our choices for the sensing (docs/experiment.md): 4096 counts per motor
-# revolution (the WAM's motor encoders) and a first-order velocity filter at
-# 180 rad/s, a corner that appears in libbarrett's WAM set-up code.
+# revolution (to our knowledge the WAM pucks' encoders; not in the reference
+# sheet) and a first-order velocity filter at 180 rad/s, a corner that appears,
+# commented out, next to the joint-velocity filter in libbarrett-based WAM code.
 ENCODER_COUNTS = 4096
 VELOCITY_CUTOFF = 180.0
 
