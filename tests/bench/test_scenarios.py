@@ -133,3 +133,21 @@ def test_missing_and_invalid_toml(tmp_path):
         load_scenario(_write(tmp_path, "t_final = = 3"))
     with pytest.raises(SelfmotionError, match=r"missing required table \[start\]"):
         load_scenario(_write(tmp_path, PAPER_TOML.split("[start]")[0]))
+
+
+def test_a_urdf_arm_in_a_scenario_file(tmp_path):
+    from tests.bench.arm_urdf import URDF
+
+    (tmp_path / "arm.urdf").write_text(URDF)
+    text = (
+        't_final = 2.0\n[robot]\nurdf = "arm.urdf"\nee_frame = "tool"\n'
+        "[start]\nq0 = [0.1, 0.2, 0.3, 0.4]\n"
+        '[trajectory]\ntype = "line"\nstart = [0.1, 0.1, 0.6]\nend = [0.1, 0.2, 0.6]\n'
+        "period = 2.0\n"
+    )
+    sc = load_scenario(_write(tmp_path, text))
+    assert sc.robot.n == 4 and sc.robot.ee_frame == "tool"
+    with pytest.raises(SelfmotionError, match=r"only used with robot\.urdf"):
+        load_scenario(
+            _write(tmp_path, PAPER_TOML.replace('name = "wam"', 'name = "wam"\nee_frame = "x"'))
+        )
