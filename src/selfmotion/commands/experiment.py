@@ -201,7 +201,11 @@ def summary_markdown(summary: dict[str, Any]) -> str:
 
 
 def _render(
-    out: Path, logs: dict[str, RunLog], config: ExperimentConfig, t_final: float
+    out: Path,
+    logs: dict[str, RunLog],
+    coasts: dict[str, RunLog],
+    config: ExperimentConfig,
+    t_final: float,
 ) -> dict[str, str]:
     """fig8.png and motion.gif, or a clear note if no GL context can be made."""
     from selfmotion.mujoco import render
@@ -219,7 +223,9 @@ def _render(
         scene.close()
     scene = render.ArmScene(model, *PANEL, factory=render.make_renderer)
     try:
-        _, frames = render.write_motion_gif(scene, ordered, t_final, out / "motion.gif", GIF_FPS)
+        _, frames = render.write_motion_gif(
+            scene, ordered, t_final, out / "motion.gif", GIF_FPS, coasts
+        )
     finally:
         scene.close()
     return {"status": "ok", "message": f"fig8.png, motion.gif ({frames} frames at {GIF_FPS:g} fps)"}
@@ -292,7 +298,7 @@ def run(args: argparse.Namespace) -> int:
     if args.no_render:
         summary["render"] = {"status": "skipped", "message": "--no-render"}
     else:
-        summary["render"] = _render(out, logs, config, scenario.t_final)
+        summary["render"] = _render(out, logs, coasts, config, scenario.t_final)
         if summary["render"]["status"] != "ok":
             print(
                 f"selfmotion: warning: {summary['render']['message']}; "

@@ -235,10 +235,12 @@ def write_motion_gif(
     t_final: float,
     out: Path,
     fps: float = 10.0,
+    coasts: Mapping[str, RunLog] | None = None,
 ) -> tuple[Path, int]:
     """motion.gif: the controllers' runs side by side at ``fps`` frames per
-    simulated second (real time), target path and target point drawn; a run that
-    stopped stays on its last pose with the reason written. Returns (path, frames)."""
+    simulated second (real time), target path and target point drawn. After a
+    stop the panel shows the reason and, if ``coasts`` has the run, the arm with
+    its motors off until the coast ends (then its last pose). Returns (path, frames)."""
     frames_t = np.arange(0.0, t_final + 1e-9, 1.0 / fps)
     paths = {name: target_path(log, t_final) for name, log in logs.items()}
     images: list[Image.Image] = []
@@ -246,12 +248,17 @@ def write_motion_gif(
         panels = []
         for name, log in logs.items():
             row = _sample_rows(log, np.array([t]))[0]
+            q = log.q[row]
             stop = log.meta.get("stop")
             lines = [f"{name}  t = {t:5.2f} s"]
             if stop and t >= stop["time"]:
                 lines.append(f"STOPPED at {stop['time']:.3f} s: {stop['reason']}")
+                coast = (coasts or {}).get(name)
+                if coast is not None and coast.t.size:
+                    q = coast.q[_sample_rows(coast, np.array([t]))[0]]
+                    lines.append("motors off")
             x_d = np.array([np.interp(t, log.t, log.x_d[:, i]) for i in range(3)])
-            img = scene.frame(log.q[row], path=paths[name], trace=log.x[: row + 1], target=x_d)
+            img = scene.frame(q, path=paths[name], trace=log.x[: row + 1], target=x_d)
             panels.append(_label(img, lines))
         images.append(Image.fromarray(np.concatenate(panels, axis=1)))
     images[0].save(out, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
