@@ -11,7 +11,7 @@ from selfmotion.controllers import build_controller
 from selfmotion.errors import SelfmotionError
 from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
 from selfmotion.mujoco.plant import EncoderModel, MujocoPlant
-from selfmotion.mujoco.run import ExperimentConfig, run_on_mujoco
+from selfmotion.mujoco.run import ExperimentConfig, capped_gains, run_on_mujoco
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import FAULT_CURRENT_A, J2MP
 from selfmotion.scenarios.paper import paper_scenario
@@ -156,3 +156,19 @@ def test_bad_plant_settings_are_rejected() -> None:
     plant.reset(np.zeros(7), np.zeros(7))
     with pytest.raises(SelfmotionError):
         plant.apply(hold_torque(np.zeros(7)), 0.0)
+
+
+def test_capped_wrist_gain_makes_the_digital_loop_stable() -> None:
+    """K_i <= M_ii / dt keeps dt K_i / M_ii <= 1: the digital loop no longer diverges."""
+    scenario = paper_scenario(dt=2e-3).with_(t_final=0.1)
+    gains = capped_gains(scenario, 1.0)
+    mass = np.diag(scenario.robot.mass_matrix(scenario.q0))
+    assert np.all(gains <= scenario.k_gain) and np.all(scenario.dt * gains / mass <= 1.0 + 1e-12)
+    assert gains[6] < 1.0 < gains[0]  # only the light joints are capped
+    cfg = ExperimentConfig(
+        velocity_loop="digital", gain_cap=1.0, current_fault=False, stop_at_joint_limit=False
+    )
+    run = run_on_mujoco(scenario, "conventional", config=cfg)
+    assert run.result.status == "completed"
+    assert np.abs(run.current[:, 4:]).max() < FAULT_CURRENT_A
+    assert np.abs(run.result.log.qd[:, 6]).max() < 5.0

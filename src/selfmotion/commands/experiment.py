@@ -75,6 +75,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="K r of (41) as a fast inner servo (analog, default) or held for dt (digital)",
     )
     g.add_argument(
+        "--gain-cap",
+        type=float,
+        metavar="F",
+        help="cap K of (41) per joint at F M_ii(q0) / dt (for the digital loop; changes the "
+        "paper's K at the wrist)",
+    )
+    g.add_argument(
         "--payload", type=float, default=0.3, help="unmodelled tool mass in kg (default 0.3)"
     )
     g.add_argument(
@@ -113,6 +120,8 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         raise SelfmotionError("--substeps must be >= 1")
     if not args.fault_filter >= 0.0:
         raise SelfmotionError("--fault-filter must be >= 0 s")
+    if args.gain_cap is not None and not args.gain_cap > 0.0:
+        raise SelfmotionError("--gain-cap must be > 0")
     differences = PlantDifferences(
         coulomb=default_coulomb(args.coulomb_fraction), payload_mass=args.payload
     ).validated(7)
@@ -123,6 +132,7 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
         fault_filter=args.fault_filter,
         current_fault=not args.no_current_fault,
         stop_at_joint_limit=not args.no_joint_limit_stop,
+        gain_cap=args.gain_cap,
     )
 
 
@@ -233,7 +243,7 @@ def _render(
 
 def run(args: argparse.Namespace) -> int:
     from selfmotion.mujoco.figures import joint_angles_after_stop, motor_currents
-    from selfmotion.mujoco.run import run_on_mujoco
+    from selfmotion.mujoco.run import capped_gains, run_on_mujoco
 
     check_positive(args.dt, "--dt")
     check_positive(args.t_final, "--t-final")
@@ -258,6 +268,14 @@ def run(args: argparse.Namespace) -> int:
         },
         "plant": config.to_dict(),
         "coast_after_stop_s": args.coast,
+        "velocity_gain_K": [
+            float(v)
+            for v in (
+                capped_gains(scenario, config.gain_cap)
+                if config.gain_cap is not None
+                else np.full(robot.n, scenario.k_gain)
+            )
+        ],
     }
     if not args.coast >= 0.0:
         raise SelfmotionError("--coast must be >= 0 s")

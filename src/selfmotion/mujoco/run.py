@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from selfmotion.control.base import StepStatus
-from selfmotion.control.torque import ControlOutput
+from selfmotion.control.torque import ControlOutput, TaskSpaceController
 from selfmotion.controllers import ControllerOptions, Kind, build_controller
 from selfmotion.errors import SelfmotionError
 from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
@@ -19,7 +19,7 @@ from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.loop import RunResult, simulate
 from selfmotion.subtasks.base import SubtaskValues
-from selfmotion.validation import FloatArray
+from selfmotion.validation import FloatArray, check_positive
 
 # Our default for the fault rule's filter (docs/experiment.md): the literal,
 # instantaneous 3.91 A rule trips in the first physics step for both
@@ -45,6 +45,7 @@ class ExperimentConfig:
     fault_filter: float = DEFAULT_FAULT_FILTER
     current_fault: bool = True
     stop_at_joint_limit: bool = True
+    gain_cap: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d = self.differences
@@ -61,6 +62,7 @@ class ExperimentConfig:
             "fault_filter_s": self.fault_filter,
             "current_fault": self.current_fault,
             "joint_limit_stop": self.stop_at_joint_limit,
+            "gain_cap": self.gain_cap,
         }
 
 
@@ -91,6 +93,25 @@ class ExperimentRun:
         motor = int(np.argmax(np.where(over[k], np.abs(self.current[k]), -1.0)))
         return {"time": float(self.current_t[k]), "motor": motor + 1,
                 "value": float(self.current[k, motor])}  # fmt: skip
+
+
+def capped_gains(scenario: Scenario, cap: float) -> FloatArray:
+    """K_i = min(K, cap M_ii(q0) / dt) (N m s/rad): the per-joint velocity gain a
+    loop closed every dt can take (a ZOH'd K r is stable for dt K_i / M_ii < 2)."""
+    check_positive(cap, "gain cap")
+    mass = scenario.robot.mass_matrix(scenario.q0)
+    return np.asarray(np.minimum(scenario.k_gain, cap * np.diag(mass) / scenario.dt), dtype=float)
+
+
+def capped_gain_controller(
+    controller: TaskSpaceController, scenario: Scenario, cap: float
+) -> TaskSpaceController:
+    """The same controller with K of (41) capped per joint by :func:`capped_gains`
+    (this changes the paper's K = 40 I at the wrist; docs/experiment.md)."""
+    gains = replace(controller.gains, k=tuple(float(v) for v in capped_gains(scenario, cap)))
+    return TaskSpaceController(
+        controller.model, controller.resolver, controller.subtasks, gains, name=controller.name
+    )
 
 
 def motors_off(plant: MujocoPlant, t0: float, duration: float, dt: float) -> RunLog:
@@ -136,6 +157,8 @@ def run_on_mujoco(
     if cfg.substeps < 1:
         raise SelfmotionError(f"substeps must be >= 1, got {cfg.substeps}")
     controller = build_controller(scenario, kind, options)
+    if cfg.gain_cap is not None:
+        controller = capped_gain_controller(controller, scenario, cfg.gain_cap)
     model = build_wam7_model(cfg.differences, timestep=scenario.dt / cfg.substeps)
     plant = MujocoPlant(model, cfg.substeps, cfg.encoder, cfg.velocity_loop)
     robot = scenario.robot
