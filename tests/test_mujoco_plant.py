@@ -100,8 +100,10 @@ def test_applied_torque_is_the_held_command_in_digital_mode() -> None:
 
 
 def test_ideal_mujoco_plant_follows_the_rigid_body_plant() -> None:
-    """No mismatch, ideal sensing, analogue loop: MuJoCo and the project's own
-    implicit rigid-body plant give the same closed loop (to integration error)."""
+    """No mismatch, ideal sensing, analogue loop: MuJoCo's implicitfast step,
+    (M + h (B + kv)) qd+ = (M + h (B + kv)) qd + h (tau - bias), q+ = q + h qd+,
+    is RigidBodyPlant's linearly implicit Euler step, so the closed loops agree
+    to rounding."""
     scenario = paper_scenario(dt=2e-3).with_(t_final=0.3)
     runs = []
     for plant in (
@@ -122,8 +124,8 @@ def test_ideal_mujoco_plant_follows_the_rigid_body_plant() -> None:
         )
     rigid, mj = runs
     assert rigid.status == mj.status == "completed"
-    assert np.abs(rigid.log.q - mj.log.q).max() < 2e-3
-    assert np.abs(rigid.log.e - mj.log.e).max() < 1e-3
+    assert np.abs(rigid.log.q - mj.log.q).max() < 1e-9
+    assert np.abs(rigid.log.e - mj.log.e).max() < 1e-9
 
 
 def test_digital_velocity_loop_is_unstable_at_the_wrist() -> None:
