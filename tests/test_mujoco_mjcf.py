@@ -28,14 +28,11 @@ def _mujoco_terms(
     data.qpos[:] = q
     data.qvel[:] = qd
     mujoco.mj_forward(model, data)
-    # M column by column (mj_mulM has the same signature in MuJoCo 3 and 4)
     mass = np.zeros((model.nv, model.nv))
-    for j in range(model.nv):
-        unit = np.zeros(model.nv)
-        unit[j] = 1.0
-        column = np.zeros(model.nv)
-        mujoco.mj_mulM(model, data, column, unit)
-        mass[:, j] = column
+    try:
+        mujoco.mj_fullM(model, data, mass)  # MuJoCo 4: (m, d, dst)
+    except TypeError:
+        mujoco.mj_fullM(model, mass, data.qM)  # MuJoCo 3: (m, dst, M)
     return mass, np.array(data.qfrc_bias), np.array(data.site("ee").xpos)
 
 
