@@ -101,7 +101,13 @@ class EncoderModel:
 
 
 class MujocoPlant:
-    """A MuJoCo arm driven by the loop's torque commands (Plant protocol)."""
+    """A MuJoCo arm driven by the loop's torque commands (Plant protocol).
+
+    The plant owns ``model``: it sets the physics timestep (dt / substeps) and
+    the velocity servo gains (kv = the command's K, or 0) at every ``apply``,
+    so do not share one ``MjModel`` between plants. The model needs actuators
+    ``tau1..n`` and ``vel1..n`` as written by :func:`wam7_mjcf`.
+    """
 
     needs_torque = True
 
