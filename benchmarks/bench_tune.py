@@ -73,7 +73,9 @@ def functions(seeds: int, budgets: dict[int, int]) -> None:
         sys.stdout.flush()
 
 
-def controller(budget: int, workers: int, projection: str, seed: int, out: Path | None) -> None:
+def controller(
+    budget: int, workers: int, projection: str, seed: int, out: Path | None, methods: list[str]
+) -> None:
     spec = CostSpec(source=ScenarioSource(), options=ControllerOptions(projection=projection))  # type: ignore[arg-type]
     fn = ControllerCost(spec)
     report: dict[str, object] = {"budget": budget, "workers": workers, "projection": projection,
@@ -87,7 +89,7 @@ def controller(budget: int, workers: int, projection: str, seed: int, out: Path 
         print(f"paper z* cost: {paper:.6g}")
         print("| method | best cost | best z | evaluations | wall time (s) |")
         print("|---|---|---|---|---|")
-        for name in ("uDEAS", "DE (scipy)", "CMA-ES (cma)"):
+        for name in methods:
             t0 = time.perf_counter()
             if name == "uDEAS":
                 r = run_udeas(obj, Z_LOWER, Z_UPPER, budget, seed, restarts=1)
@@ -114,11 +116,15 @@ def main() -> int:
     p.add_argument("--projection", default="sec51", choices=["eq45", "sec51"])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", type=Path)
+    p.add_argument(
+        "--methods", nargs="+", default=["uDEAS", "DE (scipy)", "CMA-ES (cma)"],
+        choices=["uDEAS", "DE (scipy)", "CMA-ES (cma)"],
+    )
     a = p.parse_args()
     if a.which == "functions":
         functions(a.seeds, {2: 2000, 4: 5000, 6: 10000})
     else:
-        controller(a.budget, a.workers, a.projection, a.seed, a.json)
+        controller(a.budget, a.workers, a.projection, a.seed, a.json, a.methods)
     return 0
 
 
