@@ -202,3 +202,13 @@ def test_the_table_reads_back_and_pairwise_counts(tmp_path):
     ok = {(r["controller"], r["scenario"]): r["success"] for r in back}
     scen = {r["scenario"] for r in back}
     assert wl["dls"]["wins"] == sum(ok["dls", s] and not ok["conventional", s] for s in scen)
+
+
+def test_parquet_table_when_pyarrow_is_installed(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from selfmotion.bench.summary import write_table
+
+    rows = [{"scenario": "s", "controller": "c", "success": True, "final_error": 0.5}]
+    paths = write_table(rows, tmp_path)
+    assert tmp_path / "runs.parquet" in paths
+    assert pq.read_table(tmp_path / "runs.parquet").to_pylist() == rows
