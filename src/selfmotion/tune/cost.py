@@ -7,7 +7,7 @@ is C itself. Otherwise it is a penalty above every feasible cost, ordered by
 how early and how badly the run failed (B = ``penalty_base``):
 
 * lost the task (completed, |e(t_final)| = e_f > tol):
-  B (1 + (1 - tol / e_f)), in [B, 2B): larger final errors cost more;
+  B (2 - tol / e_f), in (B, 2B): larger final errors cost more;
 * stopped at t_s (joint limit, singular Jacobian, non-finite state, ...):
   B (3 - t_s / t_final), in (2B, 3B]: earlier stops cost more.
 
