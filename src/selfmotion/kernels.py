@@ -222,3 +222,37 @@ def apf_resolve(
     qd_ref = pinv @ task_velocity + proj @ g
     e_n = proj @ (g - qd)
     return qd_ref, w, e_n, 0
+
+
+@njit(cache=True)
+def torque_law(
+    mass: np.ndarray,
+    coriolis: np.ndarray,
+    gravity: np.ndarray,
+    friction: np.ndarray,
+    gain: np.ndarray,
+    qdd_ref: np.ndarray,
+    qd_cmd: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    e: np.ndarray,
+) -> np.ndarray:
+    """tau = Y phi + K r + J^T e (41), Y phi = M qdd_r + Vm q_r + G + F(qd) (40), N m."""
+    return (
+        mass @ qdd_ref + coriolis @ qd_cmd + gravity + friction + gain * (qd_cmd - qd) + jac.T @ e
+    )
+
+
+@njit(cache=True)
+def implicit_velocity_step(
+    mass: np.ndarray,
+    rhs: np.ndarray,
+    damping: np.ndarray,
+    h: float,
+) -> tuple[np.ndarray, bool]:
+    """dqd with (M + h D) dqd = h rhs: one linearly implicit Euler step (sim/plant.py)."""
+    lhs = mass.copy()
+    for i in range(lhs.shape[0]):
+        lhs[i, i] += h * damping[i]
+    x, ok = cholesky_solve(lhs, (h * rhs).reshape(-1, 1))
+    return x[:, 0], ok

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from selfmotion import kernels
 from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
 from selfmotion.errors import SelfmotionError
 from selfmotion.robot.model import Kinematics, RobotModel
@@ -164,11 +165,16 @@ class TaskSpaceController:
             return ref.output(np.zeros(n), self._k)
         qdd_ref = ref.qdd_ref if self.gains.feedforward_acceleration else np.zeros(n)
         m = self.model
-        y_phi = (
-            m.mass_matrix(q) @ qdd_ref
-            + m.coriolis_matrix(q, qd) @ ref.qd_cmd
-            + m.gravity(q)
-            + m.friction(qd)
+        tau = kernels.torque_law(
+            m.mass_matrix(q),
+            m.coriolis_matrix(q, qd),
+            m.gravity(q),
+            m.friction(qd),
+            self._k,
+            qdd_ref,
+            ref.qd_cmd,
+            qd,
+            ref.kin.jacobian,
+            ref.inp.e,
         )
-        tau = y_phi + self._k * (ref.qd_cmd - qd) + ref.kin.jacobian.T @ ref.inp.e
         return ref.output(tau, self._k)

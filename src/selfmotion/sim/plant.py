@@ -19,8 +19,9 @@ from typing import Protocol
 
 import numpy as np
 
+from selfmotion import kernels
 from selfmotion.control.torque import ControlOutput
-from selfmotion.linalg import spd_solve
+from selfmotion.errors import SelfmotionError
 from selfmotion.robot.model import RobotModel
 from selfmotion.validation import FloatArray
 
@@ -62,12 +63,15 @@ class RigidBodyPlant:
         damping = gain + m.viscous
         qd_cmd = self.qd.copy()  # the velocity the controller measured
         for _ in range(self.substeps):
-            mass = m.mass_matrix(self.q)
             # tau held, K r re-evaluated implicitly at the end of each substep
             tau = command.tau - gain * (self.qd - qd_cmd)
             rhs = tau - m.bias(self.q, self.qd) - m.friction(self.qd)
-            mass.flat[:: m.n + 1] += h * damping
-            qd_new = self.qd + h * spd_solve(mass, rhs)
+            dqd, ok = kernels.implicit_velocity_step(m.mass_matrix(self.q), rhs, damping, h)
+            if not ok:
+                raise SelfmotionError(
+                    "the plant's M + h D is not positive definite: check the model's inertias"
+                )
+            qd_new = self.qd + dqd
             self.applied_tau = command.tau - gain * (qd_new - qd_cmd)
             self.qd = qd_new
             self.q = self.q + h * qd_new

@@ -50,6 +50,9 @@ class SafetyMonitor:
         self, t0: float, q0: FloatArray, t1: float, q1: FloatArray, tau: FloatArray | None
     ) -> StopEvent | None:
         """Inspect the step from (t0, q0) to (t1, q1) under torque ``tau``."""
+        inside = bool((q1 >= self.lower).all() and (q1 <= self.upper).all())
+        if inside and (tau is None or self.torque_limit is None):
+            return None  # the common case, decided in two comparisons (NaN fails both)
         if not np.all(np.isfinite(q1)):
             return StopEvent(t1, "non_finite", None, None, "the state became NaN or infinite")
         if tau is not None and self.torque_limit is not None:

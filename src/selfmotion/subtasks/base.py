@@ -40,5 +40,5 @@ def evaluate_subtasks(subtasks: Sequence[Subtask], q: FloatArray, kin: Kinematic
     parts = [s.evaluate(q, kin) for s in subtasks]
     return SubtaskValues(
         beta=np.concatenate([p.beta for p in parts]),
-        gradient=np.vstack([p.gradient for p in parts]),
+        gradient=np.concatenate([p.gradient for p in parts], axis=0),
     )

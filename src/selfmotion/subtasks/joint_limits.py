@@ -34,7 +34,8 @@ class JointLimitSubtask:
     def evaluate(self, q: FloatArray, kin: Kinematics) -> SubtaskValues:
         """beta (62) and d beta/dq = diag((q_max + q_min - 2 q)/span^2)."""
         beta = joint_limit_beta(q, self.lower, self.upper)
-        grad = np.diag((self.upper + self.lower - 2.0 * q) / self._span2)
+        grad = np.zeros((self.size, self.size))
+        grad.flat[:: self.size + 1] = (self.upper + self.lower - 2.0 * q) / self._span2
         return SubtaskValues(beta=beta, gradient=grad)
 
     def labels(self) -> list[str]:
