@@ -20,7 +20,7 @@ from selfmotion.commands.common import (
 from selfmotion.controllers import Kind
 from selfmotion.errors import SelfmotionError
 from selfmotion.report import figures
-from selfmotion.report.summary import summarize
+from selfmotion.report.summary import comparison_table, summarize
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.log import RunLog
 from selfmotion.validation import FloatArray, check_positive
@@ -136,16 +136,6 @@ def _config(args: argparse.Namespace) -> ExperimentConfig:
     )
 
 
-def _fmt(v: Any, digits: int = 4) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.{digits}g}"
-    if isinstance(v, list):
-        return "min " + f"{min(v):.4g}"
-    return str(v)
-
-
 def _fault_text(fault: dict[str, Any] | None) -> str:
     if fault is None:
         return "none"
@@ -154,32 +144,11 @@ def _fault_text(fault: dict[str, Any] | None) -> str:
 
 
 def summary_markdown(summary: dict[str, Any]) -> str:
-    rows = [
-        ("status", "status"),
-        ("stop time (s)", "stop_time"),
-        ("stop reason", "stop_reason"),
-        ("stop joint", "stop_joint"),
-        ("min over i of min_t beta_i", "min_beta"),
-        ("min limit margin (rad)", "min_limit_margin"),
-        ("final error norm (m)", "final_error"),
-        ("cost C (33)", "cost_C"),
-        ("wall time (s)", "wall_time"),
-    ]
     conv, prop = summary["conventional"], summary["proposed"]
     pc, pp = PAPER_CLAIMS["conventional"], PAPER_CLAIMS["proposed"]
     plant = summary["plant"]
-    lines = [
-        "# Section 5.2 on the MuJoCo WAM",
-        "",
-        "| quantity | conventional (ours) | conventional (paper, real arm) "
-        "| proposed (ours) | proposed (paper, real arm) |",
-        "|---|---|---|---|---|",
-    ]
-    for label, key in rows:
-        lines.append(
-            f"| {label} | {_fmt(conv.get(key))} | {_fmt(pc.get(key)) if key in pc else ''} "
-            f"| {_fmt(prop.get(key))} | {_fmt(pp.get(key)) if key in pp else ''} |"
-        )
+    lines = ["# Section 5.2 on the MuJoCo WAM", ""]
+    lines += comparison_table(summary, PAPER_CLAIMS, paper_label="paper, real arm")
     for kind, s in (("conventional", conv), ("proposed", prop)):
         lines.append("")
         lines.append(f"- {kind}: safety stop: {_fault_text(s['fault'])}")

@@ -19,7 +19,7 @@ from selfmotion.commands.common import (
 from selfmotion.controllers import Kind, run_scenario
 from selfmotion.errors import SelfmotionError
 from selfmotion.report import figures
-from selfmotion.report.summary import summarize
+from selfmotion.report.summary import comparison_table, summarize
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.log import RunLog
 
@@ -75,45 +75,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_controller_options(parser)
 
 
-def _fmt(v: Any, digits: int = 4) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.{digits}g}"
-    if isinstance(v, list):
-        return "min " + f"{min(v):.4g}"
-    return str(v)
-
-
 def summary_markdown(summary: dict[str, Any]) -> str:
     """The summary table; the paper's figures stand beside ours for the paper's scenario."""
-    rows = [
-        ("status", "status"),
-        ("stop time (s)", "stop_time"),
-        ("stop reason", "stop_reason"),
-        ("stop joint", "stop_joint"),
-        ("min over i of min_t beta_i", "min_beta"),
-        ("min limit margin (rad)", "min_limit_margin"),
-        ("final error norm (m)", "final_error"),
-        ("cost C (33)", "cost_C"),
-        ("wall time (s)", "wall_time"),
-    ]
     conv, prop = summary["conventional"], summary["proposed"]
     paper = summary.get("paper")
     if paper:
         pc, pp = paper["conventional"], paper["proposed"]
-        lines = [
-            f"# Reproduction of Section 5.1 ({summary['mode']} mode)",
-            "",
-            "| quantity | conventional (ours) | conventional (paper) "
-            "| proposed (ours) | proposed (paper) |",
-            "|---|---|---|---|---|",
-        ]
-        for label, key in rows:
-            lines.append(
-                f"| {label} | {_fmt(conv.get(key))} | {_fmt(pc.get(key)) if key in pc else ''} "
-                f"| {_fmt(prop.get(key))} | {_fmt(pp.get(key)) if key in pp else ''} |"
-            )
+        lines = [f"# Reproduction of Section 5.1 ({summary['mode']} mode)", ""]
+        lines += comparison_table(summary, paper)
         lines += [
             "",
             f"Paper, conventional: {pc['note']}, stops at t = 0.4816 s.",
@@ -124,11 +93,8 @@ def summary_markdown(summary: dict[str, Any]) -> str:
             f"# Conventional and proposed controllers on scenario {summary['scenario']!r} "
             f"({summary['mode']} mode)",
             "",
-            "| quantity | conventional | proposed |",
-            "|---|---|---|",
         ]
-        for label, key in rows:
-            lines.append(f"| {label} | {_fmt(conv.get(key))} | {_fmt(prop.get(key))} |")
+        lines += comparison_table(summary, None)
     lines += [
         "",
         "min_beta per subtask:",
