@@ -13,7 +13,7 @@ from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.membership import family_by_name
 from selfmotion.fuzzy.weights import FuzzyWeights
 from selfmotion.scenarios.paper import Scenario
-from selfmotion.sim.loop import RunResult, simulate
+from selfmotion.sim.loop import RunResult, simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
 from selfmotion.subtasks.base import Subtask
@@ -93,14 +93,4 @@ def run_scenario(
         else KinematicPlant(robot.n)
     )
     monitor = SafetyMonitor(robot.lower, robot.upper, torque_limit)
-    return simulate(
-        controller,
-        plant,
-        scenario.trajectory,
-        scenario.q0,
-        scenario.qd0,
-        scenario.t_final,
-        scenario.dt,
-        monitor,
-        mode,
-    )
+    return simulate_scenario(scenario, controller, plant, monitor, mode)

@@ -22,7 +22,7 @@ from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controlle
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.scenarios.paper import Scenario
-from selfmotion.sim.loop import simulate
+from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
 
@@ -74,17 +74,7 @@ def run_single(scenario: Scenario, controller: str, mode: str, tolerance: float)
         plant = KinematicPlant(robot.n)
         step_samples = []
     monitor = SafetyMonitor(robot.lower, robot.upper)
-    result = simulate(
-        ctrl,
-        plant,
-        scenario.trajectory,
-        scenario.q0,
-        scenario.qd0,
-        scenario.t_final,
-        scenario.dt,
-        monitor,
-        mode,
-    )
+    result = simulate_scenario(scenario, ctrl, plant, monitor, mode)
     family = scenario.name.rsplit("-", 1)[-1]
     return score_run(
         result,

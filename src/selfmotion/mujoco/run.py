@@ -17,7 +17,7 @@ from selfmotion.mujoco.safety import WamSafetySystem
 from selfmotion.robot.wam import FAULT_CURRENT_A
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.log import RunLog
-from selfmotion.sim.loop import RunResult, simulate
+from selfmotion.sim.loop import RunResult, simulate_scenario
 from selfmotion.subtasks.base import SubtaskValues
 from selfmotion.validation import FloatArray, check_positive
 
@@ -171,17 +171,7 @@ def run_on_mujoco(
         stop_at_joint_limit=cfg.stop_at_joint_limit,
         fault_filter=cfg.fault_filter,
     )
-    result = simulate(
-        controller,
-        plant,
-        scenario.trajectory,
-        scenario.q0,
-        scenario.qd0,
-        scenario.t_final,
-        scenario.dt,
-        monitor,
-        "mujoco",
-    )
+    result = simulate_scenario(scenario, controller, plant, monitor, "mujoco")
     result.log.meta["plant"] = cfg.to_dict()
     t, current = monitor.currents()
     coast = None

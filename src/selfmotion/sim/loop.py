@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from selfmotion.sim.plant import Plant
 from selfmotion.sim.safety import SafetyMonitor, StopEvent
 from selfmotion.subtasks.base import evaluate_subtasks
 from selfmotion.validation import FloatArray
+
+if TYPE_CHECKING:
+    from selfmotion.scenarios.paper import Scenario
 
 Status = Literal["completed", "stopped"]
 
@@ -92,6 +95,27 @@ def simulate(
     )
     status: Status = "completed" if stop is None else "stopped"
     return RunResult(log=log, status=status, stop=stop, wall_time=time.perf_counter() - start)
+
+
+def simulate_scenario(
+    scenario: Scenario,
+    controller: TaskSpaceController,
+    plant: Plant,
+    monitor: SafetyMonitor | None = None,
+    mode: str = "dynamic",
+) -> RunResult:
+    """:func:`simulate` with the scenario's trajectory, start, horizon and control period."""
+    return simulate(
+        controller,
+        plant,
+        scenario.trajectory,
+        scenario.q0,
+        scenario.qd0,
+        scenario.t_final,
+        scenario.dt,
+        monitor,
+        mode,
+    )
 
 
 def _kinematic_output(
