@@ -31,7 +31,7 @@ class ControllerOptions:
     projection: Projection = "eq45"
     w_iterations: int = 1
     membership: str = "triangular"
-    grid_points: int = 401
+    grid_points: int = 0
     feedforward_acceleration: bool = True
     reference_hold: str = "midpoint"
     fuzzy_input_scale: float = 1.0

@@ -58,6 +58,35 @@ def reference_weight(z: np.ndarray, family, e_i: float, total: float) -> float:
     return float(sim.output["w"])
 
 
+def test_exact_centroid_against_scikit_fuzzy_on_a_fine_grid(rng: np.random.Generator) -> None:
+    """The default exact centroid (32) equals skfuzzy's centroid in the fine-grid limit."""
+    fine = 200_001
+    for _ in range(10):
+        z = Z_LOWER + (Z_UPPER - Z_LOWER) * rng.uniform(size=6)
+        e = np.abs(rng.normal(scale=rng.choice([0.1, 1.0, 3.0]), size=7))
+        exact = FuzzyWeights(z)(e)
+        sets = triangular_family(z)
+        grid = np.linspace(*sets.universe, fine)
+        total = e.sum()
+        for i in range(7):
+            agg = np.zeros_like(grid)
+            for r in TABLE_I:
+                a = _skfuzzy_membership(sets.error[r.error], e[i])
+                b = _skfuzzy_membership(sets.total[r.total], total)
+                agg = np.fmax(agg, min(a, b) * sets.weight[r.weight](grid))
+            assert exact[i] == pytest.approx(skfuzzy.defuzz(grid, agg, "centroid"), rel=1e-8)
+
+
+def test_exact_and_grid_centroids_converge(rng: np.random.Generator) -> None:
+    """The grid centroid approaches the exact one as the grid is refined."""
+    e = np.array([0.05, 0.3, 1.2, 0.0, 2.5, 0.7, 0.1])
+    exact = FuzzyWeights(PAPER_Z)(e)
+    errs = [
+        np.abs(FuzzyWeights(PAPER_Z, grid_points=g)(e) - exact).max() for g in (101, 1001, 10001)
+    ]
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-6
+
+
 def _skfuzzy_membership(mu, x: float) -> float:
     """scikit-fuzzy's interpolation, with our constant extension beyond the last breakpoint."""
     if x >= mu.xs[-1]:
@@ -70,7 +99,7 @@ def test_engine_against_product_implication_by_hand(rng: np.random.Generator) ->
     for _ in range(30):
         z = Z_LOWER + (Z_UPPER - Z_LOWER) * rng.uniform(size=6)
         e = np.abs(rng.normal(scale=1.5, size=7))
-        weights = FuzzyWeights(z)(e)
+        weights = FuzzyWeights(z, grid_points=GRID)(e)
         sets = triangular_family(z)
         lo, hi = sets.universe
         grid = np.linspace(lo, hi, GRID)

@@ -1,7 +1,8 @@
 """A vectorised Mamdani engine for two inputs and one output (paper Table II).
 
 And = min, implication = product, aggregation = max, defuzzification =
-centroid (32) on a uniform grid of the output universe. All joints are
+centroid (32), computed exactly for the piecewise-linear sets (default) or on
+a uniform grid of the output universe (``grid_points`` >= 3). All joints are
 evaluated at once: input 1 is a vector (one value per joint), input 2 is
 shared.
 """
@@ -48,9 +49,11 @@ class MamdaniEngine:
     kernel (``kernels.mamdani``) aggregates that way, one joint at a time.
     """
 
-    def __init__(self, sets: FuzzySets, rules: Sequence[Rule], grid_points: int = 401) -> None:
-        if grid_points < 3:
-            raise SelfmotionError("the centroid grid needs at least 3 points")
+    def __init__(self, sets: FuzzySets, rules: Sequence[Rule], grid_points: int = 0) -> None:
+        if grid_points != 0 and grid_points < 3:
+            raise SelfmotionError(
+                "grid_points must be 0 (exact centroid) or at least 3 (centroid on a grid)"
+            )
         self.sets = sets
         self.rules = list(rules)
         for r in self.rules:
@@ -62,12 +65,18 @@ class MamdaniEngine:
                 raise SelfmotionError(f"rule {r} names a set that does not exist")
         lo, hi = sets.universe
         self.grid: FloatArray = np.linspace(lo, hi, grid_points)
-        self._out_mu = np.ascontiguousarray(np.vstack([mu(self.grid) for mu in sets.weight]))
+        self._out_mu = np.ascontiguousarray(
+            np.vstack([mu(self.grid) for mu in sets.weight]).reshape(len(sets.weight), -1)
+        )
         self._rule_err = np.array([r.error for r in self.rules], dtype=np.int64)
         self._rule_tot = np.array([r.total for r in self.rules], dtype=np.int64)
         self._rule_out = np.array([r.weight for r in self.rules], dtype=np.int64)
         err_xs, err_ys, err_len = _pad(sets.error)
         tot_xs, tot_ys, tot_len = _pad(sets.total)
+        # Breakpoints of all output sets inside the universe, and each set's values there.
+        inner = [x for mu in sets.weight for x in mu.xs if lo < x < hi]
+        out_pts = np.unique(np.concatenate([[lo, hi], inner]))
+        out_vals = np.ascontiguousarray(np.vstack([mu(out_pts) for mu in sets.weight]))
         # The engine as plain arrays, the form kernels.mamdani takes.
         self.arrays = (
             err_xs,
@@ -76,6 +85,8 @@ class MamdaniEngine:
             tot_xs,
             tot_ys,
             tot_len,
+            out_pts,
+            out_vals,
             self._out_mu,
             self.grid,
             self._rule_err,

@@ -40,7 +40,7 @@ class FuzzyWeights:
         self,
         z: FloatArray = PAPER_Z,
         family: MembershipFamily = triangular_family,
-        grid_points: int = 401,
+        grid_points: int = 0,
         input_scale: float = 1.0,
     ) -> None:
         self.z = check_z(z)
