@@ -15,7 +15,7 @@ from selfmotion.mujoco.run import ExperimentConfig, capped_gains, run_on_mujoco
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import FAULT_CURRENT_A, J2MP
 from selfmotion.scenarios.paper import paper_scenario
-from selfmotion.sim.loop import simulate
+from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
 from selfmotion.subtasks.base import SubtaskValues
 from tests.conftest import random_configurations
@@ -111,17 +111,7 @@ def test_ideal_mujoco_plant_follows_the_rigid_body_plant() -> None:
         MujocoPlant(build_wam7_model(PlantDifferences.none()), 4, EncoderModel.ideal()),
     ):
         controller = build_controller(scenario, "proposed")
-        runs.append(
-            simulate(
-                controller,
-                plant,
-                scenario.trajectory,
-                scenario.q0,
-                scenario.qd0,
-                scenario.t_final,
-                scenario.dt,
-            )
-        )
+        runs.append(simulate_scenario(scenario, controller, plant))
     rigid, mj = runs
     assert rigid.status == mj.status == "completed"
     assert np.abs(rigid.log.q - mj.log.q).max() < 1e-9

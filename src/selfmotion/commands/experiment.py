@@ -211,7 +211,7 @@ def _render(
 
 
 def run(args: argparse.Namespace) -> int:
-    from selfmotion.mujoco.figures import joint_angles_after_stop, motor_currents
+    from selfmotion.mujoco.figures import motor_currents
     from selfmotion.mujoco.run import capped_gains, run_on_mujoco
 
     check_positive(args.dt, "--dt")
@@ -274,8 +274,8 @@ def run(args: argparse.Namespace) -> int:
         stops[kind] = None if result.stop is None else float(result.stop.time)
     summary["paper"] = PAPER_CLAIMS
     tag = "MuJoCo WAM"
-    joint_angles_after_stop(
-        logs, coasts, robot.lower, robot.upper, out / "fig6a.png", f"Fig. 6(a), {tag}"
+    figures.joint_angles(
+        logs, robot.lower, robot.upper, out / "fig6a.png", f"Fig. 6(a), {tag}", after_stop=coasts
     )
     figures.subtask_functions(logs, out / "fig6b.png", f"Fig. 6(b), {tag}")
     figures.tracking_errors(logs, out / "fig7.png", f"Fig. 7, {tag}")

@@ -44,23 +44,42 @@ def _stop_mark(ax: plt.Axes, log: RunLog, name: str) -> None:
 
 
 def joint_angles(
-    logs: Mapping[str, RunLog], lower: FloatArray, upper: FloatArray, path: Path, title: str
+    logs: Mapping[str, RunLog],
+    lower: FloatArray,
+    upper: FloatArray,
+    path: Path,
+    title: str,
+    after_stop: Mapping[str, RunLog] | None = None,
 ) -> Path:
-    """Fig. 4(a): q_1..q_n of each controller with the joint limits drawn."""
+    """Fig. 4(a) / 6(a): q_1..q_n of each controller with the joint limits drawn.
+
+    ``after_stop`` maps a controller to the arm's motion after its run was
+    stopped (motors off, as in the paper's Fig. 6(a)), drawn as a thin dotted
+    line in the controller's colour.
+    """
     n = lower.size
+    coasts = after_stop or {}
     fig, axes_ = plt.subplots(n, 1, figsize=(7, 1.35 * n + 0.8), sharex=True)
     axes: Any = axes_
     for i, ax in enumerate(axes):
         for name, log in logs.items():
-            ax.plot(log.t, log.q[:, i], label=_label(name, log), **_style(name))
+            style = _style(name)
+            ax.plot(log.t, log.q[:, i], label=_label(name, log), **style)
             _stop_mark(ax, log, name)
+            coast = coasts.get(name)
+            if coast is not None:
+                ax.plot(coast.t, coast.q[:, i], color=style["color"], ls=":", lw=1.2,
+                        label=f"{name}, motors off after the stop")  # fmt: skip
         for bound in (lower[i], upper[i]):
             ax.axhline(bound, color="0.3", lw=0.8, ls="-.")
         ax.set_ylabel(f"$q_{i + 1}$ (rad)", fontsize=8)
         ax.tick_params(labelsize=7)
         pad = 0.08 * (upper[i] - lower[i])
         ax.set_ylim(lower[i] - pad, upper[i] + pad)
-    axes[0].legend(fontsize=7, loc="upper right", ncol=3)
+    if coasts:
+        axes[0].legend(fontsize=6.5, loc="upper right", ncol=2)
+    else:
+        axes[0].legend(fontsize=7, loc="upper right", ncol=3)
     axes[-1].set_xlabel("t (s)")
     axes[-1].set_xlim(0.0, _horizon(logs))
     fig.suptitle(title + " (dash-dot: joint limits, dotted: stop)", fontsize=9)
