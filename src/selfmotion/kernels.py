@@ -86,6 +86,40 @@ def subtask_input(
 
 
 @njit(cache=True)
+def joint_limit_terms(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """beta_i (62) and the diagonal of d beta / d q, (q_max + q_min - 2 q) / span^2."""
+    n = q.size
+    beta = np.empty(n)
+    slope = np.empty(n)
+    for i in range(n):
+        span2 = (upper[i] - lower[i]) ** 2
+        beta[i] = (q[i] - lower[i]) * (upper[i] - q[i]) / span2
+        slope[i] = (upper[i] + lower[i] - 2.0 * q[i]) / span2
+    return beta, slope
+
+
+@njit(cache=True)
+def reference_command(
+    qd_ref: np.ndarray, qd_ref_prev: np.ndarray, has_prev: bool, dt: float, midpoint: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """(qd_cmd, qdd_ref): the held command and the backward difference of qd_ref.
+
+    qdd_ref = (qd_ref - qd_ref_prev) / dt, zero without a previous reference;
+    qd_cmd = qd_ref + (dt / 2) qdd_ref with the midpoint hold, else qd_ref
+    (control/torque.py, docs/discrete_time.md).
+    """
+    if has_prev:
+        qdd_ref = (qd_ref - qd_ref_prev) / dt
+    else:
+        qdd_ref = np.zeros(qd_ref.size)
+    if midpoint:
+        return qd_ref + 0.5 * dt * qdd_ref, qdd_ref
+    return qd_ref.copy(), qdd_ref
+
+
+@njit(cache=True)
 def manipulability(jac: np.ndarray, axes: np.ndarray) -> tuple[float, np.ndarray]:
     """beta_8 = sqrt(det J J^T) (63) and its gradient for revolute joints.
 

@@ -144,15 +144,18 @@ class TaskSpaceController:
         sub = evaluate_subtasks(self.subtasks, q, kin)
         inp = ResolverInput(t=t, q=q, qd=qd, kin=kin, x_d=x_d, xd_d=xd_d, e=e, subtasks=sub, dt=dt)
         res = self.resolver.resolve(inp)
-        if res.status is not StepStatus.OK or self._qd_ref_prev is None:
-            qdd_ref = np.zeros(q.size)
-        else:
-            qdd_ref = (res.qd_ref - self._qd_ref_prev) / dt
-        if res.status is StepStatus.OK:
-            self._qd_ref_prev = res.qd_ref
-        qd_cmd = res.qd_ref
-        if self.gains.reference_hold == "midpoint":
-            qd_cmd = res.qd_ref + 0.5 * dt * qdd_ref
+        ok = res.status is StepStatus.OK
+        prev = self._qd_ref_prev
+        qd_ref = np.ascontiguousarray(res.qd_ref, dtype=float)
+        qd_cmd, qdd_ref = kernels.reference_command(
+            qd_ref,
+            qd_ref if prev is None else prev,
+            ok and prev is not None,
+            dt,
+            self.gains.reference_hold == "midpoint",
+        )
+        if ok:
+            self._qd_ref_prev = qd_ref
         return Reference(kin=kin, inp=inp, res=res, qd_cmd=qd_cmd, qdd_ref=qdd_ref)
 
     def step(

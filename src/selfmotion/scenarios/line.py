@@ -32,7 +32,14 @@ class StraightLine:
         object.__setattr__(self, "_d", b - a)
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
+        return self.sample(t)
+
+    def sample(self, t: float | FloatArray) -> tuple[FloatArray, FloatArray]:
+        """x_d and xd_d at a time (shape (3,)) or at each of an array of times (rows)."""
         w = 2.0 * np.pi / self.period
-        s = 0.5 * (1.0 - np.cos(w * t))
-        sd = 0.5 * w * np.sin(w * t)
-        return self._a + self._d * s, self._d * sd  # type: ignore[attr-defined]
+        s = 0.5 * (1.0 - np.cos(w * np.asarray(t, dtype=float)))
+        sd = 0.5 * w * np.sin(w * np.asarray(t, dtype=float))
+        return (
+            self._a + np.multiply.outer(s, self._d),  # type: ignore[attr-defined]
+            np.multiply.outer(sd, self._d),  # type: ignore[attr-defined]
+        )

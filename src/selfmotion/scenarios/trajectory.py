@@ -17,6 +17,14 @@ class Trajectory(Protocol):
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]: ...
 
 
+class SampledTrajectory(Trajectory, Protocol):
+    """A trajectory that can also be evaluated at an array of times at once."""
+
+    def sample(self, t: float | FloatArray) -> tuple[FloatArray, FloatArray]:
+        """x_d and xd_d (rows for an array of times)."""
+        ...
+
+
 @dataclass(frozen=True)
 class Lissajous:
     """x_d,i(t) = centre_i + amplitude_i sin(omega_i t + phase_i).
@@ -42,7 +50,11 @@ class Lissajous:
         object.__setattr__(self, "_p", np.asarray(self.phase, dtype=float))
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
-        arg = self._w * t + self._p  # type: ignore[attr-defined]
+        return self.sample(t)
+
+    def sample(self, t: float | FloatArray) -> tuple[FloatArray, FloatArray]:
+        """x_d and xd_d at a time (shape (3,)) or at each of an array of times (rows)."""
+        arg = np.multiply.outer(t, self._w) + self._p  # type: ignore[attr-defined]
         x = self._c + self._a * np.sin(arg)  # type: ignore[attr-defined]
         xd = self._a * self._w * np.cos(arg)  # type: ignore[attr-defined]
         return x, xd

@@ -17,6 +17,7 @@ import numpy as np
 
 from selfmotion.control.base import StepStatus
 from selfmotion.control.torque import ControlOutput, TaskSpaceController
+from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.trajectory import Trajectory
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.plant import Plant
@@ -28,6 +29,7 @@ if TYPE_CHECKING:
     from selfmotion.scenarios.paper import Scenario
 
 Status = Literal["completed", "stopped"]
+Engine = Literal["auto", "python", "compiled"]
 
 
 @dataclass
@@ -50,9 +52,30 @@ def simulate(
     dt: float,
     monitor: SafetyMonitor | None = None,
     mode: str = "dynamic",
+    engine: Engine = "auto",
 ) -> RunResult:
-    """Run ``controller`` on ``plant`` from (q0, qd0) for t in [0, t_final]."""
+    """Run ``controller`` on ``plant`` from (q0, qd0) for t in [0, t_final].
+
+    ``engine``: "python" steps the objects below; "compiled" runs the whole
+    loop as one numba function (sim/compiled.py; the APF controllers on
+    serial revolute arms) and raises if the configuration has no compiled
+    form; "auto" (default) takes the compiled loop where it applies. Both give
+    the same log to round-off (tests/sim/test_compiled.py).
+    """
     start = time.perf_counter()
+    if engine not in ("auto", "python", "compiled"):
+        raise SelfmotionError(f"unknown engine {engine!r}: use 'auto', 'python' or 'compiled'")
+    if engine != "python":
+        from selfmotion.sim import compiled
+
+        reason = compiled.unsupported_reason(controller, plant, monitor)
+        if reason is None:
+            clog, cstop = compiled.simulate_compiled(
+                controller, plant, trajectory, q0, qd0, t_final, dt, monitor, mode
+            )
+            return _finish(clog, cstop, controller, mode, dt, t_final, start, "compiled")
+        if engine == "compiled":
+            raise SelfmotionError(f"no compiled loop for this run: {reason}")
     steps = round(t_final / dt)
     model = controller.model
     n = model.n
@@ -85,13 +108,27 @@ def simulate(
             rows += 1
             break
     log.truncate(rows)
+    return _finish(log, stop, controller, mode, dt, t_final, start, "python")
+
+
+def _finish(
+    log: RunLog,
+    stop: StopEvent | None,
+    controller: TaskSpaceController,
+    mode: str,
+    dt: float,
+    t_final: float,
+    start: float,
+    engine: str,
+) -> RunResult:
     log.meta.update(
         controller=controller.name,
         mode=mode,
         dt=dt,
         t_final=t_final,
         stop=None if stop is None else stop.to_dict(),
-        n=n,
+        n=controller.model.n,
+        engine=engine,
     )
     status: Status = "completed" if stop is None else "stopped"
     return RunResult(log=log, status=status, stop=stop, wall_time=time.perf_counter() - start)
@@ -103,6 +140,7 @@ def simulate_scenario(
     plant: Plant,
     monitor: SafetyMonitor | None = None,
     mode: str = "dynamic",
+    engine: Engine = "auto",
 ) -> RunResult:
     """:func:`simulate` with the scenario's trajectory, start, horizon and control period."""
     return simulate(
@@ -115,6 +153,7 @@ def simulate_scenario(
         scenario.dt,
         monitor,
         mode,
+        engine,
     )
 
 

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from selfmotion.validation import FloatArray
 
@@ -53,38 +54,99 @@ class SafetyMonitor:
         inside = bool((q1 >= self.lower).all() and (q1 <= self.upper).all())
         if inside and (tau is None or self.torque_limit is None):
             return None  # the common case, decided in two comparisons (NaN fails both)
-        if not np.all(np.isfinite(q1)):
-            return StopEvent(t1, "non_finite", None, None, "the state became NaN or infinite")
-        if tau is not None and self.torque_limit is not None:
-            over = np.flatnonzero(np.abs(tau) > self.torque_limit)
-            if over.size:
-                i = int(over[0])
-                return StopEvent(
-                    t0,
-                    "torque_limit",
-                    i + 1,
-                    float(tau[i]),
-                    f"|tau_{i + 1}| = {abs(tau[i]):.3f} N m > {self.torque_limit[i]:.3f} N m",
-                )
-        if self.stop_at_joint_limit:
-            below = q1 < self.lower
-            above = q1 > self.upper
-            crossed = np.flatnonzero(below | above)
-            if crossed.size:
-                # Interpolate each crossing inside the step; report the earliest.
-                bound = np.where(below, self.lower, self.upper)
-                dq = q1 - q0
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    frac = np.where(dq != 0.0, (bound - q0) / dq, 0.0)
-                frac = np.clip(frac, 0.0, 1.0)
-                i = int(crossed[np.argmin(frac[crossed])])
-                t_cross = t0 + float(frac[i]) * (t1 - t0)
-                side = "lower" if below[i] else "upper"
-                return StopEvent(
-                    t_cross,
-                    "joint_limit",
-                    i + 1,
-                    float(bound[i]),
-                    f"q_{i + 1} crossed its {side} limit {bound[i]:.4f} rad",
-                )
+        check_torque = tau is not None and self.torque_limit is not None
+        limit = self.torque_limit if self.torque_limit is not None else np.zeros(q1.size)
+        tau_v = np.asarray(tau, dtype=float) if tau is not None else np.zeros(q1.size)
+        rule, joint, value = check_step(
+            np.asarray(q0, dtype=float),
+            np.asarray(q1, dtype=float),
+            tau_v,
+            self.lower,
+            self.upper,
+            limit,
+            check_torque,
+            self.stop_at_joint_limit,
+        )
+        return stop_event(rule, joint, value, t0, t1, self.lower, self.upper, limit)
+
+
+RULE_NONE, RULE_NON_FINITE, RULE_TORQUE, RULE_LOWER, RULE_UPPER = 0, 1, 2, 3, 4
+
+
+@njit(cache=True)
+def check_step(
+    q0: np.ndarray,
+    q1: np.ndarray,
+    tau: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    torque_limit: np.ndarray,
+    check_torque: bool,
+    stop_at_joint_limit: bool,
+) -> tuple[int, int, float]:
+    """The first rule the step (q0 -> q1) under ``tau`` trips: (rule, joint, value).
+
+    Rules in order: a non-finite q1; |tau_i| above its limit (value = tau_i,
+    N m); a joint-limit crossing (value = the fraction of the step at which
+    the earliest crossing happened, interpolated linearly). joint is 0-based
+    (-1 if none). The compiled simulation calls this too.
+    """
+    n = q1.size
+    for i in range(n):
+        if not np.isfinite(q1[i]):
+            return RULE_NON_FINITE, -1, np.nan
+    if check_torque:
+        for i in range(n):
+            if abs(tau[i]) > torque_limit[i]:
+                return RULE_TORQUE, i, tau[i]
+    if stop_at_joint_limit:
+        best = -1
+        best_frac = 2.0
+        rule = RULE_NONE
+        for i in range(n):
+            below = q1[i] < lower[i]
+            if below or q1[i] > upper[i]:
+                bound = lower[i] if below else upper[i]
+                dq = q1[i] - q0[i]
+                frac = (bound - q0[i]) / dq if dq != 0.0 else 0.0
+                frac = min(max(frac, 0.0), 1.0)
+                if frac < best_frac:
+                    best, best_frac = i, frac
+                    rule = RULE_LOWER if below else RULE_UPPER
+        if best >= 0:
+            return rule, best, best_frac
+    return RULE_NONE, -1, 0.0
+
+
+def stop_event(
+    rule: int,
+    joint: int,
+    value: float,
+    t0: float,
+    t1: float,
+    lower: FloatArray,
+    upper: FloatArray,
+    torque_limit: FloatArray,
+) -> StopEvent | None:
+    """The StopEvent for a :func:`check_step` answer over the step [t0, t1] (s)."""
+    if rule == RULE_NONE:
         return None
+    if rule == RULE_NON_FINITE:
+        return StopEvent(t1, "non_finite", None, None, "the state became NaN or infinite")
+    if rule == RULE_TORQUE:
+        return StopEvent(
+            t0,
+            "torque_limit",
+            joint + 1,
+            float(value),
+            f"|tau_{joint + 1}| = {abs(value):.3f} N m > {torque_limit[joint]:.3f} N m",
+        )
+    side = "lower" if rule == RULE_LOWER else "upper"
+    bound = float(lower[joint] if rule == RULE_LOWER else upper[joint])
+    return StopEvent(
+        t0 + float(value) * (t1 - t0),
+        "joint_limit",
+        joint + 1,
+        bound,
+        f"q_{joint + 1} crossed its {side} limit {bound:.4f} rad",
+    )

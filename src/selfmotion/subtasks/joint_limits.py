@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from selfmotion import kernels
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
 from selfmotion.validation import FloatArray
@@ -29,14 +30,13 @@ class JointLimitSubtask:
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
         self.size = int(self.lower.size)
-        self._span2 = (self.upper - self.lower) ** 2
 
     def evaluate(self, q: FloatArray, kin: Kinematics) -> SubtaskValues:
         """beta (62) and d beta/dq = diag((q_max + q_min - 2 q)/span^2)."""
-        beta = joint_limit_beta(q, self.lower, self.upper)
-        grad = np.zeros((self.size, self.size))
-        grad.flat[:: self.size + 1] = (self.upper + self.lower - 2.0 * q) / self._span2
-        return SubtaskValues(beta=beta, gradient=grad)
+        beta, slope = kernels.joint_limit_terms(
+            np.asarray(q, dtype=float), self.lower, self.upper
+        )
+        return SubtaskValues(beta=beta, gradient=np.diag(slope))
 
     def labels(self) -> list[str]:
         return [f"beta_{i + 1}" for i in range(self.size)]

@@ -1,0 +1,186 @@
+"""The compiled loop (sim/compiled.py) gives the Python loop's run, to round-off."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from selfmotion.baselines.registry import build_task_controller
+from selfmotion.controllers import ControllerOptions, build_controller
+from selfmotion.errors import SelfmotionError
+from selfmotion.robot.urdf import panda
+from selfmotion.robot.wam import wam7
+from selfmotion.scenarios.paper import Scenario, paper_scenario
+from selfmotion.sim.log import _ARRAYS
+from selfmotion.sim.loop import RunResult, simulate, simulate_scenario
+from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
+from selfmotion.sim.safety import SafetyMonitor
+from selfmotion.validation import FloatArray
+
+
+def _both(
+    sc: Scenario,
+    kind: str,
+    options: ControllerOptions,
+    make_plant: object,
+    mode: str = "dynamic",
+    torque_limit: FloatArray | None = None,
+) -> tuple[RunResult, RunResult, Plant, Plant]:
+    runs, plants = [], []
+    for engine in ("python", "compiled"):
+        controller = build_controller(sc, kind, options)  # type: ignore[arg-type]
+        plant = make_plant()  # type: ignore[operator]
+        monitor = SafetyMonitor(sc.robot.lower, sc.robot.upper, torque_limit)
+        runs.append(simulate_scenario(sc, controller, plant, monitor, mode, engine=engine))
+        plants.append(plant)
+    return runs[0], runs[1], plants[0], plants[1]
+
+
+def _assert_same(a: RunResult, b: RunResult, atol: float = 1e-9) -> None:
+    assert a.log.meta["engine"] == "python" and b.log.meta["engine"] == "compiled"
+    assert a.status == b.status
+    assert a.log.t.size == b.log.t.size
+    for name in _ARRAYS:
+        np.testing.assert_allclose(
+            getattr(b.log, name), getattr(a.log, name), atol=atol, rtol=0, err_msg=name
+        )
+    if a.stop is None:
+        assert b.stop is None
+    else:
+        assert b.stop is not None
+        assert (b.stop.reason, b.stop.joint, b.stop.detail) == (
+            a.stop.reason,
+            a.stop.joint,
+            a.stop.detail,
+        )
+        assert b.stop.time == pytest.approx(a.stop.time, abs=1e-9)
+
+
+CASES = {
+    "conventional_stops_at_q1": ("conventional", ControllerOptions(), 0.7),
+    "proposed_eq45_stops_at_q1": ("proposed", ControllerOptions(), 0.7),
+    "proposed_sec51_completes": ("proposed", ControllerOptions(projection="sec51"), 1.5),
+    "every_other_choice": (
+        "proposed",
+        ControllerOptions(
+            projection="sec51",
+            w_iterations=2,
+            membership="gaussian",
+            grid_points=201,
+            feedforward_acceleration=False,
+            reference_hold="zoh",
+        ),
+        0.8,
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
+def test_compiled_equals_python(case: str, mode: str) -> None:
+    kind, options, t_final = CASES[case]
+    sc = paper_scenario().with_(t_final=t_final)
+    make = (lambda: RigidBodyPlant(sc.robot)) if mode == "dynamic" else (lambda: KinematicPlant(7))
+    a, b, pa, pb = _both(sc, kind, options, make, mode)
+    _assert_same(a, b)
+    np.testing.assert_allclose(pb.q, pa.q, atol=1e-9)
+    np.testing.assert_allclose(pb.qd, pa.qd, atol=1e-9)
+
+
+def test_fuzzy_inputs_in_degrees_per_second() -> None:
+    # With deg/s inputs the discrete loop is chaotic (the weights chatter): a
+    # 1e-15 change of q0 reaches 1e-7 in W within 20 steps on the Python loop
+    # alone (docs/benchmark.md), so the engines are compared over 8 steps.
+    sc = paper_scenario().with_(t_final=0.008)
+    options = ControllerOptions(projection="sec51", fuzzy_input_scale=180.0 / np.pi)
+    a, b, _, _ = _both(sc, "proposed", options, lambda: RigidBodyPlant(sc.robot))
+    _assert_same(a, b)
+    degrees = a.log.w
+    radians = _both(
+        sc, "proposed", ControllerOptions(projection="sec51"), lambda: RigidBodyPlant(sc.robot)
+    )[0].log.w
+    assert np.abs(degrees[1:] - radians[1:]).max() > 1e-3  # the scale reached the kernel
+
+
+def test_substeps_and_a_plant_model_other_than_the_controllers() -> None:
+    sc = paper_scenario().with_(t_final=0.4)
+    other = wam7(rotor_inertia=False)  # the plant lacks the rotor inertia the controller models
+    a, b, _, _ = _both(sc, "proposed", ControllerOptions(), lambda: RigidBodyPlant(other, 3))
+    _assert_same(a, b)
+    # the mismatch is real: the run differs from one on the controller's own model
+    own = _both(sc, "proposed", ControllerOptions(), lambda: RigidBodyPlant(sc.robot, 3))[1]
+    assert np.abs(own.log.q - b.log.q).max() > 1e-4
+
+
+def test_torque_limit_stop() -> None:
+    sc = paper_scenario().with_(t_final=0.3)
+    limit = np.full(7, 30.0)
+    a, b, _, _ = _both(
+        sc,
+        "conventional",
+        ControllerOptions(),
+        lambda: RigidBodyPlant(sc.robot),
+        torque_limit=limit,
+    )
+    assert a.stop is not None and a.stop.reason == "torque_limit"
+    _assert_same(a, b)
+
+
+def test_singular_start() -> None:
+    sc = paper_scenario().with_(q0=np.zeros(7), t_final=0.1)
+    a, b, _, _ = _both(sc, "proposed", ControllerOptions(), lambda: RigidBodyPlant(sc.robot))
+    assert a.stop is not None and a.stop.reason == "singular"
+    _assert_same(a, b)
+
+
+@dataclass(frozen=True)
+class _Circle:
+    """A trajectory with no ``sample`` method: the compiled loop calls it per step."""
+
+    centre: tuple[float, float, float]
+    radius: float
+
+    def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
+        c = np.asarray(self.centre)
+        return (
+            c + self.radius * np.array([np.cos(t), np.sin(t), 0.0]),
+            self.radius * np.array([-np.sin(t), np.cos(t), 0.0]),
+        )
+
+
+def test_another_arm_and_a_plain_trajectory() -> None:
+    robot = panda()
+    q0 = 0.5 * (robot.lower + robot.upper)
+    x0 = robot.kinematics(q0).x
+    sc = paper_scenario().with_(
+        robot=robot,
+        q0=q0,
+        trajectory=_Circle((x0[0] - 0.05, x0[1], x0[2]), 0.05),
+        t_final=0.5,
+    )
+    a, b, _, _ = _both(sc, "proposed", ControllerOptions(), lambda: RigidBodyPlant(robot))
+    assert a.status == "completed"
+    _assert_same(a, b)
+
+
+def test_configurations_without_a_compiled_form() -> None:
+    sc = paper_scenario().with_(t_final=0.05)
+    controller = build_task_controller("dls", sc)
+    plant = RigidBodyPlant(sc.robot)
+    auto = simulate_scenario(sc, controller, plant)
+    assert auto.log.meta["engine"] == "python"
+    with pytest.raises(SelfmotionError, match="no compiled loop for this run: the resolver 'dls'"):
+        simulate_scenario(sc, controller, plant, engine="compiled")
+    with pytest.raises(SelfmotionError, match="unknown engine 'fast'"):
+        simulate(
+            controller,
+            plant,
+            sc.trajectory,
+            sc.q0,
+            sc.qd0,
+            0.01,
+            sc.dt,
+            engine="fast",  # type: ignore[arg-type]
+        )
