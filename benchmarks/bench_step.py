@@ -1,12 +1,19 @@
 """Benchmark: controller microseconds per step and wall seconds per 10 s run.
 
 Fixed scenario: the paper's Section 5 scenario on the WAM, dynamic mode,
-dt = 1 ms. Each controller is warmed up with a 0.5 s run, then timed over
-``--repeats`` full runs. Per-step figures time ``TaskSpaceController.step``
-alone (resolver + torque law); the wall time covers the whole loop (controller,
-plant, safety monitor, log).
+dt = 1 ms, without the joint-limit stop (every run covers the full 10 s).
+Each controller is warmed up with a 0.5 s run, then timed over ``--repeats``
+full runs on each simulation engine:
+
+* python: the object loop; per-step figures time ``TaskSpaceController.step``
+  alone (resolver + torque law), the wall time covers the whole loop
+  (controller, plant, safety monitor, log);
+* compiled: the whole run as one numba function (sim/compiled.py); only the
+  run can be timed, so "us/step" is the run's wall time / steps, with the
+  median and p95 taken over the timed runs.
 
 Usage: python benchmarks/bench_step.py [--repeats N] [--projection eq45|sec51]
+       [--engine python|compiled|both]
 """
 
 from __future__ import annotations
@@ -44,7 +51,7 @@ class TimedController:
 
 
 def bench(
-    kind: str, options: ControllerOptions, repeats: int, stop_at_limit: bool
+    kind: str, options: ControllerOptions, repeats: int, stop_at_limit: bool, engine: str
 ) -> dict[str, Any]:
     scenario = paper_scenario()
     robot = scenario.robot
@@ -53,7 +60,8 @@ def bench(
     status = ""
     t_end = 0.0
     for rep in range(repeats + 1):
-        controller = TimedController(build_controller(scenario, kind, options))  # type: ignore[arg-type]
+        inner = build_controller(scenario, kind, options)  # type: ignore[arg-type]
+        controller = TimedController(inner) if engine == "python" else inner
         monitor = SafetyMonitor(robot.lower, robot.upper, stop_at_joint_limit=stop_at_limit)
         t_final = 0.5 if rep == 0 else scenario.t_final
         result = simulate(
@@ -65,21 +73,27 @@ def bench(
             t_final,
             scenario.dt,
             monitor,
+            engine=engine,  # type: ignore[arg-type]
         )
         if rep == 0:
             continue  # warm-up
         walls.append(result.wall_time)
-        steps_us.extend(d * 1e6 for d in controller.durations)
+        steps = result.log.t.size
+        if isinstance(controller, TimedController):
+            steps_us.extend(d * 1e6 for d in controller.durations)
+        else:
+            steps_us.append(result.wall_time / steps * 1e6)
         status, t_end = result.status, float(result.log.t[-1])
     arr = np.asarray(steps_us)
     return {
         "controller": kind,
+        "engine": engine,
         "status": status,
         "t_end_s": t_end,
-        "steps": int(arr.size // repeats),
         "step_us_median": float(np.median(arr)),
         "step_us_p95": float(np.percentile(arr, 95)),
         "run_wall_s_median": statistics.median(walls),
+        "run_wall_s_p95": float(np.percentile(walls, 95)),
         "run_wall_s_per_10s_simulated": statistics.median(walls) * 10.0 / max(t_end, 1e-9),
     }
 
@@ -88,18 +102,27 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--projection", choices=["eq45", "sec51"], default="eq45")
+    parser.add_argument(
+        "--engine", choices=["python", "compiled", "both"], default="both", help="loop(s) to time"
+    )
     args = parser.parse_args()
     options = ControllerOptions(projection=args.projection)
-    rows = []
-    for kind in ("conventional", "proposed"):
-        # Without the joint-limit stop, every run covers the full 10 s.
-        rows.append(bench(kind, options, args.repeats, stop_at_limit=False))
+    engines = ["python", "compiled"] if args.engine == "both" else [args.engine]
+    rows = [
+        bench(kind, options, args.repeats, stop_at_limit=False, engine=engine)
+        for engine in engines
+        for kind in ("conventional", "proposed")
+    ]
     print(json.dumps(rows, indent=2))
-    print(f"{'controller':14s} {'us/step med':>12s} {'p95':>8s} {'wall s / 10 s run':>18s}")
+    print(
+        f"{'controller':14s} {'engine':9s} {'us/step med':>12s} {'p95':>8s} "
+        f"{'wall s / 10 s run':>18s} {'p95':>6s}"
+    )
     for r in rows:
         print(
-            f"{r['controller']:14s} {r['step_us_median']:12.1f} {r['step_us_p95']:8.1f} "
-            f"{r['run_wall_s_per_10s_simulated']:18.2f}"
+            f"{r['controller']:14s} {r['engine']:9s} {r['step_us_median']:12.1f} "
+            f"{r['step_us_p95']:8.1f} {r['run_wall_s_per_10s_simulated']:18.2f} "
+            f"{r['run_wall_s_p95']:6.2f}"
         )
 
 

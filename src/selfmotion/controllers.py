@@ -13,7 +13,7 @@ from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.membership import family_by_name
 from selfmotion.fuzzy.weights import FuzzyWeights
 from selfmotion.scenarios.paper import Scenario
-from selfmotion.sim.loop import RunResult, simulate_scenario
+from selfmotion.sim.loop import Engine, RunResult, simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
 from selfmotion.subtasks.base import Subtask
@@ -35,6 +35,9 @@ class ControllerOptions:
     feedforward_acceleration: bool = True
     reference_hold: str = "midpoint"
     fuzzy_input_scale: float = 1.0
+    loop: Engine = "auto"
+    """Which simulation loop runs the scenario (sim/loop.py): not a modelling
+    choice, both loops give the same run to round-off (docs/simulation.md)."""
 
 
 def paper_subtasks(scenario: Scenario) -> list[Subtask]:
@@ -93,4 +96,5 @@ def run_scenario(
         else KinematicPlant(robot.n)
     )
     monitor = SafetyMonitor(robot.lower, robot.upper, torque_limit)
-    return simulate_scenario(scenario, controller, plant, monitor, mode)
+    loop = options.loop if options is not None else "auto"
+    return simulate_scenario(scenario, controller, plant, monitor, mode, loop)

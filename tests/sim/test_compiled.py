@@ -184,3 +184,16 @@ def test_configurations_without_a_compiled_form() -> None:
             sc.dt,
             engine="fast",  # type: ignore[arg-type]
         )
+
+
+def test_the_loop_choice_reaches_the_run() -> None:
+    from selfmotion.cli import build_parser
+    from selfmotion.commands.common import controller_options
+    from selfmotion.controllers import run_scenario
+
+    sc = paper_scenario().with_(t_final=0.02)
+    assert run_scenario(sc, "proposed").log.meta["engine"] == "compiled"
+    forced = run_scenario(sc, "proposed", options=ControllerOptions(loop="python"))
+    assert forced.log.meta["engine"] == "python"
+    args = build_parser().parse_args(["reproduce", "--loop", "python"])
+    assert controller_options(args).loop == "python"

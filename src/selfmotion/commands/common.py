@@ -95,6 +95,13 @@ def add_controller_options(parser: argparse.ArgumentParser) -> None:
         help="multiply |e_N| by this before the fuzzy rules (1 = rad/s; 57.29578 = deg/s)",
     )
     g.add_argument("--no-feedforward", action="store_true", help="drop M qdd_ref from Y phi (41)")
+    parser.add_argument(
+        "--loop",
+        choices=["auto", "python", "compiled"],
+        default="auto",
+        help="simulation loop: the compiled one where it applies (default), or force one; "
+        "both give the same run to round-off (docs/simulation.md)",
+    )
 
 
 def controller_options(args: argparse.Namespace) -> ControllerOptions:
@@ -107,4 +114,5 @@ def controller_options(args: argparse.Namespace) -> ControllerOptions:
         feedforward_acceleration=not args.no_feedforward,
         reference_hold=args.hold,
         fuzzy_input_scale=args.fuzzy_input_scale,
+        loop=getattr(args, "loop", "auto"),
     )

@@ -171,7 +171,8 @@ def run_on_mujoco(
         stop_at_joint_limit=cfg.stop_at_joint_limit,
         fault_filter=cfg.fault_filter,
     )
-    result = simulate_scenario(scenario, controller, plant, monitor, "mujoco")
+    loop = options.loop if options is not None else "auto"
+    result = simulate_scenario(scenario, controller, plant, monitor, "mujoco", loop)
     result.log.meta["plant"] = cfg.to_dict()
     t, current = monitor.currents()
     coast = None

@@ -81,23 +81,21 @@ class _Setup:
     n_beta: int
 
 
-_CHAINS: dict[int, tuple[RobotModel, SerialChain]] = {}
-
-
 def _chain(model: RobotModel) -> SerialChain:
-    """The SerialChain of ``model``, read once per model object."""
-    hit = _CHAINS.get(id(model))
-    if hit is None or hit[0] is not model:
-        hit = (model, SerialChain.from_model(model))
-        _CHAINS[id(model)] = hit
-    return hit[1]
+    """The SerialChain of ``model``, read afresh (about 0.1 ms) so it is never stale."""
+    return SerialChain.from_model(model)
 
 
 def unsupported_reason(
     controller: TaskSpaceController, plant: Plant, monitor: SafetyMonitor | None
 ) -> str | None:
     """Why the compiled path cannot run this configuration, or None if it can."""
-    resolver = getattr(controller, "resolver", None)
+    from selfmotion.control.torque import TaskSpaceController
+
+    if type(controller) is not TaskSpaceController:
+        # a subclass or wrapper may change step(); only the Python loop calls it
+        return f"the controller is a {type(controller).__name__}, not a TaskSpaceController"
+    resolver = controller.resolver
     if type(resolver) is not ApfResolver:
         return f"the resolver {getattr(resolver, 'name', resolver)!r} is not an ApfResolver"
     if type(resolver.weights) not in (IdentityWeights, FuzzyWeights):
