@@ -41,6 +41,9 @@ def test_writes_tuning_json_and_convergence_png(tmp_path: Path) -> None:
     assert [h[1] for h in data["history"]][-1] == data["cost"]
     assert (out / "convergence.png").stat().st_size > 10_000
     assert data["cost_spec"]["options"]["projection"] == "sec51"
+    spread = data["robustness"]
+    assert spread["runs"] == 10 and spread["z"] == data["best_z"]
+    assert spread["mean"] == pytest.approx(data["cost"], rel=1e-2)  # same z, same cost class
 
 
 @pytest.mark.parametrize(
@@ -51,6 +54,7 @@ def test_writes_tuning_json_and_convergence_png(tmp_path: Path) -> None:
         (["--workers", "0"], "workers"),
         (["--t-final", "-1"], "--t-final"),
         (["--scenario", "/nonexistent.toml"], "scenario"),
+        (["--robustness-runs", "1"], "--robustness-runs"),
     ],
 )
 def test_bad_input_exits_2(argv: list[str], word: str, tmp_path: Path,

@@ -24,6 +24,7 @@ from selfmotion.tune.cost import (
 )
 from selfmotion.tune.parallel import make_engine
 from selfmotion.tune.report import write_tuning
+from selfmotion.tune.robustness import DEFAULT_PERTURBATION, Robustness, robustness
 from selfmotion.tune.tuner import GracefulInterrupt, estimated_evaluations, tune
 from selfmotion.tune.udeas import UdeasSettings
 
@@ -59,6 +60,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--penalty-base", type=float, default=DEFAULT_PENALTY_BASE,
         help=f"B of the infeasibility penalty (default {DEFAULT_PENALTY_BASE:g})",
+    )
+    parser.add_argument(
+        "--robustness-runs", type=int, default=10,
+        help="re-run the best z this many times from minutely moved starts and report the "
+        "spread of its cost (default 10; 0 = off; docs/tuning.md §5.3)",
+    )
+    parser.add_argument(
+        "--robustness-perturbation", type=float, default=DEFAULT_PERTURBATION,
+        help=f"std of the q0 offsets in rad (default {DEFAULT_PERTURBATION:g})",
     )
     parser.add_argument("--out", default="tuning", help="output folder (default ./tuning)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -107,15 +117,34 @@ def run(args: argparse.Namespace) -> int:
         bar.set_postfix_str(f"best {best:.5g}, last {r.outcome}", refresh=False)
         bar.update(1)
 
+    if args.robustness_runs == 1 or args.robustness_runs < 0:
+        raise SelfmotionError("--robustness-runs must be 0 (off) or at least 2")
+    spread: Robustness | None = None
     with GracefulInterrupt() as interrupt:
         with make_engine(args.engine, args.workers, args.address) as engine:
             result = tune(spec, settings, engine, progress, interrupt=interrupt)
             workers = engine.workers
-    bar.close()
-    data = write_tuning(result, spec, out, args.engine, workers)
+            bar.close()
+            if args.robustness_runs and result.status != "interrupted" and result.best:
+                spread = robustness(
+                    spec,
+                    result.best_z,
+                    args.robustness_runs,
+                    args.robustness_perturbation,
+                    args.seed,
+                    engine,
+                )
+    data = write_tuning(result, spec, out, args.engine, workers, spread)
     z = ", ".join(f"{v:.4f}" for v in data["best_z"])
     print(f"status: {result.status}; {result.evaluations} runs in {result.wall_time:.1f} s")
     print(f"best z = [{z}]")
     print(f"cost = {data['cost']}, outcome = {data['outcome']}, C = {data['cost_C']}")
+    if spread is not None:
+        print(
+            f"cost over {len(spread.values)} runs from q0 + N(0, "
+            f"({spread.perturbation:g} rad)^2): mean {spread.mean:.6g}, std {spread.std:.3g} "
+            f"({100 * spread.relative_std:.2g} %), range [{min(spread.values):.6g}, "
+            f"{max(spread.values):.6g}], {spread.feasible} feasible"
+        )
     print(f"wrote {out}/tuning.json, runs.csv, convergence.png")
     return 0 if result.status != "interrupted" else 130

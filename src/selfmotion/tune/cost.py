@@ -221,10 +221,16 @@ def check_box(z: FloatArray) -> FloatArray:
     return zz
 
 
-def evaluate(spec: CostSpec, z: FloatArray) -> CostResult:
-    """Run the proposed controller with membership parameters z and price it."""
+def evaluate(spec: CostSpec, z: FloatArray, q0_offset: FloatArray | None = None) -> CostResult:
+    """Run the proposed controller with membership parameters z and price it.
+
+    ``q0_offset`` (rad), if given, is added to the scenario's start (used by
+    :mod:`selfmotion.tune.robustness`).
+    """
     zz = check_box(z)
     scenario = _scenario(spec.source).with_(z=zz)
+    if q0_offset is not None:
+        scenario = scenario.with_(q0=scenario.q0 + np.asarray(q0_offset, dtype=float))
     start, cpu = time.perf_counter(), time.process_time()
     run = run_scenario(scenario, "proposed", spec.mode, spec.options)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu

@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 
 from selfmotion.fuzzy.membership import PAPER_Z, Z_LOWER, Z_UPPER
 from selfmotion.tune.cost import CostSpec
+from selfmotion.tune.robustness import Robustness
 from selfmotion.tune.tuner import TuningResult
 
 
@@ -130,10 +131,20 @@ def convergence_plot(result: TuningResult, spec: CostSpec, path: Path, title: st
 
 
 def write_tuning(
-    result: TuningResult, spec: CostSpec, out: Path, engine: str, workers: int
+    result: TuningResult,
+    spec: CostSpec,
+    out: Path,
+    engine: str,
+    workers: int,
+    robustness: Robustness | None = None,
 ) -> dict[str, Any]:
-    """tuning.json, runs.csv, convergence.png in ``out``; returns the JSON dict."""
+    """tuning.json, runs.csv, convergence.png in ``out``; returns the JSON dict.
+
+    ``robustness`` (the best z re-run from perturbed starts) goes into
+    tuning.json as "robustness" (null when not measured).
+    """
     data = tuning_dict(result, spec, engine, workers)
+    data["robustness"] = None if robustness is None else robustness.to_dict()
     (out / "tuning.json").write_text(json.dumps(data, indent=2))
     write_runs_csv(result, out / "runs.csv")
     convergence_plot(result, spec, out / "convergence.png", f"uDEAS ({result.status})")
