@@ -2,12 +2,12 @@
 
     python benchmarks/bench_tune.py functions [--seeds 5]
     flock /tmp/selfmotion-heavy.lock python benchmarks/bench_tune.py controller \
-        [--budget 150] [--workers 2] [--projection sec51]
+        [--budget 150] [--workers 2] [--projection sec51] [--seed 0] [--controller-seeds 1]
 
 "functions": sphere, Rosenbrock, Rastrigin in 2, 4 and 6 dimensions, several
 seeds; prints the median and worst final value and the median number of
 evaluations to reach f <= 1e-6 (docs/tuning.md §4). "controller": the tuning
-cost of selfmotion.tune.cost on the paper's scenario, one seed, every method
+cost of selfmotion.tune.cost on the paper's scenario, one or more seeds, every method
 on the same local process pool; prints the best cost each method reached and
 the wall time, and writes the traces to --json.
 """
@@ -74,12 +74,28 @@ def functions(seeds: int, budgets: dict[int, int]) -> None:
 
 
 def controller(
-    budget: int, workers: int, projection: str, seed: int, out: Path | None, methods: list[str]
+    budget: int,
+    workers: int,
+    projection: str,
+    seeds: list[int],
+    out: Path | None,
+    methods: list[str],
 ) -> None:
+    """Every method at ``budget`` evaluations of the tuning cost, once per seed.
+
+    uDEAS gets ceil(budget / (1 + 3 n 14)) restarts, enough to spend the budget
+    (one restart from m0 = 2 to 16 takes about 230 evaluations in 6-D). The
+    best cost after half the budget is read off the same run's best-so-far
+    trace.
+    """
     spec = CostSpec(source=ScenarioSource(), options=ControllerOptions(projection=projection))  # type: ignore[arg-type]
     fn = ControllerCost(spec)
+    n = len(Z_LOWER)
+    restarts = -(-budget // (1 + 3 * n * 14))
     report: dict[str, object] = {"budget": budget, "workers": workers, "projection": projection,
-                                 "seed": seed}
+                                 "seeds": seeds, "udeas_restarts": restarts}
+    finals: dict[str, list[float]] = {m: [] for m in methods}
+    halves: dict[str, list[float]] = {m: [] for m in methods}
     with make_engine("local", workers) as engine:
         def obj(xs: Sequence[FloatArray]) -> list[float]:
             return [r.value for r in engine.map(fn, xs)]
@@ -87,22 +103,37 @@ def controller(
         paper = obj([PAPER_Z])[0]
         report["paper_z_cost"] = paper
         print(f"paper z* cost: {paper:.6g}")
-        print("| method | best cost | best z | evaluations | wall time (s) |")
-        print("|---|---|---|---|---|")
-        for name in methods:
-            t0 = time.perf_counter()
-            if name == "uDEAS":
-                r = run_udeas(obj, Z_LOWER, Z_UPPER, budget, seed, restarts=1)
-            elif name == "DE (scipy)":
-                r = run_de(obj, Z_LOWER, Z_UPPER, budget, seed)
-            else:
-                r = run_cmaes(obj, Z_LOWER, Z_UPPER, budget, seed)
-            wall = time.perf_counter() - t0
-            z = ", ".join(f"{v:.4f}" for v in r.x)
-            print(f"| {name} | {r.f:.6g} | [{z}] | {r.evaluations} | {wall:.0f} |")
-            sys.stdout.flush()
-            report[name] = {"f": r.f, "x": np.asarray(r.x).tolist(),
-                            "evaluations": r.evaluations, "wall_time_s": wall, "trace": r.trace}
+        print(f"| method | seed | best after {budget // 2} | best after {budget} | best z "
+              "| evaluations | wall time (s) |")
+        print("|---|---|---|---|---|---|---|")
+        runs: list[dict[str, object]] = []
+        for seed in seeds:
+            for name in methods:
+                t0 = time.perf_counter()
+                if name == "uDEAS":
+                    r = run_udeas(obj, Z_LOWER, Z_UPPER, budget, seed, restarts=restarts)
+                elif name == "DE (scipy)":
+                    r = run_de(obj, Z_LOWER, Z_UPPER, budget, seed)
+                else:
+                    r = run_cmaes(obj, Z_LOWER, Z_UPPER, budget, seed)
+                wall = time.perf_counter() - t0
+                half = r.trace[min(budget // 2, len(r.trace)) - 1]
+                finals[name].append(r.f)
+                halves[name].append(half)
+                z = ", ".join(f"{v:.4f}" for v in r.x)
+                print(f"| {name} | {seed} | {half:.6g} | {r.f:.6g} | [{z}] | {r.evaluations} "
+                      f"| {wall:.0f} |")
+                sys.stdout.flush()
+                runs.append({"method": name, "seed": seed, "f": r.f, "f_half_budget": half,
+                             "x": np.asarray(r.x).tolist(), "evaluations": r.evaluations,
+                             "wall_time_s": wall, "trace": r.trace})
+        report["runs"] = runs
+    print(f"\n| method | median after {budget // 2} | median after {budget} | min | max |")
+    print("|---|---|---|---|---|")
+    for name in methods:
+        f = finals[name]
+        print(f"| {name} | {statistics.median(halves[name]):.4f} | {statistics.median(f):.4f} "
+              f"| {min(f):.4f} | {max(f):.4f} |")
     if out is not None:
         out.write_text(json.dumps(report, indent=1))
 
@@ -114,7 +145,8 @@ def main() -> int:
     p.add_argument("--budget", type=int, default=150)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--projection", default="sec51", choices=["eq45", "sec51"])
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="controller: the first seed")
+    p.add_argument("--controller-seeds", type=int, default=1, help="controller: how many seeds")
     p.add_argument("--json", type=Path)
     p.add_argument(
         "--methods", nargs="+", default=["uDEAS", "DE (scipy)", "CMA-ES (cma)"],
@@ -124,7 +156,8 @@ def main() -> int:
     if a.which == "functions":
         functions(a.seeds, {2: 2000, 4: 5000, 6: 10000})
     else:
-        controller(a.budget, a.workers, a.projection, a.seed, a.json, a.methods)
+        seeds = list(range(a.seed, a.seed + a.controller_seeds))
+        controller(a.budget, a.workers, a.projection, seeds, a.json, a.methods)
     return 0
 
 
