@@ -11,9 +11,11 @@ the serial one (a module-level function or a frozen dataclass such as
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import os
 import signal
+import socket
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from types import TracebackType
@@ -185,7 +187,15 @@ class DaskEngine(_Base):
 
 
 class RayEngine(_Base):
-    """Ray: the cluster at ``address``, or a local Ray started with ``workers`` CPUs."""
+    """Ray: the cluster at ``address`` (``host:port``, ``auto`` or ``ray://...``),
+    or a new local Ray of ``workers`` CPUs started (and shut down) here. If this
+    process already has a Ray session, that session is used and left running.
+
+    One task per candidate, each asking for one CPU, at most ``workers`` in
+    flight (see :meth:`map`); Ray's worker processes are reused, so each builds
+    the scenario once. On a remote cluster every node must have selfmotion
+    installed and see scenario files at the same absolute path.
+    """
 
     name = "ray"
 
@@ -199,39 +209,85 @@ class RayEngine(_Base):
         self._ray: Any = ray
         self._started = not ray.is_initialized()
         if self._started:
+            quiet: dict[str, Any] = {"log_to_driver": False, "logging_level": logging.WARNING}
             if address:
-                ray.init(address=address, log_to_driver=False)
-            else:
-                ray.init(num_cpus=_check_workers(workers), log_to_driver=False)
+                _check_reachable(address)
+            try:
+                if address:
+                    ray.init(address=address, **quiet)
+                else:
+                    # "local": a new instance, never one found via RAY_ADDRESS or `ray start`.
+                    ray.init(
+                        address="local", num_cpus=_check_workers(workers),
+                        include_dashboard=False, **quiet,
+                    )
+            except (ConnectionError, ValueError, RuntimeError) as exc:
+                self._started = False
+                where = f"the Ray cluster at {address}" if address else "a local Ray"
+                raise SelfmotionError(f"could not start {where}: {exc}") from None
         self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        self._call = ray.remote(_call)
+        self._call: Any = ray.remote(num_cpus=1)(_call)
+        self._open = True
 
     def map(
         self, fn: Callable[[FloatArray], T], xs: Sequence[FloatArray], on_done: OnDone | None = None
     ) -> list[T]:
+        """At most ``workers`` tasks are submitted at a time, the next one as one
+        finishes, so nothing is ever queued in Ray: on Ctrl-C the candidates not
+        yet started are simply never submitted, and the running ones (at most
+        ``workers``) finish unobserved, as with the local engine. Ray's own
+        ``ray.cancel`` is not used: cancelling a task at the moment it completes
+        aborted the driver in Ray 2.61 ("Tried to complete task that was not
+        pending"), 1 in 10 terminal Ctrl-Cs on short runs."""
+        if not self._open:
+            raise SelfmotionError("the ray engine is closed")
         ray = self._ray
-        refs = [self._call.remote(fn, x) for x in xs]
-        index = {r: i for i, r in enumerate(refs)}
-        results: list[Any] = [None] * len(refs)
-        pending = list(refs)
-        try:
-            while pending:
-                done, pending = ray.wait(pending, num_returns=1)
-                for r in done:
-                    i = index[r]
-                    results[i] = ray.get(r)
-                    if on_done is not None:
-                        on_done(i, results[i])
-        except KeyboardInterrupt:
-            for r in pending:
-                ray.cancel(r)
-            raise
+        items = list(xs)
+        results: list[Any] = [None] * len(items)
+        running: dict[Any, int] = {}
+        fn_ref = ray.put(fn)  # serialised once per batch, not once per task
+        nxt = 0
+
+        def submit() -> None:
+            nonlocal nxt
+            running[self._call.remote(fn_ref, items[nxt])] = nxt
+            nxt += 1
+
+        while nxt < len(items) and len(running) < self.workers:
+            submit()
+        while running:
+            done, _ = ray.wait(list(running), num_returns=1)
+            for r in done:
+                i = running.pop(r)
+                results[i] = ray.get(r)
+                if nxt < len(items):
+                    submit()
+                if on_done is not None:
+                    on_done(i, results[i])
         return results
 
     def close(self) -> None:
         if self._started and self._ray.is_initialized():
             self._ray.shutdown()
         self._started = False
+        self._open = False
+
+
+def _check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Fail fast on a Ray address nothing answers at: ``ray.init`` itself keeps
+    retrying for minutes (over 5 min seen with Ray 2.61). ``auto`` is left to Ray."""
+    if address == "auto":
+        return
+    hostport = address.removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise SelfmotionError(
+            f"a Ray address is host:port, ray://host:port or auto, got {address!r}"
+        )
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as exc:
+        raise SelfmotionError(f"no Ray cluster answers at {address}: {exc}") from None
 
 
 def _call(fn: Callable[[FloatArray], T], x: FloatArray) -> T:
