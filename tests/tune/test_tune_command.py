@@ -81,6 +81,7 @@ def test_interrupt_inside_a_batch_keeps_the_best(monkeypatch: pytest.MonkeyPatch
                    Interrupting(), interrupt=gi)
     assert gi.requested and res.status == "interrupted"
     assert res.best is not None and res.best.value == min(r.value for r in res.runs)
+    assert res.evaluations == len(res.runs) > 0  # the interrupted round's runs count
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
@@ -113,6 +114,7 @@ def test_ctrl_c_stops_cleanly_and_writes_the_best(tmp_path: Path) -> None:
     assert proc.returncode == 130, stderr
     data = json.loads((out / "tuning.json").read_text())
     assert data["status"] == "interrupted" and data["runs"] >= 1
+    assert data["evaluations"] == data["runs"]
     assert "Traceback" not in stderr
     assert "status: interrupted" in stdout
 

@@ -103,28 +103,31 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         history_depth=args.history_depth,
     ).validated()
+    if args.robustness_runs == 1 or args.robustness_runs < 0:
+        raise SelfmotionError("--robustness-runs must be 0 (off) or at least 2")
     spec = _spec(args)
     out = prepare_output_dir(args.out)
     total = estimated_evaluations(settings)
-    bar = tqdm(
-        total=total, unit="run", desc="tuning", disable=args.no_progress, file=sys.stderr,
-        dynamic_ncols=True,
-    )
-
-    def progress(r: CostResult, best: float) -> None:
-        if bar.n + 1 > bar.total:
-            bar.total = bar.n + 1
-        bar.set_postfix_str(f"best {best:.5g}, last {r.outcome}", refresh=False)
-        bar.update(1)
-
-    if args.robustness_runs == 1 or args.robustness_runs < 0:
-        raise SelfmotionError("--robustness-runs must be 0 (off) or at least 2")
     spread: Robustness | None = None
     with GracefulInterrupt() as interrupt:
         with make_engine(args.engine, args.workers, args.address) as engine:
-            result = tune(spec, settings, engine, progress, interrupt=interrupt)
+            # the bar starts once the engine is up, so an engine error prints alone
+            bar = tqdm(
+                total=total, unit="run", desc="tuning", disable=args.no_progress,
+                file=sys.stderr, dynamic_ncols=True,
+            )
+
+            def progress(r: CostResult, best: float) -> None:
+                if bar.n + 1 > bar.total:
+                    bar.total = bar.n + 1
+                bar.set_postfix_str(f"best {best:.5g}, last {r.outcome}", refresh=False)
+                bar.update(1)
+
+            try:
+                result = tune(spec, settings, engine, progress, interrupt=interrupt)
+            finally:
+                bar.close()
             workers = engine.workers
-            bar.close()
             if args.robustness_runs and result.status != "interrupted" and result.best:
                 spread = robustness(
                     spec,

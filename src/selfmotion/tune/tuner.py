@@ -109,11 +109,14 @@ def tune(
         late = min(runs, key=lambda r: r.value)
         if best is None or late.value < best.value:
             best, best_z = late, np.asarray(late.z)
+    # uDEAS counts the rounds it completed; runs that finished inside an
+    # interrupted round were simulated and kept, so they count too.
+    evaluations = len(runs) if res.status == "interrupted" else res.evaluations
     return TuningResult(
         best_z=best_z,
         best=best,
         status=res.status,
-        evaluations=res.evaluations,
+        evaluations=evaluations,
         requests=res.requests,
         wall_time=time.perf_counter() - start,
         history=res.history,
