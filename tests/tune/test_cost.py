@@ -12,6 +12,7 @@ from selfmotion.tune.cost import (
     ControllerCost,
     CostSpec,
     ScenarioSource,
+    average_results,
     check_box,
     evaluate,
     file_source,
@@ -88,3 +89,30 @@ def test_bad_input() -> None:
         CostSpec(error_tolerance=0.0).validated()
     with pytest.raises(SelfmotionError, match="cannot read scenario file"):
         file_source("/nonexistent/scenario.toml")
+
+
+def test_averaging_over_starts_is_the_mean_of_the_single_runs() -> None:
+    z = np.asarray(PAPER_Z)
+    one = CostSpec(source=ScenarioSource(t_final=0.2), error_tolerance=1.0)
+    avg = CostSpec(
+        source=ScenarioSource(t_final=0.2), error_tolerance=1.0, start_samples=3, start_sigma=1e-3
+    )
+    offsets = avg.start_offsets(7)
+    assert np.all(offsets[0] == 0.0) and np.abs(offsets[1]).max() > 1e-5
+    singles = [evaluate(one, z, d) for d in offsets]
+    mean = evaluate(avg, z)
+    assert mean.value == pytest.approx(np.mean([r.value for r in singles]), rel=1e-12)
+    assert mean.cost_c == pytest.approx(np.mean([r.cost_c for r in singles]), rel=1e-12)
+    assert singles[0].value == evaluate(one, z).value  # sample 0 is the scenario's own start
+    assert len({r.value for r in singles}) == 3  # the starts really differ
+    # one infeasible run makes the mean infeasible, and its value a penalty
+    bad = singles[0].__class__(**{**singles[0].__dict__, "value": 2e4, "outcome": "stopped"})
+    worst = average_results([singles[1], bad])
+    assert worst.outcome == "stopped" and worst.value > 1e4 / 2
+
+
+def test_averaging_settings_are_checked() -> None:
+    with pytest.raises(SelfmotionError, match="start samples"):
+        CostSpec(start_samples=0).validated()
+    with pytest.raises(SelfmotionError, match="start perturbation"):
+        CostSpec(start_sigma=-1.0).validated()

@@ -17,6 +17,7 @@ from selfmotion.errors import SelfmotionError
 from selfmotion.tune.cost import (
     DEFAULT_ERROR_TOLERANCE,
     DEFAULT_PENALTY_BASE,
+    DEFAULT_START_SIGMA,
     CostResult,
     CostSpec,
     ScenarioSource,
@@ -62,6 +63,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"B of the infeasibility penalty (default {DEFAULT_PENALTY_BASE:g})",
     )
     parser.add_argument(
+        "--average-starts", type=int, default=1, metavar="K",
+        help="cost of z = mean over K runs: the scenario's start and K-1 starts moved by "
+        "N(0, sigma^2) per joint, the same for every z (default 1 = one run; "
+        "docs/tuning.md §5.3)",
+    )
+    parser.add_argument(
+        "--average-sigma", type=float, default=DEFAULT_START_SIGMA, metavar="SIGMA",
+        help=f"std of those start offsets in rad (default {DEFAULT_START_SIGMA:g})",
+    )
+    parser.add_argument(
         "--robustness-runs", type=int, default=10,
         help="re-run the best z this many times from minutely moved starts and report the "
         "spread of its cost (default 10; 0 = off; docs/tuning.md §5.3)",
@@ -89,6 +100,9 @@ def _spec(args: argparse.Namespace) -> CostSpec:
         options=controller_options(args),
         error_tolerance=args.error_tolerance,
         penalty_base=args.penalty_base,
+        start_samples=args.average_starts,
+        start_sigma=args.average_sigma,
+        start_seed=args.seed,
     )
     source.build()  # fail here, with one message, rather than in every worker
     return spec.validated()

@@ -41,6 +41,9 @@ DEFAULT_ERROR_TOLERANCE = 1e-3
 DEFAULT_PENALTY_BASE = 1e4
 """B: above every feasible C we have seen on the paper's scenario (C ~ 1-10)."""
 
+DEFAULT_START_SIGMA = 1e-12
+"""rad: std of the start perturbations when the cost averages over starts."""
+
 
 @dataclass(frozen=True)
 class ScenarioSource:
@@ -100,13 +103,30 @@ class CostSpec:
     mode: Mode = "dynamic"
     error_tolerance: float = DEFAULT_ERROR_TOLERANCE
     penalty_base: float = DEFAULT_PENALTY_BASE
+    start_samples: int = 1
+    start_sigma: float = DEFAULT_START_SIGMA
+    start_seed: int = 0
+    """With start_samples = K > 1 the cost of z is the mean over K runs: the
+    scenario's own start and K - 1 starts q0 + d_k, d_k ~ N(0, start_sigma^2)
+    per joint (rad), the same d_k for every z (seeded by start_seed), so
+    candidates are compared on common starts (docs/tuning.md §5.3)."""
 
     def validated(self) -> CostSpec:
         check_positive(self.error_tolerance, "error tolerance")
         check_positive(self.penalty_base, "penalty base")
         if self.mode not in ("dynamic", "kinematic"):
             raise SelfmotionError(f"unknown mode {self.mode!r}: use 'dynamic' or 'kinematic'")
+        if self.start_samples < 1:
+            raise SelfmotionError(f"start samples must be >= 1, got {self.start_samples}")
+        check_positive(self.start_sigma, "start perturbation")
         return self
+
+    def start_offsets(self, n: int) -> list[FloatArray]:
+        """The K offsets of q0 (rad): zero first, then the seeded perturbations."""
+        rng = np.random.default_rng(self.start_seed)
+        return [np.zeros(n)] + [
+            rng.normal(scale=self.start_sigma, size=n) for _ in range(self.start_samples - 1)
+        ]
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -118,6 +138,9 @@ class CostSpec:
             "options": asdict(self.options),
             "error_tolerance_m": self.error_tolerance,
             "penalty_base": self.penalty_base,
+            "start_samples": self.start_samples,
+            "start_sigma_rad": self.start_sigma,
+            "start_seed": self.start_seed,
         }
 
 
@@ -224,10 +247,15 @@ def check_box(z: FloatArray) -> FloatArray:
 def evaluate(spec: CostSpec, z: FloatArray, q0_offset: FloatArray | None = None) -> CostResult:
     """Run the proposed controller with membership parameters z and price it.
 
-    ``q0_offset`` (rad), if given, is added to the scenario's start (used by
-    :mod:`selfmotion.tune.robustness`).
+    ``q0_offset`` (rad), if given, is added to the scenario's start and the
+    cost is that one run's (used by :mod:`selfmotion.tune.robustness`).
+    Otherwise, with ``spec.start_samples`` = K > 1, it is the mean over the K
+    starts of :meth:`CostSpec.start_offsets` (:func:`average_results`).
     """
     zz = check_box(z)
+    if q0_offset is None and spec.start_samples > 1:
+        n = _scenario(spec.source).robot.n
+        return average_results([evaluate(spec, zz, d) for d in spec.start_offsets(n)])
     scenario = _scenario(spec.source).with_(z=zz)
     if q0_offset is not None:
         scenario = scenario.with_(q0=scenario.q0 + np.asarray(q0_offset, dtype=float))
@@ -235,6 +263,34 @@ def evaluate(spec: CostSpec, z: FloatArray, q0_offset: FloatArray | None = None)
     run = run_scenario(scenario, "proposed", spec.mode, spec.options)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     return result_cost(zz, run, scenario.t_final, spec, wall, cpu)
+
+
+_OUTCOME_RANK: dict[Outcome, int] = {"feasible": 0, "lost_task": 1, "stopped": 2}
+
+
+def average_results(results: list[CostResult]) -> CostResult:
+    """One CostResult for runs of the same z from several starts.
+
+    value and C are the means; the outcome is the worst (feasible only if
+    every run is), with that run's stop; final error is the largest, t_end
+    the earliest; wall and CPU times add up. A mean of K values of which one
+    is a penalty is at least B / K, above every feasible C while B / K is.
+    """
+    worst = max(results, key=lambda r: (_OUTCOME_RANK[r.outcome], -r.t_end))
+    c = float(np.mean([r.cost_c for r in results]))
+    return CostResult(
+        z=results[0].z,
+        value=float(np.mean([r.value for r in results])),
+        cost_c=c,
+        outcome=worst.outcome,
+        stop_time=worst.stop_time,
+        stop_reason=worst.stop_reason,
+        final_error=max(r.final_error for r in results),
+        t_end=min(r.t_end for r in results),
+        wall_time=sum(r.wall_time for r in results),
+        above_base=worst.outcome == "feasible" and any(r.above_base for r in results),
+        cpu_time=sum(r.cpu_time for r in results),
+    )
 
 
 @dataclass(frozen=True)
