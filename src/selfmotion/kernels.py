@@ -127,6 +127,9 @@ def manipulability(jac: np.ndarray, axes: np.ndarray) -> tuple[float, np.ndarray
     P_k = sum_{j<k} B_j x z_j, B = (J J^T)^-1 J.
     """
     n = jac.shape[1]
+    for v in jac.flat:
+        if not np.isfinite(v):  # a NaN state (the run is stopping): no value, no crash
+            return np.nan, np.full(n, np.nan)
     a = jac @ jac.T
     det = np.linalg.det(a)
     grad = np.zeros(n)

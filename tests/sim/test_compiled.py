@@ -197,3 +197,26 @@ def test_the_loop_choice_reaches_the_run() -> None:
     assert forced.log.meta["engine"] == "python"
     args = build_parser().parse_args(["reproduce", "--loop", "python"])
     assert controller_options(args).loop == "python"
+
+
+@dataclass(frozen=True)
+class _BreaksAt:
+    """The paper's figure-eight until ``t_break``, then NaN: drives the state non-finite."""
+
+    inner: object
+    t_break: float
+
+    def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
+        x, xd = self.inner(t)  # type: ignore[operator]
+        if t >= self.t_break:
+            return np.full(3, np.nan), np.full(3, np.nan)
+        return x, xd
+
+
+def test_a_non_finite_state_stops_both_loops_with_a_status() -> None:
+    base = paper_scenario()
+    sc = base.with_(trajectory=_BreaksAt(base.trajectory, 0.005), t_final=0.05)
+    a, b, _, _ = _both(sc, "proposed", ControllerOptions(), lambda: RigidBodyPlant(sc.robot))
+    assert a.stop is not None and a.stop.reason == "non_finite"
+    assert np.isnan(a.log.beta[-1]).all()  # the terminal row holds the state, no beta
+    _assert_same(a, b)
