@@ -23,6 +23,7 @@ from selfmotion.errors import SelfmotionError
 from selfmotion.tune.functions import rastrigin
 from selfmotion.tune.parallel import RayEngine, SerialEngine, make_engine
 from selfmotion.tune.tuner import TuningResult, tune
+from tests.tune.progress import read_until_first_run
 from tests.tune.test_parallel import POINTS, SETTINGS, SPEC
 
 ray = pytest.importorskip("ray")
@@ -166,14 +167,7 @@ def test_ctrl_c_at_the_terminal_stops_a_ray_tuning_cleanly(tmp_path: Path) -> No
     own processes get it too)."""
     out = tmp_path / "c"
     proc = _cli(out, "--restarts", "4", start_new_session=True)
-    assert proc.stderr is not None
-    seen = ""
-    deadline = time.monotonic() + 120.0
-    while "best " not in seen and time.monotonic() < deadline:  # the bar after a first run
-        ch = proc.stderr.read(1)
-        if not ch:
-            break
-        seen += ch
+    seen = read_until_first_run(proc)
     os.killpg(proc.pid, signal.SIGINT)
     stdout, rest = proc.communicate(timeout=60)
     stderr = seen + rest

@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,7 @@ from selfmotion.tune.functions import sphere
 from selfmotion.tune.parallel import SerialEngine
 from selfmotion.tune.tuner import GracefulInterrupt, tune
 from selfmotion.tune.udeas import UdeasSettings
+from tests.tune.progress import read_until_first_run
 
 QUICK = ["--t-final", "0.15", "--projection", "sec51", "--error-tolerance", "1",
          "--no-progress"]
@@ -100,14 +100,7 @@ def test_ctrl_c_stops_cleanly_and_writes_the_best(tmp_path: Path) -> None:
          "--out", str(out), *QUICK[:-1]],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    assert proc.stderr is not None
-    seen = ""
-    deadline = time.monotonic() + 120.0
-    while "best " not in seen and time.monotonic() < deadline:  # the bar after a first run
-        ch = proc.stderr.read(1)
-        if not ch:
-            break
-        seen += ch
+    seen = read_until_first_run(proc)
     proc.send_signal(signal.SIGINT)
     stdout, rest = proc.communicate(timeout=60)
     stderr = seen + rest
