@@ -27,7 +27,8 @@ Projection = Literal["eq45", "sec51"]
 
 def auxiliary_signals(beta: FloatArray, ks: float) -> FloatArray:
     """y_i = exp(-k_s beta_i) (22), dimensionless."""
-    return np.exp(-ks * beta)
+    y: FloatArray = kernels.auxiliary_signals(np.ascontiguousarray(beta, dtype=float), float(ks))
+    return y
 
 
 def apf_jacobians(y: FloatArray, beta_gradient: FloatArray, ks: float) -> FloatArray:

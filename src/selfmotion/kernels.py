@@ -101,6 +101,18 @@ def joint_limit_terms(
 
 
 @njit(cache=True)
+def auxiliary_signals(beta: np.ndarray, ks: float) -> np.ndarray:
+    """y_i = exp(-k_s beta_i) (22), dimensionless."""
+    return np.exp(-ks * beta)
+
+
+@njit(cache=True)
+def friction(viscous: np.ndarray, coulomb: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """F(qd) = B qd + F_c sign(qd) of (3), N m."""
+    return viscous * qd + coulomb * np.sign(qd)
+
+
+@njit(cache=True)
 def reference_command(
     qd_ref: np.ndarray, qd_ref_prev: np.ndarray, has_prev: bool, dt: float, midpoint: bool
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -210,13 +210,12 @@ def chain_kinematics(
     n = q.size
     jac = np.zeros((3, n))
     axes = np.zeros((3, n))
+    arm = np.empty(3)
     col = np.empty(3)
-    col2 = np.empty(3)
     for j in range(k + 1):
         for r in range(3):
-            col[r] = x[r] - pos[j, r]
-        _cross(z[j], col, col2)
-        col[:] = col2
+            arm[r] = x[r] - pos[j, r]
+        _cross(z[j], arm, col)
         for r in range(3):
             jac[r, j] = col[r]
             axes[r, j] = z[j, r]

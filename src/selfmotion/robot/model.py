@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from selfmotion import kernels
 from selfmotion.errors import SelfmotionError
 from selfmotion.validation import FloatArray, as_vector
 
@@ -156,7 +157,10 @@ class RobotModel:
 
     def friction(self, qd: FloatArray) -> FloatArray:
         """F(qd) = B qd + F_c sign(qd) of (3), N m."""
-        return self.viscous * qd + self.coulomb * np.sign(qd)
+        f: FloatArray = kernels.friction(
+            self.viscous, self.coulomb, np.ascontiguousarray(qd, dtype=float)
+        )
+        return f
 
     def dynamics(self, q: FloatArray, qd: FloatArray) -> Dynamics:
         """M, Vm and G at (q, qd) in one call."""

@@ -38,7 +38,6 @@ from selfmotion.control.weights import IdentityWeights
 from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.weights import FuzzyWeights
 from selfmotion.robot.chain import SerialChain, chain_dynamics, chain_kinematics
-from selfmotion.robot.model import RobotModel
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.plant import KinematicPlant, RigidBodyPlant
 from selfmotion.sim.safety import RULE_NONE, SafetyMonitor, StopEvent, check_step, stop_event
@@ -81,15 +80,10 @@ class _Setup:
     n_beta: int
 
 
-def _chain(model: RobotModel) -> SerialChain:
-    """The SerialChain of ``model``, read afresh (about 0.1 ms) so it is never stale."""
-    return SerialChain.from_model(model)
-
-
-def unsupported_reason(
+def prepare(
     controller: TaskSpaceController, plant: Plant, monitor: SafetyMonitor | None
-) -> str | None:
-    """Why the compiled path cannot run this configuration, or None if it can."""
+) -> _Setup | str:
+    """What the compiled run needs, or why this configuration has no compiled form."""
     from selfmotion.control.torque import TaskSpaceController
 
     if type(controller) is not TaskSpaceController:
@@ -98,7 +92,8 @@ def unsupported_reason(
     resolver = controller.resolver
     if type(resolver) is not ApfResolver:
         return f"the resolver {getattr(resolver, 'name', resolver)!r} is not an ApfResolver"
-    if type(resolver.weights) not in (IdentityWeights, FuzzyWeights):
+    weights = resolver.weights
+    if type(weights) not in (IdentityWeights, FuzzyWeights):
         return "the weight policy is neither W = I nor FuzzyWeights"
     for s in controller.subtasks:
         if type(s) not in (JointLimitSubtask, ManipulabilitySubtask):
@@ -107,26 +102,22 @@ def unsupported_reason(
         return f"the plant {type(plant).__name__} has no compiled form"
     if monitor is not None and type(monitor) is not SafetyMonitor:
         return f"the monitor {type(monitor).__name__} has no compiled form"
+    dynamic = isinstance(plant, RigidBodyPlant)
+    plant_model = plant.model if isinstance(plant, RigidBodyPlant) else controller.model
     try:
-        _chain(controller.model)
-        if isinstance(plant, RigidBodyPlant):
-            _chain(plant.model)
+        # read afresh for every run (about 0.1 ms each), so never stale
+        ctrl_chain = SerialChain.from_model(controller.model)
+        plant_chain = (
+            ctrl_chain if plant_model is controller.model else SerialChain.from_model(plant_model)
+        )
     except SelfmotionError as exc:
         return str(exc)
-    return None
-
-
-def _setup(controller: TaskSpaceController, plant: Plant) -> _Setup:
-    resolver = controller.resolver
-    assert isinstance(resolver, ApfResolver)
     n = controller.model.n
-    weights = resolver.weights
     if isinstance(weights, FuzzyWeights):
         fuzzy, adaptive, scale = weights.engine.arrays, True, weights.input_scale
     else:
         fuzzy, adaptive, scale = _identity_engine().arrays, False, 1.0
     kinds, lowers, uppers = [], [], []
-    n_beta = 0
     for s in controller.subtasks:
         if isinstance(s, JointLimitSubtask):
             kinds.append(BLOCK_JOINT_LIMITS)
@@ -136,12 +127,9 @@ def _setup(controller: TaskSpaceController, plant: Plant) -> _Setup:
             kinds.append(BLOCK_MANIPULABILITY)
             lowers.append(np.zeros(n))
             uppers.append(np.zeros(n))
-        n_beta += s.size
-    dynamic = isinstance(plant, RigidBodyPlant)
-    plant_model = plant.model if isinstance(plant, RigidBodyPlant) else controller.model
     return _Setup(
-        ctrl=_chain(controller.model),
-        plant=_chain(plant_model),
+        ctrl=ctrl_chain,
+        plant=plant_chain,
         same_model=plant_model is controller.model,
         dynamic=dynamic,
         substeps=plant.substeps if isinstance(plant, RigidBodyPlant) else 1,
@@ -152,7 +140,7 @@ def _setup(controller: TaskSpaceController, plant: Plant) -> _Setup:
         block_kind=np.array(kinds, dtype=np.int64),
         block_lower=np.array(lowers, dtype=float).reshape(len(kinds), n),
         block_upper=np.array(uppers, dtype=float).reshape(len(kinds), n),
-        n_beta=n_beta,
+        n_beta=sum(s.size for s in controller.subtasks),
     )
 
 
@@ -170,6 +158,7 @@ def sample_trajectory(trajectory: Trajectory, times: FloatArray) -> tuple[FloatA
 
 
 def simulate_compiled(
+    setup: _Setup,
     controller: TaskSpaceController,
     plant: Plant,
     trajectory: Trajectory,
@@ -180,18 +169,16 @@ def simulate_compiled(
     monitor: SafetyMonitor | None,
     mode: str,
 ) -> tuple[RunLog, StopEvent | None]:
-    """The run of ``simulate``, compiled; call :func:`unsupported_reason` first.
+    """The run of ``simulate``, compiled, with the ``setup`` :func:`prepare` made.
 
     Returns the truncated log and the stop event (None if the run completed).
     On return the plant holds the final state and the controller the state it
     would hold after the Python loop (previous W and qd_ref).
     """
-    setup = _setup(controller, plant)
     steps = round(t_final / dt)
     n = controller.model.n
-    times = np.arange(steps + 1) * dt
-    times_all = np.append(times, (steps + 1) * dt)
-    xs_d, xds_d = sample_trajectory(trajectory, times_all)
+    # one instant past t_final, for the terminal row of a stop in the last step
+    xs_d, xds_d = sample_trajectory(trajectory, np.arange(steps + 2, dtype=float) * dt)
     log = RunLog.allocate(steps + 2, n, setup.n_beta)
     controller.reset()
     plant.reset(q0, qd0)
@@ -393,7 +380,7 @@ def _run(
         x, jac, axes = chain_kinematics(ctrl, q)
         e = x_d - x
         _subtasks(q, jac, axes, kinds, block_lower, block_upper, beta, grad)
-        y = np.exp(-ks * beta)
+        y = kernels.auxiliary_signals(beta, ks)
         w_start = w_prev if has_w else np.ones(n)
         qd_ref, w_new, e_n, status = kernels.apf_resolve(
             jac,
@@ -429,7 +416,7 @@ def _run(
         if dynamic:
             if ok:
                 big_m, big_c, grav = chain_dynamics(ctrl, q, qd)
-                fric = ctrl_viscous * qd + ctrl_coulomb * np.sign(qd)
+                fric = kernels.friction(ctrl_viscous, ctrl_coulomb, qd)
                 qdd_ff = qdd_ref if feedforward else np.zeros(n)
                 tau = kernels.torque_law(big_m, big_c, grav, fric, gain, qdd_ff, qd_cmd, qd, jac, e)
             else:
@@ -468,7 +455,7 @@ def _run(
                 else:
                     mass_p, cp, gp = chain_dynamics(plant, q, qd)
                     bias = cp @ qd + gp
-                rhs = tau_s - bias - (plant_viscous * qd + plant_coulomb * np.sign(qd))
+                rhs = tau_s - bias - kernels.friction(plant_viscous, plant_coulomb, qd)
                 dqd, pd = kernels.implicit_velocity_step(mass_p, rhs, damping, h)
                 if not pd:
                     end = 3

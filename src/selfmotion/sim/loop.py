@@ -68,14 +68,14 @@ def simulate(
     if engine != "python":
         from selfmotion.sim import compiled
 
-        reason = compiled.unsupported_reason(controller, plant, monitor)
-        if reason is None:
+        setup = compiled.prepare(controller, plant, monitor)
+        if not isinstance(setup, str):
             clog, cstop = compiled.simulate_compiled(
-                controller, plant, trajectory, q0, qd0, t_final, dt, monitor, mode
+                setup, controller, plant, trajectory, q0, qd0, t_final, dt, monitor, mode
             )
             return _finish(clog, cstop, controller, mode, dt, t_final, start, "compiled")
         if engine == "compiled":
-            raise SelfmotionError(f"no compiled loop for this run: {reason}")
+            raise SelfmotionError(f"no compiled loop for this run: {setup}")
     steps = round(t_final / dt)
     model = controller.model
     n = model.n
