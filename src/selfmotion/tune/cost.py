@@ -227,7 +227,7 @@ def result_cost(
 _SCENARIOS: dict[ScenarioSource, Scenario] = {}
 
 
-def _scenario(source: ScenarioSource) -> Scenario:
+def cached_scenario(source: ScenarioSource) -> Scenario:
     """The scenario of ``source``, built once per process."""
     if source not in _SCENARIOS:
         _SCENARIOS[source] = source.build()
@@ -254,9 +254,9 @@ def evaluate(spec: CostSpec, z: FloatArray, q0_offset: FloatArray | None = None)
     """
     zz = check_box(z)
     if q0_offset is None and spec.start_samples > 1:
-        n = _scenario(spec.source).robot.n
+        n = cached_scenario(spec.source).robot.n
         return average_results([evaluate(spec, zz, d) for d in spec.start_offsets(n)])
-    scenario = _scenario(spec.source).with_(z=zz)
+    scenario = cached_scenario(spec.source).with_(z=zz)
     if q0_offset is not None:
         scenario = scenario.with_(q0=scenario.q0 + np.asarray(q0_offset, dtype=float))
     start, cpu = time.perf_counter(), time.process_time()

@@ -11,17 +11,23 @@ is the cost's own sensitivity, not a physical uncertainty).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from selfmotion.errors import SelfmotionError
-from selfmotion.tune.cost import CostResult, CostSpec, evaluate
+from selfmotion.tune.cost import (
+    DEFAULT_START_SIGMA,
+    CostResult,
+    CostSpec,
+    cached_scenario,
+    evaluate,
+)
 from selfmotion.tune.parallel import Engine, SerialEngine
 from selfmotion.validation import FloatArray
 
-DEFAULT_PERTURBATION = 1e-12
+DEFAULT_PERTURBATION = DEFAULT_START_SIGMA
 """rad: the standard deviation of the q0 offsets (round-off level)."""
 
 
@@ -90,9 +96,11 @@ def robustness(
         raise SelfmotionError(f"robustness needs at least 2 runs, got {runs}")
     if not np.isfinite(perturbation) or perturbation <= 0.0:
         raise SelfmotionError(f"the q0 perturbation must be a positive number, got {perturbation}")
-    n = spec.source.build().robot.n
-    rng = np.random.default_rng(seed)
-    offsets = [rng.normal(scale=perturbation, size=n) for _ in range(runs)]
+    n = cached_scenario(spec.source).robot.n
+    # the perturbed starts of an averaged cost with runs + 1 samples (the first is q0 itself)
+    offsets = replace(
+        spec, start_samples=runs + 1, start_sigma=perturbation, start_seed=seed
+    ).start_offsets(n)[1:]
     zt = tuple(float(v) for v in np.asarray(z, dtype=float))
     results = (engine or SerialEngine()).map(PerturbedCost(spec, zt), offsets)
     return Robustness(
