@@ -8,20 +8,16 @@ kinematic plant both consume qd_ref, so every method runs in both modes.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Protocol
 
 from selfmotion.robot.model import Kinematics
+from selfmotion.step.status import Status
 from selfmotion.subtasks.base import SubtaskValues
 from selfmotion.validation import FloatArray
 
 
-class StepStatus(StrEnum):
-    """Outcome of one controller step."""
-
-    OK = "ok"
-    SINGULAR = "singular"
-    INVALID_STATE = "invalid_state"
+# One code set for steps, stops and runs (selfmotion.step.status); the old name stays.
+StepStatus = Status
 
 
 @dataclass(frozen=True)

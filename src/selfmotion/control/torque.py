@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from selfmotion import kernels
 from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
 from selfmotion.errors import SelfmotionError
 from selfmotion.robot.model import Kinematics, RobotModel
+from selfmotion.step import stages
 from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
 from selfmotion.validation import FloatArray, check_positive
 
@@ -103,7 +103,14 @@ class TaskSpaceController:
 
     ``model`` is the controller's own model of the arm (it may differ from the
     plant's). ``subtasks`` are evaluated at every step and handed to the
-    resolver and to the log.
+    resolver and to the log. This object runs the step's stages
+    (selfmotion.step.stages) around Pinocchio's kinematics and dynamics and a
+    Python resolver; the compiled step (selfmotion.step.controller) runs the
+    same stages on the packed form of this controller.
+
+    ``memory`` is the controller's own state between steps: the previous
+    step's qd_ref and a has-previous flag, [qd_ref (n) | flag]. The resolver
+    keeps its own (e.g. the previous W) in ``resolver.memory``.
     """
 
     def __init__(
@@ -119,25 +126,24 @@ class TaskSpaceController:
         self.subtasks = subtasks
         self.gains = gains
         self.name = name or resolver.name
-        self._k = gains.vector(model.n)
-        self._qd_ref_prev: FloatArray | None = None
+        self.gain = gains.vector(model.n)
+        self.memory = np.zeros(model.n + 1)
 
     def reset(self) -> None:
         self.resolver.reset()
-        self._qd_ref_prev = None
+        self.memory[:] = 0.0
 
     def reference(
         self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
     ) -> Reference:
         """The velocity-level part: resolver output, the held command and qdd_ref.
 
-        qdd_ref is the
-        backward difference of the resolver's qd_ref (zero at the first step).
-        With ``reference_hold="midpoint"`` the command held over the coming
-        period is qd_cmd = qd_ref + (dt/2) qdd_ref, the reference extrapolated
-        to the middle of the hold interval, which removes the half-period
-        delay of a zero-order hold (the loop then converges as dt^2 instead of
-        dt); with "zoh" qd_cmd = qd_ref.
+        qdd_ref is the backward difference of the resolver's qd_ref (zero at the
+        first step). With ``reference_hold="midpoint"`` the command held over
+        the coming period is qd_cmd = qd_ref + (dt/2) qdd_ref, the reference
+        extrapolated to the middle of the hold interval, which removes the
+        half-period delay of a zero-order hold (the loop then converges as dt^2
+        instead of dt); with "zoh" qd_cmd = qd_ref (step.stages.hold_stage).
         """
         kin = self.model.kinematics(q)
         e = x_d - kin.x
@@ -145,17 +151,13 @@ class TaskSpaceController:
         inp = ResolverInput(t=t, q=q, qd=qd, kin=kin, x_d=x_d, xd_d=xd_d, e=e, subtasks=sub, dt=dt)
         res = self.resolver.resolve(inp)
         ok = res.status is StepStatus.OK
-        prev = self._qd_ref_prev
+        n = q.size
         qd_ref = np.ascontiguousarray(res.qd_ref, dtype=float)
-        qd_cmd, qdd_ref = kernels.reference_command(
-            qd_ref,
-            qd_ref if prev is None else prev,
-            ok and prev is not None,
-            dt,
-            self.gains.reference_hold == "midpoint",
+        qd_cmd = np.empty(n)
+        qdd_ref = np.empty(n)
+        stages.hold_stage(
+            qd_ref, ok, self.memory, dt, self.gains.reference_hold == "midpoint", qd_cmd, qdd_ref
         )
-        if ok:
-            self._qd_ref_prev = qd_ref
         return Reference(kin=kin, inp=inp, res=res, qd_cmd=qd_cmd, qdd_ref=qdd_ref)
 
     def step(
@@ -165,19 +167,16 @@ class TaskSpaceController:
         ref = self.reference(t, q, qd, x_d, xd_d, dt)
         n = q.size
         if ref.res.status is not StepStatus.OK:
-            return ref.output(np.zeros(n), self._k)
+            return ref.output(np.zeros(n), self.gain)
         qdd_ref = ref.qdd_ref if self.gains.feedforward_acceleration else np.zeros(n)
         m = self.model
-        tau = kernels.torque_law(
-            m.mass_matrix(q),
-            m.coriolis_matrix(q, qd),
-            m.gravity(q),
-            m.friction(qd),
-            self._k,
-            qdd_ref,
-            ref.qd_cmd,
-            qd,
-            ref.kin.jacobian,
-            ref.inp.e,
+        qd = np.ascontiguousarray(qd, dtype=float)
+        y_phi = np.empty(n)
+        stages.matrix_y_phi(
+            m.mass_matrix(q), m.coriolis_matrix(q, qd), m.gravity(q), qdd_ref, ref.qd_cmd, y_phi
         )
-        return ref.output(tau, self._k)
+        tau = np.empty(n)
+        stages.torque_stage(
+            y_phi, m.viscous, m.coulomb, self.gain, ref.qd_cmd, qd, ref.kin.jacobian, ref.inp.e, tau
+        )
+        return ref.output(tau, self.gain)

@@ -20,8 +20,9 @@ from selfmotion.control.torque import ControlOutput, TaskSpaceController
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.trajectory import Trajectory
 from selfmotion.sim.log import RunLog
-from selfmotion.sim.plant import Plant
+from selfmotion.sim.plant import Plant, PlantError
 from selfmotion.sim.safety import SafetyMonitor, StopEvent
+from selfmotion.step.status import Status as Code
 from selfmotion.subtasks.base import evaluate_subtasks
 from selfmotion.validation import FloatArray
 
@@ -57,8 +58,8 @@ def simulate(
     """Run ``controller`` on ``plant`` from (q0, qd0) for t in [0, t_final].
 
     ``engine``: "python" steps the objects below; "compiled" runs the whole
-    loop as one numba function (sim/compiled.py; the APF controllers on
-    serial revolute arms) and raises if the configuration has no compiled
+    loop as one numba function (step/loop.py; every built-in method on a
+    serial revolute arm) and raises if the configuration has no compiled
     form; "auto" (default) takes the compiled loop where it applies. Both give
     the same log to round-off (tests/sim/test_compiled.py).
     """
@@ -71,7 +72,7 @@ def simulate(
         setup = compiled.prepare(controller, plant, monitor)
         if not isinstance(setup, str):
             clog, cstop = compiled.simulate_compiled(
-                setup, controller, plant, trajectory, q0, qd0, t_final, dt, monitor, mode
+                setup, controller, plant, trajectory, q0, qd0, t_final, dt, monitor
             )
             return _finish(clog, cstop, controller, mode, dt, t_final, start, "compiled")
         if engine == "compiled":
@@ -96,11 +97,15 @@ def simulate(
         _record(log, rows, t, q, qd, x_d, out)
         rows += 1
         if out.status is not StepStatus.OK:
-            stop = StopEvent(t, out.status.value, None, None, out.message)
+            stop = StopEvent(t, out.status.reason, None, None, out.message)
             break
         if k == steps:
             break
-        plant.apply(out, dt)
+        try:
+            plant.apply(out, dt)
+        except PlantError as exc:
+            stop = StopEvent(t, Code.PLANT_NOT_PD.reason, None, None, str(exc))
+            break
         if monitor is not None:
             stop = monitor.check(t, q, t + dt, plant.q, out.tau if plant.needs_torque else None)
         if stop is not None:

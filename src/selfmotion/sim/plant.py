@@ -19,11 +19,15 @@ from typing import Protocol
 
 import numpy as np
 
-from selfmotion import kernels
 from selfmotion.control.torque import ControlOutput
 from selfmotion.errors import SelfmotionError
 from selfmotion.robot.model import RobotModel
+from selfmotion.step import stages
 from selfmotion.validation import FloatArray
+
+
+class PlantError(SelfmotionError):
+    """The plant cannot take the step (its M + h D is not positive definite)."""
 
 
 class Plant(Protocol):
@@ -59,22 +63,24 @@ class RigidBodyPlant:
     def apply(self, command: ControlOutput, dt: float) -> None:
         h = dt / self.substeps
         m = self.model
-        gain = command.velocity_gain
-        damping = gain + m.viscous
-        qd_cmd = self.qd.copy()  # the velocity the controller measured
+        gain = np.ascontiguousarray(command.velocity_gain, dtype=float)
+        tau = np.ascontiguousarray(command.tau, dtype=float)
+        qd_meas = self.qd.copy()  # the velocity the controller measured
+        q = self.q.copy()
+        qd = self.qd.copy()
+        ws = np.empty(2 * m.n * m.n + m.n)
         for _ in range(self.substeps):
             # tau held, K r re-evaluated implicitly at the end of each substep
-            tau = command.tau - gain * (self.qd - qd_cmd)
-            rhs = tau - m.bias(self.q, self.qd) - m.friction(self.qd)
-            dqd, ok = kernels.implicit_velocity_step(m.mass_matrix(self.q), rhs, damping, h)
+            ok = stages.plant_substep(
+                m.mass_matrix(q), m.bias(q, qd), m.viscous, m.coulomb, tau, gain, qd_meas, h, q, qd, ws
+            )
             if not ok:
-                raise SelfmotionError(
+                raise PlantError(
                     "the plant's M + h D is not positive definite: check the model's inertias"
                 )
-            qd_new = self.qd + dqd
-            self.applied_tau = command.tau - gain * (qd_new - qd_cmd)
-            self.qd = qd_new
-            self.q = self.q + h * qd_new
+        self.applied_tau = tau - gain * (qd - qd_meas)
+        self.q = q
+        self.qd = qd
 
 
 class KinematicPlant:

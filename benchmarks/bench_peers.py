@@ -1,0 +1,160 @@
+"""Per-step latency of the real-time step against pink's and mink's IK steps.
+
+Fixed scenario: the paper's (Section 5.1) with Section 5.1's g, whose
+proposed run completes the 10 s; its logged states (q, qd, x_d, xd_d at every
+1 ms control step) are the input sequence every method steps through, in
+order, in one process:
+
+* ``RealtimeController.step`` (selfmotion.realtime), conventional and proposed:
+  the compiled control step, torque (41) out;
+* ``TaskSpaceController.step``: the same controller stepped through its Python
+  objects (Pinocchio kinematics and dynamics, the resolver's kernel, the
+  stage kernels);
+* pink's ``solve_ik`` (Pinocchio; FrameTask on the end-effector position,
+  orientation cost 0, ConfigurationLimit, daqp) on the same Pinocchio model;
+* mink's ``solve_ik`` (MuJoCo; FrameTask on the "ee" site, position only,
+  ConfigurationLimit, daqp) on the MuJoCo WAM of selfmotion.mujoco.mjcf.
+
+Each timed call includes what a user's loop would do per step with that
+library (pink/mink: update the configuration with q, set the target, solve).
+``--warmup`` steps are run first and not timed. Prints median and p99 (us)
+and each method's median as a multiple of the real-time proposed step.
+
+    python benchmarks/bench_peers.py [--steps 5000] [--warmup 500] [--json FILE]
+
+Needs the peers extra: pip install 'selfmotion[peers]'.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from selfmotion.controllers import ControllerOptions, run_scenario
+from selfmotion.scenarios.paper import paper_scenario
+
+
+def _states(steps: int) -> tuple[np.ndarray, ...]:
+    scenario = paper_scenario()
+    run = run_scenario(scenario, "proposed", "dynamic", ControllerOptions(projection="sec51"))
+    log = run.log
+    if log.t.size < steps:
+        raise SystemExit(f"the paper run has only {log.t.size} steps")
+    xs, xds = [], []
+    for t in log.t[:steps]:
+        x_d, xd_d = scenario.trajectory(float(t))
+        xs.append(x_d)
+        xds.append(xd_d)
+    return (
+        np.ascontiguousarray(log.t[:steps]),
+        np.ascontiguousarray(log.q[:steps]),
+        np.ascontiguousarray(log.qd[:steps]),
+        np.ascontiguousarray(xs, dtype=float),
+        np.ascontiguousarray(xds, dtype=float),
+    )
+
+
+def _time(step: Callable[[int], Any], steps: int, warmup: int) -> np.ndarray:
+    for k in range(warmup):
+        step(k % steps)
+    out = np.empty(steps)
+    gc.disable()
+    try:
+        for k in range(steps):
+            t0 = time.perf_counter_ns()
+            step(k)
+            out[k] = time.perf_counter_ns() - t0
+    finally:
+        gc.enable()
+    return out / 1e3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--warmup", type=int, default=500)
+    parser.add_argument("--json", default=None, help="also write the figures to this file")
+    args = parser.parse_args()
+    steps = args.steps
+    ts, qs, qds, xs, xds = _states(steps)
+    scenario = paper_scenario()
+    dt = scenario.dt
+    results: dict[str, np.ndarray] = {}
+
+    from selfmotion.realtime import RealtimeController
+
+    for name in ("conventional", "proposed_sec51"):
+        rc = RealtimeController(scenario, name)
+        rc.reset(scenario.q0)
+        results[f"realtime {name}"] = _time(
+            lambda k, rc=rc: rc.step(ts[k], qs[k], qds[k], xs[k], xds[k]), steps, args.warmup
+        )
+
+    from selfmotion.baselines import registry
+
+    ctrl = registry.build_task_controller("proposed_sec51", scenario)
+    ctrl.reset()
+    results["TaskSpaceController proposed_sec51"] = _time(
+        lambda k: ctrl.step(ts[k], qs[k], qds[k], xs[k], xds[k], dt), steps, args.warmup
+    )
+
+    import pink
+    import pinocchio as pin
+    from pink.limits import ConfigurationLimit as PinkLimit
+    from pink.tasks import FrameTask as PinkTask
+
+    robot = scenario.robot
+    pconf = pink.Configuration(robot.model, robot.model.createData(), qs[0].copy())
+    ptask = PinkTask(robot.ee_frame, position_cost=1.0, orientation_cost=0.0)
+    plimit = PinkLimit(robot.model)
+    target = pin.SE3.Identity()
+
+    def pink_step(k: int) -> Any:
+        pconf.update(qs[k])
+        target.translation = xs[k]
+        ptask.set_target(target)
+        return pink.solve_ik(pconf, [ptask], dt, solver="daqp", limits=[plimit])
+
+    results["pink solve_ik"] = _time(pink_step, steps, args.warmup)
+
+    import mink
+
+    from selfmotion.mujoco.mjcf import build_wam7_model
+
+    mj_model = build_wam7_model()
+    mconf = mink.Configuration(mj_model)
+    mtask = mink.FrameTask("ee", "site", position_cost=1.0, orientation_cost=0.0)
+    mlimit = mink.ConfigurationLimit(mj_model)
+    nq = mj_model.nq
+    qfull = np.zeros(nq)
+
+    def mink_step(k: int) -> Any:
+        qfull[:7] = qs[k]
+        mconf.update(qfull)
+        mtask.set_target(mink.SE3.from_translation(xs[k]))
+        return mink.solve_ik(mconf, [mtask], dt, solver="daqp", limits=[mlimit])
+
+    results["mink solve_ik"] = _time(mink_step, steps, args.warmup)
+
+    ref = float(np.median(results["realtime proposed_sec51"]))
+    print(f"{steps} steps after {args.warmup} warm-up steps, paper scenario (sec51), one process")
+    print(f"{'method':40s} {'median us':>10s} {'p99 us':>10s} {'x realtime proposed':>20s}")
+    table = {}
+    for name, us in results.items():
+        med = float(np.median(us))
+        p99 = float(np.percentile(us, 99))
+        table[name] = {"median_us": med, "p99_us": p99, "ratio": med / ref}
+        print(f"{name:40s} {med:10.2f} {p99:10.2f} {med / ref:20.1f}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(table, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()

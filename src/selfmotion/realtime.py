@@ -1,0 +1,157 @@
+"""A controller step for your own control loop: compiled, allocation-free, with a status.
+
+    from selfmotion.realtime import RealtimeController
+    rc = RealtimeController(scenario, "proposed")
+    rc.reset()
+    tau = rc.step(t, q, qd, x_d, xd_d)      # joint torques of (41), N m
+    if rc.status is not Status.OK: ...     # ok / singular / no_rule / invalid_state / ...
+
+Any registered built-in method name works ("conventional", "proposed",
+"wln", "qp", ...; see selfmotion.baselines.registry). With
+``mode="kinematic"`` ``step`` returns the joint-velocity command qd_ref
+(rad/s) instead, for a robot with its own velocity loop.
+
+The step is one call of the compiled control step (step.controller), the
+same code the compiled simulation loop runs, on the arm's packed model; its
+output equals ``TaskSpaceController.step`` (Pinocchio path) to round-off.
+It allocates nothing: the array it returns is the controller's own output
+buffer, overwritten by the next step (copy it to keep it). Inputs must be
+float64 arrays of shapes (n,), (n,), (3,), (3,); a non-finite input gives
+status INVALID_STATE and a zero command. See docs/realtime.md.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.scenarios.paper import Scenario
+from selfmotion.sim.compiled import MESSAGES
+from selfmotion.step.controller import checked_control_step, output_size
+from selfmotion.step.pack import pack_controller
+from selfmotion.step.status import Status
+from selfmotion.step.workspace import workspace
+from selfmotion.validation import FloatArray
+
+RealtimeMode = Literal["dynamic", "kinematic"]
+
+
+class RealtimeController:
+    """Method ``method`` of the registry on ``scenario``'s arm, gains and control period.
+
+    ``dt`` (s) defaults to the scenario's control period; the reference hold
+    and the backward difference of qd_ref assume ``step`` is called every dt.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        method: str = "proposed",
+        mode: RealtimeMode = "dynamic",
+        dt: float | None = None,
+    ) -> None:
+        from selfmotion.baselines import registry
+
+        if mode not in ("dynamic", "kinematic"):
+            raise SelfmotionError(f"unknown mode {mode!r}: use 'dynamic' or 'kinematic'")
+        self.dt = float(scenario.dt if dt is None else dt)
+        if not (np.isfinite(self.dt) and self.dt > 0.0):
+            raise SelfmotionError(f"dt must be a positive number of seconds, got {dt!r}")
+        self.controller = registry.build_task_controller(method, scenario)
+        packed = pack_controller(self.controller)
+        if isinstance(packed, str):
+            raise SelfmotionError(f"no compiled step for {method!r} on this arm: {packed}")
+        self.method = method
+        self.mode: RealtimeMode = mode
+        self.n = packed.n
+        self.n_beta = packed.n_beta
+        self._fp = packed.fp
+        self._ip = packed.ip
+        self._mem = np.zeros(packed.memory_size)
+        self._ws = workspace(packed.n, packed.n_beta)
+        self._out = np.zeros(output_size(packed.n, packed.n_beta))
+        n = self.n
+        self._dynamic = mode == "dynamic"
+        self.tau = self._out[0:n]
+        """tau of the last step (N m), a view of the output buffer."""
+        self.qd_ref = self._out[n : 2 * n]
+        """The held joint-velocity command of the last step (rad/s)."""
+        self.w = self._out[2 * n : 3 * n]
+        self.e_n = self._out[3 * n : 4 * n]
+        self.x = self._out[4 * n : 4 * n + 3]
+        self.e = self._out[4 * n + 3 : 4 * n + 6]
+        self.beta = self._out[4 * n + 6 :]
+        self._result = self.tau if self._dynamic else self.qd_ref
+        self._code = int(Status.OK)
+        self._warm_up(scenario)
+
+    def _warm_up(self, scenario: Scenario) -> None:
+        """Load (or compile) the step now, not in the first real step, then forbid recompiling.
+
+        After this the dispatcher accepts only the float64 signature, so an
+        array of another dtype raises at once instead of compiling a new
+        version inside a control loop.
+        """
+        x_d, xd_d = scenario.trajectory(0.0)
+        q = np.ascontiguousarray(scenario.q0, dtype=float)
+        self.step(0.0, q, np.zeros(self.n), np.asarray(x_d, float), np.asarray(xd_d, float))
+        checked_control_step.disable_compile()
+        self.reset()
+
+    def reset(self, q0: FloatArray | None = None) -> None:
+        """Forget the previous step (the held reference, the previous W, ...).
+
+        ``q0`` (rad), if given, is checked against the arm's joint count and
+        for finite values, so a bad start fails here rather than in the loop.
+        """
+        if q0 is not None:
+            q = np.asarray(q0, dtype=float)
+            if q.shape != (self.n,) or not np.all(np.isfinite(q)):
+                raise SelfmotionError(
+                    f"q0 must be {self.n} finite joint angles (rad), got shape {q.shape}"
+                )
+        self._mem[:] = 0.0
+        self._out[:] = 0.0
+        self._code = int(Status.OK)
+
+    def step(
+        self, t: float, q: np.ndarray, qd: np.ndarray, x_d: np.ndarray, xd_d: np.ndarray
+    ) -> np.ndarray:
+        """tau (dynamic mode, N m) or qd_ref (kinematic mode, rad/s) at the measured (q, qd).
+
+        t (s) is the step's time (the methods here do not use it beyond the
+        task); x_d, xd_d the desired position (m) and velocity (m/s).
+        """
+        n = self.n
+        if q.shape[0] != n or qd.shape[0] != n or x_d.shape[0] != 3 or xd_d.shape[0] != 3:
+            raise SelfmotionError(
+                f"step needs q, qd of length {n} and x_d, xd_d of length 3; got "
+                f"{q.shape}, {qd.shape}, {x_d.shape}, {xd_d.shape}"
+            )
+        try:
+            self._code = checked_control_step(
+                self._fp, self._ip, self._mem, self._ws, self._out, q, qd, x_d, xd_d, self.dt,
+                self._dynamic,
+            )
+        except TypeError as exc:  # numba's dispatcher refuses other dtypes / layouts
+            raise SelfmotionError(
+                f"step needs float64 arrays for q, qd, x_d and xd_d: {exc}"
+            ) from None
+        return self._result
+
+    @property
+    def status(self) -> Status:
+        """The last step's status (Status.OK when a command was formed)."""
+        return Status(self._code)
+
+    @property
+    def message(self) -> str:
+        """What the last status means, in words ('' when OK)."""
+        status = Status(self._code)
+        if status is Status.OK:
+            return ""
+        if status is Status.INVALID_STATE:
+            return "an input was not finite, or the state is outside what the method accepts"
+        return MESSAGES.get(status, status.reason)

@@ -1,0 +1,237 @@
+"""The control step of a packed controller, compiled: the one definition of its sequence.
+
+    kinematics -> subtasks -> resolver -> reference hold -> torque law (41)
+
+:func:`control_step` is what the compiled simulation loop, the real-time API
+(selfmotion.realtime) and the benchmark run. The Python controller
+(control/torque.py) runs the same stages around Pinocchio's kinematics and a
+Python resolver object, for arms and methods that have no packed form.
+
+Output vector ``out`` (float64, :func:`output_size`):
+[tau (n) | qd_cmd (n) | w (n) | e_n (n) | x (3) | e (3) | beta (nb)].
+tau is NaN in kinematic mode and zero on a step that is not OK.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from selfmotion import kernels
+from selfmotion.robot import chain as ch
+from selfmotion.step import pack as P
+from selfmotion.step import status as S
+from selfmotion.step.dispatch import resolve_stage
+from selfmotion.step.stages import hold_stage, matrix_y_phi, torque_stage
+
+
+def output_size(n: int, n_beta: int) -> int:
+    """Length of a control step's output vector."""
+    return 4 * n + 6 + n_beta
+
+
+@njit(cache=True)
+def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
+    """Views of a packed chain (step.pack.pack_chain) as the chain kernels' tuple."""
+    o = off
+    prot = fp[o : o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    ppos = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    axis = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    mass = fp[o : o + n]
+    o += n
+    com = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    inertia = fp[o : o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    armature = fp[o : o + n]
+    o += n
+    gravity = fp[o : o + 3]
+    o += 3
+    ee_rot = fp[o : o + 9].reshape((3, 3))
+    o += 9
+    ee_trans = fp[o : o + 3]
+    return (prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans)
+
+
+@njit(cache=True)
+def subtasks_stage(
+    fp: np.ndarray,
+    ip: np.ndarray,
+    q: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+) -> None:
+    """Stack the blocks' beta and gradient in order (subtasks.base.evaluate_subtasks)."""
+    n = q.size
+    bo = ip[P.I_BOUNDS]
+    row = 0
+    grad[:, :] = 0.0
+    for b in range(ip[P.I_NBLOCKS]):
+        if ip[P.HEADER + b] == P.BLOCK_JOINT_LIMITS:
+            lo = fp[bo + 2 * b * n : bo + (2 * b + 1) * n]
+            hi = fp[bo + (2 * b + 1) * n : bo + (2 * b + 2) * n]
+            bj, slope = kernels.joint_limit_terms(q, lo, hi)
+            for i in range(n):
+                beta[row + i] = bj[i]
+                grad[row + i, i] = slope[i]
+            row += n
+        else:
+            bm, gm = kernels.manipulability(jac, axes)
+            beta[row] = bm
+            for i in range(n):
+                grad[row, i] = gm[i]
+            row += 1
+
+
+@njit(cache=True)
+def control_step(
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    x_d: np.ndarray,
+    xd_d: np.ndarray,
+    dt: float,
+    dynamic: bool,
+) -> int:
+    """One control step at the measured (q, qd) and the task (x_d, xd_d); returns a step.status code.
+
+    mem is the controller's memory (step.pack), updated in place; ws is scratch
+    (step.workspace); out receives the step's signals (module docstring).
+    """
+    n = ip[P.I_N]
+    nb = ip[P.I_NB]
+    tau = out[0:n]
+    qd_cmd = out[n : 2 * n]
+    w = out[2 * n : 3 * n]
+    e_n = out[3 * n : 4 * n]
+    x = out[4 * n : 4 * n + 3]
+    e = out[4 * n + 3 : 4 * n + 6]
+    beta = out[4 * n + 6 : 4 * n + 6 + nb]
+    o = 0
+    jac = ws[o : o + 3 * n].reshape((3, n))
+    o += 3 * n
+    axes = ws[o : o + 3 * n].reshape((3, n))
+    o += 3 * n
+    grad = ws[o : o + nb * n].reshape((nb, n))
+    o += nb * n
+    qd_ref = ws[o : o + n]
+    o += n
+    qdd_ref = ws[o : o + n]
+    o += n
+    y_phi = ws[o : o + n]
+    o += n
+    v = ws[o : o + 3]
+    o += 3
+    rest = ws[o:]
+
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
+    xk, jk, ak = ch.chain_kinematics(chain, q)
+    alpha = fp[ip[P.I_ALPHA] : ip[P.I_ALPHA] + 3]
+    for r in range(3):
+        x[r] = xk[r]
+        e[r] = x_d[r] - xk[r]
+        v[r] = xd_d[r] + alpha[r] * e[r]
+        for i in range(n):
+            jac[r, i] = jk[r, i]
+            axes[r, i] = ak[r, i]
+    subtasks_stage(fp, ip, q, jac, axes, beta, grad)
+    p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
+    code = resolve_stage(
+        ip[P.I_METHOD], p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
+    )
+    ok = code == S.OK
+    if not ok:
+        for i in range(n):
+            qd_ref[i] = 0.0
+            e_n[i] = 0.0
+    hold_stage(qd_ref, ok, mem[0 : n + 1], dt, ip[P.I_MIDPOINT] != 0, qd_cmd, qdd_ref)
+    if not dynamic:
+        for i in range(n):
+            tau[i] = np.nan
+        return code
+    if not ok:
+        for i in range(n):
+            tau[i] = 0.0
+        return code
+    if ip[P.I_FEEDFORWARD] == 0:
+        for i in range(n):
+            qdd_ref[i] = 0.0
+    big_m, big_c, grav = ch.chain_dynamics(chain, q, qd)
+    matrix_y_phi(big_m, big_c, grav, qdd_ref, qd_cmd, y_phi)
+    fo = ip[P.I_FRICTION]
+    go = ip[P.I_GAIN]
+    torque_stage(
+        y_phi, fp[fo : fo + n], fp[fo + n : fo + 2 * n], fp[go : go + n], qd_cmd, qd, jac, e, tau
+    )
+    return code
+
+
+@njit(cache=True)
+def observe_stage(
+    fp: np.ndarray,
+    ip: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    x_d: np.ndarray,
+    x: np.ndarray,
+    e: np.ndarray,
+    beta: np.ndarray,
+) -> None:
+    """x, e = x_d - x and beta at q, without forming a command (a run's terminal row)."""
+    n = ip[P.I_N]
+    nb = ip[P.I_NB]
+    jac = ws[0 : 3 * n].reshape((3, n))
+    axes = ws[3 * n : 6 * n].reshape((3, n))
+    grad = ws[6 * n : 6 * n + nb * n].reshape((nb, n))
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
+    xk, jk, ak = ch.chain_kinematics(chain, q)
+    for r in range(3):
+        x[r] = xk[r]
+        e[r] = x_d[r] - xk[r]
+        for i in range(n):
+            jac[r, i] = jk[r, i]
+            axes[r, i] = ak[r, i]
+    subtasks_stage(fp, ip, q, jac, axes, beta, grad)
+
+
+@njit(cache=True)
+def checked_control_step(
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    x_d: np.ndarray,
+    xd_d: np.ndarray,
+    dt: float,
+    dynamic: bool,
+) -> int:
+    """:func:`control_step` after checking that every input is finite (INVALID_STATE if not).
+
+    The real-time API's entry point: a NaN from a sensor gives a status and a
+    zero command, not a NaN torque. Memory is left unchanged on such a step.
+    """
+    n = ip[P.I_N]
+    bad = False
+    for i in range(n):
+        if not (np.isfinite(q[i]) and np.isfinite(qd[i])):
+            bad = True
+    for r in range(3):
+        if not (np.isfinite(x_d[r]) and np.isfinite(xd_d[r])):
+            bad = True
+    if bad:
+        for i in range(out.size):
+            out[i] = 0.0
+        return S.INVALID_STATE
+    return control_step(fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)

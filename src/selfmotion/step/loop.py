@@ -1,0 +1,165 @@
+"""The compiled simulation loop: a short loop over the step's stages.
+
+Per control step k (t = k dt), as the Python loop (sim/loop.py): the control
+step (step.controller.control_step) at the measured state, the log row, then
+``substeps`` implicit plant substeps (step.stages.plant_substep) on the
+plant's own model (or q += dt qd_cmd in kinematic mode), then the safety
+rules (sim.safety.check_step). A run ends at t_final, at the first step that
+is not OK, or at the first safety stop, whose terminal row records the state
+reached (step.controller.observe_stage).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from selfmotion.robot import chain as ch
+from selfmotion.sim.safety import RULE_LOWER, RULE_NON_FINITE, RULE_NONE, RULE_TORQUE, check_step
+from selfmotion.step import pack as P
+from selfmotion.step import status as S
+from selfmotion.step.controller import control_step, observe_stage, unpack_chain
+from selfmotion.step.stages import plant_substep
+
+
+
+@njit(cache=True)
+def run_loop(
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    plant_fp: np.ndarray,
+    plant_ee: int,
+    plant_friction: np.ndarray,
+    dynamic: bool,
+    substeps: int,
+    q: np.ndarray,
+    qd: np.ndarray,
+    xs_d: np.ndarray,
+    xds_d: np.ndarray,
+    dt: float,
+    steps: int,
+    monitor: np.ndarray,
+    monitor_flags: np.ndarray,
+    log_t: np.ndarray,
+    log_q: np.ndarray,
+    log_qd: np.ndarray,
+    log_qd_ref: np.ndarray,
+    log_tau: np.ndarray,
+    log_w: np.ndarray,
+    log_beta: np.ndarray,
+    log_x: np.ndarray,
+    log_x_d: np.ndarray,
+    log_e: np.ndarray,
+    log_e_n: np.ndarray,
+) -> tuple[int, int, int, float, float]:
+    """Run the loop; q and qd hold the final state on return.
+
+    monitor = [lower (n) | upper (n) | torque limit (n)], monitor_flags =
+    [has monitor, check torque, stop at joint limit]. Returns (rows, code,
+    joint, value, t_stop): code is a step.status code (OK = completed), joint
+    0-based (-1 if none), value the check_step value (fraction of the step
+    for a joint-limit crossing, tau_i for a torque limit).
+    """
+    n = q.size
+    nb = ip[P.I_NB]
+    tau = out[0:n]
+    qd_cmd = out[n : 2 * n]
+    w = out[2 * n : 3 * n]
+    e_n = out[3 * n : 4 * n]
+    x = out[4 * n : 4 * n + 3]
+    e = out[4 * n + 3 : 4 * n + 6]
+    beta = out[4 * n + 6 : 4 * n + 6 + nb]
+    q_before = np.empty(n)
+    qd_meas = np.empty(n)
+    bias = np.empty(n)
+    plant_ws = np.empty(2 * n * n + n)
+    plant = unpack_chain(plant_fp, 0, plant_ee, n)
+    gain = fp[ip[P.I_GAIN] : ip[P.I_GAIN] + n]
+    viscous = plant_friction[0:n]
+    coulomb = plant_friction[n : 2 * n]
+    lower = monitor[0:n]
+    upper = monitor[n : 2 * n]
+    torque_limit = monitor[2 * n : 3 * n]
+    rows = 0
+    code = S.OK
+    joint = -1
+    value = 0.0
+    t_stop = 0.0
+    h = dt / substeps
+    for k in range(steps + 1):
+        t = k * dt
+        code = control_step(fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic)
+        log_t[rows] = t
+        log_q[rows] = q
+        log_qd[rows] = qd
+        log_qd_ref[rows] = qd_cmd
+        log_tau[rows] = tau
+        log_w[rows] = w
+        log_beta[rows] = beta
+        log_x[rows] = x
+        log_x_d[rows] = xs_d[k]
+        log_e[rows] = e
+        log_e_n[rows] = e_n
+        rows += 1
+        if code != S.OK:
+            t_stop = t
+            break
+        if k == steps:
+            break
+        q_before[:] = q
+        if dynamic:
+            qd_meas[:] = qd
+            for _ in range(substeps):
+                big_m, big_c, grav = ch.chain_dynamics(plant, q, qd)
+                for i in range(n):
+                    s = grav[i]
+                    for j in range(n):
+                        s += big_c[i, j] * qd[j]
+                    bias[i] = s
+                if not plant_substep(
+                    big_m, bias, viscous, coulomb, tau, gain, qd_meas, h, q, qd, plant_ws
+                ):
+                    code = S.PLANT_NOT_PD
+                    break
+            if code != S.OK:
+                t_stop = t
+                break
+        else:
+            for i in range(n):
+                qd[i] = qd_cmd[i]
+                q[i] += dt * qd[i]
+        if monitor_flags[0] != 0:
+            rule, joint, value = check_step(
+                q_before,
+                q,
+                tau,
+                lower,
+                upper,
+                torque_limit,
+                monitor_flags[1] != 0 and dynamic,
+                monitor_flags[2] != 0,
+            )
+            if rule != RULE_NONE:
+                if rule == RULE_NON_FINITE:
+                    code = S.NON_FINITE
+                elif rule == RULE_TORQUE:
+                    code = S.TORQUE_LIMIT
+                elif rule == RULE_LOWER:
+                    code = S.JOINT_LIMIT_LOWER
+                else:
+                    code = S.JOINT_LIMIT_UPPER
+                t_stop = t
+                observe_stage(fp, ip, ws, q, xs_d[k + 1], x, e, beta)
+                log_t[rows] = t + dt
+                log_q[rows] = q
+                log_qd[rows] = qd
+                log_beta[rows] = beta
+                log_x[rows] = x
+                log_x_d[rows] = xs_d[k + 1]
+                log_e[rows] = e
+                rows += 1
+                break
+    return rows, code, joint, value, t_stop

@@ -1,0 +1,174 @@
+"""A controller packed into flat arrays, for the compiled step.
+
+numba pays for every argument at a call from Python (about 60 ns per array),
+and a tuple of arrays costs as much as its items, so the compiled control
+step takes a controller as two flat vectors: ``fp`` (float64 parameters) and
+``ip`` (int64 header and codes). This module writes them; ``step.controller``
+reads them back as views (no copy, no allocation).
+
+``ip`` header (indices below) then the subtask block kinds. ``fp`` holds, at
+the offsets the header names: the arm (``CHAIN_*`` layout, 29 n + 15 floats),
+friction (viscous, Coulomb), alpha (3), K (n), the subtask blocks' bounds
+(lower n, upper n per block), and the method's parameters.
+
+Controller memory ``mem`` (float64): [qd_ref of the previous step (n) |
+has-previous flag (1) | the method's memory].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.robot.chain import SerialChain
+
+if TYPE_CHECKING:
+    from selfmotion.control.torque import TaskSpaceController
+    from selfmotion.robot.model import RobotModel
+
+# ip header
+I_N = 0
+I_NB = 1  # number of subtask functions
+I_METHOD = 2
+I_P_OFF = 3  # method parameters in fp
+I_P_LEN = 4
+I_MEM_LEN = 5  # method memory length
+I_FEEDFORWARD = 6
+I_MIDPOINT = 7
+I_NBLOCKS = 8
+I_CHAIN = 9  # chain in fp
+I_EE_JOINT = 10
+I_FRICTION = 11  # viscous (n) then Coulomb (n) in fp
+I_ALPHA = 12
+I_GAIN = 13
+I_BOUNDS = 14  # block bounds in fp
+HEADER = 16
+
+BLOCK_JOINT_LIMITS = 0
+BLOCK_MANIPULABILITY = 1
+
+
+def chain_size(n: int) -> int:
+    """Floats of one packed chain."""
+    return 29 * n + 15
+
+
+def pack_chain(chain: SerialChain) -> tuple[np.ndarray, int]:
+    """(floats, ee_joint) of a SerialChain, in the order ``unpack_chain`` reads."""
+    a = chain.arrays
+    parts = [a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[9], a[10]]
+    flat = np.concatenate([np.ascontiguousarray(p, dtype=float).ravel() for p in parts])
+    assert flat.size == chain_size(chain.n)
+    return flat, int(a[8])
+
+
+def memory_size(n: int, method_memory: int) -> int:
+    """Length of a packed controller's memory."""
+    return n + 1 + method_memory
+
+
+@dataclass(frozen=True)
+class PackedController:
+    """A controller as the compiled step reads it (see the module docstring)."""
+
+    fp: np.ndarray
+    ip: np.ndarray
+    n: int
+    n_beta: int
+    method: int
+    memory_size: int
+
+
+@dataclass(frozen=True)
+class PackedPlant:
+    """A rigid-body plant model: its packed chain, end-effector joint and friction."""
+
+    fp: np.ndarray
+    ee_joint: int
+    viscous: np.ndarray
+    coulomb: np.ndarray
+
+
+def pack_plant(model: RobotModel) -> PackedPlant:
+    chain = SerialChain.from_model(model)
+    fp, ee = pack_chain(chain)
+    return PackedPlant(fp, ee, chain.viscous.copy(), chain.coulomb.copy())
+
+
+def pack_controller(controller: TaskSpaceController) -> PackedController | str:
+    """The packed form of ``controller``, or why it has none.
+
+    A controller packs when its model is a serial revolute chain, its
+    resolver has a compiled form (``kernel_spec``) and every subtask is a
+    joint-limit (62) or manipulability (63) block.
+    """
+    from selfmotion.subtasks.joint_limits import JointLimitSubtask
+    from selfmotion.subtasks.manipulability import ManipulabilitySubtask
+
+    resolver = controller.resolver
+    spec_fn = getattr(resolver, "kernel_spec", None)
+    if spec_fn is None:
+        return f"the resolver {getattr(resolver, 'name', resolver)!r} has no compiled form"
+    model = controller.model
+    n = model.n
+    spec = spec_fn(n)
+    if spec is None:
+        return f"the resolver {resolver.name!r} has no compiled form in this configuration"
+    kinds: list[int] = []
+    bounds: list[np.ndarray] = []
+    for s in controller.subtasks:
+        if type(s) is JointLimitSubtask:
+            kinds.append(BLOCK_JOINT_LIMITS)
+            bounds += [np.asarray(s.lower, dtype=float), np.asarray(s.upper, dtype=float)]
+        elif type(s) is ManipulabilitySubtask:
+            kinds.append(BLOCK_MANIPULABILITY)
+            bounds += [np.zeros(n), np.zeros(n)]
+        else:
+            return f"the subtask {getattr(s, 'name', s)!r} has no compiled form"
+    try:
+        chain = SerialChain.from_model(model)
+    except SelfmotionError as exc:
+        return str(exc)
+    chain_fp, ee_joint = pack_chain(chain)
+    alpha = np.broadcast_to(np.asarray(resolver.settings.alpha, dtype=float), (3,))
+    pieces: list[np.ndarray] = []
+    offsets: dict[int, int] = {}
+    cursor = 0
+    for key, arr in (
+        (I_CHAIN, chain_fp),
+        (I_FRICTION, np.concatenate([chain.viscous, chain.coulomb])),
+        (I_ALPHA, alpha),
+        (I_GAIN, np.asarray(controller.gain, dtype=float)),
+        (I_BOUNDS, np.concatenate(bounds) if bounds else np.zeros(0)),
+        (I_P_OFF, np.asarray(spec.params, dtype=float).ravel()),
+    ):
+        offsets[key] = cursor
+        pieces.append(np.ascontiguousarray(arr, dtype=float).ravel())
+        cursor += pieces[-1].size
+    fp = np.concatenate(pieces)
+    ip = np.zeros(HEADER + len(kinds), dtype=np.int64)
+    n_beta = sum(s.size for s in controller.subtasks)
+    ip[I_N] = n
+    ip[I_NB] = n_beta
+    ip[I_METHOD] = spec.method
+    ip[I_P_OFF] = offsets[I_P_OFF]
+    ip[I_P_LEN] = np.asarray(spec.params).size
+    ip[I_MEM_LEN] = spec.memory_size
+    ip[I_FEEDFORWARD] = int(controller.gains.feedforward_acceleration)
+    ip[I_MIDPOINT] = int(controller.gains.reference_hold == "midpoint")
+    ip[I_NBLOCKS] = len(kinds)
+    for key in (I_CHAIN, I_FRICTION, I_ALPHA, I_GAIN, I_BOUNDS):
+        ip[key] = offsets[key]
+    ip[I_EE_JOINT] = ee_joint
+    ip[HEADER:] = kinds
+    return PackedController(
+        fp=fp,
+        ip=ip,
+        n=n,
+        n_beta=n_beta,
+        method=spec.method,
+        memory_size=memory_size(n, spec.memory_size),
+    )

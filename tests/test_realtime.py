@@ -1,0 +1,109 @@
+"""The real-time step (selfmotion.realtime): same torques as the Python controller,
+no allocation, a status for every step."""
+
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from selfmotion.baselines import registry
+from selfmotion.controllers import ControllerOptions, run_scenario
+from selfmotion.errors import SelfmotionError
+from selfmotion.realtime import RealtimeController
+from selfmotion.scenarios.paper import paper_scenario
+from selfmotion.step.controller import checked_control_step
+from selfmotion.step.status import Status
+from tests.alloc import allocations_per_call
+
+STEPS = 300
+
+
+@pytest.fixture(scope="module")
+def states() -> tuple[np.ndarray, ...]:
+    """The first STEPS states of the paper's proposed run (Section 5.1's g)."""
+    sc = paper_scenario()
+    log = run_scenario(sc, "proposed", "dynamic", ControllerOptions(projection="sec51")).log
+    xs = np.array([sc.trajectory(float(t))[0] for t in log.t[:STEPS]])
+    xds = np.array([sc.trajectory(float(t))[1] for t in log.t[:STEPS]])
+    return log.t[:STEPS], log.q[:STEPS], log.qd[:STEPS], xs, xds
+
+
+@pytest.mark.parametrize("method", registry.names())
+def test_same_torque_as_task_space_controller(method: str, states: tuple[np.ndarray, ...]) -> None:
+    ts, qs, qds, xs, xds = states
+    sc = paper_scenario()
+    rc = RealtimeController(sc, method)
+    rc.reset(sc.q0)
+    ctrl = registry.build_task_controller(method, sc)
+    ctrl.reset()
+    worst = 0.0
+    for k in range(STEPS):
+        tau = rc.step(ts[k], qs[k], qds[k], xs[k], xds[k]).copy()
+        out = ctrl.step(ts[k], qs[k], qds[k], xs[k], xds[k], sc.dt)
+        assert rc.status is out.status
+        worst = max(worst, float(np.max(np.abs(tau - out.tau) / np.maximum(1.0, np.abs(out.tau)))))
+        np.testing.assert_allclose(rc.w, out.w, rtol=1e-9, atol=1e-12)
+    assert worst < 1e-9, f"{method}: tau differs by {worst:.2e} (relative)"
+
+
+def test_kinematic_mode_returns_the_velocity_command(states: tuple[np.ndarray, ...]) -> None:
+    ts, qs, qds, xs, xds = states
+    sc = paper_scenario()
+    rc = RealtimeController(sc, "proposed", mode="kinematic")
+    ctrl = registry.build_task_controller("proposed", sc)
+    for k in range(50):
+        qd_ref = rc.step(ts[k], qs[k], qds[k], xs[k], xds[k])
+        ref = ctrl.reference(ts[k], qs[k], qds[k], xs[k], xds[k], sc.dt)
+        np.testing.assert_allclose(qd_ref, ref.qd_cmd, rtol=1e-10, atol=1e-12)
+
+
+def test_step_allocates_nothing(states: tuple[np.ndarray, ...]) -> None:
+    ts, qs, qds, xs, xds = states
+    sc = paper_scenario()
+    for method in ("conventional", "proposed", "wln", "qp", "task_priority", "dls"):
+        rc = RealtimeController(sc, method)
+        args = (rc._fp, rc._ip, rc._mem, rc._ws, rc._out, qs[5], qds[5], xs[5], xds[5], sc.dt, True)
+        assert allocations_per_call(checked_control_step, *args) == 0, method
+    rc = RealtimeController(sc, "proposed")
+    for k in range(100):  # warm
+        rc.step(ts[k], qs[k], qds[k], xs[k], xds[k])
+    tracemalloc.start()
+    before = tracemalloc.take_snapshot()
+    for k in range(100, STEPS):
+        rc.step(ts[k], qs[k], qds[k], xs[k], xds[k])
+    after = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    grown = sum(s.size_diff for s in after.compare_to(before, "filename") if s.size_diff > 0)
+    assert grown < 2048, f"{grown} bytes of Python objects left behind by {STEPS - 100} steps"
+
+
+def test_status_singular_and_invalid_without_exception() -> None:
+    sc = paper_scenario()
+    rc = RealtimeController(sc, "conventional")
+    x_d, xd_d = sc.trajectory(0.0)
+    # WAM fully stretched (q = 0): the position Jacobian loses rank
+    tau = rc.step(0.0, np.zeros(7), np.zeros(7), x_d, xd_d)
+    assert rc.status is Status.SINGULAR and "singular" in rc.message
+    assert np.all(tau == 0.0)
+    rc.step(0.0, np.full(7, np.nan), np.zeros(7), x_d, xd_d)
+    assert rc.status is Status.INVALID_STATE
+    rc.step(0.0, sc.q0, np.zeros(7), x_d, xd_d)
+    assert rc.status is Status.OK and rc.message == ""
+
+
+def test_bad_input_is_a_clear_error() -> None:
+    sc = paper_scenario()
+    rc = RealtimeController(sc, "proposed")
+    x_d, xd_d = sc.trajectory(0.0)
+    with pytest.raises(SelfmotionError, match="length 7"):
+        rc.step(0.0, np.zeros(6), np.zeros(7), x_d, xd_d)
+    with pytest.raises(SelfmotionError, match="float64"):
+        rc.step(0.0, np.zeros(7, dtype=np.int64), np.zeros(7), x_d, xd_d)
+    with pytest.raises(SelfmotionError, match="unknown controller"):
+        RealtimeController(sc, "nope")
+    with pytest.raises(SelfmotionError, match="mode"):
+        RealtimeController(sc, "proposed", mode="torque")  # type: ignore[arg-type]
+    with pytest.raises(SelfmotionError, match="q0"):
+        rc.reset(np.zeros(3))
