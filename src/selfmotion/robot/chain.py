@@ -338,3 +338,372 @@ def chain_dynamics(
                     za[0] * cz[e, 0] + za[1] * cz[e, 1] + za[2] * cz[e, 2]
                 )
     return big_m, big_c, grav
+
+
+# ----------------------------------------------------------------------------
+# Allocation-free kernels for the control step.
+#
+# The kernels below write their outputs into arguments and take their scratch
+# from a float64 vector ``ws`` (at least ``chain_workspace_size(n)`` long),
+# carved into views, so they make no heap allocation (tests.alloc). They
+# share a forward pass: ``chain_frames_into`` (and ``chain_kinematics_into``,
+# which calls it) leaves the per-joint frames at q at the head of ws,
+#
+#   ws[0      : 9 n ]  rot (n, 3, 3)  world rotation of joint frame i
+#   ws[9 n    : 12 n]  pos (n, 3)     origin o_i of joint frame i
+#   ws[12 n   : 15 n]  z   (n, 3)     world joint axis z_i
+#   ws[15 n   : 18 n]  com (n, 3)     world centre of mass c_i of body i
+#   ws[18 n   : 27 n]  ic  (n, 3, 3)  inertia of body i about c_i, world axes
+#
+# (FRAMES_PER_JOINT = 27 entries per joint), and every ``*_from_frames``
+# kernel reads them there and uses ws[27 n:] as its own scratch, leaving the
+# frames intact. So at one q: call chain_kinematics_into (or
+# chain_frames_into) once, then any number of chain_inverse_dynamics_/
+# chain_mass_/chain_bias_from_frames at that q, with the same ws. The
+# ``*_into`` forms recompute the frames first (for a new q, e.g. a plant
+# substep). Each kernel's results equal those of chain_kinematics /
+# chain_dynamics to round-off (tests/robot/test_chain.py); x, J and the axes
+# are the same floating-point operations, so bit for bit.
+# ----------------------------------------------------------------------------
+
+FRAMES_PER_JOINT = 27
+
+
+def chain_workspace_size(n: int) -> int:
+    """Length of ``ws`` the allocation-free chain kernels need for n joints."""
+    return FRAMES_PER_JOINT * n + 6 * n + 32
+
+
+@njit(cache=True, inline="always")
+def _cr(
+    ax: float, ay: float, az: float, bx: float, by: float, bz: float
+) -> tuple[float, float, float]:
+    """a x b on scalars (no array temporaries)."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(cache=True, inline="always")
+def _mv(a: np.ndarray, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """a (3, 3) times the vector (x, y, z)."""
+    return (
+        a[0, 0] * x + a[0, 1] * y + a[0, 2] * z,
+        a[1, 0] * x + a[1, 1] * y + a[1, 2] * z,
+        a[2, 0] * x + a[2, 1] * y + a[2, 2] * z,
+    )
+
+
+@njit(cache=True)
+def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None:
+    """The per-joint frames at q into ws[:27 n] (layout above); ws[27 n : 27 n + 21] is scratch."""
+    prot, ppos, axis, com, inertia = chain[0], chain[1], chain[2], chain[4], chain[5]
+    n = q.size
+    rot = ws[0 : 9 * n].reshape((n, 3, 3))
+    pos = ws[9 * n : 12 * n].reshape((n, 3))
+    z = ws[12 * n : 15 * n].reshape((n, 3))
+    cw = ws[15 * n : 18 * n].reshape((n, 3))
+    icw = ws[18 * n : 27 * n].reshape((n, 3, 3))
+    base = FRAMES_PER_JOINT * n
+    r_fixed = ws[base : base + 9].reshape((3, 3))
+    r_joint = ws[base + 9 : base + 18].reshape((3, 3))
+    tmp = ws[base + 18 : base + 21]
+    # the operations of chain_frames, in its order, so the frames are the same bits
+    for i in range(n):
+        if i == 0:
+            for r in range(3):
+                pos[0, r] = ppos[0, r]
+                for s in range(3):
+                    r_fixed[r, s] = prot[0, r, s]
+        else:
+            _matvec3(rot[i - 1], ppos[i], tmp)
+            for r in range(3):
+                pos[i, r] = pos[i - 1, r] + tmp[r]
+            _matmul3(rot[i - 1], prot[i], r_fixed)
+        _matvec3(r_fixed, axis[i], z[i])
+        _axis_rotation(axis[i], q[i], r_joint)
+        _matmul3(r_fixed, r_joint, rot[i])
+        # centre of mass and inertia in world axes, as chain_dynamics forms them
+        _matvec3(rot[i], com[i], cw[i])
+        for r in range(3):
+            cw[i, r] += pos[i, r]
+        _matmul3(rot[i], inertia[i], r_joint)  # r_joint reused as R I
+        for r in range(3):
+            for s in range(3):
+                icw[i, r, s] = (
+                    r_joint[r, 0] * rot[i, s, 0]
+                    + r_joint[r, 1] * rot[i, s, 1]
+                    + r_joint[r, 2] * rot[i, s, 2]
+                )
+
+
+@njit(cache=True)
+def chain_kinematics_from_frames(
+    chain: ChainArrays, x: np.ndarray, jac: np.ndarray, axes: np.ndarray, ws: np.ndarray
+) -> None:
+    """x (3,), J (3, n) and the axes (3, n) of chain_kinematics, from the frames in ws."""
+    n = chain[3].size
+    rot = ws[0 : 9 * n].reshape((n, 3, 3))
+    pos = ws[9 * n : 12 * n].reshape((n, 3))
+    z = ws[12 * n : 15 * n].reshape((n, 3))
+    k = chain[8]
+    _matvec3(rot[k], chain[10], x)
+    for r in range(3):
+        x[r] += pos[k, r]
+    for j in range(n):
+        if j <= k:
+            cx, cy, cz = _cr(
+                z[j, 0], z[j, 1], z[j, 2], x[0] - pos[j, 0], x[1] - pos[j, 1], x[2] - pos[j, 2]
+            )
+            jac[0, j] = cx
+            jac[1, j] = cy
+            jac[2, j] = cz
+            for r in range(3):
+                axes[r, j] = z[j, r]
+        else:
+            for r in range(3):
+                jac[r, j] = 0.0
+                axes[r, j] = 0.0
+
+
+@njit(cache=True)
+def chain_kinematics_into(
+    chain: ChainArrays,
+    q: np.ndarray,
+    x: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """chain_kinematics into x, jac, axes; leaves the frames at q in ws for the dynamics."""
+    chain_frames_into(chain, q, ws)
+    chain_kinematics_from_frames(chain, x, jac, axes, ws)
+
+
+@njit(cache=True)
+def _recursive_dynamics(
+    chain: ChainArrays,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    with_acc: bool,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """out = M qdd_r + Vm(q, qd) qd_r + G (qdd_r taken as 0 unless with_acc), from the frames.
+
+    Vm is the Christoffel matrix of the module docstring, Vm = sum_i m_i
+    Jv_i^T dJv_i + Jw_i^T (I_i dJw_i + B_i Jw_i), so out = sum_i Jv_i^T f_i +
+    Jw_i^T n_i + armature qdd_r with, for body i,
+
+      f_i = m_i (Jv_i qdd_r + dJv_i qd_r - g),
+      n_i = I_i (Jw_i qdd_r + dJw_i qd_r) + B_i wr_i,  wr_i = Jw_i qd_r,
+      B_i wr_i = (w_i x I_i wr_i - (I_i w_i) x wr_i - I_i (w_i x wr_i)) / 2.
+
+    Forward pass (Slotine-Li style, w the actual, wr the reference angular
+    velocity): since dz_j/dt = w_j x z_j and the velocity of a point p of
+    body i relative to o_j is w_i x (p - o_j) summed over the joints between,
+    the reference angular acceleration al_i = Jw_i qdd_r + dJw_i qd_r obeys
+    al_i = al_{i-1} + qdd_r_i z_i + qd_r_i (w_{i-1} x z_i), and the reference
+    linear acceleration of a point p of body i, Jv_i(p) qdd_r + dJv_i(p) qd_r,
+    is affine in p: a(p') = a(p) + al_i x d + wr_i x (w_i x d), d = p' - p.
+    So a(o_{i+1}) follows from a(o_i) (o_{i+1} is fixed in body i, and joint
+    i+1 adds nothing at its own origin), a(c_i) from a(o_i), starting from
+    a(o_0) = -g for gravity. Backward pass: with F_j = sum_{i>=j} f_i and
+    N_j = sum_{i>=j} (c_i - o_j) x f_i + n_i (moment about o_j),
+    tau_j = z_j . N_j + armature_j qdd_r_j, since Jv_i column j is
+    z_j x (c_i - o_j) and Jw_i column j is z_j (j <= i).
+
+    Scratch: ws[27 n : 33 n] holds f_i and n_i.
+    """
+    mass, armature, gravity = chain[3], chain[6], chain[7]
+    n = mass.size
+    pos = ws[9 * n : 12 * n].reshape((n, 3))
+    z = ws[12 * n : 15 * n].reshape((n, 3))
+    cw = ws[15 * n : 18 * n].reshape((n, 3))
+    icw = ws[18 * n : 27 * n].reshape((n, 3, 3))
+    base = FRAMES_PER_JOINT * n
+    force = ws[base : base + 3 * n].reshape((n, 3))
+    moment = ws[base + 3 * n : base + 6 * n].reshape((n, 3))
+    wx = wy = wz = 0.0  # w_{i}: actual angular velocity
+    rx = ry = rz = 0.0  # wr_{i}: reference angular velocity
+    lx = ly = lz = 0.0  # al_{i}: reference angular acceleration
+    ax, ay, az = -gravity[0], -gravity[1], -gravity[2]  # a(o_i)
+    for i in range(n):
+        zx, zy, zz = z[i, 0], z[i, 1], z[i, 2]
+        if i > 0:
+            dx = pos[i, 0] - pos[i - 1, 0]
+            dy = pos[i, 1] - pos[i - 1, 1]
+            dz = pos[i, 2] - pos[i - 1, 2]
+            px, py, pz = _cr(lx, ly, lz, dx, dy, dz)
+            ux, uy, uz = _cr(wx, wy, wz, dx, dy, dz)
+            sx, sy, sz = _cr(rx, ry, rz, ux, uy, uz)
+            ax += px + sx
+            ay += py + sy
+            az += pz + sz
+        # joint i: w_{i-1} x z_i is the rate of change of z_i
+        ex, ey, ez = _cr(wx, wy, wz, zx, zy, zz)
+        qr = qd_r[i]
+        lx += qr * ex
+        ly += qr * ey
+        lz += qr * ez
+        if with_acc:
+            qa = qdd_r[i]
+            lx += qa * zx
+            ly += qa * zy
+            lz += qa * zz
+        qv = qd[i]
+        wx += qv * zx
+        wy += qv * zy
+        wz += qv * zz
+        rx += qr * zx
+        ry += qr * zy
+        rz += qr * zz
+        # reference acceleration of the centre of mass, and the body's force
+        dx = cw[i, 0] - pos[i, 0]
+        dy = cw[i, 1] - pos[i, 1]
+        dz = cw[i, 2] - pos[i, 2]
+        px, py, pz = _cr(lx, ly, lz, dx, dy, dz)
+        ux, uy, uz = _cr(wx, wy, wz, dx, dy, dz)
+        sx, sy, sz = _cr(rx, ry, rz, ux, uy, uz)
+        mi = mass[i]
+        force[i, 0] = mi * (ax + px + sx)
+        force[i, 1] = mi * (ay + py + sy)
+        force[i, 2] = mi * (az + pz + sz)
+        # moment: I al + (w x I wr - (I w) x wr - I (w x wr)) / 2
+        ic = icw[i]
+        hx, hy, hz = _mv(ic, rx, ry, rz)  # I wr
+        gx, gy, gz = _mv(ic, wx, wy, wz)  # I w
+        ux, uy, uz = _cr(wx, wy, wz, rx, ry, rz)  # w x wr
+        # I al - I (w x wr) / 2 = I (al - (w x wr) / 2)
+        px, py, pz = _mv(ic, lx - 0.5 * ux, ly - 0.5 * uy, lz - 0.5 * uz)
+        sx, sy, sz = _cr(wx, wy, wz, hx, hy, hz)  # w x I wr
+        tx, ty, tz = _cr(gx, gy, gz, rx, ry, rz)  # (I w) x wr
+        moment[i, 0] = px + 0.5 * (sx - tx)
+        moment[i, 1] = py + 0.5 * (sy - ty)
+        moment[i, 2] = pz + 0.5 * (sz - tz)
+    # backward pass: F, N about o_j
+    fx = fy = fz = 0.0
+    nx = ny = nz = 0.0
+    for j in range(n - 1, -1, -1):
+        if j < n - 1:  # carry N from o_{j+1} to o_j
+            dx = pos[j + 1, 0] - pos[j, 0]
+            dy = pos[j + 1, 1] - pos[j, 1]
+            dz = pos[j + 1, 2] - pos[j, 2]
+            px, py, pz = _cr(dx, dy, dz, fx, fy, fz)
+            nx += px
+            ny += py
+            nz += pz
+        dx = cw[j, 0] - pos[j, 0]
+        dy = cw[j, 1] - pos[j, 1]
+        dz = cw[j, 2] - pos[j, 2]
+        px, py, pz = _cr(dx, dy, dz, force[j, 0], force[j, 1], force[j, 2])
+        nx += px + moment[j, 0]
+        ny += py + moment[j, 1]
+        nz += pz + moment[j, 2]
+        fx += force[j, 0]
+        fy += force[j, 1]
+        fz += force[j, 2]
+        tau = z[j, 0] * nx + z[j, 1] * ny + z[j, 2] * nz
+        if with_acc:
+            tau += armature[j] * qdd_r[j]
+        out[j] = tau
+
+
+@njit(cache=True)
+def chain_inverse_dynamics_from_frames(
+    chain: ChainArrays,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """out = M(q) qdd_r + Vm(q, qd) qd_r + G(q) in O(n), q the one of the frames in ws."""
+    _recursive_dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
+
+
+@njit(cache=True)
+def chain_inverse_dynamics_into(
+    chain: ChainArrays,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """out = M(q) qdd_r + Vm(q, qd) qd_r + G(q) (Christoffel Vm) in O(n); frames left in ws."""
+    chain_frames_into(chain, q, ws)
+    _recursive_dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
+
+
+@njit(cache=True)
+def chain_bias_from_frames(
+    chain: ChainArrays, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
+) -> None:
+    """out = Vm(q, qd) qd + G(q) (Pinocchio's non-linear effects), from the frames in ws."""
+    _recursive_dynamics(chain, qd, qd, qd, False, out, ws)
+
+
+@njit(cache=True)
+def chain_bias_into(
+    chain: ChainArrays, q: np.ndarray, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
+) -> None:
+    """out = Vm(q, qd) qd + G(q) in O(n); frames left in ws."""
+    chain_frames_into(chain, q, ws)
+    _recursive_dynamics(chain, qd, qd, qd, False, out, ws)
+
+
+@njit(cache=True)
+def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray) -> None:
+    """M(q) (3), both triangles, from the frames in ws; O(n^2), no scratch.
+
+    Composite-rigid-body form: a unit rate of joint b moves the bodies i >= b
+    with angular velocity z_b and centre-of-mass velocity z_b x r_i,
+    r_i = c_i - o_b. Their angular momentum about o_b is
+    u_b = sum_{i>=b} I_i z_b + m_i r_i x (z_b x r_i), their linear momentum
+    p_b = z_b x sum_{i>=b} m_i r_i, and for a <= b
+    M[a, b] = z_a . (u_b + (o_b - o_a) x p_b) (the momentum's moment about
+    o_a along z_a), plus the rotor inertia on the diagonal. Lever arms are
+    taken from o_b, not from the world origin, to keep round-off small.
+    """
+    body_mass, armature = chain[3], chain[6]
+    n = body_mass.size
+    pos = ws[9 * n : 12 * n].reshape((n, 3))
+    z = ws[12 * n : 15 * n].reshape((n, 3))
+    cw = ws[15 * n : 18 * n].reshape((n, 3))
+    icw = ws[18 * n : 27 * n].reshape((n, 3, 3))
+    for b in range(n):
+        zx, zy, zz = z[b, 0], z[b, 1], z[b, 2]
+        ux = uy = uz = 0.0
+        hx = hy = hz = 0.0  # sum m_i r_i
+        for i in range(b, n):
+            mi = body_mass[i]
+            rx = cw[i, 0] - pos[b, 0]
+            ry = cw[i, 1] - pos[b, 1]
+            rz = cw[i, 2] - pos[b, 2]
+            vx, vy, vz = _cr(zx, zy, zz, rx, ry, rz)
+            sx, sy, sz = _cr(rx, ry, rz, vx, vy, vz)
+            ix, iy, iz = _mv(icw[i], zx, zy, zz)
+            ux += ix + mi * sx
+            uy += iy + mi * sy
+            uz += iz + mi * sz
+            hx += mi * rx
+            hy += mi * ry
+            hz += mi * rz
+        px, py, pz = _cr(zx, zy, zz, hx, hy, hz)
+        mass[b, b] = zx * ux + zy * uy + zz * uz + armature[b]
+        for a in range(b):
+            dx = pos[b, 0] - pos[a, 0]
+            dy = pos[b, 1] - pos[a, 1]
+            dz = pos[b, 2] - pos[a, 2]
+            sx, sy, sz = _cr(dx, dy, dz, px, py, pz)
+            v = z[a, 0] * (ux + sx) + z[a, 1] * (uy + sy) + z[a, 2] * (uz + sz)
+            mass[a, b] = v
+            mass[b, a] = v
+
+
+@njit(cache=True)
+def chain_mass_into(chain: ChainArrays, q: np.ndarray, mass: np.ndarray, ws: np.ndarray) -> None:
+    """M(q) (3) into mass (n, n); frames left in ws."""
+    chain_frames_into(chain, q, ws)
+    chain_mass_from_frames(chain, mass, ws)
