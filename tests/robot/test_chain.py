@@ -7,9 +7,25 @@ import pinocchio as pin
 import pytest
 
 from selfmotion.errors import SelfmotionError
-from selfmotion.robot.chain import SerialChain, chain_dynamics, chain_kinematics
+from selfmotion.robot.chain import (
+    FRAMES_PER_JOINT,
+    SerialChain,
+    chain_bias_from_frames,
+    chain_bias_into,
+    chain_dynamics,
+    chain_frames_into,
+    chain_inverse_dynamics_from_frames,
+    chain_inverse_dynamics_into,
+    chain_kinematics,
+    chain_kinematics_from_frames,
+    chain_kinematics_into,
+    chain_mass_from_frames,
+    chain_mass_into,
+    chain_workspace_size,
+)
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import panda
+from tests.alloc import allocations_per_call
 from tests.conftest import random_configurations
 
 
@@ -97,3 +113,154 @@ def test_a_branching_tree_is_refused() -> None:
     robot = _model_with([("RZ", 0), ("RZ", 1), ("RZ", 1)])
     with pytest.raises(SelfmotionError, match="serial chain"):
         SerialChain.from_model(robot)
+
+
+# ---------------------------------------------------- allocation-free kernels
+RTOL = 1e-11  # max |error| / max |reference| over the entries
+
+
+def _rel(value: np.ndarray, reference: np.ndarray) -> float:
+    return float(np.abs(value - reference).max() / np.abs(reference).max())
+
+
+def _dirty_workspace(n: int) -> np.ndarray:
+    """A workspace whose contents are garbage, as the kernels must assume."""
+    return np.full(chain_workspace_size(n), np.nan)
+
+
+def _states(arm: RobotModel, rng: np.random.Generator, count: int) -> list[tuple[np.ndarray, ...]]:
+    """(q, qd, qd_r, qdd_r) at random, velocities of a few rad/s."""
+    return [
+        (
+            q,
+            rng.normal(scale=2.0, size=arm.n),
+            rng.normal(scale=2.0, size=arm.n),
+            rng.normal(scale=5.0, size=arm.n),
+        )
+        for q in random_configurations(arm, rng, count)
+    ]
+
+
+def test_kinematics_into_is_chain_kinematics_bit_for_bit(
+    arm: RobotModel, rng: np.random.Generator
+) -> None:
+    chain = SerialChain.from_model(arm)
+    ws = _dirty_workspace(arm.n)
+    x, jac, axes = np.full(3, np.nan), np.full((3, arm.n), np.nan), np.full((3, arm.n), np.nan)
+    for q in random_configurations(arm, rng, 20):
+        chain_kinematics_into(chain.arrays, q, x, jac, axes, ws)
+        x0, jac0, axes0 = chain_kinematics(chain.arrays, q)
+        np.testing.assert_array_equal(x, x0)
+        np.testing.assert_array_equal(jac, jac0)
+        np.testing.assert_array_equal(axes, axes0)
+        kin = arm.kinematics(q)
+        np.testing.assert_allclose(x, kin.x, atol=1e-13)
+        np.testing.assert_allclose(jac, kin.jacobian, atol=1e-13)
+
+
+def test_inverse_dynamics_is_m_qdd_r_plus_vm_qd_r_plus_g(
+    arm: RobotModel, rng: np.random.Generator
+) -> None:
+    """The O(n) recursion gives the Christoffel Vm(q, qd) applied to a second velocity."""
+    chain = SerialChain.from_model(arm)
+    ws = _dirty_workspace(arm.n)
+    tau = np.full(arm.n, np.nan)
+    for q, qd, qd_r, qdd_r in _states(arm, rng, 20):
+        chain_inverse_dynamics_into(chain.arrays, q, qd, qd_r, qdd_r, tau, ws)
+        mass, cor, grav = chain_dynamics(chain.arrays, q, qd)
+        assert _rel(tau, mass @ qdd_r + cor @ qd_r + grav) < RTOL
+        pin_tau = arm.mass_matrix(q) @ qdd_r + arm.coriolis_matrix(q, qd) @ qd_r + arm.gravity(q)
+        assert _rel(tau, pin_tau) < RTOL
+        # the Coriolis part alone (no gravity, no acceleration) is Christoffel too
+        no_gravity = (*chain.arrays[:7], np.zeros(3), *chain.arrays[8:])
+        chain_inverse_dynamics_into(no_gravity, q, qd, qd_r, np.zeros(arm.n), tau, ws)
+        assert _rel(tau, cor @ qd_r) < RTOL
+
+
+def test_inverse_dynamics_with_qd_r_equal_qd_is_rnea(
+    arm: RobotModel, rng: np.random.Generator
+) -> None:
+    chain = SerialChain.from_model(arm)
+    ws = _dirty_workspace(arm.n)
+    tau = np.empty(arm.n)
+    for q, qd, _, qdd in _states(arm, rng, 20):
+        chain_inverse_dynamics_into(chain.arrays, q, qd, qd, qdd, tau, ws)
+        # Pinocchio's RNEA includes the rotor inertia (armature) term
+        assert _rel(tau, pin.rnea(arm.model, arm.data, q, qd, qdd)) < RTOL
+
+
+def test_mass_and_bias_match_chain_dynamics_and_pinocchio(
+    arm: RobotModel, rng: np.random.Generator
+) -> None:
+    chain = SerialChain.from_model(arm)
+    ws = _dirty_workspace(arm.n)
+    mass = np.full((arm.n, arm.n), np.nan)
+    bias = np.full(arm.n, np.nan)
+    for q, qd, _, _ in _states(arm, rng, 20):
+        chain_mass_into(chain.arrays, q, mass, ws)
+        chain_bias_into(chain.arrays, q, qd, bias, ws)
+        big_m, cor, grav = chain_dynamics(chain.arrays, q, qd)
+        assert _rel(mass, big_m) < RTOL
+        assert _rel(mass, arm.mass_matrix(q)) < RTOL
+        np.testing.assert_array_equal(mass, mass.T)
+        assert _rel(bias, cor @ qd + grav) < RTOL
+        assert _rel(bias, arm.bias(q, qd)) < RTOL
+
+
+def test_one_forward_pass_serves_every_dynamics_kernel(
+    arm: RobotModel, rng: np.random.Generator
+) -> None:
+    """After chain_kinematics_into, the *_from_frames kernels at that q give the *_into results
+    (bit for bit) and leave the frames in ws untouched, in any order."""
+    chain = SerialChain.from_model(arm)
+    n = arm.n
+    ws = _dirty_workspace(n)
+    fresh = _dirty_workspace(n)
+    x, jac, axes = np.empty(3), np.empty((3, n)), np.empty((3, n))
+    tau, bias, mass = np.empty(n), np.empty(n), np.empty((n, n))
+    for q, qd, qd_r, qdd_r in _states(arm, rng, 5):
+        chain_kinematics_into(chain.arrays, q, x, jac, axes, ws)
+        frames = ws[: FRAMES_PER_JOINT * n].copy()
+        chain_frames_into(chain.arrays, q, fresh)
+        np.testing.assert_array_equal(fresh[: FRAMES_PER_JOINT * n], frames)
+        for _ in range(2):
+            chain_bias_from_frames(chain.arrays, qd, bias, ws)
+            chain_mass_from_frames(chain.arrays, mass, ws)
+            chain_inverse_dynamics_from_frames(chain.arrays, qd, qd_r, qdd_r, tau, ws)
+            np.testing.assert_array_equal(ws[: FRAMES_PER_JOINT * n], frames)
+        expected = np.empty(n)
+        chain_inverse_dynamics_into(chain.arrays, q, qd, qd_r, qdd_r, expected, fresh)
+        np.testing.assert_array_equal(tau, expected)
+        chain_bias_into(chain.arrays, q, qd, expected, fresh)
+        np.testing.assert_array_equal(bias, expected)
+        expected_mass = np.empty((n, n))
+        chain_mass_into(chain.arrays, q, expected_mass, fresh)
+        np.testing.assert_array_equal(mass, expected_mass)
+        x2, jac2, axes2 = np.empty(3), np.empty((3, n)), np.empty((3, n))
+        chain_kinematics_from_frames(chain.arrays, x2, jac2, axes2, ws)
+        np.testing.assert_array_equal(x2, x)
+        np.testing.assert_array_equal(jac2, jac)
+
+
+def test_the_step_kernels_allocate_nothing(arm: RobotModel, rng: np.random.Generator) -> None:
+    chain = SerialChain.from_model(arm)
+    n = arm.n
+    ws = np.zeros(chain_workspace_size(n))
+    q, qd, qd_r, qdd_r = _states(arm, rng, 1)[0]
+    x, jac, axes = np.empty(3), np.empty((3, n)), np.empty((3, n))
+    tau, mass = np.empty(n), np.empty((n, n))
+    a = chain.arrays
+    calls = [
+        (chain_frames_into, (a, q, ws)),
+        (chain_kinematics_into, (a, q, x, jac, axes, ws)),
+        (chain_kinematics_from_frames, (a, x, jac, axes, ws)),
+        (chain_inverse_dynamics_into, (a, q, qd, qd_r, qdd_r, tau, ws)),
+        (chain_inverse_dynamics_from_frames, (a, qd, qd_r, qdd_r, tau, ws)),
+        (chain_mass_into, (a, q, mass, ws)),
+        (chain_mass_from_frames, (a, mass, ws)),
+        (chain_bias_into, (a, q, qd, tau, ws)),
+        (chain_bias_from_frames, (a, qd, tau, ws)),
+    ]
+    for kernel, args in calls:
+        assert allocations_per_call(kernel, *args) == 0, kernel.__name__
+    assert allocations_per_call(chain_dynamics, a, q, qd) > 0  # the counter does count
