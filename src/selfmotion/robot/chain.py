@@ -345,9 +345,9 @@ def chain_dynamics(
 #
 # The kernels below write their outputs into arguments and take their scratch
 # from a float64 vector ``ws`` (at least ``chain_workspace_size(n)`` long),
-# carved into views, so they make no heap allocation (tests.alloc). They
-# share a forward pass: ``chain_frames_into`` (and ``chain_kinematics_into``,
-# which calls it) leaves the per-joint frames at q at the head of ws,
+# so they make no heap allocation (tests.alloc). They share a forward pass:
+# ``chain_frames_into`` (and ``chain_kinematics_into``, which calls it)
+# leaves the per-joint frames at q at the head of ws, row-major,
 #
 #   ws[0      : 9 n ]  rot (n, 3, 3)  world rotation of joint frame i
 #   ws[9 n    : 12 n]  pos (n, 3)     origin o_i of joint frame i
@@ -361,9 +361,15 @@ def chain_dynamics(
 # chain_frames_into) once, then any number of chain_inverse_dynamics_/
 # chain_mass_/chain_bias_from_frames at that q, with the same ws. The
 # ``*_into`` forms recompute the frames first (for a new q, e.g. a plant
-# substep). Each kernel's results equal those of chain_kinematics /
-# chain_dynamics to round-off (tests/robot/test_chain.py); x, J and the axes
-# are the same floating-point operations, so bit for bit.
+# substep). Their results equal those of chain_kinematics / chain_dynamics
+# to round-off (tests/robot/test_chain.py); x, J and the axes are the same
+# floating-point operations in the same order, so bit for bit.
+#
+# The kernels index ws flat (ws[9 n + 3 i + r]) rather than through
+# ``ws[a:b].reshape(...)`` views: each view costs numba about 35 ns of
+# reference counting and layout checks, which made the first version of
+# these kernels (views throughout) no faster than chain_dynamics; flat
+# indexing is about 10 times faster on the same arithmetic.
 # ----------------------------------------------------------------------------
 
 FRAMES_PER_JOINT = 27
@@ -383,55 +389,100 @@ def _cr(
 
 
 @njit(cache=True, inline="always")
-def _mv(a: np.ndarray, x: float, y: float, z: float) -> tuple[float, float, float]:
-    """a (3, 3) times the vector (x, y, z)."""
+def _mvf(ws: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """The row-major 3 x 3 matrix ws[o : o + 9] times the vector (x, y, z)."""
     return (
-        a[0, 0] * x + a[0, 1] * y + a[0, 2] * z,
-        a[1, 0] * x + a[1, 1] * y + a[1, 2] * z,
-        a[2, 0] * x + a[2, 1] * y + a[2, 2] * z,
+        ws[o] * x + ws[o + 1] * y + ws[o + 2] * z,
+        ws[o + 3] * x + ws[o + 4] * y + ws[o + 5] * z,
+        ws[o + 6] * x + ws[o + 7] * y + ws[o + 8] * z,
     )
 
 
 @njit(cache=True)
 def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None:
-    """The per-joint frames at q into ws[:27 n] (layout above); ws[27 n : 27 n + 21] is scratch."""
+    """The per-joint frames at q into ws[:27 n] (layout above); ws[27 n : 27 n + 18] is scratch.
+
+    The operations of chain_frames (and, for c_i and I_i, of chain_dynamics)
+    in their order, so the frames are the same bits.
+    """
     prot, ppos, axis, com, inertia = chain[0], chain[1], chain[2], chain[4], chain[5]
     n = q.size
-    rot = ws[0 : 9 * n].reshape((n, 3, 3))
-    pos = ws[9 * n : 12 * n].reshape((n, 3))
-    z = ws[12 * n : 15 * n].reshape((n, 3))
-    cw = ws[15 * n : 18 * n].reshape((n, 3))
-    icw = ws[18 * n : 27 * n].reshape((n, 3, 3))
-    base = FRAMES_PER_JOINT * n
-    r_fixed = ws[base : base + 9].reshape((3, 3))
-    r_joint = ws[base + 9 : base + 18].reshape((3, 3))
-    tmp = ws[base + 18 : base + 21]
-    # the operations of chain_frames, in its order, so the frames are the same bits
+    p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
+    rf = FRAMES_PER_JOINT * n  # R_parent P_i (3 x 3), then the joint rotation at rf + 9
+    rj = rf + 9
     for i in range(n):
+        ro = 9 * i  # this joint's rotation
+        po = p0 + 3 * i
         if i == 0:
             for r in range(3):
-                pos[0, r] = ppos[0, r]
+                ws[po + r] = ppos[0, r]
                 for s in range(3):
-                    r_fixed[r, s] = prot[0, r, s]
+                    ws[rf + 3 * r + s] = prot[0, r, s]
         else:
-            _matvec3(rot[i - 1], ppos[i], tmp)
+            pr = ro - 9  # the parent's rotation
             for r in range(3):
-                pos[i, r] = pos[i - 1, r] + tmp[r]
-            _matmul3(rot[i - 1], prot[i], r_fixed)
-        _matvec3(r_fixed, axis[i], z[i])
-        _axis_rotation(axis[i], q[i], r_joint)
-        _matmul3(r_fixed, r_joint, rot[i])
-        # centre of mass and inertia in world axes, as chain_dynamics forms them
-        _matvec3(rot[i], com[i], cw[i])
-        for r in range(3):
-            cw[i, r] += pos[i, r]
-        _matmul3(rot[i], inertia[i], r_joint)  # r_joint reused as R I
+                t = (
+                    ws[pr + 3 * r] * ppos[i, 0]
+                    + ws[pr + 3 * r + 1] * ppos[i, 1]
+                    + ws[pr + 3 * r + 2] * ppos[i, 2]
+                )
+                ws[po + r] = ws[po - 3 + r] + t
+            for r in range(3):
+                for s in range(3):
+                    ws[rf + 3 * r + s] = (
+                        ws[pr + 3 * r] * prot[i, 0, s]
+                        + ws[pr + 3 * r + 1] * prot[i, 1, s]
+                        + ws[pr + 3 * r + 2] * prot[i, 2, s]
+                    )
+        zx, zy, zz = _mvf(ws, rf, axis[i, 0], axis[i, 1], axis[i, 2])
+        ws[z0 + 3 * i] = zx
+        ws[z0 + 3 * i + 1] = zy
+        ws[z0 + 3 * i + 2] = zz
+        # Rodrigues, as _axis_rotation
+        angle = q[i]
+        c = np.cos(angle)
+        s_ = np.sin(angle)
+        v = 1.0 - c
+        x, y, z = axis[i, 0], axis[i, 1], axis[i, 2]
+        ws[rj] = c + x * x * v
+        ws[rj + 1] = x * y * v - z * s_
+        ws[rj + 2] = x * z * v + y * s_
+        ws[rj + 3] = y * x * v + z * s_
+        ws[rj + 4] = c + y * y * v
+        ws[rj + 5] = y * z * v - x * s_
+        ws[rj + 6] = z * x * v - y * s_
+        ws[rj + 7] = z * y * v + x * s_
+        ws[rj + 8] = c + z * z * v
         for r in range(3):
             for s in range(3):
-                icw[i, r, s] = (
-                    r_joint[r, 0] * rot[i, s, 0]
-                    + r_joint[r, 1] * rot[i, s, 1]
-                    + r_joint[r, 2] * rot[i, s, 2]
+                ws[ro + 3 * r + s] = (
+                    ws[rf + 3 * r] * ws[rj + s]
+                    + ws[rf + 3 * r + 1] * ws[rj + 3 + s]
+                    + ws[rf + 3 * r + 2] * ws[rj + 6 + s]
+                )
+        # centre of mass and inertia in world axes; rf reused for R I
+        co = c0 + 3 * i
+        for r in range(3):
+            t = (
+                ws[ro + 3 * r] * com[i, 0]
+                + ws[ro + 3 * r + 1] * com[i, 1]
+                + ws[ro + 3 * r + 2] * com[i, 2]
+            )
+            ws[co + r] = t + ws[po + r]
+        for r in range(3):
+            for s in range(3):
+                ws[rf + 3 * r + s] = (
+                    ws[ro + 3 * r] * inertia[i, 0, s]
+                    + ws[ro + 3 * r + 1] * inertia[i, 1, s]
+                    + ws[ro + 3 * r + 2] * inertia[i, 2, s]
+                )
+        io = i0 + 9 * i
+        for r in range(3):
+            for s in range(3):
+                ws[io + 3 * r + s] = (
+                    ws[rf + 3 * r] * ws[ro + 3 * s]
+                    + ws[rf + 3 * r + 1] * ws[ro + 3 * s + 1]
+                    + ws[rf + 3 * r + 2] * ws[ro + 3 * s + 2]
                 )
 
 
@@ -441,23 +492,30 @@ def chain_kinematics_from_frames(
 ) -> None:
     """x (3,), J (3, n) and the axes (3, n) of chain_kinematics, from the frames in ws."""
     n = chain[3].size
-    rot = ws[0 : 9 * n].reshape((n, 3, 3))
-    pos = ws[9 * n : 12 * n].reshape((n, 3))
-    z = ws[12 * n : 15 * n].reshape((n, 3))
     k = chain[8]
-    _matvec3(rot[k], chain[10], x)
+    ee = chain[10]
+    ro = 9 * k
+    pk = 9 * n + 3 * k
     for r in range(3):
-        x[r] += pos[k, r]
+        t = ws[ro + 3 * r] * ee[0] + ws[ro + 3 * r + 1] * ee[1] + ws[ro + 3 * r + 2] * ee[2]
+        x[r] = t + ws[pk + r]
     for j in range(n):
         if j <= k:
+            po = 9 * n + 3 * j
+            zo = 12 * n + 3 * j
             cx, cy, cz = _cr(
-                z[j, 0], z[j, 1], z[j, 2], x[0] - pos[j, 0], x[1] - pos[j, 1], x[2] - pos[j, 2]
+                ws[zo],
+                ws[zo + 1],
+                ws[zo + 2],
+                x[0] - ws[po],
+                x[1] - ws[po + 1],
+                x[2] - ws[po + 2],
             )
             jac[0, j] = cx
             jac[1, j] = cy
             jac[2, j] = cz
             for r in range(3):
-                axes[r, j] = z[j, r]
+                axes[r, j] = ws[zo + r]
         else:
             for r in range(3):
                 jac[r, j] = 0.0
@@ -512,27 +570,25 @@ def _recursive_dynamics(
     tau_j = z_j . N_j + armature_j qdd_r_j, since Jv_i column j is
     z_j x (c_i - o_j) and Jw_i column j is z_j (j <= i).
 
-    Scratch: ws[27 n : 33 n] holds f_i and n_i.
+    Scratch: ws[27 n : 33 n] holds f_i (3 i + r) and n_i (3 n + 3 i + r).
     """
     mass, armature, gravity = chain[3], chain[6], chain[7]
     n = mass.size
-    pos = ws[9 * n : 12 * n].reshape((n, 3))
-    z = ws[12 * n : 15 * n].reshape((n, 3))
-    cw = ws[15 * n : 18 * n].reshape((n, 3))
-    icw = ws[18 * n : 27 * n].reshape((n, 3, 3))
-    base = FRAMES_PER_JOINT * n
-    force = ws[base : base + 3 * n].reshape((n, 3))
-    moment = ws[base + 3 * n : base + 6 * n].reshape((n, 3))
-    wx = wy = wz = 0.0  # w_{i}: actual angular velocity
-    rx = ry = rz = 0.0  # wr_{i}: reference angular velocity
-    lx = ly = lz = 0.0  # al_{i}: reference angular acceleration
+    p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
+    f0 = FRAMES_PER_JOINT * n
+    n0 = f0 + 3 * n
+    wx = wy = wz = 0.0  # w_i: actual angular velocity
+    rx = ry = rz = 0.0  # wr_i: reference angular velocity
+    lx = ly = lz = 0.0  # al_i: reference angular acceleration
     ax, ay, az = -gravity[0], -gravity[1], -gravity[2]  # a(o_i)
     for i in range(n):
-        zx, zy, zz = z[i, 0], z[i, 1], z[i, 2]
+        po = p0 + 3 * i
+        zo = z0 + 3 * i
+        zx, zy, zz = ws[zo], ws[zo + 1], ws[zo + 2]
         if i > 0:
-            dx = pos[i, 0] - pos[i - 1, 0]
-            dy = pos[i, 1] - pos[i - 1, 1]
-            dz = pos[i, 2] - pos[i - 1, 2]
+            dx = ws[po] - ws[po - 3]
+            dy = ws[po + 1] - ws[po - 2]
+            dz = ws[po + 2] - ws[po - 1]
             px, py, pz = _cr(lx, ly, lz, dx, dy, dz)
             ux, uy, uz = _cr(wx, wy, wz, dx, dy, dz)
             sx, sy, sz = _cr(rx, ry, rz, ux, uy, uz)
@@ -558,51 +614,58 @@ def _recursive_dynamics(
         ry += qr * zy
         rz += qr * zz
         # reference acceleration of the centre of mass, and the body's force
-        dx = cw[i, 0] - pos[i, 0]
-        dy = cw[i, 1] - pos[i, 1]
-        dz = cw[i, 2] - pos[i, 2]
+        co = c0 + 3 * i
+        dx = ws[co] - ws[po]
+        dy = ws[co + 1] - ws[po + 1]
+        dz = ws[co + 2] - ws[po + 2]
         px, py, pz = _cr(lx, ly, lz, dx, dy, dz)
         ux, uy, uz = _cr(wx, wy, wz, dx, dy, dz)
         sx, sy, sz = _cr(rx, ry, rz, ux, uy, uz)
         mi = mass[i]
-        force[i, 0] = mi * (ax + px + sx)
-        force[i, 1] = mi * (ay + py + sy)
-        force[i, 2] = mi * (az + pz + sz)
-        # moment: I al + (w x I wr - (I w) x wr - I (w x wr)) / 2
-        ic = icw[i]
-        hx, hy, hz = _mv(ic, rx, ry, rz)  # I wr
-        gx, gy, gz = _mv(ic, wx, wy, wz)  # I w
+        fo = f0 + 3 * i
+        ws[fo] = mi * (ax + px + sx)
+        ws[fo + 1] = mi * (ay + py + sy)
+        ws[fo + 2] = mi * (az + pz + sz)
+        # moment: I (al - (w x wr) / 2) + (w x I wr - (I w) x wr) / 2
+        io = i0 + 9 * i
+        hx, hy, hz = _mvf(ws, io, rx, ry, rz)  # I wr
+        gx, gy, gz = _mvf(ws, io, wx, wy, wz)  # I w
         ux, uy, uz = _cr(wx, wy, wz, rx, ry, rz)  # w x wr
-        # I al - I (w x wr) / 2 = I (al - (w x wr) / 2)
-        px, py, pz = _mv(ic, lx - 0.5 * ux, ly - 0.5 * uy, lz - 0.5 * uz)
+        px, py, pz = _mvf(ws, io, lx - 0.5 * ux, ly - 0.5 * uy, lz - 0.5 * uz)
         sx, sy, sz = _cr(wx, wy, wz, hx, hy, hz)  # w x I wr
         tx, ty, tz = _cr(gx, gy, gz, rx, ry, rz)  # (I w) x wr
-        moment[i, 0] = px + 0.5 * (sx - tx)
-        moment[i, 1] = py + 0.5 * (sy - ty)
-        moment[i, 2] = pz + 0.5 * (sz - tz)
-    # backward pass: F, N about o_j
+        mo = n0 + 3 * i
+        ws[mo] = px + 0.5 * (sx - tx)
+        ws[mo + 1] = py + 0.5 * (sy - ty)
+        ws[mo + 2] = pz + 0.5 * (sz - tz)
+    # backward pass: F, and N about o_j
     fx = fy = fz = 0.0
     nx = ny = nz = 0.0
     for j in range(n - 1, -1, -1):
+        po = p0 + 3 * j
         if j < n - 1:  # carry N from o_{j+1} to o_j
-            dx = pos[j + 1, 0] - pos[j, 0]
-            dy = pos[j + 1, 1] - pos[j, 1]
-            dz = pos[j + 1, 2] - pos[j, 2]
+            dx = ws[po + 3] - ws[po]
+            dy = ws[po + 4] - ws[po + 1]
+            dz = ws[po + 5] - ws[po + 2]
             px, py, pz = _cr(dx, dy, dz, fx, fy, fz)
             nx += px
             ny += py
             nz += pz
-        dx = cw[j, 0] - pos[j, 0]
-        dy = cw[j, 1] - pos[j, 1]
-        dz = cw[j, 2] - pos[j, 2]
-        px, py, pz = _cr(dx, dy, dz, force[j, 0], force[j, 1], force[j, 2])
-        nx += px + moment[j, 0]
-        ny += py + moment[j, 1]
-        nz += pz + moment[j, 2]
-        fx += force[j, 0]
-        fy += force[j, 1]
-        fz += force[j, 2]
-        tau = z[j, 0] * nx + z[j, 1] * ny + z[j, 2] * nz
+        co = c0 + 3 * j
+        fo = f0 + 3 * j
+        mo = n0 + 3 * j
+        dx = ws[co] - ws[po]
+        dy = ws[co + 1] - ws[po + 1]
+        dz = ws[co + 2] - ws[po + 2]
+        px, py, pz = _cr(dx, dy, dz, ws[fo], ws[fo + 1], ws[fo + 2])
+        nx += px + ws[mo]
+        ny += py + ws[mo + 1]
+        nz += pz + ws[mo + 2]
+        fx += ws[fo]
+        fy += ws[fo + 1]
+        fz += ws[fo + 2]
+        zo = z0 + 3 * j
+        tau = ws[zo] * nx + ws[zo + 1] * ny + ws[zo + 2] * nz
         if with_acc:
             tau += armature[j] * qdd_r[j]
         out[j] = tau
@@ -668,22 +731,23 @@ def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray)
     """
     body_mass, armature = chain[3], chain[6]
     n = body_mass.size
-    pos = ws[9 * n : 12 * n].reshape((n, 3))
-    z = ws[12 * n : 15 * n].reshape((n, 3))
-    cw = ws[15 * n : 18 * n].reshape((n, 3))
-    icw = ws[18 * n : 27 * n].reshape((n, 3, 3))
+    p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
     for b in range(n):
-        zx, zy, zz = z[b, 0], z[b, 1], z[b, 2]
+        pb = p0 + 3 * b
+        zb = z0 + 3 * b
+        zx, zy, zz = ws[zb], ws[zb + 1], ws[zb + 2]
+        obx, oby, obz = ws[pb], ws[pb + 1], ws[pb + 2]
         ux = uy = uz = 0.0
         hx = hy = hz = 0.0  # sum m_i r_i
         for i in range(b, n):
             mi = body_mass[i]
-            rx = cw[i, 0] - pos[b, 0]
-            ry = cw[i, 1] - pos[b, 1]
-            rz = cw[i, 2] - pos[b, 2]
+            co = c0 + 3 * i
+            rx = ws[co] - obx
+            ry = ws[co + 1] - oby
+            rz = ws[co + 2] - obz
             vx, vy, vz = _cr(zx, zy, zz, rx, ry, rz)
             sx, sy, sz = _cr(rx, ry, rz, vx, vy, vz)
-            ix, iy, iz = _mv(icw[i], zx, zy, zz)
+            ix, iy, iz = _mvf(ws, i0 + 9 * i, zx, zy, zz)
             ux += ix + mi * sx
             uy += iy + mi * sy
             uz += iz + mi * sz
@@ -693,11 +757,10 @@ def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray)
         px, py, pz = _cr(zx, zy, zz, hx, hy, hz)
         mass[b, b] = zx * ux + zy * uy + zz * uz + armature[b]
         for a in range(b):
-            dx = pos[b, 0] - pos[a, 0]
-            dy = pos[b, 1] - pos[a, 1]
-            dz = pos[b, 2] - pos[a, 2]
-            sx, sy, sz = _cr(dx, dy, dz, px, py, pz)
-            v = z[a, 0] * (ux + sx) + z[a, 1] * (uy + sy) + z[a, 2] * (uz + sz)
+            pa = p0 + 3 * a
+            za = z0 + 3 * a
+            sx, sy, sz = _cr(obx - ws[pa], oby - ws[pa + 1], obz - ws[pa + 2], px, py, pz)
+            v = ws[za] * (ux + sx) + ws[za + 1] * (uy + sy) + ws[za + 2] * (uz + sz)
             mass[a, b] = v
             mass[b, a] = v
 
