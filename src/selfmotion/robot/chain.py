@@ -477,13 +477,15 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
                     + ws[ro + 3 * r + 2] * inertia[i, 2, s]
                 )
         io = i0 + 9 * i
-        for r in range(3):
-            for s in range(3):
-                ws[io + 3 * r + s] = (
+        for r in range(3):  # R I R^T is symmetric: the upper triangle, mirrored
+            for s in range(r, 3):
+                t = (
                     ws[rf + 3 * r] * ws[ro + 3 * s]
                     + ws[rf + 3 * r + 1] * ws[ro + 3 * s + 1]
                     + ws[rf + 3 * r + 2] * ws[ro + 3 * s + 2]
                 )
+                ws[io + 3 * r + s] = t
+                ws[io + 3 * s + r] = t
 
 
 @njit(cache=True)
@@ -536,7 +538,7 @@ def chain_kinematics_into(
     chain_kinematics_from_frames(chain, x, jac, axes, ws)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def _recursive_dynamics(
     chain: ChainArrays,
     qd: np.ndarray,
@@ -546,7 +548,8 @@ def _recursive_dynamics(
     out: np.ndarray,
     ws: np.ndarray,
 ) -> None:
-    """out = M qdd_r + Vm(q, qd) qd_r + G (qdd_r taken as 0 unless with_acc), from the frames.
+    """out = M qdd_r + Vm(q, qd) qd_r + G, from the frames; with_acc False: the bias, out =
+    Vm(q, qd) qd + G (qd_r must then be qd, qdd_r is not read).
 
     Vm is the Christoffel matrix of the module docstring, Vm = sum_i m_i
     Jv_i^T dJv_i + Jw_i^T (I_i dJw_i + B_i Jw_i), so out = sum_i Jv_i^T f_i +
@@ -626,18 +629,27 @@ def _recursive_dynamics(
         ws[fo] = mi * (ax + px + sx)
         ws[fo + 1] = mi * (ay + py + sy)
         ws[fo + 2] = mi * (az + pz + sz)
-        # moment: I (al - (w x wr) / 2) + (w x I wr - (I w) x wr) / 2
         io = i0 + 9 * i
-        hx, hy, hz = _mvf(ws, io, rx, ry, rz)  # I wr
-        gx, gy, gz = _mvf(ws, io, wx, wy, wz)  # I w
-        ux, uy, uz = _cr(wx, wy, wz, rx, ry, rz)  # w x wr
-        px, py, pz = _mvf(ws, io, lx - 0.5 * ux, ly - 0.5 * uy, lz - 0.5 * uz)
-        sx, sy, sz = _cr(wx, wy, wz, hx, hy, hz)  # w x I wr
-        tx, ty, tz = _cr(gx, gy, gz, rx, ry, rz)  # (I w) x wr
         mo = n0 + 3 * i
-        ws[mo] = px + 0.5 * (sx - tx)
-        ws[mo + 1] = py + 0.5 * (sy - ty)
-        ws[mo + 2] = pz + 0.5 * (sz - tz)
+        if with_acc:
+            # moment: I (al - (w x wr) / 2) + (w x I wr - (I w) x wr) / 2
+            hx, hy, hz = _mvf(ws, io, rx, ry, rz)  # I wr
+            gx, gy, gz = _mvf(ws, io, wx, wy, wz)  # I w
+            ux, uy, uz = _cr(wx, wy, wz, rx, ry, rz)  # w x wr
+            px, py, pz = _mvf(ws, io, lx - 0.5 * ux, ly - 0.5 * uy, lz - 0.5 * uz)
+            sx, sy, sz = _cr(wx, wy, wz, hx, hy, hz)  # w x I wr
+            tx, ty, tz = _cr(gx, gy, gz, rx, ry, rz)  # (I w) x wr
+            ws[mo] = px + 0.5 * (sx - tx)
+            ws[mo + 1] = py + 0.5 * (sy - ty)
+            ws[mo + 2] = pz + 0.5 * (sz - tz)
+        else:
+            # bias, wr = w: B w = w x I w, so the moment is I al + w x I w
+            gx, gy, gz = _mvf(ws, io, wx, wy, wz)  # I w
+            px, py, pz = _mvf(ws, io, lx, ly, lz)
+            sx, sy, sz = _cr(wx, wy, wz, gx, gy, gz)
+            ws[mo] = px + sx
+            ws[mo + 1] = py + sy
+            ws[mo + 2] = pz + sz
     # backward pass: F, and N about o_j
     fx = fy = fz = 0.0
     nx = ny = nz = 0.0
@@ -716,7 +728,7 @@ def chain_bias_into(
     _recursive_dynamics(chain, qd, qd, qd, False, out, ws)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray) -> None:
     """M(q) (3), both triangles, from the frames in ws; O(n^2), no scratch.
 
