@@ -14,15 +14,19 @@ call bracketed by clock_gettime(CLOCK_MONOTONIC) through ctypes, whose own
 cost is measured and printed, not subtracted), and from Python
 (time.perf_counter around the Python-level calls, so it includes numba's
 call-boundary cost). Prints median and p99 in microseconds and the old/new
-ratio of the medians.
+ratio of the medians. The machine is shared, so each figure is measured
+``--repeats`` times and the repeat with the lowest median is reported (the
+load average is printed with it).
 
-Usage: python benchmarks/bench_chain.py [--calls N]   (N >= 20000 by default)
+Usage: python benchmarks/bench_chain.py [--calls N] [--repeats R]
+       (N >= 20000, R = 3 by default)
 """
 
 from __future__ import annotations
 
 import argparse
 import ctypes
+import os
 import time
 from collections.abc import Callable
 from typing import Any
@@ -95,7 +99,8 @@ def _new(
     out: np.ndarray,
 ) -> float:
     """which: 0 all four (one forward pass), 1 kinematics_into, 2 inverse_dynamics_into,
-    3 mass_into, 4 bias_into (each with its own forward pass)."""
+    3 mass_into, 4 bias_into (each with its own forward pass), 5 inverse_dynamics, 6 mass,
+    7 bias from the frames left in ws (set up before the loop at qs[0])."""
     x, jac, axes, tau, bias, mass, ws = bufs
     sink = 0.0
     for k in range(out.size):
@@ -112,8 +117,14 @@ def _new(
             chain_inverse_dynamics_into(chain, qs[p], qds[p], qrs[p], qas[p], tau, ws)
         elif which == 3:
             chain_mass_into(chain, qs[p], mass, ws)
-        else:
+        elif which == 4:
             chain_bias_into(chain, qs[p], qds[p], bias, ws)
+        elif which == 5:
+            chain_inverse_dynamics_from_frames(chain, qds[p], qrs[p], qas[p], tau, ws)
+        elif which == 6:
+            chain_mass_from_frames(chain, mass, ws)
+        else:
+            chain_bias_from_frames(chain, qds[p], bias, ws)
         t1 = _now_ns(ts)
         out[k] = t1 - t0
         sink += x[0] + jac[0, 0] + tau[0] + bias[0] + mass[0, 0]
@@ -136,7 +147,10 @@ def _python_times(call: Callable[[int], Any], calls: int) -> np.ndarray:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=20_000)
-    calls = max(parser.parse_args().calls, 20_000)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    calls = max(args.calls, 20_000)
+    repeats = max(args.repeats, 1)
 
     robot = wam7()
     chain = SerialChain.from_model(robot).arrays
@@ -161,8 +175,11 @@ def main() -> None:
 
     def compiled(run: Callable[[], Any]) -> tuple[float, float]:
         run()  # warm-up (compiles on the first call)
-        run()
-        return _stats(out)
+        best = (float("inf"), float("inf"))
+        for _ in range(repeats):
+            run()
+            best = min(best, _stats(out))
+        return best
 
     rows: list[tuple[str, tuple[float, float]]] = []
     timer = compiled(lambda: _timer_only(ts, out))
@@ -170,7 +187,15 @@ def main() -> None:
     new_c = compiled(lambda: _new(chain, qs, qds, qrs, qas, bufs, 0, ts, out))
     rows.append(("old kinematics + dynamics", old_c))
     rows.append(("new kin + inv.dyn + mass + bias", new_c))
-    labels = ["  kinematics_into", "  inverse_dynamics_into", "  mass_into", "  bias_into"]
+    labels = [
+        "  kinematics_into",
+        "  inverse_dynamics_into",
+        "  mass_into",
+        "  bias_into",
+        "  inverse_dynamics_from_frames",
+        "  mass_from_frames",
+        "  bias_from_frames",
+    ]
     for which, label in enumerate(labels, start=1):
         rows.append(
             (label, compiled(lambda w=which: _new(chain, qs, qds, qrs, qas, bufs, w, ts, out)))
@@ -190,10 +215,13 @@ def main() -> None:
 
     _python_times(py_old, 2000)
     _python_times(py_new, 2000)
-    old_p = _stats(_python_times(py_old, calls))
-    new_p = _stats(_python_times(py_new, calls))
+    old_p = min(_stats(_python_times(py_old, calls)) for _ in range(repeats))
+    new_p = min(_stats(_python_times(py_new, calls)) for _ in range(repeats))
 
-    print(f"WAM (n = {n}), {calls} calls per figure, after a warm-up; microseconds per call")
+    print(
+        f"WAM (n = {n}), {calls} calls per figure, after a warm-up, best median of {repeats}"
+        f" repeats; microseconds per call; load average {os.getloadavg()[0]:.2f}"
+    )
     print(f"timer (clock_gettime pair) alone: median {timer[0]:.3f}, p99 {timer[1]:.3f}")
     print(f"{'compiled loop':34s} {'median':>8s} {'p99':>8s}")
     for label, (med, p99) in rows:

@@ -23,6 +23,16 @@ Quantities (world frame, units m, rad, kg, N m):
   with w_i body i's angular velocity and S(a) b = a x b. The translational
   term is Christoffel because Jv_i is the Jacobian of a map; B_i is the
   rotational body's Coriolis factor, with B_i w_i = w_i x I_i w_i.
+
+``chain_kinematics`` and ``chain_dynamics`` return new arrays (full M, Vm,
+G). For the control step there are allocation-free forms that write into
+their arguments and take scratch from a ``ws`` vector of
+``chain_workspace_size(n)``: ``chain_kinematics_into`` (x, J, axes, leaving
+the joint frames in ws), ``chain_inverse_dynamics_into`` (M qdd_r +
+Vm(q, qd) qd_r + G, the model terms of the torque law (41), by an O(n)
+recursion that never forms Vm), ``chain_mass_into`` (M, composite rigid
+body) and ``chain_bias_into`` (Vm qd + G); the ``*_from_frames`` variants
+reuse the frames one forward pass left in ws (layout and rules below).
 """
 
 from __future__ import annotations
@@ -380,6 +390,13 @@ def chain_workspace_size(n: int) -> int:
     return FRAMES_PER_JOINT * n + 6 * n + 32
 
 
+@njit(cache=True)
+def _check_workspace(ws: np.ndarray, n: int) -> None:
+    """Raise if ws is shorter than chain_workspace_size(n) (numba does not bounds-check)."""
+    if ws.size < FRAMES_PER_JOINT * n + 6 * n + 32:
+        raise ValueError("ws is shorter than chain_workspace_size(n)")
+
+
 @njit(cache=True, inline="always")
 def _cr(
     ax: float, ay: float, az: float, bx: float, by: float, bz: float
@@ -405,6 +422,7 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
     The operations of chain_frames (and, for c_i and I_i, of chain_dynamics)
     in their order, so the frames are the same bits.
     """
+    _check_workspace(ws, q.size)
     prot, ppos, axis, com, inertia = chain[0], chain[1], chain[2], chain[4], chain[5]
     n = q.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
@@ -493,6 +511,7 @@ def chain_kinematics_from_frames(
     chain: ChainArrays, x: np.ndarray, jac: np.ndarray, axes: np.ndarray, ws: np.ndarray
 ) -> None:
     """x (3,), J (3, n) and the axes (3, n) of chain_kinematics, from the frames in ws."""
+    _check_workspace(ws, chain[3].size)
     n = chain[3].size
     k = chain[8]
     ee = chain[10]
@@ -575,6 +594,7 @@ def _recursive_dynamics(
 
     Scratch: ws[27 n : 33 n] holds f_i (3 i + r) and n_i (3 n + 3 i + r).
     """
+    _check_workspace(ws, chain[3].size)
     mass, armature, gravity = chain[3], chain[6], chain[7]
     n = mass.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
@@ -741,6 +761,7 @@ def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray)
     o_a along z_a), plus the rotor inertia on the diagonal. Lever arms are
     taken from o_b, not from the world origin, to keep round-off small.
     """
+    _check_workspace(ws, chain[3].size)
     body_mass, armature = chain[3], chain[6]
     n = body_mass.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
