@@ -264,13 +264,3 @@ def test_the_step_kernels_allocate_nothing(arm: RobotModel, rng: np.random.Gener
     for kernel, args in calls:
         assert allocations_per_call(kernel, *args) == 0, kernel.__name__
     assert allocations_per_call(chain_dynamics, a, q, qd) > 0  # the counter does count
-
-
-def test_a_short_workspace_is_refused(wam: RobotModel) -> None:
-    chain = SerialChain.from_model(wam)
-    short = np.zeros(chain_workspace_size(wam.n) - 1)
-    q = np.zeros(wam.n)
-    with pytest.raises(ValueError, match="chain_workspace_size"):
-        chain_bias_into(chain.arrays, q, q, np.empty(wam.n), short)
-    with pytest.raises(ValueError, match="chain_workspace_size"):
-        chain_mass_from_frames(chain.arrays, np.empty((wam.n, wam.n)), short)

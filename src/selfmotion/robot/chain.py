@@ -379,7 +379,11 @@ def chain_dynamics(
 # ``ws[a:b].reshape(...)`` views: each view costs numba about 35 ns of
 # reference counting and layout checks, which made the first version of
 # these kernels (views throughout) no faster than chain_dynamics; flat
-# indexing is about 10 times faster on the same arithmetic.
+# indexing is about 10 times faster on the same arithmetic. Like the step's
+# other kernels (step.linalg), these do not check the length of ws: numba
+# does not bounds-check, so a ws shorter than chain_workspace_size(n) is
+# silently overrun. (A length test that raises cost about 35 % of the
+# four-kernel step time in an interleaved A/B, so the caller owns it.)
 # ----------------------------------------------------------------------------
 
 FRAMES_PER_JOINT = 27
@@ -388,13 +392,6 @@ FRAMES_PER_JOINT = 27
 def chain_workspace_size(n: int) -> int:
     """Length of ``ws`` the allocation-free chain kernels need for n joints."""
     return FRAMES_PER_JOINT * n + 6 * n + 32
-
-
-@njit(cache=True)
-def _check_workspace(ws: np.ndarray, n: int) -> None:
-    """Raise if ws is shorter than chain_workspace_size(n) (numba does not bounds-check)."""
-    if ws.size < FRAMES_PER_JOINT * n + 6 * n + 32:
-        raise ValueError("ws is shorter than chain_workspace_size(n)")
 
 
 @njit(cache=True, inline="always")
@@ -422,7 +419,6 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
     The operations of chain_frames (and, for c_i and I_i, of chain_dynamics)
     in their order, so the frames are the same bits.
     """
-    _check_workspace(ws, q.size)
     prot, ppos, axis, com, inertia = chain[0], chain[1], chain[2], chain[4], chain[5]
     n = q.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
@@ -511,7 +507,6 @@ def chain_kinematics_from_frames(
     chain: ChainArrays, x: np.ndarray, jac: np.ndarray, axes: np.ndarray, ws: np.ndarray
 ) -> None:
     """x (3,), J (3, n) and the axes (3, n) of chain_kinematics, from the frames in ws."""
-    _check_workspace(ws, chain[3].size)
     n = chain[3].size
     k = chain[8]
     ee = chain[10]
@@ -594,7 +589,6 @@ def _recursive_dynamics(
 
     Scratch: ws[27 n : 33 n] holds f_i (3 i + r) and n_i (3 n + 3 i + r).
     """
-    _check_workspace(ws, chain[3].size)
     mass, armature, gravity = chain[3], chain[6], chain[7]
     n = mass.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
@@ -761,7 +755,6 @@ def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray)
     o_a along z_a), plus the rotor inertia on the diagonal. Lever arms are
     taken from o_b, not from the world origin, to keep round-off small.
     """
-    _check_workspace(ws, chain[3].size)
     body_mass, armature = chain[3], chain[6]
     n = body_mass.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
