@@ -264,3 +264,54 @@ def test_the_step_kernels_allocate_nothing(arm: RobotModel, rng: np.random.Gener
     for kernel, args in calls:
         assert allocations_per_call(kernel, *args) == 0, kernel.__name__
     assert allocations_per_call(chain_dynamics, a, q, qd) > 0  # the counter does count
+
+
+def _generic_arm(rng: np.random.Generator) -> RobotModel:
+    """Four revolute joints with unaligned axes, rotated placements, off-axis centres of mass,
+    full inertia tensors, rotor inertia, and the end-effector frame on the third joint."""
+    model = pin.Model()
+    jid = 0
+    for k in range(4):
+        axis = rng.normal(size=3)
+        joint = pin.JointModelRevoluteUnaligned(axis / np.linalg.norm(axis))
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(scale=0.2, size=3))
+        jid = model.addJoint(jid, joint, placement, f"j{k}")
+        a = rng.normal(size=(3, 3))
+        inertia = pin.Inertia(
+            rng.uniform(0.5, 3.0),
+            rng.normal(scale=0.1, size=3),
+            0.05 * (a @ a.T) + 0.01 * np.eye(3),
+        )
+        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+    model.lowerPositionLimit[:] = -3.0
+    model.upperPositionLimit[:] = 3.0
+    model.armature[:] = rng.uniform(0.0, 0.2, size=4)
+    ee = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(scale=0.1, size=3))
+    model.addFrame(pin.Frame("ee", 3, 0, ee, pin.FrameType.OP_FRAME))
+    return RobotModel(model)
+
+
+def test_a_generic_chain_with_the_end_effector_before_the_last_joint(
+    rng: np.random.Generator,
+) -> None:
+    arm = _generic_arm(rng)
+    chain = SerialChain.from_model(arm)
+    assert chain.arrays[8] == 2
+    n = arm.n
+    ws = _dirty_workspace(n)
+    x, jac, axes = np.empty(3), np.full((3, n), np.nan), np.full((3, n), np.nan)
+    tau, bias, mass = np.empty(n), np.empty(n), np.empty((n, n))
+    for q, qd, qd_r, qdd_r in _states(arm, rng, 10):
+        chain_kinematics_into(chain.arrays, q, x, jac, axes, ws)
+        kin = arm.kinematics(q)
+        np.testing.assert_allclose(x, kin.x, atol=1e-13)
+        np.testing.assert_allclose(jac, kin.jacobian, atol=1e-13)
+        np.testing.assert_array_equal(jac[:, 3], 0.0)
+        np.testing.assert_array_equal(axes[:, 3], 0.0)
+        chain_inverse_dynamics_from_frames(chain.arrays, qd, qd_r, qdd_r, tau, ws)
+        pin_tau = arm.mass_matrix(q) @ qdd_r + arm.coriolis_matrix(q, qd) @ qd_r + arm.gravity(q)
+        assert _rel(tau, pin_tau) < RTOL
+        chain_mass_from_frames(chain.arrays, mass, ws)
+        assert _rel(mass, arm.mass_matrix(q)) < RTOL
+        chain_bias_from_frames(chain.arrays, qd, bias, ws)
+        assert _rel(bias, arm.bias(q, qd)) < RTOL
