@@ -373,7 +373,9 @@ def chain_dynamics(
 # ``*_into`` forms recompute the frames first (for a new q, e.g. a plant
 # substep). Their results equal those of chain_kinematics / chain_dynamics
 # to round-off (tests/robot/test_chain.py); x, J and the axes are the same
-# floating-point operations in the same order, so bit for bit.
+# floating-point operations in the same order, so bit for bit. The O(n)
+# and CRBA kernels allow FMA contraction (fastmath={"contract"}, nothing
+# else); the frames do not, to stay bit-identical to chain_frames.
 #
 # The kernels index ws flat (ws[9 n + 3 i + r]) rather than through
 # ``ws[a:b].reshape(...)`` views: each view costs numba about 35 ns of
@@ -382,7 +384,7 @@ def chain_dynamics(
 # indexing is about 10 times faster on the same arithmetic. Like the step's
 # other kernels (step.linalg), these do not check the length of ws: numba
 # does not bounds-check, so a ws shorter than chain_workspace_size(n) is
-# silently overrun. (A length test that raises cost about 35 % of the
+# silently overrun. (A length test that raises cost about 37 % of the
 # four-kernel step time in an interleaved A/B, so the caller owns it.)
 # ----------------------------------------------------------------------------
 
@@ -416,8 +418,9 @@ def _mvf(ws: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[float, f
 def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None:
     """The per-joint frames at q into ws[:27 n] (layout above); ws[27 n : 27 n + 18] is scratch.
 
-    The operations of chain_frames (and, for c_i and I_i, of chain_dynamics)
-    in their order, so the frames are the same bits.
+    The operations of chain_frames (and, for c_i, of chain_dynamics) in their
+    order, so rot, pos, z and c are the same bits; I_i = R_i I R_i^T is formed
+    from its upper triangle, so it is exactly symmetric.
     """
     prot, ppos, axis, com, inertia = chain[0], chain[1], chain[2], chain[4], chain[5]
     n = q.size
