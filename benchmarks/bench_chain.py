@@ -20,6 +20,12 @@ load average is printed with it).
 
 Usage: python benchmarks/bench_chain.py [--calls N] [--repeats R]
        (N >= 20000, R = 3 by default)
+
+Measured 2026-12-16 (2-core Xeon VM shared with other jobs, load ~3.9,
+--repeats 5), compiled loop, median / p99 us: old 3.34 / 4.84, new (all
+four) 1.60 / 1.75, ratio 2.09; kinematics_into 0.54, inverse dynamics,
+mass, bias from the frames 0.45, 0.26, 0.39. From Python: old 7.98, new
+6.44 (four calls, mostly numba's argument unboxing).
 """
 
 from __future__ import annotations
