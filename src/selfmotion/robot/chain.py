@@ -23,6 +23,16 @@ Quantities (world frame, units m, rad, kg, N m):
   with w_i body i's angular velocity and S(a) b = a x b. The translational
   term is Christoffel because Jv_i is the Jacobian of a map; B_i is the
   rotational body's Coriolis factor, with B_i w_i = w_i x I_i w_i.
+
+``chain_kinematics`` and ``chain_dynamics`` return new arrays (full M, Vm,
+G). For the control step there are allocation-free forms that write into
+their arguments and take scratch from a ``ws`` vector of
+``chain_workspace_size(n)``: ``chain_kinematics_into`` (x, J, axes, leaving
+the joint frames in ws), ``chain_inverse_dynamics_into`` (M qdd_r +
+Vm(q, qd) qd_r + G, the model terms of the torque law (41), by an O(n)
+recursion that never forms Vm), ``chain_mass_into`` (M, composite rigid
+body) and ``chain_bias_into`` (Vm qd + G); the ``*_from_frames`` variants
+reuse the frames one forward pass left in ws (layout and rules below).
 """
 
 from __future__ import annotations
@@ -338,3 +348,454 @@ def chain_dynamics(
                     za[0] * cz[e, 0] + za[1] * cz[e, 1] + za[2] * cz[e, 2]
                 )
     return big_m, big_c, grav
+
+
+# ----------------------------------------------------------------------------
+# Allocation-free kernels for the control step.
+#
+# The kernels below write their outputs into arguments and take their scratch
+# from a float64 vector ``ws`` (at least ``chain_workspace_size(n)`` long),
+# so they make no heap allocation (tests.alloc). They share a forward pass:
+# ``chain_frames_into`` (and ``chain_kinematics_into``, which calls it)
+# leaves the per-joint frames at q at the head of ws, row-major,
+#
+#   ws[0      : 9 n ]  rot (n, 3, 3)  world rotation of joint frame i
+#   ws[9 n    : 12 n]  pos (n, 3)     origin o_i of joint frame i
+#   ws[12 n   : 15 n]  z   (n, 3)     world joint axis z_i
+#   ws[15 n   : 18 n]  com (n, 3)     world centre of mass c_i of body i
+#   ws[18 n   : 27 n]  ic  (n, 3, 3)  inertia of body i about c_i, world axes
+#
+# (FRAMES_PER_JOINT = 27 entries per joint), and every ``*_from_frames``
+# kernel reads them there and uses ws[27 n:] as its own scratch, leaving the
+# frames intact. So at one q: call chain_kinematics_into (or
+# chain_frames_into) once, then any number of chain_inverse_dynamics_/
+# chain_mass_/chain_bias_from_frames at that q, with the same ws. The
+# ``*_into`` forms recompute the frames first (for a new q, e.g. a plant
+# substep). Their results equal those of chain_kinematics / chain_dynamics
+# to round-off (tests/robot/test_chain.py); x, J and the axes are the same
+# floating-point operations in the same order, so bit for bit. The O(n)
+# and CRBA kernels allow FMA contraction (fastmath={"contract"}, nothing
+# else); the frames do not, to stay bit-identical to chain_frames.
+#
+# The kernels index ws flat (ws[9 n + 3 i + r]) rather than through
+# ``ws[a:b].reshape(...)`` views: each view costs numba about 35 ns of
+# reference counting and layout checks, which made the first version of
+# these kernels (views throughout) no faster than chain_dynamics; flat
+# indexing is about 10 times faster on the same arithmetic. Like the step's
+# other kernels (step.linalg), these do not check the length of ws: numba
+# does not bounds-check, so a ws shorter than chain_workspace_size(n) is
+# silently overrun. (A length test that raises cost about 37 % of the
+# four-kernel step time in an interleaved A/B, so the caller owns it.)
+# ----------------------------------------------------------------------------
+
+FRAMES_PER_JOINT = 27
+
+
+def chain_workspace_size(n: int) -> int:
+    """Length of ``ws`` the allocation-free chain kernels need for n joints."""
+    return FRAMES_PER_JOINT * n + 6 * n + 32
+
+
+@njit(cache=True, inline="always")
+def _cr(
+    ax: float, ay: float, az: float, bx: float, by: float, bz: float
+) -> tuple[float, float, float]:
+    """a x b on scalars (no array temporaries)."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(cache=True, inline="always")
+def _mvf(ws: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """The row-major 3 x 3 matrix ws[o : o + 9] times the vector (x, y, z)."""
+    return (
+        ws[o] * x + ws[o + 1] * y + ws[o + 2] * z,
+        ws[o + 3] * x + ws[o + 4] * y + ws[o + 5] * z,
+        ws[o + 6] * x + ws[o + 7] * y + ws[o + 8] * z,
+    )
+
+
+@njit(cache=True)
+def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None:
+    """The per-joint frames at q into ws[:27 n] (layout above); ws[27 n : 27 n + 18] is scratch.
+
+    The operations of chain_frames (and, for c_i, of chain_dynamics) in their
+    order, so rot, pos, z and c are the same bits; I_i = R_i I R_i^T is formed
+    from its upper triangle, so it is exactly symmetric.
+    """
+    prot, ppos, axis, com, inertia = chain[0], chain[1], chain[2], chain[4], chain[5]
+    n = q.size
+    p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
+    rf = FRAMES_PER_JOINT * n  # R_parent P_i (3 x 3), then the joint rotation at rf + 9
+    rj = rf + 9
+    for i in range(n):
+        ro = 9 * i  # this joint's rotation
+        po = p0 + 3 * i
+        if i == 0:
+            for r in range(3):
+                ws[po + r] = ppos[0, r]
+                for s in range(3):
+                    ws[rf + 3 * r + s] = prot[0, r, s]
+        else:
+            pr = ro - 9  # the parent's rotation
+            for r in range(3):
+                t = (
+                    ws[pr + 3 * r] * ppos[i, 0]
+                    + ws[pr + 3 * r + 1] * ppos[i, 1]
+                    + ws[pr + 3 * r + 2] * ppos[i, 2]
+                )
+                ws[po + r] = ws[po - 3 + r] + t
+            for r in range(3):
+                for s in range(3):
+                    ws[rf + 3 * r + s] = (
+                        ws[pr + 3 * r] * prot[i, 0, s]
+                        + ws[pr + 3 * r + 1] * prot[i, 1, s]
+                        + ws[pr + 3 * r + 2] * prot[i, 2, s]
+                    )
+        zx, zy, zz = _mvf(ws, rf, axis[i, 0], axis[i, 1], axis[i, 2])
+        ws[z0 + 3 * i] = zx
+        ws[z0 + 3 * i + 1] = zy
+        ws[z0 + 3 * i + 2] = zz
+        # Rodrigues, as _axis_rotation
+        angle = q[i]
+        c = np.cos(angle)
+        s_ = np.sin(angle)
+        v = 1.0 - c
+        x, y, z = axis[i, 0], axis[i, 1], axis[i, 2]
+        ws[rj] = c + x * x * v
+        ws[rj + 1] = x * y * v - z * s_
+        ws[rj + 2] = x * z * v + y * s_
+        ws[rj + 3] = y * x * v + z * s_
+        ws[rj + 4] = c + y * y * v
+        ws[rj + 5] = y * z * v - x * s_
+        ws[rj + 6] = z * x * v - y * s_
+        ws[rj + 7] = z * y * v + x * s_
+        ws[rj + 8] = c + z * z * v
+        for r in range(3):
+            for s in range(3):
+                ws[ro + 3 * r + s] = (
+                    ws[rf + 3 * r] * ws[rj + s]
+                    + ws[rf + 3 * r + 1] * ws[rj + 3 + s]
+                    + ws[rf + 3 * r + 2] * ws[rj + 6 + s]
+                )
+        # centre of mass and inertia in world axes; rf reused for R I
+        co = c0 + 3 * i
+        for r in range(3):
+            t = (
+                ws[ro + 3 * r] * com[i, 0]
+                + ws[ro + 3 * r + 1] * com[i, 1]
+                + ws[ro + 3 * r + 2] * com[i, 2]
+            )
+            ws[co + r] = t + ws[po + r]
+        for r in range(3):
+            for s in range(3):
+                ws[rf + 3 * r + s] = (
+                    ws[ro + 3 * r] * inertia[i, 0, s]
+                    + ws[ro + 3 * r + 1] * inertia[i, 1, s]
+                    + ws[ro + 3 * r + 2] * inertia[i, 2, s]
+                )
+        io = i0 + 9 * i
+        for r in range(3):  # R I R^T is symmetric: the upper triangle, mirrored
+            for s in range(r, 3):
+                t = (
+                    ws[rf + 3 * r] * ws[ro + 3 * s]
+                    + ws[rf + 3 * r + 1] * ws[ro + 3 * s + 1]
+                    + ws[rf + 3 * r + 2] * ws[ro + 3 * s + 2]
+                )
+                ws[io + 3 * r + s] = t
+                ws[io + 3 * s + r] = t
+
+
+@njit(cache=True)
+def chain_kinematics_from_frames(
+    chain: ChainArrays, x: np.ndarray, jac: np.ndarray, axes: np.ndarray, ws: np.ndarray
+) -> None:
+    """x (3,), J (3, n) and the axes (3, n) of chain_kinematics, from the frames in ws."""
+    n = chain[3].size
+    k = chain[8]
+    ee = chain[10]
+    ro = 9 * k
+    pk = 9 * n + 3 * k
+    for r in range(3):
+        t = ws[ro + 3 * r] * ee[0] + ws[ro + 3 * r + 1] * ee[1] + ws[ro + 3 * r + 2] * ee[2]
+        x[r] = t + ws[pk + r]
+    for j in range(n):
+        if j <= k:
+            po = 9 * n + 3 * j
+            zo = 12 * n + 3 * j
+            cx, cy, cz = _cr(
+                ws[zo],
+                ws[zo + 1],
+                ws[zo + 2],
+                x[0] - ws[po],
+                x[1] - ws[po + 1],
+                x[2] - ws[po + 2],
+            )
+            jac[0, j] = cx
+            jac[1, j] = cy
+            jac[2, j] = cz
+            for r in range(3):
+                axes[r, j] = ws[zo + r]
+        else:
+            for r in range(3):
+                jac[r, j] = 0.0
+                axes[r, j] = 0.0
+
+
+@njit(cache=True)
+def chain_kinematics_into(
+    chain: ChainArrays,
+    q: np.ndarray,
+    x: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """chain_kinematics into x, jac, axes; leaves the frames at q in ws for the dynamics."""
+    chain_frames_into(chain, q, ws)
+    chain_kinematics_from_frames(chain, x, jac, axes, ws)
+
+
+@njit(cache=True, fastmath={"contract"})
+def _recursive_dynamics(
+    chain: ChainArrays,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    with_acc: bool,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """out = M qdd_r + Vm(q, qd) qd_r + G, from the frames; with_acc False: the bias, out =
+    Vm(q, qd) qd + G (qd_r must then be qd, qdd_r is not read).
+
+    Vm is the Christoffel matrix of the module docstring, Vm = sum_i m_i
+    Jv_i^T dJv_i + Jw_i^T (I_i dJw_i + B_i Jw_i), so out = sum_i Jv_i^T f_i +
+    Jw_i^T n_i + armature qdd_r with, for body i,
+
+      f_i = m_i (Jv_i qdd_r + dJv_i qd_r - g),
+      n_i = I_i (Jw_i qdd_r + dJw_i qd_r) + B_i wr_i,  wr_i = Jw_i qd_r,
+      B_i wr_i = (w_i x I_i wr_i - (I_i w_i) x wr_i - I_i (w_i x wr_i)) / 2.
+
+    Forward pass (Slotine-Li style, w the actual, wr the reference angular
+    velocity): since dz_j/dt = w_j x z_j and the velocity of a point p of
+    body i relative to o_j is w_i x (p - o_j) summed over the joints between,
+    the reference angular acceleration al_i = Jw_i qdd_r + dJw_i qd_r obeys
+    al_i = al_{i-1} + qdd_r_i z_i + qd_r_i (w_{i-1} x z_i), and the reference
+    linear acceleration of a point p of body i, Jv_i(p) qdd_r + dJv_i(p) qd_r,
+    is affine in p: a(p') = a(p) + al_i x d + wr_i x (w_i x d), d = p' - p.
+    So a(o_{i+1}) follows from a(o_i) (o_{i+1} is fixed in body i, and joint
+    i+1 adds nothing at its own origin), a(c_i) from a(o_i), starting from
+    a(o_0) = -g for gravity. Backward pass: with F_j = sum_{i>=j} f_i and
+    N_j = sum_{i>=j} (c_i - o_j) x f_i + n_i (moment about o_j),
+    tau_j = z_j . N_j + armature_j qdd_r_j, since Jv_i column j is
+    z_j x (c_i - o_j) and Jw_i column j is z_j (j <= i).
+
+    Scratch: ws[27 n : 33 n] holds f_i (3 i + r) and n_i (3 n + 3 i + r).
+    """
+    mass, armature, gravity = chain[3], chain[6], chain[7]
+    n = mass.size
+    p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
+    f0 = FRAMES_PER_JOINT * n
+    n0 = f0 + 3 * n
+    wx = wy = wz = 0.0  # w_i: actual angular velocity
+    rx = ry = rz = 0.0  # wr_i: reference angular velocity
+    lx = ly = lz = 0.0  # al_i: reference angular acceleration
+    ax, ay, az = -gravity[0], -gravity[1], -gravity[2]  # a(o_i)
+    for i in range(n):
+        po = p0 + 3 * i
+        zo = z0 + 3 * i
+        zx, zy, zz = ws[zo], ws[zo + 1], ws[zo + 2]
+        if i > 0:
+            dx = ws[po] - ws[po - 3]
+            dy = ws[po + 1] - ws[po - 2]
+            dz = ws[po + 2] - ws[po - 1]
+            px, py, pz = _cr(lx, ly, lz, dx, dy, dz)
+            ux, uy, uz = _cr(wx, wy, wz, dx, dy, dz)
+            sx, sy, sz = _cr(rx, ry, rz, ux, uy, uz)
+            ax += px + sx
+            ay += py + sy
+            az += pz + sz
+        # joint i: w_{i-1} x z_i is the rate of change of z_i
+        ex, ey, ez = _cr(wx, wy, wz, zx, zy, zz)
+        qr = qd_r[i]
+        lx += qr * ex
+        ly += qr * ey
+        lz += qr * ez
+        if with_acc:
+            qa = qdd_r[i]
+            lx += qa * zx
+            ly += qa * zy
+            lz += qa * zz
+        qv = qd[i]
+        wx += qv * zx
+        wy += qv * zy
+        wz += qv * zz
+        rx += qr * zx
+        ry += qr * zy
+        rz += qr * zz
+        # reference acceleration of the centre of mass, and the body's force
+        co = c0 + 3 * i
+        dx = ws[co] - ws[po]
+        dy = ws[co + 1] - ws[po + 1]
+        dz = ws[co + 2] - ws[po + 2]
+        px, py, pz = _cr(lx, ly, lz, dx, dy, dz)
+        ux, uy, uz = _cr(wx, wy, wz, dx, dy, dz)
+        sx, sy, sz = _cr(rx, ry, rz, ux, uy, uz)
+        mi = mass[i]
+        fo = f0 + 3 * i
+        ws[fo] = mi * (ax + px + sx)
+        ws[fo + 1] = mi * (ay + py + sy)
+        ws[fo + 2] = mi * (az + pz + sz)
+        io = i0 + 9 * i
+        mo = n0 + 3 * i
+        if with_acc:
+            # moment: I (al - (w x wr) / 2) + (w x I wr - (I w) x wr) / 2
+            hx, hy, hz = _mvf(ws, io, rx, ry, rz)  # I wr
+            gx, gy, gz = _mvf(ws, io, wx, wy, wz)  # I w
+            ux, uy, uz = _cr(wx, wy, wz, rx, ry, rz)  # w x wr
+            px, py, pz = _mvf(ws, io, lx - 0.5 * ux, ly - 0.5 * uy, lz - 0.5 * uz)
+            sx, sy, sz = _cr(wx, wy, wz, hx, hy, hz)  # w x I wr
+            tx, ty, tz = _cr(gx, gy, gz, rx, ry, rz)  # (I w) x wr
+            ws[mo] = px + 0.5 * (sx - tx)
+            ws[mo + 1] = py + 0.5 * (sy - ty)
+            ws[mo + 2] = pz + 0.5 * (sz - tz)
+        else:
+            # bias, wr = w: B w = w x I w, so the moment is I al + w x I w
+            gx, gy, gz = _mvf(ws, io, wx, wy, wz)  # I w
+            px, py, pz = _mvf(ws, io, lx, ly, lz)
+            sx, sy, sz = _cr(wx, wy, wz, gx, gy, gz)
+            ws[mo] = px + sx
+            ws[mo + 1] = py + sy
+            ws[mo + 2] = pz + sz
+    # backward pass: F, and N about o_j
+    fx = fy = fz = 0.0
+    nx = ny = nz = 0.0
+    for j in range(n - 1, -1, -1):
+        po = p0 + 3 * j
+        if j < n - 1:  # carry N from o_{j+1} to o_j
+            dx = ws[po + 3] - ws[po]
+            dy = ws[po + 4] - ws[po + 1]
+            dz = ws[po + 5] - ws[po + 2]
+            px, py, pz = _cr(dx, dy, dz, fx, fy, fz)
+            nx += px
+            ny += py
+            nz += pz
+        co = c0 + 3 * j
+        fo = f0 + 3 * j
+        mo = n0 + 3 * j
+        dx = ws[co] - ws[po]
+        dy = ws[co + 1] - ws[po + 1]
+        dz = ws[co + 2] - ws[po + 2]
+        px, py, pz = _cr(dx, dy, dz, ws[fo], ws[fo + 1], ws[fo + 2])
+        nx += px + ws[mo]
+        ny += py + ws[mo + 1]
+        nz += pz + ws[mo + 2]
+        fx += ws[fo]
+        fy += ws[fo + 1]
+        fz += ws[fo + 2]
+        zo = z0 + 3 * j
+        tau = ws[zo] * nx + ws[zo + 1] * ny + ws[zo + 2] * nz
+        if with_acc:
+            tau += armature[j] * qdd_r[j]
+        out[j] = tau
+
+
+@njit(cache=True)
+def chain_inverse_dynamics_from_frames(
+    chain: ChainArrays,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """out = M(q) qdd_r + Vm(q, qd) qd_r + G(q) in O(n), q the one of the frames in ws."""
+    _recursive_dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
+
+
+@njit(cache=True)
+def chain_inverse_dynamics_into(
+    chain: ChainArrays,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """out = M(q) qdd_r + Vm(q, qd) qd_r + G(q) (Christoffel Vm) in O(n); frames left in ws."""
+    chain_frames_into(chain, q, ws)
+    _recursive_dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
+
+
+@njit(cache=True)
+def chain_bias_from_frames(
+    chain: ChainArrays, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
+) -> None:
+    """out = Vm(q, qd) qd + G(q) (Pinocchio's non-linear effects), from the frames in ws."""
+    _recursive_dynamics(chain, qd, qd, qd, False, out, ws)
+
+
+@njit(cache=True)
+def chain_bias_into(
+    chain: ChainArrays, q: np.ndarray, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
+) -> None:
+    """out = Vm(q, qd) qd + G(q) in O(n); frames left in ws."""
+    chain_frames_into(chain, q, ws)
+    _recursive_dynamics(chain, qd, qd, qd, False, out, ws)
+
+
+@njit(cache=True, fastmath={"contract"})
+def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray) -> None:
+    """M(q) (3), both triangles, from the frames in ws; O(n^2), no scratch.
+
+    Composite-rigid-body form: a unit rate of joint b moves the bodies i >= b
+    with angular velocity z_b and centre-of-mass velocity z_b x r_i,
+    r_i = c_i - o_b. Their angular momentum about o_b is
+    u_b = sum_{i>=b} I_i z_b + m_i r_i x (z_b x r_i), their linear momentum
+    p_b = z_b x sum_{i>=b} m_i r_i, and for a <= b
+    M[a, b] = z_a . (u_b + (o_b - o_a) x p_b) (the momentum's moment about
+    o_a along z_a), plus the rotor inertia on the diagonal. Lever arms are
+    taken from o_b, not from the world origin, to keep round-off small.
+    """
+    body_mass, armature = chain[3], chain[6]
+    n = body_mass.size
+    p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
+    for b in range(n):
+        pb = p0 + 3 * b
+        zb = z0 + 3 * b
+        zx, zy, zz = ws[zb], ws[zb + 1], ws[zb + 2]
+        obx, oby, obz = ws[pb], ws[pb + 1], ws[pb + 2]
+        ux = uy = uz = 0.0
+        hx = hy = hz = 0.0  # sum m_i r_i
+        for i in range(b, n):
+            mi = body_mass[i]
+            co = c0 + 3 * i
+            rx = ws[co] - obx
+            ry = ws[co + 1] - oby
+            rz = ws[co + 2] - obz
+            vx, vy, vz = _cr(zx, zy, zz, rx, ry, rz)
+            sx, sy, sz = _cr(rx, ry, rz, vx, vy, vz)
+            ix, iy, iz = _mvf(ws, i0 + 9 * i, zx, zy, zz)
+            ux += ix + mi * sx
+            uy += iy + mi * sy
+            uz += iz + mi * sz
+            hx += mi * rx
+            hy += mi * ry
+            hz += mi * rz
+        px, py, pz = _cr(zx, zy, zz, hx, hy, hz)
+        mass[b, b] = zx * ux + zy * uy + zz * uz + armature[b]
+        for a in range(b):
+            pa = p0 + 3 * a
+            za = z0 + 3 * a
+            sx, sy, sz = _cr(obx - ws[pa], oby - ws[pa + 1], obz - ws[pa + 2], px, py, pz)
+            v = ws[za] * (ux + sx) + ws[za + 1] * (uy + sy) + ws[za + 2] * (uz + sz)
+            mass[a, b] = v
+            mass[b, a] = v
+
+
+@njit(cache=True)
+def chain_mass_into(chain: ChainArrays, q: np.ndarray, mass: np.ndarray, ws: np.ndarray) -> None:
+    """M(q) (3) into mass (n, n); frames left in ws."""
+    chain_frames_into(chain, q, ws)
+    chain_mass_from_frames(chain, mass, ws)
