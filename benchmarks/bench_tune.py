@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from selfmotion.controllers import ControllerOptions
+from selfmotion.engines import make_engine
 from selfmotion.fuzzy.membership import PAPER_Z, Z_LOWER, Z_UPPER
 from selfmotion.tune.baselines import (
     MethodResult,
@@ -35,7 +36,6 @@ from selfmotion.tune.baselines import (
 )
 from selfmotion.tune.cost import ControllerCost, CostSpec, ScenarioSource
 from selfmotion.tune.functions import problems
-from selfmotion.tune.parallel import make_engine
 from selfmotion.validation import FloatArray
 
 TARGET = 1e-6

@@ -13,6 +13,7 @@ from selfmotion.commands.common import (
     controller_options,
     prepare_output_dir,
 )
+from selfmotion.engines import make_engine
 from selfmotion.errors import SelfmotionError
 from selfmotion.tune.cost import (
     DEFAULT_ERROR_TOLERANCE,
@@ -23,7 +24,6 @@ from selfmotion.tune.cost import (
     ScenarioSource,
     file_source,
 )
-from selfmotion.tune.parallel import make_engine
 from selfmotion.tune.report import write_tuning
 from selfmotion.tune.robustness import DEFAULT_PERTURBATION, Robustness, robustness
 from selfmotion.tune.tuner import GracefulInterrupt, estimated_evaluations, tune

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from selfmotion.engines import Engine, SerialEngine
 from selfmotion.errors import SelfmotionError
 from selfmotion.tune.cost import (
     DEFAULT_START_SIGMA,
@@ -24,7 +25,6 @@ from selfmotion.tune.cost import (
     cached_scenario,
     evaluate,
 )
-from selfmotion.tune.parallel import Engine, SerialEngine
 from selfmotion.validation import FloatArray
 
 DEFAULT_PERTURBATION = DEFAULT_START_SIGMA

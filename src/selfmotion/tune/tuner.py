@@ -1,7 +1,7 @@
 """Tuning z1..z6 of the proposed controller with uDEAS (paper Section 5.1).
 
 Glue between :mod:`udeas` (the search), :mod:`cost` (C (33) with the
-infeasibility penalty) and :mod:`parallel` (where the runs happen). Every
+infeasibility penalty) and :mod:`selfmotion.engines` (where the runs happen). Every
 distinct candidate is simulated once: uDEAS caches on the candidate's exact
 value, and this module keeps each run's :class:`CostResult` for the report.
 """
@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from selfmotion.engines import Engine, SerialEngine
 from selfmotion.fuzzy.membership import Z_LOWER, Z_UPPER
 from selfmotion.tune.cost import ControllerCost, CostResult, CostSpec
-from selfmotion.tune.parallel import Engine, SerialEngine
 from selfmotion.tune.udeas import HistoryPoint, RestartRecord, UdeasSettings, minimize
 from selfmotion.validation import FloatArray
 
