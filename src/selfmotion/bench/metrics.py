@@ -9,6 +9,8 @@ is not comparable across methods whose W differ in scale); cost_qd is the
 same integral with W = I (rad^2/s), comparable across methods; peak_torque
 is max_k,i |tau_i| (N m, NaN in kinematic mode); min_manipulability is
 min_k sqrt(det(J J^T)) (m^3, the last beta column of the paper's subtasks).
+``loop`` is the simulation loop that made the run ("python" or "compiled");
+the timing columns' meaning depends on it (see selfmotion.bench.runner).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ class RunMetrics:
     family: str
     controller: str
     mode: str
+    loop: str
     status: str
     stop_reason: str
     stop_time: float
@@ -70,6 +73,7 @@ def score_run(
     family: str,
     controller: str,
     mode: str,
+    loop: str = "python",
     tolerance: float = DEFAULT_TOLERANCE,
     resolve_us: tuple[float, float] = (float("nan"), float("nan")),
     step_us: tuple[float, float] = (float("nan"), float("nan")),
@@ -97,6 +101,7 @@ def score_run(
         family=family,
         controller=controller,
         mode=mode,
+        loop=loop,
         status=result.status,
         stop_reason="" if stop is None else stop.reason,
         stop_time=float("nan") if stop is None else float(stop.time),

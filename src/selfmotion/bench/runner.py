@@ -1,17 +1,30 @@
-"""Run every controller on every scenario, in worker processes, with a progress bar.
+"""Run every controller on every scenario, on an engine, with a progress bar.
 
-Scenarios are regenerated inside each worker from (robot, seed, index) (see
-selfmotion.scenarios.generate), so only names and numbers cross process
-boundaries. Workers are forked, so methods a user registered in the parent
-process (selfmotion.baselines.registry.register) are available in them.
+Runs are jobs on :mod:`selfmotion.engines` (``map(fn, xs, on_done)``): in
+this process, on local processes, on Dask distributed or on Ray. A job is
+(config, scenario index, method name), a picklable tuple given to the
+module-level :func:`_job`; scenarios are regenerated inside each worker from
+(robot, seed, index) (see selfmotion.scenarios.generate) and cached per
+process, so only names and numbers cross process boundaries. Local workers
+are forked, so methods a user registered in the parent process
+(selfmotion.baselines.registry.register) are available in them; Dask and Ray
+workers are separate interpreters and only know the methods registered when
+selfmotion is imported. A pool never has more workers than there are runs.
+
+Timing columns. On the Python loop (``loop`` "python") ``resolve_us_*`` and
+``step_us_*`` are the median and p95 over the run's calls of the method's
+``resolve`` and of the whole controller step (dynamic mode), as timed by
+wrappers around them. Those wrappers would force the Python loop, so a run on
+the compiled loop (``loop`` "compiled") is not wrapped: its ``step_us_median``
+= ``step_us_p95`` = the run's wall time / its logged steps (the whole loop:
+controller, plant, monitor and log; one process-wide warm-up run first, so no
+JIT or cache load is counted) and ``resolve_us_*`` is NaN.
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import time
-from collections.abc import Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,6 +32,7 @@ from selfmotion.baselines import registry
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE, RunMetrics, score_run
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
+from selfmotion.engines import Engine, ProcessEngine, make_engine
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.scenarios.paper import Scenario
@@ -27,11 +41,14 @@ from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
 
 MODES = ("dynamic", "kinematic")
+LOOPS = ("auto", "python", "compiled")
+ENGINES = ("local", "dask", "ray")
 
 
 @dataclass(frozen=True)
 class BenchmarkConfig:
-    """What to run: robot spec, scenario count and seed, controllers, mode, workers."""
+    """What to run (robot spec, scenario count and seed, controllers, mode, the
+    simulation loop) and where (engine, its address, workers)."""
 
     robot: str = "wam"
     ee_frame: str | None = None
@@ -42,6 +59,9 @@ class BenchmarkConfig:
     workers: int = 2
     tolerance: float = DEFAULT_TOLERANCE
     generator: GeneratorSettings = field(default_factory=GeneratorSettings)
+    loop: str = "auto"
+    engine: str = "local"
+    address: str | None = None
 
     def validated(self) -> BenchmarkConfig:
         if self.mode not in MODES:
@@ -50,6 +70,10 @@ class BenchmarkConfig:
             raise SelfmotionError(f"--scenarios must be >= 1, got {self.scenarios}")
         if self.workers < 1:
             raise SelfmotionError(f"--workers must be >= 1, got {self.workers}")
+        if self.loop not in LOOPS:
+            raise SelfmotionError(f"unknown loop {self.loop!r}: use auto, python or compiled")
+        if self.engine not in ENGINES:
+            raise SelfmotionError(f"unknown engine {self.engine!r}: use local, dask or ray")
         if not self.tolerance > 0.0:
             raise SelfmotionError(f"the success tolerance must be > 0 m, got {self.tolerance}")
         for name in self.controllers:
@@ -60,22 +84,70 @@ class BenchmarkConfig:
         return self.controllers or tuple(registry.names())
 
 
-def run_single(scenario: Scenario, controller: str, mode: str, tolerance: float) -> RunMetrics:
-    """One closed-loop run of registered method ``controller`` on ``scenario``."""
+def _setup(scenario: Scenario, controller: str, mode: str) -> tuple[Any, Plant, SafetyMonitor]:
     ctrl = registry.build_task_controller(controller, scenario)
-    timed = TimedResolver(ctrl.resolver)
-    ctrl.resolver = timed
     robot = scenario.robot
     plant: Plant
     if mode == "dynamic":
         plant = RigidBodyPlant(robot, scenario.plant_substeps)
-        step_samples = time_controller_steps(ctrl)
     else:
         plant = KinematicPlant(robot.n)
-        step_samples = []
-    monitor = SafetyMonitor(robot.lower, robot.upper)
-    result = simulate_scenario(scenario, ctrl, plant, monitor, mode)
+    return ctrl, plant, SafetyMonitor(robot.lower, robot.upper)
+
+
+def no_compiled_form(scenario: Scenario, controller: str, mode: str) -> str | None:
+    """Why ``controller`` has no compiled loop on ``scenario`` (None if it has one)."""
+    from selfmotion.sim import compiled
+
+    setup = compiled.prepare(*_setup(scenario, controller, mode))
+    return setup if isinstance(setup, str) else None
+
+
+# (controller, mode) pairs this process has run once on the compiled loop.
+_WARM: set[tuple[str, str]] = set()
+
+
+def _warm_up(scenario: Scenario, controller: str, mode: str) -> None:
+    """One 2-step compiled run, so a timed run never includes JIT compilation or
+    loading numba's cache."""
+    if (controller, mode) in _WARM:
+        return
+    short = scenario.with_(t_final=2 * scenario.dt)
+    ctrl, plant, monitor = _setup(short, controller, mode)
+    simulate_scenario(short, ctrl, plant, monitor, mode, engine="compiled")
+    _WARM.add((controller, mode))
+
+
+def run_single(
+    scenario: Scenario, controller: str, mode: str, tolerance: float, loop: str = "python"
+) -> RunMetrics:
+    """One closed-loop run of registered method ``controller`` on ``scenario``.
+
+    ``loop`` "python" (the default here, for per-call timings), "compiled"
+    (raises if the method has no compiled form) or "auto" (compiled where there
+    is one); the module docstring says what the timing columns hold for each.
+    """
+    if loop not in LOOPS:
+        raise SelfmotionError(f"unknown loop {loop!r}: use auto, python or compiled")
+    ctrl, plant, monitor = _setup(scenario, controller, mode)
+    on_compiled = loop == "compiled" or (
+        loop == "auto" and no_compiled_form(scenario, controller, mode) is None
+    )
+    resolve_us = step_us = (float("nan"), float("nan"))
+    if on_compiled:
+        _warm_up(scenario, controller, mode)
+        result = simulate_scenario(scenario, ctrl, plant, monitor, mode, engine="compiled")
+        per_step = result.wall_time * 1e6 / max(1, result.log.t.size)
+        step_us = (per_step, per_step)
+    else:
+        timed = TimedResolver(ctrl.resolver)
+        ctrl.resolver = timed
+        step_samples = time_controller_steps(ctrl) if mode == "dynamic" else []
+        result = simulate_scenario(scenario, ctrl, plant, monitor, mode, engine="python")
+        resolve_us = median_p95_us(timed.samples_ns)
+        step_us = median_p95_us(step_samples)
     family = scenario.name.rsplit("-", 1)[-1]
+    robot = scenario.robot
     return score_run(
         result,
         robot.lower,
@@ -84,9 +156,10 @@ def run_single(scenario: Scenario, controller: str, mode: str, tolerance: float)
         family=family,
         controller=controller,
         mode=mode,
+        loop=str(result.log.meta.get("engine", "compiled" if on_compiled else "python")),
         tolerance=tolerance,
-        resolve_us=median_p95_us(timed.samples_ns),
-        step_us=median_p95_us(step_samples),
+        resolve_us=resolve_us,
+        step_us=step_us,
     )
 
 
@@ -106,50 +179,103 @@ def _scenario(config: BenchmarkConfig, index: int) -> Scenario:
 
 
 def _job(args: tuple[BenchmarkConfig, int, str]) -> dict[str, Any]:
+    """One run, as a row of the per-run table (module-level, so any engine can ship it)."""
     config, index, controller = args
     scenario = _scenario(config, index)
-    return run_single(scenario, controller, config.mode, config.tolerance).row()
+    loop = config.loop
+    return run_single(scenario, controller, config.mode, config.tolerance, loop).row()
 
 
-def iter_runs(config: BenchmarkConfig) -> Iterator[dict[str, Any]]:
-    """Rows of the per-run table as runs finish (any order)."""
-    cfg = config.validated()
-    load_robot(cfg.robot, cfg.ee_frame)  # fail early, in the parent, on a bad robot
-    jobs = [(cfg, i, c) for i in range(cfg.scenarios) for c in cfg.controller_names()]
-    if cfg.workers == 1:
-        for job in jobs:
-            yield _job(job)
-        return
-    ctx = mp.get_context("fork")
-    with ProcessPoolExecutor(max_workers=cfg.workers, mp_context=ctx) as pool:
-        yield from pool.map(_job, jobs, chunksize=max(1, len(jobs) // (cfg.workers * 20)))
+def jobs_of(config: BenchmarkConfig) -> list[tuple[BenchmarkConfig, int, str]]:
+    """Every (config, scenario index, controller) run, in table order."""
+    return [(config, i, c) for i in range(config.scenarios) for c in config.controller_names()]
+
+
+def _check_compiled(cfg: BenchmarkConfig) -> None:
+    """With ``loop="compiled"``, fail here (once) for methods with no compiled form."""
+    robot = load_robot(cfg.robot, cfg.ee_frame)
+    scenario = generate_scenario(robot, cfg.seed, 0, cfg.generator)
+    missing = {c: no_compiled_form(scenario, c, cfg.mode) for c in cfg.controller_names()}
+    bad = [f"{c} ({why})" for c, why in missing.items() if why is not None]
+    if bad:
+        raise SelfmotionError(
+            "--loop compiled, but these methods have no compiled loop: " + "; ".join(bad)
+            + " (use --loop auto to run them on the Python loop)"
+        )
+
+
+def make_benchmark_engine(cfg: BenchmarkConfig, jobs: int) -> Engine:
+    """The engine of ``cfg``: local processes are forked (so registered methods
+    carry over); every engine is sized min(workers, jobs)."""
+    return make_engine(cfg.engine, cfg.workers, cfg.address, start_method="fork", jobs=jobs)
 
 
 @dataclass
 class BenchmarkResult:
-    """The per-run rows (in scenario, controller order) and the wall time (s)."""
+    """The per-run rows (in scenario, controller order), the wall time (s), the
+    engine's name and worker count, and whether Ctrl-C stopped it early (then
+    ``rows`` holds the runs that finished, of ``total``)."""
 
     rows: list[dict[str, Any]]
     wall_time: float
+    engine: str = "serial"
+    workers: int = 1
+    total: int = 0
+    interrupted: bool = False
 
 
-def run_benchmark(config: BenchmarkConfig, progress: bool = True) -> BenchmarkResult:
-    """Run everything; show a tqdm progress bar when ``progress``."""
+def run_benchmark(
+    config: BenchmarkConfig,
+    progress: bool = True,
+    engine: Engine | None = None,
+    on_row: Callable[[dict[str, Any]], None] | None = None,
+) -> BenchmarkResult:
+    """Run everything on ``engine`` (default: the one ``config`` names, started
+    and closed here); call ``on_row`` with each row as its run finishes and show
+    a tqdm bar advancing per run when ``progress``. On Ctrl-C while runs are
+    going, return the finished rows with ``interrupted`` set."""
+    from tqdm import tqdm
+
     cfg = config.validated()
-    total = cfg.scenarios * len(cfg.controller_names())
+    load_robot(cfg.robot, cfg.ee_frame)  # fail early, in the parent, on a bad robot
+    if cfg.loop == "compiled":
+        _check_compiled(cfg)
+    jobs = jobs_of(cfg)
     start = time.perf_counter()
     rows: list[dict[str, Any]] = []
-    runs = iter_runs(cfg)
-    if progress:
-        from tqdm import tqdm
+    own = engine is None
+    eng = make_benchmark_engine(cfg, len(jobs)) if engine is None else engine
+    interrupted = False
+    try:
+        # the bar starts once the engine is up, so an engine error prints alone
+        bar = tqdm(total=len(jobs), unit="run", desc="benchmark", disable=not progress)
 
-        for row in tqdm(runs, total=total, unit="run", desc="benchmark"):
+        def done(i: int, row: dict[str, Any]) -> None:
             rows.append(row)
-    else:
-        rows.extend(runs)
+            bar.update(1)
+            if on_row is not None:
+                on_row(row)
+
+        try:
+            eng.map(_job, jobs, done)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            bar.close()
+        workers = eng.pool_size if isinstance(eng, ProcessEngine) else eng.workers
+    finally:
+        if own:
+            eng.close()
     order = {c: k for k, c in enumerate(cfg.controller_names())}
     rows.sort(key=lambda r: (r["scenario"], order[r["controller"]]))
-    return BenchmarkResult(rows=rows, wall_time=time.perf_counter() - start)
+    return BenchmarkResult(
+        rows=rows,
+        wall_time=time.perf_counter() - start,
+        engine=eng.name,
+        workers=workers,
+        total=len(jobs),
+        interrupted=interrupted,
+    )
 
 
 def controllers_for(names: Sequence[str] | None) -> tuple[str, ...]:

@@ -190,5 +190,15 @@ def write_summary(summary: dict[str, Any], meta: dict[str, Any], out: Path) -> l
         f"final |e| < {meta['tolerance']} m. Medians over runs. "
         f"Wall time {meta['wall_time_s']:.0f} s on {meta['workers']} worker(s)."
     )
+    if meta.get("loop", "python") != "python":
+        header += (
+            f" Loop: {meta['loop']}; on the compiled loop resolve us is not measured (-) "
+            "and step us is the run's wall time per step (the whole loop)."
+        )
+    if meta.get("interrupted"):
+        header += (
+            f"\n\n**Interrupted (Ctrl-C): {meta['runs']} of {meta['runs_total']} runs "
+            "finished; only those are summarised.**"
+        )
     (out / "summary.md").write_text(summary_markdown(summary, header))
     return [out / "summary.json", out / "summary.md"]

@@ -1,15 +1,24 @@
-"""``selfmotion benchmark``: every controller on many seeded scenarios, in parallel."""
+"""``selfmotion benchmark``: every controller on many seeded scenarios, in parallel
+on local processes, Dask distributed or Ray (selfmotion.engines)."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import sys
 
 from selfmotion.baselines import registry
 from selfmotion.bench import plots
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
-from selfmotion.bench.runner import MODES, BenchmarkConfig, controllers_for, run_benchmark
+from selfmotion.bench.runner import (
+    ENGINES,
+    LOOPS,
+    MODES,
+    BenchmarkConfig,
+    controllers_for,
+    run_benchmark,
+)
 from selfmotion.bench.summary import summarize_runs, write_summary, write_table
 from selfmotion.commands.common import prepare_output_dir
 from selfmotion.errors import SelfmotionError
@@ -34,7 +43,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--mode", default="dynamic", help="dynamic (default) or kinematic")
     parser.add_argument(
-        "--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes (default 2)"
+        "--workers", type=int, default=min(2, os.cpu_count() or 1),
+        help="processes (default 2; never more than there are runs)",
+    )
+    parser.add_argument(
+        "--engine", choices=ENGINES, default="local",
+        help="local processes (default, forked), Dask distributed, or Ray",
+    )
+    parser.add_argument("--address", help="scheduler/cluster address for --engine dask|ray")
+    parser.add_argument(
+        "--loop", choices=LOOPS, default="auto",
+        help="simulation loop: auto (default: compiled where a method has one), python "
+        "(per-call resolve/step timings) or compiled (fail for methods without one)",
     )
     parser.add_argument("--t-final", type=float, default=4.0, help="horizon per scenario, s (4)")
     parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (1e-3)")
@@ -63,10 +83,19 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         tolerance=args.tolerance,
         generator=GeneratorSettings(t_final=args.t_final, dt=args.dt),
+        loop=args.loop,
+        engine=args.engine,
+        address=args.address,
     ).validated()
     result = run_benchmark(config, progress=not args.no_progress)
+    if result.interrupted and not result.rows:
+        print(f"selfmotion: interrupted before any of the {result.total} runs finished",
+              file=sys.stderr)
+        return 130
     written = write_table(result.rows, out)
     summary = summarize_runs(result.rows, controllers)
+    ran = {r["controller"] for r in result.rows}
+    controllers = tuple(c for c in controllers if c in ran)  # all, unless interrupted
     meta = {
         "robot": args.robot,
         "ee_frame": args.ee_frame,
@@ -76,7 +105,14 @@ def run(args: argparse.Namespace) -> int:
         "t_final": args.t_final,
         "dt": args.dt,
         "tolerance": args.tolerance,
-        "workers": args.workers,
+        "engine": result.engine,
+        "address": args.address,
+        "workers": result.workers,
+        "workers_requested": args.workers,
+        "loop": args.loop,
+        "runs": len(result.rows),
+        "runs_total": result.total,
+        "interrupted": result.interrupted,
         "controllers": list(controllers),
         "wall_time_s": result.wall_time,
         "cpu_count": os.cpu_count(),
@@ -97,4 +133,8 @@ def run(args: argparse.Namespace) -> int:
     print((out / "summary.md").read_text())
     print(json.dumps({"wall_time_s": round(result.wall_time, 1)}))
     print("wrote " + ", ".join(str(p) for p in written))
+    if result.interrupted:
+        print(f"selfmotion: interrupted: wrote the {len(result.rows)} of {result.total} runs "
+              "that had finished", file=sys.stderr)
+        return 130
     return 0
