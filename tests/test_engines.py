@@ -84,3 +84,10 @@ def test_tune_parallel_is_the_same_module() -> None:
 
     assert parallel.ProcessEngine is engines.ProcessEngine
     assert parallel.make_engine is engines.make_engine
+
+
+def test_a_dask_local_cluster_is_no_larger_than_the_jobs() -> None:
+    pytest.importorskip("distributed")
+    with make_engine("dask", 8, jobs=2) as e:
+        assert e.workers == 2
+        assert e.map(_pid, [0, 1, 2]) and len(set(e.map(_pid, list(range(6))))) <= 2
