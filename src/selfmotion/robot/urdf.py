@@ -64,6 +64,16 @@ def load_urdf(path: str | Path, ee_frame: str | None = None, name: str | None = 
 
 def _chain_to(full: pin.Model, ee_frame: str, path: Path) -> pin.Model:
     """Lock every joint that is not an ancestor of ``ee_frame``."""
+    lock, q_ref = chain_locks(full, ee_frame, path)
+    if not lock:
+        return full
+    reduced: pin.Model = pin.buildReducedModel(full, lock, q_ref)
+    return reduced
+
+
+def chain_locks(full: pin.Model, ee_frame: str, path: Path) -> tuple[list[int], np.ndarray]:
+    """(joints to lock, reference configuration) that reduce ``full`` to the chain
+    from the root to ``ee_frame`` (also used to reduce the collision geometry)."""
     jid = full.frames[full.getFrameId(ee_frame)].parentJoint
     chain: set[int] = set()
     while jid > 0:
@@ -72,14 +82,11 @@ def _chain_to(full: pin.Model, ee_frame: str, path: Path) -> pin.Model:
     if not chain:
         raise SelfmotionError(f"frame {ee_frame!r} in {path} is not moved by any joint")
     lock = [j for j in range(1, full.njoints) if j not in chain]
-    if not lock:
-        return full
     q_ref = pin.neutral(full)
     lo, hi = full.lowerPositionLimit, full.upperPositionLimit
     finite = np.isfinite(lo) & np.isfinite(hi) & (np.abs(lo) < 1e10) & (np.abs(hi) < 1e10)
     q_ref[finite] = 0.5 * (lo[finite] + hi[finite])
-    reduced: pin.Model = pin.buildReducedModel(full, lock, q_ref)
-    return reduced
+    return lock, q_ref
 
 
 def _check_joints(model: pin.Model, path: Path) -> None:

@@ -4,12 +4,16 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
 
 from selfmotion.validation import FloatArray
+
+if TYPE_CHECKING:
+    from selfmotion.geometry.collision import CollisionModel
+    from selfmotion.geometry.scene import Scene
 
 
 @dataclass(frozen=True)
@@ -150,3 +154,105 @@ def stop_event(
         bound,
         f"q_{joint + 1} crossed its {side} limit {bound:.4f} rad",
     )
+
+
+COLLISION = "collision"
+
+
+@dataclass(frozen=True)
+class CollisionStop(StopEvent):
+    """A ``collision`` stop: ``pair`` names the two bodies (link or obstacle) that
+    touched; ``value`` is their distance at the end of the step (m, <= margin)."""
+
+    pair: tuple[str, str] | None = None
+
+
+class CollisionMonitor(SafetyMonitor):
+    """The :class:`SafetyMonitor` rules plus a contact rule: the run stops with
+    reason ``collision`` at the first step after which a monitored body pair is
+    closer than ``margin`` (m, default 0: touching or penetrating).
+
+    Monitored: every moving link against every obstacle of ``scene`` and, with
+    ``self_collision``, the collision model's self pairs. The stop time is
+    interpolated linearly in the distance within the step, like the joint-limit
+    crossing; whichever rule trips first in time wins. Being a subclass, it
+    leaves SafetyMonitor (and its compiled ``check_step``) unchanged; the
+    compiled loop refuses it, so runs with it take the Python loop.
+    """
+
+    def __init__(
+        self,
+        lower: FloatArray,
+        upper: FloatArray,
+        collision: CollisionModel,
+        scene: Scene | None = None,
+        self_collision: bool = True,
+        margin: float = 0.0,
+        torque_limit: FloatArray | None = None,
+        stop_at_joint_limit: bool = True,
+    ) -> None:
+        from selfmotion.errors import SelfmotionError
+        from selfmotion.geometry.distance import PairDistances
+
+        super().__init__(lower, upper, torque_limit, stop_at_joint_limit)
+        if not np.isfinite(margin) or margin < 0.0:
+            raise SelfmotionError(f"collision margin must be >= 0 m, got {margin!r}")
+        n_arm = len(collision.links)
+        n_obs = 0 if scene is None else len(scene)
+        pairs = [
+            (g, n_arm + o)
+            for g in range(n_arm)
+            if collision.joint_of(g) > 0
+            for o in range(n_obs)
+        ]
+        if self_collision:
+            pairs += list(collision.self_pairs)
+        self.margin = float(margin)
+        self.distances = PairDistances(collision, scene, pairs)
+        self._q_prev: FloatArray | None = None
+        self._d_prev: FloatArray | None = None
+
+    def _distance(self, q: FloatArray) -> FloatArray:
+        if self._q_prev is not None and np.array_equal(q, self._q_prev):
+            assert self._d_prev is not None
+            return self._d_prev
+        return self.distances.compute(q).distance
+
+    def check(
+        self, t0: float, q0: FloatArray, t1: float, q1: FloatArray, tau: FloatArray | None
+    ) -> StopEvent | None:
+        """The core rules, then the contact rule on q1 (earliest in time wins)."""
+        core = super().check(t0, q0, t1, q1, tau)
+        if core is not None and core.reason == "non_finite":
+            return core
+        if self.distances.k == 0:
+            return core
+        q1v = np.asarray(q1, dtype=float)
+        d1 = np.array(self.distances.compute(q1v).distance)
+        hit = np.flatnonzero(d1 <= self.margin)
+        contact: StopEvent | None = None
+        if hit.size:
+            d0 = self._distance(np.asarray(q0, dtype=float))
+            frac = np.ones(hit.size)
+            for j, i in enumerate(hit.tolist()):
+                if d0[i] > self.margin and d0[i] != d1[i]:
+                    frac[j] = (d0[i] - self.margin) / (d0[i] - d1[i])
+                elif d0[i] <= self.margin:
+                    frac[j] = 0.0
+            first = int(np.argmin(frac))
+            i_hit = int(hit[first])
+            a, b = self.distances.pair_label(i_hit)
+            t_hit = t0 + float(np.clip(frac[first], 0.0, 1.0)) * (t1 - t0)
+            contact = CollisionStop(
+                t_hit,
+                COLLISION,
+                None,
+                float(d1[i_hit]),
+                f"{a} touched {b} at t = {t_hit:.4f} s (distance {d1[i_hit]:.4f} m at the "
+                "end of the step)",
+                pair=(a, b),
+            )
+        self._q_prev, self._d_prev = q1v.copy(), d1
+        if core is not None and (contact is None or core.time <= contact.time):
+            return core
+        return contact

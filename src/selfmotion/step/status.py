@@ -24,6 +24,7 @@ class Status(IntEnum):
     TORQUE_LIMIT = 7  # |tau_i| above its limit
     JOINT_LIMIT_LOWER = 8  # q_i crossed its lower limit
     JOINT_LIMIT_UPPER = 9  # q_i crossed its upper limit
+    COLLISION = 10  # a link touched an obstacle or another link (sim/safety.py)
 
     @property
     def reason(self) -> str:
@@ -42,6 +43,7 @@ _REASONS = {
     Status.TORQUE_LIMIT: "torque_limit",
     Status.JOINT_LIMIT_LOWER: "joint_limit",
     Status.JOINT_LIMIT_UPPER: "joint_limit",
+    Status.COLLISION: "collision",
 }
 
 # Plain ints for numba kernels.
@@ -55,3 +57,4 @@ NON_FINITE = int(Status.NON_FINITE)
 TORQUE_LIMIT = int(Status.TORQUE_LIMIT)
 JOINT_LIMIT_LOWER = int(Status.JOINT_LIMIT_LOWER)
 JOINT_LIMIT_UPPER = int(Status.JOINT_LIMIT_UPPER)
+COLLISION = int(Status.COLLISION)

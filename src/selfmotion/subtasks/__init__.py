@@ -3,10 +3,13 @@
 from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
 from selfmotion.subtasks.joint_limits import JointLimitSubtask, joint_limit_beta
 from selfmotion.subtasks.manipulability import ManipulabilitySubtask, manipulability
+from selfmotion.subtasks.obstacles import ObstacleSubtask, SelfCollisionSubtask
 
 __all__ = [
     "JointLimitSubtask",
     "ManipulabilitySubtask",
+    "ObstacleSubtask",
+    "SelfCollisionSubtask",
     "Subtask",
     "SubtaskValues",
     "evaluate_subtasks",

@@ -1,0 +1,144 @@
+"""Obstacle and self-collision avoidance subtasks (issue 12).
+
+One beta per monitored pair of *bodies* (a link of the arm and an obstacle,
+or two non-adjacent links):
+
+    beta_k(q) = (d_k(q) - d_safe) / length_scale,   d_k = min over the geometry
+    pairs (g1 on body 1, g2 on body 2) of d(g1, g2),
+
+positive while the bodies are more than d_safe apart. We take the minimum per
+body pair rather than one beta per geometry pair: the number of betas (and of
+columns in the logs) stays at links x obstacles whatever the geometry, and a
+body pair's beta is the quantity the safety rule cares about; the minimum
+switches between geometries of one body only where two of them are equally
+close (a non-smooth point like a witness-feature switch).
+
+Gradient: d beta_k / dq = n^T (J_p2 - J_p1) / length_scale at the minimising
+geometry pair (selfmotion.geometry.distance), with n the unit normal from
+body 1 (the link) to body 2 (the obstacle, whose J_p2 = 0, or the other link).
+
+``length_scale`` (m, default 1) only rescales beta for the APF's
+y = exp(-k_s beta) (22): with 1 m, beta is the clearance in metres.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.geometry.collision import CollisionModel
+from selfmotion.geometry.distance import PairDistances, PairResult
+from selfmotion.geometry.scene import Scene
+from selfmotion.robot.model import Kinematics
+from selfmotion.subtasks.base import SubtaskValues
+from selfmotion.validation import FloatArray, check_positive
+
+IntArray = NDArray[np.int64]
+
+
+class _BodyPairSubtask:
+    """beta per body pair from the minimum over its geometry pairs."""
+
+    name = "distance"
+
+    def __init__(
+        self,
+        collision: CollisionModel,
+        scene: Scene | None,
+        pairs: Sequence[tuple[int, int]],
+        d_safe: float,
+        length_scale: float,
+    ) -> None:
+        if not np.isfinite(d_safe) or d_safe < 0.0 or d_safe > 1.0:
+            raise SelfmotionError(f"d_safe must be in [0, 1] m, got {d_safe!r}")
+        self.d_safe = float(d_safe)
+        self.length_scale = check_positive(length_scale, "length_scale (m)")
+        probe = PairDistances(collision, scene, pairs)
+        keys = [probe.pair_label(i) for i in range(probe.k)]
+        groups: list[tuple[str, str]] = []
+        for key in keys:
+            if key not in groups:
+                groups.append(key)
+        group_of = np.array([groups.index(key) for key in keys], dtype=np.int64)
+        order = np.argsort(group_of, kind="stable")
+        self.distances = PairDistances(collision, scene, [probe.pairs[i] for i in order])
+        self.group = group_of[order]
+        self.groups = groups
+        self.size = len(groups)
+        self.last: PairResult | None = None
+        self.last_pair = np.zeros(self.size, dtype=np.int64)
+        if self.size == 0:
+            raise SelfmotionError(f"{self.name}: no pairs to monitor")
+
+    def body_distances(self, q: FloatArray) -> tuple[FloatArray, IntArray]:
+        """(d_k, index of the minimising geometry pair) for every body pair at q."""
+        res = self.distances.compute(np.asarray(q, dtype=float))
+        self.last = res
+        order = np.lexsort((res.distance, self.group))
+        starts = np.searchsorted(self.group[order], np.arange(self.size))
+        best = order[starts]
+        self.last_pair = best
+        return res.distance[best], best
+
+    def evaluate(self, q: FloatArray, kin: Kinematics) -> SubtaskValues:
+        """beta_k = (d_k - d_safe)/length_scale and its gradient (module docstring)."""
+        d, best = self.body_distances(q)
+        assert self.last is not None
+        grad = self.distances.gradient(self.last, best)
+        return SubtaskValues(
+            beta=(d - self.d_safe) / self.length_scale, gradient=grad / self.length_scale
+        )
+
+    def labels(self) -> list[str]:
+        return [f"d({a},{b})" for a, b in self.groups]
+
+
+class ObstacleSubtask(_BodyPairSubtask):
+    """beta_k = d(link, obstacle) - d_safe for every moving link with geometry and
+    every obstacle of the scene (links x obstacles betas, link-major).
+
+    ``links``: the bodies to monitor (names as in ``collision.links``; default
+    every body on a joint other than the world).
+    """
+
+    name = "obstacles"
+
+    def __init__(
+        self,
+        collision: CollisionModel,
+        scene: Scene,
+        d_safe: float = 0.05,
+        links: Sequence[str] | None = None,
+        length_scale: float = 1.0,
+    ) -> None:
+        if len(scene) == 0:
+            raise SelfmotionError("ObstacleSubtask needs a scene with at least one obstacle")
+        known = collision.link_names()
+        chosen = list(links) if links is not None else known
+        for name in chosen:
+            if name not in known:
+                raise SelfmotionError(f"unknown link {name!r}; links: {', '.join(known)}")
+        n_arm = len(collision.links)
+        pairs = [
+            (g, n_arm + o)
+            for g in range(n_arm)
+            if collision.links[g] in chosen and collision.joint_of(g) > 0
+            for o in range(len(scene))
+        ]
+        super().__init__(collision, scene, pairs, d_safe, length_scale)
+
+
+class SelfCollisionSubtask(_BodyPairSubtask):
+    """beta_k = d(link a, link b) - d_safe for the body pairs of
+    ``collision.self_pairs`` (non-adjacent links, see
+    :func:`selfmotion.geometry.collision.self_collision_pairs`)."""
+
+    name = "self_collision"
+
+    def __init__(
+        self, collision: CollisionModel, d_safe: float = 0.02, length_scale: float = 1.0
+    ) -> None:
+        super().__init__(collision, None, collision.self_pairs, d_safe, length_scale)
