@@ -8,6 +8,7 @@ import numpy as np
 
 from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.membership import PAPER_Z
+from selfmotion.geometry.scene import Scene
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
@@ -22,7 +23,10 @@ class Scenario:
     """Everything a run needs besides the controller's own options.
 
     alpha (1/s), ks, K (N m s/rad) and z as in Section 5.1; dt is the control
-    period (s); plant_substeps splits it for the rigid-body plant.
+    period (s); plant_substeps splits it for the rigid-body plant. scene: the
+    fixed obstacles around the arm (docs/obstacles.md), none by default; the
+    paper's controllers do not look at it (an ObstacleSubtask and a
+    CollisionMonitor do).
     """
 
     name: str
@@ -37,6 +41,7 @@ class Scenario:
     k_gain: float = 40.0
     z: FloatArray = field(default_factory=lambda: PAPER_Z.copy())
     plant_substeps: int = 1
+    scene: Scene | None = None
 
     def validated(self) -> Scenario:
         """Check every field; return self or raise SelfmotionError with the reason."""
@@ -53,6 +58,8 @@ class Scenario:
             check_positive(a, "alpha")
         if self.plant_substeps < 1:
             raise SelfmotionError("plant_substeps must be >= 1")
+        if self.scene is not None and not isinstance(self.scene, Scene):
+            raise SelfmotionError(f"scene must be a selfmotion.geometry.Scene, got {self.scene!r}")
         x_d, xd_d = self.trajectory(0.0)
         as_vector(x_d, 3, "x_d(0)")
         as_vector(xd_d, 3, "xd_d(0)")
