@@ -31,11 +31,23 @@ optional is required)::
     k_gain = 40.0                # N m s/rad
     z = [1.8959, 0.1002, 8.0866, 0.1508, 0.3145, 0.6014]
 
+    [scene]                      # optional: fixed obstacles (docs/obstacles.md)
+    [[scene.obstacles]]
+    kind = "sphere"              # "sphere", "box", "capsule" or "cylinder"
+    name = "ball"                # optional, default kind + index ("sphere1")
+    position = [0.4, 0.2, 0.5]   # m, world (= base) frame
+    radius = 0.05                # m (sphere, capsule, cylinder)
+    # length = 0.3               # m (capsule, cylinder: the axis, along local z)
+    # size = [0.2, 0.1, 0.3]     # m (box: full edge lengths)
+    # rpy = [0.0, 0.0, 1.57]     # rad, optional, or quaternion = [w, x, y, z]
+
 Checks: unknown keys and tables (with the allowed ones listed), wrong types
 and lengths, q0 outside the joint limits, lengths that look like
 millimetres (|value| > 10 m), angles that look like degrees, and targets
-beyond the arm's reach (selfmotion.scenarios.reach). Every message names the
-file and the key.
+beyond the arm's reach (selfmotion.scenarios.reach); in the scene: unknown
+kinds, keys another kind needs or does not take, sizes <= 0, NaN, lengths over
+10 m, roll-pitch-yaw beyond 2 pi, non-unit quaternions. Every message names
+the file and the key.
 """
 
 from __future__ import annotations
@@ -48,6 +60,7 @@ import numpy as np
 
 from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.membership import PAPER_Z, check_z
+from selfmotion.geometry.scene import KINDS, Obstacle, Scene
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import load_urdf, panda
 from selfmotion.robot.wam import wam7
@@ -57,12 +70,22 @@ from selfmotion.scenarios.reach import check_reachable
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 from selfmotion.validation import FloatArray
 
-_TOP = {"name", "t_final", "dt", "plant_substeps", "robot", "start", "trajectory", "gains"}
+_TOP = {
+    "name", "t_final", "dt", "plant_substeps", "robot", "start", "trajectory", "gains", "scene",
+}  # fmt: skip
 _ROBOT = {"name", "urdf", "ee_frame"}
 _START = {"q0", "q0_deg", "qd0"}
 _LISSAJOUS = {"type", "centre", "amplitude", "omega", "phase"}
 _LINE = {"type", "start", "end", "period"}
 _GAINS = {"alpha", "ks", "k_gain", "z"}
+_SCENE = {"obstacles"}
+_POSE = {"kind", "name", "position", "rpy", "quaternion"}
+_OBSTACLE = {
+    "sphere": _POSE | {"radius"},
+    "box": _POSE | {"size"},
+    "capsule": _POSE | {"radius", "length"},
+    "cylinder": _POSE | {"radius", "length"},
+}
 _MAX_LENGTH_M = 10.0
 
 
@@ -190,6 +213,46 @@ def _trajectory(r: _Reader) -> Trajectory:
     raise r.error(f"trajectory.type must be 'lissajous' or 'line', got {kind!r}")
 
 
+def _obstacle(path: Path, table: object, i: int) -> Obstacle:
+    where = f"scene.obstacles[{i}]"
+    if not isinstance(table, dict):
+        raise SelfmotionError(f"{path}: {where} must be a table ([[scene.obstacles]])")
+    kind = table.get("kind")
+    if kind not in KINDS:
+        raise SelfmotionError(
+            f"{path}: {where}.kind must be one of {', '.join(KINDS)}, got {kind!r}"
+        )
+    r = _Reader(path, table, where, _OBSTACLE[kind])
+    name = r.text("name", f"{kind}{i + 1}")
+    position = _lengths(r, "position", r.vector("position", 3)).tolist()
+    rpy = r.vector("rpy", 3).tolist() if r.has("rpy") else None
+    quat = r.vector("quaternion", 4).tolist() if r.has("quaternion") else None
+    try:
+        if kind == "sphere":
+            return Obstacle.sphere(position, r.number("radius"), name=name)
+        if kind == "box":
+            size = _lengths(r, "size", r.vector("size", 3)).tolist()
+            return Obstacle.box(position, size, rpy=rpy, quaternion=quat, name=name)
+        radius, length = r.number("radius"), r.number("length")
+        make = Obstacle.capsule if kind == "capsule" else Obstacle.cylinder
+        return make(position, radius, length, rpy=rpy, quaternion=quat, name=name)
+    except SelfmotionError as exc:
+        if str(exc).startswith(str(path)):
+            raise
+        raise SelfmotionError(f"{path}: {where}: {exc}") from None
+
+
+def _scene(r: _Reader) -> Scene:
+    obstacles = r.table.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise r.error("scene.obstacles must be an array of tables ([[scene.obstacles]])")
+    items = [_obstacle(r.path, t, i) for i, t in enumerate(obstacles)]
+    try:
+        return Scene(items)
+    except SelfmotionError as exc:
+        raise r.error(f"scene: {exc}") from None
+
+
 def _triple(v: FloatArray) -> tuple[float, float, float]:
     return (float(v[0]), float(v[1]), float(v[2]))
 
@@ -232,6 +295,7 @@ def load_scenario(path: str | Path) -> Scenario:
     start_r = top.sub("start", _START)
     traj_r = top.sub("trajectory", _LISSAJOUS | _LINE)
     gains_r = top.sub("gains", _GAINS, required=False)
+    scene_r = top.sub("scene", _SCENE, required=False)
     assert robot_r is not None and start_r is not None and traj_r is not None
     t_final = top.number("t_final")
     dt = top.number("dt", 1e-3)
@@ -261,6 +325,7 @@ def load_scenario(path: str | Path) -> Scenario:
         except SelfmotionError as exc:
             raise gains_r.error(f"gains.z: {exc}") from None
     name = top.text("name", p.stem)
+    scene = _scene(scene_r) if scene_r is not None else None
     return Scenario(
         name=name,
         robot=robot,
@@ -274,4 +339,5 @@ def load_scenario(path: str | Path) -> Scenario:
         k_gain=k_gain,
         z=z,
         plant_substeps=int(substeps),
+        scene=scene,
     ).validated()
