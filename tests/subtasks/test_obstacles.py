@@ -43,8 +43,7 @@ def _fd_check(sub: Subtask, robot, seed: int, samples: int = 6) -> int:  # type:
             lm = sub.last  # type: ignore[attr-defined]
             pair_m = sub.last_pair  # type: ignore[attr-defined]
             jump = np.maximum(
-                np.linalg.norm(lp.p1[pair_p] - lm.p1[pair_m], axis=1),
-                np.linalg.norm(lp.p2[pair_p] - lm.p2[pair_m], axis=1),
+                np.linalg.norm(lp.p1 - lm.p1, axis=1), np.linalg.norm(lp.p2 - lm.p2, axis=1)
             )
             ok = (pair_p == pair0) & (pair_m == pair0) & (jump < 1e-2)
             fd = (bp.beta - bm.beta) / (2 * h)
@@ -66,12 +65,9 @@ def test_obstacle_subtask_is_one_beta_per_link_and_obstacle() -> None:
     res = sub.last
     assert res is not None
     for k, (link, obs) in enumerate(sub.groups):
-        rows = [
-            i
-            for i in range(sub.distances.k)
-            if sub.distances.pair_label(i) == (link, obs)
-        ]
+        rows = [i for i in range(sub.distances.k) if sub.distances.pair_label(i) == (link, obs)]
         assert vals.beta[k] == pytest.approx(res.distance[rows].min() - 0.05)
+        assert res.rows[k] in rows
     # link1 moves only about z through the base origin: its spheres never move
     assert np.allclose(vals.gradient[:3], 0.0)
 

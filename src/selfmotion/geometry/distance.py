@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import coal
 import numpy as np
 import pinocchio as pin
+from numba import njit
 from numpy.typing import NDArray
 
 from selfmotion.errors import SelfmotionError
@@ -47,13 +48,15 @@ EPA_TOLERANCE = 1e-10
 
 @dataclass(frozen=True)
 class PairResult:
-    """Distances at one configuration for k pairs.
+    """Distances at one configuration for k pairs, witness data for r of them.
 
-    distance (k,) m (negative in penetration); p1, p2 (k, 3) witness points
-    (world, m); normal (k, 3) unit, from object 1 to object 2.
+    distance (k,) m (negative in penetration), every pair; rows (r,): the
+    pairs whose witness data follow; p1, p2 (r, 3) witness points (world, m);
+    normal (r, 3) unit, from object 1 to object 2.
     """
 
     distance: FloatArray
+    rows: NDArray[np.int64]
     p1: FloatArray
     p2: FloatArray
     normal: FloatArray
@@ -110,6 +113,8 @@ class PairDistances:
                     mask[j, idx : idx + model.joints[s].nv] = 1.0
         self._mask = mask
         self.k = len(self.pairs)
+        self._results: list[coal.DistanceResult] = []
+        self._dist = np.zeros(self.k)
 
     def obstacle_index(self, name: str) -> int:
         """The combined-model index of obstacle ``name``."""
@@ -123,39 +128,88 @@ class PairDistances:
         a, b = self.pairs[i]
         return self.names[a], self.names[b]
 
-    def compute(self, q: FloatArray) -> PairResult:
-        """Distances and witness points of every pair at q (one pass of
-        ``pin.computeJointJacobians`` + ``pin.computeDistances``)."""
+    def distances(self, q: FloatArray) -> FloatArray:
+        """d of every pair at q, shape (k,), m (one pass of ``pin.computeJointJacobians``,
+        ``pin.updateGeometryPlacements`` and ``pin.computeDistances``); the coal
+        results are kept for :meth:`witnesses` and the Jacobians for :meth:`gradient`."""
         model, data = self.robot.model, self.data
         pin.computeJointJacobians(model, data, q)
         pin.updateGeometryPlacements(model, data, self.geom, self.gdata)
         pin.computeDistances(self.geom, self.gdata)
-        k = self.k
-        dist = np.empty(k)
-        p1 = np.empty((k, 3))
-        p2 = np.empty((k, 3))
-        normal = np.empty((k, 3))
-        for i, res in enumerate(self.gdata.distanceResults):
-            dist[i] = res.min_distance
-            p1[i] = res.getNearestPoint1()
-            p2[i] = res.getNearestPoint2()
-            normal[i] = res.normal
-        return PairResult(dist, p1, p2, normal)
+        self._results = list(self.gdata.distanceResults)
+        dist = np.array([res.min_distance for res in self._results])
+        self._dist = dist
+        return dist
 
-    def gradient(self, result: PairResult, rows: NDArray[np.int64] | None = None) -> FloatArray:
-        """d d_i / dq = n^T (J_p2 - J_p1) for the pairs ``rows`` (default all), shape (r, n).
-
-        Uses the joint Jacobians of the last :meth:`compute` (world frame,
-        ``data.J``).
-        """
+    def witnesses(self, rows: NDArray[np.int64] | None = None) -> PairResult:
+        """Witness points and normals of the pairs ``rows`` (default all) from the
+        last :meth:`distances` call. Reading them from coal costs about 0.7 us per
+        pair, so callers that need only some pairs ask for those."""
         idx = np.arange(self.k) if rows is None else np.asarray(rows, dtype=np.int64)
-        jac = np.asarray(self.data.J)  # (6, n): [v at the world origin; omega] per column
-        jv, jw = jac[:3], jac[3:]
-        n = result.normal[idx]
-        g2 = (n @ jv + np.cross(result.p2[idx], n) @ jw) * self._mask[self.joint2[idx]]
-        g1 = (n @ jv + np.cross(result.p1[idx], n) @ jw) * self._mask[self.joint1[idx]]
-        out: FloatArray = g2 - g1
+        r = idx.size
+        p1 = np.empty((r, 3))
+        p2 = np.empty((r, 3))
+        normal = np.empty((r, 3))
+        results = self._results
+        for j, i in enumerate(idx.tolist()):
+            res = results[i]
+            p1[j] = res.getNearestPoint1()
+            p2[j] = res.getNearestPoint2()
+            normal[j] = res.normal
+        return PairResult(self._dist, idx, p1, p2, normal)
+
+    def compute(self, q: FloatArray, rows: NDArray[np.int64] | None = None) -> PairResult:
+        """:meth:`distances` at q, then :meth:`witnesses` of ``rows`` (default all)."""
+        self.distances(q)
+        return self.witnesses(rows)
+
+    def gradient(self, result: PairResult) -> FloatArray:
+        """d d_i / dq = n^T (J_p2 - J_p1) for the pairs ``result.rows``, shape (r, n).
+
+        Uses the world-frame joint Jacobians ``data.J`` of the last
+        :meth:`distances` call (module docstring).
+        """
+        out = np.empty((result.rows.size, self.robot.n))
+        _gradient_kernel(
+            np.asarray(self.data.J),
+            result.normal,
+            result.p1,
+            result.p2,
+            self.joint1[result.rows],
+            self.joint2[result.rows],
+            self._mask,
+            out,
+        )
         return out
+
+
+@njit(cache=True)
+def _gradient_kernel(
+    jac: np.ndarray,
+    normal: np.ndarray,
+    p1: np.ndarray,
+    p2: np.ndarray,
+    joint1: np.ndarray,
+    joint2: np.ndarray,
+    mask: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """out[r, c] = sum over the two bodies of +-mask (n . Jv_c + (p x n) . Jw_c)."""
+    for r in range(out.shape[0]):
+        nx, ny, nz = normal[r, 0], normal[r, 1], normal[r, 2]
+        # p x n for both witness points
+        a1 = p1[r, 1] * nz - p1[r, 2] * ny
+        b1 = p1[r, 2] * nx - p1[r, 0] * nz
+        c1 = p1[r, 0] * ny - p1[r, 1] * nx
+        a2 = p2[r, 1] * nz - p2[r, 2] * ny
+        b2 = p2[r, 2] * nx - p2[r, 0] * nz
+        c2 = p2[r, 0] * ny - p2[r, 1] * nx
+        j1, j2 = joint1[r], joint2[r]
+        for c in range(out.shape[1]):
+            lin = nx * jac[0, c] + ny * jac[1, c] + nz * jac[2, c]
+            g2 = lin + a2 * jac[3, c] + b2 * jac[4, c] + c2 * jac[5, c]
+            g1 = lin + a1 * jac[3, c] + b1 * jac[4, c] + c1 * jac[5, c]
+            out[r, c] = mask[j2, c] * g2 - mask[j1, c] * g1
 
 
 def point_jacobian(

@@ -216,7 +216,7 @@ class CollisionMonitor(SafetyMonitor):
         if self._q_prev is not None and np.array_equal(q, self._q_prev):
             assert self._d_prev is not None
             return self._d_prev
-        return self.distances.compute(q).distance
+        return self.distances.distances(q)
 
     def check(
         self, t0: float, q0: FloatArray, t1: float, q1: FloatArray, tau: FloatArray | None
@@ -228,7 +228,7 @@ class CollisionMonitor(SafetyMonitor):
         if self.distances.k == 0:
             return core
         q1v = np.asarray(q1, dtype=float)
-        d1 = np.array(self.distances.compute(q1v).distance)
+        d1 = self.distances.distances(q1v)
         hit = np.flatnonzero(d1 <= self.margin)
         contact: StopEvent | None = None
         if hit.size:

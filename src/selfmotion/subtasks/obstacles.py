@@ -26,6 +26,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from selfmotion.errors import SelfmotionError
@@ -66,6 +67,7 @@ class _BodyPairSubtask:
         order = np.argsort(group_of, kind="stable")
         self.distances = PairDistances(collision, scene, [probe.pairs[i] for i in order])
         self.group = group_of[order]
+        self._starts = np.searchsorted(self.group, np.arange(len(groups) + 1)).astype(np.int64)
         self.groups = groups
         self.size = len(groups)
         self.last: PairResult | None = None
@@ -75,19 +77,20 @@ class _BodyPairSubtask:
 
     def body_distances(self, q: FloatArray) -> tuple[FloatArray, IntArray]:
         """(d_k, index of the minimising geometry pair) for every body pair at q."""
-        res = self.distances.compute(np.asarray(q, dtype=float))
-        self.last = res
-        order = np.lexsort((res.distance, self.group))
-        starts = np.searchsorted(self.group[order], np.arange(self.size))
-        best = order[starts]
+        dist = self.distances.distances(np.asarray(q, dtype=float))
+        best = _group_argmin(dist, self._starts)
         self.last_pair = best
-        return res.distance[best], best
+        return dist[best], best
 
     def evaluate(self, q: FloatArray, kin: Kinematics) -> SubtaskValues:
-        """beta_k = (d_k - d_safe)/length_scale and its gradient (module docstring)."""
+        """beta_k = (d_k - d_safe)/length_scale and its gradient (module docstring).
+
+        ``last`` keeps the witness data of the minimising pairs (row k: body pair k).
+        """
         d, best = self.body_distances(q)
-        assert self.last is not None
-        grad = self.distances.gradient(self.last, best)
+        res = self.distances.witnesses(best)
+        self.last = res
+        grad = self.distances.gradient(res)
         return SubtaskValues(
             beta=(d - self.d_safe) / self.length_scale, gradient=grad / self.length_scale
         )
@@ -142,3 +145,16 @@ class SelfCollisionSubtask(_BodyPairSubtask):
         self, collision: CollisionModel, d_safe: float = 0.02, length_scale: float = 1.0
     ) -> None:
         super().__init__(collision, None, collision.self_pairs, d_safe, length_scale)
+
+
+@njit(cache=True)
+def _group_argmin(dist: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Index of the smallest entry of each contiguous group [starts[g], starts[g+1])."""
+    out = np.empty(starts.size - 1, dtype=np.int64)
+    for g in range(starts.size - 1):
+        best = starts[g]
+        for i in range(starts[g] + 1, starts[g + 1]):
+            if dist[i] < dist[best]:
+                best = i
+        out[g] = best
+    return out
