@@ -61,6 +61,23 @@ def test_monitor_interpolates_the_contact_time_and_names_the_pair() -> None:
     assert mon.check(0.0, q, 0.1, past, None).reason == "joint_limit"  # type: ignore[union-attr]
 
 
+def test_runs_with_obstacles_take_the_python_loop() -> None:
+    """The compiled loop knows neither the subtask nor the monitor, so "auto" falls back."""
+    from selfmotion.sim import compiled
+
+    sc = _scenario()
+    assert sc.scene is not None
+    cm = wam_collision_model(sc.robot)
+    base = build_controller(sc, "conventional")
+    ctrl = TaskSpaceController(
+        sc.robot, base.resolver, [*paper_subtasks(sc), ObstacleSubtask(cm, sc.scene)], base.gains
+    )
+    monitor = CollisionMonitor(sc.robot.lower, sc.robot.upper, cm, sc.scene)
+    plant = KinematicPlant(sc.robot.n)
+    assert "obstacles" in str(compiled.prepare(ctrl, plant, monitor))
+    assert "CollisionMonitor" in str(compiled.prepare(base, plant, monitor))
+
+
 def test_obstacle_on_the_elbow_path_stops_one_method_and_not_the_other() -> None:
     sc = _scenario()
     assert sc.scene is not None

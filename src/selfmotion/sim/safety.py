@@ -22,8 +22,9 @@ class StopEvent:
 
     time: s (for a joint-limit crossing, interpolated linearly within the step
     where it happened); reason: "joint_limit", "torque_limit", "singular",
-    "non_finite", or another rule's name; joint: 1-based index or None;
-    value: the offending quantity (rad, N m, ...); detail: free text.
+    "non_finite", "collision" (:class:`CollisionMonitor`), or another rule's
+    name; joint: 1-based index or None; value: the offending quantity (rad,
+    N m, ...); detail: free text.
     """
 
     time: float
