@@ -22,7 +22,7 @@ from selfmotion.robot import chain as ch
 from selfmotion.step import pack as P
 from selfmotion.step import status as S
 from selfmotion.step.dispatch import resolve_stage
-from selfmotion.step.stages import hold_stage, matrix_y_phi, torque_stage
+from selfmotion.step.stages import hold_stage, torque_stage
 
 
 def output_size(n: int, n_beta: int) -> int:
@@ -131,18 +131,16 @@ def control_step(
     o += n
     v = ws[o : o + 3]
     o += 3
+    cws = ws[o : o + ch.chain_workspace_size(n)]  # the frames stay here for the dynamics
+    o += ch.chain_workspace_size(n)
     rest = ws[o:]
 
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
-    xk, jk, ak = ch.chain_kinematics(chain, q)
+    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
     alpha = fp[ip[P.I_ALPHA] : ip[P.I_ALPHA] + 3]
     for r in range(3):
-        x[r] = xk[r]
-        e[r] = x_d[r] - xk[r]
+        e[r] = x_d[r] - x[r]
         v[r] = xd_d[r] + alpha[r] * e[r]
-        for i in range(n):
-            jac[r, i] = jk[r, i]
-            axes[r, i] = ak[r, i]
     subtasks_stage(fp, ip, q, jac, axes, beta, grad)
     p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
     code = resolve_stage(
@@ -165,8 +163,7 @@ def control_step(
     if ip[P.I_FEEDFORWARD] == 0:
         for i in range(n):
             qdd_ref[i] = 0.0
-    big_m, big_c, grav = ch.chain_dynamics(chain, q, qd)
-    matrix_y_phi(big_m, big_c, grav, qdd_ref, qd_cmd, y_phi)
+    ch.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
     fo = ip[P.I_FRICTION]
     go = ip[P.I_GAIN]
     torque_stage(
@@ -192,14 +189,11 @@ def observe_stage(
     jac = ws[0 : 3 * n].reshape((3, n))
     axes = ws[3 * n : 6 * n].reshape((3, n))
     grad = ws[6 * n : 6 * n + nb * n].reshape((nb, n))
+    cws = ws[6 * n + nb * n :]
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
-    xk, jk, ak = ch.chain_kinematics(chain, q)
+    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
     for r in range(3):
-        x[r] = xk[r]
-        e[r] = x_d[r] - xk[r]
-        for i in range(n):
-            jac[r, i] = jk[r, i]
-            axes[r, i] = ak[r, i]
+        e[r] = x_d[r] - x[r]
     subtasks_stage(fp, ip, q, jac, axes, beta, grad)
 
 

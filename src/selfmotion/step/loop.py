@@ -76,6 +76,8 @@ def run_loop(
     qd_meas = np.empty(n)
     bias = np.empty(n)
     plant_ws = np.empty(2 * n * n + n)
+    chain_ws = np.empty(ch.chain_workspace_size(n))
+    big_m = np.empty((n, n))
     plant = unpack_chain(plant_fp, 0, plant_ee, n)
     gain = fp[ip[P.I_GAIN] : ip[P.I_GAIN] + n]
     viscous = plant_friction[0:n]
@@ -113,12 +115,8 @@ def run_loop(
         if dynamic:
             qd_meas[:] = qd
             for _ in range(substeps):
-                big_m, big_c, grav = ch.chain_dynamics(plant, q, qd)
-                for i in range(n):
-                    s = grav[i]
-                    for j in range(n):
-                        s += big_c[i, j] * qd[j]
-                    bias[i] = s
+                ch.chain_mass_into(plant, q, big_m, chain_ws)
+                ch.chain_bias_from_frames(plant, qd, bias, chain_ws)
                 if not plant_substep(
                     big_m, bias, viscous, coulomb, tau, gain, qd_meas, h, q, qd, plant_ws
                 ):
