@@ -421,7 +421,7 @@ class Oracle:
             notes.append("q0 lies inside the margin band")
         if np.any(np.abs(scenario.qd0) > v_max):
             notes.append("|qd0| exceeds the velocity bound")
-        t_knots = np.arange(tr.knots + 1) * h
+        t_knots: FloatArray = np.arange(tr.knots + 1, dtype=float) * h
         xd = np.array([scenario.trajectory(float(t))[0] for t in t_knots]).T
         q_guess = dls_guess(scenario, t_knots, box, v_max, s)
         z = tr.pack(*first_guess(q_guess, h, scenario.qd0, v_max, a_max))

@@ -147,3 +147,40 @@ def reachable_box(
         return d
 
     return q0 - travel(-qd0), q0 + travel(qd0)
+
+
+_SOLVERS: dict[int, tuple[RobotModel, StaticBoundSolver]] = {}
+
+
+def solver_for(robot: RobotModel) -> StaticBoundSolver:
+    """A StaticBoundSolver of ``robot``, built once per model object."""
+    entry = _SOLVERS.get(id(robot))
+    if entry is None or entry[0] is not robot:
+        entry = (robot, StaticBoundSolver(robot))
+        _SOLVERS[id(robot)] = entry
+    return entry[1]
+
+
+def unreachable_targets(
+    robot: RobotModel,
+    targets: FloatArray,
+    q0: FloatArray,
+    margin: float = 1e-3,
+    tolerance: float = 0.01,
+    starts: int = 8,
+) -> list[int]:
+    """Rows of ``targets`` (k, 3) whose static bound (S) over the margin box is >= tolerance.
+
+    Each target is tried from q0, the previous target's minimiser, the box centre and
+    a Latin hypercube (``starts`` in all); the same caveat as for (S) applies.
+    """
+    solver = solver_for(robot)
+    lo, hi = solver.box(margin)
+    bad: list[int] = []
+    guess = q0
+    for i, target in enumerate(np.asarray(targets, dtype=float)):
+        res = solver.solve(target, lo, hi, starts=starts, guesses=(q0, guess), seed=i)
+        guess = res.q
+        if res.distance >= tolerance:
+            bad.append(i)
+    return bad

@@ -25,6 +25,15 @@ m) away from x(q0) in a random direction, so the controller has an initial
 error to close. Sizes (m) and periods (s, hence speeds) are uniform in the
 settings' ranges. A draw whose trajectory leaves 0.9 x the reach bound
 (selfmotion.scenarios.reach) is redrawn, up to 50 times.
+
+That bound only tests the outer reach. With ``limit_reach_check`` (off by
+default, so the benchmark's scenarios do not change) a draw is also redrawn
+when some x_d(t) at ``limit_reach_samples`` instants in [0, t_final] is at
+least ``limit_reach_tolerance`` (m) from every configuration inside the
+joint limits shrunk by ``limit_reach_margin`` (rad): the multi-start static
+bound of selfmotion.feasibility.static_bound, which needs casadi. This
+catches targets in the hole a joint limit leaves (the WAM's elbow limit
+q4 <= 3.1 rad leaves one around the shoulder).
 """
 
 from __future__ import annotations
@@ -66,6 +75,10 @@ class GeneratorSettings:
     large_error_range: tuple[float, float] = (0.2, 0.45)
     inner: float = 0.8
     families: tuple[str, ...] = FAMILIES
+    limit_reach_check: bool = False
+    limit_reach_samples: int = 9
+    limit_reach_tolerance: float = 0.01
+    limit_reach_margin: float = 1e-3
 
     def __post_init__(self) -> None:
         check_positive(self.t_final, "t_final")
@@ -81,6 +94,11 @@ class GeneratorSettings:
             raise SelfmotionError("start_error_max must be >= 0")
         if not 0.0 < self.inner <= 1.0:
             raise SelfmotionError("inner must be in (0, 1]")
+        if self.limit_reach_samples < 1:
+            raise SelfmotionError("limit_reach_samples must be >= 1")
+        check_positive(self.limit_reach_tolerance, "limit_reach_tolerance")
+        if not np.isfinite(self.limit_reach_margin) or self.limit_reach_margin < 0.0:
+            raise SelfmotionError("limit_reach_margin must be a finite number >= 0")
         unknown = [f for f in self.families if f not in FAMILIES]
         if unknown or not self.families:
             raise SelfmotionError(f"unknown scenario families {unknown}; known: {FAMILIES}")
@@ -162,6 +180,21 @@ def _draw(
     return q0, traj
 
 
+def _reachable_within_limits(
+    robot: RobotModel, traj: Trajectory, q0: FloatArray, s: GeneratorSettings
+) -> bool:
+    """True if every sampled x_d(t) is within limit_reach_tolerance of a configuration
+    inside the (margin-shrunk) joint limits (see the module docstring)."""
+    from selfmotion.feasibility.static_bound import unreachable_targets
+
+    times = np.linspace(0.0, s.t_final, s.limit_reach_samples)
+    targets = np.array([traj(float(t))[0] for t in times])
+    bad = unreachable_targets(
+        robot, targets, q0, margin=s.limit_reach_margin, tolerance=s.limit_reach_tolerance
+    )
+    return not bad
+
+
 def generate_scenario(
     robot: RobotModel, seed: int, index: int, settings: GeneratorSettings | None = None
 ) -> Scenario:
@@ -174,6 +207,8 @@ def generate_scenario(
         try:
             check_reachable(robot, traj, s.t_final, margin=_REACH_MARGIN)
         except SelfmotionError:
+            continue
+        if s.limit_reach_check and not _reachable_within_limits(robot, traj, q0, s):
             continue
         return Scenario(
             name=f"{robot.name}-{index:04d}-{family}",

@@ -1,0 +1,148 @@
+"""``selfmotion feasibility``: which benchmark scenarios can be solved at all."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from selfmotion.bench.metrics import DEFAULT_TOLERANCE
+from selfmotion.commands.common import prepare_output_dir
+from selfmotion.errors import SelfmotionError
+from selfmotion.scenarios.generate import GeneratorSettings
+
+NAME = "feasibility"
+HELP = "Decide for each seeded benchmark scenario whether a limit-respecting solution exists."
+
+COLUMNS = (
+    "index",
+    "scenario",
+    "status",
+    "final_error",
+    "rms_error",
+    "margin",
+    "min_margin",
+    "static_bound",
+    "reach_bound",
+    "limiting_joints",
+    "solve_time",
+    "ipopt_status",
+    "stages",
+    "cached",
+    "note",
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", default="wam", help="wam (default), panda, or a URDF file")
+    parser.add_argument("--ee-frame", help="task frame of a URDF arm (default: its last frame)")
+    parser.add_argument("--scenarios", type=int, default=200, help="number of scenarios (200)")
+    parser.add_argument("--seed", type=int, default=0, help="scenario seed (0)")
+    parser.add_argument("--t-final", type=float, default=4.0, help="horizon per scenario, s (4)")
+    parser.add_argument("--dt", type=float, default=1e-3, help="check period, s (1e-3)")
+    parser.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    parser.add_argument("--out", default="feasibility", help="output folder (./feasibility)")
+    parser.add_argument("--margin", type=float, default=1e-3, help="joint-limit margin, rad (1e-3)")
+    parser.add_argument(
+        "--tolerance",
+        type=float,
+        default=DEFAULT_TOLERANCE,
+        help=f"final-error tolerance, m ({DEFAULT_TOLERANCE})",
+    )
+    parser.add_argument("--knots", type=int, default=60, help="transcription knots (60)")
+    parser.add_argument(
+        "--cache-dir", help="cache folder (default $SELFMOTION_CACHE or ~/.cache/selfmotion/...)"
+    )
+    parser.add_argument("--no-cache", action="store_true", help="solve again, store nothing")
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, list | tuple):
+        return " ".join(str(v) for v in value)
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return value
+
+
+def _json_safe(value: Any) -> Any:
+    """NaN and infinities as null, so feasibility.json is strict JSON."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    from selfmotion.feasibility._casadi import require_casadi
+    from selfmotion.feasibility.batch import check_scenarios, make_jobs
+    from selfmotion.feasibility.oracle import OracleSettings
+
+    if args.scenarios < 1:
+        raise SelfmotionError(f"--scenarios must be >= 1, got {args.scenarios}")
+    if args.workers < 1:
+        raise SelfmotionError(f"--workers must be >= 1, got {args.workers}")
+    require_casadi()
+    settings = OracleSettings(margin=args.margin, tolerance=args.tolerance, knots=args.knots)
+    generator = GeneratorSettings(t_final=args.t_final, dt=args.dt)
+    from selfmotion.bench.robots import load_robot
+
+    load_robot(args.robot, args.ee_frame)  # bad --robot fails here, before any work
+    out = prepare_output_dir(args.out)
+    jobs = make_jobs(
+        args.robot,
+        args.ee_frame,
+        args.scenarios,
+        args.seed,
+        generator,
+        settings,
+        args.cache_dir,
+        not args.no_cache,
+    )
+    result = check_scenarios(jobs, args.workers)
+    csv_path = Path(out) / "feasibility.csv"
+    with csv_path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(COLUMNS)
+        for row in result.rows:
+            writer.writerow([_cell(row.get(c, "")) for c in COLUMNS])
+    infeasible = [r["index"] for r in result.rows if r["status"] == "infeasible"]
+    unknown = [r["index"] for r in result.rows if r["status"] == "unknown"]
+    meta = {
+        "robot": args.robot,
+        "ee_frame": args.ee_frame,
+        "scenarios": args.scenarios,
+        "seed": args.seed,
+        "t_final": args.t_final,
+        "dt": args.dt,
+        "workers": args.workers,
+        "oracle": settings.as_dict(),
+        "counts": result.counts,
+        "infeasible": infeasible,
+        "unknown": unknown,
+        "cached": sum(bool(r.get("cached")) for r in result.rows),
+        "wall_time_s": result.wall_time,
+        "cpu_count": os.cpu_count(),
+    }
+    json_path = Path(out) / "feasibility.json"
+    json_path.write_text(json.dumps(_json_safe({**meta, "rows": result.rows}), indent=1))
+    c = result.counts
+    print(
+        f"{args.robot}, seed {args.seed}, {args.scenarios} scenarios, {args.t_final:g} s: "
+        f"{c['feasible']} feasible, {c['infeasible']} infeasible, {c['unknown']} unknown "
+        f"({meta['cached']} from the cache, {result.wall_time:.1f} s)"
+    )
+    for r in result.rows:
+        if r["status"] != "feasible":
+            print(
+                f"  {r['index']:4d} {r['status']:10s} best final error {r['final_error']:.4g} m, "
+                f"bound {r['reach_bound']:.4g} m, limiting joints {r['limiting_joints']}"
+            )
+    print(f"wrote {csv_path}, {json_path}")
+    return 0

@@ -1,0 +1,109 @@
+"""A per-scenario cache of oracle verdicts, so a rerun does not solve again.
+
+Each verdict is one JSON file ``<key>.json`` in the cache directory: the
+``cache_dir`` argument, else the environment variable ``SELFMOTION_CACHE``,
+else ``~/.cache/selfmotion/feasibility/``. The key is the SHA-256 of
+
+* the arm: its name and the arrays the oracle reads (joint placements and
+  axes, end-effector placement, joint limits, velocity limits), so a URDF
+  whose kinematic content changes gets new keys and a renamed copy of the
+  same file does not;
+* seed, index and the generator settings the scenario was drawn with, and
+  the scenario itself (q0, qd0, horizon, dt, the trajectory's repr), so a
+  change of the generator's code is noticed too;
+* the oracle settings and ``CACHE_VERSION`` (bumped when the method changes).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from selfmotion.baselines.qp import velocity_limits
+from selfmotion.errors import SelfmotionError
+from selfmotion.robot.chain import SerialChain
+from selfmotion.robot.model import RobotModel
+from selfmotion.scenarios.paper import Scenario
+
+CACHE_VERSION = 1
+ENV_VAR = "SELFMOTION_CACHE"
+
+
+def cache_dir(path: str | Path | None = None) -> Path:
+    """``path``, else $SELFMOTION_CACHE, else ~/.cache/selfmotion/feasibility."""
+    if path is not None:
+        return Path(path)
+    env = os.environ.get(ENV_VAR)
+    if env:
+        return Path(env)
+    return Path.home() / ".cache" / "selfmotion" / "feasibility"
+
+
+def robot_fingerprint(robot: RobotModel) -> str:
+    """SHA-256 of the arm's name and kinematic arrays (see the module docstring)."""
+    arrays = SerialChain.from_model(robot).arrays
+    h = hashlib.sha256(robot.name.encode())
+    for a in (arrays[0], arrays[1], arrays[2], arrays[9], arrays[10]):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    h.update(str(int(arrays[8])).encode())
+    for a in (robot.lower, robot.upper, velocity_limits(robot.model.velocityLimit)):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    return h.hexdigest()
+
+
+def _plain(obj: Any) -> Any:
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return asdict(obj)
+    return obj
+
+
+def scenario_key(scenario: Scenario, seed: int, index: int, generator: Any, oracle: Any) -> str:
+    """The cache key of one verdict (hex SHA-256)."""
+    payload = {
+        "version": CACHE_VERSION,
+        "robot": robot_fingerprint(scenario.robot),
+        "seed": int(seed),
+        "index": int(index),
+        "generator": _plain(generator),
+        "oracle": _plain(oracle),
+        "q0": np.asarray(scenario.q0, dtype=float).round(15).tolist(),
+        "qd0": np.asarray(scenario.qd0, dtype=float).round(15).tolist(),
+        "t_final": scenario.t_final,
+        "dt": scenario.dt,
+        "trajectory": repr(scenario.trajectory),
+    }
+    text = json.dumps(payload, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+class ResultCache:
+    """Verdict rows (dicts) stored as ``<dir>/<key>.json``."""
+
+    def __init__(self, path: str | Path | None = None) -> None:
+        self.path = cache_dir(path)
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        """The stored row, or None (also for an unreadable file)."""
+        try:
+            data = json.loads((self.path / f"{key}.json").read_text())
+        except (OSError, json.JSONDecodeError):
+            return None
+        return data if isinstance(data, dict) else None
+
+    def put(self, key: str, row: dict[str, Any]) -> None:
+        """Store ``row`` atomically (write a temporary file, then rename)."""
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            tmp = self.path / f".{key}.{os.getpid()}.tmp"
+            tmp.write_text(json.dumps(row, default=float))
+            tmp.replace(self.path / f"{key}.json")
+        except OSError as exc:
+            raise SelfmotionError(
+                f"cannot write the feasibility cache {self.path}: {exc.strerror or exc}"
+            ) from None
