@@ -53,6 +53,7 @@ def test_target_three_metres_away_is_infeasible_with_certificate(wam: RobotModel
     assert res.reach_bound >= res.static_bound - 1e-9
     assert res.final_error >= res.reach_bound - 1e-6  # no trajectory beats the bound
     assert len(res.bound_q) == wam.n
+    assert res.proved and 0.01 <= res.proved_bound <= res.static_bound + 1e-12
 
 
 def test_reachable_box_matches_bang_coast_travel() -> None:
@@ -111,3 +112,19 @@ def test_generator_limit_reach_check_redraws_a_target_in_the_hole(wam: RobotMode
         x_t = sc.trajectory(sc.t_final)[0]
         d = solver.solve(x_t, lo, hi, starts=8, guesses=(sc.q0,)).distance
         assert (d >= 0.01) is far
+
+
+def test_rigorous_radial_bound_proves_the_elbow_hole(wam: RobotModel) -> None:
+    from selfmotion.feasibility.rigorous import radial_certificate, radial_geometry
+
+    s, k, lip = radial_geometry(wam)
+    np.testing.assert_allclose(s, 0.0, atol=1e-12)  # the WAM's spherical shoulder
+    assert k == 3 and lip[-1] < 1e-12  # the task point is on the last axis
+    sc = generate_scenario(wam, 0, 92)
+    x_t = sc.trajectory(sc.t_final)[0]
+    lo, hi = wam.lower + 1e-3, wam.upper - 1e-3
+    est = Oracle(wam, FAST).static_solver().solve(x_t, lo, hi, starts=8, guesses=(sc.q0,))
+    cert = radial_certificate(wam, x_t, lo, hi, 0.01, goal=est.distance)
+    assert cert.proved and 0.01 <= cert.lower_bound <= est.distance
+    # a reachable target cannot be proved out of reach
+    assert not radial_certificate(wam, wam.forward_kinematics(sc.q0), lo, hi, 0.01).proved

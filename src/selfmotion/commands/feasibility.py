@@ -28,6 +28,8 @@ COLUMNS = (
     "min_margin",
     "static_bound",
     "reach_bound",
+    "proved_bound",
+    "proved",
     "limiting_joints",
     "solve_time",
     "ipopt_status",
@@ -142,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
         if r["status"] != "feasible":
             print(
                 f"  {r['index']:4d} {r['status']:10s} best final error {r['final_error']:.4g} m, "
-                f"bound {r['reach_bound']:.4g} m, limiting joints {r['limiting_joints']}"
+                f"bound {r['reach_bound']:.4g} m (proved >= {r['proved_bound']:.4g} m: "
+                f"{'yes' if r['proved'] else 'no'}), limiting joints {r['limiting_joints']}"
             )
     print(f"wrote {csv_path}, {json_path}")
     return 0

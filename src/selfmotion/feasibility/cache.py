@@ -31,7 +31,7 @@ from selfmotion.robot.chain import SerialChain
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.paper import Scenario
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 ENV_VAR = "SELFMOTION_CACHE"
 
 

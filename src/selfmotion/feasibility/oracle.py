@@ -43,7 +43,8 @@ bound (position within ``check_tol`` of the margin box, velocity,
 acceleration) and give a final error (Pinocchio FK) below tol.
 ``infeasible`` when the static bound of :mod:`.static_bound` over the joint box
 intersected with the reachable box is at least tol (no start found a
-configuration within tolerance). Otherwise ``unknown``.
+configuration within tolerance); ``proved`` says whether the rigorous radial
+bound of :mod:`.rigorous` confirms it. Otherwise ``unknown``.
 """
 
 from __future__ import annotations
@@ -59,6 +60,7 @@ from selfmotion.bench.metrics import DEFAULT_TOLERANCE
 from selfmotion.errors import SelfmotionError
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
+from selfmotion.feasibility.rigorous import radial_certificate
 from selfmotion.feasibility.static_bound import StaticBound, StaticBoundSolver, reachable_box
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.paper import Scenario
@@ -135,7 +137,9 @@ class OracleResult:
     margin (rad) used; solve_time (s, both stages and the bound); ipopt_status
     of the last stage run; static_bound (m, joint box) and reach_bound (m, joint
     box ∩ reachable box) with limiting joints (1-based) and the minimiser,
-    computed when the trajectory did not succeed.
+    computed when the trajectory did not succeed; for an infeasible verdict
+    proved_bound (m), the rigorous radial lower bound of :mod:`.rigorous` over
+    the margin box, and proved = proved_bound >= tolerance.
     """
 
     scenario: str
@@ -151,6 +155,8 @@ class OracleResult:
     reach_bound: float = float("nan")
     limiting_joints: tuple[int, ...] = ()
     bound_q: tuple[float, ...] = ()
+    proved_bound: float = float("nan")
+    proved: bool = False
     note: str = ""
     cached: bool = False
     extra: dict[str, Any] = field(default_factory=dict)
@@ -477,6 +483,12 @@ class Oracle:
             result.bound_q = tuple(float(v) for v in reach.q)
             if not chk.ok and reach.distance >= s.tolerance:
                 result.status = "infeasible"
+                x_t = np.asarray(scenario.trajectory(float(scenario.t_final))[0], dtype=float)
+                cert = radial_certificate(
+                    self.robot, x_t, *self.box(), s.tolerance, goal=joint.distance
+                )
+                result.proved_bound = cert.lower_bound
+                result.proved = cert.proved
         if not chk.ok and chk.final_error < s.tolerance:
             notes.append(
                 "final error below tolerance but a bound was violated "
