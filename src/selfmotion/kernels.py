@@ -372,3 +372,411 @@ def implicit_velocity_step(
         lhs[i, i] += h * damping[i]
     x, ok = cholesky_solve(lhs, (h * rhs).reshape(-1, 1))
     return x[:, 0], ok
+
+
+# ---------------------------------------------------------------------------
+# Allocation-free forms (step kernels, docs in selfmotion.step.methods).
+# Outputs go into arguments, scratch comes from a ``ws`` vector; the values
+# are those of the allocating kernels above (tests/control/test_apf_kernel.py,
+# tests/fuzzy/test_packed.py).
+
+# The fuzzy engine packed into one float64 vector (``MamdaniEngine.packed``).
+# Header entries (counts as floats), then offsets of the blocks, relative to
+# the start of the packed engine; 2-D blocks are row-major:
+ENG_N_ERR = 0  # error-input sets
+ENG_W_ERR = 1  # breakpoints per error set (padded row width)
+ENG_N_TOT = 2  # total-input sets
+ENG_W_TOT = 3  # breakpoints per total set (padded row width)
+ENG_N_OUT = 4  # output sets
+ENG_N_PTS = 5  # common output breakpoints
+ENG_N_GRID = 6  # centroid grid points (0 = exact centroid)
+ENG_N_RULES = 7
+ENG_ERR_XS = 8  # (n_err, w_err) breakpoints
+ENG_ERR_YS = 9  # (n_err, w_err) values
+ENG_ERR_LEN = 10  # (n_err,) used length of each row
+ENG_TOT_XS = 11  # (n_tot, w_tot)
+ENG_TOT_YS = 12  # (n_tot, w_tot)
+ENG_TOT_LEN = 13  # (n_tot,)
+ENG_OUT_PTS = 14  # (n_pts,)
+ENG_OUT_VALS = 15  # (n_out, n_pts)
+ENG_OUT_MU = 16  # (n_out, n_grid)
+ENG_GRID = 17  # (n_grid,)
+ENG_RULE_ERR = 18  # (n_rules,) error-set index of each rule
+ENG_RULE_TOT = 19  # (n_rules,)
+ENG_RULE_OUT = 20  # (n_rules,)
+ENG_HEADER = 21
+
+
+def pack_engine(arrays: tuple) -> np.ndarray:
+    """The 13 arrays of ``MamdaniEngine.arrays`` as one float64 vector (layout: ENG_*)."""
+    (err_xs, err_ys, err_len, tot_xs, tot_ys, tot_len, out_pts, out_vals, out_mu, grid,
+     rule_err, rule_tot, rule_out) = arrays  # fmt: skip
+    blocks = (
+        err_xs, err_ys, err_len, tot_xs, tot_ys, tot_len, out_pts, out_vals, out_mu, grid,
+        rule_err, rule_tot, rule_out,
+    )  # fmt: skip
+    head = np.zeros(ENG_HEADER)
+    head[ENG_N_ERR], head[ENG_W_ERR] = err_xs.shape
+    head[ENG_N_TOT], head[ENG_W_TOT] = tot_xs.shape
+    head[ENG_N_OUT], head[ENG_N_PTS] = out_vals.shape
+    head[ENG_N_GRID] = grid.size
+    head[ENG_N_RULES] = rule_err.size
+    parts = [head]
+    at = ENG_HEADER
+    for k, b in enumerate(blocks):
+        flat = np.ascontiguousarray(b, dtype=np.float64).reshape(-1)
+        head[ENG_ERR_XS + k] = at
+        parts.append(flat)
+        at += flat.size
+    return np.concatenate(parts)
+
+
+def mamdani_scratch(n_out: int, n_err: int = 2, n_tot: int = 3) -> int:
+    """Entries of ``ws`` that :func:`mamdani_into` uses."""
+    return n_err + n_tot + 3 * n_out + 2 + n_out * (n_out - 1) // 2
+
+
+@njit(cache=True)
+def _interp_packed(x: float, e: np.ndarray, xs0: int, ys0: int, k: int) -> float:
+    """np.interp(x, e[xs0:xs0+k], e[ys0:ys0+k]) (numpy's arithmetic, no allocation)."""
+    if np.isnan(x):
+        return x
+    if x > e[xs0 + k - 1]:
+        return e[ys0 + k - 1]
+    if x < e[xs0]:
+        return e[ys0]
+    lo = 0  # the largest j with xp[j] <= x, as numpy's search finds it
+    hi = k
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if x >= e[xs0 + mid]:
+            lo = mid
+        else:
+            hi = mid
+    j = lo
+    if j == k - 1:
+        return e[ys0 + j]
+    if e[xs0 + j] == x:
+        return e[ys0 + j]
+    slope = (e[ys0 + j + 1] - e[ys0 + j]) / (e[xs0 + j + 1] - e[xs0 + j])
+    r = slope * (x - e[xs0 + j]) + e[ys0 + j]
+    if np.isnan(r):
+        r = slope * (x - e[xs0 + j + 1]) + e[ys0 + j + 1]
+        if np.isnan(r) and e[ys0 + j] == e[ys0 + j + 1]:
+            r = e[ys0 + j]
+    return r
+
+
+@njit(cache=True)
+def exact_centroid_into(
+    level: np.ndarray, e: np.ndarray, fa: np.ndarray, fb: np.ndarray, cuts: np.ndarray
+) -> tuple[float, float]:
+    """``exact_centroid`` for the packed engine ``e``; fa, fb (n_out,), cuts scratch.
+
+    The same pieces in the same order; output sets with level 0 and
+    intervals where every scaled set is 0 are skipped (they add exact zeros
+    and no crossing). ``cuts`` needs 2 + n_out (n_out - 1) / 2 entries.
+    """
+    n_out = int(e[ENG_N_OUT])
+    n_pts = int(e[ENG_N_PTS])
+    pts0 = int(e[ENG_OUT_PTS])
+    vals0 = int(e[ENG_OUT_VALS])
+    area = 0.0
+    moment = 0.0
+    for p in range(n_pts - 1):
+        a = e[pts0 + p]
+        b = e[pts0 + p + 1]
+        if not b > a:
+            continue
+        nonzero = False
+        for o in range(n_out):
+            lv = level[o]
+            if lv == 0.0:
+                fa[o] = 0.0
+                fb[o] = 0.0
+                continue
+            fa[o] = lv * e[vals0 + o * n_pts + p]
+            fb[o] = lv * e[vals0 + o * n_pts + p + 1]
+            if fa[o] != 0.0 or fb[o] != 0.0:
+                nonzero = True
+        if not nonzero:
+            continue
+        cuts[0] = 0.0
+        cuts[1] = 1.0
+        nc = 2
+        for o in range(n_out):
+            if level[o] == 0.0:
+                continue
+            for q in range(o + 1, n_out):
+                if level[q] == 0.0:
+                    continue
+                da = fa[q] - fa[o]
+                db = fb[q] - fb[o]
+                if (da > 0.0 and db < 0.0) or (da < 0.0 and db > 0.0):
+                    t = da / (da - db)
+                    c = nc  # insertion sort: cuts[:nc] stays ordered
+                    while c > 0 and cuts[c - 1] > t:
+                        cuts[c] = cuts[c - 1]
+                        c -= 1
+                    cuts[c] = t
+                    nc += 1
+        for c in range(nc - 1):
+            t0 = cuts[c]
+            t1 = cuts[c + 1]
+            if not t1 > t0:
+                continue
+            g0 = 0.0
+            g1 = 0.0
+            for o in range(n_out):
+                v0 = fa[o] + t0 * (fb[o] - fa[o])
+                v1 = fa[o] + t1 * (fb[o] - fa[o])
+                if v0 > g0:
+                    g0 = v0
+                if v1 > g1:
+                    g1 = v1
+            x0 = a + t0 * (b - a)
+            x1 = a + t1 * (b - a)
+            area += 0.5 * (x1 - x0) * (g0 + g1)
+            moment += (x1 - x0) / 6.0 * (x0 * (2.0 * g0 + g1) + x1 * (g0 + 2.0 * g1))
+    return area, moment
+
+
+@njit(cache=True)
+def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: np.ndarray) -> bool:
+    """``mamdani`` on the packed engine ``e`` (layout ENG_*): crisp outputs into out (n,).
+
+    False if no rule fires for some joint (out is then undefined). mu of the
+    shared input x2 is taken once; per joint only the error sets are
+    interpolated. Uses :func:`mamdani_scratch` entries of ws.
+    """
+    n_err = int(e[ENG_N_ERR])
+    w_err = int(e[ENG_W_ERR])
+    n_tot = int(e[ENG_N_TOT])
+    w_tot = int(e[ENG_W_TOT])
+    n_out = int(e[ENG_N_OUT])
+    n_grid = int(e[ENG_N_GRID])
+    n_rules = int(e[ENG_N_RULES])
+    err_xs = int(e[ENG_ERR_XS])
+    err_ys = int(e[ENG_ERR_YS])
+    err_len = int(e[ENG_ERR_LEN])
+    tot_xs = int(e[ENG_TOT_XS])
+    tot_ys = int(e[ENG_TOT_YS])
+    tot_len = int(e[ENG_TOT_LEN])
+    out_mu = int(e[ENG_OUT_MU])
+    grid = int(e[ENG_GRID])
+    r_err = int(e[ENG_RULE_ERR])
+    r_tot = int(e[ENG_RULE_TOT])
+    r_out = int(e[ENG_RULE_OUT])
+    mu1 = ws[0:n_err]
+    mu2 = ws[n_err : n_err + n_tot]
+    k = n_err + n_tot
+    level = ws[k : k + n_out]
+    fa = ws[k + n_out : k + 2 * n_out]
+    fb = ws[k + 2 * n_out : k + 3 * n_out]
+    cuts = ws[k + 3 * n_out : k + 3 * n_out + 2 + n_out * (n_out - 1) // 2]
+    for s in range(n_tot):
+        mu2[s] = _interp_packed(x2, e, tot_xs + s * w_tot, tot_ys + s * w_tot, int(e[tot_len + s]))
+    for i in range(x1.size):
+        xi = x1[i]
+        for s in range(n_err):
+            mu1[s] = _interp_packed(
+                xi, e, err_xs + s * w_err, err_ys + s * w_err, int(e[err_len + s])
+            )
+        for o in range(n_out):
+            level[o] = 0.0
+        for r in range(n_rules):
+            o = int(e[r_out + r])
+            s = min(mu1[int(e[r_err + r])], mu2[int(e[r_tot + r])])
+            if s > level[o]:
+                level[o] = s
+        if n_grid == 0:
+            den, num = exact_centroid_into(level, e, fa, fb, cuts)
+        else:
+            num = 0.0
+            den = 0.0
+            for g in range(n_grid):
+                v = 0.0
+                for o in range(n_out):
+                    lv = level[o]
+                    if lv == 0.0:
+                        continue
+                    c = lv * e[out_mu + o * n_grid + g]
+                    if c > v:
+                        v = c
+                num += v * e[grid + g]
+                den += v
+        if not den > 0.0:
+            return False
+        out[i] = num / den
+    return True
+
+
+@njit(cache=True)
+def joint_limit_terms_into(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray, beta: np.ndarray, grad: np.ndarray
+) -> None:
+    """``joint_limit_terms`` into beta (n,) and the gradient rows grad (n, n) (diagonal)."""
+    n = q.size
+    for i in range(n):
+        span2 = (upper[i] - lower[i]) ** 2
+        beta[i] = (q[i] - lower[i]) * (upper[i] - q[i]) / span2
+        for j in range(n):
+            grad[i, j] = 0.0
+        grad[i, i] = (upper[i] + lower[i] - 2.0 * q[i]) / span2
+
+
+@njit(cache=True)
+def manipulability_into(
+    jac: np.ndarray, axes: np.ndarray, beta: np.ndarray, grad: np.ndarray, row: int, ws: np.ndarray
+) -> None:
+    """``manipulability`` (63) into beta[row] and grad[row, :]; uses 9 + 3 + 6 n entries of ws.
+
+    NaN and a NaN gradient for a non-finite J; 0 and a zero gradient for
+    det J J^T <= 0; the value with a zero gradient if J J^T does not factor.
+    """
+    n = jac.shape[1]
+    finite = True
+    for i in range(3):
+        for j in range(n):
+            if not np.isfinite(jac[i, j]):
+                finite = False
+    if not finite:
+        beta[row] = np.nan
+        for k in range(n):
+            grad[row, k] = np.nan
+        return
+    for k in range(n):
+        grad[row, k] = 0.0
+    a = ws[0:9].reshape((3, 3))
+    low = ws[9:18].reshape((3, 3))
+    b = ws[18 : 18 + 3 * n].reshape((3, n))
+    s_k = ws[18 + 3 * n : 18 + 6 * n].reshape((3, n))
+    for i in range(3):
+        for k in range(3):
+            s = 0.0
+            for j in range(n):
+                s += jac[i, j] * jac[k, j]
+            a[i, k] = s
+    det = (
+        a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
+        - a[0, 1] * (a[1, 0] * a[2, 2] - a[1, 2] * a[2, 0])
+        + a[0, 2] * (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0])
+    )
+    if not det > 0.0:
+        beta[row] = 0.0
+        return
+    bv = np.sqrt(det)
+    beta[row] = bv
+    if not _cholesky_into(a, low):
+        return
+    for i in range(3):
+        for j in range(n):
+            b[i, j] = jac[i, j]
+    _cholesky_solve_into(low, b)
+    s0 = s1 = s2 = 0.0
+    for k in range(n - 1, -1, -1):  # suffix sums of J_j x B_j
+        s0 += jac[1, k] * b[2, k] - jac[2, k] * b[1, k]
+        s1 += jac[2, k] * b[0, k] - jac[0, k] * b[2, k]
+        s2 += jac[0, k] * b[1, k] - jac[1, k] * b[0, k]
+        s_k[0, k], s_k[1, k], s_k[2, k] = s0, s1, s2
+    p0 = p1 = p2 = 0.0  # prefix sums of B_j x z_j
+    for k in range(n):
+        zs = axes[0, k] * s_k[0, k] + axes[1, k] * s_k[1, k] + axes[2, k] * s_k[2, k]
+        jp = jac[0, k] * p0 + jac[1, k] * p1 + jac[2, k] * p2
+        grad[row, k] = bv * (zs + jp)
+        p0 += b[1, k] * axes[2, k] - b[2, k] * axes[1, k]
+        p1 += b[2, k] * axes[0, k] - b[0, k] * axes[2, k]
+        p2 += b[0, k] * axes[1, k] - b[1, k] * axes[0, k]
+
+
+@njit(cache=True)
+def _cholesky_into(a: np.ndarray, low: np.ndarray) -> bool:
+    """The factorisation of ``cholesky_solve`` (same pivot test) into low."""
+    m = a.shape[0]
+    for i in range(m):
+        for j in range(m):
+            low[i, j] = 0.0
+    scale = 0.0
+    for i in range(m):
+        scale += a[i, i]
+    tol = SINGULAR_RCOND * scale / m
+    for j in range(m):
+        s = a[j, j]
+        for k in range(j):
+            s -= low[j, k] * low[j, k]
+        if not s > tol:
+            return False
+        low[j, j] = np.sqrt(s)
+        for i in range(j + 1, m):
+            t = a[i, j]
+            for k in range(j):
+                t -= low[i, k] * low[j, k]
+            low[i, j] = t / low[j, j]
+    return True
+
+
+@njit(cache=True)
+def _cholesky_solve_into(low: np.ndarray, x: np.ndarray) -> None:
+    """The substitutions of ``cholesky_solve``, overwriting x (m, c)."""
+    m = low.shape[0]
+    for c in range(x.shape[1]):
+        for i in range(m):
+            t = x[i, c]
+            for k in range(i):
+                t -= low[i, k] * x[k, c]
+            x[i, c] = t / low[i, i]
+        for i in range(m - 1, -1, -1):
+            t = x[i, c]
+            for k in range(i + 1, m):
+                t -= low[k, i] * x[k, c]
+            x[i, c] = t / low[i, i]
+
+
+@njit(cache=True)
+def reference_command_into(
+    qd_ref: np.ndarray,
+    qd_ref_prev: np.ndarray,
+    has_prev: bool,
+    dt: float,
+    midpoint: bool,
+    qd_cmd: np.ndarray,
+    qdd_ref: np.ndarray,
+) -> None:
+    """``reference_command`` into qd_cmd and qdd_ref (n,)."""
+    for i in range(qd_ref.size):
+        if has_prev:
+            qdd_ref[i] = (qd_ref[i] - qd_ref_prev[i]) / dt
+        else:
+            qdd_ref[i] = 0.0
+        if midpoint:
+            qd_cmd[i] = qd_ref[i] + 0.5 * dt * qdd_ref[i]
+        else:
+            qd_cmd[i] = qd_ref[i]
+
+
+@njit(cache=True)
+def torque_law_into(
+    mass: np.ndarray,
+    coriolis: np.ndarray,
+    gravity: np.ndarray,
+    friction: np.ndarray,
+    gain: np.ndarray,
+    qdd_ref: np.ndarray,
+    qd_cmd: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    e: np.ndarray,
+    tau: np.ndarray,
+) -> None:
+    """``torque_law`` (41) into tau (n,), N m."""
+    n = qd.size
+    for i in range(n):
+        mq = 0.0
+        cq = 0.0
+        for j in range(n):
+            mq += mass[i, j] * qdd_ref[j]
+            cq += coriolis[i, j] * qd_cmd[j]
+        je = 0.0
+        for r in range(jac.shape[0]):
+            je += jac[r, i] * e[r]
+        tau[i] = mq + cq + gravity[i] + friction[i] + gain[i] * (qd_cmd[i] - qd[i]) + je

@@ -46,7 +46,9 @@ class MamdaniEngine:
 
     Product implication followed by max aggregation equals scaling each output
     set by the largest strength among the rules that name it; the compiled
-    kernel (``kernels.mamdani``) aggregates that way, one joint at a time.
+    kernel (``kernels.mamdani_into`` on ``packed``; ``kernels.mamdani`` on
+    ``arrays`` is the allocating original) aggregates that way, one joint at a
+    time.
     """
 
     def __init__(self, sets: FuzzySets, rules: Sequence[Rule], grid_points: int = 0) -> None:
@@ -93,6 +95,12 @@ class MamdaniEngine:
             self._rule_tot,
             self._rule_out,
         )
+        # The same arrays as one float64 vector (layout kernels.ENG_*), the form
+        # the allocation-free kernels (kernels.mamdani_into, resolve_apf) read.
+        self.packed: FloatArray = kernels.pack_engine(self.arrays)
+        self._scratch_size = kernels.mamdani_scratch(
+            len(sets.weight), len(sets.error), len(sets.total)
+        )
 
     def strengths(self, x1: FloatArray, x2: float) -> FloatArray:
         """Rule firing strengths min(mu_a(x1), mu_b(x2)), shape (len(x1), n_rules)."""
@@ -102,10 +110,9 @@ class MamdaniEngine:
 
     def infer(self, x1: FloatArray, x2: float) -> FloatArray:
         """Crisp output for every entry of x1 (shared x2), by the centroid (32)."""
-        crisp, fired = kernels.mamdani(
-            np.ascontiguousarray(x1, dtype=float), float(x2), *self.arrays
-        )
-        if not fired:
+        x = np.ascontiguousarray(x1, dtype=float).reshape(-1)
+        crisp = np.empty(x.size)
+        if not kernels.mamdani_into(x, float(x2), self.packed, crisp, np.empty(self._scratch_size)):
             raise SelfmotionError("no fuzzy rule fired: the input sets do not cover the input")
         result: FloatArray = crisp
         return result
