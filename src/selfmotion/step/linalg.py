@@ -132,3 +132,38 @@ def matvec_t(a: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
         xi = x[i]
         for j in range(a.shape[1]):
             out[j] += a[i, j] * xi
+
+
+@njit(cache=True)
+def weighted_pinv_blas(
+    jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, proj: np.ndarray, ws: np.ndarray
+) -> bool:
+    """:func:`weighted_pinv` with the products through BLAS, bit for bit kernels.weighted_pinv.
+
+    The same operations as the allocating ``kernels.weighted_pinv`` (J W^-1 J^T
+    and J_w+ J by dgemm via ``np.dot(a, b, out)``, the Cholesky steps of this
+    module), so a kernel built on it reproduces logs frozen from that one;
+    the loop version differs from it in the last bits, which a closed loop
+    can grow past 1e-12. Uses 2 m^2 + m n entries of ws; jac must be
+    C-contiguous.
+    """
+    m, n = jac.shape
+    a = ws[0 : m * m].reshape((m, m))
+    low = ws[m * m : 2 * m * m].reshape((m, m))
+    x = ws[2 * m * m : 2 * m * m + m * n].reshape((m, n))
+    for i in range(m):
+        for j in range(n):
+            x[i, j] = jac[i, j] / w[j]  # J W^-1
+    np.dot(x, jac.T, a)
+    if not cholesky_factor(a, low):
+        return False
+    cholesky_solve_factored(low, x)  # A^-1 J W^-1 = (J_w+)^T
+    for j in range(n):
+        for i in range(m):
+            pinv[j, i] = x[i, j]
+    np.dot(pinv, jac, proj)
+    for r in range(n):
+        for c in range(n):
+            proj[r, c] = -proj[r, c]
+        proj[r, r] += 1.0
+    return True
