@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from selfmotion import kernels
 from selfmotion.apf import (
     Projection,
     apf_jacobians,
@@ -24,12 +23,16 @@ from selfmotion.apf import (
     null_space_velocity_error,
     subtask_input,
 )
+from selfmotion.control.apf_kernel import pack_params, resolve_apf
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
 from selfmotion.control.weights import IdentityWeights, WeightPolicy
 from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.engine import MamdaniEngine
 from selfmotion.fuzzy.weights import FuzzyWeights
 from selfmotion.pinv import SingularJacobianError, WeightedPinv, weighted_pinv
+from selfmotion.step.methods import APF, KernelSpec
+from selfmotion.step.status import NO_RULE, SINGULAR
+from selfmotion.step.workspace import workspace, workspace_size
 from selfmotion.validation import FloatArray, check_positive
 
 
@@ -74,10 +77,72 @@ class ApfResolver:
         self.weights: WeightPolicy = weights if weights is not None else IdentityWeights()
         self.name = name
         self._alpha = np.asarray(settings.alpha, dtype=float)
-        self._w_prev: FloatArray | None = None
+        # Memory of resolve_apf: [has previous W, previous diagonal of W] (n + 1).
+        self._mem = np.zeros(0)
+        self._params: dict[int, np.ndarray] = {}
+        self._ws = np.zeros(0)
 
     def reset(self) -> None:
-        self._w_prev = None
+        self._mem[:] = 0.0
+
+    @property
+    def w_prev(self) -> FloatArray | None:
+        """The previous step's diagonal of W (read-only), None before the first step."""
+        if self._mem.size == 0 or self._mem[0] == 0.0:
+            return None
+        w = self._mem[1:].copy()
+        w.flags.writeable = False
+        return w
+
+    @property
+    def _w_prev(self) -> FloatArray | None:
+        return self.w_prev
+
+    @_w_prev.setter
+    def _w_prev(self, value: FloatArray | None) -> None:
+        # sim/compiled.py hands its loop's memory back through this name.
+        if value is None:
+            self._mem[:] = 0.0
+            return
+        w = np.asarray(value, dtype=float).reshape(-1)
+        self._ensure_memory(w.size)
+        self._mem[0] = 1.0
+        self._mem[1:] = w
+
+    def _ensure_memory(self, n: int) -> None:
+        if self._mem.size != n + 1:
+            self._mem = np.zeros(n + 1)
+
+    def _adaptive_engine(self) -> MamdaniEngine | None:
+        """The fuzzy engine the kernel evaluates, None for W kept (W = I)."""
+        if not self.weights.adaptive:
+            return None
+        engine = getattr(self.weights, "engine", None)
+        if engine is None:
+            raise SelfmotionError(
+                f"the weight policy {type(self.weights).__name__} has no compiled form"
+            )
+        return engine
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """The compiled form: ``apf_kernel.resolve_apf`` with its p (layout there), memory n + 1."""
+        return KernelSpec(method=APF, params=self._kernel_params(n), memory_size=n + 1)
+
+    def _kernel_params(self, n: int) -> np.ndarray:
+        p = self._params.get(n)
+        if p is None:
+            s = self.settings
+            engine = self._adaptive_engine()
+            p = pack_params(
+                n,
+                s.ks,
+                s.projection == "eq45",
+                s.w_iterations,
+                float(getattr(self.weights, "input_scale", 1.0)),
+                None if engine is None else engine.packed,
+            )
+            self._params[n] = p
+        return p
 
     def _terms(self, inp: ResolverInput, y: FloatArray, js: FloatArray, w: FloatArray) -> _ApfTerms:
         s = self.settings
@@ -87,40 +152,47 @@ class ApfResolver:
         return _ApfTerms(pinv=pw, g=g, qd_ref=qd_ref)
 
     def resolve(self, inp: ResolverInput) -> Resolution:
-        s = self.settings
+        """qd_ref through ``apf_kernel.resolve_apf`` (the generic path for other policies)."""
         n = inp.q.size
-        y = auxiliary_signals(inp.subtasks.beta, s.ks)
-        w = np.ones(n) if self._w_prev is None else self._w_prev
-        fuzzy = getattr(self.weights, "engine", None)
-        if self.weights.adaptive and fuzzy is None:
-            return self._resolve_generic(inp, y, w)
-        engine = fuzzy if fuzzy is not None else _identity_engine()
-        qd_ref, w_new, e_n, status = kernels.apf_resolve(
-            inp.kin.jacobian,
-            np.ascontiguousarray(inp.subtasks.gradient),
-            y,
+        if self.weights.adaptive and getattr(self.weights, "engine", None) is None:
+            y = auxiliary_signals(inp.subtasks.beta, self.settings.ks)
+            w = self.w_prev
+            return self._resolve_generic(inp, y, np.ones(n) if w is None else w.copy())
+        self._ensure_memory(n)
+        beta = np.ascontiguousarray(inp.subtasks.beta, dtype=float).reshape(-1)
+        grad = np.ascontiguousarray(inp.subtasks.gradient, dtype=float).reshape(beta.size, n)
+        if self._ws.size < workspace_size(n, beta.size):
+            self._ws = workspace(n, beta.size)
+        qd_ref = np.empty(n)
+        w = np.empty(n)
+        e_n = np.empty(n)
+        status = resolve_apf(
+            self._kernel_params(n),
+            self._mem,
+            self._ws,
+            np.ascontiguousarray(inp.q, dtype=float),
             np.ascontiguousarray(inp.qd, dtype=float),
-            inp.xd_d + self._alpha * inp.e,
-            s.ks,
-            s.projection == "eq45",
+            np.ascontiguousarray(inp.kin.jacobian, dtype=float),
+            np.ascontiguousarray(inp.kin.axes, dtype=float),
+            beta,
+            grad,
+            np.ascontiguousarray(inp.xd_d + self._alpha * inp.e, dtype=float),
+            float(inp.dt),
+            qd_ref,
             w,
-            s.w_iterations,
-            float(getattr(self.weights, "input_scale", 1.0)),
-            engine.arrays,
-            bool(self.weights.adaptive),
+            e_n,
         )
-        if status == 1:
+        if status == SINGULAR:
             return Resolution(
-                qd_ref=np.zeros(n),
+                qd_ref=qd_ref,
                 w=w,
-                e_n=np.zeros(n),
+                e_n=e_n,
                 status=StepStatus.SINGULAR,
                 message="the Jacobian is singular: J W^-1 J^T is not positive definite",
             )
-        if status == 2:
+        if status == NO_RULE:
             raise SelfmotionError("no fuzzy rule fired: the input sets do not cover the input")
-        self._w_prev = w_new
-        return Resolution(qd_ref=qd_ref, w=w_new, e_n=e_n)
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)
 
     def _resolve_generic(self, inp: ResolverInput, y: FloatArray, w: FloatArray) -> Resolution:
         """The same steps for a user's weight policy, through the public functions."""

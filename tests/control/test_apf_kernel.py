@@ -1,0 +1,320 @@
+"""resolve_apf and the allocation-free subtask / torque kernels against the allocating originals.
+
+States are random WAM configurations; the references are ``kernels.apf_resolve``
+as ApfResolver used it (a singular step reports the starting W and zeros) and
+``kernels.joint_limit_terms`` / ``manipulability`` / ``reference_command`` /
+``torque_law``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from selfmotion import kernels
+from selfmotion.control.apf import ApfResolver, ApfSettings
+from selfmotion.control.apf_kernel import resolve_apf
+from selfmotion.control.base import ResolverInput, StepStatus
+from selfmotion.control.weights import IdentityWeights
+from selfmotion.errors import SelfmotionError
+from selfmotion.fuzzy import PAPER_Z, FuzzyWeights, gaussian_family, triangular_family
+from selfmotion.robot.model import RobotModel
+from selfmotion.step import linalg
+from selfmotion.step.methods import APF
+from selfmotion.step.status import NO_RULE, OK, SINGULAR
+from selfmotion.step.workspace import workspace
+from selfmotion.subtasks.base import evaluate_subtasks
+from selfmotion.subtasks.joint_limits import JointLimitSubtask
+from selfmotion.subtasks.manipulability import ManipulabilitySubtask
+from tests.alloc import allocations_per_call
+from tests.conftest import random_configurations
+
+TOL = 1e-13
+
+
+def _state(wam: RobotModel, rng: np.random.Generator, q: np.ndarray) -> dict:
+    kin = wam.kinematics(q)
+    sub = evaluate_subtasks(
+        [JointLimitSubtask(wam.lower, wam.upper), ManipulabilitySubtask()], q, kin
+    )
+    return {
+        "q": q,
+        "qd": rng.normal(scale=rng.choice([0.05, 0.5, 2.0]), size=wam.n),
+        "jac": np.ascontiguousarray(kin.jacobian),
+        "axes": np.ascontiguousarray(kin.axes),
+        "beta": np.ascontiguousarray(sub.beta),
+        "grad": np.ascontiguousarray(sub.gradient),
+        "v": rng.normal(scale=0.2, size=3),
+    }
+
+
+def _old(s: dict, resolver: ApfResolver, w_start: np.ndarray) -> tuple:
+    """kernels.apf_resolve as ApfResolver called it, with its failure outputs."""
+    st = resolver.settings
+    weights = resolver.weights
+    adaptive = bool(weights.adaptive)
+    engine = weights.engine if adaptive else FuzzyWeights().engine  # type: ignore[attr-defined]
+    qd_ref, w, e_n, status = kernels.apf_resolve(
+        s["jac"],
+        s["grad"],
+        kernels.auxiliary_signals(s["beta"], st.ks),
+        s["qd"],
+        s["v"],
+        st.ks,
+        st.projection == "eq45",
+        w_start.copy(),
+        st.w_iterations,
+        float(getattr(weights, "input_scale", 1.0)),
+        engine.arrays,
+        adaptive,
+    )
+    if status == SINGULAR:
+        return np.zeros_like(qd_ref), w_start, np.zeros_like(e_n), status
+    if status == NO_RULE:
+        return np.zeros_like(qd_ref), w_start, e_n, status
+    return qd_ref, w, e_n, status
+
+
+def _new(s: dict, p: np.ndarray, mem: np.ndarray, ws: np.ndarray) -> tuple:
+    n = s["q"].size
+    qd_ref, w, e_n = np.full(n, 7.0), np.full(n, 7.0), np.full(n, 7.0)
+    status = resolve_apf(
+        p, mem, ws, s["q"], s["qd"], s["jac"], s["axes"], s["beta"], s["grad"], s["v"],
+        1e-3, qd_ref, w, e_n,
+    )  # fmt: skip
+    return qd_ref, w, e_n, status
+
+
+def _close(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
+
+
+CASES = {
+    "conventional": (IdentityWeights(), "eq45", 1),
+    "proposed": (FuzzyWeights(PAPER_Z), "eq45", 1),
+    "proposed_sec51": (FuzzyWeights(PAPER_Z), "sec51", 1),
+    "proposed_2_passes": (FuzzyWeights(PAPER_Z), "eq45", 2),
+    "proposed_3_passes_sec51": (FuzzyWeights(PAPER_Z), "sec51", 3),
+    "grid_centroid": (FuzzyWeights(PAPER_Z, grid_points=401), "eq45", 2),
+    "gaussian": (FuzzyWeights(PAPER_Z, gaussian_family), "eq45", 1),
+    "gaussian_grid_sec51": (FuzzyWeights(PAPER_Z, gaussian_family, 101), "sec51", 2),
+    "input_scale_deg": (FuzzyWeights(PAPER_Z, input_scale=180.0 / np.pi), "eq45", 1),
+    "input_scale_small": (FuzzyWeights(PAPER_Z, triangular_family, 0, 0.1), "sec51", 2),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
+def test_resolve_apf_equals_apf_resolve(
+    case: str, wam: RobotModel, rng: np.random.Generator
+) -> None:
+    weights, projection, passes = CASES[case]
+    resolver = ApfResolver(ApfSettings(projection=projection, w_iterations=passes), weights)
+    n = wam.n
+    spec = resolver.kernel_spec(n)
+    assert spec.method == APF and spec.memory_size == n + 1
+    ws = workspace(n, n + 1)
+    worst = 0.0
+    for k, q in enumerate(random_configurations(wam, rng, 60)):
+        s = _state(wam, rng, q)
+        mem = np.zeros(spec.memory_size)
+        w_start = np.ones(n)
+        if k % 2:  # a previous W
+            w_start = rng.uniform(0.1, 1.2, size=n)
+            mem[0], mem[1:] = 1.0, w_start
+        ws[:] = rng.normal(size=ws.size)  # contents undefined on entry
+        old = _old(s, resolver, w_start)
+        new = _new(s, spec.params, mem, ws)
+        assert new[3] == old[3] == OK
+        for a, b in zip(new[:3], old[:3], strict=True):
+            worst = max(worst, _close(a, b))
+        np.testing.assert_array_equal(mem[1:], new[1])  # memory = the W used
+        assert mem[0] == 1.0
+    assert worst <= TOL
+
+
+@pytest.mark.parametrize("case", ["conventional", "proposed", "proposed_2_passes"])
+def test_singular_jacobian_keeps_the_memory(
+    case: str, wam: RobotModel, rng: np.random.Generator
+) -> None:
+    weights, projection, passes = CASES[case]
+    resolver = ApfResolver(ApfSettings(projection=projection, w_iterations=passes), weights)
+    p = resolver.kernel_spec(wam.n).params
+    ws = workspace(wam.n, wam.n + 1)
+    s = _state(wam, rng, random_configurations(wam, rng, 1)[0])
+    s["jac"] = np.ascontiguousarray(np.vstack([s["jac"][:2], s["jac"][0]]))  # rank 2
+    w_start = rng.uniform(0.2, 1.0, size=wam.n)
+    mem = np.concatenate([[1.0], w_start])
+    old = _old(s, resolver, w_start)
+    new = _new(s, p, mem, ws)
+    assert new[3] == old[3] == SINGULAR
+    for a, b in zip(new[:3], old[:3], strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(mem, np.concatenate([[1.0], w_start]))
+    s["jac"][:] = np.nan  # a NaN state is singular too
+    assert _new(s, p, mem, ws)[3] == SINGULAR
+
+
+def test_no_rule_reports_the_starting_w_and_keeps_the_memory(
+    wam: RobotModel, rng: np.random.Generator
+) -> None:
+    resolver = ApfResolver(ApfSettings(), FuzzyWeights(PAPER_Z))
+    p = resolver.kernel_spec(wam.n).params
+    s = _state(wam, rng, random_configurations(wam, rng, 1)[0])
+    s["qd"][2] = np.nan  # e_N is NaN: no rule fires
+    mem = np.zeros(wam.n + 1)
+    old = _old(s, resolver, np.ones(wam.n))
+    new = _new(s, p, mem, workspace(wam.n, wam.n + 1))
+    assert new[3] == old[3] == NO_RULE
+    np.testing.assert_array_equal(new[0], old[0])
+    np.testing.assert_array_equal(new[1], np.ones(wam.n))
+    np.testing.assert_array_equal(new[2], old[2])
+    assert not mem.any()
+
+
+def _inputs(wam: RobotModel, rng: np.random.Generator, count: int) -> list[ResolverInput]:
+    subtasks = [JointLimitSubtask(wam.lower, wam.upper), ManipulabilitySubtask()]
+    out = []
+    for q in random_configurations(wam, rng, count):
+        kin = wam.kinematics(q)
+        out.append(
+            ResolverInput(
+                t=0.0, q=q, qd=rng.normal(scale=1.0, size=wam.n), kin=kin,
+                x_d=kin.x + rng.normal(scale=0.01, size=3), xd_d=rng.normal(scale=0.2, size=3),
+                e=rng.normal(scale=0.01, size=3), subtasks=evaluate_subtasks(subtasks, q, kin),
+                dt=1e-3,
+            )
+        )  # fmt: skip
+    return out
+
+
+@pytest.mark.parametrize("case", ["conventional", "proposed", "proposed_2_passes", "gaussian"])
+def test_resolver_adapter_carries_w_between_steps(
+    case: str, wam: RobotModel, rng: np.random.Generator
+) -> None:
+    """ApfResolver.resolve over a sequence equals the old kernel fed the previous W."""
+    weights, projection, passes = CASES[case]
+    resolver = ApfResolver(ApfSettings(projection=projection, w_iterations=passes), weights)
+    assert resolver.w_prev is None
+    w_prev = np.ones(wam.n)
+    for inp in _inputs(wam, rng, 20):
+        res = resolver.resolve(inp)
+        s = {
+            "jac": np.ascontiguousarray(inp.kin.jacobian), "grad": inp.subtasks.gradient,
+            "beta": inp.subtasks.beta, "qd": inp.qd, "v": inp.xd_d + resolver._alpha * inp.e,
+        }  # fmt: skip
+        old = _old(s, resolver, w_prev)
+        assert res.status is StepStatus.OK
+        np.testing.assert_allclose(res.qd_ref, old[0], rtol=0, atol=TOL)
+        np.testing.assert_allclose(res.w, old[1], rtol=0, atol=TOL)
+        np.testing.assert_allclose(res.e_n, old[2], rtol=0, atol=TOL)
+        w_prev = old[1]
+        assert resolver.w_prev is not None and not resolver.w_prev.flags.writeable
+        np.testing.assert_array_equal(resolver.w_prev, res.w)
+    resolver.reset()
+    assert resolver.w_prev is None
+    resolver._w_prev = np.full(wam.n, 0.5)  # how sim/compiled.py hands memory back
+    np.testing.assert_array_equal(resolver.w_prev, 0.5)
+    resolver._w_prev = None
+    assert resolver.w_prev is None
+
+
+def test_resolver_adapter_singular_and_no_rule(wam: RobotModel, rng: np.random.Generator) -> None:
+    resolver = ApfResolver(ApfSettings(), FuzzyWeights(PAPER_Z))
+    good, bad = _inputs(wam, rng, 2)
+    w1 = resolver.resolve(good).w
+    jac = np.vstack([bad.kin.jacobian[:2], bad.kin.jacobian[0]])
+    kin = type(bad.kin)(x=bad.kin.x, jacobian=jac, axes=bad.kin.axes)
+    res = resolver.resolve(
+        ResolverInput(**{**bad.__dict__, "kin": kin})  # type: ignore[arg-type]
+    )
+    assert res.status is StepStatus.SINGULAR
+    np.testing.assert_array_equal(res.w, w1)
+    assert not res.qd_ref.any() and not res.e_n.any()
+    np.testing.assert_array_equal(resolver.w_prev, w1)
+    qd = bad.qd.copy()
+    qd[0] = np.nan
+    with pytest.raises(SelfmotionError, match="no fuzzy rule fired"):
+        resolver.resolve(ResolverInput(**{**bad.__dict__, "qd": qd}))  # type: ignore[arg-type]
+    np.testing.assert_array_equal(resolver.w_prev, w1)
+
+
+def test_subtask_kernels_into_equal_the_originals(
+    wam: RobotModel, rng: np.random.Generator
+) -> None:
+    n = wam.n
+    beta = np.full(n + 1, 9.0)
+    grad = np.full((n + 1, n), 9.0)
+    ws = workspace(n, n + 1)
+    for q in random_configurations(wam, rng, 50):
+        kin = wam.kinematics(q)
+        jac, axes = np.ascontiguousarray(kin.jacobian), np.ascontiguousarray(kin.axes)
+        b0, slope = kernels.joint_limit_terms(q, wam.lower, wam.upper)
+        kernels.joint_limit_terms_into(q, wam.lower, wam.upper, beta[:n], grad[:n])
+        np.testing.assert_array_equal(beta[:n], b0)
+        np.testing.assert_array_equal(grad[:n], np.diag(slope))
+        bm, gm = kernels.manipulability(jac, axes)
+        kernels.manipulability_into(jac, axes, beta, grad, n, ws)
+        assert beta[n] == pytest.approx(bm, rel=TOL, abs=0.0)
+        assert _close(grad[n], gm) <= TOL
+    # a rank-deficient J: det J J^T <= 0 gives 0 and a zero gradient
+    flat = np.ascontiguousarray(np.vstack([jac[:2], 2.0 * jac[1]]))
+    assert kernels.manipulability(flat, axes)[0] == 0.0
+    kernels.manipulability_into(flat, axes, beta, grad, n, ws)
+    assert beta[n] == 0.0 and not grad[n].any()
+    # a non-finite J: NaN and a NaN gradient, as the original
+    bad = jac.copy()
+    bad[1, 3] = np.inf
+    kernels.manipulability_into(bad, axes, beta, grad, n, ws)
+    assert np.isnan(beta[n]) and np.all(np.isnan(grad[n]))
+    assert np.isnan(kernels.manipulability(bad, axes)[0])
+
+
+def test_reference_command_and_torque_law_into(wam: RobotModel, rng: np.random.Generator) -> None:
+    n = wam.n
+    cmd, acc, tau = np.empty(n), np.empty(n), np.empty(n)
+    for q in random_configurations(wam, rng, 20):
+        qd, qr, qr_prev = rng.normal(size=(3, n))
+        for has_prev in (True, False):
+            for midpoint in (True, False):
+                c0, a0 = kernels.reference_command(qr, qr_prev, has_prev, 1e-3, midpoint)
+                kernels.reference_command_into(qr, qr_prev, has_prev, 1e-3, midpoint, cmd, acc)
+                np.testing.assert_array_equal(cmd, c0)
+                np.testing.assert_array_equal(acc, a0)
+        kin = wam.kinematics(q)
+        args = (
+            wam.mass_matrix(q), wam.coriolis_matrix(q, qd), wam.gravity(q), wam.friction(qd),
+            np.full(n, 40.0), rng.normal(size=n), qr, qd, np.ascontiguousarray(kin.jacobian),
+            rng.normal(scale=0.01, size=3),
+        )  # fmt: skip
+        kernels.torque_law_into(*args, tau)
+        assert _close(tau, kernels.torque_law(*args)) <= TOL
+
+
+def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator) -> None:
+    n = wam.n
+    ws = workspace(n, n + 1)
+    s = _state(wam, rng, random_configurations(wam, rng, 1)[0])
+    out = (np.empty(n), np.empty(n), np.empty(n))
+    for weights, projection, passes in CASES.values():
+        resolver = ApfResolver(ApfSettings(projection=projection, w_iterations=passes), weights)
+        p = resolver.kernel_spec(n).params
+        args = (p, np.zeros(n + 1), ws, s["q"], s["qd"], s["jac"], s["axes"], s["beta"],
+                s["grad"], s["v"], 1e-3, *out)  # fmt: skip
+        assert allocations_per_call(resolve_apf, *args) == 0
+    engine = FuzzyWeights(PAPER_Z).engine
+    a = np.abs(s["qd"])
+    assert allocations_per_call(kernels.mamdani_into, a, a.sum(), engine.packed, out[0], ws) == 0
+    grid = FuzzyWeights(PAPER_Z, grid_points=401).engine.packed
+    assert allocations_per_call(kernels.mamdani_into, a, a.sum(), grid, out[0], ws) == 0
+    beta, grad = np.empty(n + 1), np.empty((n + 1, n))
+    q, jac, axes = s["q"], s["jac"], s["axes"]
+    assert allocations_per_call(kernels.joint_limit_terms_into, q, wam.lower, wam.upper,
+                                beta[:n], grad[:n]) == 0  # fmt: skip
+    assert allocations_per_call(kernels.manipulability_into, jac, axes, beta, grad, n, ws) == 0
+    assert allocations_per_call(kernels.reference_command_into, out[0], out[1], True, 1e-3,
+                                True, out[2], beta[:n]) == 0  # fmt: skip
+    mat = np.eye(n)
+    assert allocations_per_call(kernels.torque_law_into, mat, mat, q, q, q, q, q, q, jac,
+                                s["v"], out[0]) == 0  # fmt: skip
+    pinv, proj = np.empty((n, 3)), np.empty((n, n))
+    assert allocations_per_call(linalg.weighted_pinv_blas, jac, q, pinv, proj, ws) == 0
