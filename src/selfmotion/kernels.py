@@ -431,9 +431,9 @@ def pack_engine(arrays: tuple) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def mamdani_scratch(n_out: int, n_err: int = 2, n_tot: int = 3) -> int:
+def mamdani_scratch(n_out: int, n_err: int = 2, n_tot: int = 3, n_grid: int = 0) -> int:
     """Entries of ``ws`` that :func:`mamdani_into` uses."""
-    return n_err + n_tot + 3 * n_out + 2 + n_out * (n_out - 1) // 2
+    return n_err + n_tot + 3 * n_out + 2 + n_out * (n_out - 1) // 2 + n_grid
 
 
 @njit(cache=True)
@@ -547,7 +547,9 @@ def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: 
 
     False if no rule fires for some joint (out is then undefined). mu of the
     shared input x2 is taken once; per joint only the error sets are
-    interpolated. Uses :func:`mamdani_scratch` entries of ws.
+    interpolated. Uses :func:`mamdani_scratch` entries of ws (without the
+    n_grid entries of the grid envelope the grid centroid is summed point by
+    point, slower, same result).
     """
     n_err = int(e[ENG_N_ERR])
     w_err = int(e[ENG_W_ERR])
@@ -573,7 +575,11 @@ def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: 
     level = ws[k : k + n_out]
     fa = ws[k + n_out : k + 2 * n_out]
     fb = ws[k + 2 * n_out : k + 3 * n_out]
-    cuts = ws[k + 3 * n_out : k + 3 * n_out + 2 + n_out * (n_out - 1) // 2]
+    k += 3 * n_out
+    cuts = ws[k : k + 2 + n_out * (n_out - 1) // 2]
+    k += 2 + n_out * (n_out - 1) // 2
+    use_env = ws.size >= k + n_grid
+    env = ws[k : k + n_grid] if use_env else ws[k:k]
     for s in range(n_tot):
         mu2[s] = _interp_packed(x2, e, tot_xs + s * w_tot, tot_ys + s * w_tot, int(e[tot_len + s]))
     for i in range(x1.size):
@@ -591,16 +597,32 @@ def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: 
                 level[o] = s
         if n_grid == 0:
             den, num = exact_centroid_into(level, e, fa, fb, cuts)
-        else:
+        elif use_env:
+            # the envelope max_o level_o mu_o(grid) one set at a time (max is
+            # order-free), then the sums in grid order as kernels.mamdani
+            for g in range(n_grid):
+                env[g] = 0.0
+            for o in range(n_out):
+                lv = level[o]
+                if lv == 0.0:
+                    continue
+                row = out_mu + o * n_grid
+                for g in range(n_grid):
+                    c = lv * e[row + g]
+                    if c > env[g]:
+                        env[g] = c
+            num = 0.0
+            den = 0.0
+            for g in range(n_grid):
+                num += env[g] * e[grid + g]
+                den += env[g]
+        else:  # ws too short for the envelope: the same sums point by point
             num = 0.0
             den = 0.0
             for g in range(n_grid):
                 v = 0.0
                 for o in range(n_out):
-                    lv = level[o]
-                    if lv == 0.0:
-                        continue
-                    c = lv * e[out_mu + o * n_grid + g]
+                    c = level[o] * e[out_mu + o * n_grid + g]
                     if c > v:
                         v = c
                 num += v * e[grid + g]

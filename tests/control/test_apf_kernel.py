@@ -13,7 +13,7 @@ import pytest
 
 from selfmotion import kernels
 from selfmotion.control.apf import ApfResolver, ApfSettings
-from selfmotion.control.apf_kernel import resolve_apf
+from selfmotion.control.apf_kernel import PRODUCTS_BLAS, PRODUCTS_LOOPS, resolve_apf
 from selfmotion.control.base import ResolverInput, StepStatus
 from selfmotion.control.weights import IdentityWeights
 from selfmotion.errors import SelfmotionError
@@ -103,14 +103,16 @@ CASES = {
 }
 
 
+@pytest.mark.parametrize("products", [PRODUCTS_BLAS, PRODUCTS_LOOPS], ids=["blas", "loops"])
 @pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
 def test_resolve_apf_equals_apf_resolve(
-    case: str, wam: RobotModel, rng: np.random.Generator
+    case: str, products: int, wam: RobotModel, rng: np.random.Generator
 ) -> None:
+    """With the BLAS products (what ApfResolver runs) bit for bit; with loops to 1e-12."""
     weights, projection, passes = CASES[case]
     resolver = ApfResolver(ApfSettings(projection=projection, w_iterations=passes), weights)
     n = wam.n
-    spec = resolver.kernel_spec(n)
+    spec = resolver.kernel_spec(n, products)
     assert spec.method == APF and spec.memory_size == n + 1
     ws = workspace(n, n + 1)
     worst = 0.0
@@ -129,7 +131,12 @@ def test_resolve_apf_equals_apf_resolve(
             worst = max(worst, _close(a, b))
         np.testing.assert_array_equal(mem[1:], new[1])  # memory = the W used
         assert mem[0] == 1.0
-    assert worst <= TOL
+    if products == PRODUCTS_BLAS:
+        assert worst == 0.0
+    else:
+        # last-bit differences of the products, times the conditioning of the
+        # step (measured worst 2.0e-13 over these cases)
+        assert worst <= 1e-12
 
 
 @pytest.mark.parametrize("case", ["conventional", "proposed", "proposed_2_passes"])
@@ -297,10 +304,11 @@ def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator)
     out = (np.empty(n), np.empty(n), np.empty(n))
     for weights, projection, passes in CASES.values():
         resolver = ApfResolver(ApfSettings(projection=projection, w_iterations=passes), weights)
-        p = resolver.kernel_spec(n).params
-        args = (p, np.zeros(n + 1), ws, s["q"], s["qd"], s["jac"], s["axes"], s["beta"],
-                s["grad"], s["v"], 1e-3, *out)  # fmt: skip
-        assert allocations_per_call(resolve_apf, *args) == 0
+        for products in (PRODUCTS_BLAS, PRODUCTS_LOOPS):
+            p = resolver.kernel_spec(n, products).params
+            args = (p, np.zeros(n + 1), ws, s["q"], s["qd"], s["jac"], s["axes"], s["beta"],
+                    s["grad"], s["v"], 1e-3, *out)  # fmt: skip
+            assert allocations_per_call(resolve_apf, *args) == 0
     engine = FuzzyWeights(PAPER_Z).engine
     a = np.abs(s["qd"])
     assert allocations_per_call(kernels.mamdani_into, a, a.sum(), engine.packed, out[0], ws) == 0

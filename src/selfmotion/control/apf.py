@@ -23,7 +23,7 @@ from selfmotion.apf import (
     null_space_velocity_error,
     subtask_input,
 )
-from selfmotion.control.apf_kernel import pack_params, resolve_apf
+from selfmotion.control.apf_kernel import PRODUCTS_BLAS, pack_params, resolve_apf
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
 from selfmotion.control.weights import IdentityWeights, WeightPolicy
 from selfmotion.errors import SelfmotionError
@@ -79,7 +79,7 @@ class ApfResolver:
         self._alpha = np.asarray(settings.alpha, dtype=float)
         # Memory of resolve_apf: [has previous W, previous diagonal of W] (n + 1).
         self._mem = np.zeros(0)
-        self._params: dict[int, np.ndarray] = {}
+        self._params: dict[tuple[int, int], np.ndarray] = {}
         self._ws = np.zeros(0)
 
     def reset(self) -> None:
@@ -124,12 +124,16 @@ class ApfResolver:
             )
         return engine
 
-    def kernel_spec(self, n: int) -> KernelSpec:
-        """The compiled form: ``apf_kernel.resolve_apf`` with its p (layout there), memory n + 1."""
-        return KernelSpec(method=APF, params=self._kernel_params(n), memory_size=n + 1)
+    def kernel_spec(self, n: int, products: int = PRODUCTS_BLAS) -> KernelSpec:
+        """The compiled form: ``apf_kernel.resolve_apf`` with its p (layout there), memory n + 1.
 
-    def _kernel_params(self, n: int) -> np.ndarray:
-        p = self._params.get(n)
+        ``products``: PRODUCTS_BLAS (default, what ``resolve`` runs: bit for bit
+        the allocating kernel) or PRODUCTS_LOOPS (faster, equal to 1e-13).
+        """
+        return KernelSpec(method=APF, params=self._kernel_params(n, products), memory_size=n + 1)
+
+    def _kernel_params(self, n: int, products: int = PRODUCTS_BLAS) -> np.ndarray:
+        p = self._params.get((n, products))
         if p is None:
             s = self.settings
             engine = self._adaptive_engine()
@@ -140,8 +144,9 @@ class ApfResolver:
                 s.w_iterations,
                 float(getattr(self.weights, "input_scale", 1.0)),
                 None if engine is None else engine.packed,
+                products,
             )
-            self._params[n] = p
+            self._params[n, products] = p
         return p
 
     def _terms(self, inp: ResolverInput, y: FloatArray, js: FloatArray, w: FloatArray) -> _ApfTerms:

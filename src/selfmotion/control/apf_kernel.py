@@ -22,7 +22,9 @@ p[4]  1 = adaptive (W = fuzzy(e_N)), 0 = W kept (W = I for the
 p[5]  n, the number of joints the vector was built for
 p[6]  offset of the packed fuzzy engine in p (= APF_HEADER), or 0
       when not adaptive
-p[7]  reserved (0)
+p[7]  products: 0 = BLAS, bit for bit kernels.apf_resolve (default);
+      1 = loops (step.linalg.weighted_pinv, matvec): faster, equal
+      to 1e-13 but not bit for bit
 p[8:] the packed engine (``MamdaniEngine.packed``, layout
       ``kernels.ENG_*``: a 21-entry header of counts and offsets
       relative to the engine's start, then the 13 arrays of
@@ -56,6 +58,9 @@ P_INPUT_SCALE = 3
 P_ADAPTIVE = 4
 P_N = 5
 P_ENGINE = 6
+P_PRODUCTS = 7
+PRODUCTS_BLAS = 0
+PRODUCTS_LOOPS = 1
 
 
 def pack_params(
@@ -65,9 +70,11 @@ def pack_params(
     iterations: int,
     input_scale: float,
     engine: np.ndarray | None,
+    products: int = PRODUCTS_BLAS,
 ) -> np.ndarray:
     """The parameter vector p of ``resolve_apf`` (engine: ``MamdaniEngine.packed`` or None)."""
     head = np.zeros(APF_HEADER)
+    head[P_PRODUCTS] = products
     head[P_KS] = ks
     head[P_TRANSPOSE] = 1.0 if transpose else 0.0
     head[P_ITERATIONS] = iterations
@@ -81,27 +88,55 @@ def pack_params(
 
 
 @njit(cache=True)
+def _mv(a: np.ndarray, x: np.ndarray, out: np.ndarray, loops: bool) -> None:
+    """out = a x (BLAS dgemv as ``a @ x``, or loops)."""
+    if loops:
+        linalg.matvec(a, x, out)
+    else:
+        np.dot(a, x, out)
+
+
+@njit(cache=True)
+def _mv_t(a: np.ndarray, x: np.ndarray, out: np.ndarray, loops: bool) -> None:
+    """out = a^T x (BLAS dgemv as ``a.T @ x``, or loops)."""
+    if loops:
+        linalg.matvec_t(a, x, out)
+    else:
+        np.dot(a.T, x, out)
+
+
+@njit(cache=True)
+def _pinv(
+    jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, proj: np.ndarray, ws: np.ndarray,
+    loops: bool,
+) -> bool:  # fmt: skip
+    if loops:
+        return linalg.weighted_pinv(jac, w, pinv, proj, ws)
+    return linalg.weighted_pinv_blas(jac, w, pinv, proj, ws)
+
+
+@njit(cache=True)
 def _subtask_input(
     y: np.ndarray, js: np.ndarray, proj: np.ndarray, ks: float, transpose: bool,
-    h: np.ndarray, g: np.ndarray,
+    h: np.ndarray, g: np.ndarray, loops: bool,
 ) -> None:  # fmt: skip
     """g = -k_s N^T JJ^T y (45) if transpose, else -k_s N JJ^T y (Section 5.1); h scratch."""
-    np.dot(js.T, y, h)
+    _mv_t(js, y, h, loops)
     if transpose:
-        np.dot(proj.T, h, g)
+        _mv_t(proj, h, g, loops)
     else:
-        np.dot(proj, h, g)
+        _mv(proj, h, g, loops)
     for i in range(g.size):
         g[i] = -ks * g[i]
 
 
 @njit(cache=True)
 def _null_error(proj: np.ndarray, g: np.ndarray, qd: np.ndarray, d: np.ndarray,
-                e_n: np.ndarray) -> None:  # fmt: skip
+                e_n: np.ndarray, loops: bool) -> None:  # fmt: skip
     """e_N = N (g - qd) (20); d scratch."""
     for i in range(g.size):
         d[i] = g[i] - qd[i]
-    np.dot(proj, d, e_n)
+    _mv(proj, d, e_n, loops)
 
 
 @njit(cache=True)
@@ -130,6 +165,7 @@ def resolve_apf(
     iterations = int(p[P_ITERATIONS])
     scale = p[P_INPUT_SCALE]
     adaptive = p[P_ADAPTIVE] != 0.0
+    loops = p[P_PRODUCTS] == PRODUCTS_LOOPS
     # scratch
     at = 0
     y = ws[at : at + nb]
@@ -160,27 +196,27 @@ def resolve_apf(
         y[b] = np.exp(-ks * beta[b])
         for j in range(n):
             js[b, j] = -ks * (y[b] * grad[b, j])  # (27)
-    if not linalg.weighted_pinv_blas(jac, w, pinv, proj, rest):
+    if not _pinv(jac, w, pinv, proj, rest, loops):
         return _fail(w0, qd_ref, w, e_n, True)
-    _subtask_input(y, js, proj, ks, transpose, h, g)
+    _subtask_input(y, js, proj, ks, transpose, h, g, loops)
     if adaptive:
         engine = p[int(p[P_ENGINE]) :]
         for _ in range(iterations):
-            _null_error(proj, g, qd, d, e_n)
+            _null_error(proj, g, qd, d, e_n, loops)
             total = 0.0
             for i in range(n):
                 a[i] = np.abs(e_n[i]) * scale
                 total += a[i]
             if not kernels.mamdani_into(a, total, engine, w, rest):
                 return _fail(w0, qd_ref, w, e_n, False)
-            if not linalg.weighted_pinv_blas(jac, w, pinv, proj, rest):
+            if not _pinv(jac, w, pinv, proj, rest, loops):
                 return _fail(w0, qd_ref, w, e_n, True)
-            _subtask_input(y, js, proj, ks, transpose, h, g)
-    np.dot(pinv, v, d)
-    np.dot(proj, g, h)
+            _subtask_input(y, js, proj, ks, transpose, h, g, loops)
+    _mv(pinv, v, d, loops)
+    _mv(proj, g, h, loops)
     for i in range(n):
         qd_ref[i] = d[i] + h[i]
-    _null_error(proj, g, qd, d, e_n)
+    _null_error(proj, g, qd, d, e_n, loops)
     mem[0] = 1.0
     for i in range(n):
         mem[1 + i] = w[i]

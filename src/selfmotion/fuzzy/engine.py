@@ -99,7 +99,7 @@ class MamdaniEngine:
         # the allocation-free kernels (kernels.mamdani_into, resolve_apf) read.
         self.packed: FloatArray = kernels.pack_engine(self.arrays)
         self._scratch_size = kernels.mamdani_scratch(
-            len(sets.weight), len(sets.error), len(sets.total)
+            len(sets.weight), len(sets.error), len(sets.total), self.grid.size
         )
 
     def strengths(self, x1: FloatArray, x2: float) -> FloatArray:
