@@ -473,9 +473,10 @@ def exact_centroid_into(
 ) -> tuple[float, float]:
     """``exact_centroid`` for the packed engine ``e``; fa, fb (n_out,), cuts scratch.
 
-    The same pieces in the same order; output sets with level 0 and
-    intervals where every scaled set is 0 are skipped (they add exact zeros
-    and no crossing). ``cuts`` needs 2 + n_out (n_out - 1) / 2 entries.
+    The same pieces in the same order, so the same bits; sets that are 0 on
+    an interval and intervals where every scaled set is 0 are skipped (they
+    add exact zeros and no crossing). ``cuts`` needs 2 + n_out (n_out - 1) / 2
+    entries.
     """
     n_out = int(e[ENG_N_OUT])
     n_pts = int(e[ENG_N_PTS])
@@ -488,28 +489,26 @@ def exact_centroid_into(
         b = e[pts0 + p + 1]
         if not b > a:
             continue
-        nonzero = False
+        # fa, fb hold only the sets not identically 0 on [a, b], in order: a
+        # zero line crosses no other (all are >= 0) and never tops the max
+        na = 0
         for o in range(n_out):
             lv = level[o]
             if lv == 0.0:
-                fa[o] = 0.0
-                fb[o] = 0.0
                 continue
-            fa[o] = lv * e[vals0 + o * n_pts + p]
-            fb[o] = lv * e[vals0 + o * n_pts + p + 1]
-            if fa[o] != 0.0 or fb[o] != 0.0:
-                nonzero = True
-        if not nonzero:
+            va = lv * e[vals0 + o * n_pts + p]
+            vb = lv * e[vals0 + o * n_pts + p + 1]
+            if va != 0.0 or vb != 0.0:
+                fa[na] = va
+                fb[na] = vb
+                na += 1
+        if na == 0:
             continue
         cuts[0] = 0.0
         cuts[1] = 1.0
         nc = 2
-        for o in range(n_out):
-            if level[o] == 0.0:
-                continue
-            for q in range(o + 1, n_out):
-                if level[q] == 0.0:
-                    continue
+        for o in range(na):
+            for q in range(o + 1, na):
                 da = fa[q] - fa[o]
                 db = fb[q] - fb[o]
                 if (da > 0.0 and db < 0.0) or (da < 0.0 and db > 0.0):
@@ -527,7 +526,7 @@ def exact_centroid_into(
                 continue
             g0 = 0.0
             g1 = 0.0
-            for o in range(n_out):
+            for o in range(na):
                 v0 = fa[o] + t0 * (fb[o] - fa[o])
                 v1 = fa[o] + t1 * (fb[o] - fa[o])
                 if v0 > g0:
