@@ -326,3 +326,14 @@ def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator)
                                 s["v"], out[0]) == 0  # fmt: skip
     pinv, proj = np.empty((n, 3)), np.empty((n, n))
     assert allocations_per_call(linalg.weighted_pinv_blas, jac, q, pinv, proj, ws) == 0
+
+
+def test_kernel_params_follow_a_changed_policy(wam: RobotModel) -> None:
+    resolver = ApfResolver(ApfSettings(), IdentityWeights())
+    assert resolver.kernel_spec(wam.n).params[4] == 0.0  # not adaptive, no engine
+    resolver.weights = FuzzyWeights(PAPER_Z, input_scale=2.0)
+    p = resolver.kernel_spec(wam.n).params
+    assert p[4] == 1.0 and p[3] == 2.0
+    np.testing.assert_array_equal(p[int(p[6]) :], resolver.weights.engine.packed)
+    resolver.settings = ApfSettings(w_iterations=3)
+    assert resolver.kernel_spec(wam.n).params[2] == 3.0

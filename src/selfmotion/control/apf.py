@@ -79,7 +79,7 @@ class ApfResolver:
         self._alpha = np.asarray(settings.alpha, dtype=float)
         # Memory of resolve_apf: [has previous W, previous diagonal of W] (n + 1).
         self._mem = np.zeros(0)
-        self._params: dict[tuple[int, int], np.ndarray] = {}
+        self._params: dict[tuple[object, ...], np.ndarray] = {}
         self._ws = np.zeros(0)
 
     def reset(self) -> None:
@@ -133,20 +133,23 @@ class ApfResolver:
         return KernelSpec(method=APF, params=self._kernel_params(n, products), memory_size=n + 1)
 
     def _kernel_params(self, n: int, products: int = PRODUCTS_BLAS) -> np.ndarray:
-        p = self._params.get((n, products))
+        s = self.settings
+        engine = self._adaptive_engine()
+        scale = float(getattr(self.weights, "input_scale", 1.0))
+        # keyed on everything p is made of, so a changed policy or setting is seen
+        key = (n, products, s, engine, scale)
+        p = self._params.get(key)
         if p is None:
-            s = self.settings
-            engine = self._adaptive_engine()
             p = pack_params(
                 n,
                 s.ks,
                 s.projection == "eq45",
                 s.w_iterations,
-                float(getattr(self.weights, "input_scale", 1.0)),
+                scale,
                 None if engine is None else engine.packed,
                 products,
             )
-            self._params[n, products] = p
+            self._params = {key: p}
         return p
 
     def _terms(self, inp: ResolverInput, y: FloatArray, js: FloatArray, w: FloatArray) -> _ApfTerms:
