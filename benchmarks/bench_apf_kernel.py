@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import os
 import time
 from typing import Any
 
@@ -223,6 +224,7 @@ def main() -> None:
     _timer_cost(args.calls, buf, out)
     _timer_cost(args.calls, buf, out)
     print(f"timer (clock_gettime pair): median {np.median(out):.0f} ns, included below")
+    print("load average at start: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     cases = [
         ("conventional", ApfResolver(ApfSettings(), IdentityWeights())),
         ("proposed", ApfResolver(ApfSettings(), FuzzyWeights(PAPER_Z))),
@@ -236,6 +238,7 @@ def main() -> None:
         ]
     for name, resolver in cases:
         bench(name, resolver, st, args.calls, args.warmup)
+    print("load average at end: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
 
 if __name__ == "__main__":
