@@ -65,26 +65,21 @@ def subtasks_stage(
     axes: np.ndarray,
     beta: np.ndarray,
     grad: np.ndarray,
+    ws: np.ndarray,
 ) -> None:
-    """Stack the blocks' beta and gradient in order (subtasks.base.evaluate_subtasks)."""
+    """Stack the blocks' beta and gradient in order (subtasks.base.evaluate_subtasks):
+    joint limits (62) n rows, manipulability (63) one row."""
     n = q.size
     bo = ip[P.I_BOUNDS]
     row = 0
-    grad[:, :] = 0.0
     for b in range(ip[P.I_NBLOCKS]):
         if ip[P.HEADER + b] == P.BLOCK_JOINT_LIMITS:
             lo = fp[bo + 2 * b * n : bo + (2 * b + 1) * n]
             hi = fp[bo + (2 * b + 1) * n : bo + (2 * b + 2) * n]
-            bj, slope = kernels.joint_limit_terms(q, lo, hi)
-            for i in range(n):
-                beta[row + i] = bj[i]
-                grad[row + i, i] = slope[i]
+            kernels.joint_limit_terms_into(q, lo, hi, beta[row : row + n], grad[row : row + n])
             row += n
         else:
-            bm, gm = kernels.manipulability(jac, axes)
-            beta[row] = bm
-            for i in range(n):
-                grad[row, i] = gm[i]
+            kernels.manipulability_into(jac, axes, beta, grad, row, ws)
             row += 1
 
 
@@ -141,7 +136,7 @@ def control_step(
     for r in range(3):
         e[r] = x_d[r] - x[r]
         v[r] = xd_d[r] + alpha[r] * e[r]
-    subtasks_stage(fp, ip, q, jac, axes, beta, grad)
+    subtasks_stage(fp, ip, q, jac, axes, beta, grad, rest)
     p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
     code = resolve_stage(
         ip[P.I_METHOD], p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
@@ -194,7 +189,7 @@ def observe_stage(
     ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
     for r in range(3):
         e[r] = x_d[r] - x[r]
-    subtasks_stage(fp, ip, q, jac, axes, beta, grad)
+    subtasks_stage(fp, ip, q, jac, axes, beta, grad, cws[ch.chain_workspace_size(n) :])
 
 
 @njit(cache=True)
