@@ -12,15 +12,93 @@ to qd_ref (rad/s).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numba import njit
 
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
 from selfmotion.errors import SelfmotionError
+from selfmotion.step.workspace import workspace_size
 from selfmotion.validation import FloatArray, check_positive
 
 # A weight / criterion value that stands for "infinite" at a joint limit, so
 # that W stays finite (the weighted pseudo-inverse (6) needs 0 < w_i < inf).
 WEIGHT_CAP = 1e8
+
+# The message of a SINGULAR step of the pseudo-inverse methods (selfmotion.pinv's).
+SINGULAR_MESSAGE = "the Jacobian is singular: J W^-1 J^T is not positive definite"
+
+
+def call_kernel(
+    kernel: Callable[..., int],
+    params: FloatArray,
+    mem: FloatArray,
+    inp: ResolverInput,
+    v: FloatArray,
+) -> tuple[int, FloatArray, FloatArray, FloatArray]:
+    """Run a method kernel (step.methods contract) on ``inp``: (status, qd_ref, w, e_n).
+
+    The outputs and a scratch ``ws`` are allocated here, so the kernel itself
+    allocates nothing; ``mem`` is updated in place.
+    """
+    n = inp.q.size
+    beta = np.ascontiguousarray(inp.subtasks.beta, dtype=float)
+    grad = np.ascontiguousarray(inp.subtasks.gradient, dtype=float).reshape((beta.size, n))
+    ws = np.empty(workspace_size(n, beta.size))
+    qd_ref = np.zeros(n)
+    w = np.ones(n)
+    e_n = np.zeros(n)
+    status = kernel(
+        params,
+        mem,
+        ws,
+        np.ascontiguousarray(inp.q, dtype=float),
+        np.ascontiguousarray(inp.qd, dtype=float),
+        np.ascontiguousarray(inp.kin.jacobian, dtype=float),
+        np.ascontiguousarray(inp.kin.axes, dtype=float),
+        beta,
+        grad,
+        np.ascontiguousarray(v, dtype=float),
+        float(inp.dt),
+        qd_ref,
+        w,
+        e_n,
+    )
+    return int(status), qd_ref, w, e_n
+
+
+@njit(cache=True)
+def range_gradient_into(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray
+) -> None:
+    """out = dH/dq of Liegeois' joint-range criterion (see range_criterion_gradient)."""
+    n = q.size
+    for i in range(n):
+        mid = 0.5 * (upper[i] + lower[i])
+        half = 0.5 * (upper[i] - lower[i])
+        out[i] = 2.0 * (q[i] - mid) / (n * (half * half))
+
+
+@njit(cache=True)
+def zghal_gradient_into(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray
+) -> None:
+    """out = dH/dq of Zghal et al.'s criterion, capped at +-WEIGHT_CAP (see zghal_gradient)."""
+    for i in range(q.size):
+        span = upper[i] - lower[i]
+        u = upper[i] - q[i]
+        lo = q[i] - lower[i]
+        num = span * span * (2.0 * q[i] - upper[i] - lower[i])
+        if u > 0.0 and lo > 0.0:
+            g = num / (4.0 * (u * u) * (lo * lo))
+        else:
+            g = np.sign(num) * WEIGHT_CAP
+        if g < -WEIGHT_CAP:
+            g = -WEIGHT_CAP
+        elif g > WEIGHT_CAP:
+            g = WEIGHT_CAP
+        out[i] = g
 
 
 def task_velocity(inp: ResolverInput, alpha: FloatArray) -> FloatArray:
@@ -81,9 +159,13 @@ def range_criterion_gradient(q: FloatArray, lower: FloatArray, upper: FloatArray
     H(q) = (1/n) sum_i ((q_i - a_i) / (a_i - q_i^max))^2, a_i = (q_i^max + q_i^min)/2,
     dH/dq_i = 2 (q_i - a_i) / (n (q_i^max - a_i)^2).
     """
-    mid = 0.5 * (upper + lower)
-    half = 0.5 * (upper - lower)
-    grad: FloatArray = 2.0 * (q - mid) / (q.size * half**2)
+    grad = np.empty(q.size)
+    range_gradient_into(
+        np.ascontiguousarray(q, dtype=float),
+        np.ascontiguousarray(lower, dtype=float),
+        np.ascontiguousarray(upper, dtype=float),
+        grad,
+    )
     return grad
 
 
@@ -111,12 +193,11 @@ def zghal_gradient(q: FloatArray, lower: FloatArray, upper: FloatArray) -> Float
 
     Capped at +-WEIGHT_CAP at or beyond a limit (1/rad).
     """
-    span = upper - lower
-    u = upper - q
-    lo = q - lower
-    den = 4.0 * u**2 * lo**2
-    inside = (u > 0.0) & (lo > 0.0)
-    num = span**2 * (2.0 * q - upper - lower)
-    grad = np.where(inside, num / np.where(inside, den, 1.0), np.sign(num) * WEIGHT_CAP)
-    clipped: FloatArray = np.clip(grad, -WEIGHT_CAP, WEIGHT_CAP)
-    return clipped
+    grad = np.empty(np.size(q))
+    zghal_gradient_into(
+        np.ascontiguousarray(q, dtype=float),
+        np.ascontiguousarray(lower, dtype=float),
+        np.ascontiguousarray(upper, dtype=float),
+        grad,
+    )
+    return grad

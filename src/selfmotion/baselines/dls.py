@@ -26,13 +26,24 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numba import njit
 
-from selfmotion.baselines.common import alpha_vector, damped_inverse, task_velocity
+from selfmotion.baselines.common import alpha_vector, call_kernel, no_reference, task_velocity
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
+from selfmotion.step.linalg import damped_solve, determinant, smallest_singular_value
+from selfmotion.step.methods import DLS, KernelSpec
+from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray, check_positive
 
 Schedule = Literal["manipulability", "sigma_min"]
+
+# The schedule as the kernels' parameter p[0].
+SCHEDULE_CODES: dict[str, float] = {"manipulability": 0.0, "sigma_min": 1.0}
+
+# Message of a DLS step whose damped Gram matrix failed its Cholesky test
+# (only for a non-finite J: with lambda > 0 at a singularity it is positive definite).
+DAMPED_SINGULAR_MESSAGE = "J J^T + lambda^2 I is not positive definite (non-finite Jacobian?)"
 
 
 @dataclass(frozen=True)
@@ -53,18 +64,92 @@ class DlsSettings:
                 f"unknown damping schedule {self.schedule!r}: use 'manipulability' or 'sigma_min'"
             )
 
+    def params(self) -> FloatArray:
+        """[schedule code, lambda0, threshold], the kernels' damping parameters."""
+        return np.array([SCHEDULE_CODES[self.schedule], self.lambda0, self.threshold])
+
+
+@njit(cache=True)
+def damping_schedule(
+    jac: np.ndarray, schedule: float, lambda0: float, threshold: float, ws: np.ndarray
+) -> float:
+    """lambda (m/rad) for J (3, n): the variable damping of the module docstring.
+
+    schedule 0 (manipulability): w = sqrt(max(det J J^T, 0)), lambda =
+    lambda0 (1 - w/w0)^2 for w < w0 = threshold, else 0. schedule 1
+    (sigma_min): lambda = lambda0 sqrt(1 - (sigma_min/eps)^2) for sigma_min <
+    eps = threshold, else 0. Uses 2 m^2 (resp. m n) entries of ws.
+    """
+    m, n = jac.shape
+    if schedule == 0.0:
+        a = ws[0 : m * m].reshape((m, m))
+        for i in range(m):
+            for k in range(m):
+                s = 0.0
+                for j in range(n):
+                    s += jac[i, j] * jac[k, j]
+                a[i, k] = s
+        det = determinant(a, ws[m * m :])
+        w = np.sqrt(det if det > 0.0 else 0.0)
+        if w >= threshold:
+            return 0.0
+        r = 1.0 - w / threshold
+        return lambda0 * (r * r)
+    sigma_min = smallest_singular_value(jac, ws)
+    if sigma_min >= threshold:
+        return 0.0
+    r = sigma_min / threshold
+    return lambda0 * np.sqrt(1.0 - r * r)
+
 
 def variable_damping(jacobian: FloatArray, settings: DlsSettings) -> float:
-    """lambda (m/rad) for this J under ``settings.schedule``."""
-    if settings.schedule == "manipulability":
-        w = float(np.sqrt(max(np.linalg.det(jacobian @ jacobian.T), 0.0)))
-        if w >= settings.threshold:
-            return 0.0
-        return settings.lambda0 * (1.0 - w / settings.threshold) ** 2
-    sigma_min = float(np.linalg.svd(jacobian, compute_uv=False)[-1])
-    if sigma_min >= settings.threshold:
-        return 0.0
-    return settings.lambda0 * float(np.sqrt(1.0 - (sigma_min / settings.threshold) ** 2))
+    """lambda (m/rad) for this J under ``settings.schedule`` (damping_schedule)."""
+    jac = np.ascontiguousarray(jacobian, dtype=float)
+    ws = np.empty(4 * jac.size + 64)
+    return float(
+        damping_schedule(
+            jac, SCHEDULE_CODES[settings.schedule], settings.lambda0, settings.threshold, ws
+        )
+    )
+
+
+@njit(cache=True)
+def resolve_dls(
+    p: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    qd_ref: np.ndarray,
+    w: np.ndarray,
+    e_n: np.ndarray,
+) -> int:
+    """qd_ref = J^T (J J^T + lambda^2 I)^-1 v (rad/s), lambda = damping_schedule (m/rad).
+
+    v (m/s) the task velocity. p = [schedule (0 manipulability, 1 sigma_min),
+    lambda0 (m/rad), threshold (m^3 or m/rad)]; mem = [lambda of this step]
+    (written, never read: the schedule has no memory). w = ones, e_n =
+    zeros. SINGULAR (qd_ref = 0) only if J J^T + lambda^2 I fails its Cholesky
+    test, i.e. for a non-finite J.
+    """
+    n = jac.shape[1]
+    for i in range(n):
+        w[i] = 1.0
+        e_n[i] = 0.0
+        qd_ref[i] = 0.0
+    lam = damping_schedule(jac, p[0], p[1], p[2], ws)
+    mem[0] = lam
+    if not damped_solve(jac, lam, v, qd_ref, ws):
+        for i in range(n):
+            qd_ref[i] = 0.0
+        return SINGULAR
+    return OK
 
 
 class DlsResolver:
@@ -74,15 +159,24 @@ class DlsResolver:
         self.settings = settings or DlsSettings()
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
-        self.last_damping = 0.0
+        self._mem = np.zeros(1)
+        self._params = self.settings.params()
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """resolve_dls's p = [schedule, lambda0, threshold]; memory [lambda of the last step]."""
+        return KernelSpec(DLS, self.settings.params(), 1)
+
+    @property
+    def last_damping(self) -> float:
+        """lambda (m/rad) of the last step, 0 after reset."""
+        return float(self._mem[0])
 
     def reset(self) -> None:
-        self.last_damping = 0.0
+        self._mem[:] = 0.0
 
     def resolve(self, inp: ResolverInput) -> Resolution:
-        n = inp.q.size
-        jac = inp.kin.jacobian
-        lam = variable_damping(jac, self.settings)
-        self.last_damping = lam
-        qd_ref = damped_inverse(jac, lam) @ task_velocity(inp, self._alpha)
-        return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))
+        v = task_velocity(inp, self._alpha)
+        status, qd_ref, w, e_n = call_kernel(resolve_dls, self._params, self._mem, inp, v)
+        if status != OK:
+            return no_reference(inp, DAMPED_SINGULAR_MESSAGE)
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)

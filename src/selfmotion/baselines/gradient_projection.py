@@ -18,18 +18,73 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from selfmotion.baselines.common import (
+    SINGULAR_MESSAGE,
     alpha_vector,
+    call_kernel,
     check_limits,
     no_reference,
-    range_criterion_gradient,
+    range_gradient_into,
     task_velocity,
 )
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
-from selfmotion.pinv import SingularJacobianError, weighted_pinv
+from selfmotion.step.linalg import weighted_pinv
+from selfmotion.step.methods import GRADIENT_PROJECTION, KernelSpec
+from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray
+
+
+@njit(cache=True)
+def resolve_gradient_projection(
+    p: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    qd_ref: np.ndarray,
+    w: np.ndarray,
+    e_n: np.ndarray,
+) -> int:
+    """qd_ref = J+ v + k0 (I - J+ J) grad H(q) (rad/s), J+ = J^T (J J^T)^-1.
+
+    grad H is Liegeois' joint-range gradient (1/rad, range_criterion_gradient)
+    and v (m/s) the task velocity. p = [k0 (rad^2/s), q_min (n), q_max (n)]
+    (rad); no memory (mem is empty). w = ones, e_n = zeros; SINGULAR (qd_ref
+    = 0) when J J^T is not positive definite.
+    """
+    m, n = jac.shape
+    k0 = p[0]
+    lower = p[1 : 1 + n]
+    upper = p[1 + n : 1 + 2 * n]
+    for i in range(n):
+        w[i] = 1.0
+        e_n[i] = 0.0
+        qd_ref[i] = 0.0
+    pinv = ws[0 : n * m].reshape((n, m))
+    proj = ws[n * m : n * m + n * n].reshape((n, n))
+    gh = ws[n * m + n * n : n * m + n * n + n]
+    rest = ws[n * m + n * n + n :]
+    if not weighted_pinv(jac, w, pinv, proj, rest):
+        return SINGULAR
+    range_gradient_into(q, lower, upper, gh)
+    for r in range(n):
+        pv = 0.0
+        for i in range(m):
+            pv += pinv[r, i] * v[i]
+        ng = 0.0
+        for c in range(n):
+            ng += proj[r, c] * gh[c]
+        qd_ref[r] = pv + k0 * ng
+    return OK
 
 
 @dataclass(frozen=True)
@@ -59,17 +114,28 @@ class GradientProjectionResolver:
         self.lower, self.upper = check_limits(lower, upper)
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
+        self._mem = np.zeros(0)
+        self._params = self.kernel_spec(self.lower.size).params
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """resolve_gradient_projection's p = [k0, q_min, q_max]; no memory."""
+        if n != self.lower.size:
+            raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
+        params = np.concatenate([[float(self.settings.k0)], self.lower, self.upper])
+        return KernelSpec(GRADIENT_PROJECTION, params, 0)
 
     def reset(self) -> None:
-        """Stateless."""
+        """Stateless (the memory is empty)."""
+        self._mem[:] = 0.0
 
     def resolve(self, inp: ResolverInput) -> Resolution:
-        n = inp.q.size
-        try:
-            pw = weighted_pinv(inp.kin.jacobian, np.ones(n))
-        except SingularJacobianError as exc:
-            return no_reference(inp, str(exc))
-        grad = range_criterion_gradient(inp.q, self.lower, self.upper)
-        null = self.settings.k0 * (pw.projector @ grad)
-        qd_ref = pw.pinv @ task_velocity(inp, self._alpha) + null
-        return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))
+        status, qd_ref, w, e_n = call_kernel(
+            resolve_gradient_projection,
+            self._params,
+            self._mem,
+            inp,
+            task_velocity(inp, self._alpha),
+        )
+        if status != OK:
+            return no_reference(inp, SINGULAR_MESSAGE)
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)

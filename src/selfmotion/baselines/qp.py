@@ -17,8 +17,9 @@ lets a joint cover only the fraction gamma of its remaining distance to a
 limit in one step, so q never crosses a limit in kinematic mode. The posture
 term (c_p >= 0, default 0) is the optional "posture task" both libraries
 offer, pulling toward the mid-range a. The two box constraints are merged
-into one box, lb <= dq <= ub, and solved with qpsolvers (default solver
-``daqp``).
+into one box, lb <= dq <= ub, and solved in the compiled kernel by an exact
+primal active-set method (step.linalg.box_qp; it agrees with daqp through
+qpsolvers to 1e-9 on random problems, tests/baselines/test_box_qp.py).
 
 References: S. Caron et al., pink (Python inverse kinematics on Pinocchio),
 ``pink/solve_ik.py`` and ``pink/limits/configuration_limit.py``; K. Zakka,
@@ -35,28 +36,45 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from selfmotion.baselines.common import alpha_vector, check_limits, no_reference, task_velocity
+from selfmotion.baselines.common import (
+    alpha_vector,
+    call_kernel,
+    check_limits,
+    no_reference,
+    task_velocity,
+)
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
 from selfmotion.errors import SelfmotionError
+from selfmotion.step.linalg import box_qp
+from selfmotion.step.methods import QP, KernelSpec
+from selfmotion.step.status import INVALID_STATE, OK, SOLVER_FAILED
 from selfmotion.validation import FloatArray, check_positive
 
 # Joint-velocity limit used when the robot description gives none (the WAM's
 # manufacturer publishes none): rad/s. A documented choice, see docs/baselines.md.
 DEFAULT_VELOCITY_LIMIT = 2.0
 
+# The compiled kernel's box-QP solver (step.linalg.box_qp), the only one.
+SOLVERS = ("active_set",)
+
+# Iteration cap of box_qp: a primal active-set method on n bounds needs about
+# n to 2 n iterations from a cold start, 1 warm-started.
+MAX_ITER_PER_JOINT = 10
+
 
 @dataclass(frozen=True)
 class QpSettings:
     """alpha (1/s); damping mu (dimensionless); gamma: configuration-limit gain in (0, 1];
-    posture_cost c_p (>= 0) and posture_gain k_p (1/s); solver: a qpsolvers name."""
+    posture_cost c_p (>= 0) and posture_gain k_p (1/s); solver: "active_set" (box_qp)."""
 
     alpha: tuple[float, ...] = (2.0, 2.0, 2.0)
     damping: float = 1e-6
     gamma: float = 0.5
     posture_cost: float = 0.0
     posture_gain: float = 1.0
-    solver: str = "daqp"
+    solver: str = "active_set"
 
     def __post_init__(self) -> None:
         alpha_vector(self.alpha)
@@ -79,6 +97,119 @@ def velocity_limits(
     return v
 
 
+def memory_size(n: int) -> int:
+    """[has_warm_start, active set of the last solve (n; -1 lb, 0 free, +1 ub), iterations]."""
+    return n + 2
+
+
+@njit(cache=True)
+def resolve_qp(
+    p: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    qd_ref: np.ndarray,
+    w: np.ndarray,
+    e_n: np.ndarray,
+) -> int:
+    """qd_ref = dq / dt (rad/s), dq (rad) the solution of
+
+        min 1/2 dq^T H dq + f^T dq  s.t.  lb <= dq <= ub,
+        H = J^T J + (mu + c_p) I,  f = -J^T v dt - c_p k_p dt (a - q),
+        lb = max(gamma (q_min - q), -qd_max dt),  ub = min(gamma (q_max - q), qd_max dt),
+
+    (the module's cost divided by 2; a = the mid-range), solved by
+    linalg.box_qp and clipped into [lb, ub]. p = [mu, gamma, c_p, k_p (1/s),
+    max_iter, q_min (n), q_max (n), qd_max (n) (rad/s)]; mem = [has_warm_start,
+    the last active set (n), the last iteration count]: each solve starts from
+    the previous active set (the solution does not depend on it). w = ones,
+    e_n = zeros. INVALID_STATE (before solving) if some lb_i > ub_i (q outside
+    its limits); SOLVER_FAILED for a non-finite state or a failed solve.
+    """
+    m, n = jac.shape
+    mu = p[0]
+    gamma = p[1]
+    cp = p[2]
+    kp = p[3]
+    max_iter = int(p[4])
+    lower = p[5 : 5 + n]
+    upper = p[5 + n : 5 + 2 * n]
+    vmax = p[5 + 2 * n : 5 + 3 * n]
+    for i in range(n):
+        w[i] = 1.0
+        e_n[i] = 0.0
+        qd_ref[i] = 0.0
+    h = ws[0 : n * n].reshape((n, n))
+    f = ws[n * n : n * n + n]
+    lb = ws[n * n + n : n * n + 2 * n]
+    ub = ws[n * n + 2 * n : n * n + 3 * n]
+    x = ws[n * n + 3 * n : n * n + 4 * n]
+    target = ws[n * n + 4 * n : n * n + 4 * n + m]
+    rest = ws[n * n + 4 * n + m :]
+    finite = np.isfinite(dt)
+    for i in range(m):
+        target[i] = v[i] * dt
+        finite = finite and np.isfinite(target[i])
+    for i in range(n):
+        finite = finite and np.isfinite(q[i])
+        for j in range(m):
+            finite = finite and np.isfinite(jac[j, i])
+    if not finite:
+        mem[0] = 0.0
+        return SOLVER_FAILED
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(m):
+                s += jac[k, i] * jac[k, j]
+            h[i, j] = s
+        h[i, i] += mu + cp
+        s = 0.0
+        for k in range(m):
+            s += -jac[k, i] * target[k]
+        f[i] = s
+    if cp > 0.0:
+        c = cp * kp * dt
+        for i in range(n):
+            f[i] = f[i] - c * (0.5 * (lower[i] + upper[i]) - q[i])
+    for i in range(n):
+        vm = vmax[i] * dt
+        a = gamma * (lower[i] - q[i])
+        lb[i] = a if a > -vm else -vm
+        b = gamma * (upper[i] - q[i])
+        ub[i] = b if b < vm else vm
+    for i in range(n):
+        if lb[i] > ub[i]:
+            mem[0] = 0.0
+            return INVALID_STATE
+    state = mem[1 : 1 + n]
+    status, iters = box_qp(h, f, lb, ub, x, state, mem[0] != 0.0, rest, max_iter)
+    mem[1 + n] = iters
+    if status != OK:
+        mem[0] = 0.0
+        return SOLVER_FAILED
+    for i in range(n):
+        if not np.isfinite(x[i]):
+            mem[0] = 0.0
+            return SOLVER_FAILED
+    mem[0] = 1.0
+    for i in range(n):
+        xi = x[i]
+        if xi < lb[i]:
+            xi = lb[i]
+        if xi > ub[i]:
+            xi = ub[i]
+        qd_ref[i] = xi / dt
+    return OK
+
+
 class QpResolver:
     """pink/mink-style differential IK as a resolver."""
 
@@ -97,20 +228,31 @@ class QpResolver:
             raise SelfmotionError("need one positive velocity limit per joint")
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
-        self._mid = 0.5 * (self.lower + self.upper)
-        try:
-            import qpsolvers
-        except ImportError:  # pragma: no cover - qpsolvers is a dependency
-            raise SelfmotionError("the QP resolver needs the 'qpsolvers' package") from None
-        if self.settings.solver not in qpsolvers.available_solvers:
+        if self.settings.solver not in SOLVERS:
             raise SelfmotionError(
                 f"QP solver {self.settings.solver!r} is not installed; available: "
-                f"{', '.join(sorted(qpsolvers.available_solvers))}"
+                f"{', '.join(SOLVERS)} (the compiled kernel's; qpsolvers only tests it)"
             )
-        self._solve_qp = qpsolvers.solve_qp
+        self._mem = np.zeros(memory_size(self.lower.size))
+        self._params = self.kernel_spec(self.lower.size).params
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """resolve_qp's p = [mu, gamma, c_p, k_p, max_iter, q_min, q_max, qd_max]."""
+        if n != self.lower.size:
+            raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
+        s = self.settings
+        head = [s.damping, s.gamma, s.posture_cost, s.posture_gain, MAX_ITER_PER_JOINT * n + 10]
+        params = np.concatenate([head, self.lower, self.upper, self.velocity_limit])
+        return KernelSpec(QP, params, memory_size(n))
+
+    @property
+    def last_iterations(self) -> int:
+        """Active-set iterations of the last solve."""
+        return int(self._mem[-1])
 
     def reset(self) -> None:
-        """Stateless."""
+        """Forget the warm-start active set."""
+        self._mem[:] = 0.0
 
     def bounds(self, q: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
         """The merged box lb <= dq <= ub (rad) of the position and velocity limits."""
@@ -121,27 +263,16 @@ class QpResolver:
         return lb, ub
 
     def resolve(self, inp: ResolverInput) -> Resolution:
-        s = self.settings
-        n = inp.q.size
-        dt = inp.dt
-        jac = inp.kin.jacobian
-        target = task_velocity(inp, self._alpha) * dt
-        hess = jac.T @ jac + (s.damping + s.posture_cost) * np.eye(n)
-        lin = -jac.T @ target
-        if s.posture_cost > 0.0:
-            lin = lin - s.posture_cost * s.posture_gain * dt * (self._mid - inp.q)
-        lb, ub = self.bounds(inp.q, dt)
-        if np.any(lb > ub):
+        v = task_velocity(inp, self._alpha)
+        status, qd_ref, w, e_n = call_kernel(resolve_qp, self._params, self._mem, inp, v)
+        if status == INVALID_STATE:
+            lb, ub = self.bounds(inp.q, inp.dt)
             i = int(np.flatnonzero(lb > ub)[0])
             return no_reference(
                 inp,
                 f"q_{i + 1} is outside its limits: the QP is infeasible",
                 status=StepStatus.INVALID_STATE,
             )
-        dq = self._solve_qp(hess, lin, lb=lb, ub=ub, solver=s.solver)
-        if dq is None or not np.all(np.isfinite(dq)):
-            return no_reference(inp, f"the QP solver {s.solver!r} found no solution")
-        # The solver meets the box to its tolerance only; clip so that q never
-        # steps past a limit by round-off in kinematic mode.
-        qd_ref: FloatArray = np.clip(np.asarray(dq, dtype=float), lb, ub) / dt
-        return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))
+        if status != OK:
+            return no_reference(inp, f"the QP solver {self.settings.solver!r} found no solution")
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)

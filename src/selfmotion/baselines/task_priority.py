@@ -9,7 +9,12 @@ as the secondary task.
   over every subtask (joint limits (62), manipulability (63)), J2 = the stack
   of J_si = dy_i/dq (27) (j x n), and v2 = -k_h y, which drives every y_i
   toward 0, i.e. every beta_i up; J2^# = J2^T (J2 J2^T + lambda2^2 I)^-1;
-* I - J1+ J1 is the exact projector onto null(J) (SVD pseudo-inverse).
+* I - J1+ J1 is the exact projector onto null(J); for full-row-rank J it is
+  I - J^T (J J^T)^-1 J, computed by Cholesky (step.linalg.weighted_pinv with
+  W = I). Where J J^T fails the Cholesky test (J has numerically lost rank,
+  sigma_min of order 1e-6 sigma_max or less) the projector is undefined and
+  the step degrades to the damped primary task alone (the secondary term is
+  dropped, status OK): the method stays singularity-robust.
 
 Unlike the classical priority law of Nakamura et al., the secondary task is
 solved on its own and then projected, so there are no algorithmic
@@ -26,11 +31,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from selfmotion.apf import apf_jacobians, auxiliary_signals
-from selfmotion.baselines.common import alpha_vector, damped_inverse, task_velocity
-from selfmotion.baselines.dls import DlsSettings, variable_damping
+from selfmotion.baselines.common import alpha_vector, call_kernel, no_reference, task_velocity
+from selfmotion.baselines.dls import DAMPED_SINGULAR_MESSAGE, DlsSettings, damping_schedule
 from selfmotion.control.base import Resolution, ResolverInput
+from selfmotion.step.linalg import damped_solve, weighted_pinv
+from selfmotion.step.methods import TASK_PRIORITY, KernelSpec
+from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray, check_positive
 
 
@@ -53,6 +62,78 @@ class TaskPrioritySettings:
         check_positive(self.lambda2, "lambda2")
 
 
+@njit(cache=True)
+def resolve_task_priority(
+    p: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    qd_ref: np.ndarray,
+    w: np.ndarray,
+    e_n: np.ndarray,
+) -> int:
+    """qd_ref = J^# v + (I - J+ J) J2^# v2 (rad/s), Chiaverini's SR task priority.
+
+    J^# = J^T (J J^T + lambda^2 I)^-1 with lambda = dls.damping_schedule (m/rad),
+    v (m/s) the task velocity; y_i = exp(-k_s beta_i) (22), J2 = the rows
+    -k_s y_i d beta_i/dq (27) (1/rad), v2 = -k_h y (1/s), J2^# = J2^T (J2 J2^T
+    + lambda2^2 I)^-1; I - J+ J = I - J^T (J J^T)^-1 J. If J J^T fails the
+    Cholesky test the secondary term is dropped (qd_ref = J^# v, OK).
+    p = [k_s, k_h (1/s), lambda2, schedule, lambda0 (m/rad), threshold]; no
+    memory. w = ones, e_n = zeros. SINGULAR (qd_ref = 0) only for a
+    non-finite J or subtask (a damped Gram matrix fails its Cholesky test).
+    """
+    m, n = jac.shape
+    nb = beta.size
+    ks = p[0]
+    kh = p[1]
+    lambda2 = p[2]
+    for i in range(n):
+        w[i] = 1.0
+        e_n[i] = 0.0
+        qd_ref[i] = 0.0
+    pinv = ws[0 : n * m].reshape((n, m))
+    proj = ws[n * m : n * m + n * n].reshape((n, n))
+    o = n * m + n * n
+    j2 = ws[o : o + nb * n].reshape((nb, n))
+    o += nb * n
+    v2 = ws[o : o + nb]
+    o += nb
+    sec = ws[o : o + n]
+    o += n
+    rest = ws[o:]
+    lam = damping_schedule(jac, p[3], p[4], p[5], rest)
+    if not damped_solve(jac, lam, v, qd_ref, rest):
+        for i in range(n):
+            qd_ref[i] = 0.0
+        return SINGULAR
+    if not weighted_pinv(jac, w, pinv, proj, rest):
+        return OK  # J has lost rank: no projector, the primary task alone
+    for i in range(nb):
+        y = np.exp(-ks * beta[i])
+        a = -ks * y
+        for j in range(n):
+            j2[i, j] = a * grad[i, j]
+        v2[i] = -kh * y
+    if not damped_solve(j2, lambda2, v2, sec, rest):
+        for i in range(n):
+            qd_ref[i] = 0.0
+        return SINGULAR
+    for r in range(n):
+        s = 0.0
+        for c in range(n):
+            s += proj[r, c] * sec[c]
+        qd_ref[r] = qd_ref[r] + s
+    return OK
+
+
 class TaskPriorityResolver:
     """Chiaverini's SR task priority: task first, APF subtasks projected second."""
 
@@ -62,9 +143,18 @@ class TaskPriorityResolver:
         self.settings = settings or TaskPrioritySettings()
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
+        self._mem = np.zeros(0)
+        self._params = self.kernel_spec(0).params
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """resolve_task_priority's p = [k_s, k_h, lambda2, schedule, lambda0, threshold]."""
+        s = self.settings
+        params = np.concatenate([[s.ks, s.kh, s.lambda2], s.primary.params()])
+        return KernelSpec(TASK_PRIORITY, params, 0)
 
     def reset(self) -> None:
-        """Stateless."""
+        """Stateless (the memory is empty)."""
+        self._mem[:] = 0.0
 
     def secondary(self, inp: ResolverInput) -> tuple[FloatArray, FloatArray]:
         """J2 (j x n) and v2 = -k_h y (j,) from the subtasks at this step."""
@@ -74,12 +164,8 @@ class TaskPriorityResolver:
         return j2, -s.kh * y
 
     def resolve(self, inp: ResolverInput) -> Resolution:
-        s = self.settings
-        n = inp.q.size
-        j1 = inp.kin.jacobian
-        lam = variable_damping(j1, s.primary)
-        primary = damped_inverse(j1, lam) @ task_velocity(inp, self._alpha)
-        projector = np.eye(n) - np.linalg.pinv(j1) @ j1
-        j2, v2 = self.secondary(inp)
-        secondary = projector @ (damped_inverse(j2, s.lambda2) @ v2)
-        return Resolution(qd_ref=primary + secondary, w=np.ones(n), e_n=np.zeros(n))
+        v = task_velocity(inp, self._alpha)
+        status, qd_ref, w, e_n = call_kernel(resolve_task_priority, self._params, self._mem, inp, v)
+        if status != OK:
+            return no_reference(inp, DAMPED_SINGULAR_MESSAGE)
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)

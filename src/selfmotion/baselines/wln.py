@@ -25,17 +25,23 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from selfmotion.baselines.common import (
+    SINGULAR_MESSAGE,
     WEIGHT_CAP,
     alpha_vector,
+    call_kernel,
     check_limits,
     no_reference,
     task_velocity,
-    zghal_gradient,
+    zghal_gradient_into,
 )
 from selfmotion.control.base import Resolution, ResolverInput
-from selfmotion.pinv import SingularJacobianError, weighted_pinv
+from selfmotion.errors import SelfmotionError
+from selfmotion.step.linalg import weighted_pinv
+from selfmotion.step.methods import WLN, KernelSpec
+from selfmotion.step.status import INVALID_STATE, OK, SINGULAR
 from selfmotion.validation import FloatArray
 
 
@@ -49,6 +55,43 @@ class WlnSettings:
         alpha_vector(self.alpha)
 
 
+def memory_size(n: int) -> int:
+    """Length of the Chan-Dubey memory: [has_previous, |dH/dq| of the previous step (n)]."""
+    return 1 + n
+
+
+@njit(cache=True)
+def chan_dubey_weights(
+    q: np.ndarray, lower: np.ndarray, upper: np.ndarray, mem: np.ndarray, w: np.ndarray
+) -> bool:
+    """w_i = 1 + min(|dH/dq_i|, WEIGHT_CAP) if |dH/dq_i| >= its previous value, else 1.
+
+    H is Zghal's criterion (zghal_gradient). mem = [has_previous (0/1),
+    |dH/dq| of the previous step (n)]: without a previous value every joint
+    counts as approaching; mem is updated to this step's |dH/dq|. Returns
+    False if some w_i is not positive and finite (a non-finite q).
+    """
+    n = q.size
+    has_prev = mem[0] != 0.0
+    zghal_gradient_into(q, lower, upper, w)
+    ok = True
+    for i in range(n):
+        g = abs(w[i])
+        approaching = True if not has_prev else g >= mem[1 + i]
+        if approaching:
+            c = g
+            if c > WEIGHT_CAP:
+                c = WEIGHT_CAP
+            w[i] = 1.0 + c
+        else:
+            w[i] = 1.0
+        mem[1 + i] = g
+        if not (w[i] > 0.0 and np.isfinite(w[i])):
+            ok = False
+    mem[0] = 1.0
+    return ok
+
+
 def wln_weights(grad_abs: FloatArray, grad_abs_prev: FloatArray | None) -> FloatArray:
     """Chan-Dubey weights: 1 + |dH/dq_i| where |dH/dq_i| is not decreasing, else 1."""
     approaching = (
@@ -56,6 +99,57 @@ def wln_weights(grad_abs: FloatArray, grad_abs_prev: FloatArray | None) -> Float
     )
     w: FloatArray = np.where(approaching, 1.0 + np.minimum(grad_abs, WEIGHT_CAP), 1.0)
     return w
+
+
+@njit(cache=True)
+def resolve_wln(
+    p: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    qd_ref: np.ndarray,
+    w: np.ndarray,
+    e_n: np.ndarray,
+) -> int:
+    """qd_ref = J_w+ v = W^-1 J^T (J W^-1 J^T)^-1 v (rad/s), W = chan_dubey_weights.
+
+    v (m/s) the task velocity. p = [q_min (n), q_max (n)] (rad); mem =
+    [has_previous, |dH/dq| of the previous step (n)] (1/rad), updated before
+    the pseudo-inverse, so also on a SINGULAR step. e_n = zeros. INVALID_STATE
+    if a weight is not positive and finite; SINGULAR (qd_ref = 0) when
+    J W^-1 J^T is not positive definite.
+    """
+    m, n = jac.shape
+    lower = p[0:n]
+    upper = p[n : 2 * n]
+    for i in range(n):
+        e_n[i] = 0.0
+        qd_ref[i] = 0.0
+    if not chan_dubey_weights(q, lower, upper, mem, w):
+        return INVALID_STATE
+    pinv = ws[0 : n * m].reshape((n, m))
+    proj = ws[n * m : n * m + n * n].reshape((n, n))
+    rest = ws[n * m + n * n :]
+    if not weighted_pinv(jac, w, pinv, proj, rest):
+        return SINGULAR
+    for r in range(n):
+        s = 0.0
+        for i in range(m):
+            s += pinv[r, i] * v[i]
+        qd_ref[r] = s
+    return OK
+
+
+def weights_error(w: FloatArray) -> SelfmotionError:
+    """What selfmotion.pinv reports for a non-positive or non-finite weight."""
+    return SelfmotionError(f"every weight w_i must be positive and finite, got {w}")
 
 
 class WlnResolver:
@@ -72,24 +166,31 @@ class WlnResolver:
         self.lower, self.upper = check_limits(lower, upper)
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
-        self._grad_prev: FloatArray | None = None
+        self._mem = np.zeros(memory_size(self.lower.size))
+        self._params = self.kernel_spec(self.lower.size).params
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """resolve_wln's p = [q_min, q_max]; memory [has_previous, |dH/dq| previous]."""
+        if n != self.lower.size:
+            raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
+        return KernelSpec(WLN, np.concatenate([self.lower, self.upper]), memory_size(n))
 
     def reset(self) -> None:
-        self._grad_prev = None
+        self._mem[:] = 0.0
 
     def weights(self, q: FloatArray) -> FloatArray:
         """W for this step; remembers |dH/dq| for the next one."""
-        grad_abs = np.abs(zghal_gradient(q, self.lower, self.upper))
-        w = wln_weights(grad_abs, self._grad_prev)
-        self._grad_prev = grad_abs
+        w = np.ones(self.lower.size)
+        chan_dubey_weights(
+            np.ascontiguousarray(q, dtype=float), self.lower, self.upper, self._mem, w
+        )
         return w
 
     def resolve(self, inp: ResolverInput) -> Resolution:
-        n = inp.q.size
-        w = self.weights(inp.q)
-        try:
-            pw = weighted_pinv(inp.kin.jacobian, w)
-        except SingularJacobianError as exc:
-            return no_reference(inp, str(exc), w)
-        qd_ref = pw.pinv @ task_velocity(inp, self._alpha)
-        return Resolution(qd_ref=qd_ref, w=w, e_n=np.zeros(n))
+        v = task_velocity(inp, self._alpha)
+        status, qd_ref, w, e_n = call_kernel(resolve_wln, self._params, self._mem, inp, v)
+        if status == INVALID_STATE:
+            raise weights_error(w)
+        if status != OK:
+            return no_reference(inp, SINGULAR_MESSAGE, w)
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)

@@ -20,13 +20,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from selfmotion.baselines.common import alpha_vector, check_limits, no_reference, task_velocity
-from selfmotion.baselines.wln import WlnResolver, WlnSettings
+from selfmotion.baselines.common import (
+    SINGULAR_MESSAGE,
+    alpha_vector,
+    call_kernel,
+    check_limits,
+    no_reference,
+    task_velocity,
+)
+from selfmotion.baselines.wln import chan_dubey_weights, memory_size, weights_error
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
-from selfmotion.pinv import SingularJacobianError, weighted_pinv
-from selfmotion.subtasks.manipulability import ManipulabilitySubtask
+from selfmotion.step.linalg import manipulability_gradient, weighted_pinv
+from selfmotion.step.methods import WLN_NULLSPACE, KernelSpec
+from selfmotion.step.status import INVALID_STATE, OK, SINGULAR
 from selfmotion.validation import FloatArray
 
 
@@ -43,6 +52,62 @@ class WlnNullspaceSettings:
             raise SelfmotionError("km must be a finite number >= 0")
 
 
+@njit(cache=True)
+def resolve_wln_nullspace(
+    p: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    qd_ref: np.ndarray,
+    w: np.ndarray,
+    e_n: np.ndarray,
+) -> int:
+    """qd_ref = J_w+ v + (I - J_w+ J) qd_s, qd_s = k_m W^-1 grad H2 (rad/s).
+
+    W = chan_dubey_weights (wln), H2 = sqrt(det J J^T) (63) with its gradient
+    (m^3/rad) computed here from J and the joint axes
+    (linalg.manipulability_gradient; the subtask rows are not used), v (m/s)
+    the task velocity. p = [k_m, q_min (n), q_max (n)]; mem as resolve_wln's
+    ([has_previous, previous |dH/dq| (n)], updated before the pseudo-inverse).
+    e_n = zeros. INVALID_STATE for a non-finite weight, SINGULAR (qd_ref = 0)
+    when J W^-1 J^T is not positive definite.
+    """
+    m, n = jac.shape
+    km = p[0]
+    lower = p[1 : 1 + n]
+    upper = p[1 + n : 1 + 2 * n]
+    for i in range(n):
+        e_n[i] = 0.0
+        qd_ref[i] = 0.0
+    if not chan_dubey_weights(q, lower, upper, mem, w):
+        return INVALID_STATE
+    pinv = ws[0 : n * m].reshape((n, m))
+    proj = ws[n * m : n * m + n * n].reshape((n, n))
+    qs = ws[n * m + n * n : n * m + n * n + n]
+    rest = ws[n * m + n * n + n :]
+    if not weighted_pinv(jac, w, pinv, proj, rest):
+        return SINGULAR
+    manipulability_gradient(jac, axes, qs, rest)
+    for i in range(n):
+        qs[i] = km * qs[i] / w[i]
+    for r in range(n):
+        pv = 0.0
+        for i in range(m):
+            pv += pinv[r, i] * v[i]
+        ns = 0.0
+        for c in range(n):
+            ns += proj[r, c] * qs[c]
+        qd_ref[r] = pv + ns
+    return OK
+
+
 class WlnNullspaceResolver:
     """Chan-Dubey W with a W^-1-weighted manipulability gradient in the null space."""
 
@@ -54,23 +119,27 @@ class WlnNullspaceResolver:
         name: str = "wln_nullspace",
     ) -> None:
         self.settings = settings or WlnNullspaceSettings()
-        lo, hi = check_limits(lower, upper)
-        self._wln = WlnResolver(lo, hi, WlnSettings(alpha=self.settings.alpha))
+        self.lower, self.upper = check_limits(lower, upper)
         self._alpha = alpha_vector(self.settings.alpha)
-        self._manip = ManipulabilitySubtask()
         self.name = name
+        self._mem = np.zeros(memory_size(self.lower.size))
+        self._params = self.kernel_spec(self.lower.size).params
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """resolve_wln_nullspace's p = [k_m, q_min, q_max]; memory as WLN's."""
+        if n != self.lower.size:
+            raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
+        params = np.concatenate([[float(self.settings.km)], self.lower, self.upper])
+        return KernelSpec(WLN_NULLSPACE, params, memory_size(n))
 
     def reset(self) -> None:
-        self._wln.reset()
+        self._mem[:] = 0.0
 
     def resolve(self, inp: ResolverInput) -> Resolution:
-        n = inp.q.size
-        w = self._wln.weights(inp.q)
-        try:
-            pw = weighted_pinv(inp.kin.jacobian, w)
-        except SingularJacobianError as exc:
-            return no_reference(inp, str(exc), w)
-        grad_h2 = self._manip.evaluate(inp.q, inp.kin).gradient[0]
-        qd_s = self.settings.km * grad_h2 / w
-        qd_ref = pw.pinv @ task_velocity(inp, self._alpha) + pw.projector @ qd_s
-        return Resolution(qd_ref=qd_ref, w=w, e_n=np.zeros(n))
+        v = task_velocity(inp, self._alpha)
+        status, qd_ref, w, e_n = call_kernel(resolve_wln_nullspace, self._params, self._mem, inp, v)
+        if status == INVALID_STATE:
+            raise weights_error(w)
+        if status != OK:
+            return no_reference(inp, SINGULAR_MESSAGE, w)
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)
