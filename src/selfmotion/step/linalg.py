@@ -340,8 +340,9 @@ def box_qp(
     is the free-set solve of the final working set, so it does not depend on
     the path (or on a warm start).
 
-    warm: start from the working set in ``state`` (the previous step's),
-    else from x = clip(0, lb, ub) with the variables clipped fixed. On exit
+    warm: start from the working set in ``state`` (the previous step's; its
+    free variables start at clip(0, lb, ub)), else from x = clip(0, lb, ub)
+    with the clipped variables fixed. On exit
     x (n,) is the solution and state its active set. Returns (status,
     iterations): OK; INVALID_STATE (before solving) if some lb_i > ub_i or a
     bound is NaN; SOLVER_FAILED if H_FF is not positive definite or after
@@ -361,6 +362,8 @@ def box_qp(
             x[i] = lb[i]
         elif warm and state[i] > 0.0:
             x[i] = ub[i]
+        elif warm:  # free: any point of the box will do as the start
+            x[i] = min(max(0.0, lb[i]), ub[i])
         else:
             state[i] = 0.0
             if lb[i] > 0.0 or lb[i] == ub[i]:
