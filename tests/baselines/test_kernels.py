@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import qpsolvers
 
+from selfmotion.apf import apf_jacobians, auxiliary_signals
 from selfmotion.baselines import (
     DlsResolver,
     DlsSettings,
@@ -275,8 +276,8 @@ def test_task_priority_matches_the_formula(wam, rng):
         j1 = inp.kin.jacobian
         primary = ref_damped_inverse(j1, ref_damping(j1, s.primary)) @ _v(inp)
         proj = np.eye(wam.n) - np.linalg.pinv(j1) @ j1
-        y = np.exp(-s.ks * inp.subtasks.beta)
-        j2 = -s.ks * y[:, None] * inp.subtasks.gradient
+        y = auxiliary_signals(inp.subtasks.beta, s.ks)
+        j2 = apf_jacobians(y, inp.subtasks.gradient, s.ks)
         ref = primary + proj @ (ref_damped_inverse(j2, s.lambda2) @ (-s.kh * y))
         out = res.resolve(inp)
         assert out.status is StepStatus.OK
@@ -339,7 +340,7 @@ def test_pinv_methods_report_singular(wam, rng, name):
 
 
 def test_damped_methods_stay_bounded_at_a_singular_jacobian(wam, rng):
-    """DLS: OK and finite. Task priority degrades to the damped primary task alone."""
+    """DLS: OK and finite. Task priority: OK, its projector is the SVD one of the rank-2 J."""
     inp = _singular(_input(wam, random_configurations(wam, rng, 1)[0], rng))
     jac = inp.kin.jacobian
     dls = DlsResolver().resolve(inp)
@@ -347,9 +348,16 @@ def test_damped_methods_stay_bounded_at_a_singular_jacobian(wam, rng):
     lam = ref_damping(jac, DlsSettings())
     assert lam == pytest.approx(0.05)
     _close(dls.qd_ref, ref_damped_inverse(jac, lam) @ _v(inp))
-    tp = TaskPriorityResolver().resolve(inp)
+    res = TaskPriorityResolver()
+    tp = res.resolve(inp)
     assert tp.status is StepStatus.OK
-    np.testing.assert_array_equal(tp.qd_ref, dls.qd_ref)
+    s = res.settings
+    proj = np.eye(wam.n) - np.linalg.pinv(jac) @ jac
+    assert np.linalg.matrix_rank(proj) == wam.n - 2  # the null space of the rank-2 J
+    y = auxiliary_signals(inp.subtasks.beta, s.ks)  # the old resolver's (numba's exp)
+    j2 = apf_jacobians(y, inp.subtasks.gradient, s.ks)
+    ref = dls.qd_ref + proj @ (ref_damped_inverse(j2, s.lambda2) @ (-s.kh * y))
+    np.testing.assert_array_equal(tp.qd_ref, ref)  # bitwise the old formula
 
 
 def test_qp_status_codes(wam, rng):
@@ -369,8 +377,45 @@ def test_qp_status_codes(wam, rng):
 
 
 # ------------------------------------------------------- linalg primitives
+def test_primitives_are_bitwise_the_old_numpy_and_numba_calls(wam, rng):
+    """What lets the golden logs match to the last bit: the same BLAS / LAPACK calls."""
+    from selfmotion import kernels
+
+    ws = np.zeros(9000)
+    for q in random_configurations(wam, rng, 30):
+        kin = wam.kinematics(q)
+        jac = kin.jacobian
+        w = rng.uniform(1.0, 5.0, wam.n)
+        pinv, proj = np.zeros((wam.n, 3)), np.zeros((wam.n, wam.n))
+        assert linalg.weighted_pinv_blas(jac, w, pinv, proj, ws)
+        p_ref, n_ref, _ = kernels.weighted_pinv(jac, w)
+        np.testing.assert_array_equal(pinv, p_ref)
+        np.testing.assert_array_equal(proj, n_ref)
+        grad = np.zeros(wam.n)
+        b_ref, g_ref = kernels.manipulability(jac, kin.axes)
+        assert linalg.manipulability_gradient(jac, kin.axes, grad, ws) == b_ref
+        np.testing.assert_array_equal(grad, g_ref)
+        assert linalg.smallest_singular_value(jac, ws) == np.linalg.svd(jac, compute_uv=False)[-1]
+        assert linalg.determinant(jac @ jac.T, ws) == np.linalg.det(jac @ jac.T)
+        linalg.pinv_projector(jac, proj, ws)
+        np.testing.assert_array_equal(proj, np.eye(wam.n) - np.linalg.pinv(jac) @ jac)
+        v = rng.normal(size=3)
+        out = np.zeros(wam.n)
+        lam = float(rng.uniform(0.0, 0.1))
+        assert linalg.damped_solve(jac, lam, v, out, ws)
+        np.testing.assert_array_equal(out, ref_damped_inverse(jac, lam) @ v)
+        j2 = rng.normal(size=(8, wam.n))
+        v2 = rng.normal(size=8)
+        assert linalg.damped_solve(j2, 0.1, v2, out, ws)
+        np.testing.assert_array_equal(out, ref_damped_inverse(j2, 0.1) @ v2)
+        a = np.zeros((8, 8))
+        linalg.gram_into(j2, a, ws)
+        np.testing.assert_array_equal(a, j2 @ j2.T)
+        assert linalg.py_pow(lam, 2.0) == lam**2
+
+
 def test_damped_solve_matches_numpy(rng):
-    ws = np.zeros(256)
+    ws = np.zeros(512)
     out = np.zeros(7)
     for m in (3, 8):
         jac = rng.normal(size=(m, 7))
@@ -385,7 +430,7 @@ def test_damped_solve_matches_numpy(rng):
 
 
 def test_smallest_singular_value_matches_the_svd(wam, rng):
-    ws = np.zeros(64)
+    ws = np.zeros(512)
     for q in random_configurations(wam, rng, 50):
         jac = wam.kinematics(q).jacobian
         s = np.linalg.svd(jac, compute_uv=False)
@@ -394,6 +439,7 @@ def test_smallest_singular_value_matches_the_svd(wam, rng):
     for smin in (1e-3, 1e-8, 0.0):
         jac = u @ np.diag([1.0, 0.3, smin]) @ vt
         assert abs(linalg.smallest_singular_value(jac, ws) - smin) <= 1e-15
+        assert linalg.smallest_singular_value(jac, ws) == np.linalg.svd(jac, compute_uv=False)[-1]
     assert np.isnan(linalg.smallest_singular_value(np.full((3, 7), np.nan), ws))
     assert allocations_per_call(linalg.smallest_singular_value, jac, ws) == 0
 

@@ -31,7 +31,13 @@ from numba import njit
 from selfmotion.baselines.common import alpha_vector, call_kernel, no_reference, task_velocity
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
-from selfmotion.step.linalg import damped_solve, determinant, smallest_singular_value
+from selfmotion.step.linalg import (
+    damped_solve,
+    determinant,
+    gram_into,
+    py_pow,
+    smallest_singular_value,
+)
 from selfmotion.step.methods import DLS, KernelSpec
 from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray, check_positive
@@ -78,34 +84,29 @@ def damping_schedule(
     schedule 0 (manipulability): w = sqrt(max(det J J^T, 0)), lambda =
     lambda0 (1 - w/w0)^2 for w < w0 = threshold, else 0. schedule 1
     (sigma_min): lambda = lambda0 sqrt(1 - (sigma_min/eps)^2) for sigma_min <
-    eps = threshold, else 0. Uses 2 m^2 (resp. m n) entries of ws.
+    eps = threshold, else 0. Bitwise the numpy formula (variable_damping's
+    docstring): J J^T, det and the SVD are numpy's BLAS / LAPACK calls. Uses
+    about 2 m n + 10 m + 200 entries of ws.
     """
-    m, n = jac.shape
+    m = jac.shape[0]
     if schedule == 0.0:
         a = ws[0 : m * m].reshape((m, m))
-        for i in range(m):
-            for k in range(m):
-                s = 0.0
-                for j in range(n):
-                    s += jac[i, j] * jac[k, j]
-                a[i, k] = s
-        det = determinant(a, ws[m * m :])
+        gram_into(jac, a, ws[m * m : m * m + 8])
+        det = determinant(a, ws[m * m + 8 :])
         w = np.sqrt(det if det > 0.0 else 0.0)
         if w >= threshold:
             return 0.0
-        r = 1.0 - w / threshold
-        return lambda0 * (r * r)
+        return lambda0 * py_pow(1.0 - w / threshold, 2.0)
     sigma_min = smallest_singular_value(jac, ws)
     if sigma_min >= threshold:
         return 0.0
-    r = sigma_min / threshold
-    return lambda0 * np.sqrt(1.0 - r * r)
+    return lambda0 * np.sqrt(1.0 - py_pow(sigma_min / threshold, 2.0))
 
 
 def variable_damping(jacobian: FloatArray, settings: DlsSettings) -> float:
     """lambda (m/rad) for this J under ``settings.schedule`` (damping_schedule)."""
     jac = np.ascontiguousarray(jacobian, dtype=float)
-    ws = np.empty(4 * jac.size + 64)
+    ws = np.empty(8 * jac.size + 1024)  # dgesdd needs its optimal work (about 200 for 3 x 7)
     return float(
         damping_schedule(
             jac, SCHEDULE_CODES[settings.schedule], settings.lambda0, settings.threshold, ws

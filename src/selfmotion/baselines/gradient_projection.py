@@ -31,7 +31,7 @@ from selfmotion.baselines.common import (
 )
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
-from selfmotion.step.linalg import weighted_pinv
+from selfmotion.step.linalg import dot_into, weighted_pinv_blas
 from selfmotion.step.methods import GRADIENT_PROJECTION, KernelSpec
 from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray
@@ -71,19 +71,17 @@ def resolve_gradient_projection(
         qd_ref[i] = 0.0
     pinv = ws[0 : n * m].reshape((n, m))
     proj = ws[n * m : n * m + n * n].reshape((n, n))
-    gh = ws[n * m + n * n : n * m + n * n + n]
-    rest = ws[n * m + n * n + n :]
-    if not weighted_pinv(jac, w, pinv, proj, rest):
+    o = n * m + n * n
+    gh = ws[o : o + n]
+    ng = ws[o + n : o + 2 * n]
+    rest = ws[o + 2 * n :]
+    if not weighted_pinv_blas(jac, w, pinv, proj, rest):
         return SINGULAR
     range_gradient_into(q, lower, upper, gh)
+    dot_into(proj, gh, ng)  # the products by BLAS, as numpy's @ in the old resolver
+    dot_into(pinv, v, qd_ref)
     for r in range(n):
-        pv = 0.0
-        for i in range(m):
-            pv += pinv[r, i] * v[i]
-        ng = 0.0
-        for c in range(n):
-            ng += proj[r, c] * gh[c]
-        qd_ref[r] = pv + k0 * ng
+        qd_ref[r] = qd_ref[r] + k0 * ng[r]
     return OK
 
 

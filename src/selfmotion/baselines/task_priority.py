@@ -9,12 +9,12 @@ as the secondary task.
   over every subtask (joint limits (62), manipulability (63)), J2 = the stack
   of J_si = dy_i/dq (27) (j x n), and v2 = -k_h y, which drives every y_i
   toward 0, i.e. every beta_i up; J2^# = J2^T (J2 J2^T + lambda2^2 I)^-1;
-* I - J1+ J1 is the exact projector onto null(J); for full-row-rank J it is
-  I - J^T (J J^T)^-1 J, computed by Cholesky (step.linalg.weighted_pinv with
-  W = I). Where J J^T fails the Cholesky test (J has numerically lost rank,
-  sigma_min of order 1e-6 sigma_max or less) the projector is undefined and
-  the step degrades to the damped primary task alone (the secondary term is
-  dropped, status OK): the method stays singularity-robust.
+* I - J1+ J1 is the exact projector onto null(J), J1+ the SVD pseudo-inverse
+  (step.linalg.pinv_projector, numpy's pinv: singular values below 1e-15
+  sigma_max count as zero). For full-row-rank J it equals
+  I - J^T (J J^T)^-1 J; where J has lost rank it is the projector onto the
+  larger null space, so the step stays defined and OK at a singularity (the
+  primary task is damped there): the method is singularity-robust.
 
 Unlike the classical priority law of Nakamura et al., the secondary task is
 solved on its own and then projected, so there are no algorithmic
@@ -37,7 +37,7 @@ from selfmotion.apf import apf_jacobians, auxiliary_signals
 from selfmotion.baselines.common import alpha_vector, call_kernel, no_reference, task_velocity
 from selfmotion.baselines.dls import DAMPED_SINGULAR_MESSAGE, DlsSettings, damping_schedule
 from selfmotion.control.base import Resolution, ResolverInput
-from selfmotion.step.linalg import damped_solve, weighted_pinv
+from selfmotion.step.linalg import damped_solve, dot_into, pinv_projector
 from selfmotion.step.methods import TASK_PRIORITY, KernelSpec
 from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray, check_positive
@@ -84,13 +84,13 @@ def resolve_task_priority(
     J^# = J^T (J J^T + lambda^2 I)^-1 with lambda = dls.damping_schedule (m/rad),
     v (m/s) the task velocity; y_i = exp(-k_s beta_i) (22), J2 = the rows
     -k_s y_i d beta_i/dq (27) (1/rad), v2 = -k_h y (1/s), J2^# = J2^T (J2 J2^T
-    + lambda2^2 I)^-1; I - J+ J = I - J^T (J J^T)^-1 J. If J J^T fails the
-    Cholesky test the secondary term is dropped (qd_ref = J^# v, OK).
+    + lambda2^2 I)^-1; I - J+ J with J+ the SVD pseudo-inverse (defined, and
+    the projector onto null(J), also where J has lost rank).
     p = [k_s, k_h (1/s), lambda2, schedule, lambda0 (m/rad), threshold]; no
     memory. w = ones, e_n = zeros. SINGULAR (qd_ref = 0) only for a
-    non-finite J or subtask (a damped Gram matrix fails its Cholesky test).
+    non-finite J or subtask (a solve or the SVD fails).
     """
-    m, n = jac.shape
+    n = jac.shape[1]
     nb = beta.size
     ks = p[0]
     kh = p[1]
@@ -99,14 +99,15 @@ def resolve_task_priority(
         w[i] = 1.0
         e_n[i] = 0.0
         qd_ref[i] = 0.0
-    pinv = ws[0 : n * m].reshape((n, m))
-    proj = ws[n * m : n * m + n * n].reshape((n, n))
-    o = n * m + n * n
+    proj = ws[0 : n * n].reshape((n, n))
+    o = n * n
     j2 = ws[o : o + nb * n].reshape((nb, n))
     o += nb * n
     v2 = ws[o : o + nb]
     o += nb
     sec = ws[o : o + n]
+    o += n
+    nsec = ws[o : o + n]
     o += n
     rest = ws[o:]
     lam = damping_schedule(jac, p[3], p[4], p[5], rest)
@@ -114,8 +115,10 @@ def resolve_task_priority(
         for i in range(n):
             qd_ref[i] = 0.0
         return SINGULAR
-    if not weighted_pinv(jac, w, pinv, proj, rest):
-        return OK  # J has lost rank: no projector, the primary task alone
+    if not pinv_projector(jac, proj, rest):
+        for i in range(n):
+            qd_ref[i] = 0.0
+        return SINGULAR
     for i in range(nb):
         y = np.exp(-ks * beta[i])
         a = -ks * y
@@ -126,11 +129,9 @@ def resolve_task_priority(
         for i in range(n):
             qd_ref[i] = 0.0
         return SINGULAR
+    dot_into(proj, sec, nsec)
     for r in range(n):
-        s = 0.0
-        for c in range(n):
-            s += proj[r, c] * sec[c]
-        qd_ref[r] = qd_ref[r] + s
+        qd_ref[r] = qd_ref[r] + nsec[r]
     return OK
 
 

@@ -39,7 +39,7 @@ from selfmotion.baselines.common import (
 )
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
-from selfmotion.step.linalg import weighted_pinv
+from selfmotion.step.linalg import dot_into, weighted_pinv_blas
 from selfmotion.step.methods import WLN, KernelSpec
 from selfmotion.step.status import INVALID_STATE, OK, SINGULAR
 from selfmotion.validation import FloatArray
@@ -137,13 +137,9 @@ def resolve_wln(
     pinv = ws[0 : n * m].reshape((n, m))
     proj = ws[n * m : n * m + n * n].reshape((n, n))
     rest = ws[n * m + n * n :]
-    if not weighted_pinv(jac, w, pinv, proj, rest):
+    if not weighted_pinv_blas(jac, w, pinv, proj, rest):
         return SINGULAR
-    for r in range(n):
-        s = 0.0
-        for i in range(m):
-            s += pinv[r, i] * v[i]
-        qd_ref[r] = s
+    dot_into(pinv, v, qd_ref)
     return OK
 
 

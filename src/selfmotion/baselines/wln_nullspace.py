@@ -33,7 +33,7 @@ from selfmotion.baselines.common import (
 from selfmotion.baselines.wln import chan_dubey_weights, memory_size, weights_error
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
-from selfmotion.step.linalg import manipulability_gradient, weighted_pinv
+from selfmotion.step.linalg import dot_into, manipulability_gradient, weighted_pinv_blas
 from selfmotion.step.methods import WLN_NULLSPACE, KernelSpec
 from selfmotion.step.status import INVALID_STATE, OK, SINGULAR
 from selfmotion.validation import FloatArray
@@ -90,21 +90,19 @@ def resolve_wln_nullspace(
         return INVALID_STATE
     pinv = ws[0 : n * m].reshape((n, m))
     proj = ws[n * m : n * m + n * n].reshape((n, n))
-    qs = ws[n * m + n * n : n * m + n * n + n]
-    rest = ws[n * m + n * n + n :]
-    if not weighted_pinv(jac, w, pinv, proj, rest):
+    o = n * m + n * n
+    qs = ws[o : o + n]
+    ns = ws[o + n : o + 2 * n]
+    rest = ws[o + 2 * n :]
+    if not weighted_pinv_blas(jac, w, pinv, proj, rest):
         return SINGULAR
     manipulability_gradient(jac, axes, qs, rest)
     for i in range(n):
         qs[i] = km * qs[i] / w[i]
+    dot_into(pinv, v, qd_ref)  # the products by BLAS, as numpy's @ in the old resolver
+    dot_into(proj, qs, ns)
     for r in range(n):
-        pv = 0.0
-        for i in range(m):
-            pv += pinv[r, i] * v[i]
-        ns = 0.0
-        for c in range(n):
-            ns += proj[r, c] * qs[c]
-        qd_ref[r] = pv + ns
+        qd_ref[r] = qd_ref[r] + ns[r]
     return OK
 
 
