@@ -230,7 +230,7 @@ def test_wln_matches_the_formula_over_a_trajectory(wam, rng, nullspace):
         np.testing.assert_array_equal(out.w, w)  # the weights are bitwise the old ones
         _close(out.qd_ref, ref)
     res.reset()
-    assert not np.any(res._mem)
+    assert not np.any(res.memory)
 
 
 def test_wln_memory_is_updated_on_a_singular_step(wam, rng):
@@ -243,7 +243,7 @@ def test_wln_memory_is_updated_on_a_singular_step(wam, rng):
     np.testing.assert_array_equal(out.qd_ref, 0.0)
     g0 = np.abs(ref_zghal_gradient(q[0], wam.lower, wam.upper))
     np.testing.assert_array_equal(out.w, ref_wln_weights(g0, None))
-    np.testing.assert_array_equal(res._mem, np.r_[1.0, g0])
+    np.testing.assert_array_equal(res.memory, np.r_[1.0, g0])
     g1 = np.abs(ref_zghal_gradient(q[1], wam.lower, wam.upper))
     np.testing.assert_array_equal(res.resolve(_input(wam, q[1], rng)).w, ref_wln_weights(g1, g0))
 
@@ -312,7 +312,7 @@ def test_kernel_allocates_nothing_and_follows_the_contract(wam, rng, name):
     spec = res.kernel_spec(wam.n)
     assert spec.method == method
     assert spec.params.dtype == np.float64 and spec.params.ndim == 1
-    assert res._mem.shape == (spec.memory_size,)
+    assert res.memory.shape == (spec.memory_size,)
     q = random_configurations(wam, rng, 1)[0]
     args = _args(res, _input(wam, q, rng))
     assert kernel(*args) == OK

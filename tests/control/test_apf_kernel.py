@@ -219,9 +219,9 @@ def test_resolver_adapter_carries_w_between_steps(
         np.testing.assert_array_equal(resolver.w_prev, res.w)
     resolver.reset()
     assert resolver.w_prev is None
-    resolver._w_prev = np.full(wam.n, 0.5)  # how sim/compiled.py hands memory back
+    resolver.memory = np.r_[1.0, np.full(wam.n, 0.5)]  # how sim/compiled.py hands memory back
     np.testing.assert_array_equal(resolver.w_prev, 0.5)
-    resolver._w_prev = None
+    resolver.reset()
     assert resolver.w_prev is None
 
 

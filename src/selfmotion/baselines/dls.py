@@ -160,7 +160,7 @@ class DlsResolver:
         self.settings = settings or DlsSettings()
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
-        self._mem = np.zeros(1)
+        self.memory = np.zeros(1)
         self._params = self.settings.params()
 
     def kernel_spec(self, n: int) -> KernelSpec:
@@ -170,14 +170,14 @@ class DlsResolver:
     @property
     def last_damping(self) -> float:
         """lambda (m/rad) of the last step, 0 after reset."""
-        return float(self._mem[0])
+        return float(self.memory[0])
 
     def reset(self) -> None:
-        self._mem[:] = 0.0
+        self.memory[:] = 0.0
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         v = task_velocity(inp, self._alpha)
-        status, qd_ref, w, e_n = call_kernel(resolve_dls, self._params, self._mem, inp, v)
+        status, qd_ref, w, e_n = call_kernel(resolve_dls, self._params, self.memory, inp, v)
         if status != OK:
             return no_reference(inp, DAMPED_SINGULAR_MESSAGE)
         return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)

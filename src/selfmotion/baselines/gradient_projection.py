@@ -112,7 +112,7 @@ class GradientProjectionResolver:
         self.lower, self.upper = check_limits(lower, upper)
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
-        self._mem = np.zeros(0)
+        self.memory = np.zeros(0)
         self._params = self.kernel_spec(self.lower.size).params
 
     def kernel_spec(self, n: int) -> KernelSpec:
@@ -124,13 +124,13 @@ class GradientProjectionResolver:
 
     def reset(self) -> None:
         """Stateless (the memory is empty)."""
-        self._mem[:] = 0.0
+        self.memory[:] = 0.0
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         status, qd_ref, w, e_n = call_kernel(
             resolve_gradient_projection,
             self._params,
-            self._mem,
+            self.memory,
             inp,
             task_velocity(inp, self._alpha),
         )

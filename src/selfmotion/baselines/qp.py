@@ -233,7 +233,7 @@ class QpResolver:
                 f"QP solver {self.settings.solver!r} is not installed; available: "
                 f"{', '.join(SOLVERS)} (the compiled kernel's; qpsolvers only tests it)"
             )
-        self._mem = np.zeros(memory_size(self.lower.size))
+        self.memory = np.zeros(memory_size(self.lower.size))
         self._params = self.kernel_spec(self.lower.size).params
 
     def kernel_spec(self, n: int) -> KernelSpec:
@@ -248,11 +248,11 @@ class QpResolver:
     @property
     def last_iterations(self) -> int:
         """Active-set iterations of the last solve."""
-        return int(self._mem[-1])
+        return int(self.memory[-1])
 
     def reset(self) -> None:
         """Forget the warm-start active set."""
-        self._mem[:] = 0.0
+        self.memory[:] = 0.0
 
     def bounds(self, q: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
         """The merged box lb <= dq <= ub (rad) of the position and velocity limits."""
@@ -264,7 +264,7 @@ class QpResolver:
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         v = task_velocity(inp, self._alpha)
-        status, qd_ref, w, e_n = call_kernel(resolve_qp, self._params, self._mem, inp, v)
+        status, qd_ref, w, e_n = call_kernel(resolve_qp, self._params, self.memory, inp, v)
         if status == INVALID_STATE:
             lb, ub = self.bounds(inp.q, inp.dt)
             i = int(np.flatnonzero(lb > ub)[0])

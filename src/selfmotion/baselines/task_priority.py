@@ -144,7 +144,7 @@ class TaskPriorityResolver:
         self.settings = settings or TaskPrioritySettings()
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
-        self._mem = np.zeros(0)
+        self.memory = np.zeros(0)
         self._params = self.kernel_spec(0).params
 
     def kernel_spec(self, n: int) -> KernelSpec:
@@ -155,7 +155,7 @@ class TaskPriorityResolver:
 
     def reset(self) -> None:
         """Stateless (the memory is empty)."""
-        self._mem[:] = 0.0
+        self.memory[:] = 0.0
 
     def secondary(self, inp: ResolverInput) -> tuple[FloatArray, FloatArray]:
         """J2 (j x n) and v2 = -k_h y (j,) from the subtasks at this step."""
@@ -166,7 +166,7 @@ class TaskPriorityResolver:
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         v = task_velocity(inp, self._alpha)
-        status, qd_ref, w, e_n = call_kernel(resolve_task_priority, self._params, self._mem, inp, v)
+        status, qd_ref, w, e_n = call_kernel(resolve_task_priority, self._params, self.memory, inp, v)
         if status != OK:
             return no_reference(inp, DAMPED_SINGULAR_MESSAGE)
         return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)

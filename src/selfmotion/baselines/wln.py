@@ -162,7 +162,7 @@ class WlnResolver:
         self.lower, self.upper = check_limits(lower, upper)
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
-        self._mem = np.zeros(memory_size(self.lower.size))
+        self.memory = np.zeros(memory_size(self.lower.size))
         self._params = self.kernel_spec(self.lower.size).params
 
     def kernel_spec(self, n: int) -> KernelSpec:
@@ -172,19 +172,19 @@ class WlnResolver:
         return KernelSpec(WLN, np.concatenate([self.lower, self.upper]), memory_size(n))
 
     def reset(self) -> None:
-        self._mem[:] = 0.0
+        self.memory[:] = 0.0
 
     def weights(self, q: FloatArray) -> FloatArray:
         """W for this step; remembers |dH/dq| for the next one."""
         w = np.ones(self.lower.size)
         chan_dubey_weights(
-            np.ascontiguousarray(q, dtype=float), self.lower, self.upper, self._mem, w
+            np.ascontiguousarray(q, dtype=float), self.lower, self.upper, self.memory, w
         )
         return w
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         v = task_velocity(inp, self._alpha)
-        status, qd_ref, w, e_n = call_kernel(resolve_wln, self._params, self._mem, inp, v)
+        status, qd_ref, w, e_n = call_kernel(resolve_wln, self._params, self.memory, inp, v)
         if status == INVALID_STATE:
             raise weights_error(w)
         if status != OK:

@@ -120,7 +120,7 @@ class WlnNullspaceResolver:
         self.lower, self.upper = check_limits(lower, upper)
         self._alpha = alpha_vector(self.settings.alpha)
         self.name = name
-        self._mem = np.zeros(memory_size(self.lower.size))
+        self.memory = np.zeros(memory_size(self.lower.size))
         self._params = self.kernel_spec(self.lower.size).params
 
     def kernel_spec(self, n: int) -> KernelSpec:
@@ -131,11 +131,11 @@ class WlnNullspaceResolver:
         return KernelSpec(WLN_NULLSPACE, params, memory_size(n))
 
     def reset(self) -> None:
-        self._mem[:] = 0.0
+        self.memory[:] = 0.0
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         v = task_velocity(inp, self._alpha)
-        status, qd_ref, w, e_n = call_kernel(resolve_wln_nullspace, self._params, self._mem, inp, v)
+        status, qd_ref, w, e_n = call_kernel(resolve_wln_nullspace, self._params, self.memory, inp, v)
         if status == INVALID_STATE:
             raise weights_error(w)
         if status != OK:

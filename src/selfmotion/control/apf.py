@@ -77,41 +77,27 @@ class ApfResolver:
         self.weights: WeightPolicy = weights if weights is not None else IdentityWeights()
         self.name = name
         self._alpha = np.asarray(settings.alpha, dtype=float)
-        # Memory of resolve_apf: [has previous W, previous diagonal of W] (n + 1).
-        self._mem = np.zeros(0)
+        # Memory of resolve_apf: [has previous W, previous diagonal of W] (n + 1),
+        # sized at the first step; the compiled loop hands its final memory back here.
+        self.memory = np.zeros(0)
         self._params: dict[tuple[object, ...], np.ndarray] = {}
         self._ws = np.zeros(0)
 
     def reset(self) -> None:
-        self._mem[:] = 0.0
+        self.memory[:] = 0.0
 
     @property
     def w_prev(self) -> FloatArray | None:
         """The previous step's diagonal of W (read-only), None before the first step."""
-        if self._mem.size == 0 or self._mem[0] == 0.0:
+        if self.memory.size == 0 or self.memory[0] == 0.0:
             return None
-        w = self._mem[1:].copy()
+        w = self.memory[1:].copy()
         w.flags.writeable = False
         return w
 
-    @property
-    def _w_prev(self) -> FloatArray | None:
-        return self.w_prev
-
-    @_w_prev.setter
-    def _w_prev(self, value: FloatArray | None) -> None:
-        # sim/compiled.py hands its loop's memory back through this name.
-        if value is None:
-            self._mem[:] = 0.0
-            return
-        w = np.asarray(value, dtype=float).reshape(-1)
-        self._ensure_memory(w.size)
-        self._mem[0] = 1.0
-        self._mem[1:] = w
-
     def _ensure_memory(self, n: int) -> None:
-        if self._mem.size != n + 1:
-            self._mem = np.zeros(n + 1)
+        if self.memory.size != n + 1:
+            self.memory = np.zeros(n + 1)
 
     def _adaptive_engine(self) -> MamdaniEngine | None:
         """The fuzzy engine the kernel evaluates, None for W kept (W = I)."""
@@ -176,7 +162,7 @@ class ApfResolver:
         e_n = np.empty(n)
         status = resolve_apf(
             self._kernel_params(n),
-            self._mem,
+            self.memory,
             self._ws,
             np.ascontiguousarray(inp.q, dtype=float),
             np.ascontiguousarray(inp.qd, dtype=float),
@@ -221,7 +207,9 @@ class ApfResolver:
                 status=StepStatus.SINGULAR,
                 message=str(exc),
             )
-        self._w_prev = w
+        self._ensure_memory(n)
+        self.memory[0] = 1.0
+        self.memory[1:] = w
         e_n = null_space_velocity_error(terms.pinv.projector, terms.g, inp.qd)
         return Resolution(qd_ref=terms.qd_ref, w=w, e_n=e_n)
 

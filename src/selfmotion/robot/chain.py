@@ -391,6 +391,7 @@ def chain_dynamics(
 FRAMES_PER_JOINT = 27
 
 
+@njit(cache=True)
 def chain_workspace_size(n: int) -> int:
     """Length of ``ws`` the allocation-free chain kernels need for n joints."""
     return FRAMES_PER_JOINT * n + 6 * n + 32

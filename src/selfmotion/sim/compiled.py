@@ -168,7 +168,7 @@ def simulate_compiled(
     plant.q = q
     plant.qd = qd
     controller.memory[:] = mem[: n + 1]
-    controller.resolver.memory[:] = mem[n + 1 :]
+    controller.resolver.memory = mem[n + 1 :].copy()
     log.truncate(int(rows))
     return log, stop_from_code(int(code), int(joint), float(value), float(t_stop), dt, mon, limit)
 
