@@ -16,6 +16,7 @@ from selfmotion.pinv import weighted_pinv
 from selfmotion.robot.model import RobotModel
 from selfmotion.subtasks import JointLimitSubtask, ManipulabilitySubtask, evaluate_subtasks
 from tests.conftest import random_configurations
+from tests.fd import assert_gradient
 
 KS = 5.0
 
@@ -32,12 +33,10 @@ def test_apf_jacobian_27_against_finite_differences(
     def y_of(q: np.ndarray) -> np.ndarray:
         return auxiliary_signals(evaluate_subtasks(subs, q, wam.kinematics(q)).beta, KS)
 
-    h = 1e-6
     for q in random_configurations(wam, rng, 5):
         values = evaluate_subtasks(subs, q, wam.kinematics(q))
         js = apf_jacobians(y_of(q), values.gradient, KS)
-        fd = np.column_stack([(y_of(q + h * e) - y_of(q - h * e)) / (2 * h) for e in np.eye(7)])
-        np.testing.assert_allclose(js, fd, atol=1e-7)
+        assert_gradient(y_of, js, q, atol=1e-7)
 
 
 def test_subtask_input_equals_the_sum_over_subtasks(

@@ -13,6 +13,7 @@ from selfmotion.scenarios.generate import FAMILIES, GeneratorSettings, generate_
 from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.paper import PAPER_Q0, paper_trajectory
 from selfmotion.scenarios.reach import check_reachable
+from tests.fd import directional_difference
 
 
 def test_generation_is_seeded_per_index(wam):
@@ -49,8 +50,7 @@ def test_toward_limit_scenarios_start_near_a_limit(wam):
 def test_straight_line_velocity_is_the_derivative():
     line = StraightLine(start=(0.1, 0.2, 0.3), end=(0.3, 0.2, 0.1), period=4.0)
     for t in (0.3, 1.1, 2.9):
-        h = 1e-6
-        fd = (line(t + h)[0] - line(t - h)[0]) / (2 * h)
+        fd = directional_difference(lambda s: line(float(s))[0], np.array(t), np.array(1.0))
         np.testing.assert_allclose(line(t)[1], fd, atol=1e-8)
     np.testing.assert_allclose(line(2.0)[0], (0.3, 0.2, 0.1))
     np.testing.assert_allclose(line(4.0)[0], (0.1, 0.2, 0.3), atol=1e-15)

@@ -13,6 +13,7 @@ from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import load_urdf, packaged_urdf, panda
 from selfmotion.subtasks import ManipulabilitySubtask
 from tests.bench.arm_urdf import URDF
+from tests.fd import assert_gradient
 
 
 @pytest.fixture
@@ -50,19 +51,12 @@ def test_manipulability_gradient_is_right_for_x_y_and_tilted_axes(arm_file):
     robot = load_urdf(arm_file, "tool")
     sub = ManipulabilitySubtask()
     rng = np.random.default_rng(4)
-    h = 1e-6
     for _ in range(5):
         q = rng.uniform(0.8 * robot.lower, 0.8 * robot.upper)
         grad = sub.evaluate(q, robot.kinematics(q)).gradient[0]
-        fd = [
-            (
-                sub.evaluate(q + h * e, robot.kinematics(q + h * e)).beta[0]
-                - sub.evaluate(q - h * e, robot.kinematics(q - h * e)).beta[0]
-            )
-            / (2 * h)
-            for e in np.eye(robot.n)
-        ]
-        np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-8)
+        assert_gradient(
+            lambda v: sub.evaluate(v, robot.kinematics(v)).beta[0], grad, q, rtol=1e-5, atol=1e-8
+        )
 
 
 def test_bad_files_and_frames_are_reported(tmp_path, arm_file):

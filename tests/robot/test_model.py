@@ -10,6 +10,7 @@ from selfmotion.robot import wam as wam_data
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7
 from tests.conftest import random_configurations
+from tests.fd import assert_gradient, central_difference, directional_difference
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
@@ -59,29 +60,16 @@ def test_kinematics_matches_independent_dh_chain(wam: RobotModel, rng: np.random
 
 
 def test_jacobian_against_finite_differences(wam: RobotModel, rng: np.random.Generator) -> None:
-    h = 1e-6
     for q in random_configurations(wam, rng, 20):
-        jac = wam.jacobian(q)
-        fd = np.column_stack(
-            [
-                (wam.forward_kinematics(q + h * e) - wam.forward_kinematics(q - h * e)) / (2 * h)
-                for e in np.eye(7)
-            ]
-        )
-        np.testing.assert_allclose(jac, fd, atol=1e-8)
+        assert_gradient(wam.forward_kinematics, wam.jacobian(q), q, atol=1e-8)
 
 
 def test_jacobian_hessian_against_finite_differences(
     wam: RobotModel, rng: np.random.Generator
 ) -> None:
-    h = 1e-6
     for q in random_configurations(wam, rng, 10):
         hess = wam.jacobian_hessian(wam.kinematics(q))
-        fd = np.stack(
-            [(wam.jacobian(q + h * e) - wam.jacobian(q - h * e)) / (2 * h) for e in np.eye(7)],
-            axis=2,
-        )
-        np.testing.assert_allclose(hess, fd, atol=1e-7)
+        assert_gradient(wam.jacobian, hess, q, atol=1e-7)  # hess[i, j, k] = dJ_ij / dq_k
         # Along a motion, H qd is dJ/dt.
         qd = rng.normal(size=7)
         np.testing.assert_allclose(hess @ qd, wam.jacobian_derivative(q, qd), atol=1e-10)
@@ -90,10 +78,9 @@ def test_jacobian_hessian_against_finite_differences(
 def test_jacobian_time_derivative_against_finite_differences(
     wam: RobotModel, rng: np.random.Generator
 ) -> None:
-    h = 1e-6
     for q in random_configurations(wam, rng, 10):
         qd = rng.normal(size=7)
-        fd = (wam.jacobian(q + h * qd) - wam.jacobian(q - h * qd)) / (2 * h)
+        fd = directional_difference(wam.jacobian, q, qd)
         np.testing.assert_allclose(wam.jacobian_derivative(q, qd), fd, atol=1e-7)
 
 
@@ -113,10 +100,9 @@ def test_mass_matrix_symmetric_positive_definite_with_rotor_inertia(
 
 
 def test_mdot_minus_two_coriolis_is_skew(wam: RobotModel, rng: np.random.Generator) -> None:
-    h = 1e-6
     for q in random_configurations(wam, rng, 10):
         qd = rng.normal(size=7)
-        mdot = (wam.mass_matrix(q + h * qd) - wam.mass_matrix(q - h * qd)) / (2 * h)
+        mdot = directional_difference(wam.mass_matrix, q, qd)
         s = mdot - 2.0 * wam.coriolis_matrix(q, qd)
         np.testing.assert_allclose(s, -s.T, atol=1e-7)
 
@@ -131,13 +117,12 @@ def test_coriolis_matrix_reproduces_bias_forces(wam: RobotModel, rng: np.random.
 
 def test_gravity_against_jacobian_transpose_sum(wam: RobotModel, rng: np.random.Generator) -> None:
     """G = -sum_i J_ci^T m_i g with COM Jacobians from the independent DH chain."""
-    h = 1e-6
     masses = np.asarray(wam_data.LINK_MASS)
     for q in random_configurations(wam, rng, 10):
-        jc = [
-            (com_positions(q + h * e) - com_positions(q - h * e)) / (2 * h) for e in np.eye(7)
-        ]  # jc[k][i] = d p_ci / d q_k
-        expected = np.array([-(masses[:, None] * jc[k]) @ GRAVITY for k in range(7)]).sum(axis=1)
+        jc = central_difference(com_positions, q)  # jc[i, :, k] = d p_ci / d q_k
+        expected = np.array(
+            [-(masses[:, None] * jc[..., k]) @ GRAVITY for k in range(7)]
+        ).sum(axis=1)
         np.testing.assert_allclose(wam.gravity(q), expected, atol=1e-6)
 
 

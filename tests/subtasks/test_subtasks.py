@@ -12,10 +12,7 @@ from selfmotion.subtasks import (
     manipulability,
 )
 from tests.conftest import random_configurations
-
-
-def numeric_gradient(f, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    return np.column_stack([(f(q + h * e) - f(q - h * e)) / (2 * h) for e in np.eye(q.size)])
+from tests.fd import assert_gradient
 
 
 def test_joint_limit_beta_values(wam: RobotModel) -> None:
@@ -34,8 +31,7 @@ def test_joint_limit_gradient_against_finite_differences(
     sub = JointLimitSubtask(wam.lower, wam.upper)
     for q in random_configurations(wam, rng, 10):
         grad = sub.evaluate(q, wam.kinematics(q)).gradient
-        fd = numeric_gradient(lambda v: sub.evaluate(v, wam.kinematics(v)).beta, q)
-        np.testing.assert_allclose(grad, fd, atol=1e-8)
+        assert_gradient(lambda v: sub.evaluate(v, wam.kinematics(v)).beta, grad, q, atol=1e-8)
 
 
 def test_manipulability_gradient_against_finite_differences(
@@ -45,8 +41,9 @@ def test_manipulability_gradient_against_finite_differences(
     for q in random_configurations(wam, rng, 20):
         values = sub.evaluate(q, wam.kinematics(q))
         assert values.beta[0] == manipulability(wam.jacobian(q))
-        fd = numeric_gradient(lambda v: np.array([manipulability(wam.jacobian(v))]), q)
-        np.testing.assert_allclose(values.gradient, fd, atol=1e-7)
+        assert_gradient(
+            lambda v: np.array([manipulability(wam.jacobian(v))]), values.gradient, q, atol=1e-7
+        )
 
 
 def test_manipulability_gradient_matches_the_hessian_formula(
