@@ -19,15 +19,15 @@ import time
 import numpy as np
 
 from selfmotion.baselines import registry
-from selfmotion.bench.robots import load_robot
 from selfmotion.control.base import ResolverInput
 from selfmotion.controllers import paper_subtasks
+from selfmotion.robot.catalogue import load_arm
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.subtasks.base import evaluate_subtasks
 
 
 def inputs(robot_name: str, count: int = 200) -> tuple[Scenario, list[ResolverInput]]:
-    robot = load_robot(robot_name)
+    robot = load_arm(robot_name)
     scenario = paper_scenario().with_(
         robot=robot, q0=0.5 * (robot.lower + robot.upper), qd0=np.zeros(robot.n)
     )

@@ -48,9 +48,8 @@ import numpy as np
 
 from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.membership import PAPER_Z, check_z
+from selfmotion.robot.catalogue import builtin_names, is_builtin, load_arm
 from selfmotion.robot.model import RobotModel
-from selfmotion.robot.urdf import load_urdf, panda
-from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.scenarios.reach import check_reachable
@@ -154,15 +153,14 @@ def _robot(r: _Reader, path: Path) -> RobotModel:
         if not urdf.is_absolute():
             urdf = path.parent / urdf
         frame = r.text("ee_frame") if r.has("ee_frame") else None
-        return load_urdf(urdf, frame)
+        return load_arm(urdf, frame)
     if r.has("ee_frame"):
         raise r.error("robot.ee_frame is only used with robot.urdf")
     name = r.text("name")
-    if name == "wam":
-        return wam7()
-    if name == "panda":
-        return panda()
-    raise r.error(f"robot.name must be 'wam' or 'panda' (or give robot.urdf), got {name!r}")
+    if not is_builtin(name):
+        names = " or ".join(f"'{n}'" for n in builtin_names())
+        raise r.error(f"robot.name must be {names} (or give robot.urdf), got {name!r}")
+    return load_arm(name)
 
 
 def _trajectory(r: _Reader) -> Trajectory:
