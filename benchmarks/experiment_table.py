@@ -1,10 +1,11 @@
 """The result tables of docs/experiment.md, re-made from one script.
 
 Every row is the same code path as ``selfmotion experiment --no-render``: the
-paper's scenario (``paper_scenario(dt)``, t in [0, 10] s), the controller from
-``ControllerOptions`` and the MuJoCo arm from ``ExperimentConfig`` run by
-``selfmotion.mujoco.run.run_on_mujoco`` (which takes the Python simulation
-loop: the compiled loop has no MuJoCo plant). No figures are written.
+experiment study, ``selfmotion.studies.experiment.experiment``, on the
+``ExperimentSettings`` of that row (the paper's scenario, t in [0, 10] s, on
+the MuJoCo arm; the Python simulation loop: the compiled loop has no MuJoCo
+plant). This script only picks the rows, computes the tables' metrics from
+the runs and prints the tables. No figures are written.
 
 Usage::
 
@@ -26,8 +27,7 @@ analogue velocity loop, dt = 2 ms, 4 physics steps per period):
 * step sizes: ``--dt 1e-3`` and ``--substeps 8`` with and without the payload.
 * joint-stop stiffness: ``--no-joint-limit-stop`` with MuJoCo's joint-limit
   time constant (``jnt_solref[:, 0]``, default 20 ms) set to 5, 2 and 1 ms.
-  This is not a CLI flag: the script wraps ``build_wam7_model`` inside
-  ``run_on_mujoco`` for that case only.
+  This is not a CLI flag: ``ExperimentSettings.joint_stop_timeconst``.
 * start-up currents and the digital loop: figures quoted in the doc's text
   (first-step command, instantaneous currents, time above 3.91 A).
 * ideal reference (skipped with ``--no-ideal``): ``selfmotion reproduce``'s
@@ -45,11 +45,9 @@ steps, as the safety system records them).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import sys
 import time
-from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
 from typing import Any
@@ -57,10 +55,11 @@ from typing import Any
 import numpy as np
 
 from selfmotion.apf import Projection
-from selfmotion.controllers import ControllerOptions, Kind, run_scenario
+from selfmotion.controllers import ControllerOptions, Kind
 from selfmotion.mujoco.plant import VelocityLoop
 from selfmotion.robot.wam import FAULT_CURRENT_A, joint_to_motor_current
-from selfmotion.scenarios.paper import paper_scenario
+from selfmotion.studies.experiment import ExperimentSettings, experiment
+from selfmotion.studies.reproduction import ReproductionSettings, reproduce
 
 KINDS: tuple[Kind, ...] = ("conventional", "proposed")
 STARTUP_END = 0.1  # s: the start-up current transient is over by then (docs/experiment.md)
@@ -213,29 +212,6 @@ def cases() -> list[Case]:
     return out
 
 
-@contextlib.contextmanager
-def stiffer_joint_stops(timeconst: float | None) -> Iterator[None]:
-    """Within the block, ``run_on_mujoco`` builds its model with the joint-limit
-    constraint's time constant (``jnt_solref[:, 0]``, s) set to ``timeconst``."""
-    if timeconst is None:
-        yield
-        return
-    from selfmotion.mujoco import run as mrun
-
-    original: Callable[..., Any] = mrun.build_wam7_model
-
-    def patched(*args: Any, **kwargs: Any) -> Any:
-        model = original(*args, **kwargs)
-        model.jnt_solref[:, 0] = timeconst
-        return model
-
-    mrun.build_wam7_model = patched
-    try:
-        yield
-    finally:
-        mrun.build_wam7_model = original
-
-
 def _peak(t: np.ndarray, current: np.ndarray, lo: float, hi: float) -> dict[str, Any] | None:
     """Largest |I| (A) with lo <= t < hi, its motor (1-based) and motor 1's peak."""
     rows = (t >= lo) & (t < hi)
@@ -246,28 +222,31 @@ def _peak(t: np.ndarray, current: np.ndarray, lo: float, hi: float) -> dict[str,
     return {"value": float(window.max()), "motor": motor + 1, "motor1": float(window[:, 0].max())}
 
 
-def run_case(case: Case, kind: Kind) -> dict[str, Any]:
-    """One controller on one configuration, through ``run_on_mujoco``; its metrics."""
-    from selfmotion.mujoco.mjcf import PlantDifferences, default_coulomb
-    from selfmotion.mujoco.run import ExperimentConfig, capped_gains, run_on_mujoco
-
-    scenario = paper_scenario(dt=case.dt).with_(t_final=case.t_final)
-    options = ControllerOptions(projection=case.projection, reference_hold=case.hold)
-    config = ExperimentConfig(
-        differences=PlantDifferences(
-            coulomb=default_coulomb(case.coulomb), payload_mass=case.payload
-        ).validated(7),
-        velocity_loop=case.velocity_loop,
+def settings(case: Case, kind: Kind) -> ExperimentSettings:
+    """The experiment study's settings for one controller on one configuration."""
+    return ExperimentSettings(
+        options=ControllerOptions(projection=case.projection, reference_hold=case.hold),
+        dt=case.dt,
+        t_final=case.t_final,
         substeps=case.substeps,
+        velocity_loop=case.velocity_loop,
+        gain_cap=case.gain_cap,
+        payload=case.payload,
+        coulomb_fraction=case.coulomb,
         fault_filter=case.fault_filter,
         current_fault=case.current_fault,
-        stop_at_joint_limit=case.joint_limit_stop,
-        gain_cap=case.gain_cap,
+        joint_limit_stop=case.joint_limit_stop,
+        coast=0.0,
+        joint_stop_timeconst=case.stop_timeconst,
+        kinds=(kind,),
     )
+
+
+def run_case(case: Case, kind: Kind) -> dict[str, Any]:
+    """One controller on one configuration, through the experiment study; its metrics."""
     start = time.perf_counter()
     try:
-        with stiffer_joint_stops(case.stop_timeconst):
-            run = run_on_mujoco(scenario, kind, options, config)
+        study = experiment(settings(case, kind))
     except Exception as exc:  # a run that raises is an outcome to report, not to hide
         return {
             "case": case.key,
@@ -278,8 +257,9 @@ def run_case(case: Case, kind: Kind) -> dict[str, Any]:
             "wall_time": time.perf_counter() - start,
         }
     wall = time.perf_counter() - start
+    run = study.runs[kind]
     log, stop = run.result.log, run.result.stop
-    robot = scenario.robot
+    robot = study.scenario.robot
     margin = np.minimum(log.q - robot.lower, robot.upper - log.q)  # (rows, n), rad
     worst = int(np.nanargmin(np.nanmin(margin, axis=0)))
     past = np.nanmax(-margin, axis=0)
@@ -312,11 +292,7 @@ def run_case(case: Case, kind: Kind) -> dict[str, Any]:
         "first_overcurrent": run.first_overcurrent(),
         "tau0": [float(v) for v in log.tau[0]],
         "command_current0": [float(v) for v in command],
-        "velocity_gain_K": (
-            [float(v) for v in capped_gains(scenario, case.gain_cap)]
-            if case.gain_cap is not None
-            else None
-        ),
+        "velocity_gain_K": study.summary["velocity_gain_K"] if case.gain_cap is not None else None,
         "wall_time": wall,
     }
 
@@ -328,12 +304,12 @@ def _job(job: tuple[Case, Kind]) -> dict[str, Any]:
 def ideal_runs() -> dict[str, dict[str, Any]]:
     """``selfmotion reproduce``'s dynamic runs (dt = 1 ms), for the doc's comparison."""
     out: dict[str, dict[str, Any]] = {}
-    scenario = paper_scenario()
-    robot = scenario.robot
     projections: tuple[Projection, ...] = ("eq45", "sec51")
     for projection in projections:
+        study = reproduce(ReproductionSettings(options=ControllerOptions(projection=projection)))
+        robot = study.scenario.robot
         for kind in KINDS:
-            res = run_scenario(scenario, kind, "dynamic", ControllerOptions(projection=projection))
+            res = study.runs[kind]
             margin = np.minimum(res.log.q - robot.lower, robot.upper - res.log.q)
             out[f"{projection}/{kind}"] = {
                 "status": res.status,

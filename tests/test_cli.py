@@ -90,3 +90,29 @@ def test_reproduce_on_a_user_scenario_file(tmp_path: Path) -> None:
     assert summary["scenario"] == "line" and summary["paper"] is None
     assert summary["proposed"]["t_end"] == pytest.approx(0.5)
     assert "paper" not in (out / "summary.md").read_text().splitlines()[2]
+
+
+def test_a_failure_during_a_run_is_a_stop_not_bad_input(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Exit code 2 is for bad input; a run that raises while stepping is reported
+    as a stop ("run_error") beside the other run, and the command succeeds."""
+    from selfmotion.errors import SelfmotionError
+    from selfmotion.studies import reproduction
+
+    real = reproduction.run_scenario
+
+    def failing(scenario, kind, *args, **kwargs):  # type: ignore[no-untyped-def]
+        if kind == "proposed":
+            raise SelfmotionError("no fuzzy rule fired: the input sets do not cover the input")
+        return real(scenario, kind, *args, **kwargs)
+
+    monkeypatch.setattr(reproduction, "run_scenario", failing)
+    out = tmp_path / "o"
+    with pytest.warns(RuntimeWarning):  # nanmin over the failed run's empty signals
+        code = main(["reproduce", "--mode", "kinematic", "--out", str(out)])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["proposed"]["status"] == "stopped"
+    assert summary["proposed"]["stop_reason"] == "run_error"
+    assert summary["conventional"]["stop_reason"] == "joint_limit"

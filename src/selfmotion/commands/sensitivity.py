@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from selfmotion.commands.common import prepare_output_dir
-from selfmotion.sensitivity import default_variants, markdown_table, run_variant
+from selfmotion.report.sensitivity import write_sensitivity
+from selfmotion.studies.sensitivity import SensitivitySettings, Variant, sensitivity
 
 NAME = "sensitivity"
 HELP = "Run both controllers under each documented choice and tabulate the outcome."
@@ -18,14 +18,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _done(variant: Variant) -> None:
+    print(f"  {variant.name}: done", flush=True)
+
+
 def run(args: argparse.Namespace) -> int:
     out = prepare_output_dir(args.out)
-    rows = []
-    for variant in default_variants():
-        rows.append(run_variant(variant))
-        print(f"  {variant.name}: done", flush=True)
-    (out / "sensitivity.json").write_text(json.dumps(rows, indent=2))
-    table = markdown_table(rows)
-    (out / "sensitivity.md").write_text(table)
-    print(table)
+    result = sensitivity(SensitivitySettings(), progress=_done)
+    print(write_sensitivity(result, out))
     return 0

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
+from pathlib import Path
 
 from tqdm import tqdm
 
@@ -13,20 +13,15 @@ from selfmotion.commands.common import (
     controller_options,
     prepare_output_dir,
 )
-from selfmotion.errors import SelfmotionError
+from selfmotion.report.tuning import write_tuning_study
+from selfmotion.studies.tuning import TuningSettings, tune_z
 from selfmotion.tune.cost import (
     DEFAULT_ERROR_TOLERANCE,
     DEFAULT_PENALTY_BASE,
     DEFAULT_START_SIGMA,
     CostResult,
-    CostSpec,
-    ScenarioSource,
-    file_source,
 )
-from selfmotion.tune.parallel import make_engine
-from selfmotion.tune.report import write_tuning
-from selfmotion.tune.robustness import DEFAULT_PERTURBATION, Robustness, robustness
-from selfmotion.tune.tuner import GracefulInterrupt, estimated_evaluations, tune
+from selfmotion.tune.robustness import DEFAULT_PERTURBATION
 from selfmotion.tune.udeas import UdeasSettings
 
 NAME = "tune"
@@ -86,72 +81,66 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_controller_options(parser)
 
 
-def _spec(args: argparse.Namespace) -> CostSpec:
-    if args.dt is not None and (not math.isfinite(args.dt) or args.dt <= 0.0):
-        raise SelfmotionError(f"--dt must be a positive number, got {args.dt}")
-    if args.t_final is not None and (not math.isfinite(args.t_final) or args.t_final <= 0.0):
-        raise SelfmotionError(f"--t-final must be a positive number, got {args.t_final}")
-    if args.scenario:
-        source = file_source(args.scenario, args.dt, args.t_final)
-    else:
-        source = ScenarioSource(kind="paper", dt=args.dt, t_final=args.t_final)
-    spec = CostSpec(
-        source=source,
+def settings_from(args: argparse.Namespace) -> TuningSettings:
+    """The study's settings from the parsed arguments."""
+    return TuningSettings(
+        scenario_file=Path(args.scenario) if args.scenario else None,
+        dt=args.dt,
+        t_final=args.t_final,
         options=controller_options(args),
         error_tolerance=args.error_tolerance,
         penalty_base=args.penalty_base,
-        start_samples=args.average_starts,
-        start_sigma=args.average_sigma,
-        start_seed=args.seed,
+        average_starts=args.average_starts,
+        average_sigma=args.average_sigma,
+        udeas=UdeasSettings(
+            initial_length=args.initial_length,
+            max_length=args.max_length,
+            restarts=args.restarts,
+            budget=args.budget,
+            seed=args.seed,
+            history_depth=args.history_depth,
+        ),
+        engine=args.engine,
+        workers=args.workers,
+        address=args.address,
+        robustness_runs=args.robustness_runs,
+        robustness_perturbation=args.robustness_perturbation,
     )
-    source.build()  # fail here, with one message, rather than in every worker
-    return spec.validated()
+
+
+class _Bar:
+    """A tqdm bar on stderr: one tick per run, the best value so far beside it."""
+
+    def __init__(self, disable: bool) -> None:
+        self.disable = disable
+        self.bar: tqdm | None = None
+
+    def start(self, total: int) -> None:
+        self.bar = tqdm(
+            total=total, unit="run", desc="tuning", disable=self.disable,
+            file=sys.stderr, dynamic_ncols=True,
+        )
+
+    def update(self, run: CostResult, best: float) -> None:
+        bar = self.bar
+        assert bar is not None
+        if bar.n + 1 > bar.total:
+            bar.total = bar.n + 1
+        bar.set_postfix_str(f"best {best:.5g}, last {run.outcome}", refresh=False)
+        bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def run(args: argparse.Namespace) -> int:
-    settings = UdeasSettings(
-        initial_length=args.initial_length,
-        max_length=args.max_length,
-        restarts=args.restarts,
-        budget=args.budget,
-        seed=args.seed,
-        history_depth=args.history_depth,
-    ).validated()
-    if args.robustness_runs == 1 or args.robustness_runs < 0:
-        raise SelfmotionError("--robustness-runs must be 0 (off) or at least 2")
-    spec = _spec(args)
+    settings = settings_from(args)
+    settings.check()  # bad input fails before the output folder is made
     out = prepare_output_dir(args.out)
-    total = estimated_evaluations(settings)
-    spread: Robustness | None = None
-    with GracefulInterrupt() as interrupt:
-        with make_engine(args.engine, args.workers, args.address) as engine:
-            # the bar starts once the engine is up, so an engine error prints alone
-            bar = tqdm(
-                total=total, unit="run", desc="tuning", disable=args.no_progress,
-                file=sys.stderr, dynamic_ncols=True,
-            )
-
-            def progress(r: CostResult, best: float) -> None:
-                if bar.n + 1 > bar.total:
-                    bar.total = bar.n + 1
-                bar.set_postfix_str(f"best {best:.5g}, last {r.outcome}", refresh=False)
-                bar.update(1)
-
-            try:
-                result = tune(spec, settings, engine, progress, interrupt=interrupt)
-            finally:
-                bar.close()
-            workers = engine.workers
-            if args.robustness_runs and result.status != "interrupted" and result.best:
-                spread = robustness(
-                    spec,
-                    result.best_z,
-                    args.robustness_runs,
-                    args.robustness_perturbation,
-                    args.seed,
-                    engine,
-                )
-    data = write_tuning(result, spec, out, args.engine, workers, spread)
+    study = tune_z(settings, _Bar(args.no_progress))
+    result, spread = study.result, study.robustness
+    data = write_tuning_study(study, out)
     z = ", ".join(f"{v:.4f}" for v in data["best_z"])
     print(f"status: {result.status}; {result.evaluations} runs in {result.wall_time:.1f} s")
     print(f"best z = [{z}]")

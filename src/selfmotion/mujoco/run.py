@@ -150,9 +150,14 @@ def run_on_mujoco(
     options: ControllerOptions | None = None,
     config: ExperimentConfig | None = None,
     coast_time: float = 0.0,
+    joint_stop_timeconst: float | None = None,
 ) -> ExperimentRun:
     """The paper's controller ``kind`` (nominal Pinocchio model) on the MuJoCo arm;
-    after a safety stop (other than a blow-up), ``coast_time`` s with motors off."""
+    after a safety stop (other than a blow-up), ``coast_time`` s with motors off.
+
+    ``joint_stop_timeconst`` (s): the time constant of MuJoCo's joint-limit
+    constraint (``jnt_solref[:, 0]``; None keeps MuJoCo's default, 20 ms), for
+    the joint-stop stiffness rows of docs/experiment.md."""
     cfg = config or ExperimentConfig()
     if cfg.substeps < 1:
         raise SelfmotionError(f"substeps must be >= 1, got {cfg.substeps}")
@@ -160,6 +165,8 @@ def run_on_mujoco(
     if cfg.gain_cap is not None:
         controller = capped_gain_controller(controller, scenario, cfg.gain_cap)
     model = build_wam7_model(cfg.differences, timestep=scenario.dt / cfg.substeps)
+    if joint_stop_timeconst is not None:
+        model.jnt_solref[:, 0] = joint_stop_timeconst
     plant = MujocoPlant(model, cfg.substeps, cfg.encoder, cfg.velocity_loop)
     robot = scenario.robot
     monitor = WamSafetySystem(

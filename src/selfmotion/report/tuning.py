@@ -1,4 +1,4 @@
-"""Writing a tuning: ``tuning.json``, ``runs.csv`` and ``convergence.png``."""
+"""Writing ``selfmotion tune``: ``tuning.json``, ``runs.csv`` and ``convergence.png``."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from selfmotion.fuzzy.membership import PAPER_Z, Z_LOWER, Z_UPPER
+from selfmotion.studies.tuning import TuningStudy
 from selfmotion.tune.cost import CostSpec
 from selfmotion.tune.robustness import Robustness
 from selfmotion.tune.tuner import TuningResult
@@ -149,3 +150,9 @@ def write_tuning(
     write_runs_csv(result, out / "runs.csv")
     convergence_plot(result, spec, out / "convergence.png", f"uDEAS ({result.status})")
     return data
+
+
+def write_tuning_study(study: TuningStudy, out: Path) -> dict[str, Any]:
+    """:func:`write_tuning` of a :class:`~selfmotion.studies.tuning.TuningStudy`."""
+    s = study.settings
+    return write_tuning(study.result, study.spec, out, s.engine, study.workers, study.robustness)

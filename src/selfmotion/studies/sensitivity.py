@@ -4,6 +4,8 @@ Each variant changes one choice from the defaults (docs/reproduction.md) and
 runs both controllers on the paper's scenario. The table reports, per
 controller, whether the run completed, when it stopped, how close q_1 came to
 its limit, the final tracking error and the cost C (33).
+:func:`sensitivity` runs the variants and returns the rows;
+:mod:`selfmotion.report.sensitivity` writes them.
 """
 
 from __future__ import annotations
@@ -15,9 +17,10 @@ from typing import Any
 import numpy as np
 
 from selfmotion.controllers import ControllerOptions, Kind, Mode, run_scenario
-from selfmotion.report.summary import limit_margin
+from selfmotion.errors import SelfmotionError
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.paper import Scenario, paper_scenario
+from selfmotion.studies.common import limit_margin
 
 
 @dataclass(frozen=True)
@@ -75,6 +78,41 @@ def default_variants() -> list[Variant]:
     ]
 
 
+@dataclass(frozen=True)
+class SensitivitySettings:
+    """Which variants to run (by name; empty: all of :func:`default_variants`) and
+    the base scenario (None: the paper's)."""
+
+    variants: tuple[str, ...] = ()
+    base: Scenario | None = None
+
+
+@dataclass(frozen=True)
+class SensitivityResult:
+    """One row per variant, as sensitivity.json holds them."""
+
+    rows: list[dict[str, Any]]
+
+
+def sensitivity(
+    settings: SensitivitySettings, progress: Callable[[Variant], None] | None = None
+) -> SensitivityResult:
+    """Both controllers under each variant; ``progress(variant)`` after each."""
+    variants = default_variants()
+    if settings.variants:
+        known = {v.name: v for v in variants}
+        unknown = [n for n in settings.variants if n not in known]
+        if unknown:
+            raise SelfmotionError(f"unknown variant {unknown[0]!r}; known: {', '.join(known)}")
+        variants = [known[n] for n in settings.variants]
+    rows = []
+    for variant in variants:
+        rows.append(run_variant(variant, settings.base))
+        if progress is not None:
+            progress(variant)
+    return SensitivityResult(rows=rows)
+
+
 def run_variant(variant: Variant, base: Scenario | None = None) -> dict[str, Any]:
     """Both controllers under one variant; one dict per controller."""
     scenario = variant.scenario(base or paper_scenario())
@@ -95,25 +133,3 @@ def run_variant(variant: Variant, base: Scenario | None = None) -> dict[str, Any
             "w_spread": float(np.nanmax(log.w.max(axis=1) / log.w.min(axis=1))),
         }
     return row
-
-
-def markdown_table(rows: list[dict[str, Any]]) -> str:
-    """The sensitivity table as Markdown."""
-    head = (
-        "| variant | change | conventional | proposed | proposed: min q1 margin (rad) "
-        "| proposed: max w_i/w_j | proposed: final error (m) |\n|---|---|---|---|---|---|---|"
-    )
-
-    def outcome(r: dict[str, Any]) -> str:
-        if r["status"] == "completed":
-            return "completed"
-        return f"stopped {r['stop_time']:.4f} s (q{r['stop_joint']})"
-
-    lines = [head]
-    for row in rows:
-        c, p = row["conventional"], row["proposed"]
-        lines.append(
-            f"| {row['variant']} | {row['change']} | {outcome(c)} | {outcome(p)} "
-            f"| {p['min_margin_q1']:.4f} | {p['w_spread']:.3f} | {p['final_error']:.4f} |"
-        )
-    return "\n".join(lines) + "\n"

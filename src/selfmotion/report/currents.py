@@ -1,6 +1,6 @@
-"""Experiment figures beyond report/figures.py: the motor currents against the
-3.91 A fault level. (Fig. 6(a) with the arm after a safety stop is
-report.figures.joint_angles with ``after_stop``.)"""
+"""The motor currents of the MuJoCo experiment against the 3.91 A fault level
+(``currents.png``). Fig. 6(a) with the arm after a safety stop is
+:func:`selfmotion.report.figures.joint_angles` with ``after_stop``."""
 
 from __future__ import annotations
 

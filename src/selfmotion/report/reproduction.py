@@ -1,0 +1,65 @@
+"""Writing ``selfmotion reproduce``: the run logs, Figs. 4(a), 4(b), 5, the fuzzy
+weights, ``summary.json`` and ``summary.md``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from selfmotion.report import figures
+from selfmotion.report.summary import comparison_table
+from selfmotion.sim.log import RunLog
+from selfmotion.studies.reproduction import ReproductionResult
+
+
+def summary_markdown(summary: dict[str, Any]) -> str:
+    """The summary table; the paper's figures stand beside ours for the paper's scenario."""
+    conv, prop = summary["conventional"], summary["proposed"]
+    paper = summary.get("paper")
+    if paper:
+        pc, pp = paper["conventional"], paper["proposed"]
+        lines = [f"# Reproduction of Section 5.1 ({summary['mode']} mode)", ""]
+        lines += comparison_table(summary, paper)
+        lines += [
+            "",
+            f"Paper, conventional: {pc['note']}, stops at t = 0.4816 s.",
+            f"Paper, proposed: {pp['note']}.",
+        ]
+    else:
+        lines = [
+            f"# Conventional and proposed controllers on scenario {summary['scenario']!r} "
+            f"({summary['mode']} mode)",
+            "",
+        ]
+        lines += comparison_table(summary, None)
+    lines += [
+        "",
+        "min_beta per subtask:",
+        "",
+        f"- conventional: {', '.join(f'{v:.4f}' for v in conv['min_beta'])}",
+        f"- proposed: {', '.join(f'{v:.4f}' for v in prop['min_beta'])}",
+        "",
+        f"Choices: {json.dumps(summary['choices'])}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_reproduction(result: ReproductionResult, out: Path) -> str:
+    """Everything ``selfmotion reproduce`` writes, into ``out``; returns summary.md."""
+    robot = result.scenario.robot
+    for kind, run in result.runs.items():
+        run.log.save(out / f"{kind}.npz")
+    logs: dict[str, RunLog] = {k: r.log for k, r in result.runs.items()}
+    tag = f"{result.settings.mode} simulation"
+    figures.joint_angles(logs, robot.lower, robot.upper, out / "fig4a.png", f"Fig. 4(a), {tag}")
+    figures.subtask_functions(logs, out / "fig4b.png", f"Fig. 4(b), {tag}")
+    figures.tracking_errors(logs, out / "fig5.png", f"Fig. 5, {tag}")
+    figures.weights_and_null_space_error(
+        logs["proposed"], out / "weights.png", f"Proposed controller: fuzzy weights and e_N, {tag}"
+    )
+    (out / "summary.json").write_text(json.dumps(result.summary, indent=2))
+    md = summary_markdown(result.summary)
+    (out / "summary.md").write_text(md)
+    return md

@@ -1,0 +1,39 @@
+"""Writing ``selfmotion sensitivity``: ``sensitivity.json`` and ``sensitivity.md``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from selfmotion.studies.sensitivity import SensitivityResult
+
+
+def markdown_table(rows: list[dict[str, Any]]) -> str:
+    """The sensitivity table as Markdown."""
+    head = (
+        "| variant | change | conventional | proposed | proposed: min q1 margin (rad) "
+        "| proposed: max w_i/w_j | proposed: final error (m) |\n|---|---|---|---|---|---|---|"
+    )
+
+    def outcome(r: dict[str, Any]) -> str:
+        if r["status"] == "completed":
+            return "completed"
+        return f"stopped {r['stop_time']:.4f} s (q{r['stop_joint']})"
+
+    lines = [head]
+    for row in rows:
+        c, p = row["conventional"], row["proposed"]
+        lines.append(
+            f"| {row['variant']} | {row['change']} | {outcome(c)} | {outcome(p)} "
+            f"| {p['min_margin_q1']:.4f} | {p['w_spread']:.3f} | {p['final_error']:.4f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_sensitivity(result: SensitivityResult, out: Path) -> str:
+    """sensitivity.json and sensitivity.md in ``out``; returns the table."""
+    (out / "sensitivity.json").write_text(json.dumps(result.rows, indent=2))
+    table = markdown_table(result.rows)
+    (out / "sensitivity.md").write_text(table)
+    return table
