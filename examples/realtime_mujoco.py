@@ -1,0 +1,99 @@
+"""The proposed controller in a 1 kHz real-time loop, driving the MuJoCo WAM.
+
+This is how the controller sits in a robot's control loop: every millisecond
+read the joint encoders (q, qd), ask :class:`selfmotion.realtime.RealtimeController`
+for the joint torques, send them to the motors. Here the "robot" is the
+MuJoCo model of the WAM (``selfmotion.mujoco``: encoders of 4096 counts per
+motor turn, a filtered velocity, Coulomb friction), stepped with the torque
+held for the millisecond (``velocity_loop="digital"``: the whole torque comes
+from the controller, nothing is closed faster than 1 kHz), and watched by the
+WAM's safety system (the 3.91 A motor-current fault, the joint-limit stop).
+
+The loop body is what you would write against a real arm's driver::
+
+    tau = rc.step(t, q, qd, x_d, xd_d)    # float64 array, N m per joint
+
+``rc.status`` tells whether the controller could form a command (a
+singular Jacobian, for instance, is a status, not an exception).
+
+What to expect: with a torque-only interface the whole of (41), K r
+included, is held for the millisecond, and the paper's K = 40 N m s/rad is
+far too stiff for the WAM's wrist (M_77 ~ 4e-4 kg m^2: a held K is stable
+only for dt K / M_77 < 2, here ~100; docs/experiment.md, "digital loop").
+Unless the controller limits its gains, the safety system stops the arm within
+a few milliseconds, as the real WAM's would; the example prints that stop.
+``selfmotion experiment`` closes K r in a fast inner servo instead
+(``--velocity-loop analog``, its default).
+
+    python examples/realtime_mujoco.py [--t-final S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from selfmotion.mujoco.mjcf import build_wam7_model
+from selfmotion.mujoco.plant import MujocoPlant
+from selfmotion.mujoco.safety import WamSafetySystem
+from selfmotion.realtime import RealtimeController
+from selfmotion.scenarios import paper_scenario
+
+RATE_HZ = 1000.0
+
+
+@dataclass
+class TorqueCommand:
+    """What the MuJoCo plant reads from a command in its digital velocity loop."""
+
+    tau: np.ndarray
+
+
+def main(t_final: float = 2.0) -> None:
+    dt = 1.0 / RATE_HZ
+    scenario = paper_scenario(dt=dt).with_(t_final=t_final)
+    robot = scenario.robot
+    rc = RealtimeController(scenario, "proposed")
+
+    substeps = 2  # MuJoCo steps per control period (0.5 ms each)
+    plant = MujocoPlant(
+        build_wam7_model(timestep=dt / substeps), substeps, velocity_loop="digital"
+    )
+    safety = WamSafetySystem(plant, robot.lower, robot.upper, fault_filter=0.05)
+    plant.reset(scenario.q0, scenario.qd0)
+    rc.reset(scenario.q0)
+
+    steps = round(t_final / dt)
+    compute = np.zeros(steps)
+    stop = None
+    t = 0.0
+    for k in range(steps):
+        t = k * dt
+        q, qd = plant.q, plant.qd  # what the encoders report
+        x_d, xd_d = scenario.trajectory(t)
+        start = time.perf_counter()
+        tau = rc.step(t, q, qd, x_d, xd_d)
+        compute[k] = time.perf_counter() - start
+        plant.apply(TorqueCommand(tau), dt)  # type: ignore[arg-type]
+        stop = safety.check(t, q, t + dt, plant.q, tau)
+        if stop is not None:
+            break
+    x = robot.kinematics(plant.true_q).x
+    error = np.linalg.norm(scenario.trajectory(t + dt)[0] - x)
+    used = compute[1 : k + 1] * 1e6 if k >= 1 else compute[:1] * 1e6  # after the first call
+    print(f"controller status: {rc.status}")
+    print("safety: " + ("no stop" if stop is None else f"{stop.reason} at {stop.time:.3f} s"))
+    print(f"ran {t + dt:.3f} s at {RATE_HZ:g} Hz; |e| at the end {error * 1e3:.2f} mm")
+    print(
+        f"controller step (after the first): median {np.median(used):.0f} us, "
+        f"max {used.max():.0f} us of the {dt * 1e6:.0f} us period"
+    )
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--t-final", type=float, default=2.0, help="run length in s (default 2)")
+    main(parser.parse_args().t_final)
