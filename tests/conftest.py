@@ -1,4 +1,5 @@
-"""Shared fixtures: the WAM model and random configurations inside its limits."""
+"""Shared fixtures: the WAM model and random configurations inside its limits;
+the ``slow`` mark for tests in files this conftest marks (see SLOW)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,28 @@ import pytest
 
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7
+
+# Tests over ~1 s (pytest --durations) in files other changes are editing
+# (the control step, the fuzzy rules, the baselines, the benchmark); every
+# other slow test carries @pytest.mark.slow itself.
+# `pytest -m "not slow"` leaves them out (README, "Developing").
+SLOW = {
+    "tests/control/test_controllers.py": ("test_fused_kernel_matches_the_generic_path",),
+    "tests/fuzzy/test_fuzzy.py": ("test_exact_centroid_against_scikit_fuzzy_on_a_fine_grid",),
+    "tests/baselines/test_registry.py": (
+        "test_every_method_tracks_in_both_modes",
+        "test_a_user_method_runs_in_the_benchmark_loop",
+    ),
+    "tests/bench/test_benchmark.py": ("test_the_command_writes_table_summary_and_plots",),
+}
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        path = item.nodeid.split("::", 1)[0]
+        name = getattr(item, "originalname", item.name)
+        if name in SLOW.get(path, ()):
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")

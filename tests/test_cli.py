@@ -12,6 +12,7 @@ import pytest
 from selfmotion.cli import main
 
 
+@pytest.mark.slow
 def test_reproduce_writes_figures_and_summary(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
@@ -38,6 +39,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -58,6 +60,7 @@ def test_bad_input_gives_one_line_and_exit_code_2(
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_unwritable_output_folder(tmp_path: Path) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("")
@@ -67,6 +70,7 @@ def test_unwritable_output_folder(tmp_path: Path) -> None:
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_torque_limit_stops_both_runs(tmp_path: Path) -> None:
     """The paper's law asks ~100 N m at J2 at t = 0 (K r with the arm at rest)."""
     out = tmp_path / "tl"
@@ -77,6 +81,7 @@ def test_torque_limit_stops_both_runs(tmp_path: Path) -> None:
         assert summary[kind]["stop_time"] == 0.0
 
 
+@pytest.mark.slow
 def test_reproduce_on_a_user_scenario_file(tmp_path: Path) -> None:
     scenario = tmp_path / "line.toml"
     scenario.write_text(
@@ -92,6 +97,7 @@ def test_reproduce_on_a_user_scenario_file(tmp_path: Path) -> None:
     assert "paper" not in (out / "summary.md").read_text().splitlines()[2]
 
 
+@pytest.mark.slow
 def test_a_failure_during_a_run_is_a_stop_not_bad_input(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -14,6 +14,8 @@ from tests.golden import runs
 
 TOL = 1e-12
 CASES = runs.cases()
+# About 60 closed-loop runs of 0.3 to 1.5 s each (30 s together): the full suite runs them.
+pytestmark = pytest.mark.slow
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])

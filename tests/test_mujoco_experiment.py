@@ -36,6 +36,7 @@ def _summary(out: Path) -> dict[str, Any]:
     return data
 
 
+@pytest.mark.slow
 def test_experiment_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     if not _gl_available():
         pytest.skip("no OpenGL backend (EGL/OSMesa) on this machine")
@@ -59,6 +60,7 @@ def test_experiment_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixt
         assert gif.size[0] == 2 * gif.size[1] * 4 // 3  # two 4:3 panels side by side
 
 
+@pytest.mark.slow
 def test_literal_fault_rule_stops_both_at_the_start(tmp_path: Path) -> None:
     """With the instantaneous 3.91 A rule the start-up current trips both runs."""
     out = tmp_path / "literal"
@@ -76,6 +78,7 @@ def test_literal_fault_rule_stops_both_at_the_start(tmp_path: Path) -> None:
     assert not (out / "fig8.png").exists()
 
 
+@pytest.mark.slow
 def test_render_failure_is_reported_and_the_rest_written(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:

@@ -45,6 +45,7 @@ def serial_tuning():
     return tune(SPEC, SETTINGS, SerialEngine())
 
 
+@pytest.mark.slow
 def test_small_tuning_on_local_processes_matches_serial(serial_tuning) -> None:
     with ProcessEngine(2) as e:
         par = tune(SPEC, SETTINGS, e)
@@ -54,6 +55,7 @@ def test_small_tuning_on_local_processes_matches_serial(serial_tuning) -> None:
     assert par.evaluations == serial_tuning.evaluations == len(par.runs) == 8
 
 
+@pytest.mark.slow
 def test_small_tuning_on_a_dask_local_cluster_matches_serial(serial_tuning) -> None:
     pytest.importorskip("distributed")
     with DaskEngine(workers=2) as e:

@@ -27,6 +27,7 @@ from tests.tune.progress import read_until_first_run
 from tests.tune.test_parallel import POINTS, SETTINGS, SPEC
 
 ray = pytest.importorskip("ray")
+pytestmark = pytest.mark.slow  # every test here starts or uses a local Ray (seconds)
 
 SRC = Path(__file__).parents[2] / "src"
 # SPEC and SETTINGS as command-line flags (t_final 0.15 s, sec51, tol 1 m, seed 3).

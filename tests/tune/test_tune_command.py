@@ -92,6 +92,7 @@ def _fake(z):  # type: ignore[no-untyped-def]
     return CostResult(tuple(map(float, z)), v, v, "feasible", None, None, 0.0, 1.0, 0.0)
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_writes_the_best(tmp_path: Path) -> None:
     out = tmp_path / "c"
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[2] / "src"))
