@@ -20,10 +20,10 @@ import time
 
 import numpy as np
 import qpsolvers
-from tests.baselines.test_box_qp import COUNT, MAX_ITER, kkt_residual, random_problem
 
 from selfmotion.step import linalg
 from selfmotion.step.workspace import workspace
+from tests.baselines.test_box_qp import COUNT, MAX_ITER, kkt_residual, random_problem
 
 
 def resolver_problems(count: int = 300):

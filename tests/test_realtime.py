@@ -45,7 +45,11 @@ def test_same_torque_as_task_space_controller(method: str, states: tuple[np.ndar
         assert rc.status is out.status
         worst = max(worst, float(np.max(np.abs(tau - out.tau) / np.maximum(1.0, np.abs(out.tau)))))
         np.testing.assert_allclose(rc.w, out.w, rtol=1e-9, atol=1e-12)
-    assert worst < 1e-9, f"{method}: tau differs by {worst:.2e} (relative)"
+    # The QP's Hessian J^T J + 1e-6 I has condition ~1e6, so the 1e-16 that
+    # Pinocchio's and the chain's J differ by moves its dq by ~1e-11 rad, and
+    # qdd_ref = (qd_ref_k - qd_ref_k-1) / dt in (41) multiplies that by 1/dt.
+    tol = 1e-7 if method == "qp" else 1e-9
+    assert worst < tol, f"{method}: tau differs by {worst:.2e} (relative)"
 
 
 def test_kinematic_mode_returns_the_velocity_command(states: tuple[np.ndarray, ...]) -> None:

@@ -132,7 +132,16 @@ class RealtimeController:
             )
         try:
             self._code = checked_control_step(
-                self._fp, self._ip, self._mem, self._ws, self._out, q, qd, x_d, xd_d, self.dt,
+                self._fp,
+                self._ip,
+                self._mem,
+                self._ws,
+                self._out,
+                q,
+                qd,
+                x_d,
+                xd_d,
+                self.dt,
                 self._dynamic,
             )
         except TypeError as exc:  # numba's dispatcher refuses other dtypes / layouts

@@ -55,7 +55,7 @@ def _same(a: dict[str, Any], b: dict[str, Any], skip: set[str] = TIMING) -> None
 def serial_rows() -> list[dict[str, Any]]:
     res = run_benchmark(CFG, progress=False, engine=SerialEngine())
     assert len(res.rows) == 4 and not res.interrupted
-    assert [r["loop"] for r in res.rows] == ["compiled", "python"] * 2
+    assert [r["loop"] for r in res.rows] == ["compiled"] * 4  # every built-in is compiled
     return res.rows
 
 
@@ -124,11 +124,30 @@ def test_the_loop_option_and_its_timing_columns(serial_rows: list[dict[str, Any]
         assert r["step_us_median"] == r["step_us_p95"] > 0.0
         # the first compiled run of a process is warmed up: no JIT in its time
         assert r["step_us_median"] < 1000.0
-    for a, b in zip([r for r in py if r["controller"] == "conventional"], comp, strict=True):
-        assert a["status"] == b["status"]
+    assert len(comp) == len(py)
+    for a, b in zip(py, comp, strict=True):
+        assert (a["controller"], a["status"]) == (b["controller"], b["status"])
         assert a["final_error"] == pytest.approx(b["final_error"], rel=1e-6, abs=1e-9)
-    with pytest.raises(SelfmotionError, match="no compiled loop: dls"):
-        run_benchmark(BenchmarkConfig(**{**CFG.__dict__, "loop": "compiled"}), progress=False)
+
+    class PythonOnly:  # a user's method: no compiled kernel
+        name = "python_only"
+
+        def __init__(self, inner: Any) -> None:
+            self.inner = inner
+
+        def reset(self) -> None:
+            self.inner.reset()
+
+        def resolve(self, inp: Any) -> Any:
+            return self.inner.resolve(inp)
+
+    registry.register("python_only", lambda s: PythonOnly(registry.build_resolver("dls", s)))
+    try:
+        cfg = BenchmarkConfig(**{**CFG.__dict__, "loop": "compiled", "controllers": ("python_only",)})
+        with pytest.raises(SelfmotionError, match="no compiled loop: python_only"):
+            run_benchmark(cfg, progress=False)
+    finally:
+        registry.unregister("python_only")
     with pytest.raises(SelfmotionError, match="unknown loop"):
         BenchmarkConfig(loop="fast").validated()
 

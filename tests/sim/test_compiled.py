@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pytest
@@ -38,13 +39,13 @@ def _both(
     return runs[0], runs[1], plants[0], plants[1]
 
 
-def _assert_same(a: RunResult, b: RunResult, atol: float = 1e-9) -> None:
+def _assert_same(a: RunResult, b: RunResult, atol: float = 1e-9, rtol: float = 0.0) -> None:
     assert a.log.meta["engine"] == "python" and b.log.meta["engine"] == "compiled"
     assert a.status == b.status
     assert a.log.t.size == b.log.t.size
     for name in _ARRAYS:
         np.testing.assert_allclose(
-            getattr(b.log, name), getattr(a.log, name), atol=atol, rtol=0, err_msg=name
+            getattr(b.log, name), getattr(a.log, name), atol=atol, rtol=rtol, err_msg=name
         )
     if a.stop is None:
         assert b.stop is None
@@ -55,7 +56,7 @@ def _assert_same(a: RunResult, b: RunResult, atol: float = 1e-9) -> None:
             a.stop.joint,
             a.stop.detail,
         )
-        assert b.stop.time == pytest.approx(a.stop.time, abs=1e-9)
+        assert b.stop.time == pytest.approx(a.stop.time, abs=2e-9)
 
 
 CASES = {
@@ -168,10 +169,22 @@ def test_another_arm_and_a_plain_trajectory() -> None:
 def test_configurations_without_a_compiled_form() -> None:
     sc = paper_scenario().with_(t_final=0.05)
     controller = build_task_controller("dls", sc)
+    inner = controller.resolver
+
+    class UserResolver:  # a user's method: a Python object without a compiled kernel
+        name = "mine"
+
+        def reset(self) -> None:
+            inner.reset()
+
+        def resolve(self, inp: Any) -> Any:
+            return inner.resolve(inp)
+
+    controller.resolver = UserResolver()
     plant = RigidBodyPlant(sc.robot)
     auto = simulate_scenario(sc, controller, plant)
     assert auto.log.meta["engine"] == "python"
-    with pytest.raises(SelfmotionError, match="no compiled loop for this run: the resolver 'dls'"):
+    with pytest.raises(SelfmotionError, match="no compiled loop for this run: the resolver 'mine'"):
         simulate_scenario(sc, controller, plant, engine="compiled")
     with pytest.raises(SelfmotionError, match="unknown engine 'fast'"):
         simulate(
@@ -220,3 +233,58 @@ def test_a_non_finite_state_stops_both_loops_with_a_status() -> None:
     assert a.stop is not None and a.stop.reason == "non_finite"
     assert np.isnan(a.log.beta[-1]).all()  # the terminal row holds the state, no beta
     _assert_same(a, b)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "method",
+    [
+        "conventional",
+        "proposed",
+        "proposed_sec51",
+        "gradient_projection",
+        "wln",
+        "wln_nullspace",
+        "dls",
+        "task_priority",
+        "qp",
+    ],
+)
+def test_every_builtin_method_gives_the_same_run_on_both_loops(method: str) -> None:
+    """Two benchmark scenarios (one ends at a joint limit for several methods), 1.5 s."""
+    from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
+
+    robot = wam7()
+    for index in (2, 4):
+        sc = generate_scenario(robot, 0, index, GeneratorSettings(t_final=1.5))
+        runs = []
+        for engine in ("python", "compiled"):
+            controller = build_task_controller(method, sc)
+            monitor = SafetyMonitor(robot.lower, robot.upper)
+            plant = RigidBodyPlant(robot, sc.plant_substeps)
+            runs.append(simulate_scenario(sc, controller, plant, monitor, engine=engine))
+        # The two loops differ by round-off (Pinocchio's and the chain's kinematics
+        # and dynamics). Two methods amplify it, measured and explained:
+        # * qp: its Hessian J^T J + 1e-6 I has condition ~1e6, so round-off in J
+        #   moves the solution ~1e-10, and the M qdd_ref feed-forward multiplies
+        #   that by 1/dt;
+        # * wln, wln_nullspace: in the last steps before scenario 2's q4 stop the
+        #   Chan-Dubey weight passes 1e4 (up to 3e5) and J_w+ becomes that
+        #   ill-conditioned while the arm runs into the limit at up to 200 rad/s.
+        #   Before that the loops agree to 1e-8 (tau, through 1/dt); there, q differs by up to 2e-6
+        #   rad, and the stop (reason, joint) is the same, its time within 2e-9 s.
+        a, b = runs
+        if method.startswith("wln") and a.stop is not None:
+            well = int(np.argmax(np.max(a.log.w, axis=1) > 1e4))
+            assert 0 < well < a.log.t.size - 1
+            for name in _ARRAYS:
+                np.testing.assert_allclose(
+                    getattr(b.log, name)[:well], getattr(a.log, name)[:well], atol=1e-8, rtol=1e-8
+                )
+            assert b.stop is not None and (b.stop.reason, b.stop.joint) == (
+                a.stop.reason,
+                a.stop.joint,
+            )
+            assert b.stop.time == pytest.approx(a.stop.time, abs=2e-9)
+        else:
+            _assert_same(a, b, atol=1e-6 if method == "qp" else 1e-9)

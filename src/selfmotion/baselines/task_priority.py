@@ -166,7 +166,9 @@ class TaskPriorityResolver:
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         v = task_velocity(inp, self._alpha)
-        status, qd_ref, w, e_n = call_kernel(resolve_task_priority, self._params, self.memory, inp, v)
+        status, qd_ref, w, e_n = call_kernel(
+            resolve_task_priority, self._params, self.memory, inp, v
+        )
         if status != OK:
             return no_reference(inp, DAMPED_SINGULAR_MESSAGE)
         return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)

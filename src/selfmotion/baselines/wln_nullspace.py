@@ -135,7 +135,9 @@ class WlnNullspaceResolver:
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         v = task_velocity(inp, self._alpha)
-        status, qd_ref, w, e_n = call_kernel(resolve_wln_nullspace, self._params, self.memory, inp, v)
+        status, qd_ref, w, e_n = call_kernel(
+            resolve_wln_nullspace, self._params, self.memory, inp, v
+        )
         if status == INVALID_STATE:
             raise weights_error(w)
         if status != OK:

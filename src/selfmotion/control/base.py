@@ -15,7 +15,6 @@ from selfmotion.step.status import Status
 from selfmotion.subtasks.base import SubtaskValues
 from selfmotion.validation import FloatArray
 
-
 # One code set for steps, stops and runs (selfmotion.step.status); the old name stays.
 StepStatus = Status
 

@@ -19,7 +19,7 @@ runs on the Python loop, which calls the same stage kernels.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -56,16 +56,18 @@ def prepare(
 
     if type(controller) is not TaskSpaceController:
         return f"the controller is a {type(controller).__name__}, not a TaskSpaceController"
+    packed = pack_controller(controller)
+    if isinstance(packed, str):
+        return packed
     if type(plant) not in (RigidBodyPlant, KinematicPlant):
         return f"the plant {type(plant).__name__} has no compiled form"
     if monitor is not None and type(monitor) is not SafetyMonitor:
         return f"the monitor {type(monitor).__name__} has no compiled form"
-    packed = pack_controller(controller)
-    if isinstance(packed, str):
-        return packed
     dynamic = isinstance(plant, RigidBodyPlant)
     try:
-        packed_plant = pack_plant(plant.model if isinstance(plant, RigidBodyPlant) else controller.model)
+        packed_plant = pack_plant(
+            plant.model if isinstance(plant, RigidBodyPlant) else controller.model
+        )
     except SelfmotionError as exc:
         return str(exc)
     substeps = plant.substeps if isinstance(plant, RigidBodyPlant) else 1
@@ -168,7 +170,8 @@ def simulate_compiled(
     plant.q = q
     plant.qd = qd
     controller.memory[:] = mem[: n + 1]
-    controller.resolver.memory = mem[n + 1 :].copy()
+    resolver: Any = controller.resolver  # a built-in method: pack_controller checked it
+    resolver.memory = mem[n + 1 :].copy()
     log.truncate(int(rows))
     return log, stop_from_code(int(code), int(joint), float(value), float(t_stop), dt, mon, limit)
 
@@ -183,7 +186,13 @@ def stop_from_code(
     torque_limit: FloatArray,
 ) -> StopEvent | None:
     """The StopEvent for a compiled run's end code (None if it completed)."""
-    from selfmotion.sim.safety import RULE_LOWER, RULE_NON_FINITE, RULE_TORQUE, RULE_UPPER, stop_event
+    from selfmotion.sim.safety import (
+        RULE_LOWER,
+        RULE_NON_FINITE,
+        RULE_TORQUE,
+        RULE_UPPER,
+        stop_event,
+    )
 
     if code == S.OK:
         return None
@@ -196,7 +205,14 @@ def stop_from_code(
     }
     if code in rules and monitor is not None:
         return stop_event(
-            rules[code], joint, value, t_stop, t_stop + dt, monitor.lower, monitor.upper, torque_limit
+            rules[code],
+            joint,
+            value,
+            t_stop,
+            t_stop + dt,
+            monitor.lower,
+            monitor.upper,
+            torque_limit,
         )
     return StopEvent(t_stop, status.reason, None, None, MESSAGES.get(status, status.reason))
 
@@ -206,5 +222,5 @@ MESSAGES = {
     S.Status.NO_RULE: "no fuzzy rule fired: the input sets do not cover the input",
     S.Status.INVALID_STATE: "the state is outside what the method accepts",
     S.Status.SOLVER_FAILED: "the method's inner solver found no solution",
-    S.Status.PLANT_NOT_PD: "the plant's M + h D is not positive definite: check the model's inertias",
+    S.Status.PLANT_NOT_PD: "the plant's M + h D is not positive definite: check its inertias",
 }

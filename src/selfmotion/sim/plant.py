@@ -72,7 +72,17 @@ class RigidBodyPlant:
         for _ in range(self.substeps):
             # tau held, K r re-evaluated implicitly at the end of each substep
             ok = stages.plant_substep(
-                m.mass_matrix(q), m.bias(q, qd), m.viscous, m.coulomb, tau, gain, qd_meas, h, q, qd, ws
+                m.mass_matrix(q),
+                m.bias(q, qd),
+                m.viscous,
+                m.coulomb,
+                tau,
+                gain,
+                qd_meas,
+                h,
+                q,
+                qd,
+                ws,
             )
             if not ok:
                 raise PlantError(

@@ -97,7 +97,7 @@ def control_step(
     dt: float,
     dynamic: bool,
 ) -> int:
-    """One control step at the measured (q, qd) and the task (x_d, xd_d); returns a step.status code.
+    """One control step at the measured (q, qd) and the task (x_d, xd_d); a step.status code.
 
     mem is the controller's memory (step.pack), updated in place; ws is scratch
     (step.workspace); out receives the step's signals (module docstring).

@@ -22,7 +22,6 @@ from selfmotion.step.controller import control_step, observe_stage, unpack_chain
 from selfmotion.step.stages import plant_substep
 
 
-
 @njit(cache=True)
 def run_loop(
     fp: np.ndarray,

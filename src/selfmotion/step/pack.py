@@ -133,7 +133,10 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
     except SelfmotionError as exc:
         return str(exc)
     chain_fp, ee_joint = pack_chain(chain)
-    alpha = np.broadcast_to(np.asarray(resolver.settings.alpha, dtype=float), (3,))
+    alpha_setting = getattr(getattr(resolver, "settings", None), "alpha", None)
+    if alpha_setting is None:
+        return f"the resolver {resolver.name!r} has no task gain alpha in its settings"
+    alpha = np.broadcast_to(np.asarray(alpha_setting, dtype=np.float64), (3,))
     pieces: list[np.ndarray] = []
     offsets: dict[int, int] = {}
     cursor = 0

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Protocol
 
 from selfmotion.controllers import ControllerOptions
+from selfmotion.engines import make_engine
 from selfmotion.errors import SelfmotionError
 from selfmotion.tune.cost import (
     DEFAULT_ERROR_TOLERANCE,
@@ -25,7 +26,6 @@ from selfmotion.tune.cost import (
     ScenarioSource,
     file_source,
 )
-from selfmotion.engines import make_engine
 from selfmotion.tune.robustness import DEFAULT_PERTURBATION, Robustness, robustness
 from selfmotion.tune.tuner import (
     GracefulInterrupt,
