@@ -143,7 +143,8 @@ def test_the_loop_option_and_its_timing_columns(serial_rows: list[dict[str, Any]
 
     registry.register("python_only", lambda s: PythonOnly(registry.build_resolver("dls", s)))
     try:
-        cfg = BenchmarkConfig(**{**CFG.__dict__, "loop": "compiled", "controllers": ("python_only",)})
+        only = {"loop": "compiled", "controllers": ("python_only",)}
+        cfg = BenchmarkConfig(**{**CFG.__dict__, **only})
         with pytest.raises(SelfmotionError, match="no compiled loop: python_only"):
             run_benchmark(cfg, progress=False)
     finally:
