@@ -23,7 +23,7 @@ from selfmotion.apf import (
     null_space_velocity_error,
     subtask_input,
 )
-from selfmotion.control.apf_kernel import PRODUCTS_BLAS, pack_params, resolve_apf
+from selfmotion.control.apf_kernel import PRODUCTS_BLAS, PRODUCTS_LOOPS, pack_params, resolve_apf
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
 from selfmotion.control.weights import IdentityWeights, WeightPolicy
 from selfmotion.errors import SelfmotionError
@@ -110,11 +110,13 @@ class ApfResolver:
             )
         return engine
 
-    def kernel_spec(self, n: int, products: int = PRODUCTS_BLAS) -> KernelSpec:
+    def kernel_spec(self, n: int, products: int = PRODUCTS_LOOPS) -> KernelSpec:
         """The compiled form: ``apf_kernel.resolve_apf`` with its p (layout there), memory n + 1.
 
-        ``products``: PRODUCTS_BLAS (default, what ``resolve`` runs: bit for bit
-        the allocating kernel) or PRODUCTS_LOOPS (faster, equal to 1e-13).
+        ``products``: PRODUCTS_LOOPS (default: the compiled loop and the real-time
+        step, faster) or PRODUCTS_BLAS (what ``resolve`` runs: the products
+        through BLAS as the earlier allocating kernel did, bit for bit); the two
+        agree to 1e-13 per step.
         """
         return KernelSpec(method=APF, params=self._kernel_params(n, products), memory_size=n + 1)
 

@@ -102,6 +102,26 @@ def control_step(
     mem is the controller's memory (step.pack), updated in place; ws is scratch
     (step.workspace); out receives the step's signals (module docstring).
     """
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], ip[P.I_N])
+    return control_step_on(chain, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
+
+
+@njit(cache=True)
+def control_step_on(
+    chain: ch.ChainArrays,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    x_d: np.ndarray,
+    xd_d: np.ndarray,
+    dt: float,
+    dynamic: bool,
+) -> int:
+    """:func:`control_step` on the controller's chain already unpacked (the compiled loop)."""
     n = ip[P.I_N]
     nb = ip[P.I_NB]
     tau = out[0:n]
@@ -130,7 +150,6 @@ def control_step(
     o += ch.chain_workspace_size(n)
     rest = ws[o:]
 
-    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
     ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
     alpha = fp[ip[P.I_ALPHA] : ip[P.I_ALPHA] + 3]
     for r in range(3):

@@ -18,7 +18,7 @@ from selfmotion.robot import chain as ch
 from selfmotion.sim.safety import RULE_LOWER, RULE_NON_FINITE, RULE_NONE, RULE_TORQUE, check_step
 from selfmotion.step import pack as P
 from selfmotion.step import status as S
-from selfmotion.step.controller import control_step, observe_stage, unpack_chain
+from selfmotion.step.controller import control_step_on, observe_stage, unpack_chain
 from selfmotion.step.stages import plant_substep
 
 
@@ -78,6 +78,7 @@ def run_loop(
     chain_ws = np.empty(ch.chain_workspace_size(n))
     big_m = np.empty((n, n))
     plant = unpack_chain(plant_fp, 0, plant_ee, n)
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
     gain = fp[ip[P.I_GAIN] : ip[P.I_GAIN] + n]
     viscous = plant_friction[0:n]
     coulomb = plant_friction[n : 2 * n]
@@ -92,7 +93,7 @@ def run_loop(
     h = dt / substeps
     for k in range(steps + 1):
         t = k * dt
-        code = control_step(fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic)
+        code = control_step_on(chain, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic)
         log_t[rows] = t
         log_q[rows] = q
         log_qd[rows] = qd
