@@ -110,7 +110,7 @@ class ApfResolver:
             )
         return engine
 
-    def kernel_spec(self, n: int, products: int = PRODUCTS_LOOPS) -> KernelSpec:
+    def kernel_spec(self, n: int, products: int = PRODUCTS_LOOPS) -> KernelSpec | None:
         """The compiled form: ``apf_kernel.resolve_apf`` with its p (layout there), memory n + 1.
 
         ``products``: PRODUCTS_LOOPS (default: the compiled loop and the real-time
@@ -118,6 +118,8 @@ class ApfResolver:
         through BLAS as the earlier allocating kernel did, bit for bit); the two
         agree to 1e-13 per step.
         """
+        if self.weights.adaptive and getattr(self.weights, "engine", None) is None:
+            return None  # a user's weight policy: the Python loop calls it
         return KernelSpec(method=APF, params=self._kernel_params(n, products), memory_size=n + 1)
 
     def _kernel_params(self, n: int, products: int = PRODUCTS_BLAS) -> np.ndarray:
