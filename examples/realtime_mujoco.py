@@ -19,9 +19,12 @@ singular Jacobian, for instance, is a status, not an exception).
 What to expect: with a torque-only interface the whole of (41), K r
 included, is held for the millisecond, and the paper's K = 40 N m s/rad is
 far too stiff for the WAM's wrist (M_77 ~ 4e-4 kg m^2: a held K is stable
-only for dt K / M_77 < 2, here ~100; docs/experiment.md, "digital loop").
-Unless the controller limits its gains, the safety system stops the arm within
-a few milliseconds, as the real WAM's would; the example prints that stop.
+only for dt K / M_77 < 2, here ~100; docs/experiment.md, "digital loop"), so
+the example caps K per joint at 0.5 M_ii / dt (``capped_gains``, the rule of
+``selfmotion experiment --gain-cap``). With that, Chan-Dubey's WLN tracks the
+paper's figure-eight for the 10 s inside the limits (final error ~8 mm on
+this plant, with its friction and encoders); the paper's proposed controller
+runs into the q1 limit at ~0.53 s on it, as in docs/experiment.md.
 ``selfmotion experiment`` closes K r in a fast inner servo instead
 (``--velocity-loop analog``, its default).
 
@@ -38,11 +41,14 @@ import numpy as np
 
 from selfmotion.mujoco.mjcf import build_wam7_model
 from selfmotion.mujoco.plant import MujocoPlant
+from selfmotion.mujoco.run import capped_gains
 from selfmotion.mujoco.safety import WamSafetySystem
 from selfmotion.realtime import RealtimeController
 from selfmotion.scenarios import paper_scenario
 
 RATE_HZ = 1000.0
+METHOD = "wln"  # any registered method with a compiled step
+GAIN_CAP = 0.5  # K_i <= 0.5 M_ii / dt, the bound `selfmotion experiment --gain-cap` uses
 
 
 @dataclass
@@ -56,7 +62,8 @@ def main(t_final: float = 2.0) -> None:
     dt = 1.0 / RATE_HZ
     scenario = paper_scenario(dt=dt).with_(t_final=t_final)
     robot = scenario.robot
-    rc = RealtimeController(scenario, "proposed")
+    # A torque held for 1 ms is stable for dt K_i / M_ii < 2: cap K at the wrist.
+    rc = RealtimeController(scenario, METHOD, gain=capped_gains(scenario, GAIN_CAP))
 
     substeps = 2  # MuJoCo steps per control period (0.5 ms each)
     plant = MujocoPlant(
@@ -84,7 +91,7 @@ def main(t_final: float = 2.0) -> None:
     x = robot.kinematics(plant.true_q).x
     error = np.linalg.norm(scenario.trajectory(t + dt)[0] - x)
     used = compute[1 : k + 1] * 1e6 if k >= 1 else compute[:1] * 1e6  # after the first call
-    print(f"controller status: {rc.status}")
+    print(f"controller status: {rc.status.name}")
     print("safety: " + ("no stop" if stop is None else f"{stop.reason} at {stop.time:.3f} s"))
     print(f"ran {t + dt:.3f} s at {RATE_HZ:g} Hz; |e| at the end {error * 1e3:.2f} mm")
     print(

@@ -43,6 +43,10 @@ class RealtimeController:
 
     ``dt`` (s) defaults to the scenario's control period; the reference hold
     and the backward difference of qd_ref assume ``step`` is called every dt.
+    ``gain`` replaces the velocity gain K of (41) (N m s/rad, one per joint or
+    a scalar): a K held for dt is stable only for dt K_i / M_ii < 2, so a
+    torque-only 1 kHz loop needs the WAM's wrist gains capped
+    (``selfmotion.mujoco.run.capped_gains``; docs/realtime.md).
     """
 
     def __init__(
@@ -51,6 +55,7 @@ class RealtimeController:
         method: str = "proposed",
         mode: RealtimeMode = "dynamic",
         dt: float | None = None,
+        gain: FloatArray | float | None = None,
     ) -> None:
         from selfmotion.baselines import registry
 
@@ -60,6 +65,11 @@ class RealtimeController:
         if not (np.isfinite(self.dt) and self.dt > 0.0):
             raise SelfmotionError(f"dt must be a positive number of seconds, got {dt!r}")
         self.controller = registry.build_task_controller(method, scenario)
+        if gain is not None:
+            k = np.broadcast_to(np.asarray(gain, dtype=float), (scenario.robot.n,))
+            if not np.all(np.isfinite(k)) or np.any(k <= 0.0):
+                raise SelfmotionError(f"gain K must be positive and finite (N m s/rad), got {k}")
+            self.controller.gain = k.copy()
         packed = pack_controller(self.controller)
         if isinstance(packed, str):
             raise SelfmotionError(f"no compiled step for {method!r} on this arm: {packed}")
