@@ -12,6 +12,10 @@ wln_nullspace             WLN + weighted null-space term (manipulability)
 dls                       damped least squares, variable damping
 task_priority             Chiaverini 1997, APF subtasks as secondary task
 qp                        QP differential IK (pink/mink formulation)
+safe_qp                   the QP with the safe box (margin, braking, rate)
+sns                       Saturation in the Null Space, task scaling
+safe_wln                  WLN inside the safety layer
+safe_proposed             proposed (eq45) inside the safety layer
 ========================  ==================================================
 
 A user adds a method with :func:`register`::
@@ -36,6 +40,9 @@ from selfmotion.baselines.gradient_projection import (
     GradientProjectionSettings,
 )
 from selfmotion.baselines.qp import QpResolver, QpSettings, velocity_limits
+from selfmotion.baselines.safe_qp import SafeQpResolver, SafeQpSettings
+from selfmotion.baselines.safety_layer import SafeResolver
+from selfmotion.baselines.sns import SnsResolver, SnsSettings
 from selfmotion.baselines.task_priority import TaskPriorityResolver, TaskPrioritySettings
 from selfmotion.baselines.wln import WlnResolver, WlnSettings
 from selfmotion.baselines.wln_nullspace import WlnNullspaceResolver, WlnNullspaceSettings
@@ -44,6 +51,7 @@ from selfmotion.control.torque import TaskSpaceController, TorqueGains
 from selfmotion.controllers import ControllerOptions, Kind, build_controller, paper_subtasks
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.paper import Scenario
+from selfmotion.validation import FloatArray
 
 ResolverFactory = Callable[[Scenario], Resolver]
 
@@ -117,6 +125,21 @@ def _apf(kind: Kind, projection: Projection) -> ResolverFactory:
     return factory
 
 
+def _vmax(s: Scenario) -> FloatArray:
+    return velocity_limits(s.robot.model.velocityLimit)
+
+
+def _safe(inner: ResolverFactory) -> ResolverFactory:
+    def factory(s: Scenario) -> Resolver:
+        return SafeResolver(inner(s), s.robot.lower, s.robot.upper, velocity_limit=_vmax(s))
+
+    return factory
+
+
+def _wln(s: Scenario) -> Resolver:
+    return WlnResolver(s.robot.lower, s.robot.upper, WlnSettings(alpha=_alpha(s)))
+
+
 def _register_builtins() -> None:
     register("conventional", _apf("conventional", "eq45"), "APF, W = I (26)")
     register("proposed", _apf("proposed", "eq45"), "fuzzy weighted APF, (45) as printed")
@@ -128,11 +151,7 @@ def _register_builtins() -> None:
         ),
         "Liegeois gradient projection, joint-range criterion",
     )
-    register(
-        "wln",
-        lambda s: WlnResolver(s.robot.lower, s.robot.upper, WlnSettings(alpha=_alpha(s))),
-        "Chan-Dubey weighted least-norm",
-    )
+    register("wln", _wln, "Chan-Dubey weighted least-norm")
     register(
         "wln_nullspace",
         lambda s: WlnNullspaceResolver(
@@ -155,6 +174,24 @@ def _register_builtins() -> None:
             QpSettings(alpha=_alpha(s)),
         ),
         "QP differential IK, hard position/velocity limits (pink/mink)",
+    )
+    register(
+        "safe_qp",
+        lambda s: SafeQpResolver(
+            s.robot.lower, s.robot.upper, _vmax(s), SafeQpSettings(alpha=_alpha(s))
+        ),
+        "QP with margin, braking-distance, one-step, velocity and rate bounds",
+    )
+    register(
+        "sns",
+        lambda s: SnsResolver(s.robot.lower, s.robot.upper, _vmax(s), SnsSettings(alpha=_alpha(s))),
+        "Saturation in the Null Space with task scaling (Flacco et al.)",
+    )
+    register("safe_wln", _safe(_wln), "WLN inside the safety layer")
+    register(
+        "safe_proposed",
+        _safe(_apf("proposed", "eq45")),
+        "fuzzy weighted APF (45) inside the safety layer",
     )
 
 
