@@ -22,6 +22,10 @@ BUILTINS = {
     "dls",
     "task_priority",
     "qp",
+    "safe_qp",
+    "sns",
+    "safe_wln",
+    "safe_proposed",
 }
 
 
