@@ -296,3 +296,35 @@ def test_safe_qp_and_margin_sizing_in_kinematic_mode():
     assert margin_from_log(result.log) == 1e-3
     q = result.log.q
     assert np.all(q >= robot.lower + MARGIN - 1e-9) and np.all(q <= robot.upper - MARGIN + 1e-9)
+
+
+def test_sns_resolver_scales_the_task_increment_under_the_rate_limit(wam, rng, vmax):
+    """With the rate window, J qd = J qd_p + s (v - J qd_p), qd_p the previous command;
+    without it, and nothing saturating, the resolver is the pseudo-inverse."""
+    res = SnsResolver(wam.lower, wam.upper, vmax)
+    checked = 0
+    for q in _edge_states(wam, rng, 100):
+        res.reset()
+        qd_p = 0.5 * rng.normal(size=wam.n)
+        inp = _input(wam, q, rng, qd=qd_p, task=0.3, speed=0.5)
+        qd = res.resolve(inp).qd_ref
+        out = res.last
+        assert out is not None and 0.0 <= out.scale <= 1.0
+        lb, ub = res.bounds.position_box(q, DT)
+        if out.feasible and np.all(qd_p >= lb) and np.all(qd_p <= ub):
+            jac = inp.kin.jacobian
+            v = inp.xd_d + 2.0 * inp.e
+            np.testing.assert_allclose(
+                jac @ qd, jac @ qd_p + out.scale * (v - jac @ qd_p), atol=1e-9
+            )
+            checked += 1
+    assert checked > 20
+    free = SnsResolver(
+        wam.lower, wam.upper, vmax, SnsSettings(bounds=BoundSettings(rate_limit=False))
+    )
+    q = np.array([0.2, 0.5, 0.1, 1.5, 0.2, 0.3, 0.1])
+    inp = _input(wam, q, rng)
+    v = inp.xd_d + 2.0 * inp.e
+    np.testing.assert_allclose(
+        free.resolve(inp).qd_ref, np.linalg.pinv(inp.kin.jacobian) @ v, atol=1e-12
+    )

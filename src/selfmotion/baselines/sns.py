@@ -33,6 +33,19 @@ null space of the enabled part of J (this is the 2015 paper's "SNS with a
 null-space velocity" form, qd = qd_N + (J W)^# (s v - J qd_N) with qd_N
 initialised to qd_0 instead of 0).
 
+Rate limit. With the rate limit of the box (on by default: without it SNS's
+saturation switching makes qd_ref jump and the M qdd_ref feed-forward of (41)
+reached 3-8 kN m on WAM toward-limit scenarios), the box is a window around
+the previous command qd_p and no longer contains qd = 0, which is what the
+scaling falls back on at s = 0. SNS is then run, unchanged, on the increment
+delta = qd - qd_p: task v - J qd_p, box [lb - qd_p, ub - qd_p] (which contains
+0 whenever qd_p is inside the position box), secondary velocity
+clip(qd_0 - qd_p) into that box. So J qd = J qd_p + s (v - J qd_p): s = 1
+is the full task, s = 0 keeps the previous task velocity; when nothing
+saturates, qd = J^+ v + N clip(qd_0 - qd_p) + N qd_p, which is J^+ v (+ N qd_0)
+as soon as the window allows. Without the rate limit qd_p is replaced by 0 and
+this is the paper's algorithm on qd itself.
+
 Changes against the paper: (1) a joint with |a_i| < 1e-12 does not limit s
 when b_i is inside its bounds; when b_i is outside (possible only with a
 secondary task, or when the arm is past the margin so that 0 is not in the
@@ -201,14 +214,22 @@ class SnsResolver:
         n = inp.q.size
         previous = inp.qd if self._prev is None else self._prev
         lb, ub = self.bounds.box(inp.q, inp.dt, previous)
+        jac = inp.kin.jacobian
+        v = task_velocity(inp, self._alpha)
         qd0 = (
             s.null_gain * range_criterion_gradient(inp.q, self.lower, self.upper)
             if s.null_gain != 0.0
-            else None
+            else np.zeros(n)
         )
-        out = sns(inp.kin.jacobian, task_velocity(inp, self._alpha), lb, ub, qd0, s.rank_tol)
+        # With the rate limit the box is a window around the previous command and
+        # excludes qd = 0, the s = 0 fallback of the scaling: run SNS on the
+        # increment (module docstring, "rate limit").
+        base = previous if s.bounds.rate_limit else np.zeros(n)
+        lo, hi = lb - base, ub - base
+        out = sns(jac, v - jac @ base, lo, hi, np.clip(qd0 - base, lo, hi), s.rank_tol)
         if out is None:
             return no_reference(inp, "J J^T is singular: SNS cannot invert the task")
+        qd: FloatArray = np.clip(base + out.qd, lb, ub)
         self.last = out
-        self._prev = out.qd
-        return Resolution(qd_ref=out.qd, w=np.ones(n), e_n=np.zeros(n))
+        self._prev = qd
+        return Resolution(qd_ref=qd, w=np.ones(n), e_n=np.zeros(n))
