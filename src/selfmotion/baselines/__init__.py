@@ -7,6 +7,9 @@ from selfmotion.baselines.gradient_projection import (
     GradientProjectionSettings,
 )
 from selfmotion.baselines.qp import QpResolver, QpSettings
+from selfmotion.baselines.safe_qp import SafeQpResolver, SafeQpSettings
+from selfmotion.baselines.safety_layer import SafeResolver, SafetyLayerSettings
+from selfmotion.baselines.sns import SnsResolver, SnsSettings
 from selfmotion.baselines.task_priority import TaskPriorityResolver, TaskPrioritySettings
 from selfmotion.baselines.wln import WlnResolver, WlnSettings
 from selfmotion.baselines.wln_nullspace import WlnNullspaceResolver, WlnNullspaceSettings
@@ -18,6 +21,12 @@ __all__ = [
     "GradientProjectionSettings",
     "QpResolver",
     "QpSettings",
+    "SafeQpResolver",
+    "SafeQpSettings",
+    "SafeResolver",
+    "SafetyLayerSettings",
+    "SnsResolver",
+    "SnsSettings",
     "TaskPriorityResolver",
     "TaskPrioritySettings",
     "WlnNullspaceResolver",
