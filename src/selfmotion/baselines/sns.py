@@ -7,9 +7,11 @@ braking-distance bound sqrt(2 a d) on the *actual* position, one-step bound
 d / dt, velocity limit and, by default, the rate limit on the command), so
 that the joint limits hold in the dynamic loop and not only for qd_ref.
 
-Algorithm (Flacco, De Luca and Khatib 2012, Algorithm 1 "SNS with task
-scaling"; 2015, Section III), with W = diag(w_i), w_i in {0, 1} the enabled
-joints and qd_N the velocity of the saturated joints:
+Algorithm (the velocity-level SNS with task scaling of Flacco, De Luca and
+Khatib, ICRA 2012 and T-RO 2015, as reconstructed from the papers' description;
+the paper text was not available to check step numbering here), with
+W = diag(w_i), w_i in {0, 1} the enabled joints and qd_N the velocity of the
+saturated joints:
 
     W = I, qd_N = qd_0, s* = -1 (no feasible scaling yet)
     repeat
@@ -29,9 +31,8 @@ and the saturated joints sit exactly on their bounds. qd_0 is the optional
 secondary task: qd_0 = k0 grad H(q) with H Liegeois' joint-range criterion
 (baselines/common.py; ``null_gain`` k0 in rad^2/s, 0 = off, the default), the
 gradient-projection term; it acts on the enabled joints only, through the
-null space of the enabled part of J (this is the 2015 paper's "SNS with a
-null-space velocity" form, qd = qd_N + (J W)^# (s v - J qd_N) with qd_N
-initialised to qd_0 instead of 0).
+null space of the enabled part of J (our extension: the same update
+qd = qd_N + (J W)^# (s v - J qd_N), with qd_N initialised to qd_0 instead of 0).
 
 Rate limit. With the rate limit of the box (on by default: without it SNS's
 saturation switching makes qd_ref jump and the M qdd_ref feed-forward of (41)
