@@ -30,7 +30,20 @@ def states() -> tuple[np.ndarray, ...]:
     return log.t[:STEPS], log.q[:STEPS], log.qd[:STEPS], xs, xds
 
 
-@pytest.mark.parametrize("method", registry.names())
+COMPILED = (
+    "conventional",
+    "proposed",
+    "proposed_sec51",
+    "gradient_projection",
+    "wln",
+    "wln_nullspace",
+    "dls",
+    "task_priority",
+    "qp",
+)
+
+
+@pytest.mark.parametrize("method", COMPILED)
 def test_same_torque_as_task_space_controller(method: str, states: tuple[np.ndarray, ...]) -> None:
     ts, qs, qds, xs, xds = states
     sc = paper_scenario()
@@ -107,6 +120,8 @@ def test_bad_input_is_a_clear_error() -> None:
         rc.step(0.0, np.zeros(7, dtype=np.int64), np.zeros(7), x_d, xd_d)
     with pytest.raises(SelfmotionError, match="unknown controller"):
         RealtimeController(sc, "nope")
+    with pytest.raises(SelfmotionError, match="no compiled step for 'sns'"):
+        RealtimeController(sc, "sns")  # a Python-only method (docs/simulation.md)
     with pytest.raises(SelfmotionError, match="mode"):
         RealtimeController(sc, "proposed", mode="torque")  # type: ignore[arg-type]
     with pytest.raises(SelfmotionError, match="q0"):
