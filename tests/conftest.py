@@ -3,6 +3,12 @@ the ``slow`` mark for tests in files this conftest marks (see SLOW)."""
 
 from __future__ import annotations
 
+import os
+
+# MuJoCo picks its GL backend when first imported; some tests import mujoco
+# directly before selfmotion.mujoco (which selects EGL), so choose it here.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import numpy as np
 import pytest
 
