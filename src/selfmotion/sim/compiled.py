@@ -185,35 +185,22 @@ def stop_from_code(
     monitor: SafetyMonitor | None,
     torque_limit: FloatArray,
 ) -> StopEvent | None:
-    """The StopEvent for a compiled run's end code (None if it completed)."""
-    from selfmotion.sim.safety import (
-        RULE_LOWER,
-        RULE_NON_FINITE,
-        RULE_TORQUE,
-        RULE_UPPER,
-        stop_event,
-    )
+    """The StopEvent for a compiled run's end code (None if it completed).
+
+    The safety rules report the same codes (sim.safety.check_step), so a
+    safety stop is described by sim.safety.stop_event and any other code by
+    its status and message.
+    """
+    from selfmotion.sim.safety import stop_event
 
     if code == S.OK:
         return None
-    status = S.Status(code)
-    rules = {
-        S.NON_FINITE: RULE_NON_FINITE,
-        S.TORQUE_LIMIT: RULE_TORQUE,
-        S.JOINT_LIMIT_LOWER: RULE_LOWER,
-        S.JOINT_LIMIT_UPPER: RULE_UPPER,
-    }
-    if code in rules and monitor is not None:
+    safety = (S.NON_FINITE, S.TORQUE_LIMIT, S.JOINT_LIMIT_LOWER, S.JOINT_LIMIT_UPPER)
+    if code in safety and monitor is not None:
         return stop_event(
-            rules[code],
-            joint,
-            value,
-            t_stop,
-            t_stop + dt,
-            monitor.lower,
-            monitor.upper,
-            torque_limit,
+            code, joint, value, t_stop, t_stop + dt, monitor.lower, monitor.upper, torque_limit
         )
+    status = S.Status(code)
     return StopEvent(t_stop, status.reason, None, None, MESSAGES.get(status, status.reason))
 
 

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numba import njit
 
+from selfmotion.step import status as S
 from selfmotion.validation import FloatArray
 
 if TYPE_CHECKING:
@@ -75,7 +76,12 @@ class SafetyMonitor:
         return stop_event(rule, joint, value, t0, t1, self.lower, self.upper, limit)
 
 
-RULE_NONE, RULE_NON_FINITE, RULE_TORQUE, RULE_LOWER, RULE_UPPER = 0, 1, 2, 3, 4
+# The rules report the codes of the one status set (selfmotion.step.status).
+RULE_NONE = S.OK
+RULE_NON_FINITE = S.NON_FINITE
+RULE_TORQUE = S.TORQUE_LIMIT
+RULE_LOWER = S.JOINT_LIMIT_LOWER
+RULE_UPPER = S.JOINT_LIMIT_UPPER
 
 
 @njit(cache=True)
