@@ -16,6 +16,7 @@ safe_qp                   the QP with the safe box (margin, braking, rate)
 sns                       Saturation in the Null Space, task scaling
 safe_wln                  WLN inside the safety layer
 safe_proposed             proposed (eq45) inside the safety layer
+lookahead                 receding-horizon plan (IPOPT, 10 Hz) tracked in the safe box
 ========================  ==================================================
 
 A user adds a method with :func:`register`::
@@ -193,6 +194,15 @@ def _register_builtins() -> None:
         _safe(_apf("proposed", "eq45")),
         "fuzzy weighted APF (45) inside the safety layer",
     )
+    register("lookahead", _lookahead, "receding-horizon IPOPT plan on x_d(t), safe-box tracking")
+
+
+def _lookahead(s: Scenario) -> Resolver:
+    # Imported here: the planner needs casadi (the 'feasibility' extra), the rest does not.
+    from selfmotion.baselines.lookahead import LookaheadResolver, LookaheadSettings
+
+    settings = LookaheadSettings(alpha=_alpha(s))
+    return LookaheadResolver(s.robot, s.trajectory, s.t_final, _vmax(s), settings)
 
 
 _register_builtins()
