@@ -1,0 +1,122 @@
+"""The receding-horizon planner `lookahead`: its plans, warm start, fallback and the loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+from selfmotion.baselines import registry  # noqa: E402
+from selfmotion.baselines.lookahead import LookaheadResolver, LookaheadSettings  # noqa: E402
+from selfmotion.scenarios import paper_scenario  # noqa: E402
+from selfmotion.sim.loop import simulate_scenario  # noqa: E402
+from selfmotion.sim.plant import RigidBodyPlant  # noqa: E402
+from selfmotion.sim.safety import SafetyMonitor  # noqa: E402
+
+SHORT = {"horizon": 0.6, "knots": 6, "reconfigure": False}
+
+
+def _resolver(**kw: object) -> LookaheadResolver:
+    s = paper_scenario()
+    settings = LookaheadSettings(**{**SHORT, **kw})  # type: ignore[arg-type]
+    return LookaheadResolver(s.robot, s.trajectory, s.t_final, settings=settings)
+
+
+def _run(name_or_resolver: str | LookaheadResolver, t_final: float):
+    scenario = paper_scenario().with_(t_final=t_final)
+    ctrl = registry.build_task_controller("lookahead", scenario)
+    if isinstance(name_or_resolver, LookaheadResolver):
+        ctrl.resolver = name_or_resolver
+    robot = scenario.robot
+    plant = RigidBodyPlant(robot, scenario.plant_substeps)
+    monitor = SafetyMonitor(robot.lower, robot.upper)
+    result = simulate_scenario(scenario, ctrl, plant, monitor, "dynamic", engine="python")
+    return result, ctrl.resolver
+
+
+def test_the_plan_keeps_the_margin_and_the_bounds():
+    """From the paper's start, whose task drives q1 into its lower limit within 0.5 s, the
+    plan (sampled every ms, between the knots too) stays a margin inside every limit and
+    within the velocity and acceleration bounds."""
+    r = _resolver(horizon=1.0, knots=10)
+    s = paper_scenario()
+    plan = r.plan(0.0, 0.0, s.q0, s.qd0, budget=10.0)
+    assert plan is not None
+    t = np.arange(0.0, plan.end, 1e-3)
+    q = np.array([plan.at(ti)[0] for ti in t])
+    qd = np.array([plan.at(ti)[1] for ti in t])
+    m = r.settings.margin
+    assert np.all(q >= r.lower + m - 1e-9) and np.all(q <= r.upper - m + 1e-9)
+    assert np.all(np.abs(qd) <= r.v_max + 1e-9)
+    assert np.all(np.abs(plan.u) <= r.settings.acceleration + 1e-9)
+    # The plan starts where it was asked to and does move q1 toward (not past) its limit.
+    np.testing.assert_allclose(q[0], s.q0, atol=1e-9)
+    assert q[:, 0].min() < s.q0[0] - 0.05
+
+
+def test_warm_start_needs_fewer_ipopt_iterations_than_a_cold_start():
+    """Five consecutive windows, each solved on the same problem from the shifted
+    previous solution (with its multipliers) and from the cold DLS guess."""
+    r = _resolver()
+    s = paper_scenario()
+    pb = r.problem
+    plan = r.plan(0.0, 0.0, s.q0, s.qd0, budget=10.0)
+    assert plan is not None
+    warm_iters, cold_iters = 0, 0
+    for k in range(1, 6):
+        start = 0.1 * k
+        q0, qd0 = plan.at(start)
+        q0 = np.clip(q0, *pb.box)
+        qd0 = r.stoppable(q0, qd0, pb)
+        xd = r.targets(start, pb)
+        z_warm, mult, warm = r.guess(start, q0, qd0, pb)
+        assert warm and mult is not None
+        warm_plan, _, it_w, _ = r._attempt(start, q0, qd0, xd, z_warm, mult, pb)
+        _, _, it_c, _ = r._attempt(start, q0, qd0, xd, r.cold_guess(start, q0, qd0, pb), None, pb)
+        assert warm_plan is not None
+        warm_iters += it_w
+        cold_iters += it_c
+        r.last_solution = plan = warm_plan
+    assert warm_iters < 0.8 * cold_iters, (warm_iters, cold_iters)
+
+
+def test_a_failing_solve_falls_back_to_the_safety_layer_and_is_logged():
+    """With IPOPT capped at one iteration (and unconverged iterates refused, which are
+    otherwise used when they pass the re-check) no solve succeeds: every event is a
+    fallback, every step runs safe_qp's law, and the run still completes."""
+    r = _resolver(max_iter=1, accept_unconverged=False)
+    result, used = _run(r, 0.25)
+    assert used is r
+    assert result.status == "completed", result.stop
+    assert r.events and all(e.fallback for e in r.events)
+    assert r.fallback_count == len(r.events)
+    assert all(e.status != "Solve_Succeeded" for e in r.events)
+    assert r.fallback_steps == r.steps
+
+
+def test_a_solve_over_its_budget_is_discarded():
+    r = _resolver(budget=1e-6)
+    result, _ = _run(r, 0.25)
+    assert result.status == "completed"
+    later = [e for e in r.events if e.start > 0.0]
+    assert later and all(e.fallback and e.status == "over_budget" for e in later)
+    # The initial plan has its own budget and was used.
+    assert not r.events[0].fallback and r.events[0].budget == r.settings.initial_budget
+
+
+def test_the_registered_method_completes_the_start_of_the_paper_scenario():
+    """The first 0.5 s of the paper's scenario (q1 is driven to its limit at about 0.5 s
+    by the methods without look-ahead), default settings, the dynamic loop."""
+    assert "lookahead" in registry.names()
+    assert registry.names()[-1] == "lookahead"
+    result, r = _run("lookahead", 0.5)
+    assert result.status == "completed", result.stop
+    robot = paper_scenario().robot
+    q = result.log.q
+    assert np.min(np.minimum(q - robot.lower, robot.upper - q)) > 0.0
+    assert isinstance(r, LookaheadResolver)
+    assert len(r.events) >= 5
+    # The start error is 0.46 m; at 0.5 s lookahead has 0.07 m left (safe_qp 0.20 m).
+    err = np.linalg.norm(result.log.e, axis=1)
+    assert err[-1] < 0.25 * err[0]
