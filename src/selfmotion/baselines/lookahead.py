@@ -19,23 +19,39 @@ between the samples (the oracle's argument), and the cost
 
 (c_j trapezoid weights; x_d is held at x_d(T) past the scenario's end T, so
 near the end the plan aims at the final target, where success is scored).
-IPOPT solves it with loose tolerances and an iteration and wall-time cap,
-warm-started from the previous solution (primal and multipliers) shifted by
-the replan period.
+IPOPT solves it with loose tolerances (1e-4) and an iteration cap (40),
+warm-started from the previous solution (primal and multipliers, a small
+barrier parameter) shifted by the replan period; the first window starts
+from a kinematic DLS rollout. The solver's accelerations are re-integrated in
+numpy and the plan is accepted only if its knots agree with that integration
+and every bound holds; an iterate stopped at the iteration cap is used when
+it passes this re-check (``accept_unconverged``).
+
+**Reconfiguration.** A window of ~1 s tracking x_d(t) sits in the same local
+minimum as the one-step methods when a joint parks on its margin. When the
+plan ends more than ``stuck_error`` (1 cm) from its target, a second solve of
+the same window starts from a smooth joint path (3 tau^2 - 2 tau^3) from the
+start state toward a *goal configuration*: a q in the plan's box with
+|x(q) - x_d(t_N)| < stuck_error / 2 (a small IPOPT problem: a multi-start at
+t = 0, then continued from the previous goal, or ``goal_batch`` new starts
+per replan). The plan with the lower cost is kept.
 
 **Real time.** The plan for [t_k+1, t_k+1 + H] is computed at t_k and installed
 at t_k+1 = t_k + replan_period (``latency=True``, the default), from the state
 predicted at t_k+1: the current plan's state there plus the present tracking
 offset (or the measured state moved on at its velocity when no plan is
-active). A solve must finish within ``budget`` (default: the replan period) of
-wall time, as it would have to on the arm; one that fails, ends without
-success, breaks a bound in the numpy re-check, or takes longer than its
+active). A replan (both solves and the goal search) must finish within
+``budget`` (default: the replan period) of wall time, as it would have to on
+the arm; one that fails, fails the re-check, or takes longer than its
 budget is discarded, and from t_k+1 on the resolver uses the safety layer's
 law (``safe_qp``: the QP with the safe box) until a later plan is installed.
 The very first plan (t = 0, from the measured start state) is installed at
 once: it is the plan a real controller computes before it starts moving
 (``initial_budget``). Every solve is logged in :attr:`LookaheadResolver.events`
-as a :class:`PlanEvent` (t, solve_time, status, fallback, ...).
+as a :class:`PlanEvent` (t, solve_time, status, fallback, ...). Because the
+budget is checked on measured wall time, a run on a loaded machine can fall
+back where a run on an idle one does not: runs are deterministic only while
+no solve comes near its budget.
 
 **Tracking law** (between replans, every control step):
 
