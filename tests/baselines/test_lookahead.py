@@ -7,12 +7,12 @@ import pytest
 
 pytest.importorskip("casadi")
 
-from selfmotion.baselines import registry  # noqa: E402
-from selfmotion.baselines.lookahead import LookaheadResolver, LookaheadSettings  # noqa: E402
-from selfmotion.scenarios import paper_scenario  # noqa: E402
-from selfmotion.sim.loop import simulate_scenario  # noqa: E402
-from selfmotion.sim.plant import RigidBodyPlant  # noqa: E402
-from selfmotion.sim.safety import SafetyMonitor  # noqa: E402
+from selfmotion.baselines import registry
+from selfmotion.baselines.lookahead import LookaheadResolver, LookaheadSettings
+from selfmotion.scenarios import paper_scenario
+from selfmotion.sim.loop import simulate_scenario
+from selfmotion.sim.plant import RigidBodyPlant
+from selfmotion.sim.safety import SafetyMonitor
 
 SHORT = {"horizon": 0.6, "knots": 6, "reconfigure": False}
 
