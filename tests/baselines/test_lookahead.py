@@ -120,3 +120,14 @@ def test_the_registered_method_completes_the_start_of_the_paper_scenario():
     # The start error is 0.46 m; at 0.5 s lookahead has 0.07 m left (safe_qp 0.20 m).
     err = np.linalg.norm(result.log.e, axis=1)
     assert err[-1] < 0.25 * err[0]
+
+
+def test_settings_are_checked():
+    from selfmotion.errors import SelfmotionError
+
+    with pytest.raises(SelfmotionError, match="correction"):
+        LookaheadSettings(correction="nope")
+    with pytest.raises(SelfmotionError, match="replan_period"):
+        LookaheadSettings(replan_period=2.0, horizon=1.0)
+    with pytest.raises(SelfmotionError, match="knots"):
+        LookaheadSettings(knots=1)

@@ -130,6 +130,7 @@ class LookaheadSettings:
     warm_start: bool = True
     accept_unconverged: bool = True
     ipopt_options: tuple[tuple[str, Any], ...] = ()
+    correction: str = "task"
     reconfigure: bool = True
     stuck_error: float = 0.01
     goal_starts: int = 16
@@ -155,6 +156,8 @@ class LookaheadSettings:
         alpha_vector(self.alpha)
         if self.knots < 2:
             raise SelfmotionError(f"knots must be >= 2, got {self.knots}")
+        if self.correction not in ("task", "plan"):
+            raise SelfmotionError(f"correction must be 'task' or 'plan', got {self.correction!r}")
         if self.max_iter < 1:
             raise SelfmotionError(f"max_iter must be >= 1, got {self.max_iter}")
         if self.margin < 0.0 or self.regulariser < 0.0 or self.position_gain < 0.0:
@@ -760,10 +763,12 @@ class LookaheadResolver:
         q_p, qd_p = plan.at(t)
         jac = inp.kin.jacobian
         s = self.settings
+        if s.correction == "task":
+            e = inp.e
+        else:  # "plan": toward the plan's own task point, x(q_p) - x
+            e = np.asarray(self.robot.forward_kinematics(q_p)) - inp.kin.x
         qd_nom = (
-            qd_p
-            + s.position_gain * (q_p - inp.q)
-            + damped_inverse(jac, 0.0) @ (self._alpha * inp.e)
+            qd_p + s.position_gain * (q_p - inp.q) + damped_inverse(jac, 0.0) @ (self._alpha * e)
         )
         previous = inp.qd if self._prev is None else self._prev
         lb, ub = self.bounds.box(inp.q, inp.dt, previous)
