@@ -21,25 +21,30 @@ _nrt_python.memsys_enable_stats()
 _LOOPS: dict[Any, Any] = {}
 
 
-def _loop(kernel: Callable[..., Any]) -> Any:
-    if kernel not in _LOOPS:
+def _loop(kernel: Callable[..., Any], nargs: int) -> Any:
+    """A compiled loop calling ``kernel`` with ``nargs`` explicit arguments.
 
-        @njit
-        def repeat(k: int, args: Any) -> None:
-            for _ in range(k):
-                kernel(*args)
-
-        _LOOPS[kernel] = repeat
-    return _LOOPS[kernel]
+    The call is spelled out (not ``kernel(*args)``) so that kernels declared
+    ``inline="always"`` can be inlined into it, which numba refuses for a
+    star-args call.
+    """
+    key = (kernel, nargs)
+    if key not in _LOOPS:
+        names = ", ".join(f"a{i}" for i in range(nargs))
+        src = f"def repeat(k, {names}):\n    for _ in range(k):\n        kernel({names})\n"
+        scope: dict[str, Any] = {"kernel": kernel}
+        exec(src, scope)  # a fixed template, no outside input
+        _LOOPS[key] = njit(scope["repeat"])
+    return _LOOPS[key]
 
 
 def allocations_per_call(kernel: Callable[..., Any], *args: Any) -> float:
     """Heap allocations per call of numba ``kernel`` on ``args`` (0 for an allocation-free one)."""
-    loop = _loop(kernel)
-    loop(1, args)  # compile
+    loop = _loop(kernel, len(args))
+    loop(1, *args)  # compile
     a0 = rtsys.get_allocation_stats().alloc
-    loop(1, args)
+    loop(1, *args)
     a1 = rtsys.get_allocation_stats().alloc
-    loop(11, args)
+    loop(11, *args)
     a2 = rtsys.get_allocation_stats().alloc
     return ((a2 - a1) - (a1 - a0)) / 10.0
