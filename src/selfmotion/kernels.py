@@ -436,7 +436,7 @@ def mamdani_scratch(n_out: int, n_err: int = 2, n_tot: int = 3, n_grid: int = 0)
     return n_err + n_tot + 3 * n_out + 2 + n_out * (n_out - 1) // 2 + n_grid
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _interp_packed(x: float, e: np.ndarray, xs0: int, ys0: int, k: int) -> float:
     """np.interp(x, e[xs0:xs0+k], e[ys0:ys0+k]) (numpy's arithmetic, no allocation)."""
     if np.isnan(x):
@@ -478,6 +478,15 @@ def exact_centroid_into(
     add exact zeros and no crossing). ``cuts`` needs 2 + n_out (n_out - 1) / 2
     entries.
     """
+    return exact_centroid_at(level, 0, e, fa, 0, fb, 0, cuts, 0)
+
+
+@njit(cache=True, inline="always")
+def exact_centroid_at(
+    level: np.ndarray, lo: int, e: np.ndarray, fa: np.ndarray, fao: int, fb: np.ndarray,
+    fbo: int, cuts: np.ndarray, co: int,
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`exact_centroid_into` with level, fa, fb and cuts at offsets lo, fao, fbo, co."""
     n_out = int(e[ENG_N_OUT])
     n_pts = int(e[ENG_N_PTS])
     pts0 = int(e[ENG_OUT_PTS])
@@ -493,42 +502,42 @@ def exact_centroid_into(
         # zero line crosses no other (all are >= 0) and never tops the max
         na = 0
         for o in range(n_out):
-            lv = level[o]
+            lv = level[lo + o]
             if lv == 0.0:
                 continue
             va = lv * e[vals0 + o * n_pts + p]
             vb = lv * e[vals0 + o * n_pts + p + 1]
             if va != 0.0 or vb != 0.0:
-                fa[na] = va
-                fb[na] = vb
+                fa[fao + na] = va
+                fb[fbo + na] = vb
                 na += 1
         if na == 0:
             continue
-        cuts[0] = 0.0
-        cuts[1] = 1.0
+        cuts[co + 0] = 0.0
+        cuts[co + 1] = 1.0
         nc = 2
         for o in range(na):
             for q in range(o + 1, na):
-                da = fa[q] - fa[o]
-                db = fb[q] - fb[o]
+                da = fa[fao + q] - fa[fao + o]
+                db = fb[fbo + q] - fb[fbo + o]
                 if (da > 0.0 and db < 0.0) or (da < 0.0 and db > 0.0):
                     t = da / (da - db)
-                    c = nc  # insertion sort: cuts[:nc] stays ordered
-                    while c > 0 and cuts[c - 1] > t:
-                        cuts[c] = cuts[c - 1]
+                    c = nc  # insertion sort: cuts[co : co + nc] stays ordered
+                    while c > 0 and cuts[co + c - 1] > t:
+                        cuts[co + c] = cuts[co + c - 1]
                         c -= 1
-                    cuts[c] = t
+                    cuts[co + c] = t
                     nc += 1
         for c in range(nc - 1):
-            t0 = cuts[c]
-            t1 = cuts[c + 1]
+            t0 = cuts[co + c]
+            t1 = cuts[co + c + 1]
             if not t1 > t0:
                 continue
             g0 = 0.0
             g1 = 0.0
             for o in range(na):
-                v0 = fa[o] + t0 * (fb[o] - fa[o])
-                v1 = fa[o] + t1 * (fb[o] - fa[o])
+                v0 = fa[fao + o] + t0 * (fb[fbo + o] - fa[fao + o])
+                v1 = fa[fao + o] + t1 * (fb[fbo + o] - fa[fao + o])
                 if v0 > g0:
                     g0 = v0
                 if v1 > g1:
@@ -550,6 +559,15 @@ def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: 
     n_grid entries of the grid envelope the grid centroid is summed point by
     point, slower, same result).
     """
+    return mamdani_at(x1, 0, x1.size, x2, e, out, ws, 0)
+
+
+@njit(cache=True, inline="always")
+def mamdani_at(
+    x: np.ndarray, xo: int, n: int, x2: float, e: np.ndarray, out: np.ndarray, ws: np.ndarray,
+    so: int,
+) -> bool:  # fmt: skip
+    """:func:`mamdani_into` on the inputs x[xo : xo + n], scratch from ws[so:] (no views)."""
     n_err = int(e[ENG_N_ERR])
     w_err = int(e[ENG_W_ERR])
     n_tot = int(e[ENG_N_TOT])
@@ -568,60 +586,59 @@ def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: 
     r_err = int(e[ENG_RULE_ERR])
     r_tot = int(e[ENG_RULE_TOT])
     r_out = int(e[ENG_RULE_OUT])
-    mu1 = ws[0:n_err]
-    mu2 = ws[n_err : n_err + n_tot]
-    k = n_err + n_tot
-    level = ws[k : k + n_out]
-    fa = ws[k + n_out : k + 2 * n_out]
-    fb = ws[k + 2 * n_out : k + 3 * n_out]
-    k += 3 * n_out
-    cuts = ws[k : k + 2 + n_out * (n_out - 1) // 2]
-    k += 2 + n_out * (n_out - 1) // 2
-    use_env = ws.size >= k + n_grid
-    env = ws[k : k + n_grid] if use_env else ws[k:k]
+    mu1 = so  # offsets in ws
+    mu2 = mu1 + n_err
+    level = mu2 + n_tot
+    fa = level + n_out
+    fb = fa + n_out
+    cuts = fb + n_out
+    env = cuts + 2 + n_out * (n_out - 1) // 2
+    use_env = ws.size >= env + n_grid
     for s in range(n_tot):
-        mu2[s] = _interp_packed(x2, e, tot_xs + s * w_tot, tot_ys + s * w_tot, int(e[tot_len + s]))
-    for i in range(x1.size):
-        xi = x1[i]
+        ws[mu2 + s] = _interp_packed(
+            x2, e, tot_xs + s * w_tot, tot_ys + s * w_tot, int(e[tot_len + s])
+        )
+    for i in range(n):
+        xi = x[xo + i]
         for s in range(n_err):
-            mu1[s] = _interp_packed(
+            ws[mu1 + s] = _interp_packed(
                 xi, e, err_xs + s * w_err, err_ys + s * w_err, int(e[err_len + s])
             )
         for o in range(n_out):
-            level[o] = 0.0
+            ws[level + o] = 0.0
         for r in range(n_rules):
             o = int(e[r_out + r])
-            s = min(mu1[int(e[r_err + r])], mu2[int(e[r_tot + r])])
-            if s > level[o]:
-                level[o] = s
+            s = min(ws[mu1 + int(e[r_err + r])], ws[mu2 + int(e[r_tot + r])])
+            if s > ws[level + o]:
+                ws[level + o] = s
         if n_grid == 0:
-            den, num = exact_centroid_into(level, e, fa, fb, cuts)
+            den, num = exact_centroid_at(ws, level, e, ws, fa, ws, fb, ws, cuts)
         elif use_env:
             # the envelope max_o level_o mu_o(grid) one set at a time (max is
             # order-free), then the sums in grid order as kernels.mamdani
             for g in range(n_grid):
-                env[g] = 0.0
+                ws[env + g] = 0.0
             for o in range(n_out):
-                lv = level[o]
+                lv = ws[level + o]
                 if lv == 0.0:
                     continue
                 row = out_mu + o * n_grid
                 for g in range(n_grid):
                     c = lv * e[row + g]
-                    if c > env[g]:
-                        env[g] = c
+                    if c > ws[env + g]:
+                        ws[env + g] = c
             num = 0.0
             den = 0.0
             for g in range(n_grid):
-                num += env[g] * e[grid + g]
-                den += env[g]
+                num += ws[env + g] * e[grid + g]
+                den += ws[env + g]
         else:  # ws too short for the envelope: the same sums point by point
             num = 0.0
             den = 0.0
             for g in range(n_grid):
                 v = 0.0
                 for o in range(n_out):
-                    c = level[o] * e[out_mu + o * n_grid + g]
+                    c = ws[level + o] * e[out_mu + o * n_grid + g]
                     if c > v:
                         v = c
                 num += v * e[grid + g]
@@ -632,7 +649,7 @@ def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: 
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def joint_limit_terms_into(
     q: np.ndarray, lower: np.ndarray, upper: np.ndarray, beta: np.ndarray, grad: np.ndarray
 ) -> None:
@@ -646,7 +663,7 @@ def joint_limit_terms_into(
         grad[i, i] = (upper[i] + lower[i] - 2.0 * q[i]) / span2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def manipulability_into(
     jac: np.ndarray, axes: np.ndarray, beta: np.ndarray, grad: np.ndarray, row: int, ws: np.ndarray
 ) -> None:
@@ -710,7 +727,7 @@ def manipulability_into(
         p2 += b[0, k] * axes[1, k] - b[1, k] * axes[0, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cholesky_into(a: np.ndarray, low: np.ndarray) -> bool:
     """The factorisation of ``cholesky_solve`` (same pivot test) into low."""
     m = a.shape[0]
@@ -736,7 +753,7 @@ def _cholesky_into(a: np.ndarray, low: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cholesky_solve_into(low: np.ndarray, x: np.ndarray) -> None:
     """The substitutions of ``cholesky_solve``, overwriting x (m, c)."""
     m = low.shape[0]

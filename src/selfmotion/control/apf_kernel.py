@@ -3,11 +3,11 @@
 ``resolve_apf`` follows the kernel contract of ``selfmotion.step.methods``
 and computes what ``kernels.apf_resolve`` computes for ``ApfResolver``,
 allocating nothing: the fuzzy engine is read from the packed parameter
-vector and every temporary is a view of ``ws``. The products go through the
-same BLAS calls as ``kernels.apf_resolve`` (``np.dot(a, b, out)``,
+vector and every temporary lives in ``ws`` at a fixed offset (no array
+views on the loop path). The products go through the same BLAS calls as ``kernels.apf_resolve`` (``np.dot(a, b, out)``,
 ``step.linalg.weighted_pinv_blas``), so the results are bit for bit those of
 the allocating kernel and the frozen golden logs still hold at 1e-12 (with
-loop products (``step.linalg.weighted_pinv``, ``matvec``) the last-bit differences
+loop products (``step.linalg.weighted_pinv_at``, ``matvec_at``) the last-bit differences
 grow to 1.3e-12 in tau over a 4 s closed-loop run).
 
 Parameters ``p`` (float64; ints and flags stored as floats):
@@ -23,7 +23,7 @@ p[5]  n, the number of joints the vector was built for
 p[6]  offset of the packed fuzzy engine in p (= APF_HEADER), or 0
       when not adaptive
 p[7]  products: 0 = BLAS, bit for bit kernels.apf_resolve (default);
-      1 = loops (step.linalg.weighted_pinv, matvec): faster, equal
+      1 = loops (step.linalg.weighted_pinv_at, matvec_at): faster, equal
       to 1e-13 but not bit for bit
 p[8:] the packed engine (``MamdaniEngine.packed``, layout
       ``kernels.ENG_*``: a 21-entry header of counts and offsets
@@ -87,59 +87,77 @@ def pack_params(
     return np.concatenate([head, engine])
 
 
-@njit(cache=True)
-def _mv(a: np.ndarray, x: np.ndarray, out: np.ndarray, loops: bool) -> None:
-    """out = a x (BLAS dgemv as ``a @ x``, or loops)."""
-    if loops:
-        linalg.matvec(a, x, out)
-    else:
-        np.dot(a, x, out)
+# The temporaries live in ws at fixed offsets (resolve_apf); the helpers take
+# (array, offset) pairs so that the loop products create no array views
+# (step.linalg's ``*_at`` kernels). The BLAS path makes its views here, for
+# the np.dot calls of kernels.apf_resolve.
 
 
-@njit(cache=True)
-def _mv_t(a: np.ndarray, x: np.ndarray, out: np.ndarray, loops: bool) -> None:
-    """out = a^T x (BLAS dgemv as ``a.T @ x``, or loops)."""
-    if loops:
-        linalg.matvec_t(a, x, out)
-    else:
-        np.dot(a.T, x, out)
-
-
-@njit(cache=True)
-def _pinv(
-    jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, proj: np.ndarray, ws: np.ndarray,
-    loops: bool,
-) -> bool:  # fmt: skip
-    if loops:
-        return linalg.weighted_pinv(jac, w, pinv, proj, ws)
-    return linalg.weighted_pinv_blas(jac, w, pinv, proj, ws)
-
-
-@njit(cache=True)
-def _subtask_input(
-    y: np.ndarray, js: np.ndarray, proj: np.ndarray, ks: float, transpose: bool,
-    h: np.ndarray, g: np.ndarray, loops: bool,
+@njit(cache=True, inline="always")
+def _mv(
+    a: np.ndarray, ao: int, rows: int, cols: int, x: np.ndarray, xo: int,
+    out: np.ndarray, oo: int, loops: bool,
 ) -> None:  # fmt: skip
-    """g = -k_s N^T JJ^T y (45) if transpose, else -k_s N JJ^T y (Section 5.1); h scratch."""
-    _mv_t(js, y, h, loops)
-    if transpose:
-        _mv_t(proj, h, g, loops)
+    """out = A x, A the (rows, cols) block of a at ao (BLAS dgemv as ``a @ x``, or loops)."""
+    if loops:
+        linalg.matvec_at(a, ao, rows, cols, x, xo, out, oo)
     else:
-        _mv(proj, h, g, loops)
-    for i in range(g.size):
-        g[i] = -ks * g[i]
+        np.dot(a[ao : ao + rows * cols].reshape((rows, cols)), x[xo : xo + cols],
+               out[oo : oo + rows])  # fmt: skip
 
 
-@njit(cache=True)
-def _null_error(proj: np.ndarray, g: np.ndarray, qd: np.ndarray, d: np.ndarray,
+@njit(cache=True, inline="always")
+def _mv_t(
+    a: np.ndarray, ao: int, rows: int, cols: int, x: np.ndarray, xo: int,
+    out: np.ndarray, oo: int, loops: bool,
+) -> None:  # fmt: skip
+    """out = A^T x, A the (rows, cols) block of a at ao (BLAS dgemv as ``a.T @ x``, or loops)."""
+    if loops:
+        linalg.matvec_t_at(a, ao, rows, cols, x, xo, out, oo)
+    else:
+        np.dot(a[ao : ao + rows * cols].reshape((rows, cols)).T, x[xo : xo + rows],
+               out[oo : oo + cols])  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _pinv(jac: np.ndarray, w: np.ndarray, ws: np.ndarray, po: int, no: int, so: int,
+          loops: bool) -> bool:  # fmt: skip
+    """J_w+ into ws[po:] (n, m) and N into ws[no:] (n, n); scratch from ws[so:]."""
+    if loops:
+        return linalg.weighted_pinv_at(jac, w, ws, po, ws, no, ws, so)
+    m, n = jac.shape
+    return linalg.weighted_pinv_blas(
+        jac, w, ws[po : po + n * m].reshape((n, m)), ws[no : no + n * n].reshape((n, n)), ws[so:]
+    )
+
+
+@njit(cache=True, inline="always")
+def _subtask_input(
+    ws: np.ndarray, yo: int, jo: int, no: int, nb: int, n: int, ks: float, transpose: bool,
+    ho: int, go: int, loops: bool,
+) -> None:  # fmt: skip
+    """g = -k_s N^T JJ^T y (45) if transpose, else -k_s N JJ^T y (Section 5.1), into ws[go:];
+    y, JJ (nb, n), N (n, n) at yo, jo, no in ws; ws[ho:] scratch."""
+    _mv_t(ws, jo, nb, n, ws, yo, ws, ho, loops)
+    if transpose:
+        _mv_t(ws, no, n, n, ws, ho, ws, go, loops)
+    else:
+        _mv(ws, no, n, n, ws, ho, ws, go, loops)
+    for i in range(n):
+        ws[go + i] = -ks * ws[go + i]
+
+
+@njit(cache=True, inline="always")
+def _null_error(ws: np.ndarray, no: int, go: int, qd: np.ndarray, do: int,
                 e_n: np.ndarray, loops: bool) -> None:  # fmt: skip
-    """e_N = N (g - qd) (20); d scratch."""
-    for i in range(g.size):
-        d[i] = g[i] - qd[i]
-    _mv(proj, d, e_n, loops)
+    """e_N = N (g - qd) (20), N and g at no, go in ws; ws[do:] scratch."""
+    n = qd.size
+    for i in range(n):
+        ws[do + i] = ws[go + i] - qd[i]
+    _mv(ws, no, n, n, ws, do, e_n, 0, loops)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def resolve_apf(
     p: np.ndarray,
     mem: np.ndarray,
@@ -166,71 +184,72 @@ def resolve_apf(
     scale = p[P_INPUT_SCALE]
     adaptive = p[P_ADAPTIVE] != 0.0
     loops = p[P_PRODUCTS] == PRODUCTS_LOOPS
-    # scratch
-    at = 0
-    y = ws[at : at + nb]
-    at += nb
-    js = ws[at : at + nb * n].reshape((nb, n))
-    at += nb * n
-    pinv = ws[at : at + n * m].reshape((n, m))
-    at += n * m
-    proj = ws[at : at + n * n].reshape((n, n))
-    at += n * n
-    g = ws[at : at + n]
-    at += n
-    h = ws[at : at + n]
-    at += n
-    d = ws[at : at + n]
-    at += n
-    a = ws[at : at + n]
-    at += n
-    w0 = ws[at : at + n]
-    at += n
-    rest = ws[at:]
+    # scratch offsets in ws
+    yo = 0  # y (nb)
+    jo = yo + nb  # JJ (nb, n)
+    po = jo + nb * n  # J_w+ (n, m)
+    no = po + n * m  # N (n, n)
+    go = no + n * n  # g (n)
+    ho = go + n  # h (n)
+    do = ho + n  # d (n)
+    ao = do + n  # a (n): fuzzy inputs
+    wo = ao + n  # w0 (n): the starting W
+    uo = wo + n  # the W of the current J_w+ and N (n)
+    rest = uo + n
 
     has_prev = mem[0] != 0.0
     for i in range(n):
-        w0[i] = mem[1 + i] if has_prev else 1.0
-        w[i] = w0[i]
+        w0 = mem[1 + i] if has_prev else 1.0
+        ws[wo + i] = w0
+        w[i] = w0
     for b in range(nb):
-        y[b] = np.exp(-ks * beta[b])
+        yb = np.exp(-ks * beta[b])
+        ws[yo + b] = yb
         for j in range(n):
-            js[b, j] = -ks * (y[b] * grad[b, j])  # (27)
-    if not _pinv(jac, w, pinv, proj, rest, loops):
-        return _fail(w0, qd_ref, w, e_n, True)
-    _subtask_input(y, js, proj, ks, transpose, h, g, loops)
+            ws[jo + b * n + j] = -ks * (yb * grad[b, j])  # (27)
+    if not _pinv(jac, w, ws, po, no, rest, loops):
+        return _fail(ws, wo, qd_ref, w, e_n, True)
+    _subtask_input(ws, yo, jo, no, nb, n, ks, transpose, ho, go, loops)
     if adaptive:
         engine = p[int(p[P_ENGINE]) :]
         for _ in range(iterations):
-            _null_error(proj, g, qd, d, e_n, loops)
+            _null_error(ws, no, go, qd, do, e_n, loops)
             total = 0.0
             for i in range(n):
-                a[i] = np.abs(e_n[i]) * scale
-                total += a[i]
-            if not kernels.mamdani_into(a, total, engine, w, rest):
-                return _fail(w0, qd_ref, w, e_n, False)
-            if not _pinv(jac, w, pinv, proj, rest, loops):
-                return _fail(w0, qd_ref, w, e_n, True)
-            _subtask_input(y, js, proj, ks, transpose, h, g, loops)
-    _mv(pinv, v, d, loops)
-    _mv(proj, g, h, loops)
+                ai = np.abs(e_n[i]) * scale
+                ws[ao + i] = ai
+                total += ai
+                ws[uo + i] = w[i]
+            if not kernels.mamdani_at(ws, ao, n, total, engine, w, ws, rest):
+                return _fail(ws, wo, qd_ref, w, e_n, False)
+            same = True
+            for i in range(n):
+                if w[i] != ws[uo + i]:
+                    same = False
+            if same:  # the same W: J_w+, N and g are the ones computed with it
+                continue
+            if not _pinv(jac, w, ws, po, no, rest, loops):
+                return _fail(ws, wo, qd_ref, w, e_n, True)
+            _subtask_input(ws, yo, jo, no, nb, n, ks, transpose, ho, go, loops)
+    _mv(ws, po, n, m, v, 0, ws, do, loops)
+    _mv(ws, no, n, n, ws, go, ws, ho, loops)
     for i in range(n):
-        qd_ref[i] = d[i] + h[i]
-    _null_error(proj, g, qd, d, e_n, loops)
+        qd_ref[i] = ws[do + i] + ws[ho + i]
+    _null_error(ws, no, go, qd, do, e_n, loops)
     mem[0] = 1.0
     for i in range(n):
         mem[1 + i] = w[i]
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fail(
-    w0: np.ndarray, qd_ref: np.ndarray, w: np.ndarray, e_n: np.ndarray, singular: bool
+    ws: np.ndarray, wo: int, qd_ref: np.ndarray, w: np.ndarray, e_n: np.ndarray, singular: bool
 ) -> int:
-    """Outputs of a failed step (module doc); the memory is left as it was."""
-    for i in range(w0.size):
+    """Outputs of a failed step (module doc), the starting W at ws[wo:]; the memory is kept."""
+    for i in range(w.size):
         qd_ref[i] = 0.0
-        w[i] = w0[i]
+        w[i] = ws[wo + i]
         if singular:
             e_n[i] = 0.0
     return SINGULAR if singular else NO_RULE

@@ -96,124 +96,172 @@ _GESV_NUMPY: Any = types.ExternalFunction(
 SINGULAR_RCOND = 1e-12
 
 
+# The kernels below come in two forms: ``*_at`` on flat arrays at given
+# offsets (row-major blocks), which the hot step kernels call so that they
+# create no array views (numba spends ~35 ns of reference counting and layout
+# checks on each), and the array forms, thin wrappers over them. Each
+# formula is written once, in the ``*_at`` form.
+
+
+@njit(cache=True, inline="always")
+def cholesky_factor_at(a: np.ndarray, ao: int, low: np.ndarray, lo: int, m: int) -> bool:
+    """:func:`cholesky_factor` of the row-major (m, m) block a[ao:] into low[lo:]."""
+    scale = 0.0
+    for i in range(m):
+        scale += a[ao + i * m + i]
+    tol = SINGULAR_RCOND * scale / m
+    for j in range(m):
+        s = a[ao + j * m + j]
+        for k in range(j):
+            s -= low[lo + j * m + k] * low[lo + j * m + k]
+        if not s > tol:
+            return False
+        low[lo + j * m + j] = np.sqrt(s)
+        for i in range(j + 1, m):
+            t = a[ao + i * m + j]
+            for k in range(j):
+                t -= low[lo + i * m + k] * low[lo + j * m + k]
+            low[lo + i * m + j] = t / low[lo + j * m + j]
+    return True
+
+
 @njit(cache=True)
 def cholesky_factor(a: np.ndarray, low: np.ndarray) -> bool:
     """Lower-triangular L with L L^T = a (a symmetric positive definite); False if it is not.
 
     A pivot below SINGULAR_RCOND * trace(a) / m counts as a failure, so a
     numerically singular matrix is reported rather than factored. Only the
-    lower triangle of ``low`` is written.
+    lower triangle of ``low`` is written. a and low must be C-contiguous.
     """
     m = a.shape[0]
-    scale = 0.0
-    for i in range(m):
-        scale += a[i, i]
-    tol = SINGULAR_RCOND * scale / m
-    for j in range(m):
-        s = a[j, j]
-        for k in range(j):
-            s -= low[j, k] * low[j, k]
-        if not s > tol:
-            return False
-        low[j, j] = np.sqrt(s)
-        for i in range(j + 1, m):
-            t = a[i, j]
-            for k in range(j):
-                t -= low[i, k] * low[j, k]
-            low[i, j] = t / low[j, j]
-    return True
+    return cholesky_factor_at(a.reshape(m * m), 0, low.reshape(m * m), 0, m)
+
+
+@njit(cache=True, inline="always")
+def cholesky_solve_factored_at(
+    low: np.ndarray, lo: int, m: int, x: np.ndarray, xo: int, c: int
+) -> None:
+    """:func:`cholesky_solve_factored` on the row-major blocks low[lo:] (m, m), x[xo:] (m, c)."""
+    for col in range(c):
+        for i in range(m):
+            t = x[xo + i * c + col]
+            for k in range(i):
+                t -= low[lo + i * m + k] * x[xo + k * c + col]
+            x[xo + i * c + col] = t / low[lo + i * m + i]
+        for i in range(m - 1, -1, -1):
+            t = x[xo + i * c + col]
+            for k in range(i + 1, m):
+                t -= low[lo + k * m + i] * x[xo + k * c + col]
+            x[xo + i * c + col] = t / low[lo + i * m + i]
 
 
 @njit(cache=True)
 def cholesky_solve_factored(low: np.ndarray, x: np.ndarray) -> None:
-    """Overwrite the columns of x (m, c) with a^-1 x, a = L L^T."""
+    """Overwrite the columns of x (m, c) with a^-1 x, a = L L^T (C-contiguous arrays)."""
     m = low.shape[0]
-    for c in range(x.shape[1]):
-        for i in range(m):
-            t = x[i, c]
-            for k in range(i):
-                t -= low[i, k] * x[k, c]
-            x[i, c] = t / low[i, i]
-        for i in range(m - 1, -1, -1):
-            t = x[i, c]
-            for k in range(i + 1, m):
-                t -= low[k, i] * x[k, c]
-            x[i, c] = t / low[i, i]
+    c = x.shape[1]
+    cholesky_solve_factored_at(low.reshape(m * m), 0, m, x.reshape(m * c), 0, c)
 
 
 @njit(cache=True)
 def cholesky_solve_vec(low: np.ndarray, x: np.ndarray) -> None:
-    """Overwrite the vector x (m,) with a^-1 x, a = L L^T."""
+    """Overwrite the vector x (m,) with a^-1 x, a = L L^T (low C-contiguous)."""
     m = low.shape[0]
+    cholesky_solve_factored_at(low.reshape(m * m), 0, m, x, 0, 1)
+
+
+@njit(cache=True, inline="always")
+def weighted_pinv_at(
+    jac: np.ndarray,
+    w: np.ndarray,
+    pinv: np.ndarray,
+    po: int,
+    proj: np.ndarray,
+    no: int,
+    ws: np.ndarray,
+    so: int,
+) -> bool:
+    """J_w+ = W^-1 J^T (J W^-1 J^T)^-1 (6) into pinv[po:] (n, m), N = I - J_w+ J into proj[no:]
+    (n, n), both row-major.
+
+    False (outputs undefined) if J W^-1 J^T is not positive definite.
+    Uses 2 m^2 + m n entries of ws from so.
+    """
+    m, n = jac.shape
+    a = so
+    low = so + m * m
+    x = so + 2 * m * m
     for i in range(m):
-        t = x[i]
-        for k in range(i):
-            t -= low[i, k] * x[k]
-        x[i] = t / low[i, i]
-    for i in range(m - 1, -1, -1):
-        t = x[i]
-        for k in range(i + 1, m):
-            t -= low[k, i] * x[k]
-        x[i] = t / low[i, i]
+        for j in range(n):
+            ws[x + i * n + j] = jac[i, j] / w[j]  # J W^-1
+    for i in range(m):
+        for k in range(m):
+            s = 0.0
+            for j in range(n):
+                s += ws[x + i * n + j] * jac[k, j]
+            ws[a + i * m + k] = s
+    if not cholesky_factor_at(ws, a, ws, low, m):
+        return False
+    cholesky_solve_factored_at(ws, low, m, ws, x, n)  # A^-1 J W^-1 = (J_w+)^T
+    for j in range(n):
+        for i in range(m):
+            pinv[po + j * m + i] = ws[x + i * n + j]
+    for r in range(n):
+        for c in range(n):
+            s = 0.0
+            for i in range(m):
+                s += pinv[po + r * m + i] * jac[i, c]
+            proj[no + r * n + c] = -s
+        proj[no + r * n + r] += 1.0
+    return True
 
 
 @njit(cache=True)
 def weighted_pinv(
     jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, proj: np.ndarray, ws: np.ndarray
 ) -> bool:
-    """J_w+ = W^-1 J^T (J W^-1 J^T)^-1 (6) into pinv (n, m), N = I - J_w+ J into proj (n, n).
-
-    False (outputs undefined) if J W^-1 J^T is not positive definite.
-    Uses 2 m^2 + m n entries of ws.
-    """
+    """:func:`weighted_pinv_at` into pinv (n, m) and proj (n, n) (C-contiguous)."""
     m, n = jac.shape
-    a = ws[0 : m * m].reshape((m, m))
-    low = ws[m * m : 2 * m * m].reshape((m, m))
-    x = ws[2 * m * m : 2 * m * m + m * n].reshape((m, n))
-    for i in range(m):
-        for j in range(n):
-            x[i, j] = jac[i, j] / w[j]  # J W^-1
-    for i in range(m):
-        for k in range(m):
-            s = 0.0
-            for j in range(n):
-                s += x[i, j] * jac[k, j]
-            a[i, k] = s
-    if not cholesky_factor(a, low):
-        return False
-    cholesky_solve_factored(low, x)  # A^-1 J W^-1 = (J_w+)^T
-    for j in range(n):
-        for i in range(m):
-            pinv[j, i] = x[i, j]
-    for r in range(n):
-        for c in range(n):
-            s = 0.0
-            for i in range(m):
-                s += pinv[r, i] * jac[i, c]
-            proj[r, c] = -s
-        proj[r, r] += 1.0
-    return True
+    return weighted_pinv_at(jac, w, pinv.reshape(n * m), 0, proj.reshape(n * n), 0, ws, 0)
+
+
+@njit(cache=True, inline="always")
+def matvec_at(
+    a: np.ndarray, ao: int, rows: int, cols: int, x: np.ndarray, xo: int, out: np.ndarray, oo: int
+) -> None:
+    """out[oo : oo + rows] = A x, A the row-major (rows, cols) block a[ao:], x = x[xo:]."""
+    for i in range(rows):
+        s = 0.0
+        for j in range(cols):
+            s += a[ao + i * cols + j] * x[xo + j]
+        out[oo + i] = s
+
+
+@njit(cache=True, inline="always")
+def matvec_t_at(
+    a: np.ndarray, ao: int, rows: int, cols: int, x: np.ndarray, xo: int, out: np.ndarray, oo: int
+) -> None:
+    """out[oo : oo + cols] = A^T x, A the row-major (rows, cols) block a[ao:], x = x[xo:]."""
+    for j in range(cols):
+        out[oo + j] = 0.0
+    for i in range(rows):
+        xi = x[xo + i]
+        for j in range(cols):
+            out[oo + j] += a[ao + i * cols + j] * xi
 
 
 @njit(cache=True)
 def matvec(a: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """out = a x."""
-    for i in range(a.shape[0]):
-        s = 0.0
-        for j in range(a.shape[1]):
-            s += a[i, j] * x[j]
-        out[i] = s
+    """out = a x (a C-contiguous)."""
+    r, c = a.shape
+    matvec_at(a.reshape(r * c), 0, r, c, x, 0, out, 0)
 
 
 @njit(cache=True)
 def matvec_t(a: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """out = a^T x."""
-    for j in range(a.shape[1]):
-        out[j] = 0.0
-    for i in range(a.shape[0]):
-        xi = x[i]
-        for j in range(a.shape[1]):
-            out[j] += a[i, j] * xi
+    """out = a^T x (a C-contiguous)."""
+    r, c = a.shape
+    matvec_t_at(a.reshape(r * c), 0, r, c, x, 0, out, 0)
 
 
 @njit(cache=True)
