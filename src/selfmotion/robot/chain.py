@@ -415,7 +415,7 @@ def _mvf(ws: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[float, f
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None:
     """The per-joint frames at q into ws[:27 n] (layout above); ws[27 n : 27 n + 18] is scratch.
 
@@ -506,7 +506,7 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
                 ws[io + 3 * s + r] = t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chain_kinematics_from_frames(
     chain: ChainArrays, x: np.ndarray, jac: np.ndarray, axes: np.ndarray, ws: np.ndarray
 ) -> None:
@@ -542,7 +542,7 @@ def chain_kinematics_from_frames(
                 axes[r, j] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chain_kinematics_into(
     chain: ChainArrays,
     q: np.ndarray,

@@ -30,7 +30,7 @@ def output_size(n: int, n_beta: int) -> int:
     return 4 * n + 6 + n_beta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
     """Views of a packed chain (step.pack.pack_chain) as the chain kernels' tuple."""
     o = off
@@ -56,7 +56,7 @@ def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArr
     return (prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def subtasks_stage(
     fp: np.ndarray,
     ip: np.ndarray,

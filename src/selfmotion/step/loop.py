@@ -94,26 +94,33 @@ def run_loop(
     for k in range(steps + 1):
         t = k * dt
         code = control_step_on(chain, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic)
+        # the log row element by element: a row view (log_q[rows] = q) costs
+        # numba more than the copy itself at this size
         log_t[rows] = t
-        log_q[rows] = q
-        log_qd[rows] = qd
-        log_qd_ref[rows] = qd_cmd
-        log_tau[rows] = tau
-        log_w[rows] = w
-        log_beta[rows] = beta
-        log_x[rows] = x
-        log_x_d[rows] = xs_d[k]
-        log_e[rows] = e
-        log_e_n[rows] = e_n
+        for i in range(n):
+            log_q[rows, i] = q[i]
+            log_qd[rows, i] = qd[i]
+            log_qd_ref[rows, i] = qd_cmd[i]
+            log_tau[rows, i] = tau[i]
+            log_w[rows, i] = w[i]
+            log_e_n[rows, i] = e_n[i]
+        for b in range(nb):
+            log_beta[rows, b] = beta[b]
+        for r in range(3):
+            log_x[rows, r] = x[r]
+            log_x_d[rows, r] = xs_d[k, r]
+            log_e[rows, r] = e[r]
         rows += 1
         if code != S.OK:
             t_stop = t
             break
         if k == steps:
             break
-        q_before[:] = q
+        for i in range(n):
+            q_before[i] = q[i]
         if dynamic:
-            qd_meas[:] = qd
+            for i in range(n):
+                qd_meas[i] = qd[i]
             for _ in range(substeps):
                 ch.chain_mass_into(plant, q, big_m, chain_ws)
                 ch.chain_bias_from_frames(plant, qd, bias, chain_ws)

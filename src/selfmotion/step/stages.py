@@ -20,10 +20,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from selfmotion.step.linalg import cholesky_factor, cholesky_solve_vec
+from selfmotion.step.linalg import cholesky_factor_at, cholesky_solve_factored_at
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hold_stage(
     qd_ref: np.ndarray,
     ok: bool,
@@ -58,7 +58,7 @@ def friction_into(
         out[i] = viscous[i] * qd[i] + coulomb[i] * np.sign(qd[i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def torque_stage(
     y_phi: np.ndarray,
     viscous: np.ndarray,
@@ -102,7 +102,7 @@ def matrix_y_phi(
         out[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def plant_substep(
     mass: np.ndarray,
     bias: np.ndarray,
@@ -123,19 +123,18 @@ def plant_substep(
     Uses 2 n^2 + n entries of ws.
     """
     n = qd.size
-    lhs = ws[0 : n * n].reshape((n, n))
-    low = ws[n * n : 2 * n * n].reshape((n, n))
-    rhs = ws[2 * n * n : 2 * n * n + n]
+    low = n * n  # ws: lhs (n, n) at 0, its factor at low, rhs at 2 n^2, row-major
+    rhs = 2 * n * n
     for i in range(n):
         for j in range(n):
-            lhs[i, j] = mass[i, j]
-        lhs[i, i] += h * (gain[i] + viscous[i])
+            ws[i * n + j] = mass[i, j]
+        ws[i * n + i] += h * (gain[i] + viscous[i])
         f = viscous[i] * qd[i] + coulomb[i] * np.sign(qd[i])
-        rhs[i] = h * (tau[i] - gain[i] * (qd[i] - qd_meas[i]) - bias[i] - f)
-    if not cholesky_factor(lhs, low):
+        ws[rhs + i] = h * (tau[i] - gain[i] * (qd[i] - qd_meas[i]) - bias[i] - f)
+    if not cholesky_factor_at(ws, 0, ws, low, n):
         return False
-    cholesky_solve_vec(low, rhs)
+    cholesky_solve_factored_at(ws, low, n, ws, rhs, 1)
     for i in range(n):
-        qd[i] += rhs[i]
+        qd[i] += ws[rhs + i]
         q[i] += h * qd[i]
     return True
