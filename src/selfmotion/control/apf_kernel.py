@@ -4,7 +4,8 @@
 and computes what ``kernels.apf_resolve`` computes for ``ApfResolver``,
 allocating nothing: the fuzzy engine is read from the packed parameter
 vector and every temporary lives in ``ws`` at a fixed offset (no array
-views on the loop path). The products go through the same BLAS calls as ``kernels.apf_resolve`` (``np.dot(a, b, out)``,
+views on the loop path). The products go through the same BLAS calls as
+``kernels.apf_resolve`` (``np.dot(a, b, out)``,
 ``step.linalg.weighted_pinv_blas``), so the results are bit for bit those of
 the allocating kernel and the frozen golden logs still hold at 1e-12 (with
 loop products (``step.linalg.weighted_pinv_at``, ``matvec_at``) the last-bit differences
