@@ -654,13 +654,26 @@ def joint_limit_terms_into(
     q: np.ndarray, lower: np.ndarray, upper: np.ndarray, beta: np.ndarray, grad: np.ndarray
 ) -> None:
     """``joint_limit_terms`` into beta (n,) and the gradient rows grad (n, n) (diagonal)."""
+    joint_limit_terms_at(q, lower, 0, upper, 0, beta, grad, 0)
+
+
+@njit(cache=True, inline="always")
+def joint_limit_terms_at(
+    q: np.ndarray, lower: np.ndarray, lo: int, upper: np.ndarray, hi: int, beta: np.ndarray,
+    grad: np.ndarray, row: int,
+) -> None:  # fmt: skip
+    """``joint_limit_terms`` with the bounds at lower[lo:], upper[hi:] into beta[row : row + n]
+    and the rows row .. row + n - 1 of grad (no array views)."""
     n = q.size
     for i in range(n):
-        span2 = (upper[i] - lower[i]) ** 2
-        beta[i] = (q[i] - lower[i]) * (upper[i] - q[i]) / span2
+        qi = q[i]
+        lw = lower[lo + i]
+        up = upper[hi + i]
+        span2 = (up - lw) ** 2
+        beta[row + i] = (qi - lw) * (up - qi) / span2
         for j in range(n):
-            grad[i, j] = 0.0
-        grad[i, i] = (upper[i] + lower[i] - 2.0 * q[i]) / span2
+            grad[row + i, j] = 0.0
+        grad[row + i, i] = (up + lw - 2.0 * qi) / span2
 
 
 @njit(cache=True, inline="always")
@@ -685,89 +698,93 @@ def manipulability_into(
         return
     for k in range(n):
         grad[row, k] = 0.0
-    a = ws[0:9].reshape((3, 3))
-    low = ws[9:18].reshape((3, 3))
-    b = ws[18 : 18 + 3 * n].reshape((3, n))
-    s_k = ws[18 + 3 * n : 18 + 6 * n].reshape((3, n))
+    a = 0  # offsets in ws: J J^T (3, 3), its factor (3, 3), B (3, n), the S_k (3, n)
+    low = 9
+    b = 18
+    s_k = 18 + 3 * n
     for i in range(3):
         for k in range(3):
             s = 0.0
             for j in range(n):
                 s += jac[i, j] * jac[k, j]
-            a[i, k] = s
+            ws[a + 3 * i + k] = s
     det = (
-        a[0, 0] * (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1])
-        - a[0, 1] * (a[1, 0] * a[2, 2] - a[1, 2] * a[2, 0])
-        + a[0, 2] * (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0])
+        ws[a] * (ws[a + 4] * ws[a + 8] - ws[a + 5] * ws[a + 7])
+        - ws[a + 1] * (ws[a + 3] * ws[a + 8] - ws[a + 5] * ws[a + 6])
+        + ws[a + 2] * (ws[a + 3] * ws[a + 7] - ws[a + 4] * ws[a + 6])
     )
     if not det > 0.0:
         beta[row] = 0.0
         return
     bv = np.sqrt(det)
     beta[row] = bv
-    if not _cholesky_into(a, low):
+    if not _cholesky_at(ws, a, ws, low, 3):
         return
     for i in range(3):
         for j in range(n):
-            b[i, j] = jac[i, j]
-    _cholesky_solve_into(low, b)
+            ws[b + i * n + j] = jac[i, j]
+    _cholesky_solve_at(ws, low, 3, ws, b, n)
     s0 = s1 = s2 = 0.0
     for k in range(n - 1, -1, -1):  # suffix sums of J_j x B_j
-        s0 += jac[1, k] * b[2, k] - jac[2, k] * b[1, k]
-        s1 += jac[2, k] * b[0, k] - jac[0, k] * b[2, k]
-        s2 += jac[0, k] * b[1, k] - jac[1, k] * b[0, k]
-        s_k[0, k], s_k[1, k], s_k[2, k] = s0, s1, s2
+        s0 += jac[1, k] * ws[b + 2 * n + k] - jac[2, k] * ws[b + n + k]
+        s1 += jac[2, k] * ws[b + k] - jac[0, k] * ws[b + 2 * n + k]
+        s2 += jac[0, k] * ws[b + n + k] - jac[1, k] * ws[b + k]
+        ws[s_k + k], ws[s_k + n + k], ws[s_k + 2 * n + k] = s0, s1, s2
     p0 = p1 = p2 = 0.0  # prefix sums of B_j x z_j
     for k in range(n):
-        zs = axes[0, k] * s_k[0, k] + axes[1, k] * s_k[1, k] + axes[2, k] * s_k[2, k]
+        zs = (
+            axes[0, k] * ws[s_k + k]
+            + axes[1, k] * ws[s_k + n + k]
+            + axes[2, k] * ws[s_k + 2 * n + k]
+        )
         jp = jac[0, k] * p0 + jac[1, k] * p1 + jac[2, k] * p2
         grad[row, k] = bv * (zs + jp)
-        p0 += b[1, k] * axes[2, k] - b[2, k] * axes[1, k]
-        p1 += b[2, k] * axes[0, k] - b[0, k] * axes[2, k]
-        p2 += b[0, k] * axes[1, k] - b[1, k] * axes[0, k]
+        b0, b1, b2 = ws[b + k], ws[b + n + k], ws[b + 2 * n + k]
+        p0 += b1 * axes[2, k] - b2 * axes[1, k]
+        p1 += b2 * axes[0, k] - b0 * axes[2, k]
+        p2 += b0 * axes[1, k] - b1 * axes[0, k]
 
 
 @njit(cache=True, inline="always")
-def _cholesky_into(a: np.ndarray, low: np.ndarray) -> bool:
-    """The factorisation of ``cholesky_solve`` (same pivot test) into low."""
-    m = a.shape[0]
+def _cholesky_at(a: np.ndarray, ao: int, low: np.ndarray, lo: int, m: int) -> bool:
+    """The factorisation of ``cholesky_solve`` (same pivot test) of the row-major (m, m)
+    block a[ao:] into low[lo:] (upper triangle zeroed)."""
     for i in range(m):
         for j in range(m):
-            low[i, j] = 0.0
+            low[lo + i * m + j] = 0.0
     scale = 0.0
     for i in range(m):
-        scale += a[i, i]
+        scale += a[ao + i * m + i]
     tol = SINGULAR_RCOND * scale / m
     for j in range(m):
-        s = a[j, j]
+        s = a[ao + j * m + j]
         for k in range(j):
-            s -= low[j, k] * low[j, k]
+            s -= low[lo + j * m + k] * low[lo + j * m + k]
         if not s > tol:
             return False
-        low[j, j] = np.sqrt(s)
+        low[lo + j * m + j] = np.sqrt(s)
         for i in range(j + 1, m):
-            t = a[i, j]
+            t = a[ao + i * m + j]
             for k in range(j):
-                t -= low[i, k] * low[j, k]
-            low[i, j] = t / low[j, j]
+                t -= low[lo + i * m + k] * low[lo + j * m + k]
+            low[lo + i * m + j] = t / low[lo + j * m + j]
     return True
 
 
 @njit(cache=True, inline="always")
-def _cholesky_solve_into(low: np.ndarray, x: np.ndarray) -> None:
-    """The substitutions of ``cholesky_solve``, overwriting x (m, c)."""
-    m = low.shape[0]
-    for c in range(x.shape[1]):
+def _cholesky_solve_at(low: np.ndarray, lo: int, m: int, x: np.ndarray, xo: int, c: int) -> None:
+    """The substitutions of ``cholesky_solve``, overwriting the row-major x[xo:] (m, c)."""
+    for col in range(c):
         for i in range(m):
-            t = x[i, c]
+            t = x[xo + i * c + col]
             for k in range(i):
-                t -= low[i, k] * x[k, c]
-            x[i, c] = t / low[i, i]
+                t -= low[lo + i * m + k] * x[xo + k * c + col]
+            x[xo + i * c + col] = t / low[lo + i * m + i]
         for i in range(m - 1, -1, -1):
-            t = x[i, c]
+            t = x[xo + i * c + col]
             for k in range(i + 1, m):
-                t -= low[k, i] * x[k, c]
-            x[i, c] = t / low[i, i]
+                t -= low[lo + k * m + i] * x[xo + k * c + col]
+            x[xo + i * c + col] = t / low[lo + i * m + i]
 
 
 @njit(cache=True)

@@ -74,9 +74,8 @@ def subtasks_stage(
     row = 0
     for b in range(ip[P.I_NBLOCKS]):
         if ip[P.HEADER + b] == P.BLOCK_JOINT_LIMITS:
-            lo = fp[bo + 2 * b * n : bo + (2 * b + 1) * n]
-            hi = fp[bo + (2 * b + 1) * n : bo + (2 * b + 2) * n]
-            kernels.joint_limit_terms_into(q, lo, hi, beta[row : row + n], grad[row : row + n])
+            lo = bo + 2 * b * n
+            kernels.joint_limit_terms_at(q, fp, lo, fp, lo + n, beta, grad, row)
             row += n
         else:
             kernels.manipulability_into(jac, axes, beta, grad, row, ws)
@@ -151,10 +150,10 @@ def control_step_on(
     rest = ws[o:]
 
     ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
-    alpha = fp[ip[P.I_ALPHA] : ip[P.I_ALPHA] + 3]
+    alpha = ip[P.I_ALPHA]
     for r in range(3):
         e[r] = x_d[r] - x[r]
-        v[r] = xd_d[r] + alpha[r] * e[r]
+        v[r] = xd_d[r] + fp[alpha + r] * e[r]
     subtasks_stage(fp, ip, q, jac, axes, beta, grad, rest)
     p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
     code = resolve_stage(
