@@ -14,19 +14,24 @@ import numpy as np
 
 
 def success_rates(summary: dict[str, Any], path: Path, title: str) -> Path:
-    """Bar chart: success and completed rate per controller."""
+    """Bar chart: success and completed rate per controller, and the feasibility
+    ceiling (dashed) when the summary has one."""
     cs = summary["controllers"]
     names = list(cs)
     x = np.arange(len(names))
     fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(names)), 4.0))
     ax.bar(x - 0.2, [cs[n]["success_rate"] * 100 for n in names], 0.4, label="success")
     ax.bar(x + 0.2, [cs[n]["completed_rate"] * 100 for n in names], 0.4, label="completed")
+    ceiling = summary.get("feasibility", {}).get("ceiling")
+    if ceiling is not None:
+        ax.axhline(100 * ceiling, color="k", ls="--", lw=1.0,
+                   label=f"feasible ({100 * ceiling:.1f}%)")
     ax.set_xticks(x, names, rotation=30, ha="right")
     ax.set_ylabel("% of scenarios")
     ax.set_ylim(0, 118)
     ax.set_yticks(range(0, 101, 20))
     ax.set_title(title)
-    ax.legend(loc="upper right", ncol=2)
+    ax.legend(loc="upper right", ncol=3)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

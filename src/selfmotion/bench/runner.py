@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from selfmotion.baselines import registry
+from selfmotion.bench.feasibility import FeasibilityOptions, FeasibilityResult
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE, RunMetrics, score_run
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
@@ -206,15 +207,29 @@ def _check_compiled(cfg: BenchmarkConfig) -> None:
 
 def make_benchmark_engine(cfg: BenchmarkConfig, jobs: int) -> Engine:
     """The engine of ``cfg``: local processes are forked (so registered methods
-    carry over); every engine is sized min(workers, jobs)."""
-    return make_engine(cfg.engine, cfg.workers, cfg.address, start_method="fork", jobs=jobs)
+    carry over); every engine is sized min(workers, jobs), ``jobs`` being the
+    runs (the oracle's jobs share those workers, they never add any)."""
+    workers = min(cfg.workers, jobs) if cfg.engine == "local" and jobs >= 1 else cfg.workers
+    return make_engine(cfg.engine, workers, cfg.address, start_method="fork", jobs=jobs)
+
+
+def _work(item: tuple[str, Any]) -> dict[str, Any]:
+    """One job of either kind: ("run", (config, index, controller)) or
+    ("feasibility", an oracle BatchJob)."""
+    kind, payload = item
+    if kind == "feasibility":
+        from selfmotion.bench.feasibility import feasibility_job
+
+        return feasibility_job(payload)
+    return _job(payload)
 
 
 @dataclass
 class BenchmarkResult:
     """The per-run rows (in scenario, controller order), the wall time (s), the
     engine's name and worker count, and whether Ctrl-C stopped it early (then
-    ``rows`` holds the runs that finished, of ``total``)."""
+    ``rows`` holds the runs that finished, of ``total``); the oracle's verdicts
+    when they were asked for (None with ``feasibility=None``)."""
 
     rows: list[dict[str, Any]]
     wall_time: float
@@ -222,6 +237,7 @@ class BenchmarkResult:
     workers: int = 1
     total: int = 0
     interrupted: bool = False
+    feasibility: FeasibilityResult | None = None
 
 
 def run_benchmark(
@@ -229,35 +245,61 @@ def run_benchmark(
     progress: bool = True,
     engine: Engine | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
+    feasibility: FeasibilityOptions | None = None,
 ) -> BenchmarkResult:
     """Run everything on ``engine`` (default: the one ``config`` names, started
     and closed here); call ``on_row`` with each row as its run finishes and show
     a tqdm bar advancing per run when ``progress``. On Ctrl-C while runs are
-    going, return the finished rows with ``interrupted`` set."""
+    going, return the finished rows with ``interrupted`` set.
+
+    With ``feasibility`` (the command's default), the oracle's job of every
+    scenario goes first in the same batch on the same engine
+    (selfmotion.bench.feasibility) and each returned row gets its scenario's
+    verdict in ``feasible`` (rows given to ``on_row`` get it only at the end,
+    when every verdict is in); without, ``feasible`` is "" in every row."""
     from tqdm import tqdm
+
+    from selfmotion.bench import feasibility as feas
 
     cfg = config.validated()
     load_robot(cfg.robot, cfg.ee_frame)  # fail early, in the parent, on a bad robot
     if cfg.loop == "compiled":
         _check_compiled(cfg)
     jobs = jobs_of(cfg)
+    reason = None if feasibility is None else feas.casadi_missing()
+    fjobs = (
+        feas.feasibility_jobs(cfg, feasibility)
+        if feasibility is not None and reason is None else []
+    )
+    items: list[tuple[str, Any]] = [("feasibility", j) for j in fjobs]
+    items += [("run", j) for j in jobs]
+    nf = len(fjobs)
     start = time.perf_counter()
     rows: list[dict[str, Any]] = []
+    run_index: list[int] = []
+    verdict_rows: list[dict[str, Any]] = []
     own = engine is None
     eng = make_benchmark_engine(cfg, len(jobs)) if engine is None else engine
     interrupted = False
     try:
         # the bar starts once the engine is up, so an engine error prints alone
         bar = tqdm(total=len(jobs), unit="run", desc="benchmark", disable=not progress)
+        if nf:
+            bar.set_postfix_str(f"feasibility 0/{nf}")
 
         def done(i: int, row: dict[str, Any]) -> None:
+            if i < nf:
+                verdict_rows.append(row)
+                bar.set_postfix_str(f"feasibility {len(verdict_rows)}/{nf}")
+                return
             rows.append(row)
+            run_index.append(jobs[i - nf][1])
             bar.update(1)
             if on_row is not None:
                 on_row(row)
 
         try:
-            eng.map(_job, jobs, done)
+            eng.map(_work, items, done)
         except KeyboardInterrupt:
             interrupted = True
         finally:
@@ -266,6 +308,14 @@ def run_benchmark(
     finally:
         if own:
             eng.close()
+    verdicts: FeasibilityResult | None = None
+    if feasibility is not None:
+        verdicts = (
+            feas.unavailable(cfg, reason) if reason is not None
+            else feas.collect(cfg, feasibility, verdict_rows, interrupted)
+        )
+    for row, index in zip(rows, run_index, strict=True):
+        row["feasible"] = "" if verdicts is None else verdicts.verdicts[index]
     order = {c: k for k, c in enumerate(cfg.controller_names())}
     rows.sort(key=lambda r: (r["scenario"], order[r["controller"]]))
     return BenchmarkResult(
@@ -275,6 +325,7 @@ def run_benchmark(
         workers=workers,
         total=len(jobs),
         interrupted=interrupted,
+        feasibility=verdicts,
     )
 
 

@@ -7,6 +7,27 @@ limit ("limit violations": the safety monitor stops a run at the first
 crossing, so a run has at most one), runs stopped as singular, and the
 median over runs of min limit margin, min manipulability, RMS and final
 error, costs, peak torque and the per-run median / p95 step times.
+
+Every success rate comes with its 95 % Wilson score interval
+(:func:`wilson`, ``*_ci95`` = [low, high]): for k successes in n runs,
+p = k/n and z = 1.96,
+
+    (p + z^2/2n -/+ z sqrt(p (1-p)/n + z^2/4n^2)) / (1 + z^2/n),
+
+which, unlike p -/+ z sqrt(p (1-p)/n), stays inside [0, 1] and does not
+collapse to a point at k = 0 or k = n (the usual case here: 196 of 196).
+
+The feasibility part (:func:`feasibility_summary`, the oracle's verdict per
+scenario in the ``feasible`` column): counts, the ceiling = feasible /
+scenarios (the best success rate a controller could have if it solved every
+scenario the oracle proved solvable; ``unknown`` counts as not feasible),
+per controller the success rate on the feasible scenarios and how its runs
+on the infeasible ones ended. A run on an infeasible scenario ends
+**cleanly** when the safety monitor did not have to stop it at a joint
+limit, every logged q is inside its limits and its final error is a finite
+number in the log: it completed (t_final reached, the shortfall reported as
+its final error) or the method stopped it itself (a singular / invalid-state
+report, or another stop that is not a joint-limit crossing).
 """
 
 from __future__ import annotations
@@ -78,12 +99,38 @@ def _median(values: list[float]) -> float:
     return float(np.median(finite)) if finite else float("nan")
 
 
+Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
+
+
+def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of ``successes`` / ``n`` (NaN, NaN for n = 0)."""
+    if n <= 0:
+        return (float("nan"), float("nan"))
+    p = successes / n
+    z2 = z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _ci(successes: int, n: int) -> list[float | None]:
+    """The Wilson interval as JSON ([low, high], null for n = 0)."""
+    lo, hi = wilson(successes, n)
+    return [None, None] if n <= 0 else [lo, hi]
+
+
+def _rate(successes: int, n: int) -> float | None:
+    return successes / n if n > 0 else None
+
+
 def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Summary fields of a group of runs of one controller."""
     n = len(rows)
+    wins = sum(bool(r["success"]) for r in rows)
     out: dict[str, Any] = {
         "runs": n,
-        "success_rate": sum(bool(r["success"]) for r in rows) / n,
+        "success_rate": wins / n,
+        "success_rate_ci95": _ci(wins, n),
         "completed_rate": sum(bool(r["completed"]) for r in rows) / n,
         "limit_violations": sum(bool(r["limit_violation"]) for r in rows),
         "singular_stops": sum(r["stop_reason"] == "singular" for r in rows),
@@ -131,6 +178,119 @@ def summarize_runs(rows: Sequence[dict[str, Any]], controllers: Sequence[str]) -
     }
 
 
+def clean_end(row: dict[str, Any]) -> bool:
+    """The run ended cleanly (module docstring): no joint-limit stop, inside the
+    limits, a finite final error."""
+    fe = row["final_error"]
+    return (
+        not bool(row["limit_violation"])
+        and bool(row["within_limits"])
+        and isinstance(fe, int | float)
+        and math.isfinite(fe)
+    )
+
+
+def feasibility_summary(
+    rows: Sequence[dict[str, Any]],
+    controllers: Sequence[str],
+    scenarios: int,
+    verdicts: dict[int, str],
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The ``feasibility`` object of summary.json (module docstring): counts over
+    the ``scenarios`` (``verdicts``: index -> verdict), the ceiling with its
+    interval, the infeasible / unknown indices and, per controller, over the
+    runs made: success on the feasible scenarios (with its interval) and how
+    the runs on infeasible scenarios ended. ``extra`` (the oracle's cache
+    folder, settings, ``reason`` ...) is merged in; with a ``reason`` (the
+    oracle could not run) the ceiling is null."""
+    extra = dict(extra or {})
+    counts = {v: sum(s == v for s in verdicts.values()) for v in ("feasible", "infeasible",
+                                                                   "unknown")}
+    unavailable = extra.get("reason") is not None and counts["unknown"] == scenarios
+    out: dict[str, Any] = {
+        "computed": True,
+        "scenarios": scenarios,
+        **counts,
+        "ceiling": None if unavailable else _rate(counts["feasible"], scenarios),
+        "ceiling_ci95": [None, None] if unavailable else _ci(counts["feasible"], scenarios),
+        "infeasible_scenarios": sorted(i for i, v in verdicts.items() if v == "infeasible"),
+        "unknown_scenarios": sorted(i for i, v in verdicts.items() if v == "unknown"),
+        **extra,
+    }
+    per: dict[str, Any] = {}
+    for c in controllers:
+        mine = [r for r in rows if r["controller"] == c]
+        feas = [r for r in mine if r.get("feasible") == "feasible"]
+        infeas = [r for r in mine if r.get("feasible") == "infeasible"]
+        k = sum(bool(r["success"]) for r in feas)
+        per[c] = {
+            "feasible_runs": len(feas),
+            "successes_feasible": k,
+            "success_rate_feasible": _rate(k, len(feas)),
+            "success_rate_feasible_ci95": _ci(k, len(feas)),
+            "infeasible_runs": len(infeas),
+            "infeasible_clean": sum(clean_end(r) for r in infeas),
+            "infeasible_completed": sum(bool(r["completed"]) for r in infeas),
+            "infeasible_limit_stops": sum(bool(r["limit_violation"]) for r in infeas),
+            "infeasible_successes": sum(bool(r["success"]) for r in infeas),
+        }
+    out["controllers"] = per
+    return out
+
+
+def _pct(v: float | None, digits: int = 1) -> str:
+    return "-" if v is None or not math.isfinite(v) else f"{100 * v:.{digits}f}%"
+
+
+def _ci_cell(ci: Sequence[float | None]) -> str:
+    lo, hi = ci
+    if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)):
+        return "-"
+    return f"{100 * lo:.1f}-{100 * hi:.1f}%"
+
+
+def feasibility_markdown(f: dict[str, Any]) -> list[str]:
+    """The feasibility section of summary.md: one line of counts (or why there
+    are none) and the per-controller table."""
+    if not f.get("computed"):
+        return ["", f"Feasibility: not computed ({f.get('reason', 'skipped')}).", ""]
+    head = (
+        f"Feasibility ceiling (oracle, docs/feasibility.md): {f['feasible']} feasible, "
+        f"{f['infeasible']} infeasible, {f['unknown']} unknown of {f['scenarios']} scenarios"
+    )
+    if f.get("ceiling") is not None:
+        head += f"; ceiling {_pct(f['ceiling'])} (95 % CI {_ci_cell(f['ceiling_ci95'])})"
+    if f.get("infeasible_scenarios"):
+        head += "; infeasible: " + ", ".join(str(i) for i in f["infeasible_scenarios"])
+    if f.get("cached") is not None and f.get("reason") is None:
+        head += f"; {f['cached']} verdicts from the cache"
+    head += "."
+    lines = ["", head]
+    if f.get("reason"):
+        lines += ["", f"Feasibility unknown: {f['reason']}"]
+    lines += [
+        "",
+        "| controller | success on feasible | 95 % CI | infeasible: clean end | "
+        "infeasible: limit stops |",
+        "|---|---|---|---|---|",
+    ]
+    for name, c in f["controllers"].items():
+        lines.append(
+            f"| {name} | {_pct(c['success_rate_feasible'])} "
+            f"({c['successes_feasible']}/{c['feasible_runs']}) "
+            f"| {_ci_cell(c['success_rate_feasible_ci95'])} "
+            f"| {c['infeasible_clean']}/{c['infeasible_runs']} "
+            f"| {c['infeasible_limit_stops']} |"
+        )
+    lines += [
+        "",
+        "Clean end: no joint-limit stop, every q inside its limits, a finite final error "
+        "(completed, or stopped by the method itself). CIs: Wilson score intervals.",
+    ]
+    return lines
+
+
 def _f(v: float, digits: int = 3) -> str:
     return "-" if not math.isfinite(v) else f"{v:.{digits}g}"
 
@@ -141,14 +301,15 @@ def summary_markdown(summary: dict[str, Any], header: str) -> str:
     lines = [
         header,
         "",
-        "| controller | success | completed | limit stops | singular stops | "
+        "| controller | success | success 95 % CI | completed | limit stops | singular stops | "
         "min margin (rad) | min manip. (m^3) | RMS err (m) | final err (m) | "
         "cost qd'qd | peak tau (N m) | resolve us (med / p95) | step us (med / p95) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, a in cs.items():
         lines.append(
-            f"| {name} | {a['success_rate']:.1%} | {a['completed_rate']:.1%} "
+            f"| {name} | {a['success_rate']:.1%} | {_ci_cell(a['success_rate_ci95'])} "
+            f"| {a['completed_rate']:.1%} "
             f"| {a['limit_violations']} | {a['singular_stops']} "
             f"| {_f(a['median_min_limit_margin'])} | {_f(a['median_min_manipulability'])} "
             f"| {_f(a['median_rms_error'])} | {_f(a['median_final_error'])} "
@@ -175,6 +336,8 @@ def summary_markdown(summary: dict[str, Any], header: str) -> str:
         for name, wl in summary["vs_conventional"].items():
             if name != "conventional":
                 lines.append(f"| {name} | {wl['wins']} | {wl['losses']} |")
+    if "feasibility" in summary:
+        lines += feasibility_markdown(summary["feasibility"])
     lines.append("")
     return "\n".join(lines)
 

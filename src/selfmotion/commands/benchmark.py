@@ -10,6 +10,7 @@ import sys
 
 from selfmotion.baselines import registry
 from selfmotion.bench import plots
+from selfmotion.bench.feasibility import FeasibilityOptions
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
 from selfmotion.bench.runner import (
     ENGINES,
@@ -19,7 +20,12 @@ from selfmotion.bench.runner import (
     controllers_for,
     run_benchmark,
 )
-from selfmotion.bench.summary import summarize_runs, write_summary, write_table
+from selfmotion.bench.summary import (
+    feasibility_summary,
+    summarize_runs,
+    write_summary,
+    write_table,
+)
 from selfmotion.commands.common import prepare_output_dir
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.generate import GeneratorSettings
@@ -65,6 +71,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"final-error tolerance for success, m ({DEFAULT_TOLERANCE})",
     )
     parser.add_argument("--out", default="benchmark", help="output folder (default ./benchmark)")
+    parser.add_argument(
+        "--no-feasibility", action="store_true",
+        help="do not ask the feasibility oracle about each scenario (column 'feasible' empty)",
+    )
+    parser.add_argument(
+        "--feasibility-cache", metavar="DIR",
+        help="oracle cache folder (default $SELFMOTION_CACHE, else ~/.cache/selfmotion/...)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -87,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
         engine=args.engine,
         address=args.address,
     ).validated()
-    result = run_benchmark(config, progress=not args.no_progress)
+    options = None if args.no_feasibility else FeasibilityOptions(cache=args.feasibility_cache)
+    result = run_benchmark(config, progress=not args.no_progress, feasibility=options)
     if result.interrupted and not result.rows:
         print(f"selfmotion: interrupted before any of the {result.total} runs finished",
               file=sys.stderr)
@@ -96,6 +111,13 @@ def run(args: argparse.Namespace) -> int:
     summary = summarize_runs(result.rows, controllers)
     ran = {r["controller"] for r in result.rows}
     controllers = tuple(c for c in controllers if c in ran)  # all, unless interrupted
+    fr = result.feasibility
+    summary["feasibility"] = (
+        {"computed": False, "reason": "skipped (--no-feasibility)"} if fr is None
+        else feasibility_summary(
+            result.rows, controllers, args.scenarios, fr.verdicts, fr.summary_fields()
+        )
+    )
     meta = {
         "robot": args.robot,
         "ee_frame": args.ee_frame,

@@ -11,9 +11,11 @@ from typing import Any
 from selfmotion.bench.robots import load_robot
 from selfmotion.feasibility.cache import ResultCache, scenario_key
 from selfmotion.feasibility.oracle import STATUSES, Oracle, OracleResult, OracleSettings
+from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 
 _ORACLES: dict[tuple[str, str | None, OracleSettings], Oracle] = {}
+_ROBOTS: dict[tuple[str, str | None], RobotModel] = {}
 
 
 @dataclass(frozen=True)
@@ -33,14 +35,24 @@ class BatchJob:
 def _oracle(robot: str, ee_frame: str | None, settings: OracleSettings) -> Oracle:
     key = (robot, ee_frame, settings)
     if key not in _ORACLES:
-        _ORACLES[key] = Oracle(load_robot(robot, ee_frame), settings)
+        _ORACLES[key] = Oracle(_robot(robot, ee_frame), settings)
     return _ORACLES[key]
 
 
+def _robot(robot: str, ee_frame: str | None) -> RobotModel:
+    key = (robot, ee_frame)
+    if key not in _ROBOTS:
+        _ROBOTS[key] = load_robot(robot, ee_frame)
+    return _ROBOTS[key]
+
+
 def check_one(job: BatchJob) -> dict[str, Any]:
-    """The verdict row of one scenario: from the cache if it is there, else solved and stored."""
-    oracle = _oracle(job.robot, job.ee_frame, job.settings)
-    scenario = generate_scenario(oracle.robot, job.seed, job.index, job.generator)
+    """The verdict row of one scenario: from the cache if it is there, else solved and stored.
+
+    The cache is read before the oracle is built, so a hit costs only the
+    scenario's generation (no casadi function is built)."""
+    scenario = generate_scenario(_robot(job.robot, job.ee_frame), job.seed, job.index,
+                                 job.generator)
     cache = ResultCache(job.cache)
     key = scenario_key(scenario, job.seed, job.index, job.generator, job.settings)
     if job.use_cache:
@@ -48,6 +60,7 @@ def check_one(job: BatchJob) -> dict[str, Any]:
         if row is not None:
             row["cached"] = True
             return {"index": job.index, **row}
+    oracle = _oracle(job.robot, job.ee_frame, job.settings)
     result: OracleResult = oracle.check(scenario)
     row = result.row()
     if job.use_cache:
