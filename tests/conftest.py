@@ -38,6 +38,13 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.slow)
 
 
+@pytest.fixture(autouse=True)
+def _feasibility_cache_in_tmp(tmp_path: object, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The feasibility oracle's cache ($SELFMOTION_CACHE, which `selfmotion benchmark`
+    uses by default) in the test's own folder, never the user's home."""
+    monkeypatch.setenv("SELFMOTION_CACHE", str(tmp_path) + "/feasibility-cache")
+
+
 @pytest.fixture(scope="session")
 def wam() -> RobotModel:
     return wam7()

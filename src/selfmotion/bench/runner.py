@@ -285,12 +285,12 @@ def run_benchmark(
         # the bar starts once the engine is up, so an engine error prints alone
         bar = tqdm(total=len(jobs), unit="run", desc="benchmark", disable=not progress)
         if nf:
-            bar.set_postfix_str(f"feasibility 0/{nf}")
+            bar.set_postfix_str(f"feasibility 0 of {nf}")
 
         def done(i: int, row: dict[str, Any]) -> None:
             if i < nf:
                 verdict_rows.append(row)
-                bar.set_postfix_str(f"feasibility {len(verdict_rows)}/{nf}")
+                bar.set_postfix_str(f"feasibility {len(verdict_rows)} of {nf}")
                 return
             rows.append(row)
             run_index.append(jobs[i - nf][1])
