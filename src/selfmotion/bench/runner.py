@@ -11,6 +11,11 @@ are forked, so methods a user registered in the parent process
 workers are separate interpreters and only know the methods registered when
 selfmotion is imported. A pool never has more workers than there are runs.
 
+With ``feasibility`` options (the command's default), the oracle's job of
+every scenario (selfmotion.bench.feasibility) is queued first in the same
+batch, on the same workers, and each row gets its scenario's verdict in
+``feasible`` ("" without).
+
 Timing columns. On the Python loop (``loop`` "python") ``resolve_us_*`` and
 ``step_us_*`` are the median and p95 over the run's calls of the method's
 ``resolve`` and of the whole controller step (dynamic mode), as timed by
