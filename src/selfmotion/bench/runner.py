@@ -124,6 +124,18 @@ def _warm_up(scenario: Scenario, controller: str, mode: str) -> None:
     _WARM.add((controller, mode))
 
 
+def _compile_before_fork(cfg: BenchmarkConfig) -> None:
+    """Compile (or load) the compiled loop in this process before the workers are
+    forked, so they inherit it instead of each compiling it again (about a
+    minute per process with an empty numba cache). Every built-in method runs
+    through the same loop, so one short run of the first compiled method does it."""
+    scenario = _scenario(cfg, 0)
+    for name in cfg.controller_names():
+        if no_compiled_form(scenario, name, cfg.mode) is None:
+            _warm_up(scenario, name, cfg.mode)
+            return
+
+
 def run_single(
     scenario: Scenario, controller: str, mode: str, tolerance: float, loop: str = "python"
 ) -> RunMetrics:
@@ -284,6 +296,8 @@ def run_benchmark(
     run_index: list[int] = []
     verdict_rows: list[dict[str, Any]] = []
     own = engine is None
+    if own and cfg.engine == "local" and cfg.loop != "python":
+        _compile_before_fork(cfg)
     eng = make_benchmark_engine(cfg, len(jobs)) if engine is None else engine
     interrupted = False
     try:
