@@ -112,24 +112,6 @@ def friction(viscous: np.ndarray, coulomb: np.ndarray, qd: np.ndarray) -> np.nda
     return viscous * qd + coulomb * np.sign(qd)
 
 
-@njit(cache=True)
-def reference_command(
-    qd_ref: np.ndarray, qd_ref_prev: np.ndarray, has_prev: bool, dt: float, midpoint: bool
-) -> tuple[np.ndarray, np.ndarray]:
-    """(qd_cmd, qdd_ref): the held command and the backward difference of qd_ref.
-
-    qdd_ref = (qd_ref - qd_ref_prev) / dt, zero without a previous reference;
-    qd_cmd = qd_ref + (dt / 2) qdd_ref with the midpoint hold, else qd_ref
-    (control/torque.py, docs/discrete_time.md).
-    """
-    if has_prev:
-        qdd_ref = (qd_ref - qd_ref_prev) / dt
-    else:
-        qdd_ref = np.zeros(qd_ref.size)
-    if midpoint:
-        return qd_ref + 0.5 * dt * qdd_ref, qdd_ref
-    return qd_ref.copy(), qdd_ref
-
 
 @njit(cache=True)
 def manipulability(jac: np.ndarray, axes: np.ndarray) -> tuple[float, np.ndarray]:
@@ -340,38 +322,6 @@ def apf_resolve(
     return qd_ref, w, e_n, 0
 
 
-@njit(cache=True)
-def torque_law(
-    mass: np.ndarray,
-    coriolis: np.ndarray,
-    gravity: np.ndarray,
-    friction: np.ndarray,
-    gain: np.ndarray,
-    qdd_ref: np.ndarray,
-    qd_cmd: np.ndarray,
-    qd: np.ndarray,
-    jac: np.ndarray,
-    e: np.ndarray,
-) -> np.ndarray:
-    """tau = Y phi + K r + J^T e (41), Y phi = M qdd_r + Vm q_r + G + F(qd) (40), N m."""
-    return (
-        mass @ qdd_ref + coriolis @ qd_cmd + gravity + friction + gain * (qd_cmd - qd) + jac.T @ e
-    )
-
-
-@njit(cache=True)
-def implicit_velocity_step(
-    mass: np.ndarray,
-    rhs: np.ndarray,
-    damping: np.ndarray,
-    h: float,
-) -> tuple[np.ndarray, bool]:
-    """dqd with (M + h D) dqd = h rhs: one linearly implicit Euler step (sim/plant.py)."""
-    lhs = mass.copy()
-    for i in range(lhs.shape[0]):
-        lhs[i, i] += h * damping[i]
-    x, ok = cholesky_solve(lhs, (h * rhs).reshape(-1, 1))
-    return x[:, 0], ok
 
 
 # ---------------------------------------------------------------------------
@@ -786,52 +736,3 @@ def _cholesky_solve_at(low: np.ndarray, lo: int, m: int, x: np.ndarray, xo: int,
                 t -= low[lo + k * m + i] * x[xo + k * c + col]
             x[xo + i * c + col] = t / low[lo + i * m + i]
 
-
-@njit(cache=True)
-def reference_command_into(
-    qd_ref: np.ndarray,
-    qd_ref_prev: np.ndarray,
-    has_prev: bool,
-    dt: float,
-    midpoint: bool,
-    qd_cmd: np.ndarray,
-    qdd_ref: np.ndarray,
-) -> None:
-    """``reference_command`` into qd_cmd and qdd_ref (n,)."""
-    for i in range(qd_ref.size):
-        if has_prev:
-            qdd_ref[i] = (qd_ref[i] - qd_ref_prev[i]) / dt
-        else:
-            qdd_ref[i] = 0.0
-        if midpoint:
-            qd_cmd[i] = qd_ref[i] + 0.5 * dt * qdd_ref[i]
-        else:
-            qd_cmd[i] = qd_ref[i]
-
-
-@njit(cache=True)
-def torque_law_into(
-    mass: np.ndarray,
-    coriolis: np.ndarray,
-    gravity: np.ndarray,
-    friction: np.ndarray,
-    gain: np.ndarray,
-    qdd_ref: np.ndarray,
-    qd_cmd: np.ndarray,
-    qd: np.ndarray,
-    jac: np.ndarray,
-    e: np.ndarray,
-    tau: np.ndarray,
-) -> None:
-    """``torque_law`` (41) into tau (n,), N m."""
-    n = qd.size
-    for i in range(n):
-        mq = 0.0
-        cq = 0.0
-        for j in range(n):
-            mq += mass[i, j] * qdd_ref[j]
-            cq += coriolis[i, j] * qd_cmd[j]
-        je = 0.0
-        for r in range(jac.shape[0]):
-            je += jac[r, i] * e[r]
-        tau[i] = mq + cq + gravity[i] + friction[i] + gain[i] * (qd_cmd[i] - qd[i]) + je

@@ -2,8 +2,8 @@
 
 States are random WAM configurations; the references are ``kernels.apf_resolve``
 as ApfResolver used it (a singular step reports the starting W and zeros) and
-``kernels.joint_limit_terms`` / ``manipulability`` / ``reference_command`` /
-``torque_law``.
+``kernels.joint_limit_terms`` / ``manipulability``; the hold and torque stages
+(step.stages) against their formulas.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from selfmotion.control.weights import IdentityWeights
 from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy import PAPER_Z, FuzzyWeights, gaussian_family, triangular_family
 from selfmotion.robot.model import RobotModel
-from selfmotion.step import linalg
+from selfmotion.step import linalg, stages
 from selfmotion.step.methods import APF
 from selfmotion.step.status import NO_RULE, OK, SINGULAR
 from selfmotion.step.workspace import workspace
@@ -276,25 +276,30 @@ def test_subtask_kernels_into_equal_the_originals(
     assert np.isnan(kernels.manipulability(bad, axes)[0])
 
 
-def test_reference_command_and_torque_law_into(wam: RobotModel, rng: np.random.Generator) -> None:
-    n = wam.n
-    cmd, acc, tau = np.empty(n), np.empty(n), np.empty(n)
+def test_hold_and_torque_stages_against_the_formulas(
+    wam: RobotModel, rng: np.random.Generator
+) -> None:
+    """step.stages.hold_stage and torque_stage (41) against the formulas written in numpy."""
+    n, dt = wam.n, 1e-3
+    cmd, acc, tau, y_phi = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for q in random_configurations(wam, rng, 20):
         qd, qr, qr_prev = rng.normal(size=(3, n))
         for has_prev in (True, False):
             for midpoint in (True, False):
-                c0, a0 = kernels.reference_command(qr, qr_prev, has_prev, 1e-3, midpoint)
-                kernels.reference_command_into(qr, qr_prev, has_prev, 1e-3, midpoint, cmd, acc)
-                np.testing.assert_array_equal(cmd, c0)
-                np.testing.assert_array_equal(acc, a0)
+                mem = np.r_[qr_prev, 1.0 if has_prev else 0.0]
+                stages.hold_stage(qr, True, mem, dt, midpoint, cmd, acc)
+                qdd = (qr - qr_prev) / dt if has_prev else np.zeros(n)
+                np.testing.assert_allclose(acc, qdd, rtol=1e-15, atol=0)
+                np.testing.assert_allclose(cmd, qr + 0.5 * dt * qdd if midpoint else qr, rtol=1e-15)
+                np.testing.assert_array_equal(mem, np.r_[qr, 1.0])  # an OK step is remembered
         kin = wam.kinematics(q)
-        args = (
-            wam.mass_matrix(q), wam.coriolis_matrix(q, qd), wam.gravity(q), wam.friction(qd),
-            np.full(n, 40.0), rng.normal(size=n), qr, qd, np.ascontiguousarray(kin.jacobian),
-            rng.normal(scale=0.01, size=3),
-        )  # fmt: skip
-        kernels.torque_law_into(*args, tau)
-        assert _close(tau, kernels.torque_law(*args)) <= TOL
+        m, c, g = wam.mass_matrix(q), wam.coriolis_matrix(q, qd), wam.gravity(q)
+        k, e = np.full(n, 40.0), rng.normal(scale=0.01, size=3)
+        stages.matrix_y_phi(m, c, g, acc, cmd, y_phi)
+        jac = np.ascontiguousarray(kin.jacobian)
+        stages.torque_stage(y_phi, wam.viscous, wam.coulomb, k, cmd, qd, jac, e, tau)
+        expected = m @ acc + c @ cmd + g + wam.friction(qd) + k * (cmd - qd) + jac.T @ e
+        assert _close(tau, expected) <= 1e-12
 
 
 def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator) -> None:
@@ -319,11 +324,11 @@ def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator)
     assert allocations_per_call(kernels.joint_limit_terms_into, q, wam.lower, wam.upper,
                                 beta[:n], grad[:n]) == 0  # fmt: skip
     assert allocations_per_call(kernels.manipulability_into, jac, axes, beta, grad, n, ws) == 0
-    assert allocations_per_call(kernels.reference_command_into, out[0], out[1], True, 1e-3,
-                                True, out[2], beta[:n]) == 0  # fmt: skip
-    mat = np.eye(n)
-    assert allocations_per_call(kernels.torque_law_into, mat, mat, q, q, q, q, q, q, jac,
-                                s["v"], out[0]) == 0  # fmt: skip
+    mem = np.zeros(n + 1)
+    assert allocations_per_call(stages.hold_stage, out[0], True, mem, 1e-3, True, out[1],
+                                out[2]) == 0  # fmt: skip
+    assert allocations_per_call(stages.torque_stage, q, q, q, q, q, q, jac, s["v"],
+                                out[0]) == 0  # fmt: skip
     pinv, proj = np.empty((n, 3)), np.empty((n, n))
     assert allocations_per_call(linalg.weighted_pinv_blas, jac, q, pinv, proj, ws) == 0
 

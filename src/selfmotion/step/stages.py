@@ -49,14 +49,6 @@ def hold_stage(
         mem[n] = 1.0
 
 
-@njit(cache=True)
-def friction_into(
-    viscous: np.ndarray, coulomb: np.ndarray, qd: np.ndarray, out: np.ndarray
-) -> None:
-    """F(qd) = B qd + F_c sign(qd) of (3), N m."""
-    for i in range(qd.size):
-        out[i] = viscous[i] * qd[i] + coulomb[i] * np.sign(qd[i])
-
 
 @njit(cache=True, inline="always")
 def torque_stage(
