@@ -28,7 +28,7 @@ def success_rates(summary: dict[str, Any], path: Path, title: str) -> Path:
                    label=f"feasible ({100 * ceiling:.1f}%)")
     ax.set_xticks(x, names, rotation=30, ha="right")
     ax.set_ylabel("% of scenarios")
-    ax.set_ylim(0, 118)
+    ax.set_ylim(0, 128)  # room above the 100 % bars for the legend
     ax.set_yticks(range(0, 101, 20))
     ax.set_title(title)
     ax.legend(loc="upper right", ncol=3)
