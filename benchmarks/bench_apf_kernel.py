@@ -27,7 +27,9 @@ from __future__ import annotations
 import argparse
 import ctypes
 import os
+import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -43,6 +45,9 @@ from selfmotion.step.workspace import workspace
 from selfmotion.subtasks.base import evaluate_subtasks
 from selfmotion.subtasks.joint_limits import JointLimitSubtask
 from selfmotion.subtasks.manipulability import ManipulabilitySubtask
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the old kernels live in tests/
+from tests import reference_kernels
 
 _libc = ctypes.CDLL(None)
 _clock_gettime = _libc.clock_gettime
@@ -76,7 +81,7 @@ def _loop_old(
         s = k % jac.shape[0]
         t0 = _now(buf)
         y = kernels.auxiliary_signals(beta[s], ks)
-        qd_ref, w, e_n, status = kernels.apf_resolve(
+        qd_ref, w, e_n, status = reference_kernels.apf_resolve(
             jac[s], grad[s], y, qd[s], v[s], ks, transpose, w_prev, iterations, scale,
             fuzzy, adaptive,
         )  # fmt: skip
@@ -168,7 +173,7 @@ def bench(name: str, resolver: ApfResolver, st: dict[str, np.ndarray], calls: in
         i = k % k_states
         t0 = time.perf_counter_ns()
         y = kernels.auxiliary_signals(st["beta"][i], s.ks)
-        _, w_new, _, status = kernels.apf_resolve(
+        _, w_new, _, status = reference_kernels.apf_resolve(
             st["jac"][i], st["grad"][i], y, st["qd"][i], st["v"][i], s.ks, transpose, w_prev,
             s.w_iterations, scale, fuzzy, adaptive,
         )  # fmt: skip

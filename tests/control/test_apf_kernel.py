@@ -26,6 +26,7 @@ from selfmotion.step.workspace import workspace
 from selfmotion.subtasks.base import evaluate_subtasks
 from selfmotion.subtasks.joint_limits import JointLimitSubtask
 from selfmotion.subtasks.manipulability import ManipulabilitySubtask
+from tests import reference_kernels
 from tests.alloc import allocations_per_call
 from tests.conftest import random_configurations
 
@@ -54,7 +55,7 @@ def _old(s: dict, resolver: ApfResolver, w_start: np.ndarray) -> tuple:
     weights = resolver.weights
     adaptive = bool(weights.adaptive)
     engine = weights.engine if adaptive else FuzzyWeights().engine  # type: ignore[attr-defined]
-    qd_ref, w, e_n, status = kernels.apf_resolve(
+    qd_ref, w, e_n, status = reference_kernels.apf_resolve(
         s["jac"],
         s["grad"],
         kernels.auxiliary_signals(s["beta"], st.ks),

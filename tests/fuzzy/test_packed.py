@@ -1,4 +1,4 @@
-"""The allocation-free Mamdani kernel on the packed engine against kernels.mamdani and skfuzzy."""
+"""The allocation-free Mamdani kernel on the packed engine against the old kernel and skfuzzy."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from selfmotion.fuzzy import (
     gaussian_family,
     triangular_family,
 )
+from tests import reference_kernels
 from tests.alloc import allocations_per_call
 
 TOL = 1e-14
@@ -43,7 +44,7 @@ def test_packed_mamdani_equals_kernels_mamdani(
         fw = FuzzyWeights(z, FAMILIES[family], grid_points=grid)
         e = _inputs(rng, z)
         for total in (e.sum(), z[1], z[2], 0.0, 3.0 * z[2]):
-            old, fired = kernels.mamdani(e, total, *fw.engine.arrays)
+            old, fired = reference_kernels.mamdani(e, total, *fw.engine.arrays)
             # a 3-point grid can miss every fired set: both must say so
             assert kernels.mamdani_into(e, total, fw.engine.packed, out, scratch) == fired
             if not fired:
@@ -73,7 +74,7 @@ def test_exact_centroid_into_equals_exact_centroid(rng: np.random.Generator) -> 
         fa, fb, cuts = np.empty(3), np.empty(3), np.empty(5)
         for _ in range(200):
             level = rng.uniform(size=3) * (rng.uniform(size=3) < 0.7)
-            old = kernels.exact_centroid(level, pts, vals)
+            old = reference_kernels.exact_centroid(level, pts, vals)
             new = kernels.exact_centroid_into(level, fw.engine.packed, fa, fb, cuts)
             assert new[0] == pytest.approx(old[0], rel=TOL, abs=TOL)
             assert new[1] == pytest.approx(old[1], rel=TOL, abs=TOL)
@@ -95,7 +96,7 @@ def test_no_rule_is_reported() -> None:
     fw = FuzzyWeights(PAPER_Z)
     e = np.array([0.1, np.nan, 0.2])
     assert not kernels.mamdani_into(e, 0.3, fw.engine.packed, np.empty(3), np.empty(64))
-    assert not kernels.mamdani(e, 0.3, *fw.engine.arrays)[1]
+    assert not reference_kernels.mamdani(e, 0.3, *fw.engine.arrays)[1]
 
 
 @pytest.mark.parametrize("family", list(FAMILIES))

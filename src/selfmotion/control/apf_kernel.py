@@ -1,11 +1,11 @@
 """The APF resolver (16), (26), (45) with the fuzzy W of Section 4.1 as one step kernel.
 
 ``resolve_apf`` follows the kernel contract of ``selfmotion.step.methods``
-and computes what ``kernels.apf_resolve`` computes for ``ApfResolver``,
+and computes what ``tests.reference_kernels.apf_resolve`` computes for ``ApfResolver``,
 allocating nothing: the fuzzy engine is read from the packed parameter
 vector and every temporary lives in ``ws`` at a fixed offset (no array
 views on the loop path). The products go through the same BLAS calls as
-``kernels.apf_resolve`` (``np.dot(a, b, out)``,
+``tests.reference_kernels.apf_resolve`` (``np.dot(a, b, out)``,
 ``step.linalg.weighted_pinv_blas``), so the results are bit for bit those of
 the allocating kernel and the frozen golden logs still hold at 1e-12 (with
 loop products (``step.linalg.weighted_pinv_at``, ``matvec_at``) the last-bit differences
@@ -23,7 +23,7 @@ p[4]  1 = adaptive (W = fuzzy(e_N)), 0 = W kept (W = I for the
 p[5]  n, the number of joints the vector was built for
 p[6]  offset of the packed fuzzy engine in p (= APF_HEADER), or 0
       when not adaptive
-p[7]  products: 0 = BLAS, bit for bit kernels.apf_resolve (default);
+p[7]  products: 0 = BLAS, bit for bit tests.reference_kernels.apf_resolve (default);
       1 = loops (step.linalg.weighted_pinv_at, matvec_at): faster, equal
       to 1e-13 but not bit for bit
 p[8:] the packed engine (``MamdaniEngine.packed``, layout
@@ -91,7 +91,7 @@ def pack_params(
 # The temporaries live in ws at fixed offsets (resolve_apf); the helpers take
 # (array, offset) pairs so that the loop products create no array views
 # (step.linalg's ``*_at`` kernels). The BLAS path makes its views here, for
-# the np.dot calls of kernels.apf_resolve.
+# the np.dot calls of tests.reference_kernels.apf_resolve.
 
 
 @njit(cache=True, inline="always")

@@ -46,7 +46,7 @@ class MamdaniEngine:
 
     Product implication followed by max aggregation equals scaling each output
     set by the largest strength among the rules that name it; the compiled
-    kernel (``kernels.mamdani_into`` on ``packed``; ``kernels.mamdani`` on
+    kernel (``kernels.mamdani_into`` on ``packed``; ``tests.reference_kernels.mamdani`` on
     ``arrays`` is the allocating original) aggregates that way, one joint at a
     time.
     """
@@ -79,7 +79,7 @@ class MamdaniEngine:
         inner = [x for mu in sets.weight for x in mu.xs if lo < x < hi]
         out_pts = np.unique(np.concatenate([[lo, hi], inner]))
         out_vals = np.ascontiguousarray(np.vstack([mu(out_pts) for mu in sets.weight]))
-        # The engine as plain arrays, the form kernels.mamdani takes.
+        # The engine as plain arrays, the form tests.reference_kernels.mamdani takes.
         self.arrays = (
             err_xs,
             err_ys,
