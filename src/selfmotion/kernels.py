@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from selfmotion.step import linalg
+
 # Reciprocal pivot bound below which J W^-1 J^T is treated as singular.
 SINGULAR_RCOND = 1e-12
 
@@ -493,12 +495,12 @@ def manipulability_into(
         return
     bv = np.sqrt(det)
     beta[row] = bv
-    if not _cholesky_at(ws, a, ws, low, 3):
+    if not linalg.cholesky_factor_at(ws, a, ws, low, 3):
         return
     for i in range(3):
         for j in range(n):
             ws[b + i * n + j] = jac[i, j]
-    _cholesky_solve_at(ws, low, 3, ws, b, n)
+    linalg.cholesky_solve_factored_at(ws, low, 3, ws, b, n)
     s0 = s1 = s2 = 0.0
     for k in range(n - 1, -1, -1):  # suffix sums of J_j x B_j
         s0 += jac[1, k] * ws[b + 2 * n + k] - jac[2, k] * ws[b + n + k]
@@ -518,46 +520,4 @@ def manipulability_into(
         p0 += b1 * axes[2, k] - b2 * axes[1, k]
         p1 += b2 * axes[0, k] - b0 * axes[2, k]
         p2 += b0 * axes[1, k] - b1 * axes[0, k]
-
-
-@njit(cache=True, inline="always")
-def _cholesky_at(a: np.ndarray, ao: int, low: np.ndarray, lo: int, m: int) -> bool:
-    """The factorisation of ``cholesky_solve`` (same pivot test) of the row-major (m, m)
-    block a[ao:] into low[lo:] (upper triangle zeroed)."""
-    for i in range(m):
-        for j in range(m):
-            low[lo + i * m + j] = 0.0
-    scale = 0.0
-    for i in range(m):
-        scale += a[ao + i * m + i]
-    tol = SINGULAR_RCOND * scale / m
-    for j in range(m):
-        s = a[ao + j * m + j]
-        for k in range(j):
-            s -= low[lo + j * m + k] * low[lo + j * m + k]
-        if not s > tol:
-            return False
-        low[lo + j * m + j] = np.sqrt(s)
-        for i in range(j + 1, m):
-            t = a[ao + i * m + j]
-            for k in range(j):
-                t -= low[lo + i * m + k] * low[lo + j * m + k]
-            low[lo + i * m + j] = t / low[lo + j * m + j]
-    return True
-
-
-@njit(cache=True, inline="always")
-def _cholesky_solve_at(low: np.ndarray, lo: int, m: int, x: np.ndarray, xo: int, c: int) -> None:
-    """The substitutions of ``cholesky_solve``, overwriting the row-major x[xo:] (m, c)."""
-    for col in range(c):
-        for i in range(m):
-            t = x[xo + i * c + col]
-            for k in range(i):
-                t -= low[lo + i * m + k] * x[xo + k * c + col]
-            x[xo + i * c + col] = t / low[lo + i * m + i]
-        for i in range(m - 1, -1, -1):
-            t = x[xo + i * c + col]
-            for k in range(i + 1, m):
-                t -= low[lo + k * m + i] * x[xo + k * c + col]
-            x[xo + i * c + col] = t / low[lo + i * m + i]
 
