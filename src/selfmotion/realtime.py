@@ -29,7 +29,7 @@ import numpy as np
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.compiled import MESSAGES
-from selfmotion.step.controller import checked_control_step, output_size
+from selfmotion.step.controller import checked_control_step, output_size, output_views
 from selfmotion.step.pack import pack_controller
 from selfmotion.step.status import Status
 from selfmotion.step.workspace import workspace
@@ -82,17 +82,11 @@ class RealtimeController:
         self._mem = np.zeros(packed.memory_size)
         self._ws = workspace(packed.n, packed.n_beta)
         self._out = np.zeros(output_size(packed.n, packed.n_beta))
-        n = self.n
         self._dynamic = mode == "dynamic"
-        self.tau = self._out[0:n]
-        """tau of the last step (N m), a view of the output buffer."""
-        self.qd_ref = self._out[n : 2 * n]
-        """The held joint-velocity command of the last step (rad/s)."""
-        self.w = self._out[2 * n : 3 * n]
-        self.e_n = self._out[3 * n : 4 * n]
-        self.x = self._out[4 * n : 4 * n + 3]
-        self.e = self._out[4 * n + 3 : 4 * n + 6]
-        self.beta = self._out[4 * n + 6 :]
+        # The last step's tau (N m), held qd_ref (rad/s), W, e_N, x, e (m) and beta:
+        # views of the output buffer the compiled step writes.
+        views = output_views(self._out, packed.n, packed.n_beta)
+        self.tau, self.qd_ref, self.w, self.e_n, self.x, self.e, self.beta = views
         self._result = self.tau if self._dynamic else self.qd_ref
         self._code = int(Status.OK)
         self._warm_up(scenario)

@@ -31,6 +31,22 @@ def output_size(n: int, n_beta: int) -> int:
 
 
 @njit(cache=True, inline="always")
+def output_views(
+    out: np.ndarray, n: int, nb: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(tau, qd_cmd, w, e_n, x, e, beta): the parts of the output vector (module docstring)."""
+    return (
+        out[0:n],
+        out[n : 2 * n],
+        out[2 * n : 3 * n],
+        out[3 * n : 4 * n],
+        out[4 * n : 4 * n + 3],
+        out[4 * n + 3 : 4 * n + 6],
+        out[4 * n + 6 : 4 * n + 6 + nb],
+    )
+
+
+@njit(cache=True, inline="always")
 def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
     """Views of a packed chain (step.pack.pack_chain) as the chain kernels' tuple."""
     o = off
@@ -123,13 +139,7 @@ def control_step_on(
     """:func:`control_step` on the controller's chain already unpacked (the compiled loop)."""
     n = ip[P.I_N]
     nb = ip[P.I_NB]
-    tau = out[0:n]
-    qd_cmd = out[n : 2 * n]
-    w = out[2 * n : 3 * n]
-    e_n = out[3 * n : 4 * n]
-    x = out[4 * n : 4 * n + 3]
-    e = out[4 * n + 3 : 4 * n + 6]
-    beta = out[4 * n + 6 : 4 * n + 6 + nb]
+    tau, qd_cmd, w, e_n, x, e, beta = output_views(out, n, nb)
     o = 0
     jac = ws[o : o + 3 * n].reshape((3, n))
     o += 3 * n

@@ -18,7 +18,7 @@ from selfmotion.robot import chain as ch
 from selfmotion.sim.safety import RULE_LOWER, RULE_NON_FINITE, RULE_NONE, RULE_TORQUE, check_step
 from selfmotion.step import pack as P
 from selfmotion.step import status as S
-from selfmotion.step.controller import control_step_on, observe_stage, unpack_chain
+from selfmotion.step.controller import control_step_on, observe_stage, output_views, unpack_chain
 from selfmotion.step.stages import plant_substep
 
 
@@ -64,13 +64,7 @@ def run_loop(
     """
     n = q.size
     nb = ip[P.I_NB]
-    tau = out[0:n]
-    qd_cmd = out[n : 2 * n]
-    w = out[2 * n : 3 * n]
-    e_n = out[3 * n : 4 * n]
-    x = out[4 * n : 4 * n + 3]
-    e = out[4 * n + 3 : 4 * n + 6]
-    beta = out[4 * n + 6 : 4 * n + 6 + nb]
+    tau, qd_cmd, w, e_n, x, e, beta = output_views(out, n, nb)
     q_before = np.empty(n)
     qd_meas = np.empty(n)
     bias = np.empty(n)
