@@ -83,7 +83,12 @@ from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
-from selfmotion.feasibility.oracle import DEFAULT_ACCELERATION_LIMIT, first_guess
+from selfmotion.feasibility.oracle import (
+    DEFAULT_ACCELERATION_LIMIT,
+    first_guess,
+    pack_trajectory,
+    unpack_trajectory,
+)
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.trajectory import Trajectory
 from selfmotion.validation import FloatArray, check_positive
@@ -297,16 +302,10 @@ class WindowProblem:
         return self._warm_solver
 
     def pack(self, q: FloatArray, qd: FloatArray, u: FloatArray) -> FloatArray:
-        return np.concatenate([q.ravel(order="F"), qd.ravel(order="F"), u.ravel(order="F")])
+        return pack_trajectory(q, qd, u)
 
     def unpack(self, z: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        n, k = self.n, self.knots
-        a, b = n * (k + 1), 2 * n * (k + 1)
-        return (
-            z[:a].reshape((n, k + 1), order="F"),
-            z[a:b].reshape((n, k + 1), order="F"),
-            z[b:].reshape((n, k), order="F"),
-        )
+        return unpack_trajectory(z, self.n, self.knots)
 
     def solve(
         self,

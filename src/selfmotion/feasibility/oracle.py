@@ -185,6 +185,24 @@ def joint_velocity_limits(robot: RobotModel, settings: OracleSettings) -> FloatA
     return velocity_limits(robot.model.velocityLimit, settings.velocity_default)
 
 
+def pack_trajectory(q: FloatArray, qd: FloatArray, u: FloatArray) -> FloatArray:
+    """The decision vector z of a transcription from its (n, N+1) q, (n, N+1) qd and
+    (n, N) qdd arrays (column-major, like casadi's vec)."""
+    return np.concatenate([q.ravel(order="F"), qd.ravel(order="F"), u.ravel(order="F")])
+
+
+def unpack_trajectory(
+    z: FloatArray, n: int, knots: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(q, qd, qdd) of :func:`pack_trajectory`'s z for n joints and ``knots`` intervals."""
+    a, b = n * (knots + 1), 2 * n * (knots + 1)
+    return (
+        z[:a].reshape((n, knots + 1), order="F"),
+        z[a:b].reshape((n, knots + 1), order="F"),
+        z[b:].reshape((n, knots), order="F"),
+    )
+
+
 class Transcription:
     """The NLP of the module docstring for one arm, N and T, built once (casadi SX)."""
 
@@ -232,17 +250,10 @@ class Transcription:
         )
 
     def pack(self, q: FloatArray, qd: FloatArray, u: FloatArray) -> FloatArray:
-        """z from (n, N+1), (n, N+1), (n, N) arrays (column-major like casadi's vec)."""
-        return np.concatenate([q.ravel(order="F"), qd.ravel(order="F"), u.ravel(order="F")])
+        return pack_trajectory(q, qd, u)
 
     def unpack(self, z: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        n, k = self.n, self.knots
-        a, b = n * (k + 1), 2 * n * (k + 1)
-        return (
-            z[:a].reshape((n, k + 1), order="F"),
-            z[a:b].reshape((n, k + 1), order="F"),
-            z[b:].reshape((n, k), order="F"),
-        )
+        return unpack_trajectory(z, self.n, self.knots)
 
     def solve(
         self,
