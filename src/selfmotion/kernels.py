@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from selfmotion.step import linalg
+from selfmotion.step import linalg, stages
 
 # Reciprocal pivot bound below which J W^-1 J^T is treated as singular.
 SINGULAR_RCOND = 1e-12
@@ -111,7 +111,10 @@ def auxiliary_signals(beta: np.ndarray, ks: float) -> np.ndarray:
 @njit(cache=True)
 def friction(viscous: np.ndarray, coulomb: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """F(qd) = B qd + F_c sign(qd) of (3), N m."""
-    return viscous * qd + coulomb * np.sign(qd)
+    out = np.empty(qd.size)
+    for i in range(qd.size):
+        out[i] = stages.friction_term(viscous[i], coulomb[i], qd[i])
+    return out
 
 
 

@@ -24,6 +24,12 @@ from selfmotion.step.linalg import cholesky_factor_at, cholesky_solve_factored_a
 
 
 @njit(cache=True, inline="always")
+def friction_term(viscous: float, coulomb: float, qd: float) -> float:
+    """One joint's F(qd) = B qd + F_c sign(qd) of (3), N m: the one place it is written."""
+    return viscous * qd + coulomb * np.sign(qd)
+
+
+@njit(cache=True, inline="always")
 def hold_stage(
     qd_ref: np.ndarray,
     ok: bool,
@@ -72,7 +78,7 @@ def torque_stage(
         s = 0.0
         for r in range(m):
             s += jac[r, i] * e[r]
-        f = viscous[i] * qd[i] + coulomb[i] * np.sign(qd[i])
+        f = friction_term(viscous[i], coulomb[i], qd[i])
         tau[i] = y_phi[i] + f + gain[i] * (qd_cmd[i] - qd[i]) + s
 
 
@@ -121,7 +127,7 @@ def plant_substep(
         for j in range(n):
             ws[i * n + j] = mass[i, j]
         ws[i * n + i] += h * (gain[i] + viscous[i])
-        f = viscous[i] * qd[i] + coulomb[i] * np.sign(qd[i])
+        f = friction_term(viscous[i], coulomb[i], qd[i])
         ws[rhs + i] = h * (tau[i] - gain[i] * (qd[i] - qd_meas[i]) - bias[i] - f)
     if not cholesky_factor_at(ws, 0, ws, low, n):
         return False
