@@ -29,7 +29,14 @@ import numpy as np
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.compiled import MESSAGES
-from selfmotion.step.controller import checked_control_step, output_size, output_views
+from selfmotion.step.controller import (
+    BUFFER_FIELDS,
+    WRONG_SHAPE,
+    buffer_control_step,
+    buffer_layout,
+    output_size,
+    output_views,
+)
 from selfmotion.step.pack import pack_controller
 from selfmotion.step.status import Status
 from selfmotion.step.workspace import workspace
@@ -77,12 +84,20 @@ class RealtimeController:
         self.mode: RealtimeMode = mode
         self.n = packed.n
         self.n_beta = packed.n_beta
-        self._fp = packed.fp
-        self._ip = packed.ip
-        self._mem = np.zeros(packed.memory_size)
-        self._ws = workspace(packed.n, packed.n_beta)
-        self._out = np.zeros(output_size(packed.n, packed.n_beta))
         self._dynamic = mode == "dynamic"
+        # fp, the memory, the scratch, the output vector and dt in one buffer
+        # (step.controller.buffer_layout); the attributes are views of it.
+        ws_size = workspace(packed.n, packed.n_beta).size
+        out_size = output_size(packed.n, packed.n_beta)
+        self._buf, self._ip_buf = buffer_layout(
+            packed.fp, packed.ip, packed.memory_size, ws_size, out_size, self.dt, self._dynamic
+        )
+        ends = self._ip_buf[-BUFFER_FIELDS:-1]
+        self._fp = self._buf[: ends[0]]
+        self._ip = packed.ip
+        self._mem = self._buf[ends[0] : ends[1]]
+        self._ws = self._buf[ends[1] : ends[2]]
+        self._out = self._buf[ends[2] : ends[3]]
         # The last step's tau (N m), held qd_ref (rad/s), W, e_N, x, e (m) and beta:
         # views of the output buffer the compiled step writes.
         views = output_views(self._out, packed.n, packed.n_beta)
@@ -101,7 +116,7 @@ class RealtimeController:
         x_d, xd_d = scenario.trajectory(0.0)
         q = np.ascontiguousarray(scenario.q0, dtype=float)
         self.step(0.0, q, np.zeros(self.n), np.asarray(x_d, float), np.asarray(xd_d, float))
-        checked_control_step.disable_compile()
+        buffer_control_step.disable_compile()
         self.reset()
 
     def reset(self, q0: FloatArray | None = None) -> None:
@@ -128,30 +143,18 @@ class RealtimeController:
         t (s) is the step's time (the methods here do not use it beyond the
         task); x_d, xd_d the desired position (m) and velocity (m/s).
         """
-        n = self.n
-        if q.shape[0] != n or qd.shape[0] != n or x_d.shape[0] != 3 or xd_d.shape[0] != 3:
-            raise SelfmotionError(
-                f"step needs q, qd of length {n} and x_d, xd_d of length 3; got "
-                f"{q.shape}, {qd.shape}, {x_d.shape}, {xd_d.shape}"
-            )
         try:
-            self._code = checked_control_step(
-                self._fp,
-                self._ip,
-                self._mem,
-                self._ws,
-                self._out,
-                q,
-                qd,
-                x_d,
-                xd_d,
-                self.dt,
-                self._dynamic,
-            )
+            code = buffer_control_step(self._buf, self._ip_buf, q, qd, x_d, xd_d)
         except TypeError as exc:  # numba's dispatcher refuses other dtypes / layouts
             raise SelfmotionError(
                 f"step needs float64 arrays for q, qd, x_d and xd_d: {exc}"
             ) from None
+        if code == WRONG_SHAPE:
+            raise SelfmotionError(
+                f"step needs q, qd of length {self.n} and x_d, xd_d of length 3; got "
+                f"{np.shape(q)}, {np.shape(qd)}, {np.shape(x_d)}, {np.shape(xd_d)}"
+            )
+        self._code = code
         return self._result
 
     @property

@@ -252,3 +252,42 @@ def checked_control_step(
             out[i] = 0.0
         return S.INVALID_STATE
     return control_step(fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
+
+
+# The real-time API keeps the packed vector, the memory, the scratch, the
+# output vector and dt in one float64 buffer, carved by BUFFER_FIELDS offsets
+# appended to ip: every array argument costs numba's dispatcher about 50 ns
+# per call from Python, a third of the Python-side cost of a step.
+BUFFER_FIELDS = 5  # ip[-5:] = [end of fp, end of mem, end of ws, end of out, 1 = dynamic]
+WRONG_SHAPE = -1
+
+
+def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, out_size: int,
+                  dt: float, dynamic: bool) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(buf, ip_buf) for :func:`buffer_control_step`: buf = [fp | mem | ws | out | dt], zeros
+    but fp and dt; ip_buf = ip followed by the BUFFER_FIELDS offsets."""
+    ends = np.cumsum([fp.size, mem_size, ws_size, out_size])
+    buf = np.zeros(int(ends[-1]) + 1)
+    buf[: fp.size] = fp
+    buf[-1] = dt
+    ip_buf = np.concatenate([ip, ends.astype(ip.dtype), np.array([1 if dynamic else 0], ip.dtype)])
+    return buf, ip_buf
+
+
+@njit(cache=True)
+def buffer_control_step(
+    buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray, x_d: np.ndarray,
+    xd_d: np.ndarray,
+) -> int:  # fmt: skip
+    """:func:`checked_control_step` on the buffer of :func:`buffer_layout`; WRONG_SHAPE
+    (nothing computed) when q, qd are not of length n or x_d, xd_d not of length 3."""
+    b = ip.size - BUFFER_FIELDS
+    n = ip[P.I_N]
+    if q.size != n or qd.size != n or x_d.size != 3 or xd_d.size != 3:
+        return WRONG_SHAPE
+    fp = buf[0 : ip[b]]
+    mem = buf[ip[b] : ip[b + 1]]
+    ws = buf[ip[b + 1] : ip[b + 2]]
+    out = buf[ip[b + 2] : ip[b + 3]]
+    return checked_control_step(fp, ip, mem, ws, out, q, qd, x_d, xd_d, buf[ip[b + 3]],
+                                ip[b + 4] != 0)  # fmt: skip
