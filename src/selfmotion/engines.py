@@ -5,7 +5,8 @@ its candidates on them, ``selfmotion benchmark`` its (scenario, method) runs.
 Every engine has the same contract: ``map(fn, xs, on_done)`` returns
 ``[fn(x) for x in xs]`` in input order, calls ``on_done(i, result)`` as each
 one finishes (in completion order), and on Ctrl-C cancels what is still queued
-and re-raises KeyboardInterrupt. ``fn`` and every ``x`` must be picklable for
+and re-raises KeyboardInterrupt (the serial engine after the candidate in
+progress has finished and been reported). ``fn`` and every ``x`` must be picklable for
 every engine but the serial one (module-level functions, frozen dataclasses
 such as :class:`selfmotion.tune.cost.ControllerCost`, tuples of those).
 
@@ -28,6 +29,7 @@ from types import TracebackType
 from typing import Any, Literal, Protocol, TypeVar
 
 from selfmotion.errors import SelfmotionError
+from selfmotion.interrupts import deferred_sigint
 
 T = TypeVar("T")
 EngineName = Literal["serial", "local", "dask", "ray"]
@@ -70,7 +72,14 @@ class _Base:
 
 
 class SerialEngine(_Base):
-    """Evaluates in the calling process, one candidate after another."""
+    """Evaluates in the calling process, one candidate after another.
+
+    Ctrl-C is taken between candidates: a SIGINT while one is evaluated is
+    held until it has finished and ``on_done`` has seen it, then raised as
+    KeyboardInterrupt (so a finished run is never lost, and no
+    KeyboardInterrupt is raised inside compiled code, which numba turned into
+    a SystemError); a second SIGINT while waiting raises at once.
+    """
 
     name = "serial"
 
@@ -79,10 +88,11 @@ class SerialEngine(_Base):
     ) -> list[T]:
         out = []
         for i, x in enumerate(xs):
-            r = fn(x)
-            out.append(r)
-            if on_done is not None:
-                on_done(i, r)
+            with deferred_sigint(patience=2):
+                r = fn(x)
+                out.append(r)
+                if on_done is not None:
+                    on_done(i, r)
         return out
 
 
@@ -96,10 +106,13 @@ def _collect(futures: list[Any], on_done: OnDone | None, done_of: Callable[..., 
     index = {id(f): i for i, f in enumerate(futures)}
     results: list[Any] = [None] * len(futures)
     for f in done_of(futures):
-        i = index[id(f)]
-        results[i] = f.result()
-        if on_done is not None:
-            on_done(i, results[i])
+        # held between fetching a result and reporting it, so a result that
+        # came back is never dropped by a Ctrl-C landing in between
+        with deferred_sigint():
+            i = index[id(f)]
+            results[i] = f.result()
+            if on_done is not None:
+                on_done(i, results[i])
     return results
 
 
@@ -308,12 +321,13 @@ class RayEngine(_Base):
         while running:
             done, _ = ray.wait(list(running), num_returns=1)
             for r in done:
-                i = running.pop(r)
-                results[i] = ray.get(r)
-                if nxt < len(items):
-                    submit()
-                if on_done is not None:
-                    on_done(i, results[i])
+                with deferred_sigint():  # as in _collect: a fetched result is reported
+                    i = running.pop(r)
+                    results[i] = ray.get(r)
+                    if nxt < len(items):
+                        submit()
+                    if on_done is not None:
+                        on_done(i, results[i])
         return results
 
     def close(self) -> None:

@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from selfmotion.report.output import save_figure
+
 
 def success_rates(summary: dict[str, Any], path: Path, title: str) -> Path:
     """Bar chart: success and completed rate per controller, and the feasibility
@@ -34,7 +36,7 @@ def success_rates(summary: dict[str, Any], path: Path, title: str) -> Path:
     ax.legend(loc="upper right", ncol=3)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -65,7 +67,7 @@ def error_distributions(
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -85,6 +87,6 @@ def margin_distributions(
         lbl.set_horizontalalignment("right")
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path

@@ -29,7 +29,7 @@ JIT or cache load is counted) and ``resolve_us_*`` is NaN.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -204,6 +204,15 @@ def _job(args: tuple[BenchmarkConfig, int, str]) -> dict[str, Any]:
     return run_single(scenario, controller, config.mode, config.tolerance, loop).row()
 
 
+def scenario_names(config: BenchmarkConfig) -> list[str]:
+    """The name of every scenario of ``config``, by index (generated here)."""
+    robot = load_robot(config.robot, config.ee_frame)
+    return [
+        generate_scenario(robot, config.seed, i, config.generator).name
+        for i in range(config.scenarios)
+    ]
+
+
 def jobs_of(config: BenchmarkConfig) -> list[tuple[BenchmarkConfig, int, str]]:
     """Every (config, scenario index, controller) run, in table order."""
     return [(config, i, c) for i in range(config.scenarios) for c in config.controller_names()]
@@ -255,6 +264,7 @@ class BenchmarkResult:
     total: int = 0
     interrupted: bool = False
     feasibility: FeasibilityResult | None = None
+    resumed: int = 0  # rows taken from ``done`` (an earlier, interrupted run)
 
 
 def run_benchmark(
@@ -263,6 +273,8 @@ def run_benchmark(
     engine: Engine | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
     feasibility: FeasibilityOptions | None = None,
+    done: Mapping[tuple[int, str], dict[str, Any]] | None = None,
+    on_run: Callable[[int, dict[str, Any]], None] | None = None,
 ) -> BenchmarkResult:
     """Run everything on ``engine`` (default: the one ``config`` names, started
     and closed here); call ``on_row`` with each row as its run finishes and show
@@ -273,7 +285,14 @@ def run_benchmark(
     scenario goes first in the same batch on the same engine
     (selfmotion.bench.feasibility) and each returned row gets its scenario's
     verdict in ``feasible`` (rows given to ``on_row`` get it only at the end,
-    when every verdict is in); without, ``feasible`` is "" in every row."""
+    when every verdict is in); without, ``feasible`` is "" in every row.
+
+    Resuming: ``done`` maps (scenario index, controller) to the row of a run
+    that already finished (``selfmotion benchmark --resume``); those runs are
+    not run again, and their rows are returned with the new ones as if they
+    had just been run (runs are deterministic: same config, same row but for
+    the timing columns). ``on_run(scenario index, row)`` is called like
+    ``on_row``, with the scenario's index (what the command streams)."""
     from tqdm import tqdm
 
     from selfmotion.bench import feasibility as feas
@@ -282,7 +301,10 @@ def run_benchmark(
     load_robot(cfg.robot, cfg.ee_frame)  # fail early, in the parent, on a bad robot
     if cfg.loop == "compiled":
         _check_compiled(cfg)
-    jobs = jobs_of(cfg)
+    every = jobs_of(cfg)
+    wanted = {(j[1], j[2]) for j in every}
+    kept = {k: r for k, r in (done or {}).items() if k in wanted}
+    jobs = [j for j in every if (j[1], j[2]) not in kept]
     reason = None if feasibility is None else feas.casadi_missing()
     fjobs = (
         feas.feasibility_jobs(cfg, feasibility)
@@ -292,41 +314,49 @@ def run_benchmark(
     items += [("run", j) for j in jobs]
     nf = len(fjobs)
     start = time.perf_counter()
-    rows: list[dict[str, Any]] = []
-    run_index: list[int] = []
+    rows: list[dict[str, Any]] = [dict(r) for _, r in sorted(kept.items())]
+    run_index: list[int] = [k[0] for k in sorted(kept)]
     verdict_rows: list[dict[str, Any]] = []
     own = engine is None
-    if own and cfg.engine == "local" and cfg.loop != "python":
-        _compile_before_fork(cfg)
-    eng = make_benchmark_engine(cfg, len(jobs)) if engine is None else engine
     interrupted = False
-    try:
-        # the bar starts once the engine is up, so an engine error prints alone
-        bar = tqdm(total=len(jobs), unit="run", desc="benchmark", disable=not progress)
-        if nf:
-            bar.set_postfix_str(f"feasibility 0 of {nf}")
-
-        def done(i: int, row: dict[str, Any]) -> None:
-            if i < nf:
-                verdict_rows.append(row)
-                bar.set_postfix_str(f"feasibility {len(verdict_rows)} of {nf}")
-                return
-            rows.append(row)
-            run_index.append(jobs[i - nf][1])
-            bar.update(1)
-            if on_row is not None:
-                on_row(row)
-
+    workers = 0
+    name = "serial" if engine is None else engine.name
+    if items:
+        if own and cfg.engine == "local" and cfg.loop != "python" and jobs:
+            _compile_before_fork(cfg)
+        eng = make_benchmark_engine(cfg, max(1, len(jobs))) if engine is None else engine
+        name = eng.name
         try:
-            eng.map(_work, items, done)
-        except KeyboardInterrupt:
-            interrupted = True
+            # the bar starts once the engine is up, so an engine error prints alone
+            bar = tqdm(total=len(every), initial=len(kept), unit="run", desc="benchmark",
+                       disable=not progress)
+            if nf:
+                bar.set_postfix_str(f"feasibility 0 of {nf}")
+
+            def on_done(i: int, row: dict[str, Any]) -> None:
+                if i < nf:
+                    verdict_rows.append(row)
+                    bar.set_postfix_str(f"feasibility {len(verdict_rows)} of {nf}")
+                    return
+                index = jobs[i - nf][1]
+                rows.append(row)
+                run_index.append(index)
+                bar.update(1)
+                if on_run is not None:
+                    on_run(index, row)
+                if on_row is not None:
+                    on_row(row)
+
+            try:
+                eng.map(_work, items, on_done)
+            except KeyboardInterrupt:
+                interrupted = True
+            finally:
+                bar.close()
+            workers = eng.pool_size if isinstance(eng, ProcessEngine) else eng.workers
         finally:
-            bar.close()
-        workers = eng.pool_size if isinstance(eng, ProcessEngine) else eng.workers
-    finally:
-        if own:
-            eng.close()
+            if own:
+                eng.close()
     verdicts: FeasibilityResult | None = None
     if feasibility is not None:
         verdicts = (
@@ -340,11 +370,12 @@ def run_benchmark(
     return BenchmarkResult(
         rows=rows,
         wall_time=time.perf_counter() - start,
-        engine=eng.name,
+        engine=name,
         workers=workers,
-        total=len(jobs),
+        total=len(every),
         interrupted=interrupted,
         feasibility=verdicts,
+        resumed=len(kept),
     )
 
 

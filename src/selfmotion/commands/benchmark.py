@@ -7,6 +7,9 @@ import argparse
 import json
 import os
 import sys
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
 
 from selfmotion.baselines import registry
 from selfmotion.bench import plots
@@ -17,17 +20,24 @@ from selfmotion.bench.runner import (
     LOOPS,
     MODES,
     BenchmarkConfig,
+    BenchmarkResult,
     controllers_for,
     run_benchmark,
 )
 from selfmotion.bench.summary import (
+    STREAM,
+    RowStream,
     feasibility_summary,
+    read_stream,
+    read_table,
     summarize_runs,
     write_summary,
     write_table,
 )
-from selfmotion.commands.common import prepare_output_dir
+from selfmotion.commands.common import add_force_argument, open_run, prepare_output_dir
 from selfmotion.errors import SelfmotionError
+from selfmotion.interrupts import deferred_sigint
+from selfmotion.report.output import MANIFEST, read_manifest
 from selfmotion.scenarios.generate import GeneratorSettings
 
 NAME = "benchmark"
@@ -80,12 +90,80 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="oracle cache folder (default $SELFMOTION_CACHE, else ~/.cache/selfmotion/...)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--resume", action="store_true",
+        help="continue the interrupted benchmark in --out: run only what did not finish "
+        "(the same settings are required; workers and engine may differ)",
+    )
+    add_force_argument(parser)
+
+
+def identity(config: BenchmarkConfig) -> dict[str, Any]:
+    """What decides a benchmark's rows: a resumed run must match it exactly
+    (engine, address and workers do not change a row, the feasibility oracle
+    is asked again at the end of every run, so neither is part of it)."""
+    return {
+        "robot": config.robot,
+        "ee_frame": config.ee_frame,
+        "scenarios": config.scenarios,
+        "seed": config.seed,
+        "controllers": list(config.controller_names()),
+        "mode": config.mode,
+        "tolerance": config.tolerance,
+        "generator": asdict(config.generator),
+        "loop": config.loop,
+    }
+
+
+def resumable_rows(
+    folder: Path, config: BenchmarkConfig
+) -> dict[tuple[int, str], dict[str, Any]]:
+    """The finished runs of the benchmark in ``folder`` (for ``--resume``), keyed
+    by (scenario index, controller); SelfmotionError, before anything is
+    written, if there is none or it was run with other settings."""
+    prev = read_manifest(folder)
+    if prev is None:
+        raise SelfmotionError(f"nothing to resume in {folder}: it has no {MANIFEST} of selfmotion")
+    if prev.get("command") != NAME:
+        raise SelfmotionError(
+            f"cannot resume {folder}: it holds `selfmotion {prev.get('command')}` results"
+        )
+    saved, wanted = prev.get("benchmark"), json.loads(json.dumps(identity(config)))
+    if saved != wanted:
+        saved = saved if isinstance(saved, dict) else {}
+        diff = [
+            f"{k} {saved.get(k)!r} there, {wanted[k]!r} here"
+            for k in wanted if saved.get(k) != wanted[k]
+        ]
+        raise SelfmotionError(
+            f"cannot resume {folder}: it was run with other settings ({'; '.join(diff)}); "
+            "give the same settings, or rerun without --resume"
+        )
+    stream = folder / STREAM
+    if stream.is_file():
+        return {(i, str(r["controller"])): r for i, r in read_stream(stream)}
+    table = folder / "runs.csv"
+    if not table.is_file():
+        return {}
+    # a finished folder keeps no stream: runs.csv has every row, by scenario name
+    from selfmotion.bench.runner import scenario_names
+
+    index = {name: i for i, name in enumerate(scenario_names(config))}
+    done: dict[tuple[int, str], dict[str, Any]] = {}
+    for row in read_table(table):
+        row.pop("feasible", None)
+        if row.get("scenario") in index:
+            done[(index[str(row["scenario"])], str(row["controller"]))] = row
+    return done
 
 
 def run(args: argparse.Namespace) -> int:
+    """Ctrl-C (exit 130) keeps every finished run: runs.partial.csv gets each
+    row as its run finishes, and the table, summary and plots of the finished
+    runs are written (the manifest says "interrupted"); ``--resume`` runs the
+    rest. A complete run writes runs.csv and removes the stream."""
     if args.mode not in MODES:
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
-    out = prepare_output_dir(args.out)
     controllers = controllers_for(args.controllers)
     config = BenchmarkConfig(
         robot=args.robot,
@@ -102,11 +180,46 @@ def run(args: argparse.Namespace) -> int:
         address=args.address,
     ).validated()
     options = None if args.no_feasibility else FeasibilityOptions(cache=args.feasibility_cache)
-    result = run_benchmark(config, progress=not args.no_progress, feasibility=options)
-    if result.interrupted and not result.rows:
+    # read (and checked) before the run starts: a refused resume leaves the folder as it was
+    done = resumable_rows(prepare_output_dir(args.out), config) if args.resume else {}
+    with open_run(args, NAME, resume=args.resume, extra={"benchmark": identity(config)}) as run_out:
+        out = run_out.folder
+        stream = RowStream(out / STREAM, sorted(((i, r) for (i, _), r in done.items()),
+                                                key=lambda t: t[0]))
+        try:
+            result = run_benchmark(
+                config, progress=not args.no_progress, feasibility=options, done=done,
+                on_run=stream.append,
+            )
+        finally:
+            stream.close()
+        if result.interrupted:
+            run_out.status = "interrupted"
+        if result.rows:
+            # held over the writing (about a second), so the files of the runs
+            # that finished all get written; a Ctrl-C meanwhile comes after
+            with deferred_sigint(patience=2):
+                written = _write(args, result, controllers, out)
+                if not result.interrupted:
+                    run_out.discard(out / STREAM)  # complete: runs.csv has every row
+    if not result.rows:
         print(f"selfmotion: interrupted before any of the {result.total} runs finished",
               file=sys.stderr)
         return 130
+    print((out / "summary.md").read_text())
+    print(json.dumps({"wall_time_s": round(result.wall_time, 1)}))
+    print("wrote " + ", ".join(str(p) for p in written))
+    if result.interrupted:
+        print(f"selfmotion: interrupted: wrote the {len(result.rows)} of {result.total} runs "
+              f"that had finished (continue with --resume)", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _write(
+    args: argparse.Namespace, result: BenchmarkResult, controllers: tuple[str, ...], out: Path
+) -> list[Path]:
+    """runs.csv (and .parquet), summary.json, summary.md and the three plots."""
     written = write_table(result.rows, out)
     summary = summarize_runs(result.rows, controllers)
     ran = {r["controller"] for r in result.rows}
@@ -134,6 +247,7 @@ def run(args: argparse.Namespace) -> int:
         "loop": args.loop,
         "runs": len(result.rows),
         "runs_total": result.total,
+        "runs_resumed": result.resumed,
         "interrupted": result.interrupted,
         "controllers": list(controllers),
         "wall_time_s": result.wall_time,
@@ -152,11 +266,4 @@ def run(args: argparse.Namespace) -> int:
             result.rows, controllers, out / "margins.png", f"Joint-limit margin ({tag})"
         )
     )
-    print((out / "summary.md").read_text())
-    print(json.dumps({"wall_time_s": round(result.wall_time, 1)}))
-    print("wrote " + ", ".join(str(p) for p in written))
-    if result.interrupted:
-        print(f"selfmotion: interrupted: wrote the {len(result.rows)} of {result.total} runs "
-              "that had finished", file=sys.stderr)
-        return 130
-    return 0
+    return written

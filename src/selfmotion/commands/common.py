@@ -5,12 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from selfmotion.controllers import ControllerOptions
 from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.membership import check_z
+from selfmotion.report.output import RunOutput
 from selfmotion.validation import FloatArray
 
 
@@ -39,6 +41,16 @@ def load_z(path: str | Path) -> FloatArray:
     except json.JSONDecodeError as exc:
         raise SelfmotionError(f"z file {p} is not valid JSON: {exc}") from None
     if isinstance(data, dict):
+        if "status" in data and "evaluations" in data and (
+            "best_z" not in data or data.get("runs") == 0
+        ):
+            # a tuning.json whose search was interrupted before any run finished:
+            # no best_z (or, from before issue 11, the unevaluated box middle)
+            raise SelfmotionError(
+                f"z file {p} is a tuning that evaluated no z (status "
+                f"{data.get('status')!r}, {data.get('runs', 0)} runs): it has no best_z; "
+                "tune again or give a z file"
+            )
         for key in ("best_z", "z"):
             if key in data:
                 data = data[key]
@@ -115,4 +127,43 @@ def controller_options(args: argparse.Namespace) -> ControllerOptions:
         reference_hold=args.hold,
         fuzzy_input_scale=args.fuzzy_input_scale,
         loop=getattr(args, "loop", "auto"),
+    )
+
+
+def add_force_argument(parser: argparse.ArgumentParser) -> None:
+    """``--force``: write into a folder the rerun policy would refuse
+    (docs/usage.md, "Outputs, reruns and interruptions")."""
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into --out even if it holds files selfmotion did not write, or another "
+        "command's results (which are then replaced)",
+    )
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    """The parsed options as JSON-able values, for the manifest."""
+    out: dict[str, Any] = {}
+    for k, v in vars(args).items():
+        if k.startswith("_") or callable(v):
+            continue
+        out[k] = v if v is None or isinstance(v, bool | int | float | str | list) else str(v)
+    return out
+
+
+def open_run(
+    args: argparse.Namespace, command: str, *, resume: bool = False,
+    extra: dict[str, Any] | None = None,
+) -> RunOutput:
+    """The output folder ``args.out`` checked, as a :class:`RunOutput` to enter
+    (it writes manifest.json and applies the rerun policy)."""
+    out = prepare_output_dir(args.out)
+    return RunOutput(
+        out,
+        command,
+        getattr(args, "_argv", None),
+        _options(args),
+        force=bool(getattr(args, "force", False)),
+        resume=resume,
+        extra=extra,
     )

@@ -8,9 +8,10 @@ import sys
 
 from selfmotion.commands.common import (
     add_controller_options,
+    add_force_argument,
     controller_options,
     load_z,
-    prepare_output_dir,
+    open_run,
 )
 from selfmotion.report.experiment import write_experiment
 from selfmotion.studies.experiment import ExperimentSettings, experiment
@@ -75,6 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--no-render", action="store_true", help="skip fig8.png and motion.gif (no OpenGL needed)"
     )
     add_controller_options(parser)
+    add_force_argument(parser)
 
 
 def settings_from(args: argparse.Namespace) -> ExperimentSettings:
@@ -98,9 +100,10 @@ def settings_from(args: argparse.Namespace) -> ExperimentSettings:
 
 def run(args: argparse.Namespace) -> int:
     settings = settings_from(args)
-    out = prepare_output_dir(args.out)
-    result = experiment(settings)
-    report = write_experiment(result, out, render=not args.no_render)
+    with open_run(args, NAME) as run_out:
+        out = run_out.folder
+        result = experiment(settings)
+        report = write_experiment(result, out, render=not args.no_render)
     render = report.summary["render"]
     if render["status"] not in ("ok", "skipped"):
         print(

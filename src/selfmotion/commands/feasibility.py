@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import os
 from pathlib import Path
 from typing import Any
 
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
-from selfmotion.commands.common import prepare_output_dir
+from selfmotion.commands.common import add_force_argument, open_run
 from selfmotion.errors import SelfmotionError
+from selfmotion.report.output import write_csv, write_json
 from selfmotion.scenarios.generate import GeneratorSettings
 
 NAME = "feasibility"
@@ -60,6 +59,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--cache-dir", help="cache folder (default $SELFMOTION_CACHE or ~/.cache/selfmotion/...)"
     )
     parser.add_argument("--no-cache", action="store_true", help="solve again, store nothing")
+    add_force_argument(parser)
 
 
 def _cell(value: Any) -> Any:
@@ -96,44 +96,45 @@ def run(args: argparse.Namespace) -> int:
     from selfmotion.bench.robots import load_robot
 
     load_robot(args.robot, args.ee_frame)  # bad --robot fails here, before any work
-    out = prepare_output_dir(args.out)
-    jobs = make_jobs(
-        args.robot,
-        args.ee_frame,
-        args.scenarios,
-        args.seed,
-        generator,
-        settings,
-        args.cache_dir,
-        not args.no_cache,
-    )
-    result = check_scenarios(jobs, args.workers)
-    csv_path = Path(out) / "feasibility.csv"
-    with csv_path.open("w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(COLUMNS)
-        for row in result.rows:
-            writer.writerow([_cell(row.get(c, "")) for c in COLUMNS])
-    infeasible = [r["index"] for r in result.rows if r["status"] == "infeasible"]
-    unknown = [r["index"] for r in result.rows if r["status"] == "unknown"]
-    meta = {
-        "robot": args.robot,
-        "ee_frame": args.ee_frame,
-        "scenarios": args.scenarios,
-        "seed": args.seed,
-        "t_final": args.t_final,
-        "dt": args.dt,
-        "workers": args.workers,
-        "oracle": settings.as_dict(),
-        "counts": result.counts,
-        "infeasible": infeasible,
-        "unknown": unknown,
-        "cached": sum(bool(r.get("cached")) for r in result.rows),
-        "wall_time_s": result.wall_time,
-        "cpu_count": os.cpu_count(),
-    }
-    json_path = Path(out) / "feasibility.json"
-    json_path.write_text(json.dumps(_json_safe({**meta, "rows": result.rows}), indent=1))
+    with open_run(args, NAME) as run_out:
+        out = run_out.folder
+        jobs = make_jobs(
+            args.robot,
+            args.ee_frame,
+            args.scenarios,
+            args.seed,
+            generator,
+            settings,
+            args.cache_dir,
+            not args.no_cache,
+        )
+        result = check_scenarios(jobs, args.workers)
+        csv_path = write_csv(
+            Path(out) / "feasibility.csv",
+            COLUMNS,
+            ([_cell(row.get(c, "")) for c in COLUMNS] for row in result.rows),
+        )
+        infeasible = [r["index"] for r in result.rows if r["status"] == "infeasible"]
+        unknown = [r["index"] for r in result.rows if r["status"] == "unknown"]
+        meta = {
+            "robot": args.robot,
+            "ee_frame": args.ee_frame,
+            "scenarios": args.scenarios,
+            "seed": args.seed,
+            "t_final": args.t_final,
+            "dt": args.dt,
+            "workers": args.workers,
+            "oracle": settings.as_dict(),
+            "counts": result.counts,
+            "infeasible": infeasible,
+            "unknown": unknown,
+            "cached": sum(bool(r.get("cached")) for r in result.rows),
+            "wall_time_s": result.wall_time,
+            "cpu_count": os.cpu_count(),
+        }
+        json_path = write_json(
+            Path(out) / "feasibility.json", _json_safe({**meta, "rows": result.rows}), indent=1
+        )
     c = result.counts
     print(
         f"{args.robot}, seed {args.seed}, {args.scenarios} scenarios, {args.t_final:g} s: "

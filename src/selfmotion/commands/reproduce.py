@@ -7,10 +7,11 @@ from pathlib import Path
 
 from selfmotion.commands.common import (
     add_controller_options,
+    add_force_argument,
     controller_options,
     load_z,
+    open_run,
     parse_vector,
-    prepare_output_dir,
 )
 from selfmotion.errors import SelfmotionError
 from selfmotion.report.reproduction import write_reproduction
@@ -48,6 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="start configuration instead of (64): comma-separated joint angles in rad",
     )
     add_controller_options(parser)
+    add_force_argument(parser)
 
 
 def settings_from(args: argparse.Namespace) -> ReproductionSettings:
@@ -70,9 +72,11 @@ def settings_from(args: argparse.Namespace) -> ReproductionSettings:
 def run(args: argparse.Namespace) -> int:
     if args.mode not in ("dynamic", "kinematic"):
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
-    out = prepare_output_dir(args.out)
-    result = reproduce(settings_from(args))
-    md = write_reproduction(result, out)
+    settings = settings_from(args)  # reads --z: a bad file fails before the folder is touched
+    with open_run(args, NAME) as run_out:
+        out = run_out.folder
+        result = reproduce(settings)
+        md = write_reproduction(result, out)
     print(md)
     print(f"wrote {out}/fig4a.png, fig4b.png, fig5.png, weights.png, summary.json, summary.md")
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from selfmotion.commands.common import prepare_output_dir
+from selfmotion.commands.common import add_force_argument, open_run
 from selfmotion.report.sensitivity import write_sensitivity
 from selfmotion.studies.sensitivity import SensitivitySettings, Variant, sensitivity
 
@@ -16,6 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", default="sensitivity", help="output folder (default ./sensitivity)"
     )
+    add_force_argument(parser)
 
 
 def _done(variant: Variant) -> None:
@@ -23,7 +24,8 @@ def _done(variant: Variant) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = prepare_output_dir(args.out)
-    result = sensitivity(SensitivitySettings(), progress=_done)
-    print(write_sensitivity(result, out))
+    with open_run(args, NAME) as run_out:
+        result = sensitivity(SensitivitySettings(), progress=_done)
+        table = write_sensitivity(result, run_out.folder)
+    print(table)
     return 0

@@ -10,8 +10,9 @@ from tqdm import tqdm
 
 from selfmotion.commands.common import (
     add_controller_options,
+    add_force_argument,
     controller_options,
-    prepare_output_dir,
+    open_run,
 )
 from selfmotion.report.tuning import write_tuning_study
 from selfmotion.studies.tuning import TuningSettings, tune_z
@@ -22,6 +23,7 @@ from selfmotion.tune.cost import (
     CostResult,
 )
 from selfmotion.tune.robustness import DEFAULT_PERTURBATION
+from selfmotion.tune.tuner import GracefulInterrupt
 from selfmotion.tune.udeas import UdeasSettings
 
 NAME = "tune"
@@ -79,6 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="tuning", help="output folder (default ./tuning)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_controller_options(parser)
+    add_force_argument(parser)
 
 
 def settings_from(args: argparse.Namespace) -> TuningSettings:
@@ -135,16 +138,28 @@ class _Bar:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Ctrl-C (exit 130) at any moment keeps what finished: ``interrupt`` is
+    installed around the search and the writing, so the first SIGINT ends the
+    search (or the robustness re-runs) and tuning.json, runs.csv and
+    convergence.png are still written, tuning.json first, with the best
+    evaluated z (no ``best_z`` if none finished); a second SIGINT aborts."""
     settings = settings_from(args)
     settings.check()  # bad input fails before the output folder is made
-    out = prepare_output_dir(args.out)
-    study = tune_z(settings, _Bar(args.no_progress))
+    with GracefulInterrupt() as interrupt, open_run(args, NAME) as run_out:
+        out = run_out.folder
+        study = tune_z(settings, _Bar(args.no_progress), interrupt)
+        data = write_tuning_study(study, out)
+        interrupted = study.interrupted or interrupt.requested
+        if interrupted:
+            run_out.status = "interrupted"
     result, spread = study.result, study.robustness
-    data = write_tuning_study(study, out)
-    z = ", ".join(f"{v:.4f}" for v in data["best_z"])
     print(f"status: {result.status}; {result.evaluations} runs in {result.wall_time:.1f} s")
-    print(f"best z = [{z}]")
-    print(f"cost = {data['cost']}, outcome = {data['outcome']}, C = {data['cost_C']}")
+    if "best_z" in data:
+        z = ", ".join(f"{v:.4f}" for v in data["best_z"])
+        print(f"best z = [{z}]")
+        print(f"cost = {data['cost']}, outcome = {data['outcome']}, C = {data['cost_C']}")
+    else:
+        print("no run finished: tuning.json has no best_z")
     if spread is not None:
         print(
             f"cost over {len(spread.values)} runs from q0 + N(0, "
@@ -152,5 +167,8 @@ def run(args: argparse.Namespace) -> int:
             f"({100 * spread.relative_std:.2g} %), range [{min(spread.values):.6g}, "
             f"{max(spread.values):.6g}], {spread.feasible} feasible"
         )
-    print(f"wrote {out}/tuning.json, runs.csv, convergence.png")
-    return 0 if result.status != "interrupted" else 130
+    print(f"wrote {out}/tuning.json, runs.csv, convergence.png, manifest.json")
+    if interrupted:
+        print("selfmotion: interrupted: wrote the runs that had finished", file=sys.stderr)
+        return 130
+    return 0

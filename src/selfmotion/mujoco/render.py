@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw
 
+from selfmotion.report.output import save_image
 from selfmotion.sim.log import RunLog
 from selfmotion.validation import FloatArray
 
@@ -225,7 +226,7 @@ def write_fig8(
         ending = "completed" if not stop else f"stopped at {stop['time']:.3f} s ({stop['reason']})"
         img, _ = pose_sequence(scene, log, poses, target_path(log, t_final), f"{name}: {ending}")
         panels.append(img)
-    Image.fromarray(np.concatenate(panels, axis=1)).save(out)
+    save_image(Image.fromarray(np.concatenate(panels, axis=1)), out)
     return out
 
 
@@ -261,5 +262,7 @@ def write_motion_gif(
             img = scene.frame(q, path=paths[name], trace=log.x[: row + 1], target=x_d)
             panels.append(_label(img, lines))
         images.append(Image.fromarray(np.concatenate(panels, axis=1)))
-    images[0].save(out, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+    save_image(
+        images[0], out, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+    )
     return out, len(images)

@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from selfmotion.report.figures import STYLE
+from selfmotion.report.output import save_figure
 from selfmotion.validation import FloatArray
 
 
@@ -55,6 +56,6 @@ def motor_currents(
         f"{title} (dash-dot: fault level {level:.2f} A; peak |I| {peak:.2f} A)", fontsize=9
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

@@ -9,10 +9,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from selfmotion.report import figures
 from selfmotion.report.currents import motor_currents
+from selfmotion.report.output import atomic, save_npz, write_json, write_text
 from selfmotion.report.summary import comparison_table
 from selfmotion.sim.log import RunLog
 from selfmotion.studies.experiment import PAPER_CLAIMS, ExperimentResult
@@ -115,9 +114,10 @@ def write_experiment(result: ExperimentResult, out: Path, render: bool = True) -
         if run.coast is not None:
             coasts[kind] = run.coast
         logs[kind] = run.result.log
-        run.result.log.save(out / f"{kind}.npz")
+        with atomic(out / f"{kind}.npz") as tmp:
+            run.result.log.save(tmp)
         currents[kind] = (run.current_t, run.current)
-        np.savez_compressed(out / f"{kind}_currents.npz", t=run.current_t, current=run.current)
+        save_npz(out / f"{kind}_currents.npz", t=run.current_t, current=run.current)
         stop = run.result.stop
         stops[kind] = None if stop is None else float(stop.time)
     summary = dict(result.summary)
@@ -134,9 +134,9 @@ def write_experiment(result: ExperimentResult, out: Path, render: bool = True) -
         summary["render"] = render_motion(out, result, logs, coasts)
     else:
         summary["render"] = {"status": "skipped", "message": "--no-render"}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out / "summary.json", summary)
     md = summary_markdown(summary)
-    (out / "summary.md").write_text(md)
+    write_text(out / "summary.md", md)
     written = ["fig6a.png", "fig6b.png", "fig7.png", "currents.png", "summary.json", "summary.md"]
     written += ["conventional.npz", "proposed.npz", "*_currents.npz"]
     if summary["render"]["status"] == "ok":

@@ -12,6 +12,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from selfmotion.report.output import save_figure
 from selfmotion.sim.log import RunLog
 from selfmotion.validation import FloatArray
 
@@ -84,7 +85,7 @@ def joint_angles(
     axes[-1].set_xlim(0.0, _horizon(logs))
     fig.suptitle(title + " (dash-dot: joint limits, dotted: stop)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -111,7 +112,7 @@ def subtask_functions(logs: Mapping[str, RunLog], path: Path, title: str) -> Pat
         fontsize=9,
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -131,7 +132,7 @@ def tracking_errors(logs: Mapping[str, RunLog], path: Path, title: str) -> Path:
     axes[-1].set_xlim(0.0, _horizon(logs))
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -154,6 +155,6 @@ def weights_and_null_space_error(log: RunLog, path: Path, title: str) -> Path:
     axes[-1].set_xlim(0.0, float(log.meta.get("t_final", log.t[-1])))
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path

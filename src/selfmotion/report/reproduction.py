@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from selfmotion.report import figures
+from selfmotion.report.output import atomic, write_json, write_text
 from selfmotion.report.summary import comparison_table
 from selfmotion.sim.log import RunLog
 from selfmotion.studies.reproduction import ReproductionResult
@@ -50,7 +51,8 @@ def write_reproduction(result: ReproductionResult, out: Path) -> str:
     """Everything ``selfmotion reproduce`` writes, into ``out``; returns summary.md."""
     robot = result.scenario.robot
     for kind, run in result.runs.items():
-        run.log.save(out / f"{kind}.npz")
+        with atomic(out / f"{kind}.npz") as tmp:
+            run.log.save(tmp)
     logs: dict[str, RunLog] = {k: r.log for k, r in result.runs.items()}
     tag = f"{result.settings.mode} simulation"
     figures.joint_angles(logs, robot.lower, robot.upper, out / "fig4a.png", f"Fig. 4(a), {tag}")
@@ -59,7 +61,7 @@ def write_reproduction(result: ReproductionResult, out: Path) -> str:
     figures.weights_and_null_space_error(
         logs["proposed"], out / "weights.png", f"Proposed controller: fuzzy weights and e_N, {tag}"
     )
-    (out / "summary.json").write_text(json.dumps(result.summary, indent=2))
+    write_json(out / "summary.json", result.summary)
     md = summary_markdown(result.summary)
-    (out / "summary.md").write_text(md)
+    write_text(out / "summary.md", md)
     return md

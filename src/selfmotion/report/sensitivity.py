@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
+from selfmotion.report.output import write_json, write_text
 from selfmotion.studies.sensitivity import SensitivityResult
 
 
@@ -33,7 +33,7 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
 
 def write_sensitivity(result: SensitivityResult, out: Path) -> str:
     """sensitivity.json and sensitivity.md in ``out``; returns the table."""
-    (out / "sensitivity.json").write_text(json.dumps(result.rows, indent=2))
+    write_json(out / "sensitivity.json", result.rows)
     table = markdown_table(result.rows)
-    (out / "sensitivity.md").write_text(table)
+    write_text(out / "sensitivity.md", table)
     return table

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import json
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -14,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from selfmotion.fuzzy.membership import PAPER_Z, Z_LOWER, Z_UPPER
+from selfmotion.report.output import save_figure, write_csv, write_json
 from selfmotion.studies.tuning import TuningStudy
 from selfmotion.tune.cost import CostSpec
 from selfmotion.tune.robustness import Robustness
@@ -25,14 +24,19 @@ def _finite(v: float) -> float | None:
 
 
 def tuning_dict(result: TuningResult, spec: CostSpec, engine: str, workers: int) -> dict[str, Any]:
-    """The content of tuning.json (``best_z`` is what ``reproduce --z`` reads)."""
+    """The content of tuning.json (``best_z`` is what ``reproduce --z`` reads).
+
+    ``best_z`` is the best z that was evaluated: a tuning interrupted before
+    its first run finished has no ``best_z`` key at all (not the middle of the
+    box with a null cost), and ``reproduce --z`` refuses such a file."""
     best = result.best
-    at_bound = [
+    at_bound = None if best is None else [
         "lower" if abs(z - lo) < 1e-12 else "upper" if abs(z - hi) < 1e-12 else None
         for z, lo, hi in zip(result.best_z, Z_LOWER, Z_UPPER, strict=True)
     ]
+    head: dict[str, Any] = {} if best is None else {"best_z": [float(v) for v in result.best_z]}
     return {
-        "best_z": [float(v) for v in result.best_z],
+        **head,
         "cost": None if best is None else _finite(best.value),
         "cost_C": None if best is None else best.cost_c,
         "feasible": None if best is None else best.feasible,
@@ -76,13 +80,12 @@ def write_runs_csv(result: TuningResult, path: Path) -> Path:
     """One row per simulation, in completion order."""
     fields = ["z1", "z2", "z3", "z4", "z5", "z6", "value", "cost_C", "outcome",
               "stop_time", "stop_reason", "final_error", "t_end", "wall_time", "cpu_time"]
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(fields)
-        for r in result.runs:
-            w.writerow([*r.z, r.value, r.cost_c, r.outcome, r.stop_time, r.stop_reason,
-                        r.final_error, r.t_end, r.wall_time, r.cpu_time])
-    return path
+    rows = (
+        [*r.z, r.value, r.cost_c, r.outcome, r.stop_time, r.stop_reason,
+         r.final_error, r.t_end, r.wall_time, r.cpu_time]
+        for r in result.runs
+    )
+    return write_csv(path, fields, rows)
 
 
 def convergence_plot(result: TuningResult, spec: CostSpec, path: Path, title: str) -> Path:
@@ -126,7 +129,7 @@ def convergence_plot(result: TuningResult, spec: CostSpec, path: Path, title: st
     bottom.grid(True, which="major", alpha=0.3)
     bottom.legend(loc="center right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
     return path
 
@@ -138,15 +141,20 @@ def write_tuning(
     engine: str,
     workers: int,
     robustness: Robustness | None = None,
+    interrupted: bool = False,
 ) -> dict[str, Any]:
-    """tuning.json, runs.csv, convergence.png in ``out``; returns the JSON dict.
+    """tuning.json, runs.csv, convergence.png in ``out``, each atomically and
+    tuning.json first; returns the JSON dict.
 
     ``robustness`` (the best z re-run from perturbed starts) goes into
-    tuning.json as "robustness" (null when not measured).
+    tuning.json as "robustness" (null when not measured); "interrupted" says
+    whether Ctrl-C ended the command (the search's own "status" says whether
+    it ended the search).
     """
     data = tuning_dict(result, spec, engine, workers)
     data["robustness"] = None if robustness is None else robustness.to_dict()
-    (out / "tuning.json").write_text(json.dumps(data, indent=2))
+    data["interrupted"] = interrupted or result.status == "interrupted"
+    write_json(out / "tuning.json", data)
     write_runs_csv(result, out / "runs.csv")
     convergence_plot(result, spec, out / "convergence.png", f"uDEAS ({result.status})")
     return data
@@ -155,4 +163,7 @@ def write_tuning(
 def write_tuning_study(study: TuningStudy, out: Path) -> dict[str, Any]:
     """:func:`write_tuning` of a :class:`~selfmotion.studies.tuning.TuningStudy`."""
     s = study.settings
-    return write_tuning(study.result, study.spec, out, s.engine, study.workers, study.robustness)
+    return write_tuning(
+        study.result, study.spec, out, s.engine, study.workers, study.robustness,
+        study.interrupted,
+    )

@@ -104,6 +104,7 @@ def simulate_compiled(
     On return the plant holds the final state, and the controller's and the
     resolver's ``memory`` the state the Python loop would leave.
     """
+    from selfmotion.interrupts import deferred_sigint
     from selfmotion.step.controller import output_size
     from selfmotion.step.loop import run_loop
 
@@ -136,37 +137,42 @@ def simulate_compiled(
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
     pp = setup.plant
-    rows, code, joint, value, t_stop = run_loop(
-        pc.fp,
-        pc.ip,
-        mem,
-        workspace(n, nb),
-        np.zeros(output_size(n, nb)),
-        pp.fp,
-        pp.ee_joint,
-        np.concatenate([pp.viscous, pp.coulomb]),
-        setup.dynamic,
-        setup.substeps,
-        q,
-        qd,
-        xs_d,
-        xds_d,
-        dt,
-        steps,
-        bounds,
-        flags,
-        log.t,
-        log.q,
-        log.qd,
-        log.qd_ref,
-        log.tau,
-        log.w,
-        log.beta,
-        log.x,
-        log.x_d,
-        log.e,
-        log.e_n,
-    )
+    # Ctrl-C is held for the compiled call and delivered after it: a
+    # KeyboardInterrupt raised inside numba's dispatcher (loading its cache,
+    # boxing the results) surfaced as a SystemError. A second Ctrl-C aborts at
+    # once (a cold compile takes over a minute).
+    with deferred_sigint(patience=2):
+        rows, code, joint, value, t_stop = run_loop(
+            pc.fp,
+            pc.ip,
+            mem,
+            workspace(n, nb),
+            np.zeros(output_size(n, nb)),
+            pp.fp,
+            pp.ee_joint,
+            np.concatenate([pp.viscous, pp.coulomb]),
+            setup.dynamic,
+            setup.substeps,
+            q,
+            qd,
+            xs_d,
+            xds_d,
+            dt,
+            steps,
+            bounds,
+            flags,
+            log.t,
+            log.q,
+            log.qd,
+            log.qd_ref,
+            log.tau,
+            log.w,
+            log.beta,
+            log.x,
+            log.x_d,
+            log.e,
+            log.e_n,
+        )
     plant.q = q
     plant.qd = qd
     controller.memory[:] = mem[: n + 1]

@@ -107,39 +107,58 @@ class TuningSettings:
 @dataclass(frozen=True)
 class TuningStudy:
     """The search's result, the cost it minimised, the engine's worker count and,
-    if measured, the spread of the best z's cost over perturbed starts."""
+    if measured, the spread of the best z's cost over perturbed starts.
+    ``interrupted``: Ctrl-C ended the search (``result.status`` "interrupted")
+    or the robustness re-runs (then ``robustness`` is None), or came after."""
 
     settings: TuningSettings
     spec: CostSpec
     result: TuningResult
     workers: int
     robustness: Robustness | None
+    interrupted: bool = False
 
 
-def tune_z(settings: TuningSettings, progress: TuningProgress | None = None) -> TuningStudy:
+def tune_z(
+    settings: TuningSettings,
+    progress: TuningProgress | None = None,
+    interrupt: GracefulInterrupt | None = None,
+) -> TuningStudy:
     """Tune z1..z6 with uDEAS on ``settings.engine``; raises :class:`SelfmotionError`
-    on bad settings before any run."""
+    on bad settings before any run.
+
+    Ctrl-C is handled by ``interrupt`` (installed here if None): it ends the
+    search or the robustness re-runs cleanly, and the study keeps every run
+    that finished. A caller that installs its own (``selfmotion tune``, around
+    writing the files too) learns of a late Ctrl-C from ``interrupt.requested``.
+    """
+    if interrupt is None:
+        with GracefulInterrupt() as own:
+            return tune_z(settings, progress, own)
     spec = settings.check()
     udeas = settings.udeas.validated()
     spread: Robustness | None = None
-    with GracefulInterrupt() as interrupt:
-        with make_engine(settings.engine, settings.workers, settings.address) as engine:
-            # progress starts once the engine is up, so an engine error prints alone
+    stopped = False
+    with make_engine(settings.engine, settings.workers, settings.address) as engine:
+        # progress starts once the engine is up, so an engine error prints alone
+        if progress is not None:
+            progress.start(estimated_evaluations(udeas))
+        try:
+            result = tune(
+                spec,
+                udeas,
+                engine,
+                None if progress is None else progress.update,
+                interrupt=interrupt,
+            )
+        finally:
             if progress is not None:
-                progress.start(estimated_evaluations(udeas))
+                progress.close()
+        workers = engine.workers
+        wanted = settings.robustness_runs and result.status != "interrupted" and result.best
+        if wanted and not interrupt.requested:
+            interrupt.in_batch = True  # Ctrl-C raises here: the re-runs are optional
             try:
-                result = tune(
-                    spec,
-                    udeas,
-                    engine,
-                    None if progress is None else progress.update,
-                    interrupt=interrupt,
-                )
-            finally:
-                if progress is not None:
-                    progress.close()
-            workers = engine.workers
-            if settings.robustness_runs and result.status != "interrupted" and result.best:
                 spread = robustness(
                     spec,
                     result.best_z,
@@ -148,6 +167,12 @@ def tune_z(settings: TuningSettings, progress: TuningProgress | None = None) -> 
                     settings.seed,
                     engine,
                 )
+            except KeyboardInterrupt:
+                stopped = True
+            finally:
+                interrupt.in_batch = False
+    interrupted = stopped or result.status == "interrupted" or interrupt.requested
     return TuningStudy(
-        settings=settings, spec=spec, result=result, workers=workers, robustness=spread
+        settings=settings, spec=spec, result=result, workers=workers, robustness=spread,
+        interrupted=interrupted,
     )
