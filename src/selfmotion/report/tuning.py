@@ -127,7 +127,8 @@ def convergence_plot(result: TuningResult, spec: CostSpec, path: Path, title: st
     bottom.set_ylabel("tuner cost (penalty if infeasible)")
     bottom.set_xlabel("distinct cost evaluations (closed-loop runs)")
     bottom.grid(True, which="major", alpha=0.3)
-    bottom.legend(loc="center right", fontsize=8)
+    if bottom.get_legend_handles_labels()[0]:  # no run (interrupted at once): no legend
+        bottom.legend(loc="center right", fontsize=8)
     fig.tight_layout()
     save_figure(fig, path, dpi=120)
     plt.close(fig)
