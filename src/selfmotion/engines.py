@@ -149,6 +149,7 @@ class ProcessEngine(_Base):
         self._ctx = multiprocessing.get_context(start_method)
         self._pool: ProcessPoolExecutor | None = None
         self._open = True
+        self._interrupted = False
 
     def _pool_for(self, jobs: int) -> ProcessPoolExecutor:
         wanted = min(self.workers, jobs)
@@ -177,13 +178,29 @@ class ProcessEngine(_Base):
         except KeyboardInterrupt:
             for f in futures:
                 f.cancel()
+            self._interrupted = True
             raise
 
     def close(self) -> None:
+        """Stop the pool. After a Ctrl-C its workers are terminated rather than
+        waited for: their runs would be dropped anyway, and a freshly spawned
+        worker still importing and loading numba's cache kept the command
+        alive for 10 s or more after the Ctrl-C."""
         self._open = False
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        if self._interrupted:
+            # ProcessPoolExecutor has no public way to stop busy workers before 3.14
+            processes = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in processes:
+                if proc.is_alive():
+                    proc.terminate()
+            for proc in processes:
+                proc.join(timeout=5.0)
+            return
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 class DaskEngine(_Base):
