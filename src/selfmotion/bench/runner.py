@@ -231,6 +231,16 @@ def _check_compiled(cfg: BenchmarkConfig) -> None:
         )
 
 
+def preflight(config: BenchmarkConfig) -> BenchmarkConfig:
+    """Every check of ``config`` that needs no run (the robot loads; with
+    ``loop="compiled"`` every method has a compiled loop); the validated config."""
+    cfg = config.validated()
+    load_robot(cfg.robot, cfg.ee_frame)  # fail early, in the parent, on a bad robot
+    if cfg.loop == "compiled":
+        _check_compiled(cfg)
+    return cfg
+
+
 def make_benchmark_engine(cfg: BenchmarkConfig, jobs: int) -> Engine:
     """The engine of ``cfg``: local processes are forked (so registered methods
     carry over); every engine is sized min(workers, jobs), ``jobs`` being the
@@ -297,10 +307,7 @@ def run_benchmark(
 
     from selfmotion.bench import feasibility as feas
 
-    cfg = config.validated()
-    load_robot(cfg.robot, cfg.ee_frame)  # fail early, in the parent, on a bad robot
-    if cfg.loop == "compiled":
-        _check_compiled(cfg)
+    cfg = preflight(config)
     every = jobs_of(cfg)
     wanted = {(j[1], j[2]) for j in every}
     kept = {k: r for k, r in (done or {}).items() if k in wanted}

@@ -22,6 +22,7 @@ from selfmotion.bench.runner import (
     BenchmarkConfig,
     BenchmarkResult,
     controllers_for,
+    preflight,
     run_benchmark,
 )
 from selfmotion.bench.summary import (
@@ -178,7 +179,8 @@ def run(args: argparse.Namespace) -> int:
         loop=args.loop,
         engine=args.engine,
         address=args.address,
-    ).validated()
+    )
+    config = preflight(config)  # a bad robot fails before the folder is touched
     options = None if args.no_feasibility else FeasibilityOptions(cache=args.feasibility_cache)
     # read (and checked) before the run starts: a refused resume leaves the folder as it was
     done = resumable_rows(prepare_output_dir(args.out), config) if args.resume else {}
