@@ -100,10 +100,10 @@ def atomic(path: str | Path) -> Iterator[Path]:
 
 
 def write_text(path: str | Path, text: str) -> Path:
-    """``text`` into ``path`` (UTF-8), atomically."""
+    """``text`` into ``path`` (UTF-8, line ends as given), atomically."""
     target = Path(path)
     with atomic(target) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8", newline="")
     return target
 
 
