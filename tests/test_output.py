@@ -97,10 +97,28 @@ def test_interrupted_and_failed_runs_also_leave_only_their_own_files(tmp_path: P
     assert m is not None and m["status"] == "interrupted"
     assert _names(tmp_path) == {"a.txt", MANIFEST}
     with pytest.raises(ValueError), RunOutput(tmp_path, "tune"):
+        output.write_text(tmp_path / "c.txt", "3")
         raise ValueError("boom")
     m = read_manifest(tmp_path)
     assert m is not None and m["status"] == "failed" and "boom" in m["error"]
-    assert _names(tmp_path) == {MANIFEST}
+    assert _names(tmp_path) == {"c.txt", MANIFEST}
+
+
+def test_a_run_that_ends_before_writing_anything_leaves_the_folder_as_it_was(
+    tmp_path: Path,
+) -> None:
+    with RunOutput(tmp_path, "tune"):
+        output.write_text(tmp_path / "tuning.json", "{}")
+    before = (tmp_path / MANIFEST).read_text()
+    for exc in (ValueError("unreachable scheduler"), KeyboardInterrupt()):
+        with pytest.raises(type(exc)), RunOutput(tmp_path, "tune"):
+            raise exc
+        assert (tmp_path / MANIFEST).read_text() == before
+        assert _names(tmp_path) == {"tuning.json", MANIFEST}
+    with pytest.raises(ValueError), RunOutput(tmp_path / "new", "tune"):
+        raise ValueError("boom")  # a new folder: the failure is recorded
+    m = read_manifest(tmp_path / "new")
+    assert m is not None and m["status"] == "failed"
 
 
 def test_a_run_killed_while_running_is_cleaned_by_the_next(tmp_path: Path) -> None:

@@ -20,7 +20,8 @@ interruptions"):
 
 - a folder with a manifest of the same command: the earlier run's files that
   this run does not write again are deleted when this run ends, whatever its
-  status, so the folder never mixes two runs;
+  status, so the folder never mixes two runs; a run that fails or is
+  interrupted before writing any file leaves the folder as it was;
 - a non-empty folder with no manifest of ours, or a manifest of another
   command, or of a run that is still going: refused (:class:`SelfmotionError`,
   exit 2) unless ``force``; with ``force`` a foreign manifest's files are
@@ -232,6 +233,7 @@ class RunOutput:
         self.status = "running"
         self.error: str | None = None
         self.previous: dict[str, Any] | None = None
+        self._previous_text: str | None = None
         self._files: dict[str, None] = {}  # names in write order
         self._stale: list[str] = []
         self._started = ""
@@ -263,6 +265,7 @@ class RunOutput:
                 )
             return
         self.previous = prev
+        self._previous_text = (self.folder / MANIFEST).read_text()
         if prev.get("command") != self.command and not self.force:
             raise SelfmotionError(
                 f"output folder {self.folder} holds the results of `selfmotion "
@@ -405,6 +408,11 @@ class RunOutput:
                 self.status = "complete"
             if self.status not in STATUSES[1:]:
                 raise SelfmotionError(f"unknown run status {self.status!r}")
+            if self.status != "complete" and not self._files and self._previous_text:
+                # ended (error, Ctrl-C) before writing any result: the earlier
+                # run's files and manifest stay as they were
+                self._restore_previous()
+                return
             for name in list(self._stale):
                 if name not in self._files:
                     p = self.folder / name
@@ -418,6 +426,14 @@ class RunOutput:
                 self._open = False
                 if self in _ACTIVE:
                     _ACTIVE.remove(self)
+
+    def _restore_previous(self) -> None:
+        try:
+            write_text(self.folder / MANIFEST, self._previous_text or "")
+        finally:
+            self._open = False
+            if self in _ACTIVE:
+                _ACTIVE.remove(self)
 
     def __enter__(self) -> RunOutput:
         return self.start()
