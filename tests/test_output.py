@@ -218,6 +218,26 @@ def test_stream_rows_read_back_equal_and_a_cut_last_line_is_dropped(tmp_path: Pa
     assert path.read_text().splitlines()[0].startswith(STREAM_INDEX)
 
 
+@pytest.mark.parametrize(
+    "tuning",
+    [
+        {"status": "interrupted", "evaluations": 0, "runs": 0},  # this version: no best_z
+        {"status": "interrupted", "evaluations": 0, "runs": 0, "best_z": [1, 2, 3, 0.1, 0.4, 0.8],
+         "cost": None},  # before issue 11: the unevaluated middle of the box
+    ],
+)
+def test_load_z_refuses_a_tuning_that_evaluated_nothing(
+    tmp_path: Path, tuning: dict[str, object]
+) -> None:
+    from selfmotion.commands.common import load_z
+
+    z = tmp_path / "tuning.json"
+    z.write_text(json.dumps(tuning))
+    with pytest.raises(SelfmotionError, match=r"evaluated no z .* it has no best_z"):
+        load_z(z)
+
+
+@pytest.mark.slow  # the first cli.main imports every command (about 2 s)
 def test_reproduce_refuses_a_tuning_without_best_z(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -230,6 +250,7 @@ def test_reproduce_refuses_a_tuning_without_best_z(
     assert not (tmp_path / "out").exists()  # refused before the folder was made
 
 
+@pytest.mark.slow
 def test_cli_refuses_a_foreign_folder_in_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
