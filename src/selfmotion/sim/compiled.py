@@ -74,6 +74,15 @@ def prepare(
     return Setup(packed, packed_plant, dynamic, substeps)
 
 
+def shares_frames(controller: PackedController, plant: PackedPlant) -> bool:
+    """Whether the plant's packed chain is the controller's (step.loop.run_loop's shared_frames)."""
+    from selfmotion.step import pack as P
+
+    start = int(controller.ip[P.I_CHAIN])
+    block = controller.fp[start : start + plant.fp.size]
+    return bool(block.size == plant.fp.size and np.array_equal(block, plant.fp))
+
+
 def sample_trajectory(trajectory: Trajectory, times: FloatArray) -> tuple[FloatArray, FloatArray]:
     """x_d and xd_d at every time (rows), through the trajectory's ``sample`` if it has one."""
     sample = getattr(trajectory, "sample", None)
@@ -153,6 +162,7 @@ def simulate_compiled(
             np.concatenate([pp.viscous, pp.coulomb]),
             setup.dynamic,
             setup.substeps,
+            shares_frames(pc, pp),
             q,
             qd,
             xs_d,

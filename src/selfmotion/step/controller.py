@@ -47,6 +47,12 @@ def output_views(
 
 
 @njit(cache=True, inline="always")
+def frames_offset(n: int, nb: int) -> int:
+    """Where in ws :func:`control_step_on` leaves the chain frames at q (chain kernels' layout)."""
+    return 9 * n + nb * n + 3
+
+
+@njit(cache=True, inline="always")
 def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
     """Views of a packed chain (step.pack.pack_chain) as the chain kernels' tuple."""
     o = off
@@ -155,7 +161,8 @@ def control_step_on(
     o += n
     v = ws[o : o + 3]
     o += 3
-    cws = ws[o : o + ch.chain_workspace_size(n)]  # the frames stay here for the dynamics
+    # the frames stay here for the dynamics (and the compiled loop's plant)
+    cws = ws[o : o + ch.chain_workspace_size(n)]
     o += ch.chain_workspace_size(n)
     rest = ws[o:]
 

@@ -18,7 +18,13 @@ from selfmotion.robot import chain as ch
 from selfmotion.sim.safety import RULE_LOWER, RULE_NON_FINITE, RULE_NONE, RULE_TORQUE, check_step
 from selfmotion.step import pack as P
 from selfmotion.step import status as S
-from selfmotion.step.controller import control_step_on, observe_stage, output_views, unpack_chain
+from selfmotion.step.controller import (
+    control_step_on,
+    frames_offset,
+    observe_stage,
+    output_views,
+    unpack_chain,
+)
 from selfmotion.step.stages import plant_substep
 
 
@@ -34,6 +40,7 @@ def run_loop(
     plant_friction: np.ndarray,
     dynamic: bool,
     substeps: int,
+    shared_frames: bool,
     q: np.ndarray,
     qd: np.ndarray,
     xs_d: np.ndarray,
@@ -56,6 +63,11 @@ def run_loop(
 ) -> tuple[int, int, int, float, float]:
     """Run the loop; q and qd hold the final state on return.
 
+    shared_frames: the plant's chain is the controller's (the same packed
+    floats), so the plant's first substep, at the q the control step just
+    saw, takes M(q) and the bias from the frames the control step left in ws
+    instead of computing them again (the same numbers).
+
     monitor = [lower (n) | upper (n) | torque limit (n)], monitor_flags =
     [has monitor, check torque, stop at joint limit]. Returns (rows, code,
     joint, value, t_stop): code is a step.status code (OK = completed), joint
@@ -70,6 +82,7 @@ def run_loop(
     bias = np.empty(n)
     plant_ws = np.empty(2 * n * n + n)
     chain_ws = np.empty(ch.chain_workspace_size(n))
+    ctrl_ws = ws[frames_offset(n, nb) : frames_offset(n, nb) + ch.chain_workspace_size(n)]
     big_m = np.empty((n, n))
     plant = unpack_chain(plant_fp, 0, plant_ee, n)
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
@@ -115,9 +128,13 @@ def run_loop(
         if dynamic:
             for i in range(n):
                 qd_meas[i] = qd[i]
-            for _ in range(substeps):
-                ch.chain_mass_into(plant, q, big_m, chain_ws)
-                ch.chain_bias_from_frames(plant, qd, bias, chain_ws)
+            for sub in range(substeps):
+                if sub == 0 and shared_frames:
+                    ch.chain_mass_from_frames(plant, big_m, ctrl_ws)
+                    ch.chain_bias_from_frames(plant, qd, bias, ctrl_ws)
+                else:
+                    ch.chain_mass_into(plant, q, big_m, chain_ws)
+                    ch.chain_bias_from_frames(plant, qd, bias, chain_ws)
                 if not plant_substep(
                     big_m, bias, viscous, coulomb, tau, gain, qd_meas, h, q, qd, plant_ws
                 ):
