@@ -24,8 +24,9 @@ p[5]  n, the number of joints the vector was built for
 p[6]  offset of the packed fuzzy engine in p (= APF_HEADER), or 0
       when not adaptive
 p[7]  products: 0 = BLAS, bit for bit tests.reference_kernels.apf_resolve (default);
-      1 = loops (step.linalg.weighted_pinv_at, matvec_at): faster, equal
-      to 1e-13 but not bit for bit
+      1 = loops (step.linalg.weighted_pinv_only_at, matvec_at, and N
+      applied as x - J_w+ (J x) without forming it, null_apply_at):
+      faster, equal to about 1e-13 but not bit for bit
 p[8:] the packed engine (``MamdaniEngine.packed``, layout
       ``kernels.ENG_*``: a 21-entry header of counts and offsets
       relative to the engine's start, then the 13 arrays of
@@ -123,9 +124,9 @@ def _mv_t(
 @njit(cache=True, inline="always")
 def _pinv(jac: np.ndarray, w: np.ndarray, ws: np.ndarray, po: int, no: int, so: int,
           loops: bool) -> bool:  # fmt: skip
-    """J_w+ into ws[po:] (n, m) and N into ws[no:] (n, n); scratch from ws[so:]."""
-    if loops:
-        return linalg.weighted_pinv_at(jac, w, ws, po, ws, no, ws, so)
+    """J_w+ into ws[po:] (n, m) and, on the BLAS path, N into ws[no:] (n, n); scratch ws[so:]."""
+    if loops:  # N is applied as I - J_w+ J (_apply_n), never formed
+        return linalg.weighted_pinv_only_at(jac, w, ws, po, ws, so)
     m, n = jac.shape
     return linalg.weighted_pinv_blas(
         jac, w, ws[po : po + n * m].reshape((n, m)), ws[no : no + n * n].reshape((n, n)), ws[so:]
@@ -133,29 +134,42 @@ def _pinv(jac: np.ndarray, w: np.ndarray, ws: np.ndarray, po: int, no: int, so: 
 
 
 @njit(cache=True, inline="always")
+def _apply_n(
+    jac: np.ndarray, ws: np.ndarray, po: int, no: int, x: np.ndarray, xo: int, out: np.ndarray,
+    oo: int, transpose: bool, loops: bool,
+) -> None:  # fmt: skip
+    """out = N x (N^T x if transpose): on the loop path as x - J_w+ (J x) from J_w+ at ws[po:]
+    (step.linalg.null_apply_at), on the BLAS path with the N formed at ws[no:]."""
+    n = jac.shape[1]
+    if loops:
+        linalg.null_apply_at(jac, ws, po, x, xo, out, oo, transpose)
+    elif transpose:
+        _mv_t(ws, no, n, n, x, xo, out, oo, False)
+    else:
+        _mv(ws, no, n, n, x, xo, out, oo, False)
+
+
+@njit(cache=True, inline="always")
 def _subtask_input(
-    ws: np.ndarray, yo: int, jo: int, no: int, nb: int, n: int, ks: float, transpose: bool,
-    ho: int, go: int, loops: bool,
+    jac: np.ndarray, ws: np.ndarray, yo: int, jo: int, po: int, no: int, nb: int, n: int,
+    ks: float, transpose: bool, ho: int, go: int, loops: bool,
 ) -> None:  # fmt: skip
     """g = -k_s N^T JJ^T y (45) if transpose, else -k_s N JJ^T y (Section 5.1), into ws[go:];
-    y, JJ (nb, n), N (n, n) at yo, jo, no in ws; ws[ho:] scratch."""
+    y, JJ (nb, n), J_w+ and N at yo, jo, po, no in ws; ws[ho:] scratch."""
     _mv_t(ws, jo, nb, n, ws, yo, ws, ho, loops)
-    if transpose:
-        _mv_t(ws, no, n, n, ws, ho, ws, go, loops)
-    else:
-        _mv(ws, no, n, n, ws, ho, ws, go, loops)
+    _apply_n(jac, ws, po, no, ws, ho, ws, go, transpose, loops)
     for i in range(n):
         ws[go + i] = -ks * ws[go + i]
 
 
 @njit(cache=True, inline="always")
-def _null_error(ws: np.ndarray, no: int, go: int, qd: np.ndarray, do: int,
-                e_n: np.ndarray, loops: bool) -> None:  # fmt: skip
-    """e_N = N (g - qd) (20), N and g at no, go in ws; ws[do:] scratch."""
+def _null_error(jac: np.ndarray, ws: np.ndarray, po: int, no: int, go: int, qd: np.ndarray,
+                do: int, e_n: np.ndarray, loops: bool) -> None:  # fmt: skip
+    """e_N = N (g - qd) (20), J_w+, N and g at po, no, go in ws; ws[do:] scratch."""
     n = qd.size
     for i in range(n):
         ws[do + i] = ws[go + i] - qd[i]
-    _mv(ws, no, n, n, ws, do, e_n, 0, loops)
+    _apply_n(jac, ws, po, no, ws, do, e_n, 0, False, loops)
 
 
 @njit(cache=True, inline="always")
@@ -210,11 +224,11 @@ def resolve_apf(
             ws[jo + b * n + j] = -ks * (yb * grad[b, j])  # (27)
     if not _pinv(jac, w, ws, po, no, rest, loops):
         return _fail(ws, wo, qd_ref, w, e_n, True)
-    _subtask_input(ws, yo, jo, no, nb, n, ks, transpose, ho, go, loops)
+    _subtask_input(jac, ws, yo, jo, po, no, nb, n, ks, transpose, ho, go, loops)
     if adaptive:
         engine = p[int(p[P_ENGINE]) :]
         for _ in range(iterations):
-            _null_error(ws, no, go, qd, do, e_n, loops)
+            _null_error(jac, ws, po, no, go, qd, do, e_n, loops)
             total = 0.0
             for i in range(n):
                 ai = np.abs(e_n[i]) * scale
@@ -231,12 +245,12 @@ def resolve_apf(
                 continue
             if not _pinv(jac, w, ws, po, no, rest, loops):
                 return _fail(ws, wo, qd_ref, w, e_n, True)
-            _subtask_input(ws, yo, jo, no, nb, n, ks, transpose, ho, go, loops)
+            _subtask_input(jac, ws, yo, jo, po, no, nb, n, ks, transpose, ho, go, loops)
     _mv(ws, po, n, m, v, 0, ws, do, loops)
-    _mv(ws, no, n, n, ws, go, ws, ho, loops)
+    _apply_n(jac, ws, po, no, ws, go, ws, ho, False, loops)
     for i in range(n):
         qd_ref[i] = ws[do + i] + ws[ho + i]
-    _null_error(ws, no, go, qd, do, e_n, loops)
+    _null_error(jac, ws, po, no, go, qd, do, e_n, loops)
     mem[0] = 1.0
     for i in range(n):
         mem[1 + i] = w[i]

@@ -188,6 +188,28 @@ def weighted_pinv_at(
     Uses 2 m^2 + m n entries of ws from so.
     """
     m, n = jac.shape
+    if not weighted_pinv_only_at(jac, w, pinv, po, ws, so):
+        return False
+    for r in range(n):
+        for c in range(n):
+            s = 0.0
+            for i in range(m):
+                s += pinv[po + r * m + i] * jac[i, c]
+            proj[no + r * n + c] = -s
+        proj[no + r * n + r] += 1.0
+    return True
+
+
+@njit(cache=True, inline="always")
+def weighted_pinv_only_at(
+    jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, po: int, ws: np.ndarray, so: int
+) -> bool:
+    """J_w+ of (6) into pinv[po:] (n, m), row-major, without N (apply N with :func:`null_apply_at`).
+
+    False (output undefined) if J W^-1 J^T is not positive definite.
+    Uses 2 m^2 + m n entries of ws from so.
+    """
+    m, n = jac.shape
     a = so
     low = so + m * m
     x = so + 2 * m * m
@@ -206,14 +228,40 @@ def weighted_pinv_at(
     for j in range(n):
         for i in range(m):
             pinv[po + j * m + i] = ws[x + i * n + j]
-    for r in range(n):
-        for c in range(n):
-            s = 0.0
-            for i in range(m):
-                s += pinv[po + r * m + i] * jac[i, c]
-            proj[no + r * n + c] = -s
-        proj[no + r * n + r] += 1.0
     return True
+
+
+@njit(cache=True, inline="always")
+def null_apply_at(
+    jac: np.ndarray, pinv: np.ndarray, po: int, x: np.ndarray, xo: int, out: np.ndarray, oo: int,
+    transpose: bool,
+) -> None:  # fmt: skip
+    """out = N x = x - J_w+ (J x), or N^T x = x - J^T (J_w+^T x) if transpose, with N = I -
+    J_w+ J (6) never formed: 4 m n products instead of the n^2 (m + 1) of forming N and
+    applying it. For the position task, m = 3: J (3, n), J_w+ (n, 3) row-major at
+    pinv[po:]; out may be x (same offset)."""
+    n = jac.shape[1]
+    u0 = 0.0
+    u1 = 0.0
+    u2 = 0.0
+    if transpose:
+        for j in range(n):
+            xj = x[xo + j]
+            u0 += pinv[po + j * 3] * xj
+            u1 += pinv[po + j * 3 + 1] * xj
+            u2 += pinv[po + j * 3 + 2] * xj
+        for j in range(n):
+            out[oo + j] = x[xo + j] - (jac[0, j] * u0 + jac[1, j] * u1 + jac[2, j] * u2)
+    else:
+        for j in range(n):
+            xj = x[xo + j]
+            u0 += jac[0, j] * xj
+            u1 += jac[1, j] * xj
+            u2 += jac[2, j] * xj
+        for j in range(n):
+            out[oo + j] = x[xo + j] - (
+                pinv[po + j * 3] * u0 + pinv[po + j * 3 + 1] * u1 + pinv[po + j * 3 + 2] * u2
+            )
 
 
 @njit(cache=True)
