@@ -80,32 +80,40 @@ def _all_pairs(cm) -> list[tuple[int, int]]:  # type: ignore[no-untyped-def]
 
 
 def test_distances_match_coal_called_directly(wam_collision) -> None:  # type: ignore[no-untyped-def]
-    pd = PairDistances(wam_collision, SCENE, _all_pairs(wam_collision))
+    """PairDistances (the numba kernels on the WAM) against coal.distance on the same
+    placements. Cylinder pairs in penetration: coal's EPA is not a reference there
+    (tests/geometry/test_kernels.py shows it off by centimetres), and the kernel's
+    value is exact only while the capsule's axis stays outside: sign only."""
     rng = np.random.default_rng(3)
     robot = wam_collision.robot
     penetrating = 0
     # q = 0 puts the forearm (link5_d) through the sphere "ball" moved onto it
+    moved = Scene([Obstacle.sphere((0.03, 0.0, 0.7), 0.1, name="ball"), *SCENE.obstacles[1:]])
     straight = np.zeros(robot.n)
     for q in [straight, *rng.uniform(robot.lower, robot.upper, (5, robot.n))]:
-        if q is straight:
-            pd.geom.geometryObjects[pd.obstacle_index("ball")].placement = pin.SE3(
-                np.eye(3), np.array([0.03, 0.0, 0.7])
-            )
+        pd = PairDistances(wam_collision, moved if q is straight else SCENE, _all_pairs(wam_collision))
+        assert pd.backend == "kernel"
         res = pd.compute(q)
+        pin.updateGeometryPlacements(robot.model, pd.data, pd.geom, pd.gdata, q)
         for i, (a, b) in enumerate(pd.pairs):
             d, p1, p2, _ = coal_pair_distance(pd.geom, pd.gdata, a, b)
+            cyl = "Cylinder" in {
+                type(pd.geom.geometryObjects[g].geometry).__name__ for g in (a, b)
+            }
+            if d < 0 and cyl:
+                assert res.distance[i] < 0
+                continue
             assert res.distance[i] == pytest.approx(d, abs=1e-9)
-            # (witness points on a flat face are not unique: GJK's warm start may
-            # pick another one within its tolerance)
-            assert np.allclose(res.p1[i], p1, atol=1e-5)
-            assert np.allclose(res.p2[i], p2, atol=1e-5)
             # the sign convention: d = n . (p2 - p1), n a unit vector from 1 to 2
-            assert np.linalg.norm(res.normal[i]) == pytest.approx(1.0)
-            assert res.normal[i] @ (res.p2[i] - res.p1[i]) == pytest.approx(d, abs=1e-7)
+            n_i = res.normal[i]
+            assert np.linalg.norm(n_i) == pytest.approx(1.0)
+            assert np.allclose(res.p2[i] - res.p1[i], d * n_i, atol=1e-9)
+            # coal's GJK on the base cylinder leaves ~5e-6 m in its witness points;
+            # parallel features (a capsule over the base's flat top) have many
+            # witness pairs: then coal's is another one along the same normal
+            same = np.allclose(res.p1[i], p1, atol=1e-5) and np.allclose(res.p2[i], p2, atol=1e-5)
+            assert same or np.allclose(p2 - p1, d * n_i, atol=1e-5), (pd.pair_label(i), q)
             penetrating += d < 0
-        pd.geom.geometryObjects[pd.obstacle_index("ball")].placement = SCENE.obstacles[
-            0
-        ].placement()
     assert penetrating > 0  # random poses include penetrations: the signed distance is used
 
 

@@ -21,6 +21,16 @@ the world-frame joint Jacobians of ``pin.computeJointJacobians``:
 J_p = J_v + [J_w] x p, i.e. n^T J_p = n^T J_v + (p x n)^T J_w over the columns
 of the joints that move the body; an obstacle (joint 0) has J_p = 0. With
 n' = -n (from object 2 to object 1) this is n'^T (J_p1 - J_p2).
+
+Two backends compute d, p1, p2, n (docs/obstacles.md section 1):
+
+* ``"kernel"`` (whenever every pair has a sphere or capsule on one side and a
+  sphere, capsule, box or cylinder on the other: the WAM and any scene): the
+  allocation-free numba kernels of :mod:`selfmotion.geometry.kernels`, the
+  same ones the compiled loop runs; coal is their test reference.
+* ``"coal"`` (meshes and convex hulls, e.g. the Panda's URDF geometry, or a
+  pair of two boxes/cylinders): ``pin.computeDistances``; such a model runs on
+  the Python loop only.
 """
 
 from __future__ import annotations
@@ -35,6 +45,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from selfmotion.errors import SelfmotionError
+from selfmotion.geometry import kernels as K
 from selfmotion.geometry.collision import CollisionModel
 from selfmotion.geometry.scene import Scene
 from selfmotion.validation import FloatArray
@@ -115,6 +126,56 @@ class PairDistances:
         self.k = len(self.pairs)
         self._results: list[coal.DistanceResult] = []
         self._dist = np.zeros(self.k)
+        self.table, self.kernel_reason = shape_table(geom, self.pairs)
+        self.backend = "kernel" if self.table is not None else "coal"
+        self.nj = int(model.njoints)
+        self._frames = np.zeros(K.FRAME_STRIDE * self.nj)
+        self._frames[0:9] = np.eye(3).ravel()
+        self._jac6 = np.zeros(6 * n)
+        self._pair_block: np.ndarray | None = None
+        self._ws = np.zeros(0)
+        self._res = np.zeros((self.k, K.PAIR_STRIDE))
+        if self.table is not None:
+            self._pair_block = self.pack_block(np.arange(self.k + 1), 0.0, 1.0)
+            self._ws = np.zeros(K.block_scratch_size(len(geom.geometryObjects), self.k, self.k))
+
+    def pack_block(self, starts: NDArray[np.int64], d_safe: float, scale: float) -> np.ndarray:
+        """The flat distance block (geometry.kernels, ``distance_block_into``) of these
+        pairs, grouped into contiguous runs ``starts`` (g + 1 entries), with
+        beta_g = (d_g - d_safe) / scale. Raises if the backend is coal."""
+        if self.table is None:
+            raise SelfmotionError(f"no distance kernel for this geometry: {self.kernel_reason}")
+        ng, nk, nbg = self.table.shape[0], self.k, int(len(starts) - 1)
+        n = self.robot.n
+        header = np.zeros(K.BLOCK_HEADER)
+        header[K.B_G], header[K.B_K], header[K.B_B] = ng, nk, nbg
+        header[K.B_NJ], header[K.B_N] = self.nj, n
+        header[K.B_D_SAFE], header[K.B_SCALE] = d_safe, scale
+        blk = np.concatenate(
+            [
+                header,
+                self.table.ravel(),
+                np.asarray(self.pairs, dtype=float).reshape(-1),
+                np.asarray(starts, dtype=float),
+                self._mask.ravel(),
+            ]
+        )
+        assert blk.size == K.block_size(ng, nk, nbg, self.nj, n)
+        return blk
+
+    def frames(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(joint frames, joint Jacobian columns) at q in the kernels' flat layout, from
+        Pinocchio (``computeJointJacobians``: oMi and the world-frame data.J)."""
+        model, data = self.robot.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        fr = self._frames
+        for j in range(1, self.nj):
+            m = data.oMi[j]
+            o = K.FRAME_STRIDE * j
+            fr[o : o + 9] = m.rotation.reshape(-1)
+            fr[o + 9 : o + 12] = m.translation
+        self._jac6[:] = np.asarray(data.J).reshape(-1)
+        return fr, self._jac6
 
     def obstacle_index(self, name: str) -> int:
         """The combined-model index of obstacle ``name``."""
@@ -133,6 +194,13 @@ class PairDistances:
         ``pin.updateGeometryPlacements`` and ``pin.computeDistances``); the coal
         results are kept for :meth:`witnesses` and the Jacobians for :meth:`gradient`."""
         model, data = self.robot.model, self.data
+        if self._pair_block is not None:
+            frames, _ = self.frames(q)
+            K.pair_distances_into(self._pair_block, 0, frames, 0, self._ws, 0)
+            o = K.WORLD_STRIDE * self.table.shape[0]  # type: ignore[union-attr]
+            self._res = self._ws[o : o + K.PAIR_STRIDE * self.k].reshape(self.k, K.PAIR_STRIDE)
+            self._dist = self._res[:, 0].copy()
+            return self._dist
         pin.computeJointJacobians(model, data, q)
         pin.updateGeometryPlacements(model, data, self.geom, self.gdata)
         pin.computeDistances(self.geom, self.gdata)
@@ -147,6 +215,9 @@ class PairDistances:
         pair, so callers that need only some pairs ask for those."""
         idx = np.arange(self.k) if rows is None else np.asarray(rows, dtype=np.int64)
         r = idx.size
+        if self._pair_block is not None:
+            res = self._res[idx]
+            return PairResult(self._dist, idx, res[:, 1:4], res[:, 4:7], res[:, 7:10])
         p1 = np.empty((r, 3))
         p2 = np.empty((r, 3))
         normal = np.empty((r, 3))
@@ -170,46 +241,81 @@ class PairDistances:
         :meth:`distances` call (module docstring).
         """
         out = np.empty((result.rows.size, self.robot.n))
-        _gradient_kernel(
-            np.asarray(self.data.J),
-            result.normal,
-            result.p1,
-            result.p2,
+        res = np.empty((result.rows.size, K.PAIR_STRIDE))
+        res[:, 0] = result.distance[result.rows]
+        res[:, 1:4], res[:, 4:7], res[:, 7:10] = result.p1, result.p2, result.normal
+        _gradient_rows(
+            np.ascontiguousarray(self.data.J).reshape(-1),
+            res.reshape(-1),
             self.joint1[result.rows],
             self.joint2[result.rows],
-            self._mask,
+            self._mask.reshape(-1),
             out,
         )
         return out
 
 
 @njit(cache=True)
-def _gradient_kernel(
-    jac: np.ndarray,
-    normal: np.ndarray,
-    p1: np.ndarray,
-    p2: np.ndarray,
+def _gradient_rows(
+    jac6: np.ndarray,
+    res: np.ndarray,
     joint1: np.ndarray,
     joint2: np.ndarray,
     mask: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """out[r, c] = sum over the two bodies of +-mask (n . Jv_c + (p x n) . Jw_c)."""
+    """out[r] = n^T (J_p2 - J_p1) of pair result r (geometry.kernels.pair_gradient_row)."""
+    n = out.shape[1]
     for r in range(out.shape[0]):
-        nx, ny, nz = normal[r, 0], normal[r, 1], normal[r, 2]
-        # p x n for both witness points
-        a1 = p1[r, 1] * nz - p1[r, 2] * ny
-        b1 = p1[r, 2] * nx - p1[r, 0] * nz
-        c1 = p1[r, 0] * ny - p1[r, 1] * nx
-        a2 = p2[r, 1] * nz - p2[r, 2] * ny
-        b2 = p2[r, 2] * nx - p2[r, 0] * nz
-        c2 = p2[r, 0] * ny - p2[r, 1] * nx
-        j1, j2 = joint1[r], joint2[r]
-        for c in range(out.shape[1]):
-            lin = nx * jac[0, c] + ny * jac[1, c] + nz * jac[2, c]
-            g2 = lin + a2 * jac[3, c] + b2 * jac[4, c] + c2 * jac[5, c]
-            g1 = lin + a1 * jac[3, c] + b1 * jac[4, c] + c1 * jac[5, c]
-            out[r, c] = mask[j2, c] * g2 - mask[j1, c] * g1
+        K.pair_gradient_row(
+            jac6, 0, n, mask, 0, joint1[r], joint2[r], res, K.PAIR_STRIDE * r, 1.0, out, r
+        )
+
+
+def shape_row(obj: pin.GeometryObject) -> FloatArray | None:
+    """The kernels' table row [kind, joint, R, t, s0, s1, s2] of a geometry, or None
+    for a shape they do not handle (meshes, convex hulls, other coal shapes)."""
+    g = obj.geometry
+    if isinstance(g, coal.Sphere):
+        kind, sizes = K.KIND_SWEPT, (g.radius, 0.0, 0.0)
+    elif isinstance(g, coal.Capsule):
+        kind, sizes = K.KIND_SWEPT, (g.radius, g.halfLength, 0.0)
+    elif isinstance(g, coal.Box):
+        kind, sizes = K.KIND_BOX, tuple(float(v) for v in g.halfSide)
+    elif isinstance(g, coal.Cylinder):
+        kind, sizes = K.KIND_CYLINDER, (g.radius, g.halfLength, 0.0)
+    else:
+        return None
+    m = obj.placement
+    return np.concatenate(
+        [[float(kind), float(obj.parentJoint)], m.rotation.reshape(-1), m.translation, sizes]
+    )
+
+
+def shape_table(
+    geom: pin.GeometryModel, pairs: Sequence[tuple[int, int]]
+) -> tuple[FloatArray | None, str | None]:
+    """(table, None) if the kernels handle every pair, else (None, why not)."""
+    objs = geom.geometryObjects
+    rows = [shape_row(o) for o in objs]
+    for a, b in pairs:
+        for g in (a, b):
+            if rows[g] is None:
+                return None, (
+                    f"geometry {objs[g].name!r} is a {type(objs[g].geometry).__name__} "
+                    "(the distance kernels take spheres, capsules, boxes and cylinders)"
+                )
+        ka, kb = int(rows[a][0]), int(rows[b][0])  # type: ignore[index]
+        if ka != K.KIND_SWEPT and kb != K.KIND_SWEPT:
+            return None, (
+                f"the pair ({objs[a].name!r}, {objs[b].name!r}) has no sphere or capsule "
+                "(the distance kernels need one on a side)"
+            )
+    table = np.zeros((len(objs), K.TABLE_STRIDE))
+    for g, r in enumerate(rows):
+        if r is not None:
+            table[g] = r
+    return table, None
 
 
 def point_jacobian(

@@ -19,6 +19,14 @@ body 1 (the link) to body 2 (the obstacle, whose J_p2 = 0, or the other link).
 
 ``length_scale`` (m, default 1) only rescales beta for the APF's
 y = exp(-k_s beta) (22): with 1 m, beta is the clearance in metres.
+
+Evaluation: when the geometry is made of primitives the distance kernels take
+(geometry.distance, backend "kernel": the WAM, any scene), ``evaluate`` runs
+``geometry.kernels.distance_block_into`` on the packed block ``block`` with
+Pinocchio's joint frames; the compiled step runs the same kernel on the same
+block with the chain's frames (step.controller.subtasks_stage). Otherwise
+(meshes: the Panda's URDF) it takes coal's distances and runs on the Python
+loop only.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from selfmotion.errors import SelfmotionError
+from selfmotion.geometry import kernels as K
 from selfmotion.geometry.collision import CollisionModel
 from selfmotion.geometry.distance import PairDistances, PairResult
 from selfmotion.geometry.scene import Scene
@@ -74,6 +83,20 @@ class _BodyPairSubtask:
         self.last_pair = np.zeros(self.size, dtype=np.int64)
         if self.size == 0:
             raise SelfmotionError(f"{self.name}: no pairs to monitor")
+        d = self.distances
+        # the packed block the kernel (and the compiled step) evaluates; None on coal
+        self.block: np.ndarray | None = None
+        if d.backend == "kernel":
+            self.block = d.pack_block(self._starts, self.d_safe, self.length_scale)
+            ng = d.table.shape[0]  # type: ignore[union-attr]
+            self._ws = np.zeros(K.block_scratch_size(ng, d.k, self.size))
+            self._res_at = K.WORLD_STRIDE * ng
+            self._best_at = self._res_at + K.PAIR_STRIDE * d.k
+
+    @property
+    def compiled_reason(self) -> str | None:
+        """Why this block has no compiled form (None if it has one)."""
+        return None if self.block is not None else self.distances.kernel_reason
 
     def body_distances(self, q: FloatArray) -> tuple[FloatArray, IntArray]:
         """(d_k, index of the minimising geometry pair) for every body pair at q."""
@@ -87,10 +110,23 @@ class _BodyPairSubtask:
 
         ``last`` keeps the witness data of the minimising pairs (row k: body pair k).
         """
+        if self.block is not None:
+            frames, jac6 = self.distances.frames(np.asarray(q, dtype=float))
+            beta = np.empty(self.size)
+            grad = np.empty((self.size, self.distances.robot.n))
+            ws = self._ws
+            K.distance_block_into(self.block, 0, frames, 0, jac6, 0, beta, grad, 0, ws, 0)
+            k = self.distances.k
+            res = ws[self._res_at : self._res_at + K.PAIR_STRIDE * k].reshape(k, K.PAIR_STRIDE)
+            best = ws[self._best_at : self._best_at + self.size].astype(np.int64)
+            self.last_pair = best
+            rb = res[best]
+            self.last = PairResult(res[:, 0].copy(), best, rb[:, 1:4], rb[:, 4:7], rb[:, 7:10])
+            return SubtaskValues(beta=beta, gradient=grad)
         d, best = self.body_distances(q)
-        res = self.distances.witnesses(best)
-        self.last = res
-        grad = self.distances.gradient(res)
+        res_c = self.distances.witnesses(best)
+        self.last = res_c
+        grad = self.distances.gradient(res_c)
         return SubtaskValues(
             beta=(d - self.d_safe) / self.length_scale, gradient=grad / self.length_scale
         )
