@@ -126,7 +126,7 @@ def _time_stages(
             e[r] = xs_d[k, r] - x[r]
             v[r] = xds_d[k, r] + alpha[r] * e[r]
         t2 = _now(ts)
-        subtasks_stage(fp, ip, q, jac, axes, beta, grad, ws)
+        subtasks_stage(fp, ip, q, jac, axes, beta, grad, ws, cws)
         t3 = _now(ts)
         code = resolve_stage(
             ip[P.I_METHOD], p, smem[n + 1 :], ws, q, qd, jac, axes, beta, grad, v, dt,

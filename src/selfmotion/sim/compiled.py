@@ -9,8 +9,9 @@ packed form:
   manipulability (63) blocks, on a serial revolute arm (step.pack);
 * plant: :class:`RigidBodyPlant` (any substeps, its own model) or
   :class:`KinematicPlant`;
-* monitor: :class:`SafetyMonitor` or none; any trajectory (sampled at the
-  control instants before the run).
+* monitor: :class:`SafetyMonitor`, :class:`CollisionMonitor` (when its
+  geometry has the distance kernels' primitives) or none; any trajectory
+  (sampled at the control instants before the run).
 
 Anything else (a user's resolver, weight policy, subtask or plant, MuJoCo)
 runs on the Python loop, which calls the same stage kernels.
@@ -24,9 +25,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from selfmotion.errors import SelfmotionError
+from selfmotion.robot.chain import SerialChain
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.plant import KinematicPlant, RigidBodyPlant
-from selfmotion.sim.safety import SafetyMonitor, StopEvent
+from selfmotion.sim.safety import CollisionMonitor, SafetyMonitor, StopEvent
 from selfmotion.step import status as S
 from selfmotion.step.pack import PackedController, PackedPlant, pack_controller, pack_plant
 from selfmotion.step.workspace import workspace
@@ -61,8 +63,18 @@ def prepare(
         return packed
     if type(plant) not in (RigidBodyPlant, KinematicPlant):
         return f"the plant {type(plant).__name__} has no compiled form"
-    if monitor is not None and type(monitor) is not SafetyMonitor:
+    if monitor is not None and type(monitor) not in (SafetyMonitor, CollisionMonitor):
         return f"the monitor {type(monitor).__name__} has no compiled form"
+    if isinstance(monitor, CollisionMonitor) and monitor.distances.k > 0:
+        if monitor.distances.backend != "kernel":
+            return (
+                "the CollisionMonitor's geometry has no compiled form: "
+                f"{monitor.distances.kernel_reason}"
+            )
+        try:
+            SerialChain.from_model(monitor.distances.robot)
+        except SelfmotionError as exc:
+            return str(exc)
     dynamic = isinstance(plant, RigidBodyPlant)
     try:
         packed_plant = pack_plant(
@@ -125,18 +137,11 @@ def simulate_compiled(
             limit,
         ]
     )
-    flags = np.array(
-        [
-            mon is not None,
-            mon is not None and mon.torque_limit is not None,
-            mon is not None and mon.stop_at_joint_limit,
-        ],
-        dtype=np.int64,
-    )
+    bounds, flags = monitor_vectors(mon, n, bounds)
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
     pp = setup.plant
-    rows, code, joint, value, t_stop = run_loop(
+    rows, code, joint, value, t_stop, distance = run_loop(
         pc.fp,
         pc.ip,
         mem,
@@ -173,7 +178,37 @@ def simulate_compiled(
     resolver: Any = controller.resolver  # a built-in method: pack_controller checked it
     resolver.memory = mem[n + 1 :].copy()
     log.truncate(int(rows))
+    if code == S.COLLISION:
+        assert isinstance(mon, CollisionMonitor)
+        return log, mon.stop(int(joint), float(value), float(distance), t_stop, t_stop + dt)
     return log, stop_from_code(int(code), int(joint), float(value), float(t_stop), dt, mon, limit)
+
+
+def monitor_vectors(
+    monitor: SafetyMonitor | None, n: int, bounds: FloatArray
+) -> tuple[FloatArray, np.ndarray]:
+    """(monitor, monitor_flags) of step.loop.run_loop: the bounds [lower | upper |
+    torque limit], then for a CollisionMonitor the margin, its arm's chain and
+    its distance block (one group per monitored geometry pair)."""
+    from selfmotion.step import loop as L
+    from selfmotion.step.pack import pack_chain
+
+    flags = np.zeros(L.MONITOR_FLAGS, dtype=np.int64)
+    if monitor is None:
+        return bounds, flags
+    flags[L.M_HAS] = 1
+    flags[L.M_TORQUE] = monitor.torque_limit is not None
+    flags[L.M_JOINT] = monitor.stop_at_joint_limit
+    if not isinstance(monitor, CollisionMonitor) or monitor.distances.k == 0:
+        return bounds, flags
+    dist = monitor.distances
+    chain_fp, ee = pack_chain(SerialChain.from_model(dist.robot))
+    block = dist.pack_block(np.arange(dist.k + 1), 0.0, 1.0)
+    flags[L.M_CONTACT] = 1
+    flags[L.M_CHAIN] = 3 * n + 1
+    flags[L.M_EE] = ee
+    flags[L.M_BLOCK] = 3 * n + 1 + chain_fp.size
+    return np.concatenate([bounds, [monitor.margin], chain_fp, block]), flags
 
 
 def stop_from_code(

@@ -166,6 +166,32 @@ def stop_event(
 COLLISION = "collision"
 
 
+@njit(cache=True)
+def contact_rule(d0: np.ndarray, d1: np.ndarray, margin: float) -> tuple[int, float]:
+    """The first contact of a step: (pair, fraction of the step), or (-1, 2.0) if none.
+
+    A pair touches when d1 <= margin (m, distances at the end of the step); its
+    contact time within the step is interpolated linearly in the distance,
+    frac = (d0 - margin) / (d0 - d1) (0 if it already touched at the start).
+    The earliest wins; ties go to the first pair. The compiled loop calls this too.
+    """
+    best = -1
+    best_frac = 2.0
+    for i in range(d1.size):
+        if d1[i] <= margin:
+            if d0[i] > margin and d0[i] != d1[i]:
+                f = (d0[i] - margin) / (d0[i] - d1[i])
+            elif d0[i] <= margin:
+                f = 0.0
+            else:
+                f = 1.0
+            if f < best_frac:
+                best, best_frac = i, f
+    if best >= 0:
+        best_frac = min(max(best_frac, 0.0), 1.0)
+    return best, best_frac
+
+
 @dataclass(frozen=True)
 class CollisionStop(StopEvent):
     """A ``collision`` stop: ``pair`` names the two bodies (link or obstacle) that
@@ -182,9 +208,11 @@ class CollisionMonitor(SafetyMonitor):
     Monitored: every moving link against every obstacle of ``scene`` and, with
     ``self_collision``, the collision model's self pairs. The stop time is
     interpolated linearly in the distance within the step, like the joint-limit
-    crossing; whichever rule trips first in time wins. Being a subclass, it
-    leaves SafetyMonitor (and its compiled ``check_step``) unchanged; the
-    compiled loop refuses it, so runs with it take the Python loop.
+    crossing (:func:`contact_rule`); whichever rule trips first in time wins.
+    Being a subclass, it leaves SafetyMonitor (and its compiled ``check_step``)
+    unchanged. The compiled loop runs the same rule on the same distance
+    kernels when the geometry has the kernels' primitives
+    (``distances.backend == "kernel"``); otherwise the run takes the Python loop.
     """
 
     def __init__(
@@ -219,6 +247,22 @@ class CollisionMonitor(SafetyMonitor):
         self._q_prev: FloatArray | None = None
         self._d_prev: FloatArray | None = None
 
+    def stop(self, pair: int, frac: float, distance: float, t0: float, t1: float) -> CollisionStop:
+        """The stop for monitored pair ``pair`` touching at ``frac`` of the step [t0, t1]
+        (:func:`contact_rule`) with ``distance`` (m) at its end; the compiled loop
+        reports its contacts through this too."""
+        a, b = self.distances.pair_label(pair)
+        t_hit = t0 + frac * (t1 - t0)
+        return CollisionStop(
+            t_hit,
+            COLLISION,
+            None,
+            distance,
+            f"{a} touched {b} at t = {t_hit:.4f} s (distance {distance:.4f} m at the "
+            "end of the step)",
+            pair=(a, b),
+        )
+
     def _distance(self, q: FloatArray) -> FloatArray:
         if self._q_prev is not None and np.array_equal(q, self._q_prev):
             assert self._d_prev is not None
@@ -236,29 +280,11 @@ class CollisionMonitor(SafetyMonitor):
             return core
         q1v = np.asarray(q1, dtype=float)
         d1 = self.distances.distances(q1v)
-        hit = np.flatnonzero(d1 <= self.margin)
         contact: StopEvent | None = None
-        if hit.size:
+        if bool((d1 <= self.margin).any()):
             d0 = self._distance(np.asarray(q0, dtype=float))
-            frac = np.ones(hit.size)
-            for j, i in enumerate(hit.tolist()):
-                if d0[i] > self.margin and d0[i] != d1[i]:
-                    frac[j] = (d0[i] - self.margin) / (d0[i] - d1[i])
-                elif d0[i] <= self.margin:
-                    frac[j] = 0.0
-            first = int(np.argmin(frac))
-            i_hit = int(hit[first])
-            a, b = self.distances.pair_label(i_hit)
-            t_hit = t0 + float(np.clip(frac[first], 0.0, 1.0)) * (t1 - t0)
-            contact = CollisionStop(
-                t_hit,
-                COLLISION,
-                None,
-                float(d1[i_hit]),
-                f"{a} touched {b} at t = {t_hit:.4f} s (distance {d1[i_hit]:.4f} m at the "
-                "end of the step)",
-                pair=(a, b),
-            )
+            i_hit, frac = contact_rule(d0, d1, self.margin)
+            contact = self.stop(i_hit, frac, float(d1[i_hit]), t0, t1)
         self._q_prev, self._d_prev = q1v.copy(), d1
         if core is not None and (contact is None or core.time <= contact.time):
             return core

@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 
 from selfmotion import kernels
+from selfmotion.geometry import kernels as gk
 from selfmotion.robot import chain as ch
 from selfmotion.step import pack as P
 from selfmotion.step import status as S
@@ -82,20 +83,32 @@ def subtasks_stage(
     beta: np.ndarray,
     grad: np.ndarray,
     ws: np.ndarray,
+    frames: np.ndarray,
 ) -> None:
     """Stack the blocks' beta and gradient in order (subtasks.base.evaluate_subtasks):
-    joint limits (62) n rows, manipulability (63) one row."""
+    joint limits (62) n rows, manipulability (63) one row, a distance block
+    (obstacles, self-collision) one row per body pair. ``frames`` is the chain
+    workspace with the joint frames at q (robot.chain.chain_frames_into), which
+    the distance blocks read."""
     n = q.size
     bo = ip[P.I_BOUNDS]
+    nblocks = ip[P.I_NBLOCKS]
     row = 0
-    for b in range(ip[P.I_NBLOCKS]):
-        if ip[P.HEADER + b] == P.BLOCK_JOINT_LIMITS:
+    for b in range(nblocks):
+        kind = ip[P.HEADER + b]
+        if kind == P.BLOCK_JOINT_LIMITS:
             lo = bo + 2 * b * n
             kernels.joint_limit_terms_at(q, fp, lo, fp, lo + n, beta, grad, row)
             row += n
-        else:
+        elif kind == P.BLOCK_MANIPULABILITY:
             kernels.manipulability_into(jac, axes, beta, grad, row, ws)
             row += 1
+        else:
+            off = ip[P.HEADER + nblocks + b]
+            jo = gk.FRAME_STRIDE * (n + 1)
+            gk.chain_frames_to_block(frames, n, ws, 0, ws, jo)
+            gk.distance_block_into(fp, off, ws, 0, ws, jo, beta, grad, row, ws, jo + 6 * n)
+            row += int(fp[off + gk.B_B])
 
 
 @njit(cache=True)
@@ -164,7 +177,7 @@ def control_step_on(
     for r in range(3):
         e[r] = x_d[r] - x[r]
         v[r] = xd_d[r] + fp[alpha + r] * e[r]
-    subtasks_stage(fp, ip, q, jac, axes, beta, grad, rest)
+    subtasks_stage(fp, ip, q, jac, axes, beta, grad, rest, cws)
     p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
     code = resolve_stage(
         ip[P.I_METHOD], p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
@@ -217,7 +230,7 @@ def observe_stage(
     ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
     for r in range(3):
         e[r] = x_d[r] - x[r]
-    subtasks_stage(fp, ip, q, jac, axes, beta, grad, cws[ch.chain_workspace_size(n) :])
+    subtasks_stage(fp, ip, q, jac, axes, beta, grad, cws[ch.chain_workspace_size(n) :], cws)
 
 
 @njit(cache=True)

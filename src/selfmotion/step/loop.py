@@ -7,6 +7,12 @@ plant's own model (or q += dt qd_cmd in kinematic mode), then the safety
 rules (sim.safety.check_step). A run ends at t_final, at the first step that
 is not OK, or at the first safety stop, whose terminal row records the state
 reached (step.controller.observe_stage).
+
+The collision rule (sim.safety.CollisionMonitor) rides in the monitor
+vectors: monitor = [lower (n) | upper (n) | torque limit (n) | margin (1) |
+the monitor's chain | its distance block (geometry.kernels, one group per
+geometry pair)], monitor_flags = [has monitor, check torque, stop at joint
+limit, check contact, chain offset, chain end-effector joint, block offset].
 """
 
 from __future__ import annotations
@@ -14,12 +20,52 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from selfmotion.geometry import kernels as gk
 from selfmotion.robot import chain as ch
-from selfmotion.sim.safety import RULE_LOWER, RULE_NON_FINITE, RULE_NONE, RULE_TORQUE, check_step
+from selfmotion.sim.safety import (
+    RULE_LOWER,
+    RULE_NON_FINITE,
+    RULE_NONE,
+    RULE_TORQUE,
+    RULE_UPPER,
+    check_step,
+    contact_rule,
+)
 from selfmotion.step import pack as P
 from selfmotion.step import status as S
 from selfmotion.step.controller import control_step_on, observe_stage, output_views, unpack_chain
 from selfmotion.step.stages import plant_substep
+
+# monitor_flags entries
+M_HAS = 0
+M_TORQUE = 1
+M_JOINT = 2
+M_CONTACT = 3
+M_CHAIN = 4
+M_EE = 5
+M_BLOCK = 6
+MONITOR_FLAGS = 7
+
+
+@njit(cache=True)
+def monitor_distances(
+    monitor: np.ndarray, flags: np.ndarray, q: np.ndarray, mws: np.ndarray, d: np.ndarray
+) -> None:
+    """d = the distance of every monitored geometry pair at q (m), through the
+    monitor's chain frames and geometry.kernels.pair_distances_into; mws scratch
+    (chain workspace, frames, Jacobian columns, geometry.kernels.block_scratch_size)."""
+    n = q.size
+    chain = unpack_chain(monitor, flags[M_CHAIN], flags[M_EE], n)
+    cs = ch.chain_workspace_size(n)
+    ch.chain_frames_into(chain, q, mws)
+    jo = cs + gk.FRAME_STRIDE * (n + 1)
+    gk.chain_frames_to_block(mws, n, mws, cs, mws, jo)
+    bo = flags[M_BLOCK]
+    wo = jo + 6 * n
+    gk.pair_distances_into(monitor, bo, mws, cs, mws, wo)
+    ro = wo + gk.WORLD_STRIDE * int(monitor[bo + gk.B_G])
+    for k in range(d.size):
+        d[k] = mws[ro + gk.PAIR_STRIDE * k]
 
 
 @njit(cache=True)
@@ -53,14 +99,15 @@ def run_loop(
     log_x_d: np.ndarray,
     log_e: np.ndarray,
     log_e_n: np.ndarray,
-) -> tuple[int, int, int, float, float]:
+) -> tuple[int, int, int, float, float, float]:
     """Run the loop; q and qd hold the final state on return.
 
-    monitor = [lower (n) | upper (n) | torque limit (n)], monitor_flags =
-    [has monitor, check torque, stop at joint limit]. Returns (rows, code,
-    joint, value, t_stop): code is a step.status code (OK = completed), joint
-    0-based (-1 if none), value the check_step value (fraction of the step
-    for a joint-limit crossing, tau_i for a torque limit).
+    monitor, monitor_flags: the module docstring. Returns (rows, code, joint,
+    value, t_stop, distance): code is a step.status code (OK = completed),
+    joint 0-based (-1 if none; the monitored pair for a COLLISION), value the
+    check_step value (fraction of the step for a joint-limit crossing or a
+    contact, tau_i for a torque limit), distance the touching pair's distance
+    at the end of the step (m, COLLISION only).
     """
     n = q.size
     nb = ip[P.I_NB]
@@ -84,6 +131,22 @@ def run_loop(
     joint = -1
     value = 0.0
     t_stop = 0.0
+    distance = 0.0
+    contact = monitor_flags[M_HAS] != 0 and monitor_flags[M_CONTACT] != 0
+    nk = 0
+    mws_size = 0
+    if contact:
+        bo = monitor_flags[M_BLOCK]
+        nk = int(monitor[bo + gk.B_K])
+        ng = int(monitor[bo + gk.B_G])
+        mws_size = ch.chain_workspace_size(n) + gk.FRAME_STRIDE * (n + 1) + 6 * n
+        mws_size += gk.block_scratch_size(ng, nk, nk)
+    margin = monitor[3 * n] if contact else 0.0
+    mws = np.empty(mws_size)
+    d_prev = np.empty(nk)
+    d_cur = np.empty(nk)
+    if contact:
+        monitor_distances(monitor, monitor_flags, q, mws, d_prev)
     h = dt / substeps
     for k in range(steps + 1):
         t = k * dt
@@ -130,7 +193,7 @@ def run_loop(
             for i in range(n):
                 qd[i] = qd_cmd[i]
                 q[i] += dt * qd[i]
-        if monitor_flags[0] != 0:
+        if monitor_flags[M_HAS] != 0:
             rule, joint, value = check_step(
                 q_before,
                 q,
@@ -138,9 +201,19 @@ def run_loop(
                 lower,
                 upper,
                 torque_limit,
-                monitor_flags[1] != 0 and dynamic,
-                monitor_flags[2] != 0,
+                monitor_flags[M_TORQUE] != 0 and dynamic,
+                monitor_flags[M_JOINT] != 0,
             )
+            if contact and rule != RULE_NON_FINITE:
+                # CollisionMonitor.check: the contact wins if it comes strictly first
+                monitor_distances(monitor, monitor_flags, q, mws, d_cur)
+                hit, frac = contact_rule(d_prev, d_cur, margin)
+                core_frac = value if (rule == RULE_LOWER or rule == RULE_UPPER) else 0.0
+                if hit >= 0 and (rule == RULE_NONE or frac < core_frac):
+                    rule, joint, value = S.COLLISION, hit, frac
+                    distance = d_cur[hit]
+                for i in range(nk):
+                    d_prev[i] = d_cur[i]
             if rule != RULE_NONE:
                 if rule == RULE_NON_FINITE:
                     code = S.NON_FINITE
@@ -148,8 +221,10 @@ def run_loop(
                     code = S.TORQUE_LIMIT
                 elif rule == RULE_LOWER:
                     code = S.JOINT_LIMIT_LOWER
-                else:
+                elif rule == RULE_UPPER:
                     code = S.JOINT_LIMIT_UPPER
+                else:
+                    code = S.COLLISION
                 t_stop = t
                 observe_stage(fp, ip, ws, q, xs_d[k + 1], x, e, beta)
                 log_t[rows] = t + dt
@@ -161,4 +236,4 @@ def run_loop(
                 log_e[rows] = e
                 rows += 1
                 break
-    return rows, code, joint, value, t_stop
+    return rows, code, joint, value, t_stop, distance
