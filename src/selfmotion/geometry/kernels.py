@@ -47,8 +47,9 @@ towards shape 2, p1 on shape 1 and p2 on shape 2 with
 where x1 is the segment point at the minimum (for two swept spheres p2 =
 x2 - r2 n). Apart, p1 and p2 are the closest points. In penetration, n is the
 direction in which moving shape 2 (or shape 1 by -n) separates them fastest,
-p1 is the deepest point of shape 1 into shape 2 and p2 = p1 + d n. This is
-coal's convention (tests/geometry/test_kernels.py compares distance, normal
+p1 is the deepest point of shape 1 into shape 2 and p2 = p1 + d n (for a
+segment whose depth comes from an edge axis D x e_i, the point facing that
+box edge). This is coal's convention (tests/geometry/test_kernels.py compares distance, normal
 and witness points with coal.distance on random poses).
 
 Non-unique witnesses (parallel segments, a segment parallel to a face): the
@@ -209,13 +210,13 @@ def segment_box_t(
 
 @njit(cache=True, inline="always")
 def _sat_axis(
-    ux: float, uy: float, uz: float,
+    ux: float, uy: float, uz: float, axis: int,
     a0: float, a1: float, a2: float, b0: float, b1: float, b2: float,
     h0: float, h1: float, h2: float,
-    best: float, nx: float, ny: float, nz: float,
-) -> tuple[float, float, float, float]:
+    best: float, nx: float, ny: float, nz: float, which: int,
+) -> tuple[float, float, float, float, int]:
     """Overlap of the segment [A, B] and the box along the unit axis u (both signs);
-    keeps the smaller of (best, n) and the new one."""  # fmt: skip
+    keeps the smaller of (best, n, which) and the new one (which = axis)."""  # fmt: skip
     ext = h0 * abs(ux) + h1 * abs(uy) + h2 * abs(uz)
     pa = ux * a0 + uy * a1 + uz * a2
     pb = ux * b0 + uy * b1 + uz * b2
@@ -224,24 +225,31 @@ def _sat_axis(
     plus = smax + ext  # move the segment along -u by this to separate
     minus = ext - smin  # ... along +u
     if plus < best:
-        best, nx, ny, nz = plus, ux, uy, uz
+        best, nx, ny, nz, which = plus, ux, uy, uz, axis
     if minus < best:
-        best, nx, ny, nz = minus, -ux, -uy, -uz
-    return best, nx, ny, nz
+        best, nx, ny, nz, which = minus, -ux, -uy, -uz, axis
+    return best, nx, ny, nz, which
 
 
 @njit(cache=True)
 def segment_box_depth(
     a0: float, a1: float, a2: float, b0: float, b1: float, b2: float,
     h0: float, h1: float, h2: float,
-) -> tuple[float, float, float, float]:
-    """(rho, n) in box coordinates: penetration depth of the segment [A, B] into the box
-    and the unit normal n (from the segment towards the box) by the separating
-    axis theorem (module docstring)."""  # fmt: skip
-    best, nx, ny, nz = np.inf, 1.0, 0.0, 0.0
-    best, nx, ny, nz = _sat_axis(1.0, 0.0, 0.0, a0, a1, a2, b0, b1, b2, h0, h1, h2, best, nx, ny, nz)
-    best, nx, ny, nz = _sat_axis(0.0, 1.0, 0.0, a0, a1, a2, b0, b1, b2, h0, h1, h2, best, nx, ny, nz)
-    best, nx, ny, nz = _sat_axis(0.0, 0.0, 1.0, a0, a1, a2, b0, b1, b2, h0, h1, h2, best, nx, ny, nz)
+) -> tuple[float, float, float, float, int]:
+    """(rho, n, axis) in box coordinates: penetration depth of the segment [A, B] into
+    the box, the unit normal n (from the segment towards the box) by the separating
+    axis theorem (module docstring), and which axis gave it (0-2: the face normal
+    e_i, 3-5: D x e_(axis-3))."""  # fmt: skip
+    best, nx, ny, nz, w = np.inf, 1.0, 0.0, 0.0, 0
+    best, nx, ny, nz, w = _sat_axis(
+        1.0, 0.0, 0.0, 0, a0, a1, a2, b0, b1, b2, h0, h1, h2, best, nx, ny, nz, w
+    )
+    best, nx, ny, nz, w = _sat_axis(
+        0.0, 1.0, 0.0, 1, a0, a1, a2, b0, b1, b2, h0, h1, h2, best, nx, ny, nz, w
+    )
+    best, nx, ny, nz, w = _sat_axis(
+        0.0, 0.0, 1.0, 2, a0, a1, a2, b0, b1, b2, h0, h1, h2, best, nx, ny, nz, w
+    )
     d0, d1, d2 = b0 - a0, b1 - a1, b2 - a2
     dd = d0 * d0 + d1 * d1 + d2 * d2
     for i in range(3):
@@ -255,11 +263,44 @@ def segment_box_depth(
         nn = ux * ux + uy * uy + uz * uz
         if nn > 1e-20 * dd and nn > 0.0:
             inv = 1.0 / np.sqrt(nn)
-            best, nx, ny, nz = _sat_axis(
-                ux * inv, uy * inv, uz * inv, a0, a1, a2, b0, b1, b2, h0, h1, h2,
-                best, nx, ny, nz,
+            best, nx, ny, nz, w = _sat_axis(
+                ux * inv, uy * inv, uz * inv, 3 + i, a0, a1, a2, b0, b1, b2, h0, h1, h2,
+                best, nx, ny, nz, w,
             )  # fmt: skip
-    return best, nx, ny, nz
+    return best, nx, ny, nz, w
+
+
+@njit(cache=True)
+def _deepest_t(
+    a0: float, a1: float, a2: float, d0: float, d1: float, d2: float,
+    h0: float, h1: float, h2: float, nx: float, ny: float, nz: float, axis: int,
+) -> float:
+    """The segment parameter of the deepest point along n of a penetrating segment.
+
+    A face axis: the end point deeper along n (the middle if the segment lies
+    parallel to the face: then every point of it is as deep). An edge axis
+    D x e_i (n is normal to the segment, so all its points are as deep along
+    n): the point facing the box edge along e_i that is the box's support in
+    -n, i.e. the closest points of the segment and that edge, as coal reports.
+    """  # fmt: skip
+    if axis < 3:
+        pa = nx * a0 + ny * a1 + nz * a2
+        pb = pa + nx * d0 + ny * d1 + nz * d2
+        if abs(pa - pb) <= 1e-12 * (abs(pa) + abs(pb) + 1e-300):
+            return 0.5
+        return 0.0 if pa > pb else 1.0
+    i = axis - 3
+    # the edge: x_j = -h_j sign(n_j) for j != i, x_i from -h_i to h_i
+    e0 = -h0 if nx > 0.0 else h0
+    e1 = -h1 if ny > 0.0 else h1
+    e2 = -h2 if nz > 0.0 else h2
+    if i == 0:
+        s, _ = segment_segment(a0, a1, a2, a0 + d0, a1 + d1, a2 + d2, -h0, e1, e2, h0, e1, e2)
+    elif i == 1:
+        s, _ = segment_segment(a0, a1, a2, a0 + d0, a1 + d1, a2 + d2, e0, -h1, e2, e0, h1, e2)
+    else:
+        s, _ = segment_segment(a0, a1, a2, a0 + d0, a1 + d1, a2 + d2, e0, e1, -h2, e0, e1, h2)
+    return s
 
 
 @njit(cache=True, inline="always")
@@ -415,21 +456,16 @@ def swept_pair(w: np.ndarray, o1: int, o2: int, out: np.ndarray, oo: int) -> Non
         vx, vy, vz = qx - px, qy - py, qz - pz
         dist = np.sqrt(vx * vx + vy * vy + vz * vz)
         rho = -1.0
+        lx, ly, lz, axis = 1.0, 0.0, 0.0, 0
         if dist <= _TOUCH:
             # the segment enters the box (then t sits on its surface, dist ~ round-off)
-            rho, lx, ly, lz = segment_box_depth(a0, a1, a2, b0, b1, b2, h0, h1, h2)
+            rho, lx, ly, lz, axis = segment_box_depth(a0, a1, a2, b0, b1, b2, h0, h1, h2)
         if rho < 0.0:
             sd = dist
             lx, ly, lz = vx / dist, vy / dist, vz / dist
         else:
             sd = -rho
-            # the deepest point of the segment along n (its middle if both ends are)
-            pa = lx * a0 + ly * a1 + lz * a2
-            pb = lx * b0 + ly * b1 + lz * b2
-            if abs(pa - pb) <= 1e-12 * (abs(pa) + abs(pb) + 1e-300):
-                t = 0.5
-            else:
-                t = 0.0 if pa > pb else 1.0
+            t = _deepest_t(a0, a1, a2, d0, d1, d2, h0, h1, h2, lx, ly, lz, axis)
     else:
         rad, hh = w[o2 + 12], w[o2 + 13]
         t = segment_cylinder_t(a0, a1, a2, d0, d1, d2, rad, hh)
