@@ -204,3 +204,32 @@ def test_kernels_allocate_nothing() -> None:
     for b in (1, 2, 3):
         assert allocations_per_call(K.pair_into, w, 0, K.WORLD_STRIDE * b, out, 0) == 0
         assert allocations_per_call(K.pair_into, w, K.WORLD_STRIDE * b, 0, out, 0) == 0
+
+
+def test_distance_block_allocates_nothing_and_matches_pair_distances() -> None:
+    """The block kernel the subtask (and the compiled step) runs: its betas are the
+    per-link minima of PairDistances' pair distances, with no heap allocation."""
+    from selfmotion.geometry import Obstacle, Scene, wam_collision_model
+    from selfmotion.robot.wam import wam7
+    from selfmotion.subtasks import ObstacleSubtask
+
+    robot = wam7()
+    scene = Scene(
+        [
+            Obstacle.sphere((0.3, 0.2, 0.5), 0.1, name="ball"),
+            Obstacle.box((0.45, -0.3, 0.25), (0.2, 0.1, 0.3), rpy=(0.1, 0.2, 0.3), name="crate"),
+            Obstacle.cylinder((-0.3, 0.3, 0.4), 0.05, 0.6, name="post"),
+        ]
+    )
+    sub = ObstacleSubtask(wam_collision_model(robot), scene, d_safe=0.05)
+    assert sub.block is not None
+    q = np.array([0.3, 0.5, -0.2, 1.2, 0.3, 0.4, 0.1])
+    frames, jac6 = sub.distances.frames(q)
+    beta = np.zeros(sub.size)
+    grad = np.zeros((sub.size, robot.n))
+    ws = np.zeros(4096)
+    args = (sub.block, 0, frames, 0, jac6, 0, beta, grad, 0, ws, 0)
+    assert allocations_per_call(K.distance_block_into, *args) == 0
+    d = sub.distances.distances(q)
+    expected = [d[sub.group == g].min() - 0.05 for g in range(sub.size)]
+    np.testing.assert_allclose(beta, expected, atol=1e-15)

@@ -61,8 +61,11 @@ def test_monitor_interpolates_the_contact_time_and_names_the_pair() -> None:
     assert mon.check(0.0, q, 0.1, past, None).reason == "joint_limit"  # type: ignore[union-attr]
 
 
-def test_runs_with_obstacles_take_the_python_loop() -> None:
-    """The compiled loop knows neither the subtask nor the monitor, so "auto" falls back."""
+def test_runs_with_obstacles_take_the_compiled_loop() -> None:
+    """The WAM's primitives pack: "auto" takes the compiled loop; a mesh model (the
+    Panda's URDF geometry) has no compiled form and says why."""
+    from selfmotion.geometry import panda_collision_model
+    from selfmotion.robot.urdf import panda
     from selfmotion.sim import compiled
 
     sc = _scenario()
@@ -74,11 +77,18 @@ def test_runs_with_obstacles_take_the_python_loop() -> None:
     )
     monitor = CollisionMonitor(sc.robot.lower, sc.robot.upper, cm, sc.scene)
     plant = KinematicPlant(sc.robot.n)
-    assert "obstacles" in str(compiled.prepare(ctrl, plant, monitor))
-    assert "CollisionMonitor" in str(compiled.prepare(base, plant, monitor))
+    assert not isinstance(compiled.prepare(ctrl, plant, monitor), str)
+    robot = panda()
+    pcm = panda_collision_model(robot)
+    sub = ObstacleSubtask(pcm, sc.scene)
+    assert sub.block is None and "Convex" in str(sub.compiled_reason)
+    pmon = CollisionMonitor(robot.lower, robot.upper, pcm, sc.scene)
+    reason = compiled.prepare(base, plant, pmon)
+    assert isinstance(reason, str) and "CollisionMonitor's geometry" in reason
 
 
-def test_obstacle_on_the_elbow_path_stops_one_method_and_not_the_other() -> None:
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+def test_obstacle_on_the_elbow_path_stops_one_method_and_not_the_other(engine: str) -> None:
     sc = _scenario()
     assert sc.scene is not None
     robot = sc.robot
@@ -99,8 +109,9 @@ def test_obstacle_on_the_elbow_path_stops_one_method_and_not_the_other() -> None
             sc.dt,
             monitor,
             mode="kinematic",
-            engine="python",
+            engine=engine,  # type: ignore[arg-type]
         )
+        assert run.log.meta["engine"] == engine
         runs[name] = (run, monitor)
     stopped, _ = runs["ignores"]
     assert stopped.status == "stopped" and stopped.stop is not None
