@@ -1,40 +1,66 @@
-"""Benchmark: microseconds per subtask evaluation, obstacle subtasks beside the paper's.
+"""Benchmark: the obstacle and self-collision subtasks per step, compiled and Python.
 
 Fixed set-up: the WAM with its collision primitives (13 geometries,
 docs/obstacles.md) and a 3-obstacle scene (a sphere, a box, a capsule);
-configurations drawn uniformly within the joint limits (seeded). For each
-subtask, ``evaluate(q, kin)`` is called on the same configurations in turn
-(kin computed once per q, outside the timing), after a warm-up; the report
-gives the median and p99 in microseconds, of the wall clock and of the
-thread's CPU time (on a shared machine the wall p99 measures preemption by
-other processes; the CPU p99 does not), and the ratio of the medians to the
-joint-limit + manipulability pair (62)-(63) timed in the same run.
+configurations drawn uniformly within the joint limits (seeded).
 
-* obstacles: ObstacleSubtask, 7 links x 3 obstacles = 21 betas (36 geometry pairs);
-* self_collision: SelfCollisionSubtask on the WAM's self pairs;
-* joint_limits + manipulability: the paper's beta_1..beta_8.
+1. **Subtask evaluation per step** (microseconds per call, median / p95 / p99
+   after a warm-up):
 
-Usage: python benchmarks/bench_obstacles.py [--samples N] [--warmup N] [--json FILE]
+   * compiled: the step's subtask stage (``step.controller.subtasks_stage``)
+     inside numba, each call timed by clock_gettime around it (the clock
+     pair's cost subtracted), on controllers packed with (a) the paper's
+     joint-limit (62) + manipulability (63) blocks, (b) those + the
+     ObstacleSubtask block (7 links x 3 obstacles = 21 betas, 36 geometry
+     pairs), (c) those + the SelfCollisionSubtask block; and (d) the joint-limit
+     block alone. The chain frames the stage reads are computed once per q
+     before the timed call, as in the step.
+   * Python: ``evaluate(q, kin)`` of the subtask objects (kin computed once per
+     q, outside the timing): the joint-limit block, the obstacle block on the
+     distance kernels (the default), the same on coal (``backend="coal"``: the
+     Python path before the kernels), the self-collision block on both.
+
+2. **Full compiled control step with obstacles** (``control_step`` inside
+   numba, the proposed APF controller (Section 5.1 projection) and gradient
+   projection, paper subtasks alone and + obstacles + self-collision), on the
+   states of one 2 s kinematic run of the same controller near the scene.
+
+Usage: python benchmarks/bench_obstacles.py [--calls N] [--warmup N] [--json FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numba import njit
 
+from selfmotion.baselines.registry import build_task_controller
+from selfmotion.control.torque import TaskSpaceController
+from selfmotion.controllers import paper_subtasks
 from selfmotion.geometry import Obstacle, Scene, wam_collision_model
+from selfmotion.robot import chain as ch
 from selfmotion.robot.wam import wam7
+from selfmotion.scenarios.line import StraightLine
+from selfmotion.scenarios.paper import Scenario
+from selfmotion.sim.loop import simulate
+from selfmotion.sim.plant import KinematicPlant
+from selfmotion.step import pack as P
+from selfmotion.step.controller import control_step, output_size, subtasks_stage, unpack_chain
+from selfmotion.step.pack import pack_controller
+from selfmotion.step.workspace import workspace
 from selfmotion.subtasks import (
     JointLimitSubtask,
     ManipulabilitySubtask,
     ObstacleSubtask,
     SelfCollisionSubtask,
 )
+from selfmotion.subtasks.base import Subtask
 
 SCENE = Scene(
     [
@@ -43,74 +69,226 @@ SCENE = Scene(
         Obstacle.capsule((-0.3, 0.3, 0.6), 0.04, 0.5, rpy=(1.2, 0.0, 0.4), name="pole"),
     ]
 )
+Q0 = np.array([0.0, 0.7, 0.0, 1.9, 0.0, 0.4, 0.0])
+
+_libc = ctypes.CDLL(None)
+_clock_gettime = _libc.clock_gettime
+_clock_gettime.argtypes = [ctypes.c_int, ctypes.c_void_p]
+_clock_gettime.restype = ctypes.c_int
+_CLOCK_MONOTONIC = 1
 
 
-def _time(fn: Callable[[int], object], samples: int, warmup: int) -> np.ndarray:
-    """(samples, 2): wall and thread-CPU microseconds per call."""
+@njit
+def _now(ts: np.ndarray) -> int:
+    _clock_gettime(_CLOCK_MONOTONIC, ts.ctypes)
+    return ts[0] * 1_000_000_000 + ts[1]
+
+
+@njit
+def _clock_cost(ts: np.ndarray, k: int) -> float:
+    best = 1 << 40
+    for _ in range(k):
+        a = _now(ts)
+        b = _now(ts)
+        best = min(best, b - a)
+    return float(best)
+
+
+@njit
+def _time_subtasks(
+    fp: np.ndarray, ip: np.ndarray, qs: np.ndarray, calls: int, ns: np.ndarray
+) -> None:
+    """ns[c]: nanoseconds of subtasks_stage at qs[c % rows] (frames computed before)."""
+    n = ip[P.I_N]
+    nb = ip[P.I_NB]
+    ts = np.zeros(2, np.int64)
+    x = np.empty(3)
+    jac = np.empty((3, n))
+    axes = np.empty((3, n))
+    beta = np.empty(nb)
+    grad = np.empty((nb, n))
+    cws = np.empty(ch.chain_workspace_size(n))
+    rest = np.empty(24 * (n + nb + 3) ** 2 + 256)
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
+    for c in range(calls):
+        q = qs[c % qs.shape[0]]
+        ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+        t0 = _now(ts)
+        subtasks_stage(fp, ip, q, jac, axes, beta, grad, rest, cws)
+        ns[c] = _now(ts) - t0
+
+
+@njit
+def _time_steps(
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    qs: np.ndarray,
+    qds: np.ndarray,
+    xs_d: np.ndarray,
+    xds_d: np.ndarray,
+    dt: float,
+    calls: int,
+    ns: np.ndarray,
+) -> None:
+    """ns[c]: nanoseconds of one control_step (dynamic) at state c % rows."""
+    ts = np.zeros(2, np.int64)
+    rows = qs.shape[0]
+    for c in range(calls):
+        k = c % rows
+        t0 = _now(ts)
+        control_step(fp, ip, mem, ws, out, qs[k], qds[k], xs_d[k], xds_d[k], dt, True)
+        ns[c] = _now(ts) - t0
+
+
+def _stats(us: np.ndarray) -> dict[str, float]:
+    return {
+        "median_us": float(np.median(us)),
+        "p95_us": float(np.percentile(us, 95)),
+        "p99_us": float(np.percentile(us, 99)),
+    }
+
+
+def _controller(
+    robot: Any, subtasks: list[Subtask], method: str, sc: Scenario
+) -> TaskSpaceController:
+    base = build_task_controller(method, sc)
+    return TaskSpaceController(robot, base.resolver, subtasks, base.gains, name=method)
+
+
+def _scenario() -> Scenario:
+    robot = wam7()
+    x0 = robot.forward_kinematics(Q0)
+    end = x0 + np.array([0.0, 0.35, 0.0])
+    line = StraightLine(start=tuple(x0), end=(end[0], end[1], end[2]), period=4.0)
+    return Scenario("bench", robot, line, Q0, np.zeros(7), t_final=2.0, dt=1e-2, scene=SCENE)
+
+
+def compiled_subtasks(qs: np.ndarray, calls: int, warmup: int, sc: Scenario) -> dict[str, Any]:
+    robot = sc.robot
+    cm = wam_collision_model(robot)
+    paper = paper_subtasks(sc)
+    sets = {
+        "joint_limits": [JointLimitSubtask(robot.lower, robot.upper)],
+        "paper (62)+(63)": paper,
+        "paper + obstacles": [*paper, ObstacleSubtask(cm, SCENE, d_safe=0.05)],
+        "paper + obstacles + self": [
+            *paper, ObstacleSubtask(cm, SCENE, d_safe=0.05), SelfCollisionSubtask(cm),
+        ],
+    }  # fmt: skip
+    clock = _clock_cost(np.zeros(2, np.int64), 10000)
+    out: dict[str, Any] = {}
+    for name, subs in sets.items():
+        packed = pack_controller(_controller(robot, subs, "gradient_projection", sc))
+        assert not isinstance(packed, str), packed
+        ns = np.zeros(max(calls, warmup))
+        _time_subtasks(packed.fp, packed.ip, qs, warmup, ns)
+        _time_subtasks(packed.fp, packed.ip, qs, calls, ns)
+        out[name] = {"betas": packed.n_beta, **_stats((ns[:calls] - clock) / 1e3)}
+    return out
+
+
+def _time_python(fn: Callable[[int], object], samples: int, warmup: int) -> np.ndarray:
     for i in range(warmup):
         fn(i % samples)
-    out = np.empty((samples, 2))
+    out = np.empty(samples)
     for i in range(samples):
-        c0 = time.thread_time_ns()
         t0 = time.perf_counter_ns()
         fn(i)
-        t1 = time.perf_counter_ns()
-        out[i] = ((t1 - t0) / 1e3, (time.thread_time_ns() - c0) / 1e3)
+        out[i] = (time.perf_counter_ns() - t0) / 1e3
     return out
+
+
+def python_subtasks(qs: np.ndarray, warmup: int, sc: Scenario) -> dict[str, Any]:
+    robot = sc.robot
+    cm = wam_collision_model(robot)
+    kins = [robot.kinematics(q) for q in qs]
+    cases: dict[str, Subtask] = {
+        "joint_limits": JointLimitSubtask(robot.lower, robot.upper),
+        "manipulability": ManipulabilitySubtask(),
+        "obstacles (kernels)": ObstacleSubtask(cm, SCENE, d_safe=0.05),
+        "obstacles (coal)": ObstacleSubtask(cm, SCENE, d_safe=0.05, backend="coal"),
+        "self_collision (kernels)": SelfCollisionSubtask(cm),
+        "self_collision (coal)": SelfCollisionSubtask(cm, backend="coal"),
+    }
+    res: dict[str, Any] = {}
+    for name, sub in cases.items():
+        t = _time_python(lambda i, s=sub: s.evaluate(qs[i], kins[i]), qs.shape[0], warmup)  # type: ignore[misc]
+        res[name] = {"betas": sub.size, **_stats(t)}
+    return res
+
+
+def compiled_steps(calls: int, warmup: int, sc: Scenario) -> dict[str, Any]:
+    robot = sc.robot
+    cm = wam_collision_model(robot)
+    clock = _clock_cost(np.zeros(2, np.int64), 10000)
+    res: dict[str, Any] = {}
+    for method in ("proposed_sec51", "gradient_projection"):
+        full = [
+            *paper_subtasks(sc),
+            ObstacleSubtask(cm, SCENE, d_safe=0.03),
+            SelfCollisionSubtask(cm),
+        ]
+        # the states of a run of this controller near the scene
+        run = simulate(
+            _controller(robot, full, method, sc), KinematicPlant(7), sc.trajectory, sc.q0,
+            sc.qd0, sc.t_final, sc.dt, None, mode="kinematic",
+        )  # fmt: skip
+        log = run.log
+        qs, qds = np.ascontiguousarray(log.q), np.ascontiguousarray(log.qd)
+        xs_d = np.ascontiguousarray(log.x_d)
+        xds_d = np.ascontiguousarray([sc.trajectory(float(t))[1] for t in log.t])
+        for label, subs in (("paper", paper_subtasks(sc)), ("paper + obstacles + self", full)):
+            packed = pack_controller(_controller(robot, subs, method, sc))
+            assert not isinstance(packed, str), packed
+            mem = np.zeros(packed.memory_size)
+            ws = workspace(packed.n, packed.n_beta)
+            out = np.zeros(output_size(packed.n, packed.n_beta))
+            ns = np.zeros(max(calls, warmup))
+            args = (packed.fp, packed.ip, mem, ws, out, qs, qds, xs_d, xds_d, sc.dt)
+            _time_steps(*args, warmup, ns)
+            _time_steps(*args, calls, ns)
+            res[f"{method}: {label}"] = {
+                "betas": packed.n_beta, "run": run.status, **_stats((ns[:calls] - clock) / 1e3),
+            }  # fmt: skip
+    return res
+
+
+def _print(title: str, rows: dict[str, Any]) -> None:
+    print(title)
+    print(f"  {'':40s} {'betas':>5s} {'median us':>10s} {'p95 us':>8s} {'p99 us':>8s}")
+    for name, r in rows.items():
+        print(
+            f"  {name:40s} {r['betas']:5d} {r['median_us']:10.2f} {r['p95_us']:8.2f} "
+            f"{r['p99_us']:8.2f}"
+        )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", type=int, default=2000)
-    ap.add_argument("--warmup", type=int, default=200)
+    ap.add_argument("--calls", type=int, default=20000, help="compiled calls per case")
+    ap.add_argument("--samples", type=int, default=2000, help="Python calls per case")
+    ap.add_argument("--warmup", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
-    robot = wam7()
-    cm = wam_collision_model(robot)
+    sc = _scenario()
+    robot = sc.robot
     rng = np.random.default_rng(args.seed)
     qs = rng.uniform(robot.lower, robot.upper, (args.samples, robot.n))
-    kins = [robot.kinematics(q) for q in qs]
-    jl = JointLimitSubtask(robot.lower, robot.upper)
-    manip = ManipulabilitySubtask()
-    obst = ObstacleSubtask(cm, SCENE, d_safe=0.05)
-    selfc = SelfCollisionSubtask(cm, d_safe=0.02)
-
-    def paper(i: int) -> object:
-        return jl.evaluate(qs[i], kins[i]), manip.evaluate(qs[i], kins[i])
-
-    cases: dict[str, Callable[[int], object]] = {
-        "joint_limits+manipulability": paper,
-        "obstacles": lambda i: obst.evaluate(qs[i], kins[i]),
-        "self_collision": lambda i: selfc.evaluate(qs[i], kins[i]),
+    results = {
+        "compiled_subtask_stage": compiled_subtasks(qs, args.calls, args.warmup, sc),
+        "python_evaluate": python_subtasks(qs, args.warmup, sc),
+        "compiled_control_step": compiled_steps(args.calls, args.warmup, sc),
     }
-    sizes = {
-        "joint_limits+manipulability": (jl.size + manip.size, 0),
-        "obstacles": (obst.size, obst.distances.k),
-        "self_collision": (selfc.size, selfc.distances.k),
-    }
-    results: dict[str, Any] = {}
-    # interleave: time each case in two halves so drift on a shared machine hits all
-    times: dict[str, list[np.ndarray]] = {k: [] for k in cases}
-    for _ in range(2):
-        for name, fn in cases.items():
-            times[name].append(_time(fn, args.samples, args.warmup))
-    ref = float(np.median(np.concatenate(times["joint_limits+manipulability"])[:, 0]))
-    print(f"WAM, {len(cm.links)} collision geometries, {len(SCENE)} obstacles, "
-          f"{args.samples} configurations x 2 passes")  # fmt: skip
-    print(f"{'subtask':28s} {'betas':>5s} {'pairs':>5s} {'median us':>9s} {'p99 us':>8s} "
-          f"{'cpu med':>8s} {'cpu p99':>8s} {'ratio':>6s}")  # fmt: skip
-    for name in cases:
-        t = np.concatenate(times[name])
-        med, p99 = float(np.median(t[:, 0])), float(np.percentile(t[:, 0], 99))
-        cmed, cp99 = float(np.median(t[:, 1])), float(np.percentile(t[:, 1], 99))
-        betas, pairs = sizes[name]
-        results[name] = {
-            "betas": betas, "geometry_pairs": pairs, "median_us": med, "p99_us": p99,
-            "cpu_median_us": cmed, "cpu_p99_us": cp99, "ratio_to_paper_subtasks": med / ref,
-        }  # fmt: skip
-        print(f"{name:28s} {betas:5d} {pairs:5d} {med:9.1f} {p99:8.1f} {cmed:8.1f} {cp99:8.1f} "
-              f"{med / ref:6.1f}")  # fmt: skip
+    cm = wam_collision_model(robot)
+    print(f"WAM, {len(cm.links)} collision geometries, {len(SCENE)} obstacles "
+          f"(sphere, box, capsule); {args.samples} random configurations")  # fmt: skip
+    _print("compiled subtask stage (inside numba), per call", results["compiled_subtask_stage"])
+    _print("Python evaluate(q, kin), per call", results["python_evaluate"])
+    _print("compiled control step (inside numba, dynamic)", results["compiled_control_step"])
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

@@ -91,7 +91,8 @@ def test_distances_match_coal_called_directly(wam_collision) -> None:  # type: i
     moved = Scene([Obstacle.sphere((0.03, 0.0, 0.7), 0.1, name="ball"), *SCENE.obstacles[1:]])
     straight = np.zeros(robot.n)
     for q in [straight, *rng.uniform(robot.lower, robot.upper, (5, robot.n))]:
-        pd = PairDistances(wam_collision, moved if q is straight else SCENE, _all_pairs(wam_collision))
+        scene = moved if q is straight else SCENE
+        pd = PairDistances(wam_collision, scene, _all_pairs(wam_collision))
         assert pd.backend == "kernel"
         res = pd.compute(q)
         pin.updateGeometryPlacements(robot.model, pd.data, pd.geom, pd.gdata, q)

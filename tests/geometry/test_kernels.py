@@ -57,8 +57,11 @@ def _coal(s1: Shape, s2: Shape) -> tuple[float, np.ndarray, np.ndarray, np.ndarr
     d = coal.distance(
         s1[1], coal.Transform3s(s1[2], s1[3]), s2[1], coal.Transform3s(s2[2], s2[3]), REQ, res
     )
-    return float(d), np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()), np.array(
-        res.normal
+    return (
+        float(d),
+        np.array(res.getNearestPoint1()),
+        np.array(res.getNearestPoint2()),
+        np.array(res.normal),
     )
 
 
@@ -117,14 +120,16 @@ def test_exact_pairs_match_coal(k1: str, k2: str) -> None:
     assert penetrating > 20
 
 
-@pytest.mark.parametrize(("k1", "k2"), [("sphere", "cylinder"), ("capsule", "cylinder"), ("cylinder", "capsule")])
+@pytest.mark.parametrize(
+    ("k1", "k2"), [("sphere", "cylinder"), ("capsule", "cylinder"), ("cylinder", "capsule")]
+)
 def test_cylinder_pairs(k1: str, k2: str) -> None:
     rng = np.random.default_rng(7 + len(k1) + 3 * len(k2))
     apart = shallow = deep = 0
     for _ in range(300):
         s1, s2 = _shape(k1, rng), _shape(k2, rng)
         out = _kernel(s1, s2)
-        d, p1, p2, n = _coal(s1, s2)
+        d, p1, p2, _ = _coal(s1, s2)
         assert out[7:10] @ (out[4:7] - out[1:4]) == pytest.approx(out[0], abs=1e-12)
         if d > 0:
             apart += 1
@@ -136,7 +141,13 @@ def test_cylinder_pairs(k1: str, k2: str) -> None:
         cyl = s2 if cap is s1 else s1
         r = cap[4][0]
         # the capsule's axis alone (radius 1e-4): is it outside the cylinder?
-        axis = (cap[0], coal.Capsule(1e-4, 2 * cap[4][1]) if cap[0] == "capsule" else coal.Sphere(1e-4), cap[2], cap[3], [1e-4, cap[4][1], 0.0, 0.0])
+        axis = (
+            cap[0],
+            coal.Capsule(1e-4, 2 * cap[4][1]) if cap[0] == "capsule" else coal.Sphere(1e-4),
+            cap[2],
+            cap[3],
+            [1e-4, cap[4][1], 0.0, 0.0],
+        )
         d_axis, *_ = _coal(axis, cyl)
         if d_axis > 1e-6 or cap[0] == "sphere":
             # exact: the capsule's axis stays outside (or a point, whose depth is
@@ -157,8 +168,20 @@ def test_cylinder_pairs(k1: str, k2: str) -> None:
 def test_coal_epa_is_not_a_reference_for_a_sphere_deep_in_a_cylinder() -> None:
     """Why the cylinder tests use certificates: coal's EPA returns a depth that is
     not the minimal overlap, which a direction found by the kernel beats."""
-    sph = ("sphere", coal.Sphere(0.0777), np.eye(3), np.array([-0.0073, 0.0896, -0.1961]), [0.0777, 0.0, 0.0, 0.0])
-    cyl = ("cylinder", coal.Cylinder(0.1867, 2 * 0.2787), np.eye(3), np.zeros(3), [0.1867, 0.2787, 0.0, 2.0])
+    sph = (
+        "sphere",
+        coal.Sphere(0.0777),
+        np.eye(3),
+        np.array([-0.0073, 0.0896, -0.1961]),
+        [0.0777, 0.0, 0.0, 0.0],
+    )
+    cyl = (
+        "cylinder",
+        coal.Cylinder(0.1867, 2 * 0.2787),
+        np.eye(3),
+        np.zeros(3),
+        [0.1867, 0.2787, 0.0, 2.0],
+    )
     out = _kernel(sph, cyl)
     d, *_ = _coal(sph, cyl)
     # exact for a sphere: depth of its centre (0.2787 - 0.1961 axially) plus its radius
@@ -177,7 +200,9 @@ def test_parallel_segments_and_faces() -> None:
     for _ in range(100):
         rot = Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix()
         r1, r2, h1, h2 = 0.03, 0.05, rng.uniform(0.1, 0.3), rng.uniform(0.1, 0.3)
-        offset = rot @ np.array([rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.3, 0.3)])
+        offset = rot @ np.array(
+            [rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.3, 0.3)]
+        )
         s1 = ("capsule", coal.Capsule(r1, 2 * h1), rot, np.zeros(3), [r1, h1, 0.0, 0.0])
         s2 = ("capsule", coal.Capsule(r2, 2 * h2), rot, offset, [r2, h2, 0.0, 0.0])
         out = _kernel(s1, s2)

@@ -115,3 +115,27 @@ def test_bad_arguments() -> None:
         ObstacleSubtask(cm, Scene())
     with pytest.raises(SelfmotionError, match="unknown link"):
         ObstacleSubtask(cm, SCENE, links=["elbow"])
+
+
+def test_kernel_and_coal_backends_agree() -> None:
+    """The subtask on the distance kernels (default for the WAM) against the same
+    subtask on coal: betas and gradients, at random configurations."""
+    robot = wam7()
+    cm = wam_collision_model(robot)
+    rng = np.random.default_rng(4)
+    for make in (
+        lambda b: ObstacleSubtask(cm, SCENE, d_safe=0.05, backend=b),
+        lambda b: SelfCollisionSubtask(cm, backend=b),
+    ):
+        fast, ref = make("auto"), make("coal")
+        assert fast.block is not None and ref.block is None
+        for _ in range(5):
+            q = rng.uniform(robot.lower, robot.upper)
+            kin = robot.kinematics(q)
+            a, b = fast.evaluate(q, kin), ref.evaluate(q, kin)
+            apart = b.beta + ref.d_safe > 0  # coal's EPA is no reference in penetration
+            np.testing.assert_allclose(a.beta[apart], b.beta[apart], atol=1e-9)
+            # the same minimising pairs (ties aside), then gradients at GJK's precision
+            same = apart & (fast.last_pair == ref.last_pair)
+            assert same.sum() >= 0.8 * apart.sum()
+            np.testing.assert_allclose(a.gradient[same], b.gradient[same], atol=1e-5)

@@ -79,7 +79,8 @@ class PairDistances:
     Builds one Pinocchio ``GeometryModel``: the arm's geometries (indices as in
     ``collision.geometry``) followed by the scene's obstacles, fixed to the
     world (joint 0), named ``obstacle:<name>``. ``pairs`` index that combined
-    model; :meth:`obstacle_index` gives an obstacle's index.
+    model; :meth:`obstacle_index` gives an obstacle's index. ``backend``: "auto"
+    (the kernels when they handle every pair, else coal) or "coal".
     """
 
     def __init__(
@@ -87,7 +88,10 @@ class PairDistances:
         collision: CollisionModel,
         scene: Scene | None,
         pairs: Sequence[tuple[int, int]],
+        backend: str = "auto",
     ) -> None:
+        if backend not in ("auto", "coal"):
+            raise SelfmotionError(f"backend must be 'auto' or 'coal', got {backend!r}")
         self.collision = collision
         self.robot = collision.robot
         model = self.robot.model
@@ -127,6 +131,8 @@ class PairDistances:
         self._results: list[coal.DistanceResult] = []
         self._dist = np.zeros(self.k)
         self.table, self.kernel_reason = shape_table(geom, self.pairs)
+        if backend == "coal":  # coal even for primitives (benchmarks, cross-checks)
+            self.table, self.kernel_reason = None, "backend='coal' was asked for"
         self.backend = "kernel" if self.table is not None else "coal"
         self.nj = int(model.njoints)
         self._frames = np.zeros(K.FRAME_STRIDE * self.nj)
@@ -276,12 +282,14 @@ def shape_row(obj: pin.GeometryObject) -> FloatArray | None:
     """The kernels' table row [kind, joint, R, t, s0, s1, s2] of a geometry, or None
     for a shape they do not handle (meshes, convex hulls, other coal shapes)."""
     g = obj.geometry
+    sizes: tuple[float, float, float]
     if isinstance(g, coal.Sphere):
         kind, sizes = K.KIND_SWEPT, (g.radius, 0.0, 0.0)
     elif isinstance(g, coal.Capsule):
         kind, sizes = K.KIND_SWEPT, (g.radius, g.halfLength, 0.0)
     elif isinstance(g, coal.Box):
-        kind, sizes = K.KIND_BOX, tuple(float(v) for v in g.halfSide)
+        h = [float(v) for v in g.halfSide]
+        kind, sizes = K.KIND_BOX, (h[0], h[1], h[2])
     elif isinstance(g, coal.Cylinder):
         kind, sizes = K.KIND_CYLINDER, (g.radius, g.halfLength, 0.0)
     else:

@@ -94,15 +94,25 @@ _T_TOL = 1e-14
 _TOUCH = 1e-12
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _clamp01(x: float) -> float:
     return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def segment_segment(
-    ax: float, ay: float, az: float, bx: float, by: float, bz: float,
-    cx: float, cy: float, cz: float, ex: float, ey: float, ez: float,
+    ax: float,
+    ay: float,
+    az: float,
+    bx: float,
+    by: float,
+    bz: float,
+    cx: float,
+    cy: float,
+    cz: float,
+    ex: float,
+    ey: float,
+    ez: float,
 ) -> tuple[float, float]:
     """(s, t) of the closest points a + s (b - a), c + t (e - c) of two segments (module
     docstring); a segment of length 0 is a point."""  # fmt: skip
@@ -132,10 +142,18 @@ def segment_segment(
     return s, t
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _box_gp(
-    a0: float, a1: float, a2: float, d0: float, d1: float, d2: float,
-    h0: float, h1: float, h2: float, t: float,
+    a0: float,
+    a1: float,
+    a2: float,
+    d0: float,
+    d1: float,
+    d2: float,
+    h0: float,
+    h1: float,
+    h2: float,
+    t: float,
 ) -> float:
     """g'(t) / 2 for g(t) = dist^2(A + t D, box of half-extents h)."""  # fmt: skip
     s = 0.0
@@ -157,7 +175,7 @@ def _box_gp(
     return s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _bracket(t: float, lo: float, hi: float, g: float) -> tuple[float, float]:
     if lo < t < hi:
         if g < 0.0:
@@ -166,12 +184,19 @@ def _bracket(t: float, lo: float, hi: float, g: float) -> tuple[float, float]:
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def segment_box_t(
-    a0: float, a1: float, a2: float, d0: float, d1: float, d2: float,
-    h0: float, h1: float, h2: float,
+    a0: float,
+    a1: float,
+    a2: float,
+    d0: float,
+    d1: float,
+    d2: float,
+    h0: float,
+    h1: float,
+    h2: float,
 ) -> float:
-    """argmin over t in [0, 1] of dist(A + t D, box) in box coordinates (module docstring)."""  # fmt: skip
+    """argmin over t in [0, 1] of dist(A + t D, box), box coordinates (module docstring)."""
     if _box_gp(a0, a1, a2, d0, d1, d2, h0, h1, h2, 0.0) >= 0.0:
         return 0.0
     if _box_gp(a0, a1, a2, d0, d1, d2, h0, h1, h2, 1.0) <= 0.0:
@@ -185,9 +210,7 @@ def segment_box_t(
             for sgn in (1.0, -1.0):
                 tb = (sgn * hi_ - ai) / di
                 if lo < tb < hi:
-                    lo, hi = _bracket(
-                        tb, lo, hi, _box_gp(a0, a1, a2, d0, d1, d2, h0, h1, h2, tb)
-                    )
+                    lo, hi = _bracket(tb, lo, hi, _box_gp(a0, a1, a2, d0, d1, d2, h0, h1, h2, tb))
     mid = 0.5 * (lo + hi)
     num = 0.0
     den = 0.0
@@ -208,12 +231,26 @@ def segment_box_t(
     return lo if t < lo else (hi if t > hi else t)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _sat_axis(
-    ux: float, uy: float, uz: float, axis: int,
-    a0: float, a1: float, a2: float, b0: float, b1: float, b2: float,
-    h0: float, h1: float, h2: float,
-    best: float, nx: float, ny: float, nz: float, which: int,
+    ux: float,
+    uy: float,
+    uz: float,
+    axis: int,
+    a0: float,
+    a1: float,
+    a2: float,
+    b0: float,
+    b1: float,
+    b2: float,
+    h0: float,
+    h1: float,
+    h2: float,
+    best: float,
+    nx: float,
+    ny: float,
+    nz: float,
+    which: int,
 ) -> tuple[float, float, float, float, int]:
     """Overlap of the segment [A, B] and the box along the unit axis u (both signs);
     keeps the smaller of (best, n, which) and the new one (which = axis)."""  # fmt: skip
@@ -231,10 +268,17 @@ def _sat_axis(
     return best, nx, ny, nz, which
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def segment_box_depth(
-    a0: float, a1: float, a2: float, b0: float, b1: float, b2: float,
-    h0: float, h1: float, h2: float,
+    a0: float,
+    a1: float,
+    a2: float,
+    b0: float,
+    b1: float,
+    b2: float,
+    h0: float,
+    h1: float,
+    h2: float,
 ) -> tuple[float, float, float, float, int]:
     """(rho, n, axis) in box coordinates: penetration depth of the segment [A, B] into
     the box, the unit normal n (from the segment towards the box) by the separating
@@ -270,10 +314,21 @@ def segment_box_depth(
     return best, nx, ny, nz, w
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _deepest_t(
-    a0: float, a1: float, a2: float, d0: float, d1: float, d2: float,
-    h0: float, h1: float, h2: float, nx: float, ny: float, nz: float, axis: int,
+    a0: float,
+    a1: float,
+    a2: float,
+    d0: float,
+    d1: float,
+    d2: float,
+    h0: float,
+    h1: float,
+    h2: float,
+    nx: float,
+    ny: float,
+    nz: float,
+    axis: int,
 ) -> float:
     """The segment parameter of the deepest point along n of a penetrating segment.
 
@@ -303,7 +358,7 @@ def _deepest_t(
     return s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def point_cylinder(
     x: float, y: float, z: float, rad: float, hh: float
 ) -> tuple[float, float, float, float]:
@@ -325,7 +380,7 @@ def point_cylinder(
     return ez, 0.0, 0.0, sz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def segment_cylinder_t(
     a0: float, a1: float, a2: float, d0: float, d1: float, d2: float, rad: float, hh: float
 ) -> float:
@@ -368,10 +423,8 @@ def segment_cylinder_t(
     return 0.5 * (lo + hi)
 
 
-@njit(cache=True, inline="always")
-def _local(
-    w: np.ndarray, o: int, x: float, y: float, z: float
-) -> tuple[float, float, float]:
+@njit(cache=True, inline="always", error_model="numpy")
+def _local(w: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[float, float, float]:
     """R^T (p - c) for the world shape at w[o:] (R row-major at o, c at o + 9)."""
     px, py, pz = x - w[o + 9], y - w[o + 10], z - w[o + 11]
     return (
@@ -381,7 +434,7 @@ def _local(
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _world_dir(w: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[float, float, float]:
     """R v for the world shape at w[o:]."""
     return (
@@ -391,7 +444,7 @@ def _world_dir(w: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[flo
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _segment(w: np.ndarray, o: int) -> tuple[float, float, float, float, float, float]:
     """End points c -+ hl z of a swept shape (z = R e_z, hl = w[o + 13])."""
     hl = w[o + 13]
@@ -400,7 +453,7 @@ def _segment(w: np.ndarray, o: int) -> tuple[float, float, float, float, float, 
     return cx - zx, cy - zy, cz - zz, cx + zx, cy + zy, cz + zz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def swept_pair(w: np.ndarray, o1: int, o2: int, out: np.ndarray, oo: int) -> None:
     """Pair (swept shape at w[o1:], any shape at w[o2:]): out[oo:oo+10] = [d, p1, p2, n]
     (module docstring, (K1)-(K2))."""
@@ -488,7 +541,7 @@ def swept_pair(w: np.ndarray, o1: int, o2: int, out: np.ndarray, oo: int) -> Non
     out[oo + 9] = nz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def pair_into(w: np.ndarray, o1: int, o2: int, out: np.ndarray, oo: int) -> None:
     """[d, p1, p2, n] of the pair (shape at w[o1:], shape at w[o2:]), either order;
     one of them must be a swept shape (the packer checks)."""
@@ -503,7 +556,7 @@ def pair_into(w: np.ndarray, o1: int, o2: int, out: np.ndarray, oo: int) -> None
         out[oo + 7 + r] = -out[oo + 7 + r]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def world_shapes_into(
     blk: np.ndarray, off: int, frames: np.ndarray, fo: int, w: np.ndarray, wo: int
 ) -> None:
@@ -534,7 +587,7 @@ def world_shapes_into(
         w[o + 15] = blk[r]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def block_offsets(blk: np.ndarray, off: int) -> tuple[int, int, int, int]:
     """(table, pairs, group starts, mask) offsets in blk of the block at blk[off:]."""
     ng, nk, nbg = int(blk[off + B_G]), int(blk[off + B_K]), int(blk[off + B_B])
@@ -545,19 +598,19 @@ def block_offsets(blk: np.ndarray, off: int) -> tuple[int, int, int, int]:
     return to, po, so, mo
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def block_size(ng: int, nk: int, nbg: int, nj: int, n: int) -> int:
     """Floats of a packed distance block."""
     return BLOCK_HEADER + TABLE_STRIDE * ng + 2 * nk + nbg + 1 + nj * n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def block_scratch_size(ng: int, nk: int, nbg: int) -> int:
     """Scratch floats distance_block_into uses: world shapes, pair results, best pairs."""
     return WORLD_STRIDE * ng + PAIR_STRIDE * nk + nbg
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", error_model="numpy")
 def pair_gradient_row(
     jac6: np.ndarray,
     jo: int,
@@ -597,7 +650,7 @@ def pair_gradient_row(
         grad[row, c] = (mask[mo + n * j2 + c] * g2 - mask[mo + n * j1 + c] * g1) / scale
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pair_distances_into(
     blk: np.ndarray, off: int, frames: np.ndarray, fo: int, ws: np.ndarray, wo: int
 ) -> None:
@@ -613,7 +666,7 @@ def pair_distances_into(
         pair_into(ws, wo + WORLD_STRIDE * a, wo + WORLD_STRIDE * b, ws, ro + PAIR_STRIDE * k)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def distance_block_into(
     blk: np.ndarray,
     off: int,
@@ -658,7 +711,7 @@ def distance_block_into(
         )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chain_frames_to_block(
     chain_ws: np.ndarray, n: int, frames: np.ndarray, fo: int, jac6: np.ndarray, jo: int
 ) -> None:

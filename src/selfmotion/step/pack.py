@@ -168,7 +168,10 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
             kinds.append(BLOCK_MANIPULABILITY)
             bounds += [np.zeros(n), np.zeros(n)]
             blocks.append(None)
-        elif type(s) in (ObstacleSubtask, SelfCollisionSubtask):
+        elif isinstance(s, (ObstacleSubtask, SelfCollisionSubtask)) and type(s) in (
+            ObstacleSubtask,
+            SelfCollisionSubtask,
+        ):
             if s.block is None:
                 return f"the subtask {s.name!r} has no compiled form: {s.compiled_reason}"
             geometry_robots.append((s.name, s.distances.robot))

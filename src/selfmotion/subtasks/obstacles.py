@@ -61,12 +61,13 @@ class _BodyPairSubtask:
         pairs: Sequence[tuple[int, int]],
         d_safe: float,
         length_scale: float,
+        backend: str = "auto",
     ) -> None:
         if not np.isfinite(d_safe) or d_safe < 0.0 or d_safe > 1.0:
             raise SelfmotionError(f"d_safe must be in [0, 1] m, got {d_safe!r}")
         self.d_safe = float(d_safe)
         self.length_scale = check_positive(length_scale, "length_scale (m)")
-        probe = PairDistances(collision, scene, pairs)
+        probe = PairDistances(collision, scene, pairs, backend)
         keys = [probe.pair_label(i) for i in range(probe.k)]
         groups: list[tuple[str, str]] = []
         for key in keys:
@@ -74,7 +75,7 @@ class _BodyPairSubtask:
                 groups.append(key)
         group_of = np.array([groups.index(key) for key in keys], dtype=np.int64)
         order = np.argsort(group_of, kind="stable")
-        self.distances = PairDistances(collision, scene, [probe.pairs[i] for i in order])
+        self.distances = PairDistances(collision, scene, [probe.pairs[i] for i in order], backend)
         self.group = group_of[order]
         self._starts = np.searchsorted(self.group, np.arange(len(groups) + 1)).astype(np.int64)
         self.groups = groups
@@ -140,7 +141,8 @@ class ObstacleSubtask(_BodyPairSubtask):
     every obstacle of the scene (links x obstacles betas, link-major).
 
     ``links``: the bodies to monitor (names as in ``collision.links``; default
-    every body on a joint other than the world).
+    every body on a joint other than the world). ``backend``: "auto" (the
+    distance kernels when the geometry is made of their primitives) or "coal".
     """
 
     name = "obstacles"
@@ -152,6 +154,7 @@ class ObstacleSubtask(_BodyPairSubtask):
         d_safe: float = 0.05,
         links: Sequence[str] | None = None,
         length_scale: float = 1.0,
+        backend: str = "auto",
     ) -> None:
         if len(scene) == 0:
             raise SelfmotionError("ObstacleSubtask needs a scene with at least one obstacle")
@@ -167,7 +170,7 @@ class ObstacleSubtask(_BodyPairSubtask):
             if collision.links[g] in chosen and collision.joint_of(g) > 0
             for o in range(len(scene))
         ]
-        super().__init__(collision, scene, pairs, d_safe, length_scale)
+        super().__init__(collision, scene, pairs, d_safe, length_scale, backend)
 
 
 class SelfCollisionSubtask(_BodyPairSubtask):
@@ -178,9 +181,13 @@ class SelfCollisionSubtask(_BodyPairSubtask):
     name = "self_collision"
 
     def __init__(
-        self, collision: CollisionModel, d_safe: float = 0.02, length_scale: float = 1.0
+        self,
+        collision: CollisionModel,
+        d_safe: float = 0.02,
+        length_scale: float = 1.0,
+        backend: str = "auto",
     ) -> None:
-        super().__init__(collision, None, collision.self_pairs, d_safe, length_scale)
+        super().__init__(collision, None, collision.self_pairs, d_safe, length_scale, backend)
 
 
 @njit(cache=True)
