@@ -21,6 +21,16 @@ into one box, lb <= dq <= ub, and solved in the compiled kernel by an exact
 primal active-set method (step.linalg.box_qp; it agrees with daqp through
 qpsolvers to 1e-9 on random problems, tests/baselines/test_box_qp.py).
 
+Obstacles (``use_clearance``, set by the benchmark for scenarios with a
+scene): the velocity damper of :mod:`selfmotion.baselines.obstacle_constraint`
+is added as G dq <= h dt (G = -grad d_k, h = xi (d_k - d_s) / (d_i - d_s), for
+every pair nearer than d_i). The compiled box QP cannot take general
+inequalities, so with clearance rows the resolver has no compiled form
+(``kernel_spec`` returns None) and solves the same cost with daqp through
+qpsolvers on the Python path; if that QP is infeasible (d_k < d_s and the box
+forbids separating fast enough) it is solved again with h clipped at 0 (do not
+approach), then the step fails (SOLVER_FAILED) if it still has no solution.
+
 References: S. Caron et al., pink (Python inverse kinematics on Pinocchio),
 ``pink/solve_ik.py`` and ``pink/limits/configuration_limit.py``; K. Zakka,
 mink (on MuJoCo), ``mink/solve_ik.py``; O. Kanoun, F. Lamiraux and P.-B.
@@ -33,7 +43,7 @@ in dynamic mode the limits hold for qd_ref only, not for the arm, which lags.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -45,6 +55,7 @@ from selfmotion.baselines.common import (
     no_reference,
     task_velocity,
 )
+from selfmotion.baselines.obstacle_constraint import ClearanceRows, DamperSettings, damper_rows
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
 from selfmotion.errors import SelfmotionError
 from selfmotion.step.linalg import box_qp
@@ -67,7 +78,8 @@ MAX_ITER_PER_JOINT = 10
 @dataclass(frozen=True)
 class QpSettings:
     """alpha (1/s); damping mu (dimensionless); gamma: configuration-limit gain in (0, 1];
-    posture_cost c_p (>= 0) and posture_gain k_p (1/s); solver: "active_set" (box_qp)."""
+    posture_cost c_p (>= 0) and posture_gain k_p (1/s); solver: "active_set" (box_qp);
+    damper: the obstacle velocity damper (used only with clearance rows)."""
 
     alpha: tuple[float, ...] = (2.0, 2.0, 2.0)
     damping: float = 1e-6
@@ -75,6 +87,7 @@ class QpSettings:
     posture_cost: float = 0.0
     posture_gain: float = 1.0
     solver: str = "active_set"
+    damper: DamperSettings = field(default_factory=DamperSettings)
 
     def __post_init__(self) -> None:
         alpha_vector(self.alpha)
@@ -234,10 +247,21 @@ class QpResolver:
                 f"{', '.join(SOLVERS)} (the compiled kernel's; qpsolvers only tests it)"
             )
         self.memory = np.zeros(memory_size(self.lower.size))
-        self._params = self.kernel_spec(self.lower.size).params
+        self._params = self._spec(self.lower.size).params
+        self.clearance: ClearanceRows | None = None
 
-    def kernel_spec(self, n: int) -> KernelSpec:
-        """resolve_qp's p = [mu, gamma, c_p, k_p, max_iter, q_min, q_max, qd_max]."""
+    def use_clearance(self, rows: ClearanceRows | None) -> None:
+        """Constrain the obstacle distances in these subtask rows (module docstring)."""
+        self.clearance = rows
+
+    def kernel_spec(self, n: int) -> KernelSpec | None:
+        """resolve_qp's p = [mu, gamma, c_p, k_p, max_iter, q_min, q_max, qd_max];
+        None (no compiled form) with clearance rows: the box QP cannot take them."""
+        if self.clearance is not None:
+            return None
+        return self._spec(n)
+
+    def _spec(self, n: int) -> KernelSpec:
         if n != self.lower.size:
             raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
         s = self.settings
@@ -262,8 +286,47 @@ class QpResolver:
         ub = np.minimum(g * (self.upper - q), vmax)
         return lb, ub
 
+    def _resolve_clearance(self, inp: ResolverInput, v: FloatArray) -> Resolution:
+        """The same QP plus the damper rows, by daqp (module docstring)."""
+        from selfmotion.baselines.safety_layer import qp_solver
+
+        assert self.clearance is not None
+        s = self.settings
+        q, dt = np.asarray(inp.q, dtype=float), float(inp.dt)
+        n = q.size
+        jac = inp.kin.jacobian
+        lb, ub = self.bounds(q, dt)
+        if np.any(lb > ub):
+            i = int(np.flatnonzero(lb > ub)[0])
+            return no_reference(
+                inp,
+                f"q_{i + 1} is outside its limits: the QP is infeasible",
+                status=StepStatus.INVALID_STATE,
+            )
+        hess = jac.T @ jac + (s.damping + s.posture_cost) * np.eye(n)
+        lin = -jac.T @ (v * dt)
+        if s.posture_cost > 0.0:
+            lin = lin - s.posture_cost * s.posture_gain * dt * (0.5 * (self.lower + self.upper) - q)
+        g, h, _ = damper_rows(self.clearance, inp.subtasks, s.damper)
+        solve = qp_solver("daqp")
+        sol = None
+        for rhs in (h, np.maximum(h, 0.0)):
+            sol = solve(
+                hess, lin, G=g if g.size else None, h=rhs * dt if g.size else None,
+                lb=lb, ub=ub, solver="daqp",
+            )
+            if sol is not None and np.all(np.isfinite(sol)):
+                break
+            sol = None
+        if sol is None:
+            return no_reference(inp, "the QP with the obstacle damper has no solution (daqp)")
+        dq = np.clip(np.asarray(sol, dtype=float), lb, ub)
+        return Resolution(qd_ref=dq / dt, w=np.ones(n), e_n=np.zeros(n))
+
     def resolve(self, inp: ResolverInput) -> Resolution:
         v = task_velocity(inp, self._alpha)
+        if self.clearance is not None:
+            return self._resolve_clearance(inp, v)
         status, qd_ref, w, e_n = call_kernel(resolve_qp, self._params, self.memory, inp, v)
         if status == INVALID_STATE:
             lb, ub = self.bounds(inp.q, inp.dt)

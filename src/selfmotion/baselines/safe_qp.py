@@ -14,6 +14,11 @@ default) the rate limit on the command. The gamma box lets a joint run up to
 the limit itself (margin 0), where the lag of the dynamic loop carries it
 across; this one parks it a margin inside. mu = 1e-6 (m^2) and the solver
 (daqp through qpsolvers) are those of ``qp``. ``qp`` itself is unchanged.
+
+Obstacles (``use_clearance``): the velocity damper of
+:mod:`selfmotion.baselines.obstacle_constraint`, G qd <= h, joins the box
+(same parameters and the same fallback as in ``qp``: if infeasible, h clipped
+at 0, then no reference).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import numpy as np
 
 from selfmotion.baselines.common import alpha_vector, check_limits, no_reference, task_velocity
 from selfmotion.baselines.joint_bounds import BoundSettings, JointBounds
+from selfmotion.baselines.obstacle_constraint import ClearanceRows, DamperSettings, damper_rows
 from selfmotion.baselines.safety_layer import qp_solver
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
@@ -39,6 +45,7 @@ class SafeQpSettings:
     bounds: BoundSettings = field(default_factory=BoundSettings)
     damping: float = 1e-6
     solver: str = "daqp"
+    damper: DamperSettings = field(default_factory=DamperSettings)
 
     def __post_init__(self) -> None:
         alpha_vector(self.alpha)
@@ -64,6 +71,11 @@ class SafeQpResolver:
         self._alpha = alpha_vector(self.settings.alpha)
         self._solve_qp = qp_solver(self.settings.solver)
         self._prev: FloatArray | None = None
+        self.clearance: ClearanceRows | None = None
+
+    def use_clearance(self, rows: ClearanceRows | None) -> None:
+        """Constrain the obstacle distances in these subtask rows (module docstring)."""
+        self.clearance = rows
 
     def reset(self) -> None:
         self._prev = None
@@ -76,7 +88,19 @@ class SafeQpResolver:
         lb, ub = self.bounds.box(inp.q, inp.dt, previous)
         hess = jac.T @ jac + s.damping * np.eye(n)
         lin = -jac.T @ task_velocity(inp, self._alpha)
-        sol = self._solve_qp(hess, lin, lb=lb, ub=ub, solver=s.solver)
+        if self.clearance is None:
+            sol = self._solve_qp(hess, lin, lb=lb, ub=ub, solver=s.solver)
+        else:
+            g, h, _ = damper_rows(self.clearance, inp.subtasks, s.damper)
+            sol = None
+            for rhs in (h, np.maximum(h, 0.0)):
+                sol = self._solve_qp(
+                    hess, lin, G=g if g.size else None, h=rhs if g.size else None,
+                    lb=lb, ub=ub, solver=s.solver,
+                )
+                if sol is not None and np.all(np.isfinite(sol)):
+                    break
+                sol = None
         if sol is None or not np.all(np.isfinite(sol)):
             return no_reference(inp, f"the QP solver {s.solver!r} found no solution")
         qd: FloatArray = np.clip(np.asarray(sol, dtype=float), lb, ub)

@@ -26,6 +26,13 @@ identity (no QP is solved). The QP has n variables and box constraints only;
 it is solved by qpsolvers with daqp, as the QP baseline is. Should the solver
 fail, the command is qd_in clipped into the box (safety before the task).
 
+Obstacles (``use_clearance``): the velocity damper of
+:mod:`selfmotion.baselines.obstacle_constraint`, G qd <= h (G = -grad d_k,
+h = xi (d_k - d_s) / (d_i - d_s) for the pairs nearer than d_i), joins the
+box; the layer is the identity when qd_in meets both. If the QP is
+infeasible it is solved again with h clipped at 0 (do not approach); if that
+fails too, qd_in clipped into the box (as without obstacles).
+
 The rate limit starts, at the first step after ``reset``, from the measured
 joint velocity. The inner's weights w and null-space error e_n are passed
 through; a non-OK inner answer (singular, invalid state) is passed through
@@ -39,6 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from selfmotion.baselines.joint_bounds import BoundSettings, JointBounds
+from selfmotion.baselines.obstacle_constraint import ClearanceRows, DamperSettings, damper_rows
 from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
 from selfmotion.errors import SelfmotionError
 from selfmotion.validation import FloatArray
@@ -52,6 +60,7 @@ class SafetyLayerSettings:
     bounds: BoundSettings = field(default_factory=BoundSettings)
     damping: float = 1e-3
     solver: str = "daqp"
+    damper: DamperSettings = field(default_factory=DamperSettings)
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.damping) or self.damping <= 0.0:
@@ -91,22 +100,50 @@ class SafeResolver:
         self._solve_qp = qp_solver(self.settings.solver)
         self._prev: FloatArray | None = None
         self.last_active = np.zeros(self.bounds.lower.size, dtype=bool)
+        self.clearance: ClearanceRows | None = None
+
+    def use_clearance(self, rows: ClearanceRows | None) -> None:
+        """Constrain the obstacle distances in these subtask rows (module docstring);
+        an inner resolver that takes them is given them too."""
+        self.clearance = rows
+        inner_use = getattr(self.inner, "use_clearance", None)
+        if inner_use is not None:
+            inner_use(rows)
 
     def reset(self) -> None:
         self.inner.reset()
         self._prev = None
 
     def project(
-        self, qd_in: FloatArray, jac: FloatArray, lb: FloatArray, ub: FloatArray
+        self,
+        qd_in: FloatArray,
+        jac: FloatArray,
+        lb: FloatArray,
+        ub: FloatArray,
+        g: FloatArray | None = None,
+        h: FloatArray | None = None,
     ) -> FloatArray:
-        """The closest command to qd_in in the box, in the task metric (rad/s)."""
-        if np.all(qd_in >= lb) and np.all(qd_in <= ub):
+        """The closest command to qd_in in the box (and G qd <= h when given), in the
+        task metric (rad/s)."""
+        in_box = bool(np.all(qd_in >= lb) and np.all(qd_in <= ub))
+        rows = g is not None and h is not None and g.size > 0
+        if in_box and (not rows or bool(np.all(g @ qd_in <= h))):  # type: ignore[operator]
             return qd_in.copy()
         n = qd_in.size
         hess = jac.T @ jac + self.settings.damping * np.eye(n)
         lin = -hess @ qd_in
-        sol = self._solve_qp(hess, lin, lb=lb, ub=ub, solver=self.settings.solver)
-        if sol is None or not np.all(np.isfinite(sol)):
+        rhs_tries: list[FloatArray | None] = [None]
+        if rows and h is not None:
+            rhs_tries = [h, np.maximum(h, 0.0)]
+        sol = None
+        for rhs in rhs_tries:
+            sol = self._solve_qp(
+                hess, lin, G=g if rows else None, h=rhs, lb=lb, ub=ub, solver=self.settings.solver
+            )
+            if sol is not None and np.all(np.isfinite(sol)):
+                break
+            sol = None
+        if sol is None:
             sol = qd_in
         # The solver meets the box to its tolerance only.
         out: FloatArray = np.clip(np.asarray(sol, dtype=float), lb, ub)
@@ -119,7 +156,10 @@ class SafeResolver:
         previous = inp.qd if self._prev is None else self._prev
         lb, ub = self.bounds.box(inp.q, inp.dt, previous)
         qd_in = np.asarray(res.qd_ref, dtype=float)
-        qd = self.project(qd_in, inp.kin.jacobian, lb, ub)
+        g = h = None
+        if self.clearance is not None:
+            g, h, _ = damper_rows(self.clearance, inp.subtasks, self.settings.damper)
+        qd = self.project(qd_in, inp.kin.jacobian, lb, ub, g, h)
         self.last_active = (qd <= lb) | (qd >= ub)
         self._prev = qd
         return Resolution(qd_ref=qd, w=res.w, e_n=res.e_n, status=res.status, message=res.message)

@@ -2,6 +2,13 @@
 
 success = completed (t_final reached, no stop) AND every logged q inside its
 limits AND every beta_i > 0 at every logged step AND |e(t_end)| < tolerance.
+With a scene (the ``obstacle`` family, selfmotion.bench.obstacles) success
+also requires no contact (``contact``: the run stopped with ``collision``);
+beta_i there means the paper's subtasks (62), (63) only: the obstacle
+subtask's beta = d - d_safe is scored as ``min_clearance`` (m, the smallest
+link-obstacle distance, at the pair ``clearance_pair``), since dipping below
+d_safe is not a contact. ``obstacle_feasible`` is the family's construction
+verdict (selfmotion.scenarios.obstacle), "" without a scene.
 
 rms_error = sqrt(mean_k |e_k|^2) (m) over the logged steps; cost_w is the
 paper's (33) C = int qd^T W qd dt with each method's own W (as logged, so it
@@ -16,13 +23,17 @@ the timing columns' meaning depends on it (see selfmotion.bench.runner).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.report.summary import limit_margin
 from selfmotion.sim.loop import RunResult
 from selfmotion.validation import FloatArray
+
+if TYPE_CHECKING:
+    from selfmotion.bench.obstacles import ClearanceScore
 
 DEFAULT_TOLERANCE = 0.01  # m: final tracking error under which a run counts as successful
 
@@ -59,6 +70,10 @@ class RunMetrics:
     step_us_median: float
     step_us_p95: float
     wall_time: float
+    contact: bool = False
+    min_clearance: float = float("nan")
+    clearance_pair: str = ""
+    obstacle_feasible: str = ""
 
     def row(self) -> dict[str, Any]:
         return asdict(self)
@@ -77,13 +92,20 @@ def score_run(
     tolerance: float = DEFAULT_TOLERANCE,
     resolve_us: tuple[float, float] = (float("nan"), float("nan")),
     step_us: tuple[float, float] = (float("nan"), float("nan")),
+    clearance: tuple[ClearanceRows, ClearanceScore] | None = None,
+    obstacle_feasible: str = "",
 ) -> RunMetrics:
-    """RunMetrics of ``result`` (a run of ``controller`` on ``scenario``)."""
+    """RunMetrics of ``result`` (a run of ``controller`` on ``scenario``); with
+    ``clearance`` (the obstacle rows and their score) the run had a scene."""
     log = result.log
     stop = result.stop
     q = log.q[np.isfinite(log.q).all(axis=1)]
     margin = float(np.min(limit_margin(q, lower, upper))) if q.size else float("nan")
-    beta = log.beta[np.isfinite(log.beta).all(axis=1)]
+    paper = log.beta
+    if clearance is not None:
+        rows = clearance[0]
+        paper = np.delete(log.beta, np.arange(rows.start, rows.stop), axis=1)
+    beta = paper[np.isfinite(paper).all(axis=1)]
     min_beta = float(np.min(beta)) if beta.size else float("nan")
     e = log.e[np.isfinite(log.e).all(axis=1)]
     err = np.linalg.norm(e, axis=1)
@@ -96,6 +118,7 @@ def score_run(
     completed = result.status == "completed"
     within = bool(margin >= 0.0)
     positive = bool(min_beta > 0.0)
+    contact = clearance is not None and clearance[1].contact
     return RunMetrics(
         scenario=scenario,
         family=family,
@@ -112,7 +135,9 @@ def score_run(
         beta_positive=positive,
         final_error=final_error,
         rms_error=rms,
-        success=bool(completed and within and positive and final_error < tolerance),
+        success=bool(
+            completed and within and positive and final_error < tolerance and not contact
+        ),
         limit_violation=stop is not None and stop.reason == "joint_limit",
         min_limit_margin=margin,
         min_beta=min_beta,
@@ -125,4 +150,8 @@ def score_run(
         step_us_median=step_us[0],
         step_us_p95=step_us[1],
         wall_time=float(result.wall_time),
+        contact=bool(contact),
+        min_clearance=float("nan") if clearance is None else clearance[1].min_clearance,
+        clearance_pair="" if clearance is None else clearance[1].pair,
+        obstacle_feasible=obstacle_feasible,
     )

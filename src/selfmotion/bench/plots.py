@@ -88,3 +88,45 @@ def margin_distributions(
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def clearance_distributions(
+    rows: Sequence[dict[str, Any]],
+    controllers: Sequence[str],
+    path: Path,
+    title: str,
+    d_safe: float | None = None,
+) -> Path:
+    """Per controller, every run's minimum link-obstacle clearance (m) on the
+    scenarios feasible by construction (box plot with the runs as dots; contact
+    runs, clearance <= 0, in red), with 0 and ``d_safe`` as lines. Only runs
+    with a scene (``obstacle_feasible`` set) are drawn."""
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(controllers)), 4.2))
+    data = []
+    for i, c in enumerate(controllers):
+        vals = np.array([
+            r["min_clearance"] for r in rows
+            if r["controller"] == c and r.get("obstacle_feasible") == "feasible"
+            and isinstance(r["min_clearance"], int | float) and np.isfinite(r["min_clearance"])
+        ])
+        data.append(vals)
+        if vals.size:
+            jitter = np.random.default_rng(i).uniform(-0.18, 0.18, vals.size)
+            hit = vals <= 0.0
+            ax.plot(i + 1 + jitter[~hit], vals[~hit], ".", color="tab:blue", ms=3, alpha=0.5)
+            ax.plot(i + 1 + jitter[hit], vals[hit], ".", color="tab:red", ms=3, alpha=0.7)
+    ax.boxplot(data, tick_labels=list(controllers), showfliers=False)
+    ax.axhline(0.0, color="tab:red", lw=0.9, label="contact (0 m)")
+    if d_safe is not None:
+        ax.axhline(d_safe, color="k", ls="--", lw=0.8, label=f"d_safe ({d_safe} m)")
+    ax.set_ylabel("min clearance over the run (m)")
+    ax.set_title(title)
+    ax.tick_params(axis="x", rotation=30)
+    for lbl in ax.get_xticklabels():
+        lbl.set_horizontalalignment("right")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

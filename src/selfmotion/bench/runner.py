@@ -34,8 +34,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from selfmotion.baselines import registry
+from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.bench.feasibility import FeasibilityOptions, FeasibilityResult
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE, RunMetrics, score_run
+from selfmotion.bench.obstacles import add_scene, obstacle_verdict, score_clearance
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
 from selfmotion.engines import Engine, ProcessEngine, make_engine
@@ -98,6 +100,9 @@ def _setup(scenario: Scenario, controller: str, mode: str) -> tuple[Any, Plant, 
         plant = RigidBodyPlant(robot, scenario.plant_substeps)
     else:
         plant = KinematicPlant(robot.n)
+    if scenario.scene is not None:  # the obstacle family (selfmotion.bench.obstacles)
+        monitor, _ = add_scene(ctrl, scenario)
+        return ctrl, plant, monitor
     return ctrl, plant, SafetyMonitor(robot.lower, robot.upper)
 
 
@@ -166,6 +171,7 @@ def run_single(
         step_us = median_p95_us(step_samples)
     family = scenario.name.rsplit("-", 1)[-1]
     robot = scenario.robot
+    rows = ClearanceRows.of(ctrl.subtasks) if scenario.scene is not None else None
     return score_run(
         result,
         robot.lower,
@@ -178,6 +184,7 @@ def run_single(
         tolerance=tolerance,
         resolve_us=resolve_us,
         step_us=step_us,
+        clearance=None if rows is None else (rows, score_clearance(result, rows)),
     )
 
 
@@ -201,7 +208,10 @@ def _job(args: tuple[BenchmarkConfig, int, str]) -> dict[str, Any]:
     config, index, controller = args
     scenario = _scenario(config, index)
     loop = config.loop
-    return run_single(scenario, controller, config.mode, config.tolerance, loop).row()
+    row = run_single(scenario, controller, config.mode, config.tolerance, loop).row()
+    if scenario.scene is not None:
+        row["obstacle_feasible"] = obstacle_verdict(config.generator, index)
+    return row
 
 
 def jobs_of(config: BenchmarkConfig) -> list[tuple[BenchmarkConfig, int, str]]:

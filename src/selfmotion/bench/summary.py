@@ -28,6 +28,14 @@ limit, every logged q is inside its limits and its final error is a finite
 number in the log: it completed (t_final reached, the shortfall reported as
 its final error) or the method stopped it itself (a singular / invalid-state
 report, or another stop that is not a joint-limit crossing).
+
+The obstacle part (:func:`obstacle_summary`, runs with a scene: the
+``obstacle`` family, docs/obstacles.md): per controller the success rate on
+the scenarios feasible by construction (with its interval) and the successes
+on the certified-infeasible ones (0 unless something is wrong), contact stops
+(``collision``), joint-limit stops, the median and the minimum over runs of
+each run's minimum clearance (m, negative in penetration), and the median
+final error.
 """
 
 from __future__ import annotations
@@ -168,6 +176,9 @@ def summarize_runs(rows: Sequence[dict[str, Any]], controllers: Sequence[str]) -
     extra: dict[str, Any] = {}
     if "conventional" in controllers:
         extra["vs_conventional"] = pairwise(rows, controllers, "conventional")
+    obstacle = obstacle_summary(rows, controllers)
+    if obstacle is not None:
+        extra["obstacle"] = obstacle
     return {
         **extra,
         "controllers": {c: aggregate(rs) for c, rs in by_c.items() if rs},
@@ -237,6 +248,79 @@ def feasibility_summary(
         }
     out["controllers"] = per
     return out
+
+
+def _finite(values: Sequence[Any]) -> list[float]:
+    return [float(v) for v in values if isinstance(v, int | float) and math.isfinite(v)]
+
+
+def obstacle_summary(
+    rows: Sequence[dict[str, Any]], controllers: Sequence[str]
+) -> dict[str, Any] | None:
+    """The ``obstacle`` object of summary.json (module docstring); None when no
+    run had a scene."""
+    scened = [r for r in rows if r.get("obstacle_feasible") in ("feasible", "infeasible")]
+    if not scened:
+        return None
+    scen = {r["scenario"]: r["obstacle_feasible"] for r in scened}
+    per: dict[str, Any] = {}
+    for c in controllers:
+        mine = [r for r in scened if r["controller"] == c]
+        if not mine:
+            continue
+        feas = [r for r in mine if r["obstacle_feasible"] == "feasible"]
+        infeas = [r for r in mine if r["obstacle_feasible"] == "infeasible"]
+        k = sum(bool(r["success"]) for r in feas)
+        clear = _finite([r["min_clearance"] for r in mine])
+        clear_f = _finite([r["min_clearance"] for r in feas])
+        per[c] = {
+            "runs": len(mine),
+            "feasible_runs": len(feas),
+            "successes_feasible": k,
+            "success_rate_feasible": _rate(k, len(feas)),
+            "success_rate_feasible_ci95": _ci(k, len(feas)),
+            "infeasible_runs": len(infeas),
+            "infeasible_successes": sum(bool(r["success"]) for r in infeas),
+            "contact_stops": sum(bool(r["contact"]) for r in mine),
+            "contact_stops_feasible": sum(bool(r["contact"]) for r in feas),
+            "limit_stops": sum(bool(r["limit_violation"]) for r in mine),
+            "median_min_clearance": float(np.median(clear)) if clear else float("nan"),
+            "min_min_clearance": float(np.min(clear)) if clear else float("nan"),
+            "median_min_clearance_feasible": float(np.median(clear_f)) if clear_f else float("nan"),
+            "median_final_error": _median([r["final_error"] for r in mine]),
+        }
+    return {
+        "scenarios": len(scen),
+        "feasible": sum(v == "feasible" for v in scen.values()),
+        "infeasible": sum(v == "infeasible" for v in scen.values()),
+        "controllers": per,
+    }
+
+
+def obstacle_markdown(o: dict[str, Any]) -> list[str]:
+    """The obstacle section of summary.md."""
+    lines = [
+        "",
+        f"Obstacle family: {o['feasible']} scenarios feasible by construction, "
+        f"{o['infeasible']} certified infeasible, of {o['scenarios']}. Success also requires "
+        "no contact. Clearance: each run's minimum link-obstacle distance (m).",
+        "",
+        "| controller | success on feasible | 95 % CI | successes on infeasible | contact stops | "
+        "joint-limit stops | min clearance median (m) | min clearance min (m) | "
+        "final err median (m) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, c in o["controllers"].items():
+        lines.append(
+            f"| {name} | {_pct(c['success_rate_feasible'])} "
+            f"({c['successes_feasible']}/{c['feasible_runs']}) "
+            f"| {_ci_cell(c['success_rate_feasible_ci95'])} "
+            f"| {c['infeasible_successes']}/{c['infeasible_runs']} "
+            f"| {c['contact_stops']} | {c['limit_stops']} "
+            f"| {_f(c['median_min_clearance'])} | {_f(c['min_min_clearance'])} "
+            f"| {_f(c['median_final_error'])} |"
+        )
+    return lines
 
 
 def _pct(v: float | None, digits: int = 1) -> str:
@@ -336,6 +420,8 @@ def summary_markdown(summary: dict[str, Any], header: str) -> str:
         for name, wl in summary["vs_conventional"].items():
             if name != "conventional":
                 lines.append(f"| {name} | {wl['wins']} | {wl['losses']} |")
+    if "obstacle" in summary:
+        lines += obstacle_markdown(summary["obstacle"])
     if "feasibility" in summary:
         lines += feasibility_markdown(summary["feasibility"])
     lines.append("")
@@ -350,7 +436,9 @@ def write_summary(summary: dict[str, Any], meta: dict[str, Any], out: Path) -> l
         f"# Benchmark: {meta['robot']}, {meta['scenarios']} scenarios (seed {meta['seed']}), "
         f"{meta['mode']} mode, t_final {meta['t_final']} s, dt {meta['dt']} s\n\n"
         f"Success = completed, every joint inside its limits, every beta_i > 0, "
-        f"final |e| < {meta['tolerance']} m. Medians over runs. "
+        f"final |e| < {meta['tolerance']} m"
+        + (", no contact" if meta.get("family") == "obstacle" else "")
+        + ". Medians over runs. "
         f"Wall time {meta['wall_time_s']:.0f} s on {meta['workers']} worker(s)."
     )
     if meta.get("loop", "python") != "python":

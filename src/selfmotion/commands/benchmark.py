@@ -28,7 +28,8 @@ from selfmotion.bench.summary import (
 )
 from selfmotion.commands.common import prepare_output_dir
 from selfmotion.errors import SelfmotionError
-from selfmotion.scenarios.generate import GeneratorSettings
+from selfmotion.scenarios.generate import FAMILIES, KNOWN_FAMILIES, GeneratorSettings
+from selfmotion.scenarios.obstacle import ObstacleSettings
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."
@@ -61,6 +62,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--loop", choices=LOOPS, default="auto",
         help="simulation loop: auto (default: compiled where a method has one), python "
         "(per-call resolve/step timings) or compiled (fail for methods without one)",
+    )
+    parser.add_argument(
+        "--family", choices=KNOWN_FAMILIES,
+        help="draw every scenario from one family, e.g. 'obstacle' (docs/obstacles.md); "
+        "default: the cycle " + ", ".join(FAMILIES),
     )
     parser.add_argument("--t-final", type=float, default=4.0, help="horizon per scenario, s (4)")
     parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (1e-3)")
@@ -96,7 +102,12 @@ def run(args: argparse.Namespace) -> int:
         mode=args.mode,
         workers=args.workers,
         tolerance=args.tolerance,
-        generator=GeneratorSettings(t_final=args.t_final, dt=args.dt),
+        generator=GeneratorSettings(
+            t_final=args.t_final,
+            dt=args.dt,
+            families=(args.family,) if args.family else FAMILIES,
+            obstacle=ObstacleSettings(tolerance=args.tolerance),
+        ),
         loop=args.loop,
         engine=args.engine,
         address=args.address,
@@ -123,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
         "ee_frame": args.ee_frame,
         "scenarios": args.scenarios,
         "seed": args.seed,
+        "family": args.family or "mixed",
         "mode": args.mode,
         "t_final": args.t_final,
         "dt": args.dt,
@@ -152,6 +164,15 @@ def run(args: argparse.Namespace) -> int:
             result.rows, controllers, out / "margins.png", f"Joint-limit margin ({tag})"
         )
     )
+    if "obstacle" in summary:
+        from selfmotion.bench.obstacles import D_SAFE
+
+        written.append(
+            plots.clearance_distributions(
+                result.rows, controllers, out / "clearance.png", f"Obstacle clearance ({tag})",
+                D_SAFE,
+            )
+        )
     print((out / "summary.md").read_text())
     print(json.dumps({"wall_time_s": round(result.wall_time, 1)}))
     print("wrote " + ", ".join(str(p) for p in written))

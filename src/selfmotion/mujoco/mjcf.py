@@ -24,6 +24,14 @@ Actuators, two per joint (both with unit gear, torque in N m at the joint):
 Visuals are primitives only (capsules along the DH offsets, cylinders on the
 joint axes); no geom collides (``contype = conaffinity = 0``): the model has
 no contacts, only the joint-range stops of Table IV.
+
+With a ``scene`` (selfmotion.geometry.Scene) every obstacle becomes a geom
+of the world body named ``obstacle:<name>``, same kind, pose and size
+(MuJoCo sizes are half-lengths: a box's half-edges, a capsule's or cylinder's
+radius and half-length along local z, the Obstacle convention; the quaternion
+is (w, x, y, z) in both). They are visual too (the plant stays contact-free:
+contact is the collision monitor's business, docs/obstacles.md), drawn in
+translucent orange.
 """
 
 from __future__ import annotations
@@ -35,6 +43,7 @@ import mujoco
 import numpy as np
 
 from selfmotion.errors import SelfmotionError
+from selfmotion.geometry.scene import Scene
 from selfmotion.robot.dh import DHLink
 from selfmotion.robot.wam import J2MP, LOWER, UPPER, wam7_links
 from selfmotion.validation import FloatArray
@@ -131,6 +140,31 @@ def _link_visuals(link: DHLink, i: int) -> list[str]:
     return out
 
 
+OBSTACLE_RGBA = "0.95 0.45 0.1 0.55"
+
+
+def scene_geoms(scene: Scene | None) -> list[str]:
+    """The ``<geom>`` elements of the scene's obstacles (module docstring)."""
+    out: list[str] = []
+    for obs in scene.obstacles if scene is not None else ():
+        if obs.kind == "sphere":
+            kind, size = "sphere", [obs.radius]
+        elif obs.kind == "box":
+            kind, size = "box", [0.5 * v for v in obs.size]
+        elif obs.kind == "capsule":
+            kind, size = "capsule", [obs.radius, 0.5 * obs.length]
+        elif obs.kind == "cylinder":
+            kind, size = "cylinder", [obs.radius, 0.5 * obs.length]
+        else:  # pragma: no cover - Obstacle validates its kind
+            raise SelfmotionError(f"obstacle {obs.name!r}: unknown kind {obs.kind!r}")
+        out.append(
+            f'<geom name="obstacle:{obs.name}" type="{kind}" size="{_vec(size)}" '
+            f'pos="{_vec(obs.position)}" quat="{_vec(obs.quaternion)}" '
+            f'rgba="{OBSTACLE_RGBA}" class="visual"/>'
+        )
+    return out
+
+
 def wam7_mjcf(
     links: Sequence[DHLink] | None = None,
     lower: Sequence[float] = LOWER,
@@ -138,8 +172,10 @@ def wam7_mjcf(
     differences: PlantDifferences | None = None,
     timestep: float = 5e-4,
     name: str = "wam7",
+    scene: Scene | None = None,
 ) -> str:
-    """The MJCF text of the arm (see the module docstring for the frames)."""
+    """The MJCF text of the arm (see the module docstring for the frames), with
+    the obstacles of ``scene`` as visual geoms."""
     rows = list(links) if links is not None else wam7_links()
     n = len(rows)
     if n == 0 or len(lower) != n or len(upper) != n:
@@ -186,6 +222,9 @@ def wam7_mjcf(
         body_xml.append("\n".join(lines))
         parent_pos, parent_alpha = p_i, link.alpha
     tree = "\n".join(body_xml) + "\n" + "</body>\n" * n
+    obstacles = scene_geoms(scene)
+    if obstacles:
+        tree += "\n".join(obstacles) + "\n"
     actuators = "\n".join(
         f'<motor name="tau{i + 1}" joint="joint{i + 1}" gear="1"/>' for i in range(n)
     ) + "\n" + "\n".join(
@@ -223,9 +262,10 @@ def build_wam7_model(
     differences: PlantDifferences | None = None,
     timestep: float = 5e-4,
     links: Sequence[DHLink] | None = None,
+    scene: Scene | None = None,
 ) -> mujoco.MjModel:
-    """Compile :func:`wam7_mjcf` into an ``MjModel``."""
-    xml = wam7_mjcf(links=links, differences=differences, timestep=timestep)
+    """Compile :func:`wam7_mjcf` (with the obstacles of ``scene``) into an ``MjModel``."""
+    xml = wam7_mjcf(links=links, differences=differences, timestep=timestep, scene=scene)
     try:
         return mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:  # MuJoCo reports XML/compile errors as ValueError

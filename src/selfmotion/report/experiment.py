@@ -82,7 +82,7 @@ def render_motion(
     from selfmotion.mujoco import render
     from selfmotion.mujoco.mjcf import build_wam7_model
 
-    model = build_wam7_model(result.config.differences)
+    model = build_wam7_model(result.config.differences, scene=result.scenario.scene)
     t_final = result.scenario.t_final
     ordered = {k: logs[k] for k in ("proposed", "conventional")}
     try:

@@ -157,3 +157,49 @@ def weights_and_null_space_error(log: RunLog, path: Path, title: str) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def clearance_over_time(
+    logs: Mapping[str, RunLog],
+    columns: slice,
+    labels: list[str],
+    path: Path,
+    title: str,
+    d_safe: float,
+    length_scale: float = 1.0,
+) -> Path:
+    """For runs with a scene: the link-obstacle distances d_k(t) (m) of each
+    controller, read from the logged obstacle-subtask columns ``columns``
+    (beta_k = (d_k - d_safe) / length_scale, so d_k = d_safe + length_scale beta_k).
+
+    Top: min over the pairs, one line per controller, with 0 (contact) and
+    d_safe; bottom: every pair of each controller, thin, labelled by the pair of
+    the first controller's closest approach.
+    """
+    fig, axes_ = plt.subplots(2, 1, figsize=(7, 5.4), sharex=True)
+    axes: Any = axes_
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for c, (name, log) in enumerate(logs.items()):
+        d = d_safe + length_scale * log.beta[:, columns]
+        style = _style(name) if name in STYLE else dict(color=colours[c % len(colours)], lw=1.3)
+        axes[0].plot(log.t, d.min(axis=1), label=_label(name, log), **style)
+        _stop_mark(axes[0], log, name)
+        order = np.argsort(d.min(axis=0))
+        for rank, k in enumerate(order[:4]):
+            axes[1].plot(log.t, d[:, k], color=style["color"], lw=0.9, alpha=1.0 - 0.2 * rank,
+                         label=f"{name}: {labels[k]}")  # fmt: skip
+    for ax in axes:
+        ax.axhline(0.0, color="tab:red", lw=0.8, ls="-.")
+        ax.axhline(d_safe, color="0.3", lw=0.8, ls="--")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("min clearance (m)")
+    axes[1].set_ylabel("closest pairs (m)")
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[1].legend(fontsize=6, loc="upper right", ncol=2)
+    axes[-1].set_xlabel("t (s)")
+    axes[-1].set_xlim(0.0, _horizon(logs))
+    fig.suptitle(title + f" (dash-dot: contact, dashed: d_safe = {d_safe} m)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

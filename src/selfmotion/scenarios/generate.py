@@ -38,13 +38,14 @@ q4 <= 3.1 rad leaves one around the shoulder).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from selfmotion.errors import SelfmotionError
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.line import StraightLine
+from selfmotion.scenarios.obstacle import OBSTACLE, ObstacleSettings, generate_obstacle_case
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.scenarios.reach import check_reachable, reach_bound
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
@@ -52,6 +53,10 @@ from selfmotion.subtasks.manipulability import manipulability
 from selfmotion.validation import FloatArray, check_positive
 
 FAMILIES = ("figure8", "line", "toward_limit", "near_singular", "large_error")
+# Families one may ask for: the default cycle above plus the obstacle family
+# (selfmotion.scenarios.obstacle), which is not in the cycle so the default
+# benchmark does not change.
+KNOWN_FAMILIES = (*FAMILIES, OBSTACLE)
 _MAX_TRIES = 50
 _REACH_MARGIN = 0.9
 
@@ -79,6 +84,7 @@ class GeneratorSettings:
     limit_reach_samples: int = 9
     limit_reach_tolerance: float = 0.01
     limit_reach_margin: float = 1e-3
+    obstacle: ObstacleSettings = field(default_factory=ObstacleSettings)
 
     def __post_init__(self) -> None:
         check_positive(self.t_final, "t_final")
@@ -99,9 +105,9 @@ class GeneratorSettings:
         check_positive(self.limit_reach_tolerance, "limit_reach_tolerance")
         if not np.isfinite(self.limit_reach_margin) or self.limit_reach_margin < 0.0:
             raise SelfmotionError("limit_reach_margin must be a finite number >= 0")
-        unknown = [f for f in self.families if f not in FAMILIES]
+        unknown = [f for f in self.families if f not in KNOWN_FAMILIES]
         if unknown or not self.families:
-            raise SelfmotionError(f"unknown scenario families {unknown}; known: {FAMILIES}")
+            raise SelfmotionError(f"unknown scenario families {unknown}; known: {KNOWN_FAMILIES}")
 
 
 def _unit(rng: np.random.Generator) -> FloatArray:
@@ -201,6 +207,10 @@ def generate_scenario(
     """Scenario ``index`` of the seeded family cycle (see the module docstring)."""
     s = settings or GeneratorSettings()
     family = s.families[index % len(s.families)]
+    if family == OBSTACLE:
+        return generate_obstacle_case(
+            robot, seed, index, s.t_final, s.dt, s.obstacle
+        ).scenario
     rng = np.random.default_rng([seed, index])
     for _ in range(_MAX_TRIES):
         q0, traj = _draw(robot, family, rng, s)

@@ -1,0 +1,117 @@
+"""Obstacle distances as linear inequalities on the joint velocity: the
+velocity damper of Faverjon and Tournassoud (1987), in the form of Kanoun,
+Lamiraux and Wieber (2011).
+
+For every monitored body pair k with distance d_k (m) below the influence
+distance d_i, the distance may shrink at most as fast as
+
+    d_k' = grad d_k . qd  >=  -xi (d_k - d_s) / (d_i - d_s)          (m/s)
+
+i.e. the linear inequality  -grad d_k . qd <= xi (d_k - d_s) / (d_i - d_s).
+Pairs with d_k >= d_i are left out (no constraint). In continuous time the
+worst case is d' = -(xi / (d_i - d_s)) (d - d_s): d approaches d_s
+exponentially and never crosses it; if d_k < d_s already (lag of the dynamic
+loop), the right-hand side is negative and the pair must separate.
+Parameters (:class:`DamperSettings`): d_s = 0.03 m (the benchmark's
+ObstacleSubtask d_safe), d_i = 0.15 m, xi = 0.5 m/s (rate xi / (d_i - d_s) =
+4.2 1/s, so xi dt stays far below d_i - d_s at dt = 1 ms).
+
+d_k and grad d_k are read from the subtask rows of an ObstacleSubtask
+(selfmotion.subtasks.obstacles) in the resolver's input, beta_k = (d_k -
+d_safe) / L, through :class:`ClearanceRows`; the resolvers (qp, safe_qp, the
+safety layer) are given the rows with ``use_clearance``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from selfmotion.errors import SelfmotionError
+from selfmotion.subtasks.base import Subtask, SubtaskValues
+from selfmotion.validation import FloatArray
+
+# Name of the subtask block whose rows are clearances (ObstacleSubtask.name).
+OBSTACLE_BLOCK = "obstacles"
+
+
+@dataclass(frozen=True)
+class ClearanceRows:
+    """Where the obstacle clearances sit in the stacked subtask values.
+
+    Rows [start, stop) of beta are beta_k = (d_k - d_safe) / length_scale, so
+    d_k = d_safe + length_scale beta_k (m) and grad d_k = length_scale grad beta_k.
+    labels: one per row, e.g. "d(link4,obstacle)".
+    """
+
+    start: int
+    stop: int
+    d_safe: float
+    length_scale: float
+    labels: tuple[str, ...]
+
+    @staticmethod
+    def of(subtasks: Sequence[Subtask]) -> ClearanceRows | None:
+        """The rows of the first ObstacleSubtask block in ``subtasks`` (None if none)."""
+        row = 0
+        for s in subtasks:
+            if getattr(s, "name", "") == OBSTACLE_BLOCK:
+                return ClearanceRows(
+                    row,
+                    row + int(s.size),
+                    float(getattr(s, "d_safe")),  # noqa: B009 - Subtask has no d_safe
+                    float(getattr(s, "length_scale", 1.0)),
+                    tuple(s.labels()),
+                )
+            row += int(s.size)
+        return None
+
+    @property
+    def columns(self) -> slice:
+        return slice(self.start, self.stop)
+
+    def distances(self, beta: FloatArray) -> FloatArray:
+        """d_k (m) from beta (any leading shape; the rows are the last axis)."""
+        out: FloatArray = self.d_safe + self.length_scale * np.asarray(beta)[..., self.columns]
+        return out
+
+    def gradients(self, values: SubtaskValues) -> FloatArray:
+        """grad d_k, shape (rows, n), 1/rad x m."""
+        out: FloatArray = self.length_scale * np.asarray(values.gradient)[self.columns]
+        return out
+
+
+@dataclass(frozen=True)
+class DamperSettings:
+    """The velocity damper (module docstring): d_safe d_s (m), influence distance
+    d_i (m, > d_s), xi (m/s, > 0)."""
+
+    d_safe: float = 0.03
+    d_influence: float = 0.15
+    xi: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.d_safe) and self.d_safe >= 0.0):
+            raise SelfmotionError(f"damper d_safe must be >= 0 m, got {self.d_safe!r}")
+        if not (np.isfinite(self.d_influence) and self.d_influence > self.d_safe):
+            raise SelfmotionError(
+                f"damper d_influence must exceed d_safe ({self.d_safe} m), got {self.d_influence!r}"
+            )
+        if not (np.isfinite(self.xi) and self.xi > 0.0):
+            raise SelfmotionError(f"damper xi must be > 0 m/s, got {self.xi!r}")
+
+
+def damper_rows(
+    rows: ClearanceRows, values: SubtaskValues, settings: DamperSettings
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(G, h, d) with G qd <= h the damper of every pair with d_k < d_i:
+    G = -grad d_k (k x n), h = xi (d_k - d_s) / (d_i - d_s) (m/s); d: all d_k (m)."""
+    d = rows.distances(values.beta)
+    grad = rows.gradients(values)
+    near = d < settings.d_influence
+    s = settings
+    g: FloatArray = -grad[near]
+    h: FloatArray = s.xi * (d[near] - s.d_safe) / (s.d_influence - s.d_safe)
+    return g, h, d
