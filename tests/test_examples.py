@@ -24,10 +24,19 @@ def load(name: str) -> dict[str, Any]:
 
 def test_every_example_has_a_docstring_and_a_test() -> None:
     scripts = sorted(p.stem for p in EXAMPLES.glob("*.py"))
-    assert scripts == ["own_method", "own_urdf_arm", "paper_scenario", "realtime_mujoco"]
+    assert scripts == [
+        "obstacle_scene", "own_method", "own_urdf_arm", "paper_scenario", "realtime_mujoco"
+    ]
     for name in scripts:
         text = (EXAMPLES / f"{name}.py").read_text()
         assert text.startswith('"""'), name
+
+
+@pytest.mark.slow
+def test_obstacle_scene_is_importable() -> None:
+    # running it renders with MuJoCo (slow); its scene file and the MJCF it builds
+    # are checked in tests/test_mujoco_scene.py
+    assert callable(load("obstacle_scene")["main"])
 
 
 def test_paper_scenario(capsys: pytest.CaptureFixture[str]) -> None:
