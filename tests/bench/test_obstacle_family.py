@@ -14,7 +14,7 @@ from selfmotion.bench.summary import obstacle_summary, summarize_runs
 from selfmotion.errors import SelfmotionError
 from selfmotion.geometry import Obstacle, Scene
 from selfmotion.robot.wam import wam7
-from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
+from selfmotion.scenarios.generate import GeneratorSettings
 from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.obstacle import (
     ObstacleSettings,
@@ -128,7 +128,7 @@ def test_feasible_by_construction(robot_name: str, index: int) -> None:
     sc = case.scenario
     ctrl = registry.build_task_controller(s.reference, sc)
     base = list(ctrl.subtasks)
-    monitor, rows = add_scene(ctrl, sc)
+    monitor, _ = add_scene(ctrl, sc)
     ctrl.subtasks = base  # the reference method as generated, the monitor watching
     result = simulate_scenario(sc, ctrl, KinematicPlant(robot.n), monitor, "kinematic")
     m = score_run(result, robot.lower, robot.upper, scenario=sc.name, family="obstacle",
