@@ -16,6 +16,10 @@ every scenario (selfmotion.bench.feasibility) is queued first in the same
 batch, on the same workers, and each row gets its scenario's verdict in
 ``feasible`` ("" without).
 
+A scenario with a scene (the ``obstacle`` family) gets the obstacle subtask,
+the damper rows and the collision monitor of selfmotion.bench.obstacles, and
+its rows the clearance columns and ``obstacle_feasible``.
+
 Timing columns. On the Python loop (``loop`` "python") ``resolve_us_*`` and
 ``step_us_*`` are the median and p95 over the run's calls of the method's
 ``resolve`` and of the whole controller step (dynamic mode), as timed by

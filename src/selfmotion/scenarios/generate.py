@@ -20,6 +20,11 @@ scenarios are asked for. Families, in turn (i mod 5):
   x(q0) (``large_error_range``), the regime of the paper's Section 5 scenario
   (0.458 m): the initial transient is fast and drives joints hard.
 
+``obstacle`` (selfmotion.scenarios.obstacle) is not in the default cycle: ask
+for it with ``families=("obstacle",)`` (``selfmotion benchmark --family
+obstacle``); it adds one obstacle near the elbow or wrist path and certifies
+each scenario feasible or infeasible.
+
 Every other trajectory starts ``start_error`` (uniform in [0, start_error_max],
 m) away from x(q0) in a random direction, so the controller has an initial
 error to close. Sizes (m) and periods (s, hence speeds) are uniform in the
