@@ -287,7 +287,11 @@ def obstacle_summary(
             "median_min_clearance": float(np.median(clear)) if clear else float("nan"),
             "min_min_clearance": float(np.min(clear)) if clear else float("nan"),
             "median_min_clearance_feasible": float(np.median(clear_f)) if clear_f else float("nan"),
+            "min_min_clearance_feasible": float(np.min(clear_f)) if clear_f else float("nan"),
+            "limit_stops_feasible": sum(bool(r["limit_violation"]) for r in feas),
             "median_final_error": _median([r["final_error"] for r in mine]),
+            "median_final_error_feasible": _median([r["final_error"] for r in feas]),
+            "infeasible_contact_stops": sum(bool(r["contact"]) for r in infeas),
         }
     return {
         "scenarios": len(scen),
