@@ -26,6 +26,7 @@ BUILTINS = {
     "sns",
     "safe_wln",
     "safe_proposed",
+    "fuzzy_limits",
 }
 
 

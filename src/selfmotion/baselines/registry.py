@@ -17,6 +17,7 @@ sns                       Saturation in the Null Space, task scaling
 safe_wln                  WLN inside the safety layer
 safe_proposed             proposed (eq45) inside the safety layer
 lookahead                 receding-horizon plan (IPOPT, 10 Hz) tracked in the safe box
+fuzzy_limits              APF with fuzzy W from the limit distance and its rate (uDEAS-tuned)
 ========================  ==================================================
 
 A user adds a method with :func:`register`::
@@ -194,7 +195,21 @@ def _register_builtins() -> None:
         _safe(_apf("proposed", "eq45")),
         "fuzzy weighted APF (45) inside the safety layer",
     )
+    register(
+        "fuzzy_limits",
+        _fuzzy_limits,
+        "APF, fuzzy W from the limit distance and its rate (uDEAS-tuned z)",
+    )
     register("lookahead", _lookahead, "receding-horizon IPOPT plan on x_d(t), safe-box tracking")
+
+
+def _fuzzy_limits(s: Scenario) -> Resolver:
+    # Imported here: control.fuzzy_limits imports baselines.common, which needs the
+    # package's other baselines first (import order of selfmotion.baselines).
+    from selfmotion.control.fuzzy_limits import FuzzyLimitsResolver, FuzzyLimitsSettings
+
+    settings = FuzzyLimitsSettings(alpha=_alpha(s), ks=s.ks)
+    return FuzzyLimitsResolver(s.robot.lower, s.robot.upper, settings)
 
 
 def _lookahead(s: Scenario) -> Resolver:

@@ -18,6 +18,7 @@ from selfmotion.baselines.task_priority import resolve_task_priority
 from selfmotion.baselines.wln import resolve_wln
 from selfmotion.baselines.wln_nullspace import resolve_wln_nullspace
 from selfmotion.control.apf_kernel import resolve_apf
+from selfmotion.control.fuzzy_limits_kernel import resolve_fuzzy_limits
 from selfmotion.step import methods as M
 from selfmotion.step import status as S
 
@@ -61,4 +62,8 @@ def resolve_stage(
         )
     if method == M.QP:
         return resolve_qp(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)
+    if method == M.FUZZY_LIMITS:
+        return resolve_fuzzy_limits(
+            p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
+        )
     return S.INVALID_STATE

@@ -37,6 +37,7 @@ WLN_NULLSPACE = 3
 DLS = 4
 TASK_PRIORITY = 5
 QP = 6
+FUZZY_LIMITS = 7  # control/fuzzy_limits_kernel.py
 
 
 @dataclass(frozen=True)
