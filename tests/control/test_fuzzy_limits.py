@@ -118,24 +118,31 @@ def test_bad_parameters_and_states_are_refused() -> None:
         res.weights(np.full(7, np.nan), np.zeros(7))
 
 
+@pytest.mark.slow
 def test_compiled_and_python_loops_agree() -> None:
-    """A toward_limit scenario of the benchmark (seed 3, 1.5 s), both loops, to round-off."""
+    """A toward_limit scenario of the benchmark (seed 3, 1.5 s), both loops, to round-off;
+    with the hand z, whose weights move more than the tuned z's."""
     robot = wam7()
     sc = generate_scenario(robot, 3, 2, GeneratorSettings(t_final=1.5))
     runs = []
     for engine in ("python", "compiled"):
         ctrl = build_task_controller("fuzzy_limits", sc)
+        ctrl.resolver = FuzzyLimitsResolver(
+            robot.lower, robot.upper, FuzzyLimitsSettings(alpha=tuple(sc.alpha), ks=sc.ks,
+                                                          z=tuple(HAND_Z))
+        )  # fmt: skip
         plant = RigidBodyPlant(robot, sc.plant_substeps)
         monitor = SafetyMonitor(robot.lower, robot.upper)
         runs.append(simulate_scenario(sc, ctrl, plant, monitor, engine=engine))
     a, b = runs
     assert a.log.meta["engine"] == "python" and b.log.meta["engine"] == "compiled"
-    assert np.max(a.log.w) > 1.5  # the weights did move in this run
+    assert np.max(a.log.w) > 5.0  # the weights did move in this run
     assert a.log.t.size == b.log.t.size and a.status == b.status
     for name in ("q", "qd", "qd_ref", "w", "tau", "e", "e_n"):
         np.testing.assert_allclose(getattr(b.log, name), getattr(a.log, name), atol=1e-9, rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_the_name_runs_in_the_benchmark_command(tmp_path: Path) -> None:
     out = tmp_path / "b"
     args = ["benchmark", "--scenarios", "2", "--seed", "3", "--controllers", "fuzzy_limits",

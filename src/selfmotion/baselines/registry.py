@@ -49,6 +49,7 @@ from selfmotion.baselines.task_priority import TaskPriorityResolver, TaskPriorit
 from selfmotion.baselines.wln import WlnResolver, WlnSettings
 from selfmotion.baselines.wln_nullspace import WlnNullspaceResolver, WlnNullspaceSettings
 from selfmotion.control.base import Resolver
+from selfmotion.control.fuzzy_limits import FuzzyLimitsResolver, FuzzyLimitsSettings
 from selfmotion.control.torque import TaskSpaceController, TorqueGains
 from selfmotion.controllers import ControllerOptions, Kind, build_controller, paper_subtasks
 from selfmotion.errors import SelfmotionError
@@ -204,10 +205,6 @@ def _register_builtins() -> None:
 
 
 def _fuzzy_limits(s: Scenario) -> Resolver:
-    # Imported here: control.fuzzy_limits imports baselines.common, which needs the
-    # package's other baselines first (import order of selfmotion.baselines).
-    from selfmotion.control.fuzzy_limits import FuzzyLimitsResolver, FuzzyLimitsSettings
-
     settings = FuzzyLimitsSettings(alpha=_alpha(s), ks=s.ks)
     return FuzzyLimitsResolver(s.robot.lower, s.robot.upper, settings)
 

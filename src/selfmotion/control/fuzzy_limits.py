@@ -100,8 +100,13 @@ HAND_Z = np.array([0.10, 0.20, 0.50, 2.0, 1.0])
 """Chosen by hand before any tuning: Near below 10 % of the half range, Far beyond 30 %,
 a command of half a half-range per second is fully Approaching, levels 1, 34, 67, 100."""
 
-# Set by the tuning (docs/fuzzy.md, "fuzzy_limits"); until then the hand-chosen z.
-DEFAULT_Z = HAND_Z.copy()
+# The tuned z (docs/fuzzy.md, "fuzzy_limits"), obtained with
+#   python -m selfmotion.tune.fuzzy_limits --out tune2 --restarts 2 --max-length 8 \
+#       --budget 240 --workers 2 --seed 0
+# (uDEAS seed 0; training set WAM seed 100, 40 toward_limit / large_error + 10 other
+# scenarios, 4 s, dynamic; 114 evaluations, 1000 s wall on 2 shared cores), best cost
+# C = 9.1676 (9 failed runs of 50, every one of the 114 z evaluated failed the same 9).
+DEFAULT_Z = np.array([0.08109803921568629, 0.5874015748031496, 2.0, 1.0, 3.0])
 
 OUTPUT_HALF_WIDTH = 0.05
 
