@@ -60,6 +60,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from selfmotion import kernels
 from selfmotion.baselines.common import alpha_vector, call_kernel, check_limits, task_velocity
 from selfmotion.control import apf_kernel
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
@@ -201,7 +202,8 @@ class FuzzyLimitsResolver:
         n = self.lower.size
         self.memory = np.zeros(n + 1)
         self._blas = self._params(apf_kernel.PRODUCTS_BLAS)
-        self._scratch = np.zeros(64)
+        # ws of fuzzy_limit_weights_into: d_i, w_i, then the inference's scratch
+        self._scratch = np.zeros(2 + kernels.mamdani_scratch(4, 3, 2))
 
     def _params(self, products: int) -> np.ndarray:
         head = apf_kernel.pack_params(

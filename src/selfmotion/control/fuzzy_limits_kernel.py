@@ -113,7 +113,7 @@ def fuzzy_limit_weights_into(
     q: np.ndarray, qd0: np.ndarray, p: np.ndarray, w: np.ndarray, ws: np.ndarray
 ) -> bool:
     """The diagonal of W of ``resolve_fuzzy_limits`` at q for the unweighted reference qd0
-    into w; ws scratch (>= 24)."""
+    into w; ws scratch (2 + ``kernels.mamdani_scratch`` of the engine's set counts)."""
     n = q.size
     mem = np.empty(n + 1)  # a helper for tests and the Python API, not the loop path
     ok = _weights_at(q, qd0, p, n, p[APF_HEADER + 2 * n :], mem, ws)
