@@ -17,6 +17,7 @@ sns                       Saturation in the Null Space, task scaling
 safe_wln                  WLN inside the safety layer
 safe_proposed             proposed (eq45) inside the safety layer
 lookahead                 receding-horizon plan (IPOPT, 10 Hz) tracked in the safe box
+fuzzy_limits              APF with fuzzy W from the limit distance and its rate (uDEAS-tuned)
 ========================  ==================================================
 
 A user adds a method with :func:`register`::
@@ -48,6 +49,7 @@ from selfmotion.baselines.task_priority import TaskPriorityResolver, TaskPriorit
 from selfmotion.baselines.wln import WlnResolver, WlnSettings
 from selfmotion.baselines.wln_nullspace import WlnNullspaceResolver, WlnNullspaceSettings
 from selfmotion.control.base import Resolver
+from selfmotion.control.fuzzy_limits import FuzzyLimitsResolver, FuzzyLimitsSettings
 from selfmotion.control.torque import TaskSpaceController, TorqueGains
 from selfmotion.controllers import ControllerOptions, Kind, build_controller, paper_subtasks
 from selfmotion.errors import SelfmotionError
@@ -194,7 +196,17 @@ def _register_builtins() -> None:
         _safe(_apf("proposed", "eq45")),
         "fuzzy weighted APF (45) inside the safety layer",
     )
+    register(
+        "fuzzy_limits",
+        _fuzzy_limits,
+        "APF, fuzzy W from the limit distance and its rate (uDEAS-tuned z)",
+    )
     register("lookahead", _lookahead, "receding-horizon IPOPT plan on x_d(t), safe-box tracking")
+
+
+def _fuzzy_limits(s: Scenario) -> Resolver:
+    settings = FuzzyLimitsSettings(alpha=_alpha(s), ks=s.ks)
+    return FuzzyLimitsResolver(s.robot.lower, s.robot.upper, settings)
 
 
 def _lookahead(s: Scenario) -> Resolver:
