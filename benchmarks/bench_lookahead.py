@@ -1,6 +1,13 @@
 """lookahead against safe_qp on WAM seed-0 benchmark scenarios, with the planner's log.
 
     python benchmarks/bench_lookahead.py [--random N] [--seed S] [--json FILE] [--indices I ...]
+    python benchmarks/bench_lookahead.py --events FILE [--json OUT]
+
+The second form reads the planner's event log that ``lookahead`` appends to
+``$SELFMOTION_LOOKAHEAD_LOG`` (one JSON line per solve, from every worker of a
+``selfmotion benchmark`` run) and prints the solve-time statistics of the
+global plans (before the motion), the initial windows (t = 0) and the budgeted
+replans (median / p95 / max), and every fallback with its reason.
 
 Runs the 11 scenarios that defeat ``safe_qp`` (0002, 0007, 0024, 0032, 0079, 0149,
 0194 feasible; 0092, 0122, 0172, 0174 infeasible, docs/feasibility.md) and N
@@ -50,6 +57,7 @@ def run(scenario, name: str) -> dict:  # type: ignore[no-untyped-def]
         controller=name,
         mode="dynamic",
         tolerance=DEFAULT_TOLERANCE,
+        effort_limit=robot.model.effortLimit,
     )
     row = {
         "scenario": scenario.name,
@@ -76,14 +84,68 @@ def run(scenario, name: str) -> dict:  # type: ignore[no-untyped-def]
     return row
 
 
+def _stats(values: list[float]) -> dict[str, float]:
+    a = np.asarray(values, dtype=float)
+    if a.size == 0:
+        return {"count": 0}
+    return {
+        "count": int(a.size),
+        "median_ms": float(1e3 * np.median(a)),
+        "p95_ms": float(1e3 * np.percentile(a, 95)),
+        "max_ms": float(1e3 * a.max()),
+    }
+
+
+def event_summary(path: str) -> dict:  # type: ignore[type-arg]
+    """Solve-time statistics and fallbacks of an event log (module docstring)."""
+    events = [json.loads(line) for line in open(path) if line.strip()]
+    glob = [e for e in events if str(e["status"]).startswith("global:")]
+    rest = [e for e in events if not str(e["status"]).startswith("global:")]
+    initial = [e for e in rest if e["start"] == e["t"] and e["budget"] > e["start"] + 0.5]
+    replans = [e for e in rest if e not in initial]
+    falls = [e for e in events if e["fallback"]]
+    reasons: dict[str, int] = {}
+    for e in falls:
+        reasons[e["status"]] = reasons.get(e["status"], 0) + 1
+    runs = sorted({e["run"] for e in events})
+    return {
+        "runs": len(runs),
+        "events": len(events),
+        "global": _stats([e["solve_time"] for e in glob]),
+        "global_iterations_median": float(np.median([e["iterations"] for e in glob]))
+        if glob
+        else None,
+        "global_status": sorted({e["status"] for e in glob}),
+        "initial": _stats([e["solve_time"] for e in initial]),
+        "replans": _stats([e["solve_time"] for e in replans]),
+        "replans_over_budget": sum(e["solve_time"] > e["budget"] for e in replans),
+        "fallbacks": len(falls),
+        "fallback_reasons": reasons,
+        "runs_with_fallback": sorted({e["run"] for e in falls}),
+        "fallback_list": [
+            {"run": e["run"], "t": e["t"], "status": e["status"], "solve_ms": 1e3 * e["solve_time"]}
+            for e in falls
+        ],
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--events", help="summarise this lookahead event log instead")
     parser.add_argument("--random", type=int, default=20)
     parser.add_argument("--seed", type=int, default=10)
     parser.add_argument("--indices", type=int, nargs="*")
     parser.add_argument("--controllers", nargs="*", default=["lookahead", "safe_qp"])
     parser.add_argument("--json")
     args = parser.parse_args()
+    if args.events:
+        summary = event_summary(args.events)
+        brief = {k: v for k, v in summary.items() if k != "fallback_list"}
+        print(json.dumps(brief, indent=1))
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(summary, fh, indent=1)
+        return
     if args.indices:
         indices = list(args.indices)
     else:

@@ -67,8 +67,11 @@ the box's (5 mrad), so the clamp binds only when the arm lags the plan.
 
 from __future__ import annotations
 
+import json
+import logging
+import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -85,6 +88,7 @@ from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
 from selfmotion.feasibility.oracle import (
     DEFAULT_ACCELERATION_LIMIT,
+    Transcription,
     first_guess,
     pack_trajectory,
     unpack_trajectory,
@@ -92,6 +96,12 @@ from selfmotion.feasibility.oracle import (
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.trajectory import Trajectory
 from selfmotion.validation import FloatArray, check_positive
+
+LOG = logging.getLogger("selfmotion.lookahead")
+# When set, every PlanEvent is appended to this file as one JSON line (with the
+# resolver's label, e.g. the scenario name), from any process: how a benchmark run
+# (whose rows have no column for the planner) keeps the planner's log.
+EVENT_LOG_ENV = "SELFMOTION_LOOKAHEAD_LOG"
 
 _EPS_T = 1e-9  # s, slack on time comparisons (t = k dt in floating point)
 # The re-check of a solve: knots within DYNAMICS_TOL of the numpy integration of its
@@ -135,11 +145,16 @@ class LookaheadSettings:
     warm_start: bool = True
     accept_unconverged: bool = True
     ipopt_options: tuple[tuple[str, Any], ...] = ()
-    correction: str = "task"
+    correction: str = "auto"
     reconfigure: bool = True
     stuck_error: float = 0.01
     goal_starts: int = 16
     goal_batch: int = 3
+    global_plan: bool = True
+    global_tol: float = 1e-6
+    global_max_iter: int = 300
+    global_budget: float = 60.0
+    terminal_weight: float = 1.0
     bounds: BoundSettings = field(default_factory=BoundSettings)
     damping: float = 1e-3
 
@@ -156,15 +171,24 @@ class LookaheadSettings:
             "damping",
             "warm_mu",
             "stuck_error",
+            "global_tol",
+            "global_budget",
         ):
             check_positive(getattr(self, name), name)
         alpha_vector(self.alpha)
         if self.knots < 2:
             raise SelfmotionError(f"knots must be >= 2, got {self.knots}")
-        if self.correction not in ("task", "plan"):
-            raise SelfmotionError(f"correction must be 'task' or 'plan', got {self.correction!r}")
-        if self.max_iter < 1:
-            raise SelfmotionError(f"max_iter must be >= 1, got {self.max_iter}")
+        if self.correction not in ("auto", "task", "plan", "blend"):
+            raise SelfmotionError(
+                f"correction must be auto, task, plan or blend, got {self.correction!r}"
+            )
+        if self.max_iter < 1 or self.global_max_iter < 1:
+            raise SelfmotionError(
+                f"max_iter and global_max_iter must be >= 1, got {self.max_iter},"
+                f" {self.global_max_iter}"
+            )
+        if not np.isfinite(self.terminal_weight) or self.terminal_weight < 0.0:
+            raise SelfmotionError(f"terminal_weight must be >= 0, got {self.terminal_weight}")
         if self.margin < 0.0 or self.regulariser < 0.0 or self.position_gain < 0.0:
             raise SelfmotionError("margin, regulariser and position_gain must be >= 0")
         if self.budget is not None:
@@ -210,7 +234,7 @@ class Plan:
     z: FloatArray
     lam_x: FloatArray
     lam_g: FloatArray
-    problem: WindowProblem
+    problem: Any  # the WindowProblem it solved (or the global Transcription)
 
     @property
     def end(self) -> float:
@@ -247,6 +271,8 @@ class WindowProblem:
         qd = ca.SX.sym("qd", n, big_n + 1)
         u = ca.SX.sym("u", n, big_n)
         xd = ca.SX.sym("xd", 3, big_n + 1)
+        q_ref = ca.SX.sym("q_ref", n)  # the global plan at the window's end
+        w_ref = ca.SX.sym("w_ref")  # its weight (m^2/rad^2; 0 without a global plan)
         qs = ca.SX.sym("qs", n)
         x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
         err = x_of.map(big_n + 1)(q) - xd
@@ -255,7 +281,8 @@ class WindowProblem:
         track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
         final = ca.sumsqr(err[:, big_n])
         reg = ca.sumsqr(u) * h / horizon
-        cost = track + s.final_weight * final + s.regulariser * reg
+        terminal = ca.sumsqr(q[:, big_n] - q_ref)
+        cost = track + s.final_weight * final + s.regulariser * reg + w_ref * terminal
         g_dyn = ca.vertcat(
             ca.vec(q[:, 1:] - q[:, :-1] - h * qd[:, :-1] - 0.5 * h**2 * u),
             ca.vec(qd[:, 1:] - qd[:, :-1] - h * u),
@@ -265,10 +292,18 @@ class WindowProblem:
         self.n_dyn = int(g_dyn.shape[0])
         self.n_z = int(z.shape[0])
         self.n_g = self.n_dyn + int(g_mid.shape[0])
-        self._nlp = {"x": z, "p": ca.vec(xd), "f": cost, "g": ca.vertcat(g_dyn, g_mid)}
+        self._nlp = {
+            "x": z,
+            "p": ca.vertcat(ca.vec(xd), q_ref, w_ref),
+            "f": cost,
+            "g": ca.vertcat(g_dyn, g_mid),
+        }
         self._ca, self._s = ca, s
         self._solver = self._build("lookahead", {})
+        # Built now, not at the first warm solve: building it takes ~0.1-0.4 s, which
+        # would otherwise be counted against that replan's real-time budget.
         self._warm_solver: Any = None
+        self._warm()
 
     def _build(self, name: str, extra: dict[str, Any]) -> Any:
         s = self._s
@@ -317,9 +352,10 @@ class WindowProblem:
         v_max: FloatArray,
         a_max: FloatArray,
         multipliers: tuple[FloatArray, FloatArray] | None = None,
+        terminal: tuple[FloatArray, float] | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray, str, bool, int, float]:
         """(z, lam_x, lam_g, IPOPT status, success, iterations, cost) for targets xd
-        (3, N+1)."""
+        (3, N+1); ``terminal`` = (q_ref, w): the cost w |q_N - q_ref|^2 (none: w = 0)."""
         k = self.knots
         lo, hi = box
         q_lo = np.tile(lo[:, None], (1, k + 1))
@@ -331,7 +367,13 @@ class WindowProblem:
         a_hi = np.tile(a_max[:, None], (1, k))
         args: dict[str, Any] = {
             "x0": z0,
-            "p": xd.ravel(order="F"),
+            "p": np.concatenate(
+                [
+                    xd.ravel(order="F"),
+                    np.zeros(self.n) if terminal is None else terminal[0],
+                    [0.0 if terminal is None else terminal[1]],
+                ]
+            ),
             "lbx": self.pack(q_lo, v_lo, -a_hi),
             "ubx": self.pack(q_hi, v_hi, a_hi),
             "lbg": np.concatenate([np.zeros(self.n_dyn), np.tile(lo, k)]),
@@ -373,10 +415,13 @@ class LookaheadResolver:
         velocity_limit: FloatArray | None = None,
         settings: LookaheadSettings | None = None,
         name: str = "lookahead",
+        label: str = "",
     ) -> None:
         self.settings = s = settings or LookaheadSettings()
         self.robot, self.trajectory, self.t_final = robot, trajectory, t_final
         self.name = name
+        self.label = label  # names the run in the event log (the scenario's name)
+        self.event_log = os.environ.get(EVENT_LOG_ENV) or None
         self.lower, self.upper = check_limits(robot.lower, robot.upper)
         n = robot.n
         vlim = (
@@ -396,6 +441,7 @@ class LookaheadResolver:
         self._solve_qp = qp_solver("daqp")
         self.events: list[PlanEvent] = []
         self._goal_solver: Any = None
+        self._global_tr: Transcription | None = None
         self.reset()
 
     # ---------------------------------------------------------------- state
@@ -412,7 +458,32 @@ class LookaheadResolver:
         self._goal_queue: list[FloatArray] = []
         self._goal_seed = 0
         self._prev: FloatArray | None = None
+        self.global_: Plan | None = None  # the plan over the whole horizon, before the motion
+        self.global_reaches = False  # it ends within stuck_error / 2 of x_d(T)
+        self.global_time = float("nan")  # s, wall time of its solve
+        self.global_final_error = float("nan")  # m, |x(q_g(T)) - x_d(T)| of that plan
         self.fallback_law.reset()
+
+    def _log(self, event: PlanEvent) -> None:
+        """Record a solve: in :attr:`events`, as a warning on the ``selfmotion.lookahead``
+        logger when it leaves the resolver on the safety layer, and as a JSON line in
+        the file named by ``$SELFMOTION_LOOKAHEAD_LOG`` when that is set."""
+        self.events.append(event)
+        if event.fallback:
+            LOG.warning(
+                "%s: plan solved at t = %.3f s discarded (%s, %.1f ms of %.1f ms): "
+                "safe_qp's law from t = %.3f s until the next plan",
+                self.label or self.name,
+                event.t,
+                event.status,
+                1e3 * event.solve_time,
+                1e3 * event.budget,
+                event.start,
+            )
+        if self.event_log:
+            line = json.dumps({"run": self.label, **asdict(event)})
+            with open(self.event_log, "a") as fh:
+                fh.write(line + "\n")
 
     @property
     def fallback_count(self) -> int:
@@ -423,7 +494,7 @@ class LookaheadResolver:
         return np.array([e.solve_time for e in self.events], dtype=float)
 
     # ------------------------------------------------------------- planning
-    def targets(self, start: float, pb: WindowProblem) -> FloatArray:
+    def targets(self, start: float, pb: WindowProblem | Transcription) -> FloatArray:
         """x_d at the window's knots (3, N+1), held at x_d(T) past the scenario's end."""
         h, big_n = pb.h, pb.knots
         out = np.empty((3, big_n + 1))
@@ -437,10 +508,28 @@ class LookaheadResolver:
     def cold_guess(
         self, start: float, q0: FloatArray, qd0: FloatArray, pb: WindowProblem
     ) -> FloatArray:
-        """A kinematic DLS rollout (lambda 0.05 m, gain 5 1/s) over the window, clipped."""
+        """The global plan over the window when there is one (resampled at its knots),
+        else a kinematic DLS rollout (lambda 0.05 m, gain 5 1/s), clipped to the box."""
+        if self.global_ is not None:
+            states = [self.global_.at(start + j * pb.h)[0] for j in range(pb.knots + 1)]
+            q = np.clip(np.array(states).T, pb.box[0][:, None], pb.box[1][:, None])
+            q[:, 0] = q0
+            return pb.pack(*first_guess(q, pb.h, qd0, self.v_max, self.a_max))
+        return pb.pack(*self.rollout(start, q0, qd0, pb.knots, pb.h, pb.box))
+
+    def rollout(
+        self,
+        start: float,
+        q0: FloatArray,
+        qd0: FloatArray,
+        big_n: int,
+        h: float,
+        box: tuple[FloatArray, FloatArray],
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(q, qd, u) knots of a kinematic DLS rollout (lambda 0.05 m, gain 5 1/s) from
+        ``start``, ``big_n`` intervals of h, clipped to the velocity bound and the box."""
         robot = self.robot
-        big_n, h = pb.knots, pb.h
-        lo, hi = pb.box
+        lo, hi = box
         q = np.clip(q0, lo, hi)
         knots = np.empty((robot.n, big_n + 1))
         knots[:, 0] = q0
@@ -456,7 +545,7 @@ class LookaheadResolver:
                 qd = damped_inverse(kin.jacobian, 0.05) @ v
                 q = np.clip(q + (h / sub) * np.clip(qd, -self.v_max, self.v_max), lo, hi)
             knots[:, j] = q
-        return pb.pack(*first_guess(knots, h, qd0, self.v_max, self.a_max))
+        return first_guess(knots, h, qd0, self.v_max, self.a_max)
 
     def resampled_guess(self, start: float, pb: WindowProblem) -> FloatArray:
         """The last solution evaluated at ``pb``'s knots from ``start`` (held at its end)."""
@@ -477,6 +566,16 @@ class LookaheadResolver:
         q = _shift_columns(prev.q, shift, "hold")
         qd = _shift_columns(prev.qd, shift, "zero")
         u = _shift_columns(prev.u, shift, "zero")
+        if shift > 0 and self.global_ is not None:
+            # The knots past the previous window's end: the global plan's.
+            k = pb.knots
+            for j in range(k + 1 - shift, k + 1):
+                q[:, j], qd[:, j] = self.global_.at(start + j * pb.h)
+            u[:, k - shift :] = np.clip(
+                np.diff(qd[:, k - shift :], axis=1) / pb.h,
+                -self.a_max[:, None],
+                self.a_max[:, None],
+            )
         if shift > 0:
             q[:, -shift:] = np.clip(q[:, -shift:], pb.box[0][:, None], pb.box[1][:, None])
         z0 = pb.pack(q, qd, u)
@@ -502,7 +601,7 @@ class LookaheadResolver:
         return z0, (lam_x, lam_g)
 
     def check_plan(
-        self, q0: FloatArray, qd0: FloatArray, z: FloatArray, pb: WindowProblem
+        self, q0: FloatArray, qd0: FloatArray, z: FloatArray, pb: WindowProblem | Transcription
     ) -> tuple[bool, FloatArray, FloatArray, FloatArray]:
         """Re-integrate the solver's u in numpy from the start state: (ok, q, qd, u).
 
@@ -543,8 +642,12 @@ class LookaheadResolver:
     ) -> tuple[Plan | None, str, int, float]:
         """One IPOPT solve and its re-check: (plan or None, status, iterations, cost)."""
         s = self.settings
+        terminal = None
+        if self.global_ is not None and s.terminal_weight > 0.0:
+            q_ref = np.clip(self.global_.at(start + pb.horizon)[0], *pb.box)
+            terminal = (q_ref, s.terminal_weight)
         z, lam_x, lam_g, status, converged, iters, cost = pb.solve(
-            z0, xd, q0, qd0, pb.box, self.v_max, self.a_max, mult
+            z0, xd, q0, qd0, pb.box, self.v_max, self.a_max, mult, terminal
         )
         ok, q, qd, u = self.check_plan(q0, qd0, z, pb)
         if not ok:
@@ -573,12 +676,15 @@ class LookaheadResolver:
         xd = self.targets(start, pb)
         plan, status, iters, cost = self._attempt(start, q0, qd0, xd, z0, mult, pb)
         end_err = np.inf if plan is None else self.end_error(plan, xd)
-        if s.reconfigure and self.steps == 0 and not self.events:
+        # A global plan already is the best whole-horizon plan found (its stage 3 is the
+        # goal search), so the windows refine it instead of searching again.
+        reconfigure = s.reconfigure and self.global_ is None
+        if reconfigure and self.steps == 0 and not self.events:
             # The multi-start search, once, inside the initial plan's budget; later
             # searches continue its goal (one local solve each).
             self.goal(t, xd[:, -1], q0 if plan is None else plan.q[:, -1], s.goal_starts)
         reconfigured = False
-        if s.reconfigure and end_err > s.stuck_error:
+        if reconfigure and end_err > s.stuck_error:
             q_end = q0 if plan is None else plan.q[:, -1]
             goal = self.goal(t, xd[:, -1], q_end)
             if goal is not None and np.max(np.abs(goal - q_end)) > 1e-2:
@@ -596,7 +702,7 @@ class LookaheadResolver:
             plan, status = None, "over_budget"
         if plan is not None:
             self.last_solution = plan
-        self.events.append(
+        self._log(
             PlanEvent(
                 t=t,
                 solve_time=elapsed,
@@ -607,6 +713,107 @@ class LookaheadResolver:
                 warm=warm,
                 reconfigured=reconfigured,
                 budget=budget,
+            )
+        )
+        return plan
+
+    def _global_transcription(self, big_n: int) -> Transcription:
+        """The oracle's transcription over ``big_n`` knots of the window's h (cached)."""
+        if self._global_tr is None or self._global_tr.knots != big_n:
+            s, h = self.settings, self.problem.h
+            self._global_tr = Transcription(
+                self.robot, big_n, big_n * h, s.global_max_iter, tol=s.global_tol,
+                constr_viol_tol=1e-8,
+            )
+        return self._global_tr
+
+    def solve_global(self, t: float, q0: FloatArray, qd0: FloatArray) -> Plan | None:
+        """The plan over the whole known task [t, T] (T = ``t_final``), before the motion.
+
+        The oracle's transcription (selfmotion.feasibility.oracle.Transcription) on the
+        window's box and knot spacing h, ceil((T - t) / h) knots, solved in the oracle's
+        stages: (1) tracking (w_T, rho of the windows) from the DLS rollout; if it ends
+        farther than stuck_error / 2 from x_d(T), (2) the final error alone from (1);
+        if that does not reach either, (3) the final error alone from a smooth joint
+        path toward a goal configuration of x_d(T) (:meth:`goal`, ``goal_starts``
+        starts); after a reaching (2) or (3), (4) tracking again with 100 w_T from it.
+        Kept: among the plans that pass :meth:`check_plan`, one that reaches with the
+        lowest RMS knot error, else the lowest final error. The receding windows then
+        pull their last knot toward it (``terminal_weight``) and take their warm-start
+        tails from it. Logged as an event with status ``global:<IPOPT status>``; a
+        solve longer than ``global_budget`` is discarded (status ``global:over_budget``).
+        """
+        s, pb = self.settings, self.problem
+        assert self.t_final is not None
+        h = pb.h
+        big_n = max(2, int(np.ceil((self.t_final - t) / h - 1e-9)))
+        begin = time.perf_counter()
+        tr = self._global_transcription(big_n)
+        box = pb.box
+        q0 = np.clip(q0, *box)
+        qd0 = self.stoppable(q0, qd0, pb)
+        xd = self.targets(t, tr)
+        reach = 0.5 * s.stuck_error
+        best: list[Any] = []  # [rank, plan, status, end error]
+        iters = 0
+
+        def stage(z0: FloatArray, weights: tuple[float, float, float]) -> FloatArray:
+            nonlocal iters
+            z, status, _ = tr.solve(z0, xd, weights, q0, qd0, box, self.v_max, self.a_max)
+            iters += tr.last_iterations
+            ok, q, qd, u = self.check_plan(q0, qd0, z, tr)
+            if ok:
+                plan = Plan(t, h, q, qd, u, z, np.zeros(0), np.zeros(0), tr)
+                x = np.array([self.robot.forward_kinematics(qk) for qk in q.T]).T
+                err = np.linalg.norm(x - xd, axis=0)
+                rms = float(np.sqrt(np.mean(err**2)))
+                hit = bool(err[-1] < reach)
+                rank = (hit, -rms if hit else -float(err[-1]))
+                if not best or rank > best[0]:
+                    best[:] = [rank, plan, status, float(err[-1])]
+            return z
+
+        def reached() -> bool:
+            return bool(best) and bool(best[0][0])
+
+        track = (1.0, s.final_weight, s.regulariser)
+        final_only = (0.0, 1.0, 1e-3 * s.regulariser)
+        z = stage(tr.pack(*self.rollout(t, q0, qd0, big_n, h, box)), track)
+        stages = 1
+        if not reached():
+            z = stage(z, final_only)
+            stages += 1
+        if not reached():
+            hint = best[1].q[:, -1] if best else q0
+            goal = self.goal(t, xd[:, -1], hint, s.goal_starts)
+            if goal is not None:
+                tau = np.linspace(0.0, 1.0, big_n + 1)
+                path = q0[:, None] + np.outer(goal - q0, 3.0 * tau**2 - 2.0 * tau**3)
+                stage(tr.pack(*first_guess(path, h, qd0, self.v_max, self.a_max)), final_only)
+                stages += 1
+        if reached() and stages > 1:
+            stage(best[1].z.copy(), (1.0, 100.0 * s.final_weight, s.regulariser))
+            stages += 1
+        elapsed = time.perf_counter() - begin
+        plan: Plan | None = best[1] if best else None
+        status = best[2] if best else "check_failed"
+        if plan is not None and elapsed > s.global_budget:
+            plan, status = None, "over_budget"
+        self.global_ = plan
+        self.global_reaches = plan is not None and reached()
+        self.global_time = elapsed
+        self.global_final_error = best[3] if plan is not None else float("nan")
+        self._log(
+            PlanEvent(
+                t=t,
+                solve_time=elapsed,
+                status=f"global:{status}",
+                fallback=False,
+                iterations=iters,
+                start=t,
+                warm=False,
+                reconfigured=stages > 2,
+                budget=s.global_budget,
             )
         )
         return plan
@@ -725,6 +932,9 @@ class LookaheadResolver:
         s = self.settings
         budget = s.replan_period if s.budget is None else s.budget
         if self.steps == 0:
+            if s.global_plan and self.t_final is not None:
+                # Before the motion, like a trajectory planner: the whole known horizon.
+                self.solve_global(inp.t, inp.q, inp.qd)
             # The plan a controller computes before it moves: installed at once.
             first = self.plan(inp.t, inp.t, inp.q, inp.qd, s.initial_budget)
             self.active = first
@@ -762,10 +972,21 @@ class LookaheadResolver:
         q_p, qd_p = plan.at(t)
         jac = inp.kin.jacobian
         s = self.settings
-        if s.correction == "task":
+        correction = s.correction
+        if correction == "auto":
+            correction = "task" if self.global_ is None else "blend"
+        if correction == "task":
             e = inp.e
-        else:  # "plan": toward the plan's own task point, x(q_p) - x
-            e = np.asarray(self.robot.forward_kinematics(q_p)) - inp.kin.x
+        else:  # toward the plan's own task point, x(q_p) - x
+            x_p = np.asarray(self.robot.forward_kinematics(q_p))
+            e = x_p - inp.kin.x
+            if correction == "blend":
+                # Where the plan leaves x_d on purpose (a reconfiguration, a large start
+                # error) a pull toward x_d would drag the arm back into the local
+                # minimum; where it follows x_d the task error is the precise one.
+                d = float(np.linalg.norm(x_p - inp.x_d))
+                w = min(max(1.0 - d / s.stuck_error, 0.0), 1.0)
+                e = w * inp.e + (1.0 - w) * e
         qd_nom = (
             qd_p + s.position_gain * (q_p - inp.q) + damped_inverse(jac, 0.0) @ (self._alpha * e)
         )

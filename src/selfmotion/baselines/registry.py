@@ -202,7 +202,7 @@ def _lookahead(s: Scenario) -> Resolver:
     from selfmotion.baselines.lookahead import LookaheadResolver, LookaheadSettings
 
     settings = LookaheadSettings(alpha=_alpha(s))
-    return LookaheadResolver(s.robot, s.trajectory, s.t_final, _vmax(s), settings)
+    return LookaheadResolver(s.robot, s.trajectory, s.t_final, _vmax(s), settings, label=s.name)
 
 
 _register_builtins()

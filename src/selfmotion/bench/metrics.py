@@ -9,6 +9,11 @@ is not comparable across methods whose W differ in scale); cost_qd is the
 same integral with W = I (rad^2/s), comparable across methods; peak_torque
 is max_k,i |tau_i| (N m, NaN in kinematic mode); min_manipulability is
 min_k sqrt(det(J J^T)) (m^3, the last beta column of the paper's subtasks).
+peak_torque_ratio = max_i max_k |tau_i| / tau_i^max over the joints with a finite
+effort limit in the model (the Panda's URDF has them, the WAM's description none:
+NaN), and peak_torque_joint the 1-based joint where it occurs (0 if none);
+task_error_integral = int |e| dt (m s, rectangle rule over the logged steps), the
+integrated task error.
 ``loop`` is the simulation loop that made the run ("python" or "compiled");
 the timing columns' meaning depends on it (see selfmotion.bench.runner).
 """
@@ -54,6 +59,9 @@ class RunMetrics:
     cost_w: float
     cost_qd: float
     peak_torque: float
+    peak_torque_ratio: float
+    peak_torque_joint: int
+    task_error_integral: float
     resolve_us_median: float
     resolve_us_p95: float
     step_us_median: float
@@ -77,8 +85,11 @@ def score_run(
     tolerance: float = DEFAULT_TOLERANCE,
     resolve_us: tuple[float, float] = (float("nan"), float("nan")),
     step_us: tuple[float, float] = (float("nan"), float("nan")),
+    effort_limit: FloatArray | None = None,
 ) -> RunMetrics:
-    """RunMetrics of ``result`` (a run of ``controller`` on ``scenario``)."""
+    """RunMetrics of ``result`` (a run of ``controller`` on ``scenario``);
+    ``effort_limit`` (N m per joint; values >= 1e300 or non-finite mean none) for
+    peak_torque_ratio."""
     log = result.log
     stop = result.stop
     q = log.q[np.isfinite(log.q).all(axis=1)]
@@ -93,6 +104,15 @@ def score_run(
     cost_qd = float(np.einsum("ki,ki->", qd, qd) * log.dt)
     tau = log.tau[np.isfinite(log.tau).all(axis=1)]
     peak = float(np.max(np.abs(tau))) if tau.size else float("nan")
+    ratio, ratio_joint = float("nan"), 0
+    if tau.size and effort_limit is not None:
+        lim = np.asarray(effort_limit, dtype=float)
+        has = np.isfinite(lim) & (lim > 0.0) & (lim < 1e300)
+        if np.any(has):
+            per_joint = np.where(has, np.max(np.abs(tau), axis=0) / np.where(has, lim, 1.0), -1.0)
+            ratio_joint = int(np.argmax(per_joint)) + 1
+            ratio = float(per_joint[ratio_joint - 1])
+    iae = float(np.sum(err) * log.dt) if err.size else float("nan")
     completed = result.status == "completed"
     within = bool(margin >= 0.0)
     positive = bool(min_beta > 0.0)
@@ -120,6 +140,9 @@ def score_run(
         cost_w=log.cost(),
         cost_qd=cost_qd,
         peak_torque=peak,
+        peak_torque_ratio=ratio,
+        peak_torque_joint=ratio_joint,
+        task_error_integral=iae,
         resolve_us_median=resolve_us[0],
         resolve_us_p95=resolve_us[1],
         step_us_median=step_us[0],

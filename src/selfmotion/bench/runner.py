@@ -178,6 +178,7 @@ def run_single(
         tolerance=tolerance,
         resolve_us=resolve_us,
         step_us=step_us,
+        effort_limit=robot.model.effortLimit,
     )
 
 

@@ -56,6 +56,36 @@ _MEDIANS = (
 )
 
 
+_INT_COLUMNS = ("stop_joint", "peak_torque_joint")
+
+# Peak torque and task cost (issue 10): the tails matter for torque, so the 95th
+# percentile and the maximum over runs are kept beside the median.
+_TAILS = ("peak_torque", "peak_torque_ratio")
+
+
+def _finite(values: list[Any]) -> list[float]:
+    return [float(v) for v in values if isinstance(v, int | float) and math.isfinite(v)]
+
+
+def torque_and_cost(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Per group of runs: median, p95 and max over runs of peak |tau| (N m) and of
+    peak |tau_i| / tau_i^max (the worst joint, where the model has effort limits),
+    how many runs exceed a limit (ratio > 1), and the median of int |e| dt (m s).
+    Rows without these columns (older tables) give NaN."""
+    out: dict[str, Any] = {}
+    for key in _TAILS:
+        vals = _finite([r.get(key, float("nan")) for r in rows])
+        out[f"median_{key}"] = float(np.median(vals)) if vals else float("nan")
+        out[f"p95_{key}"] = float(np.percentile(vals, 95)) if vals else float("nan")
+        out[f"max_{key}"] = float(np.max(vals)) if vals else float("nan")
+    ratios = _finite([r.get("peak_torque_ratio", float("nan")) for r in rows])
+    out["runs_over_torque_limit"] = sum(v > 1.0 for v in ratios) if ratios else None
+    iae = _finite([r.get("task_error_integral", float("nan")) for r in rows])
+    out["median_task_error_integral"] = float(np.median(iae)) if iae else float("nan")
+    out["p95_task_error_integral"] = float(np.percentile(iae, 95)) if iae else float("nan")
+    return out
+
+
 def write_table(rows: Sequence[dict[str, Any]], out: Path) -> list[Path]:
     """runs.csv, and runs.parquet if pyarrow is importable."""
     paths = []
@@ -87,7 +117,7 @@ def read_table(path: Path) -> list[dict[str, Any]]:
                     row[k] = v == "True"
                 else:
                     try:
-                        row[k] = float(v) if k != "stop_joint" else int(v)
+                        row[k] = float(v) if k not in _INT_COLUMNS else int(v)
                     except ValueError:
                         row[k] = v
             rows.append(row)
@@ -140,6 +170,7 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         out[f"median_{key}"] = _median([r[key] for r in rows])
     completed = [r for r in rows if r["completed"]]
     out["median_final_error_completed"] = _median([r["final_error"] for r in completed])
+    out.update(torque_and_cost(rows))
     return out
 
 
@@ -295,6 +326,31 @@ def _f(v: float, digits: int = 3) -> str:
     return "-" if not math.isfinite(v) else f"{v:.{digits}g}"
 
 
+def torque_markdown(cs: dict[str, Any]) -> list[str]:
+    """The peak-torque and task-cost table (median / p95 / max over runs)."""
+    lines = [
+        "",
+        "Peak torque and task cost (over runs: median / p95 / max; ratio = peak |tau_i| / "
+        "tau_i^max of the worst joint, where the model has effort limits; int |e| dt in m s):",
+        "",
+        "| controller | peak tau (N m) | peak tau / limit | runs over a limit | "
+        "int abs(e) dt (median / p95) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, a in cs.items():
+        if "median_task_error_integral" not in a:
+            continue
+        over = a.get("runs_over_torque_limit")
+        lines.append(
+            f"| {name} | {_f(a['median_peak_torque'])} / {_f(a['p95_peak_torque'])} / "
+            f"{_f(a['max_peak_torque'])} | {_f(a['median_peak_torque_ratio'])} / "
+            f"{_f(a['p95_peak_torque_ratio'])} / {_f(a['max_peak_torque_ratio'])} "
+            f"| {'-' if over is None else over} "
+            f"| {_f(a['median_task_error_integral'])} / {_f(a['p95_task_error_integral'])} |"
+        )
+    return lines
+
+
 def summary_markdown(summary: dict[str, Any], header: str) -> str:
     """The summary as Markdown tables (one overall, one success rate per family)."""
     cs = summary["controllers"]
@@ -317,6 +373,7 @@ def summary_markdown(summary: dict[str, Any], header: str) -> str:
             f"| {_f(a['median_resolve_us_median'])} / {_f(a['median_resolve_us_p95'])} "
             f"| {_f(a['median_step_us_median'])} / {_f(a['median_step_us_p95'])} |"
         )
+    lines += torque_markdown(cs)
     fams = summary["families"]
     lines += ["", "Success rate by scenario family:", ""]
     lines.append("| controller | " + " | ".join(fams) + " |")

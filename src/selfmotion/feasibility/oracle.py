@@ -206,7 +206,18 @@ def unpack_trajectory(
 class Transcription:
     """The NLP of the module docstring for one arm, N and T, built once (casadi SX)."""
 
-    def __init__(self, robot: RobotModel, knots: int, t_final: float, max_iter: int) -> None:
+    def __init__(
+        self,
+        robot: RobotModel,
+        knots: int,
+        t_final: float,
+        max_iter: int,
+        tol: float = 1e-9,
+        constr_viol_tol: float = 1e-10,
+    ) -> None:
+        """IPOPT's ``tol`` and ``constr_viol_tol``: the oracle's 1e-9 / 1e-10 by default;
+        the lookahead planner's initial global plan uses looser ones (it is refined by
+        the receding windows)."""
         ca = require_casadi()
         n, big_n = robot.n, knots
         self.robot, self.n, self.knots, self.t_final = robot, n, big_n, t_final
@@ -235,6 +246,7 @@ class Transcription:
         z = ca.vertcat(ca.vec(q), ca.vec(qd), ca.vec(u))
         self.n_dyn = int(g_dyn.shape[0])
         self.n_mid = int(g_mid.shape[0])
+        self.last_iterations = 0  # IPOPT's iterations in the last solve
         self._solver = ca.nlpsol(
             "transcription",
             "ipopt",
@@ -244,8 +256,8 @@ class Transcription:
                 "ipopt.print_level": 0,
                 "ipopt.sb": "yes",
                 "ipopt.max_iter": max_iter,
-                "ipopt.tol": 1e-9,
-                "ipopt.constr_viol_tol": 1e-10,
+                "ipopt.tol": tol,
+                "ipopt.constr_viol_tol": constr_viol_tol,
             },
         )
 
@@ -284,6 +296,7 @@ class Transcription:
         p = np.concatenate([xd.ravel(order="F"), np.asarray(weights, dtype=float)])
         sol = self._solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         stats = self._solver.stats()
+        self.last_iterations = int(stats.get("iter_count", -1))
         z = np.asarray(sol["x"], dtype=float).reshape(-1)
         return z, str(stats["return_status"]), bool(stats["success"])
 
