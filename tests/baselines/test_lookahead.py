@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,8 @@ from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
 
-SHORT = {"horizon": 0.6, "knots": 6, "reconfigure": False}
+# The window tests run without the global plan (its own test is below).
+SHORT = {"horizon": 0.6, "knots": 6, "reconfigure": False, "global_plan": False}
 
 
 def _resolver(**kw: object) -> LookaheadResolver:
@@ -95,14 +98,22 @@ def test_a_failing_solve_falls_back_to_the_safety_layer_and_is_logged():
     assert r.fallback_steps == r.steps
 
 
-def test_a_solve_over_its_budget_is_discarded():
+def test_a_solve_over_its_budget_is_discarded_and_says_so_in_the_log(tmp_path, monkeypatch, caplog):
+    log_file = tmp_path / "events.jsonl"
+    monkeypatch.setenv("SELFMOTION_LOOKAHEAD_LOG", str(log_file))
     r = _resolver(budget=1e-6)
+    caplog.set_level("WARNING", logger="selfmotion.lookahead")
     result, _ = _run(r, 0.25)
     assert result.status == "completed"
     later = [e for e in r.events if e.start > 0.0]
     assert later and all(e.fallback and e.status == "over_budget" for e in later)
     # The initial plan has its own budget and was used.
     assert not r.events[0].fallback and r.events[0].budget == r.settings.initial_budget
+    # Every solve is a JSON line of the event log, every fallback a warning.
+    lines = [json.loads(x) for x in log_file.read_text().splitlines()]
+    assert [x["status"] for x in lines] == [e.status for e in r.events]
+    warnings = [m for m in caplog.messages if "over_budget" in m and "safe_qp" in m]
+    assert len(warnings) == len(later)
 
 
 def test_the_registered_method_completes_the_start_of_the_paper_scenario():
@@ -122,6 +133,41 @@ def test_the_registered_method_completes_the_start_of_the_paper_scenario():
     assert err[-1] < 0.25 * err[0]
 
 
+@pytest.mark.slow
+def test_the_global_plan_wins_a_scenario_that_needs_an_elbow_flip():
+    """wam7-0007-toward_limit (seed 0, 4 s): the line drives q4 onto its margin at about
+    2.1 s, and the target needs q4 to move 2.5 rad the other way, longer than the 1.2 s
+    window. Every one-step method and the windows alone end 1.6 cm short (safe_qp); with
+    the plan over the whole known x_d solved before the motion the run succeeds inside
+    the limits, in the benchmark's dynamic loop."""
+    from selfmotion.bench.metrics import score_run
+    from selfmotion.bench.robots import load_robot
+    from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
+
+    robot = load_robot("wam")
+    scenario = generate_scenario(robot, 0, 7, GeneratorSettings())
+    assert scenario.name == "wam7-0007-toward_limit"
+    ctrl = registry.build_task_controller("lookahead", scenario)
+    plant = RigidBodyPlant(robot, scenario.plant_substeps)
+    monitor = SafetyMonitor(robot.lower, robot.upper)
+    result = simulate_scenario(scenario, ctrl, plant, monitor, "dynamic", engine="python")
+    m = score_run(
+        result,
+        robot.lower,
+        robot.upper,
+        scenario=scenario.name,
+        family="toward_limit",
+        controller="lookahead",
+        mode="dynamic",
+    )
+    r = ctrl.resolver
+    assert isinstance(r, LookaheadResolver)
+    assert r.events[0].status.startswith("global:") and r.global_reaches
+    assert r.global_final_error < 5e-3
+    assert m.success and not m.limit_violation, (m.final_error, m.stop_reason)
+    assert m.final_error < 0.005 and m.min_limit_margin > 0.004
+
+
 def test_settings_are_checked():
     from selfmotion.errors import SelfmotionError
 
@@ -131,3 +177,7 @@ def test_settings_are_checked():
         LookaheadSettings(replan_period=2.0, horizon=1.0)
     with pytest.raises(SelfmotionError, match="knots"):
         LookaheadSettings(knots=1)
+    with pytest.raises(SelfmotionError, match="terminal_weight"):
+        LookaheadSettings(terminal_weight=-1.0)
+    with pytest.raises(SelfmotionError, match="global_max_iter"):
+        LookaheadSettings(global_max_iter=0)

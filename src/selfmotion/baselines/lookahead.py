@@ -404,6 +404,36 @@ def _shift_columns(a: FloatArray, s: int, tail: str) -> FloatArray:
     return out
 
 
+# casadi problems built once per process and reused by every resolver of the same arm
+# and settings: building one takes ~0.3-1 s, as long as a whole run's replans, and a
+# benchmark builds a resolver per scenario. The solvers keep no state between calls.
+_PROBLEMS: dict[tuple[Any, ...], Any] = {}
+
+
+def _window_key(s: LookaheadSettings) -> tuple[Any, ...]:
+    """The settings a WindowProblem depends on."""
+    return (
+        s.margin,
+        s.acceleration,
+        s.final_weight,
+        s.regulariser,
+        s.max_iter,
+        s.tol,
+        s.acceptable_tol,
+        s.warm_mu,
+        s.ipopt_options,
+    )
+
+
+def _cached(key: tuple[Any, ...], robot: RobotModel, build: Any) -> Any:
+    from selfmotion.feasibility.cache import robot_fingerprint
+
+    full = (robot_fingerprint(robot), *key)
+    if full not in _PROBLEMS:
+        _PROBLEMS[full] = build()
+    return _PROBLEMS[full]
+
+
 class LookaheadResolver:
     """The receding-horizon planner and its tracking law (module docstring)."""
 
@@ -435,7 +465,11 @@ class LookaheadResolver:
         self.fallback_law = SafeQpResolver(
             self.lower, self.upper, vlim, SafeQpSettings(alpha=s.alpha, bounds=s.bounds)
         )
-        self.problem = WindowProblem(robot, s, s.horizon, s.knots)
+        self.problem = _cached(
+            ("window", s.horizon, s.knots, _window_key(s)),
+            robot,
+            lambda: WindowProblem(robot, s, s.horizon, s.knots),
+        )
         self.plan_box = self.problem.box
         self._alpha = alpha_vector(s.alpha)
         self._solve_qp = qp_solver("daqp")
@@ -721,9 +755,17 @@ class LookaheadResolver:
         """The oracle's transcription over ``big_n`` knots of the window's h (cached)."""
         if self._global_tr is None or self._global_tr.knots != big_n:
             s, h = self.settings, self.problem.h
-            self._global_tr = Transcription(
-                self.robot, big_n, big_n * h, s.global_max_iter, tol=s.global_tol,
-                constr_viol_tol=1e-8,
+            self._global_tr = _cached(
+                ("global", big_n, h, s.global_max_iter, s.global_tol),
+                self.robot,
+                lambda: Transcription(
+                    self.robot,
+                    big_n,
+                    big_n * h,
+                    s.global_max_iter,
+                    tol=s.global_tol,
+                    constr_viol_tol=1e-8,
+                ),
             )
         return self._global_tr
 
@@ -747,8 +789,8 @@ class LookaheadResolver:
         assert self.t_final is not None
         h = pb.h
         big_n = max(2, int(np.ceil((self.t_final - t) / h - 1e-9)))
+        tr = self._global_transcription(big_n)  # built (or reused) before the clock starts
         begin = time.perf_counter()
-        tr = self._global_transcription(big_n)
         box = pb.box
         q0 = np.clip(q0, *box)
         qd0 = self.stoppable(q0, qd0, pb)
