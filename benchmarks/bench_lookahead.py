@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from typing import Any
 
 import numpy as np
 
@@ -75,8 +76,8 @@ def run(scenario, name: str) -> dict:  # type: ignore[no-untyped-def]
     if events is not None:
         row["solve_times"] = [e.solve_time for e in events]
         row["budgets"] = [e.budget for e in events]
-        row["fallbacks"] = int(r.fallback_count)
-        row["fallback_steps"] = int(r.fallback_steps)
+        row["fallbacks"] = int(getattr(r, "fallback_count", 0))
+        row["fallback_steps"] = int(getattr(r, "fallback_steps", 0))
         row["reconfigured"] = int(sum(e.reconfigured for e in events))
         row["fallback_events"] = [
             {"t": e.t, "status": e.status, "solve_time": e.solve_time} for e in events if e.fallback
@@ -96,7 +97,7 @@ def _stats(values: list[float]) -> dict[str, float]:
     }
 
 
-def event_summary(path: str) -> dict:  # type: ignore[type-arg]
+def event_summary(path: str) -> dict[str, Any]:
     """Solve-time statistics and fallbacks of an event log (module docstring)."""
     events = [json.loads(line) for line in open(path) if line.strip()]
     glob = [e for e in events if str(e["status"]).startswith("global:")]

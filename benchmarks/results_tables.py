@@ -216,9 +216,12 @@ def read_times(path: str | None) -> dict[str, str]:
 def write_blocks(doc: Path, blocks: dict[str, str]) -> None:
     text = doc.read_text()
     for key, body in blocks.items():
-        pat = re.compile(rf"(<!-- results:{key} begin -->\n).*?(<!-- results:{key} end -->)", re.S)
-        text, count = pat.subn(lambda m, b=body: m.group(1) + b + "\n" + m.group(2), text)
-        del count
+        pat = re.compile(
+            rf"(<!-- results:{key} begin -->\n)(?:.*?)(<!-- results:{key} end -->)", re.S
+        )
+        parts = pat.split(text)
+        if len(parts) == 4:  # before, begin marker, end marker, after
+            text = parts[0] + parts[1] + body + "\n" + parts[2] + parts[3]
     doc.write_text(text)
 
 
