@@ -16,7 +16,8 @@ the ``walltimes.txt`` the run scripts append to (``name seconds s wall ...``);
 
 With ``--write`` the text between ``<!-- results:KEY begin -->`` and
 ``<!-- results:KEY end -->`` in each given Markdown file is replaced, KEY one
-of ``ceiling``, ``methods``, ``runtimes``, ``lookahead``; ``--print`` prints
+of ``ceiling``, ``methods``, ``runtimes``, ``lookahead``, ``oracle`` (``--oracle
+LABEL DIR``: a ``selfmotion feasibility`` folder); ``--print`` prints
 every block.
 """
 
@@ -121,6 +122,31 @@ def ceiling_block(sets: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def oracle_block(oracles: dict[str, str]) -> str:
+    """The oracle's own runs (``selfmotion feasibility`` folders with feasibility.json)."""
+    lines = [
+        "| oracle run | robot | seed | horizon (s) | scenarios | feasible | infeasible "
+        "(proved) | unknown | ceiling (95 % CI) | infeasible / unknown scenarios | "
+        "solved / from cache | wall time |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for label, d in oracles.items():
+        f = json.loads((Path(d) / "feasibility.json").read_text())
+        c, n = f["counts"], f["scenarios"]
+        proved = sum(bool(r.get("proved")) for r in f["rows"] if r["status"] == "infeasible")
+        bad = [str(i) for i in f["infeasible"]] + [f"{i}?" for i in f["unknown"]]
+        lines.append(
+            f"| {label} | {f['robot']} | {f['seed']} | {f['t_final']} | {n} | {c['feasible']} "
+            f"| {c['infeasible']} ({proved}) | {c['unknown']} "
+            f"| {_pct(c['feasible'], n)} ({_ci(c['feasible'], n)}) "
+            f"| {', '.join(bad) or '-'} | {n - f['cached']} / {f['cached']} "
+            f"| {f['wall_time_s']:.0f} s |"
+        )
+    lines.append("")
+    lines.append("(`?`: unknown, neither a trajectory nor a certificate was found.)")
+    return "\n".join(lines)
+
+
 def methods_block(sets: dict[str, dict[str, Any]]) -> str:
     out: list[str] = []
     for label, fig in sets.items():
@@ -132,8 +158,9 @@ def methods_block(sets: dict[str, dict[str, Any]]) -> str:
             "| controller | success (all) | 95 % CI | success on feasible | 95 % CI | "
             "limit stops (all / on feasible) | infeasible: clean end | "
             "peak tau N m (med / p95 / max) | peak tau / limit (med / max) | "
-            "int abs(e) dt m s (med) | final err m (med) | failed feasible scenarios |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+            "RMS err m (med) | int abs(e) dt m s (med) | final err m (med) | "
+            "failed feasible scenarios |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for c, a in fig["controllers"].items():
             n, k = a["runs"], a["wins"]
@@ -151,7 +178,8 @@ def methods_block(sets: dict[str, dict[str, Any]]) -> str:
                 f"| {_g(a['median_peak_torque'])} / {_g(a['p95_peak_torque'])} / "
                 f"{_g(a['max_peak_torque'])} "
                 f"| {_g(a['median_peak_torque_ratio'])} / {_g(a['max_peak_torque_ratio'])} "
-                f"| {_g(a['median_task_error_integral'])} | {_g(a['median_final_error'])} "
+                f"| {_g(a['median_rms_error'])} | {_g(a['median_task_error_integral'])} "
+                f"| {_g(a['median_final_error'])} "
                 f"| {fail_cell} |"
             )
         out.append("")
@@ -229,6 +257,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--set", nargs="+", action="append", default=[], metavar="LABEL DIR")
     parser.add_argument("--times")
+    parser.add_argument("--oracle", nargs=2, action="append", default=[], metavar="LABEL DIR")
     parser.add_argument("--events", nargs=2, action="append", default=[], metavar="LABEL FILE")
     parser.add_argument("--write", nargs="*", default=[])
     parser.add_argument("--print", action="store_true")
@@ -244,6 +273,8 @@ def main() -> None:
         "methods": methods_block(sets),
         "runtimes": runtimes_block(metas, read_times(args.times)),
     }
+    if args.oracle:
+        blocks["oracle"] = oracle_block(dict(args.oracle))
     if args.events:
         blocks["lookahead"] = lookahead_block({lab: event_summary(f) for lab, f in args.events})
     for doc in args.write:

@@ -179,5 +179,7 @@ def test_settings_are_checked():
         LookaheadSettings(knots=1)
     with pytest.raises(SelfmotionError, match="terminal_weight"):
         LookaheadSettings(terminal_weight=-1.0)
+    with pytest.raises(SelfmotionError, match="clock"):
+        LookaheadSettings(clock="sundial")
     with pytest.raises(SelfmotionError, match="global_max_iter"):
         LookaheadSettings(global_max_iter=0)

@@ -27,7 +27,19 @@ numpy and the plan is accepted only if its knots agree with that integration
 and every bound holds; an iterate stopped at the iteration cap is used when
 it passes this re-check (``accept_unconverged``).
 
-**Reconfiguration.** A window of ~1 s tracking x_d(t) sits in the same local
+**Global plan.** x_d(t) is known over the whole horizon [0, T] in advance (as
+to a trajectory planner), so before the motion (``global_plan``) the resolver
+solves the oracle's transcription over all of it, on the window's box and knot
+spacing, in the oracle's stages (tracking; the final error alone; the final
+error alone from a path toward a goal configuration; tracking again):
+:meth:`LookaheadResolver.solve_global`. The windows then add the terminal
+cost w_g |q_N - q_g(t_N)|^2 toward that plan q_g (``terminal_weight``), take
+their warm-start tails from it, and skip their own reconfiguration search;
+where the plan leaves x_d on purpose the tracking law corrects toward the
+plan's task point instead of x_d (``correction="auto"``, below). The windows
+alone see 1.2 s and miss reconfigurations that take longer (an elbow flip).
+
+**Reconfiguration** (without a global plan). A window of ~1 s tracking x_d(t) sits in the same local
 minimum as the one-step methods when a joint parks on its margin. When the
 plan ends more than ``stuck_error`` (1 cm) from its target, a second solve of
 the same window starts from a smooth joint path (3 tau^2 - 2 tau^3) from the
@@ -41,21 +53,28 @@ at t_k+1 = t_k + replan_period (``latency=True``, the default), from the state
 predicted at t_k+1: the current plan's state there plus the present tracking
 offset (or the measured state moved on at its velocity when no plan is
 active). A replan (both solves and the goal search) must finish within
-``budget`` (default: the replan period) of wall time, as it would have to on
-the arm; one that fails, fails the re-check, or takes longer than its
+``budget`` (default: the replan period), as it would have to on the arm,
+measured (``clock``) in the process's CPU time by default: what the solve
+costs on a core of its own, which a planner beside a 1 kHz loop would have;
+``clock="wall"`` judges wall time, which on a shared machine also counts the
+time the process waited for a CPU (on the 2-core machine at load 12-16 that
+turned 9 % of the replans into fallbacks). One that fails, fails the re-check,
+or takes longer than its
 budget is discarded, and from t_k+1 on the resolver uses the safety layer's
 law (``safe_qp``: the QP with the safe box) until a later plan is installed.
 The very first plan (t = 0, from the measured start state) is installed at
 once: it is the plan a real controller computes before it starts moving
 (``initial_budget``). Every solve is logged in :attr:`LookaheadResolver.events`
-as a :class:`PlanEvent` (t, solve_time, status, fallback, ...). Because the
-budget is checked on measured wall time, a run on a loaded machine can fall
-back where a run on an idle one does not: runs are deterministic only while
-no solve comes near its budget.
+as a :class:`PlanEvent` (t, solve_time, status, fallback, wall_time, ...).
+Because the budget is checked on a measured time, runs are deterministic only
+while no solve comes near its budget.
 
 **Tracking law** (between replans, every control step):
 
-    qd_nom = qd_p(t) + k_p (q_p(t) - q) + J^+ (alpha e),    e = x_d - x,
+    qd_nom = qd_p(t) + k_p (q_p(t) - q) + J^+ (alpha e),
+    e = x_d - x                                  (no global plan, or correction "task")
+    e = w (x_d - x) + (1 - w) (x(q_p) - x),  w = clip(1 - |x(q_p) - x_d| / stuck_error, 0, 1)
+                                             (with a global plan: correction "blend")
 
 then projected into the safe joint box of :mod:`selfmotion.baselines.joint_bounds`
 (margin, braking distance, one-step bound, velocity limit, rate limit) in
@@ -155,6 +174,7 @@ class LookaheadSettings:
     global_max_iter: int = 300
     global_budget: float = 60.0
     terminal_weight: float = 1.0
+    clock: str = "cpu"
     bounds: BoundSettings = field(default_factory=BoundSettings)
     damping: float = 1e-3
 
@@ -182,6 +202,8 @@ class LookaheadSettings:
             raise SelfmotionError(
                 f"correction must be auto, task, plan or blend, got {self.correction!r}"
             )
+        if self.clock not in ("cpu", "wall"):
+            raise SelfmotionError(f"clock must be 'cpu' or 'wall', got {self.clock!r}")
         if self.max_iter < 1 or self.global_max_iter < 1:
             raise SelfmotionError(
                 f"max_iter and global_max_iter must be >= 1, got {self.max_iter},"
@@ -209,7 +231,9 @@ class PlanEvent:
     "check_failed"), fallback (True when this solve left the resolver on the safety
     layer), iterations (IPOPT's, both solves), start (s, the plan's first knot), warm
     (warm-started), reconfigured (the plan kept came from the reconfiguration start),
-    budget (s, the wall time it was allowed: the replan period, or the initial budget)."""
+    budget (s, the time it was allowed: the replan period, or the initial budget),
+    wall_time (s, its wall time; solve_time is the clock the budget is judged on,
+    ``LookaheadSettings.clock``: CPU time by default)."""
 
     t: float
     solve_time: float
@@ -220,6 +244,7 @@ class PlanEvent:
     warm: bool
     reconfigured: bool = False
     budget: float = float("nan")
+    wall_time: float = float("nan")
 
 
 @dataclass
@@ -498,6 +523,17 @@ class LookaheadResolver:
         self.global_final_error = float("nan")  # m, |x(q_g(T)) - x_d(T)| of that plan
         self.fallback_law.reset()
 
+    def _clock(self) -> tuple[float, float]:
+        """(process CPU time, wall time) now (s)."""
+        return time.process_time(), time.perf_counter()
+
+    def _elapsed(self, begin: tuple[float, float]) -> tuple[float, float]:
+        """(the time a solve is judged by, its wall time) since ``begin`` (s): the
+        process's CPU time with ``clock="cpu"`` (what the solve costs on a core of its
+        own), the wall time with ``clock="wall"``."""
+        cpu, wall = time.process_time() - begin[0], time.perf_counter() - begin[1]
+        return (cpu if self.settings.clock == "cpu" else wall), wall
+
     def _log(self, event: PlanEvent) -> None:
         """Record a solve: in :attr:`events`, as a warning on the ``selfmotion.lookahead``
         logger when it leaves the resolver on the safety layer, and as a JSON line in
@@ -705,7 +741,7 @@ class LookaheadResolver:
         s, pb = self.settings, self.problem
         q0 = np.clip(q0, *pb.box)
         qd0 = self.stoppable(q0, qd0, pb)
-        begin = time.perf_counter()
+        begin = self._clock()
         z0, mult, warm = self.guess(start, q0, qd0, pb)
         xd = self.targets(start, pb)
         plan, status, iters, cost = self._attempt(start, q0, qd0, xd, z0, mult, pb)
@@ -731,7 +767,7 @@ class LookaheadResolver:
                 iters += it1
                 if alt is not None and (plan is None or cost1 < cost):
                     plan, status, reconfigured = alt, st1, True
-        elapsed = time.perf_counter() - begin
+        elapsed, wall = self._elapsed(begin)
         if plan is not None and elapsed > budget:
             plan, status = None, "over_budget"
         if plan is not None:
@@ -747,6 +783,7 @@ class LookaheadResolver:
                 warm=warm,
                 reconfigured=reconfigured,
                 budget=budget,
+                wall_time=wall,
             )
         )
         return plan
@@ -790,7 +827,7 @@ class LookaheadResolver:
         h = pb.h
         big_n = max(2, int(np.ceil((self.t_final - t) / h - 1e-9)))
         tr = self._global_transcription(big_n)  # built (or reused) before the clock starts
-        begin = time.perf_counter()
+        begin = self._clock()
         box = pb.box
         q0 = np.clip(q0, *box)
         qd0 = self.stoppable(q0, qd0, pb)
@@ -836,7 +873,7 @@ class LookaheadResolver:
         if reached() and stages > 1:
             stage(best[1].z.copy(), (1.0, 100.0 * s.final_weight, s.regulariser))
             stages += 1
-        elapsed = time.perf_counter() - begin
+        elapsed, wall = self._elapsed(begin)
         plan: Plan | None = best[1] if best else None
         status = best[2] if best else "check_failed"
         if plan is not None and elapsed > s.global_budget:
@@ -856,6 +893,7 @@ class LookaheadResolver:
                 warm=False,
                 reconfigured=stages > 2,
                 budget=s.global_budget,
+                wall_time=wall,
             )
         )
         return plan
