@@ -119,6 +119,10 @@ def event_summary(path: str) -> dict[str, Any]:
         "global_status": sorted({e["status"] for e in glob}),
         "initial": _stats([e["solve_time"] for e in initial]),
         "replans": _stats([e["solve_time"] for e in replans]),
+        # Events from before the CPU-time budget have no wall_time: their solve_time is it.
+        "global_wall": _stats([e.get("wall_time", e["solve_time"]) for e in glob]),
+        "replans_wall": _stats([e.get("wall_time", e["solve_time"]) for e in replans]),
+        "clock": "cpu" if any("wall_time" in e for e in events) else "wall",
         "replans_over_budget": sum(e["solve_time"] > e["budget"] for e in replans),
         "fallbacks": len(falls),
         "fallback_reasons": reasons,

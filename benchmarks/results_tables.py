@@ -59,12 +59,25 @@ def _g(v: Any, digits: int = 3) -> str:
     return f"{v:.{digits}g}"
 
 
+def _plain_csv(d: Path) -> Path:
+    """runs.csv of folder d, decompressed to a temporary file when only runs.csv.gz is
+    there (the copies kept in docs/results are compressed)."""
+    if (d / "runs.csv").exists():
+        return d / "runs.csv"
+    import gzip
+    import tempfile
+
+    out = Path(tempfile.mkdtemp()) / "runs.csv"
+    out.write_bytes(gzip.decompress((d / "runs.csv.gz").read_bytes()))
+    return out
+
+
 def load_set(dirs: list[str]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """(merged rows, the folders' summary.json meta) of one set."""
     by_controller: dict[str, list[dict[str, Any]]] = {}
     metas = []
     for d in dirs:
-        rows = read_table(Path(d) / "runs.csv")
+        rows = read_table(_plain_csv(Path(d)))
         mine: dict[str, list[dict[str, Any]]] = {}
         for r in rows:
             mine.setdefault(str(r["controller"]), []).append(r)
@@ -131,7 +144,7 @@ def oracle_block(oracles: dict[str, str]) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for label, d in oracles.items():
-        f = json.loads((Path(d) / "feasibility.json").read_text())
+        f = _read_json(Path(d) / "feasibility.json")
         c, n = f["counts"], f["scenarios"]
         proved = sum(bool(r.get("proved")) for r in f["rows"] if r["status"] == "infeasible")
         bad = [str(i) for i in f["infeasible"]] + [f"{i}?" for i in f["unknown"]]
@@ -169,7 +182,11 @@ def methods_block(sets: dict[str, dict[str, Any]]) -> str:
             fail_cell = (
                 "-"
                 if not fails
-                else (", ".join(str(i) for i in fails) if len(fails) <= 12 else f"{len(fails)}")
+                else (
+                    ", ".join(str(i) for i in fails)
+                    if len(fails) <= 12
+                    else f"{len(fails)} scenarios"
+                )
             )
             out.append(
                 f"| {c} | {_pct(k, n)} | {_ci(k, n)} | {_pct(kf, nf)} | {_ci(kf, nf)} "
@@ -210,23 +227,45 @@ def runtimes_block(sets_meta: dict[str, list[dict[str, Any]]], times: dict[str, 
 
 def lookahead_block(events: dict[str, dict[str, Any]]) -> str:
     lines = [
-        "| set | runs | global plan s (med / p95 / max) | initial window ms (med / p95 / max) "
-        "| replans | replan ms (med / p95 / max) | fallbacks (late / failed) | "
+        "| set | budget clock | runs | global plan s (med / p95 / max) | global plan wall s "
+        "(med / max) | initial window ms (med / p95 / max) | replans | replan ms "
+        "(med / p95 / max) | replan wall ms (med / p95 / max) | fallbacks (late / failed) | "
         "runs with a fallback |",
-        "|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for label, e in events.items():
         g, i, r = e["global"], e["initial"], e["replans"]
+        gw, rw = e["global_wall"], e["replans_wall"]
         late = e["fallback_reasons"].get("over_budget", 0)
         lines.append(
-            f"| {label} | {e['runs']} "
+            f"| {label} | {e['clock']} | {e['runs']} "
             f"| {g['median_ms'] / 1e3:.2f} / {g['p95_ms'] / 1e3:.2f} / {g['max_ms'] / 1e3:.2f} "
+            f"| {gw['median_ms'] / 1e3:.2f} / {gw['max_ms'] / 1e3:.2f} "
             f"| {i['median_ms']:.0f} / {i['p95_ms']:.0f} / {i['max_ms']:.0f} "
             f"| {r['count']} | {r['median_ms']:.1f} / {r['p95_ms']:.1f} / {r['max_ms']:.0f} "
+            f"| {rw['median_ms']:.1f} / {rw['p95_ms']:.1f} / {rw['max_ms']:.0f} "
             f"| {e['fallbacks']} ({late} / {e['fallbacks'] - late}) "
             f"| {len(e['runs_with_fallback'])} |"
         )
     return "\n".join(lines)
+
+
+def _events(path: str) -> dict[str, Any]:
+    """An event log's summary: from the log itself (.jsonl) or from the summary
+    ``bench_lookahead.py --events LOG --json OUT`` wrote (.json)."""
+    if path.endswith(".jsonl"):
+        return event_summary(path)
+    out: dict[str, Any] = json.loads(Path(path).read_text())
+    return out
+
+
+def _read_json(path: Path) -> Any:
+    """JSON from ``path``, or from ``path``.gz."""
+    if path.exists():
+        return json.loads(path.read_text())
+    import gzip
+
+    return json.loads(gzip.decompress(Path(str(path) + ".gz").read_bytes()))
 
 
 def read_times(path: str | None) -> dict[str, str]:
@@ -276,7 +315,7 @@ def main() -> None:
     if args.oracle:
         blocks["oracle"] = oracle_block(dict(args.oracle))
     if args.events:
-        blocks["lookahead"] = lookahead_block({lab: event_summary(f) for lab, f in args.events})
+        blocks["lookahead"] = lookahead_block({lab: _events(f) for lab, f in args.events})
     for doc in args.write:
         write_blocks(Path(doc), blocks)
     if args.print or not args.write:
