@@ -189,6 +189,7 @@ def run_single(
         resolve_us=resolve_us,
         step_us=step_us,
         clearance=None if rows is None else (rows, score_clearance(result, rows)),
+        effort_limit=robot.model.effortLimit,
     )
 
 
