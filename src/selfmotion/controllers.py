@@ -19,7 +19,14 @@ from selfmotion.sim.safety import SafetyMonitor
 from selfmotion.subtasks.base import Subtask
 from selfmotion.subtasks.joint_limits import JointLimitSubtask
 from selfmotion.subtasks.manipulability import ManipulabilitySubtask
-from selfmotion.validation import FloatArray
+from selfmotion.validation import (
+    FUZZY_INPUT_SCALE,
+    TORQUE_LIMIT,
+    W_ITERATIONS,
+    FloatArray,
+    check_choice,
+    check_entries,
+)
 
 Kind = Literal["conventional", "proposed"]
 
@@ -39,6 +46,29 @@ class ControllerOptions:
     """Which simulation loop runs the scenario (sim/loop.py): not a modelling
     choice, both loops give the same run to round-off (docs/simulation.md)."""
 
+    def validated(self) -> ControllerOptions:
+        """Check every field (for both controllers, also the fuzzy ones the
+        conventional controller does not use); return self or raise SelfmotionError."""
+        check_choice(self.projection, "projection", ("eq45", "sec51"))
+        W_ITERATIONS.check_int(self.w_iterations, "w_iterations")
+        family_by_name(self.membership)
+        if isinstance(self.grid_points, bool) or not isinstance(self.grid_points, int) or not (
+            self.grid_points == 0 or 2 <= self.grid_points <= 100_000
+        ):
+            raise SelfmotionError(
+                f"grid_points must be 0 (exact) or a whole number in [2, 100000], "
+                f"got {self.grid_points!r}"
+            )
+        if not isinstance(self.feedforward_acceleration, bool):
+            raise SelfmotionError(
+                "feedforward_acceleration must be True or False, got "
+                f"{self.feedforward_acceleration!r}"
+            )
+        check_choice(self.reference_hold, "reference_hold", ("midpoint", "zoh"))
+        FUZZY_INPUT_SCALE.check(self.fuzzy_input_scale, "fuzzy_input_scale")
+        check_choice(self.loop, "loop", ("auto", "python", "compiled"))
+        return self
+
 
 def paper_subtasks(scenario: Scenario) -> list[Subtask]:
     """beta_1..beta_7 (62) and beta_8 (63)."""
@@ -50,7 +80,9 @@ def build_controller(
     scenario: Scenario, kind: Kind, options: ControllerOptions | None = None
 ) -> TaskSpaceController:
     """The conventional APF controller (W = I, (26)) or the proposed one (fuzzy W, (45))."""
-    opts = options or ControllerOptions()
+    if not isinstance(options, ControllerOptions | None):
+        raise SelfmotionError(f"options must be ControllerOptions, got {type(options).__name__}")
+    opts = (options or ControllerOptions()).validated()
     settings = ApfSettings(
         alpha=tuple(scenario.alpha),
         ks=scenario.ks,
@@ -85,11 +117,26 @@ def run_scenario(
     options: ControllerOptions | None = None,
     torque_limit: FloatArray | None = None,
 ) -> RunResult:
-    """One closed-loop run of the paper's conventional or proposed controller."""
-    if mode not in ("dynamic", "kinematic"):
-        raise SelfmotionError(f"unknown mode {mode!r}: use 'dynamic' or 'kinematic'")
-    controller = build_controller(scenario, kind, options)
+    """One closed-loop run of the paper's conventional or proposed controller.
+
+    Everything is checked before the run starts (SelfmotionError otherwise):
+    the scenario (:meth:`Scenario.validated`), ``kind``, ``mode``, the
+    options and ``torque_limit`` (N m, one finite positive limit per joint;
+    dynamic mode only, since a kinematic run forms no torque). Failures
+    while the run steps are stops (``result.stop``), not exceptions.
+    """
+    if not isinstance(scenario, Scenario):
+        raise SelfmotionError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+    scenario.validated()
+    check_choice(mode, "mode", ("dynamic", "kinematic"))
     robot = scenario.robot
+    if torque_limit is not None:
+        if mode != "dynamic":
+            raise SelfmotionError(
+                "a torque limit applies only to mode 'dynamic': a kinematic run forms no torque"
+            )
+        torque_limit = check_entries(torque_limit, robot.n, "torque_limit", TORQUE_LIMIT)
+    controller = build_controller(scenario, kind, options)
     plant: Plant = (
         RigidBodyPlant(robot, scenario.plant_substeps)
         if mode == "dynamic"

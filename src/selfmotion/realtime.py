@@ -33,7 +33,7 @@ from selfmotion.step.controller import checked_control_step, output_size, output
 from selfmotion.step.pack import pack_controller
 from selfmotion.step.status import Status
 from selfmotion.step.workspace import workspace
-from selfmotion.validation import FloatArray
+from selfmotion.validation import DT, GAIN, FloatArray, as_vector, check_entries
 
 RealtimeMode = Literal["dynamic", "kinematic"]
 
@@ -61,15 +61,18 @@ class RealtimeController:
 
         if mode not in ("dynamic", "kinematic"):
             raise SelfmotionError(f"unknown mode {mode!r}: use 'dynamic' or 'kinematic'")
-        self.dt = float(scenario.dt if dt is None else dt)
-        if not (np.isfinite(self.dt) and self.dt > 0.0):
-            raise SelfmotionError(f"dt must be a positive number of seconds, got {dt!r}")
+        if not isinstance(scenario, Scenario):
+            raise SelfmotionError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+        scenario.validated()
+        self.dt = DT.check(scenario.dt if dt is None else dt, "dt")
         self.controller = registry.build_task_controller(method, scenario)
         if gain is not None:
-            k = np.broadcast_to(np.asarray(gain, dtype=float), (scenario.robot.n,))
-            if not np.all(np.isfinite(k)) or np.any(k <= 0.0):
-                raise SelfmotionError(f"gain K must be positive and finite (N m s/rad), got {k}")
-            self.controller.gain = k.copy()
+            n = scenario.robot.n
+            if np.ndim(gain) == 0:
+                k = np.full(n, GAIN.check(gain, "gain K"))
+            else:
+                k = check_entries(gain, n, "gain K", GAIN)
+            self.controller.gain = k
         packed = pack_controller(self.controller)
         if isinstance(packed, str):
             raise SelfmotionError(f"no compiled step for {method!r} on this arm: {packed}")
@@ -83,6 +86,7 @@ class RealtimeController:
         self._ws = workspace(packed.n, packed.n_beta)
         self._out = np.zeros(output_size(packed.n, packed.n_beta))
         self._dynamic = mode == "dynamic"
+        self._n1, self._n3 = (packed.n,), (3,)
         # The last step's tau (N m), held qd_ref (rad/s), W, e_N, x, e (m) and beta:
         # views of the output buffer the compiled step writes.
         views = output_views(self._out, packed.n, packed.n_beta)
@@ -111,11 +115,7 @@ class RealtimeController:
         for finite values, so a bad start fails here rather than in the loop.
         """
         if q0 is not None:
-            q = np.asarray(q0, dtype=float)
-            if q.shape != (self.n,) or not np.all(np.isfinite(q)):
-                raise SelfmotionError(
-                    f"q0 must be {self.n} finite joint angles (rad), got shape {q.shape}"
-                )
+            as_vector(q0, self.n, "q0")
         self._mem[:] = 0.0
         self._out[:] = 0.0
         self._code = int(Status.OK)
@@ -128,12 +128,20 @@ class RealtimeController:
         t (s) is the step's time (the methods here do not use it beyond the
         task); x_d, xd_d the desired position (m) and velocity (m/s).
         """
-        n = self.n
-        if q.shape[0] != n or qd.shape[0] != n or x_d.shape[0] != 3 or xd_d.shape[0] != 3:
-            raise SelfmotionError(
-                f"step needs q, qd of length {n} and x_d, xd_d of length 3; got "
-                f"{q.shape}, {qd.shape}, {x_d.shape}, {xd_d.shape}"
-            )
+        # Shape checks only (no allocation that outlives the call); finiteness is
+        # checked inside the compiled step, where a NaN gives INVALID_STATE.
+        n1, n3 = self._n1, self._n3
+        if not (
+            type(q) is np.ndarray
+            and type(qd) is np.ndarray
+            and type(x_d) is np.ndarray
+            and type(xd_d) is np.ndarray
+            and q.shape == n1
+            and qd.shape == n1
+            and x_d.shape == n3
+            and xd_d.shape == n3
+        ):
+            raise SelfmotionError(self._shape_message(q, qd, x_d, xd_d))
         try:
             self._code = checked_control_step(
                 self._fp,
@@ -150,9 +158,25 @@ class RealtimeController:
             )
         except TypeError as exc:  # numba's dispatcher refuses other dtypes / layouts
             raise SelfmotionError(
-                f"step needs float64 arrays for q, qd, x_d and xd_d: {exc}"
+                f"step needs C-contiguous float64 arrays for q, qd, x_d and xd_d: {exc}"
             ) from None
         return self._result
+
+    def _shape_message(self, *values: object) -> str:
+        """Which of q, qd, x_d, xd_d is not a 1-D array of the right length (the slow path)."""
+        sizes = (self.n, self.n, 3, 3)
+        for name, value, size in zip(("q", "qd", "x_d", "xd_d"), values, sizes, strict=True):
+            if type(value) is not np.ndarray:
+                return (
+                    f"step needs numpy float64 arrays: {name} is a {type(value).__name__} "
+                    f"(q, qd of length {self.n}; x_d, xd_d of length 3)"
+                )
+            if value.shape != (size,):
+                return (
+                    f"step needs q, qd of length {self.n} and x_d, xd_d of length 3; "
+                    f"{name} has shape {value.shape}"
+                )
+        return "step needs q, qd, x_d, xd_d as 1-D float64 arrays"
 
     @property
     def status(self) -> Status:

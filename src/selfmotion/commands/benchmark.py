@@ -12,11 +12,13 @@ from selfmotion.baselines import registry
 from selfmotion.bench import plots
 from selfmotion.bench.feasibility import FeasibilityOptions
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
+from selfmotion.bench.robots import load_robot
 from selfmotion.bench.runner import (
     ENGINES,
     LOOPS,
     MODES,
     BenchmarkConfig,
+    _check_compiled,
     controllers_for,
     run_benchmark,
 )
@@ -26,9 +28,21 @@ from selfmotion.bench.summary import (
     write_summary,
     write_table,
 )
-from selfmotion.commands.common import prepare_output_dir
+from selfmotion.commands.common import check_engine_flags, prepare_output_dir
+from selfmotion.compile_note import announce_compile
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.generate import GeneratorSettings
+from selfmotion.validation import (
+    DT,
+    SCENARIOS,
+    SEED,
+    T_FINAL,
+    TOLERANCE,
+    WORKERS,
+    check_folder_path,
+    check_horizon,
+    cli_number,
+)
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."
@@ -39,8 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--robot", default="wam", help="wam (default), panda, or a URDF file (with --ee-frame)"
     )
     parser.add_argument("--ee-frame", help="task frame of a URDF arm (default: its last frame)")
-    parser.add_argument("--scenarios", type=int, default=200, help="number of scenarios (200)")
-    parser.add_argument("--seed", type=int, default=0, help="scenario seed (0)")
+    parser.add_argument(
+        "--scenarios", type=cli_number(SCENARIOS), default=200, help="number of scenarios (200)"
+    )
+    parser.add_argument("--seed", type=cli_number(SEED), default=0, help="scenario seed (0)")
     parser.add_argument(
         "--controllers",
         nargs="+",
@@ -49,7 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--mode", default="dynamic", help="dynamic (default) or kinematic")
     parser.add_argument(
-        "--workers", type=int, default=min(2, os.cpu_count() or 1),
+        "--workers", type=cli_number(WORKERS), default=min(2, os.cpu_count() or 1),
         help="processes (default 2; never more than there are runs)",
     )
     parser.add_argument(
@@ -62,11 +78,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="simulation loop: auto (default: compiled where a method has one), python "
         "(per-call resolve/step timings) or compiled (fail for methods without one)",
     )
-    parser.add_argument("--t-final", type=float, default=4.0, help="horizon per scenario, s (4)")
-    parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (1e-3)")
+    parser.add_argument(
+        "--t-final", type=cli_number(T_FINAL), default=4.0, help="horizon per scenario, s (4)"
+    )
+    parser.add_argument(
+        "--dt", type=cli_number(DT), default=1e-3, help="control period, s (1e-3)"
+    )
     parser.add_argument(
         "--tolerance",
-        type=float,
+        type=cli_number(TOLERANCE),
         default=DEFAULT_TOLERANCE,
         help=f"final-error tolerance for success, m ({DEFAULT_TOLERANCE})",
     )
@@ -85,7 +105,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.mode not in MODES:
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
-    out = prepare_output_dir(args.out)
+    check_engine_flags(args.engine, args.address)
     controllers = controllers_for(args.controllers)
     config = BenchmarkConfig(
         robot=args.robot,
@@ -101,6 +121,16 @@ def run(args: argparse.Namespace) -> int:
         engine=args.engine,
         address=args.address,
     ).validated()
+    # Every input checked before the output folder is made: the arm, the horizon's
+    # memory, the methods' compiled forms (--loop compiled), the cache folder.
+    robot = load_robot(args.robot, args.ee_frame)
+    check_horizon(args.t_final, args.dt, robot.n, "--t-final", "--dt")
+    if config.loop == "compiled":
+        _check_compiled(config)
+    if args.feasibility_cache is not None:
+        check_folder_path(args.feasibility_cache, "--feasibility-cache")
+    out = prepare_output_dir(args.out)
+    announce_compile("python" if config.loop == "python" else "compiled")
     options = None if args.no_feasibility else FeasibilityOptions(cache=args.feasibility_cache)
     result = run_benchmark(config, progress=not args.no_progress, feasibility=options)
     if result.interrupted and not result.rows:

@@ -11,7 +11,13 @@ import numpy as np
 from selfmotion.controllers import ControllerOptions
 from selfmotion.errors import SelfmotionError
 from selfmotion.fuzzy.membership import check_z
-from selfmotion.validation import FloatArray
+from selfmotion.validation import (
+    FUZZY_INPUT_SCALE,
+    W_ITERATIONS,
+    FloatArray,
+    cli_number,
+    read_text,
+)
 
 
 def prepare_output_dir(path: str | Path) -> Path:
@@ -33,9 +39,7 @@ def load_z(path: str | Path) -> FloatArray:
     """z1..z6 from a JSON file: a list of 6 numbers, or an object with "z" or "best_z"."""
     p = Path(path)
     try:
-        data = json.loads(p.read_text())
-    except OSError as exc:
-        raise SelfmotionError(f"cannot read z file {p}: {exc.strerror or exc}") from None
+        data = json.loads(read_text(p, "z file"))
     except json.JSONDecodeError as exc:
         raise SelfmotionError(f"z file {p} is not valid JSON: {exc}") from None
     if isinstance(data, dict):
@@ -45,11 +49,14 @@ def load_z(path: str | Path) -> FloatArray:
                 break
         else:
             raise SelfmotionError(f"z file {p} has neither a 'z' nor a 'best_z' entry")
+    if not isinstance(data, list) or not all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in data
+    ):
+        raise SelfmotionError(f"z in {p} must be a list of 6 numbers, got {data!r:.80}")
     try:
-        z = np.asarray(data, dtype=float)
-    except (TypeError, ValueError):
-        raise SelfmotionError(f"z in {p} must be 6 numbers") from None
-    return check_z(z)
+        return check_z(np.asarray(data, dtype=float))
+    except SelfmotionError as exc:
+        raise SelfmotionError(f"z in {p}: {exc}") from None
 
 
 def parse_vector(text: str, name: str) -> FloatArray:
@@ -58,6 +65,16 @@ def parse_vector(text: str, name: str) -> FloatArray:
         return np.array([float(v) for v in text.split(",")], dtype=float)
     except ValueError:
         raise SelfmotionError(f"{name} must be comma-separated numbers, got {text!r}") from None
+
+
+def check_engine_flags(engine: str, address: str | None) -> None:
+    """--address goes with --engine dask or ray only (checked before any work)."""
+    if address is not None and engine not in ("dask", "ray"):
+        raise SelfmotionError(
+            f"--address is only for --engine dask or ray, not --engine {engine}"
+        )
+    if address is not None and not address.strip():
+        raise SelfmotionError("--address must not be empty")
 
 
 def add_controller_options(parser: argparse.ArgumentParser) -> None:
@@ -77,7 +94,7 @@ def add_controller_options(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--w-iterations",
-        type=int,
+        type=cli_number(W_ITERATIONS),
         default=1,
         help="passes of the W <-> e_N fixed point per step (default 1)",
     )
@@ -90,7 +107,7 @@ def add_controller_options(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--fuzzy-input-scale",
-        type=float,
+        type=cli_number(FUZZY_INPUT_SCALE),
         default=1.0,
         help="multiply |e_N| by this before the fuzzy rules (1 = rad/s; 57.29578 = deg/s)",
     )
@@ -105,8 +122,7 @@ def add_controller_options(parser: argparse.ArgumentParser) -> None:
 
 
 def controller_options(args: argparse.Namespace) -> ControllerOptions:
-    if args.w_iterations < 1:
-        raise SelfmotionError("--w-iterations must be >= 1")
+    """The controller choices of the flags, checked (SelfmotionError otherwise)."""
     return ControllerOptions(
         projection=args.projection,
         membership=args.membership,
@@ -115,4 +131,4 @@ def controller_options(args: argparse.Namespace) -> ControllerOptions:
         reference_hold=args.hold,
         fuzzy_input_scale=args.fuzzy_input_scale,
         loop=getattr(args, "loop", "auto"),
-    )
+    ).validated()

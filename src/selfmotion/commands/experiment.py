@@ -12,8 +12,21 @@ from selfmotion.commands.common import (
     load_z,
     prepare_output_dir,
 )
+from selfmotion.compile_note import announce_compile
 from selfmotion.report.experiment import write_experiment
-from selfmotion.studies.experiment import ExperimentSettings, experiment
+from selfmotion.studies.experiment import ExperimentSettings, check_settings, experiment
+from selfmotion.validation import (
+    COAST,
+    DT,
+    FILTER_TIME,
+    FRACTION,
+    GAIN_CAP,
+    PAYLOAD,
+    SUBSTEPS,
+    T_FINAL,
+    check_render_environment,
+    cli_number,
+)
 
 NAME = "experiment"
 HELP = (
@@ -26,12 +39,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="experiment", help="output folder (default ./experiment)")
     parser.add_argument("--z", metavar="FILE", help="JSON file with z1..z6 (e.g. tuning.json)")
     parser.add_argument(
-        "--dt", type=float, default=2e-3, help="control period in s (default 2e-3: 500 Hz)"
+        "--dt", type=cli_number(DT), default=2e-3,
+        help="control period in s (default 2e-3: 500 Hz)",
     )
-    parser.add_argument("--t-final", type=float, default=10.0, help="run length in s (default 10)")
+    parser.add_argument(
+        "--t-final", type=cli_number(T_FINAL), default=10.0, help="run length in s (default 10)"
+    )
     g = parser.add_argument_group("the MuJoCo arm (docs/experiment.md)")
     g.add_argument(
-        "--substeps", type=int, default=4, help="physics steps per control period (default 4)"
+        "--substeps", type=cli_number(SUBSTEPS), default=4,
+        help="physics steps per control period (default 4)",
     )
     g.add_argument(
         "--velocity-loop",
@@ -41,30 +58,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--gain-cap",
-        type=float,
+        type=cli_number(GAIN_CAP),
         metavar="F",
         help="cap K of (41) per joint at F M_ii(q0) / dt (for the digital loop; changes the "
         "paper's K at the wrist)",
     )
     g.add_argument(
-        "--payload", type=float, default=0.3, help="unmodelled tool mass in kg (default 0.3)"
+        "--payload", type=cli_number(PAYLOAD), default=0.3,
+        help="unmodelled tool mass in kg (default 0.3)",
     )
     g.add_argument(
         "--coulomb-fraction",
-        type=float,
+        type=cli_number(FRACTION),
         default=0.03,
         help="Coulomb friction as a fraction of motor continuous torque (default 0.03)",
     )
     g.add_argument(
         "--fault-filter",
-        type=float,
+        type=cli_number(FILTER_TIME),
         default=0.05,
         help="time constant (s) of the filter on |I| for the 3.91 A rule; 0 = instantaneous "
         "(default 0.05)",
     )
     g.add_argument(
         "--coast",
-        type=float,
+        type=cli_number(COAST),
         default=1.0,
         help="after a safety stop, simulate the arm with motors off for this many s (Fig. 6a; "
         "default 1)",
@@ -97,8 +115,11 @@ def settings_from(args: argparse.Namespace) -> ExperimentSettings:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_render_environment()  # before anything imports mujoco, which would fail on it
     settings = settings_from(args)
+    check_settings(settings)  # every input checked before the output folder is made
     out = prepare_output_dir(args.out)
+    announce_compile("python")
     result = experiment(settings)
     report = write_experiment(result, out, render=not args.no_render)
     render = report.summary["render"]

@@ -12,8 +12,20 @@ from typing import Any
 
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
 from selfmotion.commands.common import prepare_output_dir
-from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.generate import GeneratorSettings
+from selfmotion.validation import (
+    DT,
+    KNOTS,
+    MARGIN,
+    SCENARIOS,
+    SEED,
+    T_FINAL,
+    TOLERANCE,
+    WORKERS,
+    check_folder_path,
+    check_horizon,
+    cli_number,
+)
 
 NAME = "feasibility"
 HELP = "Decide for each seeded benchmark scenario whether a limit-respecting solution exists."
@@ -42,20 +54,30 @@ COLUMNS = (
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", default="wam", help="wam (default), panda, or a URDF file")
     parser.add_argument("--ee-frame", help="task frame of a URDF arm (default: its last frame)")
-    parser.add_argument("--scenarios", type=int, default=200, help="number of scenarios (200)")
-    parser.add_argument("--seed", type=int, default=0, help="scenario seed (0)")
-    parser.add_argument("--t-final", type=float, default=4.0, help="horizon per scenario, s (4)")
-    parser.add_argument("--dt", type=float, default=1e-3, help="check period, s (1e-3)")
-    parser.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    parser.add_argument(
+        "--scenarios", type=cli_number(SCENARIOS), default=200, help="number of scenarios (200)"
+    )
+    parser.add_argument("--seed", type=cli_number(SEED), default=0, help="scenario seed (0)")
+    parser.add_argument(
+        "--t-final", type=cli_number(T_FINAL), default=4.0, help="horizon per scenario, s (4)"
+    )
+    parser.add_argument("--dt", type=cli_number(DT), default=1e-3, help="check period, s (1e-3)")
+    parser.add_argument(
+        "--workers", type=cli_number(WORKERS), default=1, help="processes (default 1)"
+    )
     parser.add_argument("--out", default="feasibility", help="output folder (./feasibility)")
-    parser.add_argument("--margin", type=float, default=1e-3, help="joint-limit margin, rad (1e-3)")
+    parser.add_argument(
+        "--margin", type=cli_number(MARGIN), default=1e-3, help="joint-limit margin, rad (1e-3)"
+    )
     parser.add_argument(
         "--tolerance",
-        type=float,
+        type=cli_number(TOLERANCE),
         default=DEFAULT_TOLERANCE,
         help=f"final-error tolerance, m ({DEFAULT_TOLERANCE})",
     )
-    parser.add_argument("--knots", type=int, default=60, help="transcription knots (60)")
+    parser.add_argument(
+        "--knots", type=cli_number(KNOTS), default=60, help="transcription knots (60)"
+    )
     parser.add_argument(
         "--cache-dir", help="cache folder (default $SELFMOTION_CACHE or ~/.cache/selfmotion/...)"
     )
@@ -86,16 +108,15 @@ def run(args: argparse.Namespace) -> int:
     from selfmotion.feasibility.batch import check_scenarios, make_jobs
     from selfmotion.feasibility.oracle import OracleSettings
 
-    if args.scenarios < 1:
-        raise SelfmotionError(f"--scenarios must be >= 1, got {args.scenarios}")
-    if args.workers < 1:
-        raise SelfmotionError(f"--workers must be >= 1, got {args.workers}")
     require_casadi()
     settings = OracleSettings(margin=args.margin, tolerance=args.tolerance, knots=args.knots)
     generator = GeneratorSettings(t_final=args.t_final, dt=args.dt)
     from selfmotion.bench.robots import load_robot
 
-    load_robot(args.robot, args.ee_frame)  # bad --robot fails here, before any work
+    robot = load_robot(args.robot, args.ee_frame)  # bad --robot fails here, before any work
+    check_horizon(args.t_final, args.dt, robot.n, "--t-final", "--dt")
+    if args.cache_dir is not None:
+        check_folder_path(args.cache_dir, "--cache-dir")
     out = prepare_output_dir(args.out)
     jobs = make_jobs(
         args.robot,

@@ -12,9 +12,16 @@ from selfmotion.commands.common import (
     parse_vector,
     prepare_output_dir,
 )
+from selfmotion.compile_note import announce_compile
 from selfmotion.errors import SelfmotionError
 from selfmotion.report.reproduction import write_reproduction
-from selfmotion.studies.reproduction import DEFAULT_DT, ReproductionSettings, reproduce
+from selfmotion.studies.reproduction import (
+    DEFAULT_DT,
+    ReproductionSettings,
+    check_settings,
+    reproduce,
+)
+from selfmotion.validation import DT, cli_number
 
 NAME = "reproduce"
 HELP = "Reproduce the paper's simulation (Section 5.1): Figs. 4(a), 4(b), 5 and a summary."
@@ -31,16 +38,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scenario",
         metavar="FILE",
-        help="a TOML scenario file (docs/benchmark.md) instead of the paper's Section 5",
+        help="a TOML scenario file (format: docs/usage.md, 'Scenario files') instead of "
+        "the paper's Section 5",
     )
     parser.add_argument(
-        "--dt", type=float, default=DEFAULT_DT, help="control period in s (default 1e-3)"
+        "--dt", type=cli_number(DT), default=DEFAULT_DT,
+        help=f"control period in s (default 1e-3; allowed {DT.describe()})",
     )
     parser.add_argument(
         "--torque-limit",
         metavar="TAU",
         help="also stop a run when |tau_i| exceeds these limits: comma-separated N m, "
-        "one per joint (dynamic mode)",
+        "one per joint (--mode dynamic only; refused in kinematic mode, which forms no torque)",
     )
     parser.add_argument(
         "--q0",
@@ -70,8 +79,11 @@ def settings_from(args: argparse.Namespace) -> ReproductionSettings:
 def run(args: argparse.Namespace) -> int:
     if args.mode not in ("dynamic", "kinematic"):
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
+    settings = settings_from(args)
+    check_settings(settings)  # every input checked before the output folder is made
     out = prepare_output_dir(args.out)
-    result = reproduce(settings_from(args))
+    announce_compile("python" if settings.options.loop == "python" else "compiled")
+    result = reproduce(settings)
     md = write_reproduction(result, out)
     print(md)
     print(f"wrote {out}/fig4a.png, fig4b.png, fig5.png, weights.png, summary.json, summary.md")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from selfmotion.commands.common import prepare_output_dir
+from selfmotion.compile_note import announce_compile
 from selfmotion.report.sensitivity import write_sensitivity
 from selfmotion.studies.sensitivity import SensitivitySettings, Variant, sensitivity
 
@@ -24,6 +25,7 @@ def _done(variant: Variant) -> None:
 
 def run(args: argparse.Namespace) -> int:
     out = prepare_output_dir(args.out)
+    announce_compile("compiled")
     result = sensitivity(SensitivitySettings(), progress=_done)
     print(write_sensitivity(result, out))
     return 0

@@ -10,9 +10,11 @@ from tqdm import tqdm
 
 from selfmotion.commands.common import (
     add_controller_options,
+    check_engine_flags,
     controller_options,
     prepare_output_dir,
 )
+from selfmotion.compile_note import announce_compile
 from selfmotion.report.tuning import write_tuning_study
 from selfmotion.studies.tuning import TuningSettings, tune_z
 from selfmotion.tune.cost import (
@@ -23,57 +25,91 @@ from selfmotion.tune.cost import (
 )
 from selfmotion.tune.robustness import DEFAULT_PERTURBATION
 from selfmotion.tune.udeas import UdeasSettings
+from selfmotion.validation import (
+    AVERAGE_STARTS,
+    BITS,
+    BUDGET,
+    DT,
+    PENALTY_BASE,
+    RESTARTS,
+    ROBUSTNESS_RUNS,
+    SEED,
+    START_SIGMA,
+    T_FINAL,
+    TOLERANCE,
+    WORKERS,
+    cli_number,
+)
 
 NAME = "tune"
 HELP = "Tune the fuzzy membership parameters z1..z6 with uDEAS (minimise C (33))."
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", metavar="FILE", help="scenario file (default: the paper's)")
-    parser.add_argument("--restarts", type=int, default=10, help="multistarts (default 10)")
-    parser.add_argument("--initial-length", type=int, default=2, help="m0 in bits (default 2)")
-    parser.add_argument("--max-length", type=int, default=16, help="m_max in bits (default 16)")
-    parser.add_argument("--budget", type=int, help="cap on distinct simulations (default none)")
     parser.add_argument(
-        "--history-depth", type=int, help="history check at this depth (default off)"
+        "--scenario", metavar="FILE",
+        help="TOML scenario file (format: docs/usage.md, 'Scenario files'; default: the paper's)",
     )
-    parser.add_argument("--workers", type=int, help="parallel workers (default: all cores)")
+    parser.add_argument(
+        "--restarts", type=cli_number(RESTARTS), default=10, help="multistarts (default 10)"
+    )
+    parser.add_argument(
+        "--initial-length", type=cli_number(BITS), default=2, help="m0 in bits (default 2)"
+    )
+    parser.add_argument(
+        "--max-length", type=cli_number(BITS), default=16, help="m_max in bits (default 16)"
+    )
+    parser.add_argument(
+        "--budget", type=cli_number(BUDGET), help="cap on distinct simulations (default none)"
+    )
+    parser.add_argument(
+        "--history-depth", type=cli_number(BITS), help="history check at this depth (default off)"
+    )
+    parser.add_argument(
+        "--workers", type=cli_number(WORKERS), help="parallel workers (default: all cores)"
+    )
     parser.add_argument(
         "--engine", choices=["local", "dask", "ray"], default="local",
         help="local processes (default), Dask distributed, or Ray",
     )
     parser.add_argument("--address", help="scheduler/cluster address for --engine dask|ray")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--dt", type=float, help="control period in s (default: the scenario's)")
     parser.add_argument(
-        "--t-final", type=float, help="run length in s (default: the scenario's; paper: 10 s)"
+        "--seed", type=cli_number(SEED), default=0, help="random seed (default 0)"
     )
     parser.add_argument(
-        "--error-tolerance", type=float, default=DEFAULT_ERROR_TOLERANCE,
+        "--dt", type=cli_number(DT), help="control period in s (default: the scenario's)"
+    )
+    parser.add_argument(
+        "--t-final", type=cli_number(T_FINAL),
+        help="run length in s (default: the scenario's; paper: 10 s)",
+    )
+    parser.add_argument(
+        "--error-tolerance", type=cli_number(TOLERANCE), default=DEFAULT_ERROR_TOLERANCE,
         help=f"final tracking error (m) above which a run is infeasible "
         f"(default {DEFAULT_ERROR_TOLERANCE:g})",
     )
     parser.add_argument(
-        "--penalty-base", type=float, default=DEFAULT_PENALTY_BASE,
+        "--penalty-base", type=cli_number(PENALTY_BASE), default=DEFAULT_PENALTY_BASE,
         help=f"B of the infeasibility penalty (default {DEFAULT_PENALTY_BASE:g})",
     )
     parser.add_argument(
-        "--average-starts", type=int, default=1, metavar="K",
+        "--average-starts", type=cli_number(AVERAGE_STARTS), default=1, metavar="K",
         help="cost of z = mean over K runs: the scenario's start and K-1 starts moved by "
         "N(0, sigma^2) per joint, the same for every z (default 1 = one run; "
         "docs/tuning.md §5.3)",
     )
     parser.add_argument(
-        "--average-sigma", type=float, default=DEFAULT_START_SIGMA, metavar="SIGMA",
+        "--average-sigma", type=cli_number(START_SIGMA), default=DEFAULT_START_SIGMA,
+        metavar="SIGMA",
         help=f"std of those start offsets in rad (default {DEFAULT_START_SIGMA:g})",
     )
     parser.add_argument(
-        "--robustness-runs", type=int, default=10,
+        "--robustness-runs", type=cli_number(ROBUSTNESS_RUNS), default=10,
         help="re-run the best z this many times from minutely moved starts and report the "
         "spread of its cost (default 10; 0 = off; docs/tuning.md §5.3)",
     )
     parser.add_argument(
-        "--robustness-perturbation", type=float, default=DEFAULT_PERTURBATION,
+        "--robustness-perturbation", type=cli_number(START_SIGMA), default=DEFAULT_PERTURBATION,
         help=f"std of the q0 offsets in rad (default {DEFAULT_PERTURBATION:g})",
     )
     parser.add_argument("--out", default="tuning", help="output folder (default ./tuning)")
@@ -135,9 +171,11 @@ class _Bar:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_engine_flags(args.engine, args.address)
     settings = settings_from(args)
     settings.check()  # bad input fails before the output folder is made
     out = prepare_output_dir(args.out)
+    announce_compile("python" if settings.options.loop == "python" else "compiled")
     study = tune_z(settings, _Bar(args.no_progress))
     result, spread = study.result, study.robustness
     data = write_tuning_study(study, out)

@@ -74,9 +74,12 @@ MembershipFamily = Callable[[FloatArray], FuzzySets]
 
 def check_z(z: FloatArray, lower: FloatArray = Z_LOWER, upper: FloatArray = Z_UPPER) -> FloatArray:
     """Return z as a float vector of 6 inside [lower, upper], or raise."""
-    zz = np.asarray(z, dtype=float).reshape(-1)
+    try:
+        zz = np.asarray(z, dtype=float).reshape(-1)
+    except (TypeError, ValueError, OverflowError):
+        raise SelfmotionError(f"z must be 6 finite numbers, got {z!r:.80}") from None
     if zz.shape != (6,) or not np.all(np.isfinite(zz)):
-        raise SelfmotionError(f"z must be 6 finite numbers, got {z!r}")
+        raise SelfmotionError(f"z must be 6 finite numbers, got {zz.tolist()}")
     bad = np.flatnonzero((zz < lower - 1e-12) | (zz > upper + 1e-12))
     if bad.size:
         p = int(bad[0])

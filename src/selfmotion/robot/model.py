@@ -73,9 +73,43 @@ class RobotModel:
         self.coulomb: FloatArray = np.array(model.friction, dtype=float)
         self._ee_joint = model.frames[self.ee_id].parentJoint
         self._lower_idx = np.tril_indices(self.n, -1)
+        self._shape = (self.n,)
         self.name = str(model.name)
 
     # ------------------------------------------------------------------ checks
+    def _arg(self, value: ArrayLike, name: str) -> FloatArray:
+        """``value`` as a float64 vector of n entries for Pinocchio, or SelfmotionError.
+
+        The common case (a float64 array of shape (n,)) costs one type and two
+        attribute comparisons, so the check can stay on the Python control
+        path (benchmarks/bench_step.py). Non-finite entries are passed
+        through on purpose: a NaN state propagates to NaN outputs, which the
+        simulation loops turn into the status ``non_finite`` rather than an
+        exception (docs/usage.md, "Bad input").
+        """
+        if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == self._shape:
+            return value
+        return self._convert(value, name)
+
+    def _convert(self, value: ArrayLike, name: str) -> FloatArray:
+        if isinstance(value, str | bytes | dict | set) or value is None:
+            raise SelfmotionError(
+                f"{name} must be a vector of {self.n} numbers (one per joint), "
+                f"got {type(value).__name__}"
+            )
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise SelfmotionError(
+                f"{name} must be a vector of {self.n} numbers (one per joint): {exc}"
+            ) from None
+        if arr.shape != self._shape:
+            raise SelfmotionError(
+                f"{name} must be a vector of {self.n} numbers (one per joint), "
+                f"got shape {arr.shape}"
+            )
+        return np.ascontiguousarray(arr)
+
     def check_configuration(self, q: ArrayLike, name: str = "q") -> FloatArray:
         """Return q as a vector, raising if it has NaN or lies outside the limits."""
         qv = as_vector(q, self.n, name)
@@ -89,12 +123,13 @@ class RobotModel:
         return qv
 
     # -------------------------------------------------------------- kinematics
-    def kinematics(self, q: FloatArray) -> Kinematics:
+    def kinematics(self, q: ArrayLike) -> Kinematics:
         """x = f(q) (1), J = df/dq (2) and the joint axes, in one pass.
 
         For revolute joints the angular rows of the world-aligned frame
         Jacobian are the joint axes z_i, so they come for free.
         """
+        q = self._arg(q, "q")
         m, d = self.model, self.data
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacement(m, d, self.ee_id)
@@ -105,12 +140,13 @@ class RobotModel:
             axes=np.ascontiguousarray(jac6[3:]),
         )
 
-    def forward_kinematics(self, q: FloatArray) -> FloatArray:
+    def forward_kinematics(self, q: ArrayLike) -> FloatArray:
         """x = f(q) (1), m."""
+        q = self._arg(q, "q")
         pin.framesForwardKinematics(self.model, self.data, q)
         return np.array(self.data.oMf[self.ee_id].translation)
 
-    def jacobian(self, q: FloatArray) -> FloatArray:
+    def jacobian(self, q: ArrayLike) -> FloatArray:
         """Position Jacobian J(q) (2), shape (3, n)."""
         return self.kinematics(q).jacobian
 
@@ -122,6 +158,11 @@ class RobotModel:
         dJ_j/dq_k = z_j x J_k. Tests compare this with Pinocchio's kinematic
         Hessian and with finite differences.
         """
+        if not isinstance(kin, Kinematics) or kin.jacobian.shape != (3, self.n):
+            raise SelfmotionError(
+                f"jacobian_hessian needs the Kinematics of this {self.n}-joint arm "
+                "(RobotModel.kinematics(q))"
+            )
         z, jac = kin.axes, kin.jacobian
         hess = np.empty((3, self.n, self.n))
         for j in range(self.n):
@@ -131,8 +172,9 @@ class RobotModel:
                 )
         return hess
 
-    def jacobian_derivative(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+    def jacobian_derivative(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """dJ/dt along the motion (q, qd), shape (3, n)."""
+        q, qd = self._arg(q, "q"), self._arg(qd, "qd")
         m, d = self.model, self.data
         pin.computeJointJacobiansTimeVariation(m, d, q, qd)
         pin.updateFramePlacements(m, d)
@@ -140,41 +182,45 @@ class RobotModel:
         return np.array(dj[:3])
 
     # ---------------------------------------------------------------- dynamics
-    def mass_matrix(self, q: FloatArray) -> FloatArray:
+    def mass_matrix(self, q: ArrayLike) -> FloatArray:
         """M(q) including rotor inertia (3), symmetric, kg m^2."""
-        mass = np.array(pin.crba(self.model, self.data, q))
+        mass = np.array(pin.crba(self.model, self.data, self._arg(q, "q")))
         # CRBA fills the upper triangle only.
         mass[self._lower_idx] = mass.T[self._lower_idx]
         return mass
 
-    def coriolis_matrix(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """Vm(q, qd) of (3), chosen so that Mdot - 2 Vm is skew-symmetric."""
+        q, qd = self._arg(q, "q"), self._arg(qd, "qd")
         return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, qd))
 
-    def gravity(self, q: FloatArray) -> FloatArray:
+    def gravity(self, q: ArrayLike) -> FloatArray:
         """G(q) of (3), N m."""
-        return np.array(pin.computeGeneralizedGravity(self.model, self.data, q))
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, self._arg(q, "q")))
 
-    def friction(self, qd: FloatArray) -> FloatArray:
+    def friction(self, qd: ArrayLike) -> FloatArray:
         """F(qd) = B qd + F_c sign(qd) of (3), N m."""
         f: FloatArray = kernels.friction(
-            self.viscous, self.coulomb, np.ascontiguousarray(qd, dtype=float)
+            self.viscous, self.coulomb, np.ascontiguousarray(self._arg(qd, "qd"))
         )
         return f
 
-    def dynamics(self, q: FloatArray, qd: FloatArray) -> Dynamics:
+    def dynamics(self, q: ArrayLike, qd: ArrayLike) -> Dynamics:
         """M, Vm and G at (q, qd) in one call."""
+        q, qd = self._arg(q, "q"), self._arg(qd, "qd")
         mass = self.mass_matrix(q)
         cor = self.coriolis_matrix(q, qd)
         grav = self.gravity(q)
         return Dynamics(mass=mass, coriolis=cor, gravity=grav)
 
-    def bias(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+    def bias(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """Vm(q, qd) qd + G(q) (Pinocchio's non-linear effects), N m."""
+        q, qd = self._arg(q, "q"), self._arg(qd, "qd")
         return np.array(pin.nonLinearEffects(self.model, self.data, q, qd))
 
-    def forward_dynamics(self, q: FloatArray, qd: FloatArray, tau: FloatArray) -> FloatArray:
+    def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> FloatArray:
         """qdd from (3) with friction: M^-1 (tau - Vm qd - G - F(qd))."""
-        rhs = tau - self.bias(q, qd) - self.friction(qd)
+        q, qd = self._arg(q, "q"), self._arg(qd, "qd")
+        rhs = self._arg(tau, "tau") - self.bias(q, qd) - self.friction(qd)
         qdd: FloatArray = np.asarray(np.linalg.solve(self.mass_matrix(q), rhs), dtype=float)
         return qdd

@@ -67,7 +67,17 @@ from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.scenarios.reach import check_reachable
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
-from selfmotion.validation import FloatArray
+from selfmotion.validation import (
+    DT,
+    GAIN,
+    JOINT_SPEED,
+    SUBSTEPS,
+    T_FINAL,
+    TASK_SPEED_MAX,
+    Bound,
+    FloatArray,
+    read_text,
+)
 
 _TOP = {
     "name", "t_final", "dt", "plant_substeps", "robot", "start", "trajectory", "gains", "scene",
@@ -109,7 +119,13 @@ class _Reader:
     def has(self, k: str) -> bool:
         return k in self.table
 
-    def number(self, k: str, default: float | None = None, positive: bool = True) -> float:
+    def number(
+        self,
+        k: str,
+        default: float | None = None,
+        positive: bool = True,
+        bound: Bound | None = None,
+    ) -> float:
         if k not in self.table:
             if default is None:
                 raise self.error(f"missing required key {self.key(k)!r}")
@@ -119,9 +135,13 @@ class _Reader:
             raise self.error(f"{self.key(k)} must be a number, got {v!r}")
         if not np.isfinite(v) or (positive and v <= 0):
             raise self.error(f"{self.key(k)} must be a positive finite number, got {v!r}")
+        if bound is not None and not bound.contains(float(v)):
+            raise self.error(f"{self.key(k)} must be {bound.describe()}, got {v!r}")
         return float(v)
 
-    def vector(self, k: str, size: int, default: FloatArray | None = None) -> FloatArray:
+    def vector(
+        self, k: str, size: int, default: FloatArray | None = None, bound: Bound | None = None
+    ) -> FloatArray:
         if k not in self.table:
             if default is None:
                 raise self.error(f"missing required key {self.key(k)!r}")
@@ -134,8 +154,19 @@ class _Reader:
         if len(v) != size:
             raise self.error(f"{self.key(k)} must have {size} entries, got {len(v)}")
         arr = np.asarray(v, dtype=float)
-        if not np.all(np.isfinite(arr)):
-            raise self.error(f"{self.key(k)} contains NaN or infinite entries")
+        finite = np.isfinite(arr)
+        if not finite.all():
+            i = int(np.flatnonzero(~finite)[0])
+            raise self.error(
+                f"{self.key(k)} contains NaN or infinite entries ({self.key(k)}[{i + 1}] = "
+                f"{arr[i]})"
+            )
+        if bound is not None:
+            for i, x in enumerate(arr.tolist()):
+                if not bound.contains(x):
+                    raise self.error(
+                        f"{self.key(k)}[{i + 1}] must be {bound.describe()}, got {x!r}"
+                    )
         return arr
 
     def text(self, k: str, default: str | None = None) -> str:
@@ -194,6 +225,14 @@ def _trajectory(r: _Reader) -> Trajectory:
         amp = _lengths(r, "amplitude", r.vector("amplitude", 3))
         omega = r.vector("omega", 3)
         phase = r.vector("phase", 3, np.zeros(3))
+        speed = np.abs(amp * omega)
+        if float(speed.max()) > TASK_SPEED_MAX:
+            i = int(np.argmax(speed))
+            raise r.error(
+                f"trajectory.omega[{i + 1}] = {omega[i]:g} rad/s with amplitude {amp[i]:g} m "
+                f"asks for {speed[i]:.3g} m/s; at most {TASK_SPEED_MAX:g} m/s is allowed "
+                "(omega is in rad/s, not Hz or deg/s)"
+            )
         return Lissajous(
             centre=_triple(centre),
             amplitude=_triple(amp),
@@ -205,6 +244,12 @@ def _trajectory(r: _Reader) -> Trajectory:
         start = _lengths(r, "start", r.vector("start", 3))
         end = _lengths(r, "end", r.vector("end", 3))
         period = r.number("period")
+        peak = np.pi * float(np.linalg.norm(end - start)) / period
+        if peak > TASK_SPEED_MAX:
+            raise r.error(
+                f"trajectory.period = {period:g} s asks for a peak speed of {peak:.3g} m/s; at "
+                f"most {TASK_SPEED_MAX:g} m/s is allowed"
+            )
         if np.allclose(start, end):
             raise r.error("trajectory.start and trajectory.end must differ")
         return StraightLine(start=_triple(start), end=_triple(end), period=period)
@@ -212,7 +257,7 @@ def _trajectory(r: _Reader) -> Trajectory:
 
 
 def _obstacle(path: Path, table: object, i: int) -> Obstacle:
-    where = f"scene.obstacles[{i}]"
+    where = f"scene.obstacles[{i + 1}]"
     if not isinstance(table, dict):
         raise SelfmotionError(f"{path}: {where} must be a table ([[scene.obstacles]])")
     kind = table.get("kind")
@@ -268,12 +313,13 @@ def _start(r: _Reader, robot: RobotModel) -> tuple[FloatArray, FloatArray]:
             )
     else:
         q0 = np.deg2rad(r.vector("q0_deg", n))
-    qd0 = r.vector("qd0", n, np.zeros(n))
+    qd0 = r.vector("qd0", n, np.zeros(n), JOINT_SPEED)
     bad = np.flatnonzero((q0 < robot.lower) | (q0 > robot.upper))
     if bad.size:
         i = int(bad[0])
+        key = "start.q0" if r.has("q0") else "start.q0_deg"
         raise r.error(
-            f"start.q0[{i}] = {q0[i]:.4f} rad is outside joint {i + 1}'s limits "
+            f"{key}[{i + 1}] = {q0[i]:.4f} rad is outside joint {i + 1}'s limits "
             f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] rad"
         )
     return q0, qd0
@@ -282,10 +328,9 @@ def _start(r: _Reader, robot: RobotModel) -> tuple[FloatArray, FloatArray]:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; raise SelfmotionError naming the problem."""
     p = Path(path)
+    text = read_text(p, "scenario file")
     try:
-        data = tomllib.loads(p.read_text())
-    except OSError as exc:
-        raise SelfmotionError(f"cannot read scenario file {p}: {exc.strerror or exc}") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SelfmotionError(f"{p}: not valid TOML: {exc}") from None
     top = _Reader(p, data, "", _TOP)
@@ -295,13 +340,11 @@ def load_scenario(path: str | Path) -> Scenario:
     gains_r = top.sub("gains", _GAINS, required=False)
     scene_r = top.sub("scene", _SCENE, required=False)
     assert robot_r is not None and start_r is not None and traj_r is not None
-    t_final = top.number("t_final")
-    dt = top.number("dt", 1e-3)
+    t_final = top.number("t_final", bound=T_FINAL)
+    dt = top.number("dt", 1e-3, bound=DT)
     if dt > t_final:
         raise top.error(f"dt = {dt} s must not exceed t_final = {t_final} s")
-    substeps = top.number("plant_substeps", 1.0)
-    if substeps != int(substeps):
-        raise top.error(f"plant_substeps must be a whole number, got {substeps}")
+    substeps = top.number("plant_substeps", 1.0, bound=SUBSTEPS)
     robot = _robot(robot_r, p)
     q0, qd0 = _start(start_r, robot)
     trajectory = _trajectory(traj_r)
@@ -312,19 +355,18 @@ def load_scenario(path: str | Path) -> Scenario:
     alpha: tuple[float, float, float] = (2.0, 2.0, 2.0)
     ks, k_gain, z = 5.0, 40.0, PAPER_Z.copy()
     if gains_r is not None:
-        a = gains_r.vector("alpha", 3, np.array(alpha))
-        if np.any(a <= 0):
-            raise gains_r.error("gains.alpha entries must be positive (1/s)")
+        a = gains_r.vector("alpha", 3, np.array(alpha), GAIN)
         alpha = _triple(a)
-        ks = gains_r.number("ks", ks)
-        k_gain = gains_r.number("k_gain", k_gain)
+        ks = gains_r.number("ks", ks, bound=GAIN)
+        k_gain = gains_r.number("k_gain", k_gain, bound=GAIN)
+        z = gains_r.vector("z", 6, z)
         try:
-            z = check_z(gains_r.vector("z", 6, z))
+            z = check_z(z)
         except SelfmotionError as exc:
             raise gains_r.error(f"gains.z: {exc}") from None
     name = top.text("name", p.stem)
     scene = _scene(scene_r) if scene_r is not None else None
-    return Scenario(
+    scenario = Scenario(
         name=name,
         robot=robot,
         trajectory=trajectory,
@@ -338,4 +380,8 @@ def load_scenario(path: str | Path) -> Scenario:
         z=z,
         plant_substeps=int(substeps),
         scene=scene,
-    ).validated()
+    )
+    try:
+        return scenario.validated()
+    except SelfmotionError as exc:  # a check across keys (memory, alpha dt, the speed)
+        raise top.error(str(exc)) from None

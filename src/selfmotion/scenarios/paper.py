@@ -7,12 +7,22 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from selfmotion.errors import SelfmotionError
-from selfmotion.fuzzy.membership import PAPER_Z
+from selfmotion.fuzzy.membership import PAPER_Z, check_z
 from selfmotion.geometry.scene import Scene
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
-from selfmotion.validation import FloatArray, as_vector, check_positive
+from selfmotion.validation import (
+    GAIN,
+    JOINT_SPEED,
+    SUBSTEPS,
+    FloatArray,
+    as_vector,
+    check_entries,
+    check_horizon,
+    check_number,
+    check_task_speed,
+)
 
 # (64): initial configuration, rad.
 PAPER_Q0 = (-2.0, -1.0, -2.0, 2.5, -3.0, 0.0, 0.5)
@@ -44,25 +54,52 @@ class Scenario:
     scene: Scene | None = None
 
     def validated(self) -> Scenario:
-        """Check every field; return self or raise SelfmotionError with the reason."""
+        """Check every field; return self or raise SelfmotionError with the reason.
+
+        Checked: the robot type; q0 inside the joint limits; qd0 finite and
+        within :data:`~selfmotion.validation.JOINT_SPEED`; dt and t_final in
+        their ranges, dt <= t_final and the run's log fitting in memory
+        (:func:`~selfmotion.validation.check_horizon`); alpha (3 entries), k_s
+        and K positive and alpha_i dt < 1 (the discrete task loop
+        e_{k+1} = (1 - alpha dt) e_k must not overshoot); z as in
+        :func:`~selfmotion.fuzzy.membership.check_z`; plant_substeps a whole
+        number >= 1; the trajectory finite and slower than
+        :data:`~selfmotion.validation.TASK_SPEED_MAX` at 33 times over [0, t_final].
+        """
+        if not isinstance(self.robot, RobotModel):
+            raise SelfmotionError(f"robot must be a RobotModel, got {type(self.robot).__name__}")
         n = self.robot.n
         self.q0 = self.robot.check_configuration(self.q0, "q0")
-        self.qd0 = as_vector(self.qd0, n, "qd0")
-        check_positive(self.t_final, "t_final")
-        check_positive(self.dt, "dt")
-        if self.dt > self.t_final:
-            raise SelfmotionError("dt must not exceed t_final")
-        check_positive(self.ks, "k_s")
-        check_positive(self.k_gain, "K")
-        for a in self.alpha:
-            check_positive(a, "alpha")
-        if self.plant_substeps < 1:
-            raise SelfmotionError("plant_substeps must be >= 1")
+        self.qd0 = check_entries(self.qd0, n, "qd0", JOINT_SPEED)
+        check_horizon(self.t_final, self.dt, n)
+        self.t_final, self.dt = float(self.t_final), float(self.dt)
+        check_number(self.ks, "k_s", GAIN)
+        check_number(self.k_gain, "K", GAIN)
+        alpha = check_entries(self.alpha, 3, "alpha", GAIN)
+        if float(alpha.max()) * self.dt >= 1.0:
+            raise SelfmotionError(
+                f"alpha = {alpha.tolist()} 1/s with dt = {self.dt:g} s gives alpha dt >= 1: "
+                "the discrete task loop e_(k+1) = (1 - alpha dt) e_k would overshoot"
+            )
+        self.z = check_z(self.z)
+        if isinstance(self.plant_substeps, bool):
+            raise SelfmotionError(
+                f"plant_substeps must be a whole number, got {self.plant_substeps!r}"
+            )
+        self.plant_substeps = SUBSTEPS.check_int(self.plant_substeps, "plant_substeps")
         if self.scene is not None and not isinstance(self.scene, Scene):
             raise SelfmotionError(f"scene must be a selfmotion.geometry.Scene, got {self.scene!r}")
-        x_d, xd_d = self.trajectory(0.0)
-        as_vector(x_d, 3, "x_d(0)")
-        as_vector(xd_d, 3, "xd_d(0)")
+        if not callable(self.trajectory):
+            raise SelfmotionError(f"trajectory must be callable, got {self.trajectory!r}")
+        for t in np.linspace(0.0, self.t_final, 33).tolist():
+            x_d, xd_d = self.trajectory(t)
+            x = as_vector(x_d, 3, f"x_d({t:g})")
+            if float(np.abs(x).max()) > 10.0:
+                raise SelfmotionError(
+                    f"x_d({t:g}) = {x.tolist()} lies over 10 m from the base: lengths are in m"
+                )
+            speed = float(np.linalg.norm(as_vector(xd_d, 3, f"xd_d({t:g})")))
+            check_task_speed(speed, f"the trajectory at t = {t:g} s")
         return self
 
     def with_(self, **changes: object) -> Scenario:

@@ -136,18 +136,25 @@ def _failed(scenario: Scenario, kind: Kind, exc: SelfmotionError) -> ExperimentR
     )
 
 
+def check_settings(settings: ExperimentSettings) -> tuple[Scenario, ExperimentConfig]:
+    """Every check that needs no run (the scenario, the MuJoCo arm, --coast, the
+    controller choices); returns the scenario and the arm's configuration."""
+    scenario = experiment_scenario(settings)
+    config = experiment_config(settings)
+    if not settings.coast >= 0.0:
+        raise SelfmotionError("--coast must be >= 0 s")
+    for kind in settings.kinds:  # a bad choice fails here, as bad input, before any run
+        build_controller(scenario, kind, settings.options)
+    return scenario, config
+
+
 def experiment(settings: ExperimentSettings) -> ExperimentResult:
     """Each controller of ``settings.kinds`` on the MuJoCo arm; a run that raises
     while stepping is a stop with reason "run_error" (bad settings raise first)."""
     from selfmotion.mujoco.run import capped_gains, run_on_mujoco
 
-    scenario = experiment_scenario(settings)
-    config = experiment_config(settings)
-    if not settings.coast >= 0.0:
-        raise SelfmotionError("--coast must be >= 0 s")
+    scenario, config = check_settings(settings)
     options = settings.options
-    for kind in settings.kinds:  # a bad choice fails here, as bad input, before any run
-        build_controller(scenario, kind, options)
     robot = scenario.robot
     summary: dict[str, Any] = {
         "mode": "mujoco",
@@ -160,6 +167,8 @@ def experiment(settings: ExperimentSettings) -> ExperimentResult:
             "membership": options.membership,
             "w_iterations": options.w_iterations,
             "feedforward_acceleration": options.feedforward_acceleration,
+            "reference_hold": options.reference_hold,
+            "fuzzy_input_scale": options.fuzzy_input_scale,
         },
         "plant": config.to_dict(),
         "coast_after_stop_s": settings.coast,

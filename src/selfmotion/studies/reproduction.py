@@ -19,6 +19,7 @@ from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.loop import RunResult
 from selfmotion.studies.common import failed_run, summarize
+from selfmotion.validation import TORQUE_LIMIT, FloatArray, check_entries
 
 DEFAULT_DT = 1e-3
 KINDS: tuple[Kind, ...] = ("conventional", "proposed")
@@ -90,15 +91,29 @@ def build_scenario(settings: ReproductionSettings) -> Scenario:
     return scenario
 
 
-def reproduce(settings: ReproductionSettings) -> ReproductionResult:
-    """Run the conventional and the proposed controller; a run that fails is a stop."""
+def check_settings(settings: ReproductionSettings) -> tuple[Scenario, FloatArray | None]:
+    """Every check that needs no run: the scenario (with --z, --q0, --dt), the torque
+    limit (N m, one per joint, dynamic mode only) and the controller choices.
+    Returns the scenario and the torque limit; raises :class:`SelfmotionError`."""
     scenario = build_scenario(settings)
-    robot = scenario.robot
     torque_limit = None
     if settings.torque_limit is not None:
-        torque_limit = np.asarray(settings.torque_limit, dtype=float)
-        if torque_limit.shape != (robot.n,) or not np.all(torque_limit > 0.0):
-            raise SelfmotionError(f"--torque-limit needs {robot.n} positive numbers")
+        if settings.mode != "dynamic":
+            raise SelfmotionError(
+                "--torque-limit applies only to --mode dynamic: a kinematic run forms no torque"
+            )
+        torque_limit = check_entries(
+            settings.torque_limit, scenario.robot.n, "--torque-limit", TORQUE_LIMIT
+        )
+    for kind in KINDS:  # a bad choice fails here, as bad input, before any run
+        build_controller(scenario, kind, settings.options)
+    return scenario, torque_limit
+
+
+def reproduce(settings: ReproductionSettings) -> ReproductionResult:
+    """Run the conventional and the proposed controller; a run that fails is a stop."""
+    scenario, torque_limit = check_settings(settings)
+    robot = scenario.robot
     options = settings.options
     summary: dict[str, Any] = {
         "mode": settings.mode,
@@ -108,8 +123,6 @@ def reproduce(settings: ReproductionSettings) -> ReproductionResult:
         "choices": dataclasses.asdict(options),
         "torque_limit": None if torque_limit is None else torque_limit.tolist(),
     }
-    for kind in KINDS:  # a bad choice fails here, as bad input, before any run
-        build_controller(scenario, kind, options)
     runs: dict[Kind, RunResult] = {}
     for kind in KINDS:
         try:
