@@ -67,6 +67,8 @@ class Case:
     argv: tuple[str, ...]
     field: str
     env: dict[str, str] = field(default_factory=dict)
+    slow: bool = False
+    """Over ~1 s in-process (imports a heavy optional package first)."""
 
     @property
     def command(self) -> str:
@@ -81,8 +83,8 @@ class Case:
         return argv
 
 
-def _c(what: str, line: str, field: str, **env: str) -> Case:
-    return Case(what, tuple(line.split()), field, env)
+def _c(what: str, line: str, field: str, slow: bool = False, **env: str) -> Case:
+    return Case(what, tuple(line.split()), field, env, slow)
 
 
 # Fast in-process cases: every command and flag family.
@@ -193,7 +195,7 @@ CASES: tuple[Case, ...] = (
     _c("zero tolerance", "feasibility --tolerance 0", "--tolerance"),
     _c("negative horizon", "feasibility --t-final -1", "--t-final"),
     _c("time step too large", "feasibility --dt 1", "--dt"),
-    _c("unknown robot", "feasibility --robot ur5", "--robot"),
+    _c("unknown robot", "feasibility --robot ur5", "--robot", slow=True),  # imports casadi
     _c("cache folder is a file", "feasibility --cache-dir {tmp}/blocker/c", "--cache-dir"),
     _c("unwritable --out", "feasibility --scenarios 1 --out {tmp}/blocker/out", "output folder"),
     # --------------------------------------------------------------- experiment

@@ -44,12 +44,33 @@ def weighted_pinv(jacobian: FloatArray, w: FloatArray) -> WeightedPinv:
 
     Raises:
         SingularJacobianError: when J W^-1 J^T is singular.
+        SelfmotionError: when J is not a finite (m, n) matrix with 1 <= m <= n, or
+            w not n positive finite numbers.
     """
-    if not (w.min() > 0.0 and np.isfinite(w).all()):
-        raise SelfmotionError(f"every weight w_i must be positive and finite, got {w}")
-    pinv, projector, ok = kernels.weighted_pinv(
-        np.ascontiguousarray(jacobian, dtype=float), np.ascontiguousarray(w, dtype=float)
-    )
+    jac, wv = _checked(jacobian, w)
+    pinv, projector, ok = kernels.weighted_pinv(jac, wv)
     if not ok:
         raise SingularJacobianError("the Jacobian is singular: J W^-1 J^T is not positive definite")
     return WeightedPinv(pinv=pinv, projector=projector)
+
+
+def _checked(jacobian: object, w: object) -> tuple[FloatArray, FloatArray]:
+    """J and w as contiguous float64 arrays of matching shapes, finite, w > 0; else raise."""
+    try:
+        jac = np.ascontiguousarray(jacobian, dtype=float)
+        wv = np.ascontiguousarray(w, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise SelfmotionError(f"J and w must be arrays of numbers: {exc}") from None
+    if jac.ndim != 2 or not 1 <= jac.shape[0] <= jac.shape[1]:
+        raise SelfmotionError(
+            f"J must be an (m, n) matrix with 1 <= m <= n, got shape {jac.shape}"
+        )
+    if wv.shape != (jac.shape[1],):
+        raise SelfmotionError(
+            f"w must have one weight per column of J ({jac.shape[1]}), got shape {wv.shape}"
+        )
+    if not np.isfinite(jac).all():
+        raise SelfmotionError("J contains NaN or infinite entries")
+    if not (wv.min() > 0.0 and np.isfinite(wv).all()):
+        raise SelfmotionError(f"every weight w_i must be positive and finite, got {wv}")
+    return jac, wv

@@ -1,53 +1,20 @@
 """Scenario files (TOML) that users write by hand, validated with clear errors.
 
-Format (units in the key names' comments; every key except those marked
-optional is required)::
-
-    name = "my-run"              # optional, default: the file name
-    t_final = 10.0               # s
-    dt = 0.001                   # s, optional (default 0.001)
-    plant_substeps = 1           # optional
-
-    [robot]
-    name = "wam"                 # "wam" or "panda", or instead:
-    # urdf = "arm.urdf"          # a URDF path (relative to this file)
-    # ee_frame = "tool0"         # with urdf: the task frame (default: last frame)
-
-    [start]
-    q0 = [-2.0, -1.0, -2.0, 2.5, -3.0, 0.0, 0.5]   # rad (or q0_deg, in degrees)
-    qd0 = [0, 0, 0, 0, 0, 0, 0]                    # rad/s, optional (default 0)
-
-    [trajectory]
-    type = "lissajous"           # x_i = centre_i + amplitude_i sin(omega_i t + phase_i)
-    centre = [-0.1, 0.3, 0.3]    # m
-    amplitude = [0.1, 0.0, 0.2]  # m
-    omega = [0.2, 0.0, 0.1]      # rad/s
-    phase = [0.0, 0.0, 1.5708]   # rad, optional
-    # or: type = "line", start = [..] (m), end = [..] (m), period = 6.0 (s)
-
-    [gains]                      # optional table, the paper's Section 5.1 values by default
-    alpha = [2.0, 2.0, 2.0]      # 1/s
-    ks = 5.0
-    k_gain = 40.0                # N m s/rad
-    z = [1.8959, 0.1002, 8.0866, 0.1508, 0.3145, 0.6014]
-
-    [scene]                      # optional: fixed obstacles (docs/obstacles.md)
-    [[scene.obstacles]]
-    kind = "sphere"              # "sphere", "box", "capsule" or "cylinder"
-    name = "ball"                # optional, default kind + index ("sphere1")
-    position = [0.4, 0.2, 0.5]   # m, world (= base) frame
-    radius = 0.05                # m (sphere, capsule, cylinder)
-    # length = 0.3               # m (capsule, cylinder: the axis, along local z)
-    # size = [0.2, 0.1, 0.3]     # m (box: full edge lengths)
-    # rpy = [0.0, 0.0, 1.57]     # rad, optional, or quaternion = [w, x, y, z]
+The format, every table and key with its unit and allowed range, is
+described once in docs/usage.md, "Scenario files"; the tables are
+``[robot]``, ``[start]``, ``[trajectory]`` (lissajous or line), the optional
+``[gains]`` and ``[scene]`` (``[[scene.obstacles]]``), and the top-level keys
+``name``, ``t_final``, ``dt``, ``plant_substeps``.
 
 Checks: unknown keys and tables (with the allowed ones listed), wrong types
-and lengths, q0 outside the joint limits, lengths that look like
+and lengths, the ranges of selfmotion.validation (dt, t_final, qd0, the
+gains, the desired speed), q0 outside the joint limits, lengths that look like
 millimetres (|value| > 10 m), angles that look like degrees, and targets
 beyond the arm's reach (selfmotion.scenarios.reach); in the scene: unknown
 kinds, keys another kind needs or does not take, sizes <= 0, NaN, lengths over
-10 m, roll-pitch-yaw beyond 2 pi, non-unit quaternions. Every message names
-the file and the key.
+10 m, roll-pitch-yaw beyond 2 pi, non-unit quaternions; then
+Scenario.validated (the memory a run's log needs, alpha dt < 1). Every
+message names the file and the key; list entries count from 1.
 """
 
 from __future__ import annotations

@@ -63,8 +63,9 @@ class Scenario:
         and K positive and alpha_i dt < 1 (the discrete task loop
         e_{k+1} = (1 - alpha dt) e_k must not overshoot); z as in
         :func:`~selfmotion.fuzzy.membership.check_z`; plant_substeps a whole
-        number >= 1; the trajectory finite and slower than
-        :data:`~selfmotion.validation.TASK_SPEED_MAX` at 33 times over [0, t_final].
+        number >= 1; the trajectory finite at t = 0 and slower than
+        :data:`~selfmotion.validation.TASK_SPEED_MAX` (at t = 0, and throughout
+        for a Lissajous or a StraightLine, whose peak speed is known).
         """
         if not isinstance(self.robot, RobotModel):
             raise SelfmotionError(f"robot must be a RobotModel, got {type(self.robot).__name__}")
@@ -91,20 +92,36 @@ class Scenario:
             raise SelfmotionError(f"scene must be a selfmotion.geometry.Scene, got {self.scene!r}")
         if not callable(self.trajectory):
             raise SelfmotionError(f"trajectory must be callable, got {self.trajectory!r}")
-        for t in np.linspace(0.0, self.t_final, 33).tolist():
-            x_d, xd_d = self.trajectory(t)
-            x = as_vector(x_d, 3, f"x_d({t:g})")
-            if float(np.abs(x).max()) > 10.0:
-                raise SelfmotionError(
-                    f"x_d({t:g}) = {x.tolist()} lies over 10 m from the base: lengths are in m"
-                )
-            speed = float(np.linalg.norm(as_vector(xd_d, 3, f"xd_d({t:g})")))
-            check_task_speed(speed, f"the trajectory at t = {t:g} s")
+        # The trajectory at t = 0 (any callable), and the peak speed of the built-in
+        # kinds in closed form; a user's trajectory that breaks later in the run
+        # is a run outcome (the stop non_finite), not bad input.
+        x_d, xd_d = self.trajectory(0.0)
+        x = as_vector(x_d, 3, "x_d(0)")
+        if float(np.abs(x).max()) > 10.0:
+            raise SelfmotionError(
+                f"x_d(0) = {x.tolist()} lies over 10 m from the base: lengths are in m"
+            )
+        check_task_speed(
+            float(np.linalg.norm(as_vector(xd_d, 3, "xd_d(0)"))), "the trajectory at t = 0"
+        )
+        check_task_speed(_peak_speed(self.trajectory), "the trajectory")
         return self
 
     def with_(self, **changes: object) -> Scenario:
         """A copy with some fields changed (validated)."""
         return replace(self, **changes).validated()  # type: ignore[arg-type]
+
+
+def _peak_speed(trajectory: Trajectory) -> float:
+    """An upper bound of |xd_d(t)| (m/s) for the built-in trajectories, else 0."""
+    from selfmotion.scenarios.line import StraightLine
+
+    if isinstance(trajectory, Lissajous):
+        return float(np.linalg.norm(np.multiply(trajectory.amplitude, trajectory.omega)))
+    if isinstance(trajectory, StraightLine):
+        d = np.subtract(trajectory.end, trajectory.start)
+        return float(np.pi * np.linalg.norm(d) / trajectory.period)
+    return 0.0
 
 
 def paper_trajectory() -> Lissajous:
