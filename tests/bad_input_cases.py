@@ -55,6 +55,7 @@ FILES: dict[str, str | bytes] = {
     "z_text.json": '{"best_z": "fast"}',
     "z_syntax.json": "[1, 2,",
     "binary.json": bytes(range(128, 256)),
+    "garbage.urdf": "this is not XML",
     "blocker": "",
 }
 
@@ -157,6 +158,7 @@ CASES: tuple[Case, ...] = (
     _c("NaN tolerance", "benchmark --tolerance nan", "--tolerance"),
     _c("unknown robot", "benchmark --robot ur5", "--robot"),
     _c("missing URDF", "benchmark --robot {tmp}/arm.urdf", "arm.urdf"),
+    _c("URDF that is not one", "benchmark --robot {tmp}/garbage.urdf", "garbage.urdf"),
     _c("task frame for a built-in arm", "benchmark --robot wam --ee-frame hand", "--ee-frame"),
     _c("unknown controller", "benchmark --controllers proposed nope", "nope"),
     _c("unknown mode", "benchmark --mode fast", "--mode"),

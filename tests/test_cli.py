@@ -47,7 +47,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
         (["reproduce", "--q0=nan,0,0,0,0,0,0"], "q0 contains NaN"),
         (["reproduce", "--q0=-3,0,0,0,0,0,0"], "q0[1] = -3.0000 rad is outside the joint limits"),
         (["reproduce", "--z", "/nonexistent/z.json"], "cannot read z file"),
-        (["reproduce", "--torque-limit", "1,2"], "--torque-limit needs 7 positive numbers"),
+        (["reproduce", "--torque-limit", "1,2"], "--torque-limit must have 7 entries, got 2"),
     ],
 )
 def test_bad_input_gives_one_line_and_exit_code_2(

@@ -42,14 +42,15 @@ def _tree(folder: Path) -> set[str]:
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(
     case: Case,
     scratch: Path,
-    capsys: pytest.CaptureFixture[str],
+    capfd: pytest.CaptureFixture[str],
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    """capfd, not capsys: a C library writing on file descriptor 2 counts too."""
     for key, value in case.env.items():
         monkeypatch.setenv(key, value)
     before = _tree(scratch)
     code = main(case.args(scratch))
-    captured = capsys.readouterr()
+    captured = capfd.readouterr()
     lines = captured.err.strip().splitlines()
     assert code == 2, captured.err
     assert len(lines) == 1, captured.err
@@ -218,3 +219,15 @@ def test_the_scenario_format_doc_names_every_table_and_key_and_loads(tmp_path: P
     path.write_text(doc)
     scenario = files.load_scenario(path)  # the documented example is a valid file
     assert scenario.name == "my-run" and scenario.scene is not None
+
+
+@pytest.mark.slow
+def test_experiment_summary_records_hold_and_fuzzy_input_scale(tmp_path: Path) -> None:
+    import json
+
+    out = tmp_path / "exp"
+    argv = ["experiment", "--t-final", "0.02", "--no-render", "--hold", "zoh",
+            "--fuzzy-input-scale", "2.5", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    choices = json.loads((out / "summary.json").read_text())["choices"]
+    assert choices["reference_hold"] == "zoh" and choices["fuzzy_input_scale"] == 2.5

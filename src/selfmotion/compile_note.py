@@ -8,8 +8,8 @@ input is checked and before the work starts.
 
 A cold cache is detected cheaply and without compiling: numba keeps one index
 file per cached kernel, and the index is valid only if it was written for the
-kernel's current source file (numba compares the file's modification time and
-size); :func:`is_cached` reads that index through numba's own cache object. Any
+kernel's current source file (numba compares a stamp of the file stored in the
+index); :func:`is_cached` reads that index through numba's own cache object. Any
 failure to tell (a numba version without these internals) counts as "cached",
 so the note can be missing but never printed on a warm run.
 """

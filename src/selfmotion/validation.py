@@ -16,10 +16,12 @@ q_1..q_7 and a stop's ``joint``), for CLI flags and TOML entries alike.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import platform
-from collections.abc import Callable, Sequence
+import sys
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -277,6 +279,25 @@ def check_folder_path(path: str | Path, what: str) -> Path:
                 raise SelfmotionError(f"{what} {p}: {part} is a file, not a folder")
             break
     return p
+
+
+@contextlib.contextmanager
+def silenced_stderr() -> Iterator[None]:
+    """Discard what C/C++ libraries write on file descriptor 2 while the block runs.
+
+    Pinocchio's URDF parser prints its own error lines before raising; the
+    exception is reworded into one SelfmotionError line, so those lines would
+    make a second, raw message.
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 # ------------------------------------------------------------------ environment

@@ -36,10 +36,10 @@ def test_writes_csv_and_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> N
     ("args", "message"),
     [
         (["--robot", "kuka"], "--robot must be one of wam, panda"),
-        (["--scenarios", "0"], "--scenarios must be >= 1"),
-        (["--margin", "-1"], "margin must be a finite number >= 0"),
-        (["--margin", "5"], "leaves no room"),
-        (["--workers", "0"], "--workers must be >= 1"),
+        (["--scenarios", "0"], "argument --scenarios: must be a whole number in [1, "),
+        (["--margin", "-1"], "argument --margin: must be a number in [0, 1] rad"),
+        (["--margin", "5"], "argument --margin: must be a number in [0, 1] rad"),
+        (["--workers", "0"], "argument --workers: must be a whole number in [1, "),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path: Path, args: list[str], message: str) -> None:

@@ -12,6 +12,7 @@ from typing import Any
 
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
 from selfmotion.commands.common import prepare_output_dir
+from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.generate import GeneratorSettings
 from selfmotion.validation import (
     DT,
@@ -115,6 +116,13 @@ def run(args: argparse.Namespace) -> int:
 
     robot = load_robot(args.robot, args.ee_frame)  # bad --robot fails here, before any work
     check_horizon(args.t_final, args.dt, robot.n, "--t-final", "--dt")
+    narrow = (robot.upper - robot.lower) / 2.0 <= args.margin
+    if narrow.any():
+        i = int(narrow.argmax())
+        raise SelfmotionError(
+            f"--margin {args.margin:g} rad leaves no room inside joint {i + 1}'s limits "
+            f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] rad"
+        )
     if args.cache_dir is not None:
         check_folder_path(args.cache_dir, "--cache-dir")
     out = prepare_output_dir(args.out)

@@ -16,6 +16,9 @@ from selfmotion import kernels
 from selfmotion.errors import SelfmotionError
 from selfmotion.validation import FloatArray, as_vector
 
+_NDARRAY = np.ndarray
+_FLOAT64 = np.dtype(np.float64)
+
 
 @dataclass(frozen=True)
 class Kinematics:
@@ -53,6 +56,11 @@ class RobotModel:
     Friction is F(qd) = B qd + F_c sign(qd) with B = ``model.damping`` and F_c =
     ``model.friction``. Rotor inertia is ``model.armature`` (added to M by
     Pinocchio's CRBA).
+
+    Every method taking q, qd or tau accepts a vector of n numbers (an array or
+    a list) and raises SelfmotionError for anything else (a wrong length, a
+    matrix, a string) before Pinocchio sees it; NaN entries pass through to NaN
+    outputs (docs/usage.md, "Bad input").
     """
 
     def __init__(self, model: pin.Model, ee_frame: str = "ee") -> None:
@@ -87,8 +95,8 @@ class RobotModel:
         simulation loops turn into the status ``non_finite`` rather than an
         exception (docs/usage.md, "Bad input").
         """
-        if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == self._shape:
-            return value
+        if type(value) is _NDARRAY and value.dtype is _FLOAT64 and value.shape == self._shape:
+            return value  # identity tests: the builtin float64 dtype is a singleton
         return self._convert(value, name)
 
     def _convert(self, value: ArrayLike, name: str) -> FloatArray:

@@ -26,6 +26,7 @@ import pinocchio as pin
 
 from selfmotion.errors import SelfmotionError
 from selfmotion.robot.model import RobotModel
+from selfmotion.validation import silenced_stderr
 
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 
@@ -45,9 +46,12 @@ def load_urdf(path: str | Path, ee_frame: str | None = None, name: str | None = 
     """
     p = Path(path)
     if not p.is_file():
-        raise SelfmotionError(f"URDF file {p} does not exist")
+        raise SelfmotionError(
+            f"URDF file {p} " + ("is a folder" if p.is_dir() else "does not exist")
+        )
     try:
-        full = pin.buildModelFromUrdf(str(p))
+        with silenced_stderr():  # the parser prints its own lines; the message is ours
+            full = pin.buildModelFromUrdf(str(p))
     except (RuntimeError, ValueError) as exc:
         raise SelfmotionError(f"cannot read URDF {p}: {exc}") from None
     if ee_frame is None:

@@ -1,0 +1,51 @@
+"""The first-use compile note: printed on a cold numba cache, silent on a warm one."""
+
+from __future__ import annotations
+
+import importlib.util
+import io
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from selfmotion import compile_note
+
+KERNEL = "from numba import njit\n\n\n@njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
+
+
+def _load(path: Path, name: str) -> ModuleType:
+    """A fresh import of ``path`` (a new dispatcher, as a new process would have)."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow  # compiles a small kernel (about 1 s)
+def test_cold_then_warm_then_stale(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    src = tmp_path / "note_kernel.py"
+    src.write_text(KERNEL)
+    first = _load(src, "note_kernel_a")
+    monkeypatch.setattr(compile_note, "_kernels", lambda path: [first.f])
+    out = io.StringIO()
+    assert compile_note.announce_compile("compiled", out)  # nothing cached yet
+    assert out.getvalue() == (
+        "selfmotion: compiling the control step (first use, about 90 s; cached afterwards)\n"
+    )
+    assert first.f(1.0) == 2.0  # compiles and writes the cache
+    assert not compile_note.announce_compile("compiled", io.StringIO())  # loaded in memory
+
+    second = _load(src, "note_kernel_b")  # no overloads in memory: the index decides
+    monkeypatch.setattr(compile_note, "_kernels", lambda path: [second.f])
+    assert compile_note.is_cached(second.f)
+    assert not compile_note.announce_compile("compiled", io.StringIO())
+
+    src.write_text(KERNEL + "# edited\n")  # the source changed: numba recompiles, note due
+    third = _load(src, "note_kernel_c")
+    assert not compile_note.is_cached(third.f)
+
+
+def test_unknown_internals_never_claim_a_cold_cache() -> None:
+    assert compile_note.is_cached(object())
