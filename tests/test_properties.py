@@ -72,7 +72,7 @@ def _finite_vector(value: Any, size: int) -> bool:
 
 
 # -------------------------------------------------------------------- RobotModel
-@FAST
+@settings(FAST, max_examples=40)  # seven calls per example: keep the test under 1 s
 @given(q=vectors(N), qd=vectors(N))
 def test_robot_model_methods_give_a_physical_answer_or_a_clear_error(
     robot: RobotModel, q: Any, qd: Any

@@ -43,10 +43,10 @@ def _kernels(path: Path_) -> list[Any]:
         from selfmotion.step.loop import run_loop
 
         return [run_loop]
-    from selfmotion.step.dispatch import resolve_stage
+    from selfmotion.control.apf_kernel import resolve_apf
     from selfmotion.step.stages import matrix_y_phi
 
-    return [resolve_stage, matrix_y_phi]
+    return [resolve_apf, matrix_y_phi]  # the APF resolver and the torque law (41)
 
 
 def cold(path: Path_ = "compiled") -> bool:

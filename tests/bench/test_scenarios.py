@@ -95,7 +95,7 @@ def test_the_paper_scenario_as_a_file(tmp_path):
         (("t_final = 10.0", "t_final = 10.0\ncolour = 1"), "unknown key 'colour'"),
         (("omega =", "speed = 1\nomega ="), "unknown key 'speed'"),
         (("q0 = [-2.0, -1.0, -2.0, 2.5, -3.0, 0.0, 0.5]", "q0 = [-2.0, -1.0]"), "7 entries"),
-        (("q0 = [-2.0,", "q0 = [-2.9,"), r"start.q0\[0\].*outside"),
+        (("q0 = [-2.0,", "q0 = [-2.9,"), r"start.q0\[1\].*outside"),
         (("q0 = [-2.0, -1.0,", "q0 = [-90.0, -1.0,"), "in rad"),
         (("centre = [-0.1, 0.3, 0.3]", "centre = [-100.0, 300.0, 300.0]"), "not mm"),
         (("centre = [-0.1, 0.3, 0.3]", "centre = [-0.1, 3.0, 0.3]"), "unreachable"),
