@@ -231,3 +231,20 @@ def test_experiment_summary_records_hold_and_fuzzy_input_scale(tmp_path: Path) -
     assert main(argv) == 0
     choices = json.loads((out / "summary.json").read_text())["choices"]
     assert choices["reference_hold"] == "zoh" and choices["fuzzy_input_scale"] == 2.5
+
+
+@pytest.mark.parametrize("cold", [True, False])
+def test_the_compile_note_is_printed_only_on_a_cold_cache(
+    cold: bool, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from selfmotion import compile_note
+
+    def interrupt(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(compile_note, "cold", lambda path="compiled": cold)
+    monkeypatch.setattr("selfmotion.commands.sensitivity.sensitivity", interrupt)
+    assert main(["sensitivity", "--out", str(tmp_path / "s")]) == 130
+    lines = capsys.readouterr().err.strip().splitlines()
+    note = "selfmotion: compiling the control step (first use, about 90 s; cached afterwards)"
+    assert lines == ([note] if cold else []) + ["selfmotion: interrupted"]

@@ -23,7 +23,6 @@ def _load(path: Path, name: str) -> ModuleType:
     return module
 
 
-@pytest.mark.slow  # compiles a small kernel (about 1 s)
 def test_cold_then_warm_then_stale(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     src = tmp_path / "note_kernel.py"
     src.write_text(KERNEL)
