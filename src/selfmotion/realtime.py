@@ -40,7 +40,7 @@ from selfmotion.step.controller import (
 from selfmotion.step.pack import pack_controller
 from selfmotion.step.status import Status
 from selfmotion.step.workspace import workspace
-from selfmotion.validation import FloatArray
+from selfmotion.validation import DT, GAIN, FloatArray, as_vector, check_entries
 
 RealtimeMode = Literal["dynamic", "kinematic"]
 
@@ -68,15 +68,18 @@ class RealtimeController:
 
         if mode not in ("dynamic", "kinematic"):
             raise SelfmotionError(f"unknown mode {mode!r}: use 'dynamic' or 'kinematic'")
-        self.dt = float(scenario.dt if dt is None else dt)
-        if not (np.isfinite(self.dt) and self.dt > 0.0):
-            raise SelfmotionError(f"dt must be a positive number of seconds, got {dt!r}")
+        if not isinstance(scenario, Scenario):
+            raise SelfmotionError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+        scenario.validated()
+        self.dt = DT.check(scenario.dt if dt is None else dt, "dt")
         self.controller = registry.build_task_controller(method, scenario)
         if gain is not None:
-            k = np.broadcast_to(np.asarray(gain, dtype=float), (scenario.robot.n,))
-            if not np.all(np.isfinite(k)) or np.any(k <= 0.0):
-                raise SelfmotionError(f"gain K must be positive and finite (N m s/rad), got {k}")
-            self.controller.gain = k.copy()
+            n = scenario.robot.n
+            if np.ndim(gain) == 0:
+                k = np.full(n, GAIN.check(gain, "gain K"))
+            else:
+                k = check_entries(gain, n, "gain K", GAIN)
+            self.controller.gain = k
         packed = pack_controller(self.controller)
         if isinstance(packed, str):
             raise SelfmotionError(f"no compiled step for {method!r} on this arm: {packed}")
@@ -126,11 +129,7 @@ class RealtimeController:
         for finite values, so a bad start fails here rather than in the loop.
         """
         if q0 is not None:
-            q = np.asarray(q0, dtype=float)
-            if q.shape != (self.n,) or not np.all(np.isfinite(q)):
-                raise SelfmotionError(
-                    f"q0 must be {self.n} finite joint angles (rad), got shape {q.shape}"
-                )
+            as_vector(q0, self.n, "q0")
         self._mem[:] = 0.0
         self._out[:] = 0.0
         self._code = int(Status.OK)
@@ -145,9 +144,11 @@ class RealtimeController:
         """
         try:
             code = buffer_control_step(self._buf, self._ip_buf, q, qd, x_d, xd_d)
-        except TypeError as exc:  # numba's dispatcher refuses other dtypes / layouts
+        except (TypeError, ValueError) as exc:
+            # numba's dispatcher refuses other dtypes / layouts (TypeError) and
+            # cannot type an empty list (ValueError); free when nothing is raised
             raise SelfmotionError(
-                f"step needs float64 arrays for q, qd, x_d and xd_d: {exc}"
+                f"step needs C-contiguous float64 arrays for q, qd, x_d and xd_d: {exc}"
             ) from None
         if code == WRONG_SHAPE:
             raise SelfmotionError(

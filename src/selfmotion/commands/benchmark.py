@@ -15,14 +15,15 @@ from selfmotion.baselines import registry
 from selfmotion.bench import plots
 from selfmotion.bench.feasibility import FeasibilityOptions
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
+from selfmotion.bench.robots import load_robot
 from selfmotion.bench.runner import (
     ENGINES,
     LOOPS,
     MODES,
     BenchmarkConfig,
     BenchmarkResult,
+    _check_compiled,
     controllers_for,
-    preflight,
     run_benchmark,
 )
 from selfmotion.bench.summary import (
@@ -35,11 +36,23 @@ from selfmotion.bench.summary import (
     write_summary,
     write_table,
 )
-from selfmotion.commands.common import add_force_argument, open_run, prepare_output_dir
+from selfmotion.commands.common import add_force_argument, check_engine_flags, open_run
+from selfmotion.compile_note import announce_compile
 from selfmotion.errors import SelfmotionError
 from selfmotion.interrupts import deferred_sigint
 from selfmotion.report.output import MANIFEST, read_manifest
 from selfmotion.scenarios.generate import GeneratorSettings
+from selfmotion.validation import (
+    DT,
+    SCENARIOS,
+    SEED,
+    T_FINAL,
+    TOLERANCE,
+    WORKERS,
+    check_folder_path,
+    check_horizon,
+    cli_number,
+)
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."
@@ -50,8 +63,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--robot", default="wam", help="wam (default), panda, or a URDF file (with --ee-frame)"
     )
     parser.add_argument("--ee-frame", help="task frame of a URDF arm (default: its last frame)")
-    parser.add_argument("--scenarios", type=int, default=200, help="number of scenarios (200)")
-    parser.add_argument("--seed", type=int, default=0, help="scenario seed (0)")
+    parser.add_argument(
+        "--scenarios", type=cli_number(SCENARIOS), default=200, help="number of scenarios (200)"
+    )
+    parser.add_argument("--seed", type=cli_number(SEED), default=0, help="scenario seed (0)")
     parser.add_argument(
         "--controllers",
         nargs="+",
@@ -60,7 +75,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--mode", default="dynamic", help="dynamic (default) or kinematic")
     parser.add_argument(
-        "--workers", type=int, default=min(2, os.cpu_count() or 1),
+        "--workers", type=cli_number(WORKERS), default=min(2, os.cpu_count() or 1),
         help="processes (default 2; never more than there are runs)",
     )
     parser.add_argument(
@@ -73,11 +88,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="simulation loop: auto (default: compiled where a method has one), python "
         "(per-call resolve/step timings) or compiled (fail for methods without one)",
     )
-    parser.add_argument("--t-final", type=float, default=4.0, help="horizon per scenario, s (4)")
-    parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (1e-3)")
+    parser.add_argument(
+        "--t-final", type=cli_number(T_FINAL), default=4.0, help="horizon per scenario, s (4)"
+    )
+    parser.add_argument(
+        "--dt", type=cli_number(DT), default=1e-3, help="control period, s (1e-3)"
+    )
     parser.add_argument(
         "--tolerance",
-        type=float,
+        type=cli_number(TOLERANCE),
         default=DEFAULT_TOLERANCE,
         help=f"final-error tolerance for success, m ({DEFAULT_TOLERANCE})",
     )
@@ -165,6 +184,7 @@ def run(args: argparse.Namespace) -> int:
     rest. A complete run writes runs.csv and removes the stream."""
     if args.mode not in MODES:
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
+    check_engine_flags(args.engine, args.address)
     controllers = controllers_for(args.controllers)
     config = BenchmarkConfig(
         robot=args.robot,
@@ -179,12 +199,22 @@ def run(args: argparse.Namespace) -> int:
         loop=args.loop,
         engine=args.engine,
         address=args.address,
-    )
-    config = preflight(config)  # a bad robot fails before the folder is touched
+    ).validated()
+    # Every input checked before the output folder is made or its manifest
+    # written: the arm, the horizon's memory, the methods' compiled forms
+    # (--loop compiled), the cache folder, and for --resume the earlier run's
+    # settings (a refused resume leaves the folder as it was, and creates none).
+    robot = load_robot(args.robot, args.ee_frame)
+    check_horizon(args.t_final, args.dt, robot.n, "--t-final", "--dt")
+    if config.loop == "compiled":
+        _check_compiled(config)
+    if args.feasibility_cache is not None:
+        check_folder_path(args.feasibility_cache, "--feasibility-cache")
     options = None if args.no_feasibility else FeasibilityOptions(cache=args.feasibility_cache)
-    # read (and checked) before the run starts: a refused resume leaves the folder as it was
-    done = resumable_rows(prepare_output_dir(args.out), config) if args.resume else {}
+    done = resumable_rows(Path(args.out), config) if args.resume else {}
     with open_run(args, NAME, resume=args.resume, extra={"benchmark": identity(config)}) as run_out:
+        # the note after the folder's rerun policy, so a refused folder prints one line
+        announce_compile("python" if config.loop == "python" else "compiled")
         out = run_out.folder
         stream = RowStream(out / STREAM, sorted(((i, r) for (i, _), r in done.items()),
                                                 key=lambda t: t[0]))
