@@ -13,9 +13,16 @@ from selfmotion.commands.common import (
     open_run,
     parse_vector,
 )
+from selfmotion.compile_note import announce_compile
 from selfmotion.errors import SelfmotionError
 from selfmotion.report.reproduction import write_reproduction
-from selfmotion.studies.reproduction import DEFAULT_DT, ReproductionSettings, reproduce
+from selfmotion.studies.reproduction import (
+    DEFAULT_DT,
+    ReproductionSettings,
+    check_settings,
+    reproduce,
+)
+from selfmotion.validation import DT, cli_number
 
 NAME = "reproduce"
 HELP = "Reproduce the paper's simulation (Section 5.1): Figs. 4(a), 4(b), 5 and a summary."
@@ -32,16 +39,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scenario",
         metavar="FILE",
-        help="a TOML scenario file (docs/benchmark.md) instead of the paper's Section 5",
+        help="a TOML scenario file (format: docs/usage.md, 'Scenario files') instead of "
+        "the paper's Section 5",
     )
     parser.add_argument(
-        "--dt", type=float, default=DEFAULT_DT, help="control period in s (default 1e-3)"
+        "--dt", type=cli_number(DT), default=DEFAULT_DT,
+        help=f"control period in s (default 1e-3; allowed {DT.describe()})",
     )
     parser.add_argument(
         "--torque-limit",
         metavar="TAU",
         help="also stop a run when |tau_i| exceeds these limits: comma-separated N m, "
-        "one per joint (dynamic mode)",
+        "one per joint (--mode dynamic only; refused in kinematic mode, which forms no torque)",
     )
     parser.add_argument(
         "--q0",
@@ -73,7 +82,10 @@ def run(args: argparse.Namespace) -> int:
     if args.mode not in ("dynamic", "kinematic"):
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
     settings = settings_from(args)  # reads --z: a bad file fails before the folder is touched
+    check_settings(settings)  # every input checked before the output folder is made
     with open_run(args, NAME) as run_out:
+        # after the folder's rerun policy, so a refused folder prints one line
+        announce_compile("python" if settings.options.loop == "python" else "compiled")
         out = run_out.folder
         result = reproduce(settings)
         md = write_reproduction(result, out)

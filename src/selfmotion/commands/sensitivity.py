@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from selfmotion.commands.common import add_force_argument, open_run
+from selfmotion.compile_note import announce_compile
 from selfmotion.report.sensitivity import write_sensitivity
 from selfmotion.studies.sensitivity import SensitivitySettings, Variant, sensitivity
 
@@ -25,6 +26,7 @@ def _done(variant: Variant) -> None:
 
 def run(args: argparse.Namespace) -> int:
     with open_run(args, NAME) as run_out:
+        announce_compile("compiled")  # after the folder's rerun policy: a refusal is one line
         result = sensitivity(SensitivitySettings(), progress=_done)
         table = write_sensitivity(result, run_out.folder)
     print(table)
