@@ -41,12 +41,13 @@ pytestmark = pytest.mark.slow
 SRC = Path(selfmotion.__file__).resolve().parents[1]
 RNG = np.random.default_rng(20261216)
 
-TUNE = ["tune", "--no-progress", "--restarts", "2", "--max-length", "5", "--t-final", "0.3"]
+TUNE = ["tune", "--no-progress", "--restarts", "5", "--max-length", "5", "--t-final", "0.3"]
 BENCH = ["benchmark", "--no-progress", "--controllers", "proposed", "dls", "--scenarios", "4",
          "--t-final", "0.4", "--no-feasibility"]
 REPRO = ["reproduce", "--mode", "kinematic"]
 
-# (name, argv, delay range in s after the manifest appears): the delays are
+# (name, argv, delay range in s after the manifest appears; the commands take
+# longer than the range on a free core, so the signal lands mid-work): the delays are
 # drawn below, once, in this order. A spawned worker pool needs a few seconds
 # to start, hence the later range for tune on 2 workers.
 CASES: list[tuple[str, list[str], float, float]] = [

@@ -21,6 +21,7 @@ import importlib
 import os
 import pkgutil
 import platform
+import signal
 import sys
 import tempfile
 import traceback
@@ -142,5 +143,24 @@ def _internal_error(exc: BaseException, argv: Sequence[str] | None, args: object
     return EXIT_INTERNAL
 
 
+def run() -> None:
+    """The console entry point (``selfmotion``, ``python -m selfmotion.cli``): main(), then
+    exit with its code.
+
+    Once main() has returned, the command's files are whole and its manifest is
+    final, so a Ctrl-C arriving while the interpreter shuts down is ignored:
+    otherwise it surfaces as a KeyboardInterrupt printed from a finaliser
+    (matplotlib's) or, after Python restores the default handler, kills the
+    process with SIGINT (exit -2) although the run completed. (Not in main():
+    tests call it in-process.)
+    """
+    try:
+        code = main()
+    except KeyboardInterrupt:  # between main's own handler and here
+        code = 130
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()
