@@ -25,7 +25,6 @@ Usage: python benchmarks/bench_apf_kernel.py [--calls N] [--states K] [--extra]
 from __future__ import annotations
 
 import argparse
-import ctypes
 import os
 import sys
 import time
@@ -35,6 +34,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from nsclock import now
 from selfmotion import kernels
 from selfmotion.control.apf import ApfResolver, ApfSettings
 from selfmotion.control.apf_kernel import PRODUCTS_LOOPS, resolve_apf
@@ -49,24 +49,12 @@ from selfmotion.subtasks.manipulability import ManipulabilitySubtask
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the old kernels live in tests/
 from tests import reference_kernels
 
-_libc = ctypes.CDLL(None)
-_clock_gettime = _libc.clock_gettime
-_clock_gettime.argtypes = [ctypes.c_int, ctypes.c_void_p]
-_clock_gettime.restype = ctypes.c_int
-CLOCK_MONOTONIC = 1
-
-
-@njit
-def _now(buf: np.ndarray) -> int:
-    _clock_gettime(CLOCK_MONOTONIC, buf.ctypes)
-    return buf[0] * 1_000_000_000 + buf[1]
-
 
 @njit
 def _timer_cost(calls: int, buf: np.ndarray, out: np.ndarray) -> None:
     for k in range(calls):
-        t0 = _now(buf)
-        out[k] = _now(buf) - t0
+        t0 = now(buf)
+        out[k] = now(buf) - t0
 
 
 @njit
@@ -79,7 +67,7 @@ def _loop_old(
     check = 0.0
     for k in range(calls):
         s = k % jac.shape[0]
-        t0 = _now(buf)
+        t0 = now(buf)
         y = kernels.auxiliary_signals(beta[s], ks)
         qd_ref, w, e_n, status = reference_kernels.apf_resolve(
             jac[s], grad[s], y, qd[s], v[s], ks, transpose, w_prev, iterations, scale,
@@ -87,7 +75,7 @@ def _loop_old(
         )  # fmt: skip
         if status == 0:
             w_prev = w
-        out[k] = _now(buf) - t0
+        out[k] = now(buf) - t0
         check += qd_ref[0] + e_n[1]
     return check
 
@@ -100,12 +88,12 @@ def _loop_new(
     check = 0.0
     for k in range(calls):
         s = k % jac.shape[0]
-        t0 = _now(buf)
+        t0 = now(buf)
         resolve_apf(
             p, mem, ws, q[s], qd[s], jac[s], axes[s], beta[s], grad[s], v[s], 1e-3,
             qd_ref, w, e_n,
         )  # fmt: skip
-        out[k] = _now(buf) - t0
+        out[k] = now(buf) - t0
         check += qd_ref[0] + e_n[1]
     return check
 

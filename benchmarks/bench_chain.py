@@ -31,7 +31,6 @@ mass, bias from the frames 0.45, 0.26, 0.39. From Python: old 7.98, new
 from __future__ import annotations
 
 import argparse
-import ctypes
 import os
 import time
 from collections.abc import Callable
@@ -40,6 +39,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from nsclock import now
 from selfmotion.robot.chain import (
     SerialChain,
     chain_bias_from_frames,
@@ -55,26 +55,14 @@ from selfmotion.robot.chain import (
 )
 from selfmotion.robot.wam import wam7
 
-_libc = ctypes.CDLL(None)
-_clock_gettime = _libc.clock_gettime
-_clock_gettime.argtypes = [ctypes.c_int, ctypes.c_void_p]
-_clock_gettime.restype = ctypes.c_int
-_CLOCK_MONOTONIC = 1
-
 POOL = 64  # distinct states cycled through
-
-
-@njit
-def _now_ns(ts: np.ndarray) -> int:
-    _clock_gettime(_CLOCK_MONOTONIC, ts.ctypes)
-    return ts[0] * 1_000_000_000 + ts[1]  # type: ignore[no-any-return]
 
 
 @njit
 def _timer_only(ts: np.ndarray, out: np.ndarray) -> None:
     for k in range(out.size):
-        t0 = _now_ns(ts)
-        t1 = _now_ns(ts)
+        t0 = now(ts)
+        t1 = now(ts)
         out[k] = t1 - t0
 
 
@@ -83,10 +71,10 @@ def _old(chain: Any, qs: np.ndarray, qds: np.ndarray, ts: np.ndarray, out: np.nd
     sink = 0.0
     for k in range(out.size):
         p = k % qs.shape[0]
-        t0 = _now_ns(ts)
+        t0 = now(ts)
         x, jac, axes = chain_kinematics(chain, qs[p])
         big_m, big_c, grav = chain_dynamics(chain, qs[p], qds[p])
-        t1 = _now_ns(ts)
+        t1 = now(ts)
         out[k] = t1 - t0
         sink += x[0] + jac[0, 0] + axes[0, 0] + big_m[0, 0] + big_c[0, 0] + grav[0]
     return sink
@@ -111,7 +99,7 @@ def _new(
     sink = 0.0
     for k in range(out.size):
         p = k % qs.shape[0]
-        t0 = _now_ns(ts)
+        t0 = now(ts)
         if which == 0:
             chain_kinematics_into(chain, qs[p], x, jac, axes, ws)
             chain_inverse_dynamics_from_frames(chain, qds[p], qrs[p], qas[p], tau, ws)
@@ -131,7 +119,7 @@ def _new(
             chain_mass_from_frames(chain, mass, ws)
         else:
             chain_bias_from_frames(chain, qds[p], bias, ws)
-        t1 = _now_ns(ts)
+        t1 = now(ts)
         out[k] = t1 - t0
         sink += x[0] + jac[0, 0] + tau[0] + bias[0] + mass[0, 0]
     return sink

@@ -25,7 +25,6 @@ Usage: python benchmarks/bench_compiled_step.py [--calls N] [--runs N]
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import statistics
 import time
@@ -34,6 +33,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from nsclock import clock_cost, now
 from selfmotion.controllers import ControllerOptions, run_scenario
 from selfmotion.realtime import RealtimeController
 from selfmotion.robot import chain as ch
@@ -48,29 +48,7 @@ from selfmotion.step.controller import (
 from selfmotion.step.dispatch import resolve_stage
 from selfmotion.step.stages import hold_stage, torque_stage
 
-_libc = ctypes.CDLL(None)
-_clock_gettime = _libc.clock_gettime
-_clock_gettime.argtypes = [ctypes.c_int, ctypes.c_void_p]
-_clock_gettime.restype = ctypes.c_int
-_CLOCK_MONOTONIC = 1
-
 STAGES = ("kinematics", "subtasks", "resolver", "dynamics", "control_step", "checked_step")
-
-
-@njit
-def _now(ts: np.ndarray) -> int:
-    _clock_gettime(_CLOCK_MONOTONIC, ts.ctypes)
-    return ts[0] * 1_000_000_000 + ts[1]
-
-
-@njit
-def _clock_cost(ts: np.ndarray, k: int) -> float:
-    best = 1 << 40
-    for _ in range(k):
-        a = _now(ts)
-        b = _now(ts)
-        best = min(best, b - a)
-    return float(best)
 
 
 @njit
@@ -118,33 +96,33 @@ def _time_stages(
         k = c % rows
         q = qs[k]
         qd = qds[k]
-        t0 = _now(ts)
+        t0 = now(ts)
         chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
         ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
-        t1 = _now(ts)
+        t1 = now(ts)
         for r in range(3):
             e[r] = xs_d[k, r] - x[r]
             v[r] = xds_d[k, r] + alpha[r] * e[r]
-        t2 = _now(ts)
+        t2 = now(ts)
         subtasks_stage(fp, ip, q, jac, axes, beta, grad, ws, cws)
-        t3 = _now(ts)
+        t3 = now(ts)
         code = resolve_stage(
             ip[P.I_METHOD], p, smem[n + 1 :], ws, q, qd, jac, axes, beta, grad, v, dt,
             qd_ref, w, e_n,
         )  # fmt: skip
-        t4 = _now(ts)
+        t4 = now(ts)
         hold_stage(qd_ref, code == 0, hold, dt, ip[P.I_MIDPOINT] != 0, qd_cmd, qdd_ref)
-        t5 = _now(ts)
+        t5 = now(ts)
         ch.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
         torque_stage(
             y_phi, fp[fo : fo + n], fp[fo + n : fo + 2 * n], fp[go : go + n], qd_cmd, qd, jac,
             e, tau,
         )  # fmt: skip
-        t6 = _now(ts)
+        t6 = now(ts)
         control_step(fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, True)
-        t7 = _now(ts)
+        t7 = now(ts)
         checked_control_step(fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, True)
-        t8 = _now(ts)
+        t8 = now(ts)
         ns[0, c] = t1 - t0
         ns[1, c] = t3 - t2
         ns[2, c] = t4 - t3
@@ -176,7 +154,7 @@ def bench_method(method: str, calls: int, runs: int) -> dict[str, Any]:
     args = (rt._fp, rt._ip, rt._mem, rt._ws, rt._out, qs, qds, xs_d, xds_d, rt.dt)
     _time_stages(*args, min(calls, 2000), ns)  # compile and warm up
     _time_stages(*args, calls, ns)
-    clock = _clock_cost(np.zeros(2, np.int64), 10000)
+    clock = clock_cost(np.zeros(2, np.int64), 10000)
     row: dict[str, Any] = {"method": method, "calls": calls, "clock_ns": clock}
     for s, name in enumerate(STAGES):
         row[name] = _stats((ns[s] - clock) / 1e3)

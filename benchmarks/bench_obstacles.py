@@ -31,7 +31,6 @@ Usage: python benchmarks/bench_obstacles.py [--calls N] [--warmup N] [--json FIL
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import time
 from collections.abc import Callable
@@ -40,6 +39,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from nsclock import clock_cost, now
 from selfmotion.baselines.registry import build_task_controller
 from selfmotion.control.torque import TaskSpaceController
 from selfmotion.controllers import paper_subtasks
@@ -71,28 +71,6 @@ SCENE = Scene(
 )
 Q0 = np.array([0.0, 0.7, 0.0, 1.9, 0.0, 0.4, 0.0])
 
-_libc = ctypes.CDLL(None)
-_clock_gettime = _libc.clock_gettime
-_clock_gettime.argtypes = [ctypes.c_int, ctypes.c_void_p]
-_clock_gettime.restype = ctypes.c_int
-_CLOCK_MONOTONIC = 1
-
-
-@njit
-def _now(ts: np.ndarray) -> int:
-    _clock_gettime(_CLOCK_MONOTONIC, ts.ctypes)
-    return ts[0] * 1_000_000_000 + ts[1]
-
-
-@njit
-def _clock_cost(ts: np.ndarray, k: int) -> float:
-    best = 1 << 40
-    for _ in range(k):
-        a = _now(ts)
-        b = _now(ts)
-        best = min(best, b - a)
-    return float(best)
-
 
 @njit
 def _time_subtasks(
@@ -113,9 +91,9 @@ def _time_subtasks(
     for c in range(calls):
         q = qs[c % qs.shape[0]]
         ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
-        t0 = _now(ts)
+        t0 = now(ts)
         subtasks_stage(fp, ip, q, jac, axes, beta, grad, rest, cws)
-        ns[c] = _now(ts) - t0
+        ns[c] = now(ts) - t0
 
 
 @njit
@@ -138,9 +116,9 @@ def _time_steps(
     rows = qs.shape[0]
     for c in range(calls):
         k = c % rows
-        t0 = _now(ts)
+        t0 = now(ts)
         control_step(fp, ip, mem, ws, out, qs[k], qds[k], xs_d[k], xds_d[k], dt, True)
-        ns[c] = _now(ts) - t0
+        ns[c] = now(ts) - t0
 
 
 def _stats(us: np.ndarray) -> dict[str, float]:
@@ -178,7 +156,7 @@ def compiled_subtasks(qs: np.ndarray, calls: int, warmup: int, sc: Scenario) -> 
             *paper, ObstacleSubtask(cm, SCENE, d_safe=0.05), SelfCollisionSubtask(cm),
         ],
     }  # fmt: skip
-    clock = _clock_cost(np.zeros(2, np.int64), 10000)
+    clock = clock_cost(np.zeros(2, np.int64), 10000)
     out: dict[str, Any] = {}
     for name, subs in sets.items():
         packed = pack_controller(_controller(robot, subs, "gradient_projection", sc))
@@ -223,7 +201,7 @@ def python_subtasks(qs: np.ndarray, warmup: int, sc: Scenario) -> dict[str, Any]
 def compiled_steps(calls: int, warmup: int, sc: Scenario) -> dict[str, Any]:
     robot = sc.robot
     cm = wam_collision_model(robot)
-    clock = _clock_cost(np.zeros(2, np.int64), 10000)
+    clock = clock_cost(np.zeros(2, np.int64), 10000)
     res: dict[str, Any] = {}
     for method in ("proposed_sec51", "gradient_projection"):
         full = [
