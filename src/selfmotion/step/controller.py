@@ -49,7 +49,8 @@ def output_views(
 
 @njit(cache=True, inline="always")
 def frames_offset(n: int, nb: int) -> int:
-    """Where in ws :func:`control_step_on` leaves the chain frames at q (chain kernels' layout)."""
+    """Where in ws :func:`control_step_on` leaves the chain frames at q (chain kernels' layout):
+    after jac, axes (3 n each), grad (nb n), qd_ref, qdd_ref, y_phi (n each) and v (3)."""
     return 9 * n + nb * n + 3
 
 
@@ -173,8 +174,9 @@ def control_step_on(
     y_phi = ws[o : o + n]
     o += n
     v = ws[o : o + 3]
-    o += 3
-    # the frames stay here for the dynamics (and the compiled loop's plant)
+    # the frames stay here for the dynamics (and the compiled loop's plant,
+    # which finds them through the same frames_offset)
+    o = frames_offset(n, nb)
     cws = ws[o : o + ch.chain_workspace_size(n)]
     o += ch.chain_workspace_size(n)
     rest = ws[o:]
