@@ -61,9 +61,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from selfmotion import kernels
-from selfmotion.baselines.common import alpha_vector, call_kernel, check_limits, task_velocity
+from selfmotion.baselines.common import (
+    SINGULAR_MESSAGE,
+    alpha_vector,
+    call_kernel,
+    check_limits,
+    no_reference,
+    task_velocity,
+)
 from selfmotion.control import apf_kernel
-from selfmotion.control.base import Resolution, ResolverInput, StepStatus
+from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.control.fuzzy_limits_kernel import (
     fuzzy_limit_weights_into,
     pack_params,
@@ -242,12 +249,6 @@ class FuzzyLimitsResolver:
         status, qd_ref, w, e_n = call_kernel(resolve_fuzzy_limits, self._blas, self.memory, inp, v)
         if status == NO_RULE:
             raise SelfmotionError("no fuzzy rule fired: the state is not finite")
-        if status == SINGULAR:
-            return Resolution(
-                qd_ref=qd_ref,
-                w=w,
-                e_n=e_n,
-                status=StepStatus.SINGULAR,
-                message="the Jacobian is singular: J W^-1 J^T is not positive definite",
-            )
+        if status == SINGULAR:  # the kernel's qd_ref and e_n are then 0 (apf_kernel)
+            return no_reference(inp, SINGULAR_MESSAGE, w)
         return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)
