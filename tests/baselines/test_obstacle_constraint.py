@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from selfmotion.baselines import registry
-from selfmotion.baselines.obstacle_constraint import ClearanceRows, DamperSettings, damper_rows
+from selfmotion.baselines.obstacle_constraint import (
+    ClearanceRows,
+    DamperSettings,
+    clearance_params,
+    clearance_push_into,
+    damper_rows,
+)
 from selfmotion.bench.obstacles import add_scene
 from selfmotion.errors import SelfmotionError
 from selfmotion.sim.loop import simulate_scenario
@@ -52,3 +58,70 @@ def test_damper_keeps_the_clearance(method: str) -> None:
         sc, plain, KinematicPlant(robot.n), SafetyMonitor(robot.lower, robot.upper), "kinematic"
     )
     assert plain_rows.distances(res2.log.beta).min() < 0.0
+
+
+# ------------------------------------------------ the null-space obstacle push
+def _potential(d: np.ndarray, gain: float, s: DamperSettings) -> float:
+    """U = k_c (d_i - d_s)/3 sum ((d_i - d_k)^+ / (d_i - d_s))^3 (obstacle_constraint)."""
+    span = s.d_influence - s.d_safe
+    r = np.maximum(0.0, (s.d_influence - d) / span)
+    return float(gain * span / 3.0 * np.sum(r**3))
+
+
+def test_clearance_push_is_minus_the_potential_gradient(rng: np.random.Generator) -> None:
+    """qd_c = -grad U for d(q) = a + B q (a linear distance model, so grad d = B
+    exactly), on random points with pairs inside, outside and below d_s."""
+    from tests.fd import central_difference
+
+    s = DamperSettings()
+    rows = ClearanceRows(1, 4, 0.03, 0.5, ("a", "b", "c"))
+    gain = 4.0
+    tail = clearance_params(rows, gain, s)
+    for _ in range(20):
+        a = rng.uniform(-0.05, 0.25, 3)
+        b = rng.normal(size=(3, 5)) * 0.1
+        q = rng.normal(size=5) * 0.1
+        d = a + b @ q
+        beta = np.concatenate([[9.0], (d - rows.d_safe) / rows.length_scale, [9.0]])
+        grad = np.zeros((5, 5))
+        grad[1:4] = b / rows.length_scale
+        out = np.zeros(5)
+        clearance_push_into(tail, beta, grad, out)
+        fd = central_difference(lambda x: _potential(a + b @ x, gain, s), q)  # noqa: B023
+        np.testing.assert_allclose(out, -fd, atol=1e-8)
+    # no rows, or k_c = 0: no term
+    for p in (clearance_params(None, gain, s), clearance_params(rows, 0.0, s)):
+        out = np.zeros(5)
+        clearance_push_into(p, beta, grad, out)
+        assert not out.any()
+
+
+@pytest.mark.slow
+def test_wln_nullspace_push_keeps_the_elbow_off_the_ball() -> None:
+    """wln_nullspace touches the ball of the elbow-ball run without the push and
+    clears it with the push (gradient projection clears it either way here)."""
+    sc = elbow_ball()
+    robot = sc.robot
+    clear = {}
+    for use in (False, True):
+        ctrl = registry.build_task_controller("wln_nullspace", sc)
+        monitor, rows = add_scene(ctrl, sc)
+        if not use:
+            ctrl.resolver.use_clearance(None)  # type: ignore[attr-defined]
+        res = simulate_scenario(sc, ctrl, KinematicPlant(robot.n), monitor, "kinematic")
+        clear[use] = (res.stop.reason if res.stop else "", rows.distances(res.log.beta).min())
+    assert clear[False][0] == "collision"
+    assert clear[True][0] == "" and clear[True][1] > 0.0
+
+
+def test_stale_clearance_rows_are_refused() -> None:
+    """Rows given with use_clearance that the subtasks no longer have: a clear error
+    before the run, on either loop (the kernel would read other betas as distances)."""
+    sc = elbow_ball()
+    ctrl = registry.build_task_controller("gradient_projection", sc)
+    base = list(ctrl.subtasks)
+    monitor, _ = add_scene(ctrl, sc)
+    ctrl.subtasks = base
+    for engine in ("python", "compiled"):
+        with pytest.raises(SelfmotionError, match="clearance rows 8-"):
+            simulate_scenario(sc, ctrl, KinematicPlant(sc.robot.n), monitor, "kinematic", engine)

@@ -130,6 +130,7 @@ def test_feasible_by_construction(robot_name: str, index: int) -> None:
     base = list(ctrl.subtasks)
     monitor, _ = add_scene(ctrl, sc)
     ctrl.subtasks = base  # the reference method as generated, the monitor watching
+    ctrl.resolver.use_clearance(None)  # type: ignore[attr-defined]
     result = simulate_scenario(sc, ctrl, KinematicPlant(robot.n), monitor, "kinematic")
     m = score_run(result, robot.lower, robot.upper, scenario=sc.name, family="obstacle",
                   controller=s.reference, mode="kinematic")

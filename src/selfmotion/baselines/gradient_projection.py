@@ -1,10 +1,13 @@
 """Gradient projection (Liegeois 1977), the classic null-space method.
 
-    qd_ref = J+ v + k0 (I - J+ J) grad H(q)                          (rad/s)
+    qd_ref = J+ v + (I - J+ J) (k0 grad H(q) + qd_c)                 (rad/s)
 
 with J+ = J^T (J J^T)^-1, v = xd_d + alpha e (m/s) and Liegeois' joint-range
 criterion H(q) = (1/n) sum_i ((q_i - a_i)/(a_i - q_i^max))^2, a_i the mid-range.
 k0 < 0 descends H, i.e. pulls every joint toward the middle of its range.
+qd_c is the obstacle push of selfmotion.baselines.obstacle_constraint (gain
+k_clear), present only when the resolver is given clearance rows
+(``use_clearance``, as the benchmark does for a scenario with a scene).
 
 Reference: A. Liegeois, "Automatic supervisory control of the configuration
 and behavior of multibody mechanisms", IEEE Trans. SMC-7(12), 868-871, 1977
@@ -29,12 +32,21 @@ from selfmotion.baselines.common import (
     range_gradient_into,
     task_velocity,
 )
+from selfmotion.baselines.obstacle_constraint import (
+    ClearanceRows,
+    clearance_params,
+    clearance_push_into,
+)
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
 from selfmotion.step.linalg import dot_into, weighted_pinv_blas
 from selfmotion.step.methods import GRADIENT_PROJECTION, KernelSpec
 from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray
+
+
+# rad^2/(m s): the obstacle push gain (docs/obstacles.md section 9 says how it was chosen).
+K_CLEAR = 4.0
 
 
 @njit(cache=True)
@@ -54,11 +66,13 @@ def resolve_gradient_projection(
     w: np.ndarray,
     e_n: np.ndarray,
 ) -> int:
-    """qd_ref = J+ v + k0 (I - J+ J) grad H(q) (rad/s), J+ = J^T (J J^T)^-1.
+    """qd_ref = J+ v + (I - J+ J) (k0 grad H(q) + qd_c) (rad/s), J+ = J^T (J J^T)^-1.
 
     grad H is Liegeois' joint-range gradient (1/rad, range_criterion_gradient)
     and v (m/s) the task velocity. p = [k0 (rad^2/s), q_min (n), q_max (n)]
-    (rad); no memory (mem is empty). w = ones, e_n = zeros; SINGULAR (qd_ref
+    (rad) followed by the clearance tail of obstacle_constraint.clearance_params
+    (qd_c from the obstacle rows of beta; none when its rows are empty); no
+    memory (mem is empty). w = ones, e_n = zeros; SINGULAR (qd_ref
     = 0) when J J^T is not positive definite.
     """
     m, n = jac.shape
@@ -82,20 +96,34 @@ def resolve_gradient_projection(
     dot_into(pinv, v, qd_ref)
     for r in range(n):
         qd_ref[r] = qd_ref[r] + k0 * ng[r]
+    tail = p[1 + 2 * n :]
+    if tail[2] > tail[1]:  # obstacle rows: project qd_c separately, so that a run
+        # without them keeps the arithmetic of the frozen logs bit for bit
+        for r in range(n):
+            gh[r] = 0.0
+        clearance_push_into(tail, beta, grad, gh)
+        dot_into(proj, gh, ng)
+        for r in range(n):
+            qd_ref[r] = qd_ref[r] + ng[r]
     return OK
 
 
 @dataclass(frozen=True)
 class GradientProjectionSettings:
-    """alpha: task gain (1/s); k0: null-space gain on grad H (rad^2/s, negative descends H)."""
+    """alpha: task gain (1/s); k0: null-space gain on grad H (rad^2/s, negative
+    descends H); k_clear: gain of the obstacle push (rad^2/(m s), >= 0; acts only
+    with clearance rows, obstacle_constraint)."""
 
     alpha: tuple[float, ...] = (2.0, 2.0, 2.0)
     k0: float = -10.0
+    k_clear: float = K_CLEAR
 
     def __post_init__(self) -> None:
         alpha_vector(self.alpha)
         if not np.isfinite(self.k0):
             raise SelfmotionError("k0 must be finite")
+        if not np.isfinite(self.k_clear) or self.k_clear < 0.0:
+            raise SelfmotionError(f"k_clear must be a finite number >= 0, got {self.k_clear!r}")
 
 
 class GradientProjectionResolver:
@@ -113,13 +141,20 @@ class GradientProjectionResolver:
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
         self.memory = np.zeros(0)
+        self.clearance: ClearanceRows | None = None
+        self._params = self.kernel_spec(self.lower.size).params
+
+    def use_clearance(self, rows: ClearanceRows | None) -> None:
+        """Push away from the obstacles of these subtask rows (qd_c, obstacle_constraint)."""
+        self.clearance = rows
         self._params = self.kernel_spec(self.lower.size).params
 
     def kernel_spec(self, n: int) -> KernelSpec:
-        """resolve_gradient_projection's p = [k0, q_min, q_max]; no memory."""
+        """resolve_gradient_projection's p = [k0, q_min, q_max, clearance tail]; no memory."""
         if n != self.lower.size:
             raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
-        params = np.concatenate([[float(self.settings.k0)], self.lower, self.upper])
+        tail = clearance_params(self.clearance, self.settings.k_clear)
+        params = np.concatenate([[float(self.settings.k0)], self.lower, self.upper, tail])
         return KernelSpec(GRADIENT_PROJECTION, params, 0)
 
     def reset(self) -> None:

@@ -20,6 +20,18 @@ d_k and grad d_k are read from the subtask rows of an ObstacleSubtask
 (selfmotion.subtasks.obstacles) in the resolver's input, beta_k = (d_k -
 d_safe) / L, through :class:`ClearanceRows`; the resolvers (qp, safe_qp, the
 safety layer) are given the rows with ``use_clearance``.
+
+The null-space methods (gradient projection, WLN + null space) take the same
+rows as a repulsive null-space term instead (:func:`clearance_push_into`):
+
+    qd_c = k_c sum_{d_k < d_i} ((d_i - d_k) / (d_i - d_s))^2 grad d_k     (rad/s)
+
+the negative gradient of the potential U = k_c (d_i - d_s)/3 sum_k ((d_i -
+d_k)^+ / (d_i - d_s))^3 (rad^2/s), which is C1 at d_i (no jump when a pair
+enters the influence zone) and pushes with k_c |grad d_k| at d_k = d_s.
+k_c (rad^2 / (m s)) is the method's ``k_clear``; the row layout travels in
+the kernel's parameters (:func:`clearance_params`), so the compiled loop and
+the Python loop run the same term.
 """
 
 from __future__ import annotations
@@ -28,6 +40,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from selfmotion.errors import SelfmotionError
 from selfmotion.subtasks.base import Subtask, SubtaskValues
@@ -103,6 +116,23 @@ class DamperSettings:
             raise SelfmotionError(f"damper xi must be > 0 m/s, got {self.xi!r}")
 
 
+def check_clearance_rows(resolver: object, subtasks: Sequence[Subtask]) -> None:
+    """Raise if ``resolver`` was given clearance rows (``use_clearance``) that are not
+    the obstacle rows of ``subtasks``: it would read the wrong betas as distances."""
+    rows = getattr(resolver, "clearance", None)
+    if rows is None:
+        return
+    actual = ClearanceRows.of(subtasks)
+    if actual != rows:
+        where = "no obstacle subtask" if actual is None else f"rows {actual.start}-{actual.stop}"
+        raise SelfmotionError(
+            f"the resolver {getattr(resolver, 'name', '?')!r} was given clearance rows "
+            f"{rows.start}-{rows.stop}, but the controller's subtasks have {where}: call "
+            "use_clearance(ClearanceRows.of(subtasks)) after changing the subtasks, or "
+            "use_clearance(None)"
+        )
+
+
 def damper_rows(
     rows: ClearanceRows, values: SubtaskValues, settings: DamperSettings
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -115,3 +145,56 @@ def damper_rows(
     g: FloatArray = -grad[near]
     h: FloatArray = s.xi * (d[near] - s.d_safe) / (s.d_influence - s.d_safe)
     return g, h, d
+
+
+# Length of the clearance part of a null-space method's kernel parameters.
+CLEARANCE_PARAMS = 7
+
+
+def clearance_params(
+    rows: ClearanceRows | None, gain: float, settings: DamperSettings | None = None
+) -> FloatArray:
+    """The parameter tail [k_c, start, stop, d_safe, L, d_s, d_i] of
+    :func:`clearance_push_into`; no rows (or k_c = 0) give start = stop = 0: no term."""
+    s = settings or DamperSettings()
+    if rows is None or gain == 0.0:
+        return np.array([0.0, 0.0, 0.0, 0.0, 1.0, s.d_safe, s.d_influence])
+    return np.array(
+        [
+            float(gain),
+            float(rows.start),
+            float(rows.stop),
+            rows.d_safe,
+            rows.length_scale,
+            s.d_safe,
+            s.d_influence,
+        ]
+    )
+
+
+@njit(cache=True)
+def clearance_push_into(
+    p: np.ndarray, beta: np.ndarray, grad: np.ndarray, out: np.ndarray
+) -> None:
+    """out += k_c sum_{d_k < d_i} ((d_i - d_k)/(d_i - d_s))^2 grad d_k (rad/s), the
+    module docstring's repulsive term; p = clearance_params(...), d_k = d_safe +
+    L beta_k (m), grad d_k = L grad beta_k (m/rad) over the rows [start, stop)."""
+    gain = p[0]
+    start = int(p[1])
+    stop = int(p[2])
+    d_safe = p[3]
+    scale = p[4]
+    d_s = p[5]
+    d_i = p[6]
+    span = d_i - d_s
+    n = out.size
+    if stop > beta.size:  # never read past beta; check_clearance_rows reports the mismatch
+        stop = beta.size
+    for k in range(start, stop):
+        d = d_safe + scale * beta[k]
+        if d >= d_i:
+            continue
+        r = (d_i - d) / span
+        c = gain * r * r * scale
+        for j in range(n):
+            out[j] += c * grad[k, j]

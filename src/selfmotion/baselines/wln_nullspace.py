@@ -1,10 +1,12 @@
 """Weighted least-norm plus a weighted null-space term.
 
-    qd_ref = J_w+ v + (I - J_w+ J) qd_s,   qd_s = k_m W^-1 grad H2(q)      (rad/s)
+    qd_ref = J_w+ v + (I - J_w+ J) qd_s,   qd_s = W^-1 (k_m grad H2(q) + qd_c)  (rad/s)
 
 W is the Chan-Dubey weight (selfmotion.baselines.wln) and H2 = sqrt(det(J J^T))
 is the manipulability (the paper's beta_8, (63)), so qd_s climbs H2 in the
-metric W. This is the solution of min (qd - qd_s)^T W (qd - qd_s) s.t. J qd = v;
+metric W; qd_c is the obstacle push of selfmotion.baselines.obstacle_constraint
+(gain k_clear), present only with clearance rows (``use_clearance``). This
+is the solution of min (qd - qd_s)^T W (qd - qd_s) s.t. J qd = v;
 W = I gives plain gradient projection on H2.
 
 This is the idea of J. Xiang, C. Zhong and W. Wei, "General-weighted
@@ -31,6 +33,12 @@ from selfmotion.baselines.common import (
     task_velocity,
 )
 from selfmotion.baselines.wln import chan_dubey_weights, memory_size, weights_error
+from selfmotion.baselines.obstacle_constraint import (
+    ClearanceRows,
+    clearance_params,
+    clearance_push_into,
+)
+from selfmotion.baselines.gradient_projection import K_CLEAR
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
 from selfmotion.step.linalg import dot_into, manipulability_gradient, weighted_pinv_blas
@@ -41,15 +49,20 @@ from selfmotion.validation import FloatArray
 
 @dataclass(frozen=True)
 class WlnNullspaceSettings:
-    """alpha: task gain (1/s); km: gain on grad H2 (rad^2 / (m^3 s) for m = 3), >= 0."""
+    """alpha: task gain (1/s); km: gain on grad H2 (rad^2 / (m^3 s) for m = 3), >= 0;
+    k_clear: gain of the obstacle push (rad^2/(m s), >= 0; acts only with
+    clearance rows, obstacle_constraint)."""
 
     alpha: tuple[float, ...] = (2.0, 2.0, 2.0)
     km: float = 20.0
+    k_clear: float = K_CLEAR
 
     def __post_init__(self) -> None:
         alpha_vector(self.alpha)
         if not np.isfinite(self.km) or self.km < 0.0:
             raise SelfmotionError("km must be a finite number >= 0")
+        if not np.isfinite(self.k_clear) or self.k_clear < 0.0:
+            raise SelfmotionError(f"k_clear must be a finite number >= 0, got {self.k_clear!r}")
 
 
 @njit(cache=True)
@@ -74,7 +87,9 @@ def resolve_wln_nullspace(
     W = chan_dubey_weights (wln), H2 = sqrt(det J J^T) (63) with its gradient
     (m^3/rad) computed here from J and the joint axes
     (linalg.manipulability_gradient; the subtask rows are not used), v (m/s)
-    the task velocity. p = [k_m, q_min (n), q_max (n)]; mem as resolve_wln's
+    the task velocity. p = [k_m, q_min (n), q_max (n)] and the clearance tail
+    of obstacle_constraint.clearance_params (qd_c, none when its rows are
+    empty); mem as resolve_wln's
     ([has_previous, previous |dH/dq| (n)], updated before the pseudo-inverse).
     e_n = zeros. INVALID_STATE for a non-finite weight, SINGULAR (qd_ref = 0)
     when J W^-1 J^T is not positive definite.
@@ -97,8 +112,16 @@ def resolve_wln_nullspace(
     if not weighted_pinv_blas(jac, w, pinv, proj, rest):
         return SINGULAR
     manipulability_gradient(jac, axes, qs, rest)
-    for i in range(n):
-        qs[i] = km * qs[i] / w[i]
+    tail = p[1 + 2 * n :]
+    if tail[2] > tail[1]:  # obstacle rows; without them the frozen logs' arithmetic
+        for i in range(n):
+            qs[i] = km * qs[i]
+        clearance_push_into(tail, beta, grad, qs)
+        for i in range(n):
+            qs[i] = qs[i] / w[i]
+    else:
+        for i in range(n):
+            qs[i] = km * qs[i] / w[i]
     dot_into(pinv, v, qd_ref)  # the products by BLAS, as numpy's @ in the old resolver
     dot_into(proj, qs, ns)
     for r in range(n):
@@ -121,13 +144,20 @@ class WlnNullspaceResolver:
         self._alpha = alpha_vector(self.settings.alpha)
         self.name = name
         self.memory = np.zeros(memory_size(self.lower.size))
+        self.clearance: ClearanceRows | None = None
+        self._params = self.kernel_spec(self.lower.size).params
+
+    def use_clearance(self, rows: ClearanceRows | None) -> None:
+        """Push away from the obstacles of these subtask rows (qd_c, obstacle_constraint)."""
+        self.clearance = rows
         self._params = self.kernel_spec(self.lower.size).params
 
     def kernel_spec(self, n: int) -> KernelSpec:
-        """resolve_wln_nullspace's p = [k_m, q_min, q_max]; memory as WLN's."""
+        """resolve_wln_nullspace's p = [k_m, q_min, q_max, clearance tail]; memory as WLN's."""
         if n != self.lower.size:
             raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
-        params = np.concatenate([[float(self.settings.km)], self.lower, self.upper])
+        tail = clearance_params(self.clearance, self.settings.k_clear)
+        params = np.concatenate([[float(self.settings.km)], self.lower, self.upper, tail])
         return KernelSpec(WLN_NULLSPACE, params, memory_size(n))
 
     def reset(self) -> None:

@@ -66,6 +66,9 @@ def simulate(
     start = time.perf_counter()
     if engine not in ("auto", "python", "compiled"):
         raise SelfmotionError(f"unknown engine {engine!r}: use 'auto', 'python' or 'compiled'")
+    from selfmotion.baselines.obstacle_constraint import check_clearance_rows
+
+    check_clearance_rows(controller.resolver, controller.subtasks)
     if engine != "python":
         from selfmotion.sim import compiled
 
