@@ -16,9 +16,9 @@ import argparse
 import dataclasses
 import time
 
+from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.bench import runner
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE, score_run
-from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.bench.obstacles import obstacle_verdict, score_clearance
 from selfmotion.bench.robots import load_robot
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
@@ -40,9 +40,7 @@ def main() -> None:
         ap.error("seed 0 is the test seed of the benchmark table: choose the gain on another")
     robot = load_robot(args.robot, None)
     gen = GeneratorSettings(families=(OBSTACLE,))
-    feasible = [
-        i for i in range(args.scenarios) if obstacle_verdict(gen, i) == "feasible"
-    ]
+    feasible = [i for i in range(args.scenarios) if obstacle_verdict(gen, i) == "feasible"]
     scenarios = [generate_scenario(robot, args.seed, i, gen) for i in feasible]
     print(f"{args.robot} seed {args.seed}: {len(scenarios)} feasible obstacle scenarios")
     print("| method | k_clear | success | contact stops | joint-limit stops | other stops |")
@@ -59,18 +57,24 @@ def main() -> None:
                 result = simulate_scenario(sc, ctrl, plant, monitor, "dynamic", engine="auto")
                 rows = ClearanceRows.of(ctrl.subtasks)
                 assert rows is not None
-                m = score_run(result, robot.lower, robot.upper, scenario=sc.name,
-                              family=OBSTACLE, controller=method, mode="dynamic",
-                              tolerance=DEFAULT_TOLERANCE,
-                              clearance=(rows, score_clearance(result, rows)))
+                m = score_run(
+                    result,
+                    robot.lower,
+                    robot.upper,
+                    scenario=sc.name,
+                    family=OBSTACLE,
+                    controller=method,
+                    mode="dynamic",
+                    tolerance=DEFAULT_TOLERANCE,
+                    clearance=(rows, score_clearance(result, rows)),
+                )
                 reason = result.stop.reason if result.stop is not None else ""
                 ok += bool(m.success)
                 contact += reason == "collision"
                 limit += reason == "joint_limit"
                 other += bool(reason) and reason not in ("collision", "joint_limit")
             n = len(scenarios)
-            print(f"| {method} | {gain:g} | {ok}/{n} | {contact} | {limit} | {other} |",
-                  flush=True)
+            print(f"| {method} | {gain:g} | {ok}/{n} | {contact} | {limit} | {other} |", flush=True)
     print(f"({time.perf_counter() - t0:.0f} s)")
 
 

@@ -125,3 +125,26 @@ def test_stale_clearance_rows_are_refused() -> None:
     for engine in ("python", "compiled"):
         with pytest.raises(SelfmotionError, match="clearance rows 8-"):
             simulate_scenario(sc, ctrl, KinematicPlant(sc.robot.n), monitor, "kinematic", engine)
+
+
+def test_solve_with_damper_stages() -> None:
+    """As given, h clipped at 0, then the slack stage, which keeps the box and
+    violates the row only as far as the box forces (qpsolvers with daqp)."""
+    from selfmotion.baselines.obstacle_constraint import solve_with_damper
+    from selfmotion.baselines.safety_layer import qp_solver
+
+    solve = qp_solver("daqp")
+    hess, lin = np.eye(2), np.array([-1.0, 0.0])  # unconstrained optimum x = (1, 0)
+    g = np.array([[1.0, 0.0]])
+    box = (np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
+    x, stage = solve_with_damper(solve, hess, lin, g, np.array([0.5]), *box, "daqp")
+    assert stage == "exact" and x == pytest.approx([0.5, 0.0], abs=1e-9)
+    lb = np.array([-1.0, -1.0])
+    x, stage = solve_with_damper(solve, hess, lin, g, np.array([-2.0]), lb, box[1], "daqp")
+    assert stage == "clipped" and x == pytest.approx([0.0, 0.0], abs=1e-9)
+    lb = np.array([0.2, -1.0])  # the box forbids x_0 <= 0: only the slack stage solves
+    x, stage = solve_with_damper(solve, hess, lin, g, np.array([-2.0]), lb, box[1], "daqp")
+    assert stage == "slack" and x == pytest.approx([0.2, 0.0], abs=1e-6)
+    empty = (np.array([0.5, 0.0]), np.array([0.4, 1.0]))
+    x, stage = solve_with_damper(solve, hess, lin, g, np.array([-2.0]), *empty, "daqp")
+    assert x is None and stage == "failed"

@@ -44,7 +44,6 @@ from selfmotion.step.methods import GRADIENT_PROJECTION, KernelSpec
 from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray
 
-
 # rad^2/(m s): the obstacle push gain (docs/obstacles.md section 9 says how it was chosen).
 K_CLEAR = 4.0
 

@@ -21,6 +21,14 @@ d_k and grad d_k are read from the subtask rows of an ObstacleSubtask
 d_safe) / L, through :class:`ClearanceRows`; the resolvers (qp, safe_qp, the
 safety layer) are given the rows with ``use_clearance``.
 
+When the damper rows and the joint box leave no solution (the arm approaches an
+obstacle faster than the box lets it brake, e.g. safe_qp's rate limit), the
+QP methods solve :func:`solve_with_damper`'s sequence: the rows as they are,
+then with h clipped at 0 (do not approach), then with a slack s >= 0 on each
+row, G qd - s <= max(h, 0), at the cost (rho/2) |s|^2 (rho = SLACK_WEIGHT
+times the largest diagonal entry of the QP's Hessian): the box is always
+kept, the damper is violated as little as the box allows.
+
 The null-space methods (gradient projection, WLN + null space) take the same
 rows as a repulsive null-space term instead (:func:`clearance_push_into`):
 
@@ -36,7 +44,7 @@ the Python loop run the same term.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -173,9 +181,7 @@ def clearance_params(
 
 
 @njit(cache=True)
-def clearance_push_into(
-    p: np.ndarray, beta: np.ndarray, grad: np.ndarray, out: np.ndarray
-) -> None:
+def clearance_push_into(p: np.ndarray, beta: np.ndarray, grad: np.ndarray, out: np.ndarray) -> None:
     """out += k_c sum_{d_k < d_i} ((d_i - d_k)/(d_i - d_s))^2 grad d_k (rad/s), the
     module docstring's repulsive term; p = clearance_params(...), d_k = d_safe +
     L beta_k (m), grad d_k = L grad beta_k (m/rad) over the rows [start, stop)."""
@@ -198,3 +204,53 @@ def clearance_push_into(
         c = gain * r * r * scale
         for j in range(n):
             out[j] += c * grad[k, j]
+
+
+# The slack weight of the last stage of solve_with_damper, relative to the
+# largest diagonal entry of the QP's Hessian: a violation of 1 mm/s costs as
+# much as a task-velocity error of 1 m/s at this ratio, so the slack is used
+# only as far as the box forces it.
+SLACK_WEIGHT = 1e6
+
+QpSolve = Callable[..., "FloatArray | None"]
+
+
+def solve_with_damper(
+    solve: QpSolve,
+    hess: FloatArray,
+    lin: FloatArray,
+    g: FloatArray,
+    h: FloatArray,
+    lb: FloatArray,
+    ub: FloatArray,
+    solver: str,
+) -> tuple[FloatArray | None, str]:
+    """min 1/2 x^T H x + c^T x s.t. lb <= x <= ub and the damper rows G x <= h, by
+    the module docstring's sequence (as given, h clipped at 0, slack); ``solve``
+    is qpsolvers.solve_qp. Returns (x or None when even the slack problem fails,
+    i.e. the box is empty, and the stage used: "exact", "clipped", "slack" or
+    "failed")."""
+
+    def finite(x: FloatArray | None) -> FloatArray | None:
+        return x if x is not None and bool(np.all(np.isfinite(x))) else None
+
+    if g.size == 0:
+        return finite(solve(hess, lin, lb=lb, ub=ub, solver=solver)), "exact"
+    clipped = np.maximum(h, 0.0)
+    for stage, rhs in (("exact", h), ("clipped", clipped)):
+        sol = finite(solve(hess, lin, G=g, h=rhs, lb=lb, ub=ub, solver=solver))
+        if sol is not None:
+            return sol, stage
+    n, k = hess.shape[0], g.shape[0]
+    rho = SLACK_WEIGHT * float(np.max(np.diag(hess)))
+    big_h = np.zeros((n + k, n + k))
+    big_h[:n, :n] = hess
+    big_h[n:, n:] = rho * np.eye(k)
+    big_c = np.concatenate([lin, np.zeros(k)])
+    big_g = np.hstack([g, -np.eye(k)])
+    big_lb = np.concatenate([lb, np.zeros(k)])
+    big_ub = np.concatenate([ub, np.full(k, np.inf)])
+    sol = finite(solve(big_h, big_c, G=big_g, h=clipped, lb=big_lb, ub=big_ub, solver=solver))
+    if sol is None:
+        return None, "failed"
+    return sol[:n], "slack"

@@ -55,7 +55,12 @@ from selfmotion.baselines.common import (
     no_reference,
     task_velocity,
 )
-from selfmotion.baselines.obstacle_constraint import ClearanceRows, DamperSettings, damper_rows
+from selfmotion.baselines.obstacle_constraint import (
+    ClearanceRows,
+    DamperSettings,
+    damper_rows,
+    solve_with_damper,
+)
 from selfmotion.control.base import Resolution, ResolverInput, StepStatus
 from selfmotion.errors import SelfmotionError
 from selfmotion.step.linalg import box_qp
@@ -249,6 +254,7 @@ class QpResolver:
         self.memory = np.zeros(memory_size(self.lower.size))
         self._params = self._spec(self.lower.size).params
         self.clearance: ClearanceRows | None = None
+        self.last_stage = ""  # solve_with_damper's stage of the last step with rows
 
     def use_clearance(self, rows: ClearanceRows | None) -> None:
         """Constrain the obstacle distances in these subtask rows (module docstring)."""
@@ -308,16 +314,9 @@ class QpResolver:
         if s.posture_cost > 0.0:
             lin = lin - s.posture_cost * s.posture_gain * dt * (0.5 * (self.lower + self.upper) - q)
         g, h, _ = damper_rows(self.clearance, inp.subtasks, s.damper)
-        solve = qp_solver("daqp")
-        sol = None
-        for rhs in (h, np.maximum(h, 0.0)):
-            sol = solve(
-                hess, lin, G=g if g.size else None, h=rhs * dt if g.size else None,
-                lb=lb, ub=ub, solver="daqp",
-            )
-            if sol is not None and np.all(np.isfinite(sol)):
-                break
-            sol = None
+        sol, self.last_stage = solve_with_damper(
+            qp_solver("daqp"), hess, lin, g, h * dt, lb, ub, "daqp"
+        )
         if sol is None:
             return no_reference(inp, "the QP with the obstacle damper has no solution (daqp)")
         dq = np.clip(np.asarray(sol, dtype=float), lb, ub)

@@ -18,7 +18,8 @@ across; this one parks it a margin inside. mu = 1e-6 (m^2) and the solver
 Obstacles (``use_clearance``): the velocity damper of
 :mod:`selfmotion.baselines.obstacle_constraint`, G qd <= h, joins the box
 (same parameters and the same fallback as in ``qp``: if infeasible, h clipped
-at 0, then no reference).
+at 0, then a slack on the rows, obstacle_constraint.solve_with_damper; no
+reference only if the box itself is empty).
 """
 
 from __future__ import annotations
@@ -29,7 +30,12 @@ import numpy as np
 
 from selfmotion.baselines.common import alpha_vector, check_limits, no_reference, task_velocity
 from selfmotion.baselines.joint_bounds import BoundSettings, JointBounds
-from selfmotion.baselines.obstacle_constraint import ClearanceRows, DamperSettings, damper_rows
+from selfmotion.baselines.obstacle_constraint import (
+    ClearanceRows,
+    DamperSettings,
+    damper_rows,
+    solve_with_damper,
+)
 from selfmotion.baselines.safety_layer import qp_solver
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
@@ -72,6 +78,7 @@ class SafeQpResolver:
         self._solve_qp = qp_solver(self.settings.solver)
         self._prev: FloatArray | None = None
         self.clearance: ClearanceRows | None = None
+        self.last_stage = ""  # solve_with_damper's stage of the last step with rows
 
     def use_clearance(self, rows: ClearanceRows | None) -> None:
         """Constrain the obstacle distances in these subtask rows (module docstring)."""
@@ -92,15 +99,9 @@ class SafeQpResolver:
             sol = self._solve_qp(hess, lin, lb=lb, ub=ub, solver=s.solver)
         else:
             g, h, _ = damper_rows(self.clearance, inp.subtasks, s.damper)
-            sol = None
-            for rhs in (h, np.maximum(h, 0.0)):
-                sol = self._solve_qp(
-                    hess, lin, G=g if g.size else None, h=rhs if g.size else None,
-                    lb=lb, ub=ub, solver=s.solver,
-                )
-                if sol is not None and np.all(np.isfinite(sol)):
-                    break
-                sol = None
+            sol, self.last_stage = solve_with_damper(
+                self._solve_qp, hess, lin, g, h, lb, ub, s.solver
+            )
         if sol is None or not np.all(np.isfinite(sol)):
             return no_reference(inp, f"the QP solver {s.solver!r} found no solution")
         qd: FloatArray = np.clip(np.asarray(sol, dtype=float), lb, ub)

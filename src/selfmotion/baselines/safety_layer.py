@@ -30,8 +30,9 @@ Obstacles (``use_clearance``): the velocity damper of
 :mod:`selfmotion.baselines.obstacle_constraint`, G qd <= h (G = -grad d_k,
 h = xi (d_k - d_s) / (d_i - d_s) for the pairs nearer than d_i), joins the
 box; the layer is the identity when qd_in meets both. If the QP is
-infeasible it is solved again with h clipped at 0 (do not approach); if that
-fails too, qd_in clipped into the box (as without obstacles).
+infeasible it is solved again with h clipped at 0 (do not approach), then with
+a slack on the rows (obstacle_constraint.solve_with_damper); if that fails too
+(an empty box), qd_in clipped into the box (as without obstacles).
 
 The rate limit starts, at the first step after ``reset``, from the measured
 joint velocity. The inner's weights w and null-space error e_n are passed
@@ -46,7 +47,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from selfmotion.baselines.joint_bounds import BoundSettings, JointBounds
-from selfmotion.baselines.obstacle_constraint import ClearanceRows, DamperSettings, damper_rows
+from selfmotion.baselines.obstacle_constraint import (
+    ClearanceRows,
+    DamperSettings,
+    damper_rows,
+    solve_with_damper,
+)
 from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
 from selfmotion.errors import SelfmotionError
 from selfmotion.validation import FloatArray
@@ -101,6 +107,7 @@ class SafeResolver:
         self._prev: FloatArray | None = None
         self.last_active = np.zeros(self.bounds.lower.size, dtype=bool)
         self.clearance: ClearanceRows | None = None
+        self.last_stage = ""  # solve_with_damper's stage of the last step with rows
 
     def use_clearance(self, rows: ClearanceRows | None) -> None:
         """Constrain the obstacle distances in these subtask rows (module docstring);
@@ -132,17 +139,15 @@ class SafeResolver:
         n = qd_in.size
         hess = jac.T @ jac + self.settings.damping * np.eye(n)
         lin = -hess @ qd_in
-        rhs_tries: list[FloatArray | None] = [None]
-        if rows and h is not None:
-            rhs_tries = [h, np.maximum(h, 0.0)]
-        sol = None
-        for rhs in rhs_tries:
-            sol = self._solve_qp(
-                hess, lin, G=g if rows else None, h=rhs, lb=lb, ub=ub, solver=self.settings.solver
+        if rows:
+            assert g is not None and h is not None
+            sol, self.last_stage = solve_with_damper(
+                self._solve_qp, hess, lin, g, h, lb, ub, self.settings.solver
             )
-            if sol is not None and np.all(np.isfinite(sol)):
-                break
-            sol = None
+        else:
+            sol = self._solve_qp(hess, lin, lb=lb, ub=ub, solver=self.settings.solver)
+            if sol is not None and not np.all(np.isfinite(sol)):
+                sol = None
         if sol is None:
             sol = qd_in
         # The solver meets the box to its tolerance only.

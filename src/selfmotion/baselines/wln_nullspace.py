@@ -32,13 +32,13 @@ from selfmotion.baselines.common import (
     no_reference,
     task_velocity,
 )
-from selfmotion.baselines.wln import chan_dubey_weights, memory_size, weights_error
+from selfmotion.baselines.gradient_projection import K_CLEAR
 from selfmotion.baselines.obstacle_constraint import (
     ClearanceRows,
     clearance_params,
     clearance_push_into,
 )
-from selfmotion.baselines.gradient_projection import K_CLEAR
+from selfmotion.baselines.wln import chan_dubey_weights, memory_size, weights_error
 from selfmotion.control.base import Resolution, ResolverInput
 from selfmotion.errors import SelfmotionError
 from selfmotion.step.linalg import dot_into, manipulability_gradient, weighted_pinv_blas
