@@ -19,10 +19,11 @@ import time
 from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.bench import runner
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE, score_run
-from selfmotion.bench.obstacles import obstacle_verdict, score_clearance
+from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.scenarios.obstacle import OBSTACLE
+from selfmotion.scene_setup import score_clearance
 from selfmotion.sim.loop import simulate_scenario
 
 METHODS = ("gradient_projection", "wln_nullspace")

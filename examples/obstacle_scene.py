@@ -6,7 +6,7 @@ obstacles and one that avoids them, and draw the pictures:
 writes fig8.png (pose sequences with the obstacles, one panel per method),
 motion.gif and clearance.png (link-obstacle distances over time). Every method
 gets the benchmark's obstacle subtask and collision monitor
-(selfmotion.bench.obstacles.add_scene); ``dls`` ignores the subtask, the
+(selfmotion.scene_setup.add_scene); ``dls`` ignores the subtask, the
 conventional APF acts on it. The MuJoCo pictures need the WAM (the MJCF
 generator builds the WAM from its DH table).
 """
@@ -17,11 +17,11 @@ import argparse
 from pathlib import Path
 
 from selfmotion.baselines import registry
-from selfmotion.bench.obstacles import D_SAFE, add_scene
 from selfmotion.mujoco import render
 from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
 from selfmotion.report.figures import clearance_over_time
 from selfmotion.scenarios.files import load_scenario
+from selfmotion.scene_setup import D_SAFE, add_scene
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
 

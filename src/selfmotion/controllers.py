@@ -123,7 +123,9 @@ def run_scenario(
     the scenario (:meth:`Scenario.validated`), ``kind``, ``mode``, the
     options and ``torque_limit`` (N m, one finite positive limit per joint;
     dynamic mode only, since a kinematic run forms no torque). Failures
-    while the run steps are stops (``result.stop``), not exceptions.
+    while the run steps are stops (``result.stop``), not exceptions. A
+    scenario with a ``scene`` gets the obstacle subtask after (62), (63) and
+    the contact stop (selfmotion.scene_setup.add_scene), as in the benchmark.
     """
     if not isinstance(scenario, Scenario):
         raise SelfmotionError(f"scenario must be a Scenario, got {type(scenario).__name__}")
@@ -142,6 +144,12 @@ def run_scenario(
         if mode == "dynamic"
         else KinematicPlant(robot.n)
     )
-    monitor = SafetyMonitor(robot.lower, robot.upper, torque_limit)
+    monitor: SafetyMonitor
+    if scenario.scene is not None:  # the obstacle subtask and the contact stop
+        from selfmotion.scene_setup import add_scene
+
+        monitor, _ = add_scene(controller, scenario, torque_limit)
+    else:
+        monitor = SafetyMonitor(robot.lower, robot.upper, torque_limit)
     loop = options.loop if options is not None else "auto"
     return simulate_scenario(scenario, controller, plant, monitor, mode, loop)

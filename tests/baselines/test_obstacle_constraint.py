@@ -14,8 +14,8 @@ from selfmotion.baselines.obstacle_constraint import (
     clearance_push_into,
     damper_rows,
 )
-from selfmotion.bench.obstacles import add_scene
 from selfmotion.errors import SelfmotionError
+from selfmotion.scene_setup import add_scene
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant
 from selfmotion.sim.safety import SafetyMonitor

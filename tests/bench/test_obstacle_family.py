@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
-from selfmotion.bench.obstacles import D_SAFE, add_scene, cached_collision_model, obstacle_verdict
+from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.runner import run_single
 from selfmotion.bench.summary import obstacle_summary, summarize_runs
@@ -24,6 +24,7 @@ from selfmotion.scenarios.obstacle import (
     is_infeasible_index,
 )
 from selfmotion.scenarios.paper import Scenario
+from selfmotion.scene_setup import D_SAFE, add_scene, cached_collision_model
 
 # The elbow-ball run of docs/obstacles.md section 6 (tests/sim/test_collision.py).
 Q0 = np.array([0.0, 0.7, 0.0, 1.9, 0.0, 0.4, 0.0])

@@ -2,7 +2,7 @@
 
 success = completed (t_final reached, no stop) AND every logged q inside its
 limits AND every beta_i > 0 at every logged step AND |e(t_end)| < tolerance.
-With a scene (the ``obstacle`` family, selfmotion.bench.obstacles) success
+With a scene (the ``obstacle`` family, selfmotion.scene_setup) success
 also requires no contact (``contact``: the run stopped with ``collision``);
 beta_i there means the paper's subtasks (62), (63) only: the obstacle
 subtask's beta = d - d_safe is scored as ``min_clearance`` (m, the smallest
@@ -38,7 +38,7 @@ from selfmotion.sim.loop import RunResult
 from selfmotion.validation import FloatArray
 
 if TYPE_CHECKING:
-    from selfmotion.bench.obstacles import ClearanceScore
+    from selfmotion.scene_setup import ClearanceScore
 
 DEFAULT_TOLERANCE = 0.01  # m: final tracking error under which a run counts as successful
 

@@ -17,7 +17,7 @@ batch, on the same workers, and each row gets its scenario's verdict in
 ``feasible`` ("" without).
 
 A scenario with a scene (the ``obstacle`` family) gets the obstacle subtask,
-the damper rows and the collision monitor of selfmotion.bench.obstacles, and
+the damper rows and the collision monitor of selfmotion.scene_setup, and
 its rows the clearance columns and ``obstacle_feasible``.
 
 Timing columns. On the Python loop (``loop`` "python") ``resolve_us_*`` and
@@ -41,13 +41,14 @@ from selfmotion.baselines import registry
 from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.bench.feasibility import FeasibilityOptions, FeasibilityResult
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE, RunMetrics, score_run
-from selfmotion.bench.obstacles import add_scene, obstacle_verdict, score_clearance
+from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
 from selfmotion.engines import Engine, ProcessEngine, make_engine
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.scenarios.paper import Scenario
+from selfmotion.scene_setup import add_scene, score_clearance
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
@@ -104,7 +105,7 @@ def _setup(scenario: Scenario, controller: str, mode: str) -> tuple[Any, Plant, 
         plant = RigidBodyPlant(robot, scenario.plant_substeps)
     else:
         plant = KinematicPlant(robot.n)
-    if scenario.scene is not None:  # the obstacle family (selfmotion.bench.obstacles)
+    if scenario.scene is not None:  # the obstacle family (selfmotion.scene_setup)
         monitor, _ = add_scene(ctrl, scenario)
         return ctrl, plant, monitor
     return ctrl, plant, SafetyMonitor(robot.lower, robot.upper)

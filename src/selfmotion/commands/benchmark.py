@@ -311,7 +311,7 @@ def _write(
         )
     )
     if "obstacle" in summary:
-        from selfmotion.bench.obstacles import D_SAFE
+        from selfmotion.scene_setup import D_SAFE
 
         written.append(
             plots.clearance_distributions(

@@ -90,5 +90,8 @@ def run(args: argparse.Namespace) -> int:
         result = reproduce(settings)
         md = write_reproduction(result, out)
     print(md)
-    print(f"wrote {out}/fig4a.png, fig4b.png, fig5.png, weights.png, summary.json, summary.md")
+    scene = ", clearance.png" if result.clearance is not None else ""
+    print(
+        f"wrote {out}/fig4a.png, fig4b.png, fig5.png, weights.png{scene}, summary.json, summary.md"
+    )
     return 0

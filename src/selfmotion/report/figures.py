@@ -90,10 +90,14 @@ def joint_angles(
     return path
 
 
-def subtask_functions(logs: Mapping[str, RunLog], path: Path, title: str) -> Path:
-    """Fig. 4(b): beta_1..beta_8 of each controller; the objective is beta_i > 0."""
+def subtask_functions(
+    logs: Mapping[str, RunLog], path: Path, title: str, count: int | None = None
+) -> Path:
+    """Fig. 4(b): beta_1..beta_8 of each controller; the objective is beta_i > 0.
+    ``count``: plot the first ``count`` columns only (the paper's, when obstacle
+    rows follow; clearance_over_time draws those)."""
     first = next(iter(logs.values()))
-    j = first.beta.shape[1]
+    j = first.beta.shape[1] if count is None else count
     fig, axes_ = plt.subplots(j, 1, figsize=(7, 1.2 * j + 0.8), sharex=True)
     axes: Any = axes_
     for i, ax in enumerate(axes):

@@ -3,10 +3,12 @@ failure during a run as a stop, not an exception."""
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 
+from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.controllers import paper_subtasks
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.paper import Scenario
@@ -52,16 +54,23 @@ def limit_margin(q: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatAr
     return np.minimum(q - lower, upper - q)
 
 
-def summarize(result: RunResult, lower: FloatArray, upper: FloatArray) -> dict[str, Any]:
+def summarize(
+    result: RunResult,
+    lower: FloatArray,
+    upper: FloatArray,
+    clearance: ClearanceRows | None = None,
+) -> dict[str, Any]:
     """The fields of summary.json for one controller.
 
     status, stop_time (s or None), stop_reason, stop_joint (1-based or None),
     min_beta (per beta_i, min over the run), min_limit_margin (rad),
-    final_error (m, |e| at the last logged sample), cost_C (33), wall_time (s).
+    final_error (m, |e| at the last logged sample), cost_C (33), wall_time (s);
+    with the obstacle rows ``clearance`` of a scene also ``clearance``:
+    contact (a collision stop), min_clearance (m) and its body|obstacle pair.
     """
     log = result.log
     stop = result.stop
-    return {
+    out: dict[str, Any] = {
         "status": result.status,
         "stop_time": None if stop is None else float(stop.time),
         "stop_reason": None if stop is None else stop.reason,
@@ -73,3 +82,8 @@ def summarize(result: RunResult, lower: FloatArray, upper: FloatArray) -> dict[s
         "t_end": float(log.t[-1]),
         "wall_time": float(result.wall_time),
     }
+    if clearance is not None and log.beta.shape[1] >= clearance.stop:
+        from selfmotion.scene_setup import score_clearance
+
+        out["clearance"] = dataclasses.asdict(score_clearance(result, clearance))
+    return out

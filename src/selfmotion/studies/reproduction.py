@@ -14,7 +14,15 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.controllers import ControllerOptions, Kind, Mode, build_controller, run_scenario
+from selfmotion.baselines.obstacle_constraint import ClearanceRows
+from selfmotion.controllers import (
+    ControllerOptions,
+    Kind,
+    Mode,
+    build_controller,
+    paper_subtasks,
+    run_scenario,
+)
 from selfmotion.errors import SelfmotionError
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.loop import RunResult
@@ -65,6 +73,8 @@ class ReproductionResult:
     scenario: Scenario
     runs: dict[Kind, RunResult]
     summary: dict[str, Any]
+    clearance: ClearanceRows | None = None
+    """The obstacle rows of the logged beta for a scenario with a scene."""
 
     @property
     def paper(self) -> bool:
@@ -124,12 +134,22 @@ def reproduce(settings: ReproductionSettings) -> ReproductionResult:
         "torque_limit": None if torque_limit is None else torque_limit.tolist(),
     }
     runs: dict[Kind, RunResult] = {}
+    rows = None
+    if scenario.scene is not None:
+        from selfmotion.scene_setup import scene_rows
+
+        rows = scene_rows(scenario, paper_subtasks(scenario))
     for kind in KINDS:
         try:
             result = run_scenario(scenario, kind, settings.mode, options, torque_limit)
         except SelfmotionError as exc:  # raised while stepping: an outcome, not bad input
             result = failed_run(scenario, kind, settings.mode, exc)
         runs[kind] = result
-        summary[kind] = summarize(result, robot.lower, robot.upper)
+        summary[kind] = summarize(result, robot.lower, robot.upper, rows)
+    if rows is not None:
+        summary["d_safe"] = rows.d_safe
+        summary["paper_rows"] = rows.start  # min_beta's first entries: (62), (63)
     summary["paper"] = None if settings.scenario_file is not None else PAPER_CLAIMS
-    return ReproductionResult(settings=settings, scenario=scenario, runs=runs, summary=summary)
+    return ReproductionResult(
+        settings=settings, scenario=scenario, runs=runs, summary=summary, clearance=rows
+    )
