@@ -46,12 +46,14 @@ from selfmotion.bench.robots import load_robot
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
 from selfmotion.engines import Engine, ProcessEngine, make_engine
 from selfmotion.errors import SelfmotionError
+from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.scene_setup import add_scene, score_clearance
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
+from selfmotion.validation import check_horizon
 
 MODES = ("dynamic", "kinematic")
 LOOPS = ("auto", "python", "compiled")
@@ -198,14 +200,23 @@ def run_single(
 _STATE: dict[str, Any] = {}
 
 
+def _arm(config: BenchmarkConfig) -> RobotModel:
+    """The arm of ``config``, loaded once per process (preflight, the parent's
+    scenario names and every worker's scenarios share it)."""
+    arms: dict[tuple[str, str | None], RobotModel] = _STATE.setdefault("arms", {})
+    key = (config.robot, config.ee_frame)
+    if key not in arms:
+        arms[key] = load_robot(*key)
+    return arms[key]
+
+
 def _scenario(config: BenchmarkConfig, index: int) -> Scenario:
     cache: dict[int, Scenario] = _STATE.setdefault("scenarios", {})
     if _STATE.get("config") != config:
         _STATE["config"] = config
-        _STATE["robot"] = load_robot(config.robot, config.ee_frame)
         cache.clear()
     if index not in cache:
-        cache[index] = generate_scenario(_STATE["robot"], config.seed, index, config.generator)
+        cache[index] = generate_scenario(_arm(config), config.seed, index, config.generator)
     return cache[index]
 
 
@@ -222,7 +233,7 @@ def _job(args: tuple[BenchmarkConfig, int, str]) -> dict[str, Any]:
 
 def scenario_names(config: BenchmarkConfig) -> list[str]:
     """The name of every scenario of ``config``, by index (generated here)."""
-    robot = load_robot(config.robot, config.ee_frame)
+    robot = _arm(config)
     return [
         generate_scenario(robot, config.seed, i, config.generator).name
         for i in range(config.scenarios)
@@ -236,8 +247,7 @@ def jobs_of(config: BenchmarkConfig) -> list[tuple[BenchmarkConfig, int, str]]:
 
 def _check_compiled(cfg: BenchmarkConfig) -> None:
     """With ``loop="compiled"``, fail here (once) for methods with no compiled form."""
-    robot = load_robot(cfg.robot, cfg.ee_frame)
-    scenario = generate_scenario(robot, cfg.seed, 0, cfg.generator)
+    scenario = generate_scenario(_arm(cfg), cfg.seed, 0, cfg.generator)
     missing = {c: no_compiled_form(scenario, c, cfg.mode) for c in cfg.controller_names()}
     bad = [f"{c} ({why})" for c, why in missing.items() if why is not None]
     if bad:
@@ -248,10 +258,13 @@ def _check_compiled(cfg: BenchmarkConfig) -> None:
 
 
 def preflight(config: BenchmarkConfig) -> BenchmarkConfig:
-    """Every check of ``config`` that needs no run (the robot loads; with
-    ``loop="compiled"`` every method has a compiled loop); the validated config."""
+    """Every check of ``config`` that needs no run (the fields; the robot loads;
+    the horizon's log fits in memory; with ``loop="compiled"`` every method has
+    a compiled loop); the validated config. Raises :class:`SelfmotionError`."""
     cfg = config.validated()
-    load_robot(cfg.robot, cfg.ee_frame)  # fail early, in the parent, on a bad robot
+    robot = _arm(cfg)  # fail early, in the parent, on a bad robot
+    gen = cfg.generator
+    check_horizon(gen.t_final, gen.dt, robot.n, "--t-final", "--dt")
     if cfg.loop == "compiled":
         _check_compiled(cfg)
     return cfg

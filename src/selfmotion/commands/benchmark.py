@@ -15,15 +15,14 @@ from selfmotion.baselines import registry
 from selfmotion.bench import plots
 from selfmotion.bench.feasibility import FeasibilityOptions
 from selfmotion.bench.metrics import DEFAULT_TOLERANCE
-from selfmotion.bench.robots import load_robot
 from selfmotion.bench.runner import (
     ENGINES,
     LOOPS,
     MODES,
     BenchmarkConfig,
     BenchmarkResult,
-    _check_compiled,
     controllers_for,
+    preflight,
     run_benchmark,
 )
 from selfmotion.bench.summary import (
@@ -51,7 +50,6 @@ from selfmotion.validation import (
     TOLERANCE,
     WORKERS,
     check_folder_path,
-    check_horizon,
     cli_number,
 )
 
@@ -215,10 +213,7 @@ def run(args: argparse.Namespace) -> int:
     # written: the arm, the horizon's memory, the methods' compiled forms
     # (--loop compiled), the cache folder, and for --resume the earlier run's
     # settings (a refused resume leaves the folder as it was, and creates none).
-    robot = load_robot(args.robot, args.ee_frame)
-    check_horizon(args.t_final, args.dt, robot.n, "--t-final", "--dt")
-    if config.loop == "compiled":
-        _check_compiled(config)
+    preflight(config)
     if args.feasibility_cache is not None:
         check_folder_path(args.feasibility_cache, "--feasibility-cache")
     options = None if args.no_feasibility else FeasibilityOptions(cache=args.feasibility_cache)

@@ -79,11 +79,12 @@ def _fsync(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def atomic(path: str | Path) -> Iterator[Path]:
+def atomic(path: str | Path, record: bool = True) -> Iterator[Path]:
     """Yield a temporary path to write ``path``'s content to; on a clean exit it
-    is synced and renamed onto ``path`` (and recorded in the open run of that
-    folder, if any), on an exception removed. An OSError becomes one
-    :class:`SelfmotionError` naming the file."""
+    is synced and renamed onto ``path`` (and, with ``record``, recorded in the
+    open run of that folder, if any: the manifest itself is not), on an
+    exception removed. An OSError becomes one :class:`SelfmotionError` naming
+    the file."""
     target = Path(path)
     tmp = _temporary(target)
     try:
@@ -91,7 +92,8 @@ def atomic(path: str | Path) -> Iterator[Path]:
         _fsync(tmp)
         with deferred_sigint():
             os.replace(tmp, target)
-            _record(target)
+            if record:
+                _record(target)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         raise SelfmotionError(f"cannot write {target}: {exc.strerror or exc}") from None
@@ -369,18 +371,8 @@ class RunOutput:
     def _write_manifest(self, final: bool = False) -> None:
         if not self._open:
             return
-        target = self.folder / MANIFEST
-        tmp = _temporary(target)
-        try:
+        with atomic(self.folder / MANIFEST, record=False) as tmp:
             tmp.write_text(json.dumps(self.manifest(final), indent=2, default=str))
-            with deferred_sigint():
-                os.replace(tmp, target)
-        except OSError as exc:
-            tmp.unlink(missing_ok=True)
-            raise SelfmotionError(f"cannot write {target}: {exc.strerror or exc}") from None
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
 
     # -- life cycle ----------------------------------------------------------
 
