@@ -168,6 +168,40 @@ def test_the_global_plan_wins_a_scenario_that_needs_an_elbow_flip():
     assert m.final_error < 0.005 and m.min_limit_margin > 0.004
 
 
+def _global_knot_errors(resolver: LookaheadResolver, scenario) -> np.ndarray:
+    plan = resolver.solve_global(0.0, scenario.q0, scenario.qd0)
+    assert plan is not None
+    x = np.array([resolver.robot.forward_kinematics(q) for q in plan.q.T])
+    t = np.minimum(plan.start + plan.h * np.arange(plan.q.shape[1]), scenario.t_final)
+    xd = np.array([scenario.trajectory(float(tk))[0] for tk in t])
+    return np.linalg.norm(x - xd, axis=1)
+
+
+def test_the_centred_rollout_keeps_the_global_plan_on_the_path():
+    """panda-0153-near_singular (seed 0, 4 s): from the plain DLS rollout the global
+    plan reaches x_d(T) but leaves the path by 5.9 cm at t = 3.8 s to swing round
+    (the windows then followed neither, final error 3.3 cm); the same stage from the
+    limit-centred rollout never moves more than 1 cm away from the path (the knot
+    error above its running minimum: the start error decaying does not count)."""
+    from dataclasses import replace
+
+    from selfmotion.bench.robots import load_robot
+    from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
+
+    robot = load_robot("panda")
+    scenario = generate_scenario(robot, 0, 153, GeneratorSettings())
+    assert scenario.name == "panda-0153-near_singular"
+    errs = {}
+    for k in (0.0, 0.5):
+        r = registry.build_task_controller("lookahead", scenario).resolver
+        assert isinstance(r, LookaheadResolver)
+        r.settings = replace(r.settings, centring=k)
+        err = _global_knot_errors(r, scenario)
+        errs[k] = float(np.max(err - np.minimum.accumulate(err)))
+    assert errs[0.0] > 0.03  # the plain rollout's plan leaves the path
+    assert errs[0.5] < 0.01
+
+
 def test_settings_are_checked():
     from selfmotion.errors import SelfmotionError
 
@@ -179,6 +213,8 @@ def test_settings_are_checked():
         LookaheadSettings(knots=1)
     with pytest.raises(SelfmotionError, match="terminal_weight"):
         LookaheadSettings(terminal_weight=-1.0)
+    with pytest.raises(SelfmotionError, match="centring"):
+        LookaheadSettings(centring=-1.0)
     with pytest.raises(SelfmotionError, match="clock"):
         LookaheadSettings(clock="sundial")
     with pytest.raises(SelfmotionError, match="global_max_iter"):

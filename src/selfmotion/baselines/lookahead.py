@@ -173,6 +173,7 @@ class LookaheadSettings:
     global_tol: float = 1e-6
     global_max_iter: int = 300
     global_budget: float = 60.0
+    centring: float = 0.5
     terminal_weight: float = 1.0
     clock: str = "cpu"
     bounds: BoundSettings = field(default_factory=BoundSettings)
@@ -209,6 +210,8 @@ class LookaheadSettings:
                 f"max_iter and global_max_iter must be >= 1, got {self.max_iter},"
                 f" {self.global_max_iter}"
             )
+        if not np.isfinite(self.centring) or self.centring < 0.0:
+            raise SelfmotionError(f"centring must be >= 0, got {self.centring}")
         if not np.isfinite(self.terminal_weight) or self.terminal_weight < 0.0:
             raise SelfmotionError(f"terminal_weight must be >= 0, got {self.terminal_weight}")
         if self.margin < 0.0 or self.regulariser < 0.0 or self.position_gain < 0.0:
@@ -519,6 +522,7 @@ class LookaheadResolver:
         self._prev: FloatArray | None = None
         self.global_: Plan | None = None  # the plan over the whole horizon, before the motion
         self.global_reaches = False  # it ends within stuck_error / 2 of x_d(T)
+        self.global_centred = False  # the centred-rollout stage ran (solve_global)
         self.global_time = float("nan")  # s, wall time of its solve
         self.global_final_error = float("nan")  # m, |x(q_g(T)) - x_d(T)| of that plan
         self.fallback_law.reset()
@@ -595,11 +599,15 @@ class LookaheadResolver:
         big_n: int,
         h: float,
         box: tuple[FloatArray, FloatArray],
+        centring: float = 0.0,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(q, qd, u) knots of a kinematic DLS rollout (lambda 0.05 m, gain 5 1/s) from
-        ``start``, ``big_n`` intervals of h, clipped to the velocity bound and the box."""
+        ``start``, ``big_n`` intervals of h, clipped to the velocity bound and the box.
+        ``centring`` k (rad^2/s) adds k (I - J# J) g, g_i = -(q_i - mid_i) / half_i^2,
+        a null-space pull toward the middle of the box (0: plain DLS)."""
         robot = self.robot
         lo, hi = box
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         q = np.clip(q0, lo, hi)
         knots = np.empty((robot.n, big_n + 1))
         knots[:, 0] = q0
@@ -612,7 +620,11 @@ class LookaheadResolver:
                 x_d, xd_d = self.trajectory(float(t))
                 kin = robot.kinematics(q)
                 v = np.asarray(xd_d) + 5.0 * (np.asarray(x_d) - kin.x)
-                qd = damped_inverse(kin.jacobian, 0.05) @ v
+                jp = damped_inverse(kin.jacobian, 0.05)
+                qd = jp @ v
+                if centring > 0.0:
+                    g = -(q - mid) / half**2
+                    qd = qd + centring * (g - jp @ (kin.jacobian @ g))
                 q = np.clip(q + (h / sub) * np.clip(qd, -self.v_max, self.v_max), lo, hi)
             knots[:, j] = q
         return first_guess(knots, h, qd0, self.v_max, self.a_max)
@@ -816,6 +828,10 @@ class LookaheadResolver:
         if that does not reach either, (3) the final error alone from a smooth joint
         path toward a goal configuration of x_d(T) (:meth:`goal`, ``goal_starts``
         starts); after a reaching (2) or (3), (4) tracking again with 100 w_T from it.
+        When the plan of (1) leaves the path (its knot error rises more than
+        stuck_error above its running minimum), (1) is solved again from a rollout
+        with the null-space pull toward the box's middle (``centring``) and the
+        better plan is kept.
         Kept: among the plans that pass :meth:`check_plan`, one that reaches with the
         lowest RMS knot error, else the lowest final error. The receding windows then
         pull their last knot toward it (``terminal_weight``) and take their warm-start
@@ -833,7 +849,7 @@ class LookaheadResolver:
         qd0 = self.stoppable(q0, qd0, pb)
         xd = self.targets(t, tr)
         reach = 0.5 * s.stuck_error
-        best: list[Any] = []  # [rank, plan, status, end error]
+        best: list[Any] = []  # [rank, plan, status, end error, departure]
         iters = 0
 
         def stage(z0: FloatArray, weights: tuple[float, float, float]) -> FloatArray:
@@ -849,8 +865,13 @@ class LookaheadResolver:
                 hit = bool(err[-1] < reach)
                 rank = (hit, -rms if hit else -float(err[-1]))
                 if not best or rank > best[0]:
-                    best[:] = [rank, plan, status, float(err[-1])]
+                    best[:] = [rank, plan, status, float(err[-1]), departure(err)]
             return z
+
+        def departure(err: FloatArray) -> float:
+            # how far the plan moves away from the path after having been closer:
+            # the knot error above its running minimum (a start error decaying is 0)
+            return float(np.max(err - np.minimum.accumulate(err)))
 
         def reached() -> bool:
             return bool(best) and bool(best[0][0])
@@ -859,6 +880,14 @@ class LookaheadResolver:
         final_only = (0.0, 1.0, 1e-3 * s.regulariser)
         z = stage(tr.pack(*self.rollout(t, q0, qd0, big_n, h, box)), track)
         stages = 1
+        self.global_centred = s.centring > 0.0 and (not best or best[4] > s.stuck_error)
+        if self.global_centred:
+            # the plain DLS rollout runs into the box and the plan leaves the path to
+            # swing round (panda-0153): the same stage from a limit-centred rollout;
+            # the ranking below keeps the better of the two
+            centred = self.rollout(t, q0, qd0, big_n, h, box, s.centring)
+            z_c = stage(tr.pack(*centred), track)
+            z = best[1].z if best else z_c
         if not reached():
             z = stage(z, final_only)
             stages += 1
