@@ -53,7 +53,9 @@ def _scenario(t_final: float) -> Scenario:
     ).validated()
 
 
-def _run(method: str, mode: str, engine: str, t_final: float) -> RunResult:
+def _run(
+    method: str, mode: str, engine: str, t_final: float, clearance: bool = False
+) -> RunResult:
     sc = _scenario(t_final)
     robot = sc.robot
     cm = wam_collision_model(robot)
@@ -64,6 +66,10 @@ def _run(method: str, mode: str, engine: str, t_final: float) -> RunResult:
         SelfCollisionSubtask(cm),
     ]
     ctrl = TaskSpaceController(robot, base.resolver, subtasks, base.gains, name=method)
+    if clearance:  # the obstacle push of gradient projection / WLN + null space
+        from selfmotion.baselines.obstacle_constraint import ClearanceRows
+
+        ctrl.resolver.use_clearance(ClearanceRows.of(subtasks))  # type: ignore[attr-defined]
     monitor = CollisionMonitor(robot.lower, robot.upper, cm, SCENE)
     plant = KinematicPlant(robot.n) if mode == "kinematic" else RigidBodyPlant(robot)
     return simulate(
@@ -96,3 +102,15 @@ def test_three_obstacle_scene_same_run_on_both_loops(
         assert isinstance(a.stop, CollisionStop) and isinstance(b.stop, CollisionStop)
         assert a.stop.pair == b.stop.pair == ("link4", "ball")
         assert b.stop.value == pytest.approx(a.stop.value, abs=1e-12)
+
+
+@pytest.mark.parametrize("method", ["gradient_projection", "wln_nullspace"])
+def test_the_obstacle_push_is_the_same_on_both_loops(method: str) -> None:
+    """With the clearance rows (use_clearance) gradient projection and WLN + null space
+    push away from the obstacles: the run that stops at the ball without the push
+    (gradient projection, CASES) completes, and both loops give the same run."""
+    a = _run(method, "kinematic", "python", 2.0, clearance=True)
+    b = _run(method, "kinematic", "compiled", 2.0, clearance=True)
+    assert a.log.meta.get("engine") != b.log.meta.get("engine")
+    assert a.status == "completed", a.stop
+    _assert_same(a, b)
