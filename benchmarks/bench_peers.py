@@ -17,8 +17,13 @@ order, in one process:
 
 Each timed call includes what a user's loop would do per step with that
 library (pink/mink: update the configuration with q, set the target, solve).
-``--warmup`` steps are run first and not timed. Prints median and p99 (us)
-and each method's median as a multiple of the real-time proposed step.
+The inputs of every step (t, q, qd, x_d, xd_d) are built before the timing,
+as a driver hands them over; each timed call is ``step(*inputs[k])`` between
+two ``perf_counter_ns`` reads, and the same call of a function that does
+nothing is timed too ("timer floor": the cost of the call and the clock
+reads, included in every figure). ``--warmup`` steps are run first and not
+timed. Prints median and p99 (us) and each method's median as a multiple of
+the real-time proposed step.
 
     python benchmarks/bench_peers.py [--steps 5000] [--warmup 500] [--json FILE]
 
@@ -60,19 +65,29 @@ def _states(steps: int) -> tuple[np.ndarray, ...]:
     )
 
 
-def _time(step: Callable[[int], Any], steps: int, warmup: int) -> np.ndarray:
+Inputs = list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+
+
+def _time(step: Callable[..., Any], inputs: Inputs, warmup: int) -> np.ndarray:
+    steps = len(inputs)
     for k in range(warmup):
-        step(k % steps)
+        step(*inputs[k % steps])
     out = np.empty(steps)
+    clock = time.perf_counter_ns
     gc.disable()
     try:
         for k in range(steps):
-            t0 = time.perf_counter_ns()
-            step(k)
-            out[k] = time.perf_counter_ns() - t0
+            a = inputs[k]
+            t0 = clock()
+            step(*a)
+            out[k] = clock() - t0
     finally:
         gc.enable()
     return out / 1e3
+
+
+def _nothing(t: float, q: np.ndarray, qd: np.ndarray, x: np.ndarray, xd: np.ndarray) -> None:
+    return None
 
 
 def main() -> None:
@@ -83,25 +98,25 @@ def main() -> None:
     args = parser.parse_args()
     steps = args.steps
     ts, qs, qds, xs, xds = _states(steps)
+    inputs: Inputs = [(float(ts[k]), qs[k], qds[k], xs[k], xds[k]) for k in range(steps)]
     scenario = paper_scenario()
     dt = scenario.dt
     results: dict[str, np.ndarray] = {}
+    results["timer floor (a call that does nothing)"] = _time(_nothing, inputs, args.warmup)
 
     from selfmotion.realtime import RealtimeController
 
     for name in ("conventional", "proposed_sec51"):
         rc = RealtimeController(scenario, name)
         rc.reset(scenario.q0)
-        results[f"realtime {name}"] = _time(
-            lambda k, rc=rc: rc.step(ts[k], qs[k], qds[k], xs[k], xds[k]), steps, args.warmup
-        )
+        results[f"realtime {name}"] = _time(rc.step, inputs, args.warmup)
 
     from selfmotion.baselines import registry
 
     ctrl = registry.build_task_controller("proposed_sec51", scenario)
     ctrl.reset()
     results["TaskSpaceController proposed_sec51"] = _time(
-        lambda k: ctrl.step(ts[k], qs[k], qds[k], xs[k], xds[k], dt), steps, args.warmup
+        lambda t, q, qd, x, xd: ctrl.step(t, q, qd, x, xd, dt), inputs, args.warmup
     )
 
     import pink
@@ -115,13 +130,13 @@ def main() -> None:
     plimit = PinkLimit(robot.model)
     target = pin.SE3.Identity()
 
-    def pink_step(k: int) -> Any:
-        pconf.update(qs[k])
-        target.translation = xs[k]
+    def pink_step(t: float, q: np.ndarray, qd: np.ndarray, x: np.ndarray, xd: np.ndarray) -> Any:
+        pconf.update(q)
+        target.translation = x
         ptask.set_target(target)
         return pink.solve_ik(pconf, [ptask], dt, solver="daqp", limits=[plimit])
 
-    results["pink solve_ik"] = _time(pink_step, steps, args.warmup)
+    results["pink solve_ik"] = _time(pink_step, inputs, args.warmup)
 
     import mink
 
@@ -134,13 +149,13 @@ def main() -> None:
     nq = mj_model.nq
     qfull = np.zeros(nq)
 
-    def mink_step(k: int) -> Any:
-        qfull[:7] = qs[k]
+    def mink_step(t: float, q: np.ndarray, qd: np.ndarray, x: np.ndarray, xd: np.ndarray) -> Any:
+        qfull[:7] = q
         mconf.update(qfull)
-        mtask.set_target(mink.SE3.from_translation(xs[k]))
+        mtask.set_target(mink.SE3.from_translation(x))
         return mink.solve_ik(mconf, [mtask], dt, solver="daqp", limits=[mlimit])
 
-    results["mink solve_ik"] = _time(mink_step, steps, args.warmup)
+    results["mink solve_ik"] = _time(mink_step, inputs, args.warmup)
 
     ref = float(np.median(results["realtime proposed_sec51"]))
     print(f"{steps} steps after {args.warmup} warm-up steps, paper scenario (sec51), one process")
