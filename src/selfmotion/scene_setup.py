@@ -31,6 +31,7 @@ from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.control.torque import TaskSpaceController
 from selfmotion.errors import SelfmotionError
 from selfmotion.geometry.collision import CollisionModel, collision_model
+from selfmotion.robot.cache import per_robot
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.loop import RunResult
@@ -46,11 +47,7 @@ _MODELS: dict[int, tuple[RobotModel, CollisionModel]] = {}
 
 def cached_collision_model(robot: RobotModel) -> CollisionModel:
     """collision_model(robot), built once per robot object in this process."""
-    hit = _MODELS.get(id(robot))
-    if hit is None or hit[0] is not robot:
-        hit = (robot, collision_model(robot))
-        _MODELS[id(robot)] = hit
-    return hit[1]
+    return per_robot(_MODELS, robot, collision_model)
 
 
 def obstacle_subtask(scenario: Scenario) -> Subtask:

@@ -39,6 +39,7 @@ from scipy.stats import qmc
 from selfmotion.errors import SelfmotionError
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
+from selfmotion.robot.cache import per_robot
 from selfmotion.robot.model import RobotModel
 from selfmotion.validation import FloatArray
 
@@ -154,11 +155,7 @@ _SOLVERS: dict[int, tuple[RobotModel, StaticBoundSolver]] = {}
 
 def solver_for(robot: RobotModel) -> StaticBoundSolver:
     """A StaticBoundSolver of ``robot``, built once per model object."""
-    entry = _SOLVERS.get(id(robot))
-    if entry is None or entry[0] is not robot:
-        entry = (robot, StaticBoundSolver(robot))
-        _SOLVERS[id(robot)] = entry
-    return entry[1]
+    return per_robot(_SOLVERS, robot, StaticBoundSolver)
 
 
 def unreachable_targets(
