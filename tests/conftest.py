@@ -4,6 +4,15 @@ the ``slow`` mark for tests in files this conftest marks (see SLOW)."""
 from __future__ import annotations
 
 import os
+import signal
+
+# A suite started in the background by a shell without job control (nohup
+# pytest &, some CI runners) inherits SIGINT ignored; Python then keeps it
+# ignored, and so do the commands the interrupt tests start. Those tests are
+# about Ctrl-C, so give this process, and through it its children, the
+# interpreter's usual SIGINT handling.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # MuJoCo picks its GL backend when first imported; some tests import mujoco
 # directly before selfmotion.mujoco (which selects EGL), so choose it here.
