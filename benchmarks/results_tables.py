@@ -203,7 +203,17 @@ def methods_block(sets: dict[str, dict[str, Any]]) -> str:
     return "\n".join(out).rstrip()
 
 
-def runtimes_block(sets_meta: dict[str, list[dict[str, Any]]], times: dict[str, str]) -> str:
+def runtimes_block(
+    sets_meta: dict[str, list[dict[str, Any]]],
+    times: dict[str, str],
+    oracles: dict[str, str] | None = None,
+) -> str:
+    """The wall times; ``oracles`` (label -> ``selfmotion feasibility`` folder) give
+    the oracle rows their horizon and worker count."""
+    oracle_meta: dict[str, dict[str, Any]] = {}
+    for d in (oracles or {}).values():
+        f = _read_json(Path(d) / "feasibility.json")
+        oracle_meta[Path(d).name] = f
     lines = [
         "| run | folder | controllers | runs | horizon (s) | workers | loop | "
         "wall time (command's timer) | wall time (script) |",
@@ -221,7 +231,12 @@ def runtimes_block(sets_meta: dict[str, list[dict[str, Any]]], times: dict[str, 
             )
     extra = [k for k in times if k.startswith("feas_")]
     for k in extra:
-        lines.append(f"| oracle | {k} | - | 200 | - | 1 | - | - | {times[k]} |")
+        f = oracle_meta.get(k, {})
+        lines.append(
+            f"| oracle | {k} | - | {f.get('scenarios', 200)} | {f.get('t_final', '-')} "
+            f"| {f.get('workers', '-')} | - | {f.get('wall_time_s', float('nan')):.0f} s "
+            f"| {times[k]} |"
+        )
     return "\n".join(lines)
 
 
@@ -310,7 +325,7 @@ def main() -> None:
     blocks = {
         "ceiling": ceiling_block(sets),
         "methods": methods_block(sets),
-        "runtimes": runtimes_block(metas, read_times(args.times)),
+        "runtimes": runtimes_block(metas, read_times(args.times), dict(args.oracle)),
     }
     if args.oracle:
         blocks["oracle"] = oracle_block(dict(args.oracle))
