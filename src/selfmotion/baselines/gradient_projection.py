@@ -33,6 +33,7 @@ from selfmotion.baselines.common import (
     task_velocity,
 )
 from selfmotion.baselines.obstacle_constraint import (
+    K_CLEAR,
     ClearanceRows,
     clearance_params,
     clearance_push_into,
@@ -43,9 +44,6 @@ from selfmotion.step.linalg import dot_into, weighted_pinv_blas
 from selfmotion.step.methods import GRADIENT_PROJECTION, KernelSpec
 from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray
-
-# rad^2/(m s): the obstacle push gain (docs/obstacles.md section 9 says how it was chosen).
-K_CLEAR = 4.0
 
 
 @njit(cache=True)

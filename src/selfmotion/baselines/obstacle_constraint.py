@@ -155,8 +155,9 @@ def damper_rows(
     return g, h, d
 
 
-# Length of the clearance part of a null-space method's kernel parameters.
-CLEARANCE_PARAMS = 7
+# rad^2/(m s): the default k_c of gradient projection and WLN + null space, chosen
+# on the training seed 1 (docs/obstacles.md section 9, benchmarks/obstacle_gain.py).
+K_CLEAR = 4.0
 
 
 def clearance_params(

@@ -139,15 +139,13 @@ class SafeResolver:
         n = qd_in.size
         hess = jac.T @ jac + self.settings.damping * np.eye(n)
         lin = -hess @ qd_in
+        if not rows:  # no damper rows: solve_with_damper solves the box QP alone
+            g, h = np.empty((0, n)), np.empty(0)
+        assert g is not None and h is not None
+        solver = self.settings.solver
+        sol, stage = solve_with_damper(self._solve_qp, hess, lin, g, h, lb, ub, solver)
         if rows:
-            assert g is not None and h is not None
-            sol, self.last_stage = solve_with_damper(
-                self._solve_qp, hess, lin, g, h, lb, ub, self.settings.solver
-            )
-        else:
-            sol = self._solve_qp(hess, lin, lb=lb, ub=ub, solver=self.settings.solver)
-            if sol is not None and not np.all(np.isfinite(sol)):
-                sol = None
+            self.last_stage = stage
         if sol is None:
             sol = qd_in
         # The solver meets the box to its tolerance only.

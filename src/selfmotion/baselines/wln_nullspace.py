@@ -32,8 +32,8 @@ from selfmotion.baselines.common import (
     no_reference,
     task_velocity,
 )
-from selfmotion.baselines.gradient_projection import K_CLEAR
 from selfmotion.baselines.obstacle_constraint import (
+    K_CLEAR,
     ClearanceRows,
     clearance_params,
     clearance_push_into,

@@ -42,7 +42,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         lines += comparison_table(summary, None)
     if "clearance" in conv:
         lines += ["", "Obstacles (the scene's link-obstacle distances, d_safe = "
-                  f"{summary.get('d_safe', 0.03)} m):", ""]  # fmt: skip
+                  f"{summary['d_safe']} m):", ""]  # fmt: skip
         for kind in ("conventional", "proposed"):
             c = summary[kind]["clearance"]
             hit = "contact (stopped)" if c["contact"] else "no contact"
