@@ -117,6 +117,8 @@ def event_summary(path: str) -> dict[str, Any]:
         if glob
         else None,
         "global_status": sorted({e["status"] for e in glob}),
+        # runs whose global plan leaves the path and is followed in joint space
+        "global_following": sorted({e["run"] for e in glob if e.get("following")}),
         "initial": _stats([e["solve_time"] for e in initial]),
         "replans": _stats([e["solve_time"] for e in replans]),
         # Events from before the CPU-time budget have no wall_time: their solve_time is it.

@@ -195,11 +195,105 @@ def test_the_centred_rollout_keeps_the_global_plan_on_the_path():
     for k in (0.0, 0.5):
         r = registry.build_task_controller("lookahead", scenario).resolver
         assert isinstance(r, LookaheadResolver)
-        r.settings = replace(r.settings, centring=k)
+        # follow_weight 0: no arrival stage, which would re-solve a departing plan
+        r.settings = replace(r.settings, centring=k, follow_weight=0.0)
         err = _global_knot_errors(r, scenario)
         errs[k] = float(np.max(err - np.minimum.accumulate(err)))
     assert errs[0.0] > 0.03  # the plain rollout's plan leaves the path
     assert errs[0.5] < 0.01
+
+
+def test_a_follow_window_tracks_the_joint_path_it_is_given():
+    """The follow NLP (WindowProblem(follow=True)) puts w sum_k c_k |q_k - q_ref,k|^2 in
+    the cost: asked to track its own hand targets along a joint path that differs from
+    the plain window's solution in the null space, it ends on that path with a large
+    w and not with w = 0."""
+    from selfmotion.baselines.lookahead import WindowProblem
+
+    r = _resolver(horizon=0.6, knots=6)
+    s = paper_scenario()
+    pb = WindowProblem(s.robot, r.settings, 0.6, 6, follow=True)
+    q0 = s.q0
+    # a path that moves the elbow-plane joints (q1, q3) against each other: a hand path
+    tau = np.linspace(0.0, 1.0, pb.knots + 1)
+    dq = np.zeros(s.robot.n)
+    dq[0], dq[2] = 0.15, -0.15
+    path = np.clip(q0[:, None] + np.outer(dq, tau), pb.box[0][:, None], pb.box[1][:, None])
+    xd = np.array([s.robot.forward_kinematics(q) for q in path.T]).T
+    z0 = pb.pack(*r.rollout(0.0, q0, s.qd0, pb.knots, pb.h, pb.box))
+    ends = {}
+    for w in (0.0, 100.0):
+        z, *_ = pb.solve(z0, xd, q0, s.qd0, pb.box, r.v_max, r.a_max, terminal=(path, w))
+        q, _, _ = pb.unpack(z)
+        ends[w] = float(np.max(np.abs(q[:, -1] - path[:, -1])))
+    assert ends[100.0] < 0.01
+    assert ends[0.0] > 3.0 * ends[100.0]
+
+
+def test_the_transcription_bounds_the_final_velocity_when_asked():
+    """Transcription.solve(v_final=...) bounds |qd| at the last knot (the arrival
+    stage of a global plan that leaves the path); without it the plan ends moving."""
+    from selfmotion.feasibility.oracle import Transcription
+
+    s = paper_scenario().with_(t_final=0.5)
+    r = _resolver()
+    tr = Transcription(s.robot, 10, 0.5, 100, tol=1e-6, constr_viol_tol=1e-8)
+    xd = r.targets(0.0, tr)
+    z0 = tr.pack(*r.rollout(0.0, s.q0, s.qd0, 10, tr.h, r.plan_box))
+    w = (1.0, 10.0, 1e-6)
+    free, _, _ = tr.solve(z0, xd, w, s.q0, s.qd0, r.plan_box, r.v_max, r.a_max)
+    held, _, ok = tr.solve(
+        z0, xd, w, s.q0, s.qd0, r.plan_box, r.v_max, r.a_max, np.full(s.robot.n, 0.05)
+    )
+    assert ok
+    assert np.max(np.abs(tr.unpack(free)[1][:, -1])) > 0.2
+    assert np.max(np.abs(tr.unpack(held)[1][:, -1])) <= 0.05 + 1e-8
+
+
+@pytest.mark.slow
+def test_windows_that_follow_a_global_plan_off_the_path_finish_it():
+    """wam7-0049-large_error (seed 1, 10 s): the global plan reaches x_d(T) only by
+    leaving the path by ~27 cm near t = 9.5 s to swing the arm round. Windows that track
+    x_d (or the plan's hand) end in another null-space configuration, and the plan
+    arrives at full speed at T, so that run ended 2.2-22.6 cm short; with the windows
+    following the plan's joint path and the plan re-solved to arrive at rest, the run
+    succeeds inside the limits."""
+    from dataclasses import replace
+
+    from selfmotion.bench.metrics import score_run
+    from selfmotion.bench.robots import load_robot
+    from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
+
+    robot = load_robot("wam")
+    scenario = generate_scenario(robot, 1, 49, GeneratorSettings(t_final=10.0))
+    assert scenario.name == "wam7-0049-large_error"
+    finals = {}
+    for weight in (0.0, 100.0):
+        ctrl = registry.build_task_controller("lookahead", scenario)
+        r = ctrl.resolver
+        assert isinstance(r, LookaheadResolver)
+        r.settings = replace(r.settings, follow_weight=weight)
+        plant = RigidBodyPlant(robot, scenario.plant_substeps)
+        monitor = SafetyMonitor(robot.lower, robot.upper)
+        result = simulate_scenario(scenario, ctrl, plant, monitor, "dynamic", engine="python")
+        m = score_run(
+            result,
+            robot.lower,
+            robot.upper,
+            scenario=scenario.name,
+            family="large_error",
+            controller="lookahead",
+            mode="dynamic",
+        )
+        assert not m.limit_violation
+        assert r.global_reaches and r.global_departure > 0.1
+        assert r.following == (weight > 0.0)
+        finals[weight] = (m.success, m.final_error)
+        if weight > 0.0:
+            assert r.global_ is not None
+            assert np.max(np.abs(r.global_.qd[:, -1])) < 1e-6  # arrival_velocity 0
+    assert not finals[0.0][0] and finals[0.0][1] > 0.01
+    assert finals[100.0][0] and finals[100.0][1] < 0.005, finals
 
 
 def test_settings_are_checked():
@@ -213,6 +307,10 @@ def test_settings_are_checked():
         LookaheadSettings(knots=1)
     with pytest.raises(SelfmotionError, match="terminal_weight"):
         LookaheadSettings(terminal_weight=-1.0)
+    with pytest.raises(SelfmotionError, match="follow_weight"):
+        LookaheadSettings(follow_weight=float("nan"))
+    with pytest.raises(SelfmotionError, match="arrival_velocity"):
+        LookaheadSettings(arrival_velocity=-1.0)
     with pytest.raises(SelfmotionError, match="centring"):
         LookaheadSettings(centring=-1.0)
     with pytest.raises(SelfmotionError, match="clock"):

@@ -175,6 +175,8 @@ class LookaheadSettings:
     global_budget: float = 60.0
     centring: float = 0.5
     terminal_weight: float = 1.0
+    follow_weight: float = 100.0
+    arrival_velocity: float = 0.0
     clock: str = "cpu"
     bounds: BoundSettings = field(default_factory=BoundSettings)
     damping: float = 1e-3
@@ -212,8 +214,10 @@ class LookaheadSettings:
             )
         if not np.isfinite(self.centring) or self.centring < 0.0:
             raise SelfmotionError(f"centring must be >= 0, got {self.centring}")
-        if not np.isfinite(self.terminal_weight) or self.terminal_weight < 0.0:
-            raise SelfmotionError(f"terminal_weight must be >= 0, got {self.terminal_weight}")
+        for name in ("terminal_weight", "follow_weight", "arrival_velocity"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0.0:
+                raise SelfmotionError(f"{name} must be >= 0, got {value}")
         if self.margin < 0.0 or self.regulariser < 0.0 or self.position_gain < 0.0:
             raise SelfmotionError("margin, regulariser and position_gain must be >= 0")
         if self.budget is not None:
@@ -236,7 +240,8 @@ class PlanEvent:
     (warm-started), reconfigured (the plan kept came from the reconfiguration start),
     budget (s, the time it was allowed: the replan period, or the initial budget),
     wall_time (s, its wall time; solve_time is the clock the budget is judged on,
-    ``LookaheadSettings.clock``: CPU time by default)."""
+    ``LookaheadSettings.clock``: CPU time by default); following (a global plan's
+    event: it leaves the path, and the windows follow its joint path)."""
 
     t: float
     solve_time: float
@@ -248,6 +253,7 @@ class PlanEvent:
     reconfigured: bool = False
     budget: float = float("nan")
     wall_time: float = float("nan")
+    following: bool = False
 
 
 @dataclass
@@ -284,7 +290,12 @@ class WindowProblem:
     """The transcription of the module docstring for one arm, N and h (casadi SX)."""
 
     def __init__(
-        self, robot: RobotModel, settings: LookaheadSettings, horizon: float, knots: int
+        self,
+        robot: RobotModel,
+        settings: LookaheadSettings,
+        horizon: float,
+        knots: int,
+        follow: bool = False,
     ) -> None:
         ca = require_casadi()
         s = settings
@@ -299,8 +310,11 @@ class WindowProblem:
         qd = ca.SX.sym("qd", n, big_n + 1)
         u = ca.SX.sym("u", n, big_n)
         xd = ca.SX.sym("xd", 3, big_n + 1)
-        q_ref = ca.SX.sym("q_ref", n)  # the global plan at the window's end
-        w_ref = ca.SX.sym("w_ref")  # its weight (m^2/rad^2; 0 without a global plan)
+        # The global plan at the window's end (follow: at every knot) and its weight
+        # (m^2/rad^2; 0 without a global plan).
+        self.follow = follow
+        q_ref = ca.SX.sym("q_ref", n, big_n + 1) if follow else ca.SX.sym("q_ref", n)
+        w_ref = ca.SX.sym("w_ref")
         qs = ca.SX.sym("qs", n)
         x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
         err = x_of.map(big_n + 1)(q) - xd
@@ -309,7 +323,11 @@ class WindowProblem:
         track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
         final = ca.sumsqr(err[:, big_n])
         reg = ca.sumsqr(u) * h / horizon
-        terminal = ca.sumsqr(q[:, big_n] - q_ref)
+        if follow:
+            # the joint path itself, with the trapezoid weights of the task term
+            terminal = ca.sum2(ca.sum1((q - q_ref) ** 2) * ca.DM(c).T)
+        else:
+            terminal = ca.sumsqr(q[:, big_n] - q_ref)
         cost = track + s.final_weight * final + s.regulariser * reg + w_ref * terminal
         g_dyn = ca.vertcat(
             ca.vec(q[:, 1:] - q[:, :-1] - h * qd[:, :-1] - 0.5 * h**2 * u),
@@ -322,7 +340,7 @@ class WindowProblem:
         self.n_g = self.n_dyn + int(g_mid.shape[0])
         self._nlp = {
             "x": z,
-            "p": ca.vertcat(ca.vec(xd), q_ref, w_ref),
+            "p": ca.vertcat(ca.vec(xd), ca.vec(q_ref), w_ref),
             "f": cost,
             "g": ca.vertcat(g_dyn, g_mid),
         }
@@ -383,7 +401,8 @@ class WindowProblem:
         terminal: tuple[FloatArray, float] | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray, str, bool, int, float]:
         """(z, lam_x, lam_g, IPOPT status, success, iterations, cost) for targets xd
-        (3, N+1); ``terminal`` = (q_ref, w): the cost w |q_N - q_ref|^2 (none: w = 0)."""
+        (3, N+1); ``terminal`` = (q_ref, w): the cost w |q_N - q_ref|^2 (none: w = 0),
+        or for a ``follow`` problem q_ref (n, N+1) and w sum_k c_k |q_k - q_ref,k|^2."""
         k = self.knots
         lo, hi = box
         q_lo = np.tile(lo[:, None], (1, k + 1))
@@ -398,7 +417,9 @@ class WindowProblem:
             "p": np.concatenate(
                 [
                     xd.ravel(order="F"),
-                    np.zeros(self.n) if terminal is None else terminal[0],
+                    np.zeros(self.n * (k + 1 if self.follow else 1))
+                    if terminal is None
+                    else np.asarray(terminal[0], dtype=float).ravel(order="F"),
                     [0.0 if terminal is None else terminal[1]],
                 ]
             ),
@@ -499,6 +520,7 @@ class LookaheadResolver:
             lambda: WindowProblem(robot, s, s.horizon, s.knots),
         )
         self.plan_box = self.problem.box
+        self._follow_problem: WindowProblem | None = None
         self._alpha = alpha_vector(s.alpha)
         self._solve_qp = qp_solver("daqp")
         self.events: list[PlanEvent] = []
@@ -525,6 +547,8 @@ class LookaheadResolver:
         self.global_centred = False  # the centred-rollout stage ran (solve_global)
         self.global_time = float("nan")  # s, wall time of its solve
         self.global_final_error = float("nan")  # m, |x(q_g(T)) - x_d(T)| of that plan
+        self.global_departure = float("nan")  # m, how far that plan leaves the path
+        self.following = False  # the windows follow the global plan's joint path
         self.fallback_law.reset()
 
     def _clock(self) -> tuple[float, float]:
@@ -569,15 +593,35 @@ class LookaheadResolver:
 
     # ------------------------------------------------------------- planning
     def targets(self, start: float, pb: WindowProblem | Transcription) -> FloatArray:
-        """x_d at the window's knots (3, N+1), held at x_d(T) past the scenario's end."""
+        """x_d at the window's knots (3, N+1), held at x_d(T) past the scenario's end;
+        for a window that follows the global plan, that plan's hand x(q_g(t_j))."""
         h, big_n = pb.h, pb.knots
         out = np.empty((3, big_n + 1))
+        follow = isinstance(pb, WindowProblem) and pb.follow and self.global_ is not None
         for j in range(big_n + 1):
             t = start + j * h
             if self.t_final is not None:
                 t = min(t, self.t_final)
-            out[:, j] = np.asarray(self.trajectory(float(t))[0], dtype=float)
+            if follow:
+                assert self.global_ is not None
+                out[:, j] = self.robot.forward_kinematics(self.global_.at(float(t))[0])
+            else:
+                out[:, j] = np.asarray(self.trajectory(float(t))[0], dtype=float)
         return out
+
+    def window_problem(self) -> WindowProblem:
+        """The receding window's NLP: the plain one, or while :attr:`following` the one
+        with the global plan's joint path in its cost (built at the first call)."""
+        if not self.following:
+            return self.problem
+        if self._follow_problem is None:
+            s, robot = self.settings, self.robot
+            self._follow_problem = _cached(
+                ("follow", s.horizon, s.knots, _window_key(s)),
+                robot,
+                lambda: WindowProblem(robot, s, s.horizon, s.knots, follow=True),
+            )
+        return self._follow_problem
 
     def cold_guess(
         self, start: float, q0: FloatArray, qd0: FloatArray, pb: WindowProblem
@@ -725,7 +769,11 @@ class LookaheadResolver:
         """One IPOPT solve and its re-check: (plan or None, status, iterations, cost)."""
         s = self.settings
         terminal = None
-        if self.global_ is not None and s.terminal_weight > 0.0:
+        if self.global_ is not None and pb.follow:
+            knots = [self.global_.at(start + j * pb.h)[0] for j in range(pb.knots + 1)]
+            q_path = np.clip(np.array(knots).T, pb.box[0][:, None], pb.box[1][:, None])
+            terminal = (q_path, s.follow_weight)
+        elif self.global_ is not None and s.terminal_weight > 0.0:
             q_ref = np.clip(self.global_.at(start + pb.horizon)[0], *pb.box)
             terminal = (q_ref, s.terminal_weight)
         z, lam_x, lam_g, status, converged, iters, cost = pb.solve(
@@ -750,7 +798,7 @@ class LookaheadResolver:
         is on, a second solve starts from a joint path toward a goal
         configuration of that target (:meth:`goal`); the cheaper plan is kept.
         """
-        s, pb = self.settings, self.problem
+        s, pb = self.settings, self.window_problem()
         q0 = np.clip(q0, *pb.box)
         qd0 = self.stoppable(q0, qd0, pb)
         begin = self._clock()
@@ -852,9 +900,15 @@ class LookaheadResolver:
         best: list[Any] = []  # [rank, plan, status, end error, departure]
         iters = 0
 
-        def stage(z0: FloatArray, weights: tuple[float, float, float]) -> FloatArray:
+        def stage(
+            z0: FloatArray,
+            weights: tuple[float, float, float],
+            v_final: FloatArray | None = None,
+        ) -> FloatArray:
             nonlocal iters
-            z, status, _ = tr.solve(z0, xd, weights, q0, qd0, box, self.v_max, self.a_max)
+            z, status, _ = tr.solve(
+                z0, xd, weights, q0, qd0, box, self.v_max, self.a_max, v_final
+            )
             iters += tr.last_iterations
             ok, q, qd, u = self.check_plan(q0, qd0, z, tr)
             if ok:
@@ -864,7 +918,8 @@ class LookaheadResolver:
                 rms = float(np.sqrt(np.mean(err**2)))
                 hit = bool(err[-1] < reach)
                 rank = (hit, -rms if hit else -float(err[-1]))
-                if not best or rank > best[0]:
+                # an arrival-stage plan that reaches replaces the faster one it came from
+                if not best or rank > best[0] or (v_final is not None and hit):
                     best[:] = [rank, plan, status, float(err[-1]), departure(err)]
             return z
 
@@ -902,6 +957,13 @@ class LookaheadResolver:
         if reached() and stages > 1:
             stage(best[1].z.copy(), (1.0, 100.0 * s.final_weight, s.regulariser))
             stages += 1
+        if reached() and best[4] > s.stuck_error and s.follow_weight > 0.0:
+            # The plan swings off the path and back, and such a plan tends to arrive at
+            # x_d(T) at full speed at the last knot, where any lag of the torque loop
+            # is a miss (wam7-0049, seed 1 at 10 s: 2 rad/s at T, 2.2 cm short):
+            # the same stage with |qd(T)| <= arrival_velocity.
+            stage(best[1].z.copy(), track, np.full(self.robot.n, s.arrival_velocity))
+            stages += 1
         elapsed, wall = self._elapsed(begin)
         plan: Plan | None = best[1] if best else None
         status = best[2] if best else "check_failed"
@@ -911,6 +973,13 @@ class LookaheadResolver:
         self.global_reaches = plan is not None and reached()
         self.global_time = elapsed
         self.global_final_error = best[3] if plan is not None else float("nan")
+        self.global_departure = best[4] if plan is not None else float("nan")
+        # A plan that reaches x_d(T) only by leaving the path (a swing round, WAM seed 1
+        # at 10 s) is a joint-space manoeuvre: windows that track x_d, or only the
+        # plan's hand, end in another null-space configuration and miss the target.
+        self.following = (
+            s.follow_weight > 0.0 and self.global_reaches and best[4] > s.stuck_error
+        )
         self._log(
             PlanEvent(
                 t=t,
@@ -923,6 +992,7 @@ class LookaheadResolver:
                 reconfigured=stages > 2,
                 budget=s.global_budget,
                 wall_time=wall,
+                following=self.following,
             )
         )
         return plan

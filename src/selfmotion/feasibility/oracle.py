@@ -277,8 +277,10 @@ class Transcription:
         box: tuple[FloatArray, FloatArray],
         v_max: FloatArray,
         a_max: FloatArray,
+        v_final: FloatArray | None = None,
     ) -> tuple[FloatArray, str, bool]:
-        """(z, IPOPT return status, success) for targets xd (3, N+1) at the knots."""
+        """(z, IPOPT return status, success) for targets xd (3, N+1) at the knots;
+        ``v_final`` (rad/s) bounds |qd| at the last knot tighter than v_max."""
         n, k = self.n, self.knots
         lo, hi = box
         q_lo = np.tile(lo[:, None], (1, k + 1))
@@ -287,6 +289,9 @@ class Transcription:
         v_lo = np.tile(-v_max[:, None], (1, k + 1))
         v_hi = np.tile(v_max[:, None], (1, k + 1))
         v_lo[:, 0] = v_hi[:, 0] = qd0
+        if v_final is not None:
+            v_hi[:, k] = np.minimum(v_hi[:, k], v_final)
+            v_lo[:, k] = np.maximum(v_lo[:, k], -np.asarray(v_final))
         a_hi = np.tile(a_max[:, None], (1, k))
         lbx = self.pack(q_lo, v_lo, -a_hi)
         ubx = self.pack(q_hi, v_hi, a_hi)
