@@ -1,7 +1,9 @@
 #!/bin/bash
 # Regenerate the issue-10 result tables of docs/benchmark.md and docs/feasibility.md
 # from the run folders kept in docs/results/issue10 (see benchmarks/results_tables.py).
-# Sets whose folders are missing are left out.
+# Sets whose folders are missing are left out. A set of several folders merges their
+# runs (a controller in two: the later folder's rows win): the la_* folders are the
+# fifth session's lookahead-only reruns after the follow stage (docs/baselines.md).
 cd "$(dirname "$0")/.." || exit 1
 R=docs/results/issue10
 args=()
@@ -17,14 +19,14 @@ add_set "WAM seed 0, 4 s" bf_wam bench_wam_s0_lookahead
 add_set "WAM seed 0, 4 s, lookahead on the wall clock" wallclock_bench_wam_s0_lookahead
 add_set "Panda seed 0, 4 s" bench_panda_s0_4s
 add_set "Panda seed 0, 4 s (rest)" bench_panda_s0_4s_rest
-add_set "WAM seed 1, 10 s" bench_wam_s1_10s
+add_set "WAM seed 1, 10 s" bench_wam_s1_10s la_wam_s1_10s
 add_set "WAM seed 2, 10 s" bench_wam_s2_10s
 add_set "Panda seed 1, 10 s" bench_panda_s1_10s
 add_set "Panda seed 2, 10 s" bench_panda_s2_10s
 add_events "WAM seed 0, 4 s (CPU-time budget)" bench_wam_s0_lookahead
 add_events "WAM seed 0, 4 s (wall-clock budget)" wallclock_bench_wam_s0_lookahead
 add_events "Panda seed 0, 4 s (CPU-time budget)" bench_panda_s0_4s
-add_events "WAM seed 1, 10 s (CPU-time budget)" bench_wam_s1_10s
+add_events "WAM seed 1, 10 s (CPU-time budget)" la_wam_s1_10s
 add_events "WAM seed 2, 10 s (CPU-time budget)" bench_wam_s2_10s
 add_oracle "WAM seed 0, 4 s" feas_wam_s0_4s
 add_oracle "Panda seed 0, 4 s" feas_panda_s0_4s

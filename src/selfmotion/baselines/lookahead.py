@@ -38,6 +38,14 @@ their warm-start tails from it, and skip their own reconfiguration search;
 where the plan leaves x_d on purpose the tracking law corrects toward the
 plan's task point instead of x_d (``correction="auto"``, below). The windows
 alone see 1.2 s and miss reconfigurations that take longer (an elbow flip).
+When the kept plan reaches x_d(T) only by leaving the path (its knot error rises
+more than ``stuck_error`` above its running minimum: a swing round), it is
+re-solved to arrive at rest (|qd(T)| <= ``arrival_velocity``) and the windows
+*follow* it (:attr:`LookaheadResolver.following`): their targets are the plan's
+own hand x(q_g(t_j)) and their cost adds ``follow_weight`` sum_j c_j
+|q_j - q_g(t_j)|^2 over every knot, in place of the one terminal knot. A
+receding window pulled toward q_g only at its end defers the null-space
+correction past every replan and never catches the plan up.
 
 **Reconfiguration** (without a global plan). A window of ~1 s tracking x_d(t) sits in the same local
 minimum as the one-step methods when a joint parks on its margin. When the
@@ -141,7 +149,9 @@ class LookaheadSettings:
     acceptable_tol of IPOPT; budget (s, None: the replan period) and initial_budget
     (s) of wall time per solve; latency: install a plan one replan period after the
     solve started (True) or at once (False); warm_start; bounds: the safe box of the
-    final clamp and of the fallback; damping mu (m^2) of the clamp's projection.
+    final clamp and of the fallback; damping mu (m^2) of the clamp's projection;
+    follow_weight (m^2/rad^2, 0: off) and arrival_velocity (rad/s) of a global plan
+    that leaves the path (module docstring).
     """
 
     replan_period: float = 0.1
@@ -879,7 +889,9 @@ class LookaheadResolver:
         When the plan of (1) leaves the path (its knot error rises more than
         stuck_error above its running minimum), (1) is solved again from a rollout
         with the null-space pull toward the box's middle (``centring``) and the
-        better plan is kept.
+        better plan is kept. When the kept plan reaches but still leaves the path,
+        (5) tracking from it with |qd(T)| <= ``arrival_velocity``; a reaching (5)
+        replaces it, and the windows follow it (:attr:`following`).
         Kept: among the plans that pass :meth:`check_plan`, one that reaches with the
         lowest RMS knot error, else the lowest final error. The receding windows then
         pull their last knot toward it (``terminal_weight``) and take their warm-start
