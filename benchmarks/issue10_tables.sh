@@ -28,6 +28,8 @@ add_events "WAM seed 0, 4 s (wall-clock budget)" wallclock_bench_wam_s0_lookahea
 add_events "Panda seed 0, 4 s (CPU-time budget)" bench_panda_s0_4s
 add_events "WAM seed 1, 10 s (CPU-time budget)" la_wam_s1_10s
 add_events "WAM seed 2, 10 s (CPU-time budget)" bench_wam_s2_10s
+add_events "Panda seed 1, 10 s (CPU-time budget)" bench_panda_s1_10s
+add_events "Panda seed 2, 10 s (CPU-time budget)" bench_panda_s2_10s
 add_oracle "WAM seed 0, 4 s" feas_wam_s0_4s
 add_oracle "Panda seed 0, 4 s" feas_panda_s0_4s
 add_oracle "WAM seed 1, 10 s" feas_wam_s1_10s
