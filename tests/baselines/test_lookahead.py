@@ -133,6 +133,25 @@ def test_the_registered_method_completes_the_start_of_the_paper_scenario():
     assert err[-1] < 0.25 * err[0]
 
 
+def _scored_run(scenario, ctrl):
+    """The benchmark's dynamic run of ``ctrl`` on a generated scenario, scored."""
+    from selfmotion.bench.metrics import score_run
+
+    robot = scenario.robot
+    plant = RigidBodyPlant(robot, scenario.plant_substeps)
+    monitor = SafetyMonitor(robot.lower, robot.upper)
+    result = simulate_scenario(scenario, ctrl, plant, monitor, "dynamic", engine="python")
+    return score_run(
+        result,
+        robot.lower,
+        robot.upper,
+        scenario=scenario.name,
+        family=scenario.name.split("-", 2)[-1],
+        controller="lookahead",
+        mode="dynamic",
+    )
+
+
 @pytest.mark.slow
 def test_the_global_plan_wins_a_scenario_that_needs_an_elbow_flip():
     """wam7-0007-toward_limit (seed 0, 4 s): the line drives q4 onto its margin at about
@@ -140,7 +159,6 @@ def test_the_global_plan_wins_a_scenario_that_needs_an_elbow_flip():
     window. Every one-step method and the windows alone end 1.6 cm short (safe_qp); with
     the plan over the whole known x_d solved before the motion the run succeeds inside
     the limits, in the benchmark's dynamic loop."""
-    from selfmotion.bench.metrics import score_run
     from selfmotion.bench.robots import load_robot
     from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 
@@ -148,18 +166,7 @@ def test_the_global_plan_wins_a_scenario_that_needs_an_elbow_flip():
     scenario = generate_scenario(robot, 0, 7, GeneratorSettings())
     assert scenario.name == "wam7-0007-toward_limit"
     ctrl = registry.build_task_controller("lookahead", scenario)
-    plant = RigidBodyPlant(robot, scenario.plant_substeps)
-    monitor = SafetyMonitor(robot.lower, robot.upper)
-    result = simulate_scenario(scenario, ctrl, plant, monitor, "dynamic", engine="python")
-    m = score_run(
-        result,
-        robot.lower,
-        robot.upper,
-        scenario=scenario.name,
-        family="toward_limit",
-        controller="lookahead",
-        mode="dynamic",
-    )
+    m = _scored_run(scenario, ctrl)
     r = ctrl.resolver
     assert isinstance(r, LookaheadResolver)
     assert r.events[0].status.startswith("global:") and r.global_reaches
@@ -260,7 +267,6 @@ def test_windows_that_follow_a_global_plan_off_the_path_finish_it():
     succeeds inside the limits."""
     from dataclasses import replace
 
-    from selfmotion.bench.metrics import score_run
     from selfmotion.bench.robots import load_robot
     from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 
@@ -273,18 +279,7 @@ def test_windows_that_follow_a_global_plan_off_the_path_finish_it():
         r = ctrl.resolver
         assert isinstance(r, LookaheadResolver)
         r.settings = replace(r.settings, follow_weight=weight)
-        plant = RigidBodyPlant(robot, scenario.plant_substeps)
-        monitor = SafetyMonitor(robot.lower, robot.upper)
-        result = simulate_scenario(scenario, ctrl, plant, monitor, "dynamic", engine="python")
-        m = score_run(
-            result,
-            robot.lower,
-            robot.upper,
-            scenario=scenario.name,
-            family="large_error",
-            controller="lookahead",
-            mode="dynamic",
-        )
+        m = _scored_run(scenario, ctrl)
         assert not m.limit_violation
         assert r.global_reaches and r.global_departure > 0.1
         assert r.following == (weight > 0.0)
