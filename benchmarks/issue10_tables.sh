@@ -17,15 +17,14 @@ add_oracle() { [ -e "$R/$2/feasibility.json.gz" ] && args+=(--oracle "$1" "$R/$2
 add_events() { [ -e "$R/$2/events_summary.json" ] && args+=(--events "$1" "$R/$2/events_summary.json"); }
 add_set "WAM seed 0, 4 s" bf_wam la_wam_s0_4s
 add_set "WAM seed 0, 4 s, lookahead on the wall clock" wallclock_bench_wam_s0_lookahead
-add_set "Panda seed 0, 4 s" bench_panda_s0_4s
-add_set "Panda seed 0, 4 s (rest)" bench_panda_s0_4s_rest
+add_set "Panda seed 0, 4 s" bench_panda_s0_4s bench_panda_s0_4s_rest la_panda_s0_4s
 add_set "WAM seed 1, 10 s" bench_wam_s1_10s la_wam_s1_10s
 add_set "WAM seed 2, 10 s" bench_wam_s2_10s la_wam_s2_10s
 add_set "Panda seed 1, 10 s" bench_panda_s1_10s
 add_set "Panda seed 2, 10 s" bench_panda_s2_10s
 add_events "WAM seed 0, 4 s (CPU-time budget)" la_wam_s0_4s
 add_events "WAM seed 0, 4 s (wall-clock budget)" wallclock_bench_wam_s0_lookahead
-add_events "Panda seed 0, 4 s (CPU-time budget)" bench_panda_s0_4s
+add_events "Panda seed 0, 4 s (CPU-time budget)" la_panda_s0_4s
 add_events "WAM seed 1, 10 s (CPU-time budget)" la_wam_s1_10s
 add_events "WAM seed 2, 10 s (CPU-time budget)" la_wam_s2_10s
 add_events "Panda seed 1, 10 s (CPU-time budget)" bench_panda_s1_10s
