@@ -210,6 +210,8 @@ def weighted_pinv_only_at(
     Uses 2 m^2 + m n entries of ws from so.
     """
     m, n = jac.shape
+    if m == 3:
+        return _weighted_pinv3_at(jac, w, pinv, po, ws, so)
     a = so
     low = so + m * m
     x = so + 2 * m * m
@@ -228,6 +230,81 @@ def weighted_pinv_only_at(
     for j in range(n):
         for i in range(m):
             pinv[po + j * m + i] = ws[x + i * n + j]
+    return True
+
+
+@njit(cache=True, inline="always")
+def _weighted_pinv3_at(
+    jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, po: int, ws: np.ndarray, so: int
+) -> bool:
+    """:func:`weighted_pinv_only_at` for a 3-row J (the position task), bit for bit.
+
+    The same operations in the same order as the general form (J W^-1, the
+    lower triangle of A = J W^-1 J^T, cholesky_factor_at,
+    cholesky_solve_factored_at column by column), but with A, its factor and
+    each column's solve held in scalars: the general form's loops of trip
+    count 0..2 keep every entry in ws, and each store there may alias J and
+    the factor (the same buffer in the real-time step), so every operand was
+    reloaded and the columns' division chains could not overlap (410 ns a
+    call against ~100 ns here, WAM, n = 7). Only the lower triangle of A is
+    formed, the part the factorisation reads. J W^-1 (3, n) goes to ws[so:].
+    """
+    n = jac.shape[1]
+    x = so
+    a00 = 0.0
+    a10 = 0.0
+    a11 = 0.0
+    a20 = 0.0
+    a21 = 0.0
+    a22 = 0.0
+    for j in range(n):
+        wj = w[j]
+        j0 = jac[0, j]
+        j1 = jac[1, j]
+        j2 = jac[2, j]
+        x0 = j0 / wj  # J W^-1
+        x1 = j1 / wj
+        x2 = j2 / wj
+        ws[x + j] = x0
+        ws[x + n + j] = x1
+        ws[x + 2 * n + j] = x2
+        a00 += x0 * j0
+        a10 += x1 * j0
+        a11 += x1 * j1
+        a20 += x2 * j0
+        a21 += x2 * j1
+        a22 += x2 * j2
+    # cholesky_factor_at with m = 3, written out
+    scale = 0.0
+    scale += a00
+    scale += a11
+    scale += a22
+    tol = SINGULAR_RCOND * scale / 3
+    if not a00 > tol:
+        return False
+    l00 = np.sqrt(a00)
+    l10 = a10 / l00
+    l20 = a20 / l00
+    s = a11 - l10 * l10
+    if not s > tol:
+        return False
+    l11 = np.sqrt(s)
+    l21 = (a21 - l20 * l10) / l11
+    s = a22 - l20 * l20 - l21 * l21
+    if not s > tol:
+        return False
+    l22 = np.sqrt(s)
+    # cholesky_solve_factored_at per column of J W^-1: (J_w+)^T = A^-1 J W^-1
+    for j in range(n):
+        z0 = ws[x + j] / l00
+        z1 = (ws[x + n + j] - l10 * z0) / l11
+        z2 = (ws[x + 2 * n + j] - l20 * z0 - l21 * z1) / l22
+        y2 = z2 / l22
+        y1 = (z1 - l21 * y2) / l11
+        y0 = (z0 - l10 * y1 - l20 * y2) / l00
+        pinv[po + j * 3] = y0
+        pinv[po + j * 3 + 1] = y1
+        pinv[po + j * 3 + 2] = y2
     return True
 
 
