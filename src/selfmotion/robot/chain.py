@@ -558,7 +558,9 @@ def chain_kinematics_into(
 
 @njit(cache=True, fastmath={"contract"})
 def _recursive_dynamics(
-    chain: ChainArrays,
+    mass: np.ndarray,
+    armature: np.ndarray,
+    gravity: np.ndarray,
     qd: np.ndarray,
     qd_r: np.ndarray,
     qdd_r: np.ndarray,
@@ -592,8 +594,11 @@ def _recursive_dynamics(
     z_j x (c_i - o_j) and Jw_i column j is z_j (j <= i).
 
     Scratch: ws[27 n : 33 n] holds f_i (3 i + r) and n_i (3 n + 3 i + r).
+
+    It takes the three chain arrays it reads (chain[3], chain[6], chain[7]), not
+    the chain tuple: numba passes and reference-counts every array of a
+    tuple argument at a call, about 10 arrays here, ~0.1 us a call.
     """
-    mass, armature, gravity = chain[3], chain[6], chain[7]
     n = mass.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
     f0 = FRAMES_PER_JOINT * n
@@ -701,7 +706,7 @@ def _recursive_dynamics(
         out[j] = tau
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chain_inverse_dynamics_from_frames(
     chain: ChainArrays,
     qd: np.ndarray,
@@ -711,7 +716,7 @@ def chain_inverse_dynamics_from_frames(
     ws: np.ndarray,
 ) -> None:
     """out = M(q) qdd_r + Vm(q, qd) qd_r + G(q) in O(n), q the one of the frames in ws."""
-    _recursive_dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
+    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, True, out, ws)
 
 
 @njit(cache=True)
@@ -726,15 +731,15 @@ def chain_inverse_dynamics_into(
 ) -> None:
     """out = M(q) qdd_r + Vm(q, qd) qd_r + G(q) (Christoffel Vm) in O(n); frames left in ws."""
     chain_frames_into(chain, q, ws)
-    _recursive_dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
+    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, True, out, ws)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chain_bias_from_frames(
     chain: ChainArrays, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
 ) -> None:
     """out = Vm(q, qd) qd + G(q) (Pinocchio's non-linear effects), from the frames in ws."""
-    _recursive_dynamics(chain, qd, qd, qd, False, out, ws)
+    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd, qd, False, out, ws)
 
 
 @njit(cache=True)
@@ -743,11 +748,17 @@ def chain_bias_into(
 ) -> None:
     """out = Vm(q, qd) qd + G(q) in O(n); frames left in ws."""
     chain_frames_into(chain, q, ws)
-    _recursive_dynamics(chain, qd, qd, qd, False, out, ws)
+    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd, qd, False, out, ws)
+
+
+@njit(cache=True, inline="always")
+def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray) -> None:
+    """M(q) (3), both triangles, from the frames in ws; O(n^2), no scratch (:func:`_crba`)."""
+    _crba(chain[3], chain[6], mass, ws)
 
 
 @njit(cache=True, fastmath={"contract"})
-def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray) -> None:
+def _crba(body_mass: np.ndarray, armature: np.ndarray, mass: np.ndarray, ws: np.ndarray) -> None:
     """M(q) (3), both triangles, from the frames in ws; O(n^2), no scratch.
 
     Composite-rigid-body form: a unit rate of joint b moves the bodies i >= b
@@ -758,8 +769,9 @@ def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray)
     M[a, b] = z_a . (u_b + (o_b - o_a) x p_b) (the momentum's moment about
     o_a along z_a), plus the rotor inertia on the diagonal. Lever arms are
     taken from o_b, not from the world origin, to keep round-off small.
+    It takes the two chain arrays it reads (body masses, rotor inertias), not
+    the chain tuple, which numba would pass and reference-count whole.
     """
-    body_mass, armature = chain[3], chain[6]
     n = body_mass.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
     for b in range(n):
