@@ -141,7 +141,10 @@ def control_step(
     return control_step_on(chain, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
 
 
-@njit(cache=True)
+# Inlined into its callers (control_step, the compiled loop): a numba call
+# passes and reference-counts each array argument, and this one has the
+# chain's ten arrays and nine more (~0.17 us a call, measured in the loop).
+@njit(cache=True, inline="always")
 def control_step_on(
     chain: ch.ChainArrays,
     fp: np.ndarray,
