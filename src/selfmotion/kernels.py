@@ -553,8 +553,7 @@ def manipulability_into(
         return
     for k in range(n):
         grad[row, k] = 0.0
-    a = 0  # offsets in ws: J J^T (3, 3), its factor (3, 3), B (3, n), the S_k (3, n)
-    low = 9
+    a = 0  # offsets in ws: J J^T (3, 3), 9 unused, B (3, n), the S_k (3, n)
     b = 18
     s_k = 18 + 3 * n
     for i in range(3):
@@ -573,12 +572,12 @@ def manipulability_into(
         return
     bv = np.sqrt(det)
     beta[row] = bv
-    if not linalg.cholesky_factor_at(ws, a, ws, low, 3):
-        return
     for i in range(3):
         for j in range(n):
             ws[b + i * n + j] = jac[i, j]
-    linalg.cholesky_solve_factored_at(ws, low, 3, ws, b, n)
+    # B = (J J^T)^-1 J: cholesky_factor_at + cholesky_solve_factored_at, in scalars
+    if not linalg.cholesky3_solve_at(ws, a, ws, b, n):
+        return
     s0 = s1 = s2 = 0.0
     for k in range(n - 1, -1, -1):  # suffix sums of J_j x B_j
         s0 += jac[1, k] * ws[b + 2 * n + k] - jac[2, k] * ws[b + n + k]

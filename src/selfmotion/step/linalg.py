@@ -234,6 +234,52 @@ def weighted_pinv_only_at(
 
 
 @njit(cache=True, inline="always")
+def cholesky3_solve_at(a: np.ndarray, ao: int, x: np.ndarray, xo: int, c: int) -> bool:
+    """:func:`cholesky_factor_at` of the row-major 3 x 3 block a[ao:], then
+    :func:`cholesky_solve_factored_at` of the (3, c) block x[xo:] in place; False
+    (x untouched) if a is not positive definite. Bit for bit those two with m = 3,
+    the factor and each column held in scalars instead of ws (whose every store
+    may alias the operands, so the general loops reload them); the factor is
+    not stored."""
+    a00 = a[ao]
+    a10 = a[ao + 3]
+    a11 = a[ao + 4]
+    a20 = a[ao + 6]
+    a21 = a[ao + 7]
+    a22 = a[ao + 8]
+    scale = 0.0
+    scale += a00
+    scale += a11
+    scale += a22
+    tol = SINGULAR_RCOND * scale / 3
+    if not a00 > tol:
+        return False
+    l00 = np.sqrt(a00)
+    l10 = a10 / l00
+    l20 = a20 / l00
+    s = a11 - l10 * l10
+    if not s > tol:
+        return False
+    l11 = np.sqrt(s)
+    l21 = (a21 - l20 * l10) / l11
+    s = a22 - l20 * l20 - l21 * l21
+    if not s > tol:
+        return False
+    l22 = np.sqrt(s)
+    for j in range(c):
+        z0 = x[xo + j] / l00
+        z1 = (x[xo + c + j] - l10 * z0) / l11
+        z2 = (x[xo + 2 * c + j] - l20 * z0 - l21 * z1) / l22
+        y2 = z2 / l22
+        y1 = (z1 - l21 * y2) / l11
+        y0 = (z0 - l10 * y1 - l20 * y2) / l00
+        x[xo + j] = y0
+        x[xo + c + j] = y1
+        x[xo + 2 * c + j] = y2
+    return True
+
+
+@njit(cache=True, inline="always")
 def _weighted_pinv3_at(
     jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, po: int, ws: np.ndarray, so: int
 ) -> bool:
