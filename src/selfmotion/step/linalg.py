@@ -291,9 +291,10 @@ def _weighted_pinv3_at(
     each column's solve held in scalars: the general form's loops of trip
     count 0..2 keep every entry in ws, and each store there may alias J and
     the factor (the same buffer in the real-time step), so every operand was
-    reloaded and the columns' division chains could not overlap (410 ns a
-    call against ~100 ns here, WAM, n = 7). Only the lower triangle of A is
-    formed, the part the factorisation reads. J W^-1 (3, n) goes to ws[so:].
+    reloaded and the columns' division chains could not overlap (one in-numba
+    timing, WAM, n = 7: 410 ns a call before, 230 ns with this form). Only
+    the lower triangle of A is formed, the part the factorisation reads.
+    J W^-1 (3, n) goes to ws[so:].
     """
     n = jac.shape[1]
     x = so
