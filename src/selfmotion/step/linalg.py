@@ -234,6 +234,50 @@ def weighted_pinv_only_at(
 
 
 @njit(cache=True, inline="always")
+def _cholesky3(
+    a00: float, a10: float, a11: float, a20: float, a21: float, a22: float
+) -> tuple[bool, float, float, float, float, float, float]:
+    """:func:`cholesky_factor_at` with m = 3 on scalars (the lower triangle of A):
+    (positive definite, l00, l10, l11, l20, l21, l22), the same operations in the
+    same order, so bit for bit."""
+    scale = 0.0
+    scale += a00
+    scale += a11
+    scale += a22
+    tol = SINGULAR_RCOND * scale / 3
+    if not a00 > tol:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    l00 = np.sqrt(a00)
+    l10 = a10 / l00
+    l20 = a20 / l00
+    s = a11 - l10 * l10
+    if not s > tol:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    l11 = np.sqrt(s)
+    l21 = (a21 - l20 * l10) / l11
+    s = a22 - l20 * l20 - l21 * l21
+    if not s > tol:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    return True, l00, l10, l11, l20, l21, np.sqrt(s)
+
+
+@njit(cache=True, inline="always")
+def _solve3(
+    l00: float, l10: float, l11: float, l20: float, l21: float, l22: float,
+    b0: float, b1: float, b2: float,
+) -> tuple[float, float, float]:  # fmt: skip
+    """L L^T y = b for the factor of :func:`_cholesky3` (forward, then back
+    substitution, as :func:`cholesky_solve_factored_at` does one column)."""
+    z0 = b0 / l00
+    z1 = (b1 - l10 * z0) / l11
+    z2 = (b2 - l20 * z0 - l21 * z1) / l22
+    y2 = z2 / l22
+    y1 = (z1 - l21 * y2) / l11
+    y0 = (z0 - l10 * y1 - l20 * y2) / l00
+    return y0, y1, y2
+
+
+@njit(cache=True, inline="always")
 def cholesky3_solve_at(a: np.ndarray, ao: int, x: np.ndarray, xo: int, c: int) -> bool:
     """:func:`cholesky_factor_at` of the row-major 3 x 3 block a[ao:], then
     :func:`cholesky_solve_factored_at` of the (3, c) block x[xo:] in place; False
@@ -247,32 +291,13 @@ def cholesky3_solve_at(a: np.ndarray, ao: int, x: np.ndarray, xo: int, c: int) -
     a20 = a[ao + 6]
     a21 = a[ao + 7]
     a22 = a[ao + 8]
-    scale = 0.0
-    scale += a00
-    scale += a11
-    scale += a22
-    tol = SINGULAR_RCOND * scale / 3
-    if not a00 > tol:
+    ok, l00, l10, l11, l20, l21, l22 = _cholesky3(a00, a10, a11, a20, a21, a22)
+    if not ok:
         return False
-    l00 = np.sqrt(a00)
-    l10 = a10 / l00
-    l20 = a20 / l00
-    s = a11 - l10 * l10
-    if not s > tol:
-        return False
-    l11 = np.sqrt(s)
-    l21 = (a21 - l20 * l10) / l11
-    s = a22 - l20 * l20 - l21 * l21
-    if not s > tol:
-        return False
-    l22 = np.sqrt(s)
     for j in range(c):
-        z0 = x[xo + j] / l00
-        z1 = (x[xo + c + j] - l10 * z0) / l11
-        z2 = (x[xo + 2 * c + j] - l20 * z0 - l21 * z1) / l22
-        y2 = z2 / l22
-        y1 = (z1 - l21 * y2) / l11
-        y0 = (z0 - l10 * y1 - l20 * y2) / l00
+        y0, y1, y2 = _solve3(
+            l00, l10, l11, l20, l21, l22, x[xo + j], x[xo + c + j], x[xo + 2 * c + j]
+        )
         x[xo + j] = y0
         x[xo + c + j] = y1
         x[xo + 2 * c + j] = y2
@@ -322,33 +347,14 @@ def _weighted_pinv3_at(
         a21 += x2 * j1
         a22 += x2 * j2
     # cholesky_factor_at with m = 3, written out
-    scale = 0.0
-    scale += a00
-    scale += a11
-    scale += a22
-    tol = SINGULAR_RCOND * scale / 3
-    if not a00 > tol:
+    ok, l00, l10, l11, l20, l21, l22 = _cholesky3(a00, a10, a11, a20, a21, a22)
+    if not ok:
         return False
-    l00 = np.sqrt(a00)
-    l10 = a10 / l00
-    l20 = a20 / l00
-    s = a11 - l10 * l10
-    if not s > tol:
-        return False
-    l11 = np.sqrt(s)
-    l21 = (a21 - l20 * l10) / l11
-    s = a22 - l20 * l20 - l21 * l21
-    if not s > tol:
-        return False
-    l22 = np.sqrt(s)
     # cholesky_solve_factored_at per column of J W^-1: (J_w+)^T = A^-1 J W^-1
     for j in range(n):
-        z0 = ws[x + j] / l00
-        z1 = (ws[x + n + j] - l10 * z0) / l11
-        z2 = (ws[x + 2 * n + j] - l20 * z0 - l21 * z1) / l22
-        y2 = z2 / l22
-        y1 = (z1 - l21 * y2) / l11
-        y0 = (z0 - l10 * y1 - l20 * y2) / l00
+        y0, y1, y2 = _solve3(
+            l00, l10, l11, l20, l21, l22, ws[x + j], ws[x + n + j], ws[x + 2 * n + j]
+        )
         pinv[po + j * 3] = y0
         pinv[po + j * 3 + 1] = y1
         pinv[po + j * 3 + 2] = y2
