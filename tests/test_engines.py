@@ -25,6 +25,7 @@ def _parent_state(key: str) -> int:
     return _PARENT_STATE.get(key, -1)
 
 
+@pytest.mark.slow
 def test_the_local_pool_starts_no_more_processes_than_jobs() -> None:
     with ProcessEngine(64, start_method="fork") as e:
         assert e.pool_size == 0  # nothing started before the first batch

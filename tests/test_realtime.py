@@ -76,6 +76,7 @@ def test_kinematic_mode_returns_the_velocity_command(states: tuple[np.ndarray, .
         np.testing.assert_allclose(qd_ref, ref.qd_cmd, rtol=1e-10, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_step_allocates_nothing(states: tuple[np.ndarray, ...]) -> None:
     ts, qs, qds, xs, xds = states
     sc = paper_scenario()

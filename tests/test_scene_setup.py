@@ -42,6 +42,7 @@ def test_run_scenario_stops_at_contact_with_an_obstacle_on_the_hand_path() -> No
     assert 0.3 < result.stop.time < base.t_final
 
 
+@pytest.mark.slow
 def test_reproduce_reports_the_clearance_of_a_scene(tmp_path: Path) -> None:
     out = tmp_path / "scene"
     assert main(["reproduce", "--scenario", str(EXAMPLE), "--out", str(out), "--dt", "0.002"]) == 0

@@ -59,6 +59,7 @@ def serial_rows() -> list[dict[str, Any]]:
     return res.rows
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("engine", ["local", "dask", "ray"])
 def test_every_engine_gives_the_serial_rows(
     engine: str, serial_rows: list[dict[str, Any]]
@@ -221,6 +222,7 @@ def test_the_command_fails_fast_on_a_dead_dask_address(
     assert err.count("\n") == 1 and "no Dask scheduler answers at" in err
 
 
+@pytest.mark.slow
 def test_ctrl_c_at_the_terminal_writes_the_finished_runs(tmp_path: Path) -> None:
     """SIGINT to the whole process group, as a terminal sends it, on local processes."""
     out = tmp_path / "t"

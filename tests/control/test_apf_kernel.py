@@ -303,6 +303,7 @@ def test_hold_and_torque_stages_against_the_formulas(
         assert _close(tau, expected) <= 1e-12
 
 
+@pytest.mark.slow
 def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator) -> None:
     n = wam.n
     ws = workspace(n, n + 1)

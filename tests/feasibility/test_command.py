@@ -32,6 +32,7 @@ def test_writes_csv_and_json(tmp_path: Path, capsys: pytest.CaptureFixture) -> N
     assert json.loads((out / "feasibility.json").read_text())["cached"] == 2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "message"),
     [

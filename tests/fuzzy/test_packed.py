@@ -99,6 +99,7 @@ def test_no_rule_is_reported() -> None:
     assert not reference_kernels.mamdani(e, 0.3, *fw.engine.arrays)[1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", list(FAMILIES))
 def test_packed_exact_centroid_against_scikit_fuzzy(family: str, rng: np.random.Generator) -> None:
     """The packed kernel's exact centroid (32) equals skfuzzy's defuzz on a fine grid."""

@@ -221,6 +221,7 @@ def test_parallel_segments_and_faces() -> None:
         assert out[7:10] @ (out[4:7] - out[1:4]) == pytest.approx(out[0], abs=1e-12)
 
 
+@pytest.mark.slow
 def test_kernels_allocate_nothing() -> None:
     rng = np.random.default_rng(0)
     shapes = [_shape(k, rng) for k in ("capsule", "box", "cylinder", "sphere")]

@@ -242,6 +242,7 @@ def test_one_forward_pass_serves_every_dynamics_kernel(
         np.testing.assert_array_equal(jac2, jac)
 
 
+@pytest.mark.slow
 def test_the_step_kernels_allocate_nothing(arm: RobotModel, rng: np.random.Generator) -> None:
     chain = SerialChain.from_model(arm)
     n = arm.n

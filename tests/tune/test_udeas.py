@@ -138,6 +138,7 @@ def test_rosenbrock_2d(seed: int) -> None:
     assert r.evaluations <= 2_000
 
 
+@pytest.mark.slow
 def test_rastrigin_2d_global_minimum_with_restarts() -> None:
     # A local search: each restart ends in a local minimum (near an integer
     # point); the global one (f = 0 at x = 0) needs enough restarts.
