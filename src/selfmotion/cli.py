@@ -154,11 +154,31 @@ def run() -> None:
     process with SIGINT (exit -2) although the run completed. (Not in main():
     tests call it in-process.)
     """
+    lost: list[bool] = []
+    previous_hook = sys.unraisablehook
+
+    def finaliser_interrupt(unraisable: sys.UnraisableHookArgs) -> None:
+        # A SIGINT whose KeyboardInterrupt is raised inside a finaliser (a weakref
+        # callback, __del__) cannot propagate: CPython prints a traceback and
+        # goes on. Say so in one line instead; re-sending it from here runs the
+        # handler inside this hook, where it is lost again.
+        if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
+            lost.append(True)
+            return
+        previous_hook(unraisable)
+
+    sys.unraisablehook = finaliser_interrupt
     try:
         code = main()
     except KeyboardInterrupt:  # between main's own handler and here
         code = 130
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if lost and code == 0:
+        print(
+            "selfmotion: a Ctrl-C arrived inside a Python finaliser, where it cannot be"
+            " acted on; the command ran to its end and its files are complete",
+            file=sys.stderr,
+        )
     sys.exit(code)
 
 
