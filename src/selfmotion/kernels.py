@@ -21,7 +21,7 @@ from selfmotion.step import linalg, stages
 SINGULAR_RCOND = 1e-12
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cholesky_solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, bool]:
     """x with a x = b for symmetric positive definite a (Cholesky); ok=False if a is not.
 
@@ -62,7 +62,7 @@ def cholesky_solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, bool]:
     return x, True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def weighted_pinv(jac: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """J_w+ = W^-1 J^T (J W^-1 J^T)^-1 (6) and N = I - J_w+ J; ok=False if singular."""
     n = jac.shape[1]
@@ -76,7 +76,7 @@ def weighted_pinv(jac: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return pinv, proj, ok
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def subtask_input(
     y: np.ndarray, js: np.ndarray, proj: np.ndarray, ks: float, transpose: bool
 ) -> np.ndarray:
@@ -87,7 +87,7 @@ def subtask_input(
     return -ks * (proj @ h)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def joint_limit_terms(
     q: np.ndarray, lower: np.ndarray, upper: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -102,13 +102,13 @@ def joint_limit_terms(
     return beta, slope
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def auxiliary_signals(beta: np.ndarray, ks: float) -> np.ndarray:
     """y_i = exp(-k_s beta_i) (22), dimensionless."""
     return np.exp(-ks * beta)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def friction(viscous: np.ndarray, coulomb: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """F(qd) = B qd + F_c sign(qd) of (3), N m."""
     out = np.empty(qd.size)
@@ -118,7 +118,7 @@ def friction(viscous: np.ndarray, coulomb: np.ndarray, qd: np.ndarray) -> np.nda
 
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def manipulability(jac: np.ndarray, axes: np.ndarray) -> tuple[float, np.ndarray]:
     """beta_8 = sqrt(det J J^T) (63) and its gradient for revolute joints.
 
@@ -216,7 +216,7 @@ def mamdani_scratch(n_out: int, n_err: int = 2, n_tot: int = 3, n_grid: int = 0)
     return n_err + n_tot + 3 * n_out + 2 + n_out * (n_out - 1) // 2 + n_err * (n_out + 1) + n_grid
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _interp_packed(x: float, e: np.ndarray, xs0: int, ys0: int, k: int) -> float:
     """np.interp(x, e[xs0:xs0+k], e[ys0:ys0+k]) (numpy's arithmetic, no allocation)."""
     if np.isnan(x):
@@ -247,7 +247,7 @@ def _interp_packed(x: float, e: np.ndarray, xs0: int, ys0: int, k: int) -> float
     return r
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _interp_two(x: float, e: np.ndarray, xs0: int, ys0: int, slope: float) -> float:
     """:func:`_interp_packed` for k = 2 breakpoints, with the slope (y1 - y0) / (x1 - x0)
     given: the same branches and arithmetic, the division taken once per call."""
@@ -272,7 +272,7 @@ def _interp_two(x: float, e: np.ndarray, xs0: int, ys0: int, slope: float) -> fl
     return r
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def exact_centroid_into(
     level: np.ndarray, e: np.ndarray, fa: np.ndarray, fb: np.ndarray, cuts: np.ndarray
 ) -> tuple[float, float]:
@@ -290,7 +290,54 @@ def exact_centroid_into(
     return exact_centroid_at(ws, 0, e, n_out, 2 * n_out, 3 * n_out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
+def _piece1(f0: float, fb: float, a: float, ba: float) -> tuple[float, float]:
+    """Area and moment of the one nonzero scaled set (values f0, fb at a, a + ba)
+    on [a, a + ba]: the general piece with t0 = 0, t1 = 1, the same expressions."""
+    df = fb - f0
+    v0 = f0 + 0.0 * df
+    v1 = f0 + 1.0 * df
+    g0 = v0 if v0 > 0.0 else 0.0
+    g1 = v1 if v1 > 0.0 else 0.0
+    x0 = a + 0.0 * ba
+    x1 = a + 1.0 * ba
+    return (
+        0.5 * (x1 - x0) * (g0 + g1),
+        (x1 - x0) / 6.0 * (x0 * (2.0 * g0 + g1) + x1 * (g0 + 2.0 * g1)),
+    )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _piece2(
+    t0: float, t1: float, p0: float, r0: float, p1: float, r1: float, a: float, ba: float
+) -> tuple[float, float]:
+    """Area and moment of max(0, set 0, set 1) on the piece [t0, t1] of [a, a + ba]
+    (set k runs from pk to rk): the general loop's expressions for two sets."""
+    g0 = 0.0
+    g1 = 0.0
+    df = r0 - p0
+    v0 = p0 + t0 * df
+    v1 = p0 + t1 * df
+    if v0 > g0:
+        g0 = v0
+    if v1 > g1:
+        g1 = v1
+    df = r1 - p1
+    v0 = p1 + t0 * df
+    v1 = p1 + t1 * df
+    if v0 > g0:
+        g0 = v0
+    if v1 > g1:
+        g1 = v1
+    x0 = a + t0 * ba
+    x1 = a + t1 * ba
+    return (
+        0.5 * (x1 - x0) * (g0 + g1),
+        (x1 - x0) / 6.0 * (x0 * (2.0 * g0 + g1) + x1 * (g0 + 2.0 * g1)),
+    )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def exact_centroid_at(
     ws: np.ndarray, lo: int, e: np.ndarray, fao: int, fbo: int, co: int
 ) -> tuple[float, float]:
@@ -315,8 +362,14 @@ def exact_centroid_at(
         if not b > a:
             continue
         # fa, fb hold only the sets not identically 0 on [a, b], in order: a
-        # zero line crosses no other (all are >= 0) and never tops the max
+        # zero line crosses no other (all are >= 0) and never tops the max.
+        # The first two stay in locals (p0, p1, r0, r1) and reach ws only when
+        # a third comes: with triangular sets an interval rarely has more.
         na = 0
+        p0 = 0.0
+        r0 = 0.0
+        p1 = 0.0
+        r1 = 0.0
         for o in range(n_out):
             lv = ws[lo + o]
             if lv == 0.0:
@@ -324,23 +377,55 @@ def exact_centroid_at(
             va = lv * e[vals0 + o * n_pts + p]
             vb = lv * e[vals0 + o * n_pts + p + 1]
             if va != 0.0 or vb != 0.0:
-                ws[fao + na] = va
-                ws[fbo + na] = vb
+                if na == 0:
+                    p0 = va
+                    r0 = vb
+                elif na == 1:
+                    p1 = va
+                    r1 = vb
+                else:
+                    if na == 2:
+                        ws[fao] = p0
+                        ws[fbo] = r0
+                        ws[fao + 1] = p1
+                        ws[fbo + 1] = r1
+                    ws[fao + na] = va
+                    ws[fbo + na] = vb
                 na += 1
         if na == 0:
             continue
         ba = b - a
         if na == 1:
-            f0 = ws[fao]
-            df = ws[fbo] - f0
-            v0 = f0 + 0.0 * df
-            v1 = f0 + 1.0 * df
-            g0 = v0 if v0 > 0.0 else 0.0
-            g1 = v1 if v1 > 0.0 else 0.0
-            x0 = a + 0.0 * ba
-            x1 = a + 1.0 * ba
-            area += 0.5 * (x1 - x0) * (g0 + g1)
-            moment += (x1 - x0) / 6.0 * (x0 * (2.0 * g0 + g1) + x1 * (g0 + 2.0 * g1))
+            da_, dm_ = _piece1(p0, r0, a, ba)
+            area += da_
+            moment += dm_
+            continue
+        if na == 2:
+            # the general case below for two sets: cuts [0, 1] and, if the
+            # lines cross, t inserted where the insertion sort puts it
+            da = p1 - p0
+            db = r1 - r0
+            if (da > 0.0 and db < 0.0) or (da < 0.0 and db > 0.0):
+                t = da / (da - db)
+                if 1.0 > t:
+                    if 0.0 > t:
+                        c0, c1, c2 = t, 0.0, 1.0
+                    else:
+                        c0, c1, c2 = 0.0, t, 1.0
+                else:
+                    c0, c1, c2 = 0.0, 1.0, t
+                if c1 > c0:
+                    da_, dm_ = _piece2(c0, c1, p0, r0, p1, r1, a, ba)
+                    area += da_
+                    moment += dm_
+                if c2 > c1:
+                    da_, dm_ = _piece2(c1, c2, p0, r0, p1, r1, a, ba)
+                    area += da_
+                    moment += dm_
+            else:
+                da_, dm_ = _piece2(0.0, 1.0, p0, r0, p1, r1, a, ba)
+                area += da_
+                moment += dm_
             continue
         ws[co + 0] = 0.0
         ws[co + 1] = 1.0
@@ -380,7 +465,7 @@ def exact_centroid_at(
     return area, moment
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: np.ndarray) -> bool:
     """``mamdani`` on the packed engine ``e`` (layout ENG_*): crisp outputs into out (n,).
 
@@ -393,7 +478,7 @@ def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: 
     return mamdani_at(x1, 0, x1.size, x2, e, out, ws, 0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def mamdani_at(
     x: np.ndarray, xo: int, n: int, x2: float, e: np.ndarray, out: np.ndarray, ws: np.ndarray,
     so: int,
@@ -504,7 +589,7 @@ def mamdani_at(
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def joint_limit_terms_into(
     q: np.ndarray, lower: np.ndarray, upper: np.ndarray, beta: np.ndarray, grad: np.ndarray
 ) -> None:
@@ -512,7 +597,7 @@ def joint_limit_terms_into(
     joint_limit_terms_at(q, lower, 0, upper, 0, beta, grad, 0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def joint_limit_terms_at(
     q: np.ndarray, lower: np.ndarray, lo: int, upper: np.ndarray, hi: int, beta: np.ndarray,
     grad: np.ndarray, row: int,
@@ -531,7 +616,7 @@ def joint_limit_terms_at(
         grad[row + i, i] = (up + lw - 2.0 * qi) / span2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def manipulability_into(
     jac: np.ndarray, axes: np.ndarray, beta: np.ndarray, grad: np.ndarray, row: int, ws: np.ndarray
 ) -> None:
