@@ -84,7 +84,9 @@ RULE_LOWER = S.JOINT_LIMIT_LOWER
 RULE_UPPER = S.JOINT_LIMIT_UPPER
 
 
-@njit(cache=True)
+# Inlined into the compiled loop: a call passes and reference-counts its six
+# arrays, which cost about as much as the checks themselves.
+@njit(cache=True, inline="always", error_model="numpy")
 def check_step(
     q0: np.ndarray,
     q1: np.ndarray,
@@ -166,7 +168,7 @@ def stop_event(
 COLLISION = "collision"
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_rule(d0: np.ndarray, d1: np.ndarray, margin: float) -> tuple[int, float]:
     """The first contact of a step: (pair, fraction of the step), or (-1, 2.0) if none.
 
