@@ -111,6 +111,21 @@ def test_status_singular_and_invalid_without_exception() -> None:
     assert rc.status is Status.OK and rc.message == ""
 
 
+@pytest.mark.parametrize("method", ["conventional", "proposed", "wln"])
+def test_overflowing_input_gives_a_status_not_a_nonfinite_torque(method: str) -> None:
+    # finite inputs (qd = 1e308 rad/s), but so large that the torque law overflows (the kernels
+    # divide and multiply without exceptions): the check on the output catches it
+    sc = paper_scenario()
+    rc = RealtimeController(sc, method)
+    rc.reset(sc.q0)
+    x_d, xd_d = sc.trajectory(0.0)
+    tau = rc.step(0.0, sc.q0, np.full(7, 1e308), x_d, xd_d)
+    assert rc.status is Status.NON_FINITE and "non-finite" in rc.message
+    assert np.all(tau == 0.0)
+    tau = rc.step(0.001, sc.q0, np.zeros(7), x_d, xd_d)
+    assert rc.status is Status.OK and np.all(np.isfinite(tau))
+
+
 def test_bad_input_is_a_clear_error() -> None:
     sc = paper_scenario()
     rc = RealtimeController(sc, "proposed")

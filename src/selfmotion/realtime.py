@@ -17,7 +17,9 @@ output equals ``TaskSpaceController.step`` (Pinocchio path) to round-off.
 It allocates nothing: the array it returns is the controller's own output
 buffer, overwritten by the next step (copy it to keep it). Inputs must be
 float64 arrays of shapes (n,), (n,), (3,), (3,); a non-finite input gives
-status INVALID_STATE and a zero command. See docs/realtime.md.
+status INVALID_STATE and a zero command, a command that comes out non-finite
+(an input far out of range) status NON_FINITE and a zero command. See
+docs/realtime.md.
 """
 
 from __future__ import annotations
@@ -171,4 +173,6 @@ class RealtimeController:
             return ""
         if status is Status.INVALID_STATE:
             return "an input was not finite, or the state is outside what the method accepts"
+        if status is Status.NON_FINITE:
+            return "the command came out non-finite (an input far out of range?); it was zeroed"
         return MESSAGES.get(status, status.reason)

@@ -68,7 +68,7 @@ def call_kernel(
     return int(status), qd_ref, w, e_n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def range_gradient_into(
     q: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray
 ) -> None:
@@ -80,7 +80,7 @@ def range_gradient_into(
         out[i] = 2.0 * (q[i] - mid) / (n * (half * half))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def zghal_gradient_into(
     q: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray
 ) -> None:

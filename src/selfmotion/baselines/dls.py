@@ -75,7 +75,7 @@ class DlsSettings:
         return np.array([SCHEDULE_CODES[self.schedule], self.lambda0, self.threshold])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def damping_schedule(
     jac: np.ndarray, schedule: float, lambda0: float, threshold: float, ws: np.ndarray
 ) -> float:
@@ -114,7 +114,7 @@ def variable_damping(jacobian: FloatArray, settings: DlsSettings) -> float:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resolve_dls(
     p: np.ndarray,
     mem: np.ndarray,

@@ -46,7 +46,7 @@ from selfmotion.step.status import OK, SINGULAR
 from selfmotion.validation import FloatArray
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resolve_gradient_projection(
     p: np.ndarray,
     mem: np.ndarray,

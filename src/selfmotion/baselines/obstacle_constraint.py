@@ -181,7 +181,7 @@ def clearance_params(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def clearance_push_into(p: np.ndarray, beta: np.ndarray, grad: np.ndarray, out: np.ndarray) -> None:
     """out += k_c sum_{d_k < d_i} ((d_i - d_k)/(d_i - d_s))^2 grad d_k (rad/s), the
     module docstring's repulsive term; p = clearance_params(...), d_k = d_safe +

@@ -120,7 +120,7 @@ def memory_size(n: int) -> int:
     return n + 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resolve_qp(
     p: np.ndarray,
     mem: np.ndarray,

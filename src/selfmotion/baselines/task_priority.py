@@ -62,7 +62,7 @@ class TaskPrioritySettings:
         check_positive(self.lambda2, "lambda2")
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resolve_task_priority(
     p: np.ndarray,
     mem: np.ndarray,

@@ -60,7 +60,7 @@ def memory_size(n: int) -> int:
     return 1 + n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chan_dubey_weights(
     q: np.ndarray, lower: np.ndarray, upper: np.ndarray, mem: np.ndarray, w: np.ndarray
 ) -> bool:
@@ -101,7 +101,7 @@ def wln_weights(grad_abs: FloatArray, grad_abs_prev: FloatArray | None) -> Float
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resolve_wln(
     p: np.ndarray,
     mem: np.ndarray,

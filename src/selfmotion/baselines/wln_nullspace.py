@@ -65,7 +65,7 @@ class WlnNullspaceSettings:
             raise SelfmotionError(f"k_clear must be a finite number >= 0, got {self.k_clear!r}")
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resolve_wln_nullspace(
     p: np.ndarray,
     mem: np.ndarray,

@@ -95,7 +95,7 @@ def pack_params(
 # the np.dot calls of tests.reference_kernels.apf_resolve.
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _mv(
     a: np.ndarray, ao: int, rows: int, cols: int, x: np.ndarray, xo: int,
     out: np.ndarray, oo: int, loops: bool,
@@ -108,7 +108,7 @@ def _mv(
                out[oo : oo + rows])  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _mv_t(
     a: np.ndarray, ao: int, rows: int, cols: int, x: np.ndarray, xo: int,
     out: np.ndarray, oo: int, loops: bool,
@@ -121,7 +121,7 @@ def _mv_t(
                out[oo : oo + cols])  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _pinv(jac: np.ndarray, w: np.ndarray, ws: np.ndarray, po: int, no: int, so: int,
           loops: bool) -> bool:  # fmt: skip
     """J_w+ into ws[po:] (n, m) and, on the BLAS path, N into ws[no:] (n, n); scratch ws[so:]."""
@@ -133,7 +133,7 @@ def _pinv(jac: np.ndarray, w: np.ndarray, ws: np.ndarray, po: int, no: int, so: 
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _apply_n(
     jac: np.ndarray, ws: np.ndarray, po: int, no: int, x: np.ndarray, xo: int, out: np.ndarray,
     oo: int, transpose: bool, loops: bool,
@@ -149,7 +149,7 @@ def _apply_n(
         _mv(ws, no, n, n, x, xo, out, oo, False)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _subtask_input(
     jac: np.ndarray, ws: np.ndarray, yo: int, jo: int, po: int, no: int, nb: int, n: int,
     ks: float, transpose: bool, ho: int, go: int, loops: bool,
@@ -162,7 +162,7 @@ def _subtask_input(
         ws[go + i] = -ks * ws[go + i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _null_error(jac: np.ndarray, ws: np.ndarray, po: int, no: int, go: int, qd: np.ndarray,
                 do: int, e_n: np.ndarray, loops: bool) -> None:  # fmt: skip
     """e_N = N (g - qd) (20), J_w+, N and g at po, no, go in ws; ws[do:] scratch."""
@@ -172,7 +172,7 @@ def _null_error(jac: np.ndarray, ws: np.ndarray, po: int, no: int, go: int, qd: 
     _apply_n(jac, ws, po, no, ws, do, e_n, 0, False, loops)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def resolve_apf(
     p: np.ndarray,
     mem: np.ndarray,
@@ -257,7 +257,7 @@ def resolve_apf(
     return OK
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _fail(
     ws: np.ndarray, wo: int, qd_ref: np.ndarray, w: np.ndarray, e_n: np.ndarray, singular: bool
 ) -> int:

@@ -68,7 +68,7 @@ def pack_params(
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def limit_input(qi: float, qdi: float, lower: float, upper: float) -> tuple[float, float]:
     """(d_i, r_i) of one joint at q_i moving at qd_i: distance to the nearer limit / half
     range, and its rate of decrease (1/s; > 0 approaching the nearer limit)."""
@@ -80,7 +80,7 @@ def limit_input(qi: float, qdi: float, lower: float, upper: float) -> tuple[floa
     return above / half, qdi / half
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def limit_inputs_into(
     q: np.ndarray, qd: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     d: np.ndarray, r: np.ndarray,
@@ -90,7 +90,7 @@ def limit_inputs_into(
         d[i], r[i] = limit_input(q[i], qd[i], lower[i], upper[i])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _weights_at(
     q: np.ndarray, qd0: np.ndarray, p: np.ndarray, n: int, engine: np.ndarray,
     mem: np.ndarray, ws: np.ndarray,
@@ -108,7 +108,7 @@ def _weights_at(
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fuzzy_limit_weights_into(
     q: np.ndarray, qd0: np.ndarray, p: np.ndarray, w: np.ndarray, ws: np.ndarray
 ) -> bool:
@@ -122,7 +122,7 @@ def fuzzy_limit_weights_into(
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resolve_fuzzy_limits(
     p: np.ndarray,
     mem: np.ndarray,

@@ -261,7 +261,7 @@ class PairDistances:
         return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _gradient_rows(
     jac6: np.ndarray,
     res: np.ndarray,

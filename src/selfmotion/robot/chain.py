@@ -142,7 +142,7 @@ class SerialChain:
         )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _axis_rotation(u: np.ndarray, angle: float, r: np.ndarray) -> None:
     """Rodrigues: r = the rotation by ``angle`` (rad) about the unit axis u."""
     c = np.cos(angle)
@@ -160,27 +160,27 @@ def _axis_rotation(u: np.ndarray, angle: float, r: np.ndarray) -> None:
     r[2, 2] = c + z * z * v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _matmul3(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     for r in range(3):
         for c in range(3):
             out[r, c] = a[r, 0] * b[0, c] + a[r, 1] * b[1, c] + a[r, 2] * b[2, c]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _matvec3(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     for r in range(3):
         out[r] = a[r, 0] * b[0] + a[r, 1] * b[1] + a[r, 2] * b[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chain_frames(chain: ChainArrays, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """World rotation (n, 3, 3), origin o_i (n, 3) and axis z_i (n, 3) of every joint frame."""
     prot, ppos, axis = chain[0], chain[1], chain[2]
@@ -207,7 +207,7 @@ def chain_frames(chain: ChainArrays, q: np.ndarray) -> tuple[np.ndarray, np.ndar
     return rot, pos, z
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chain_kinematics(
     chain: ChainArrays, q: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -232,7 +232,7 @@ def chain_kinematics(
     return x, jac, axes
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chain_dynamics(
     chain: ChainArrays, q: np.ndarray, qd: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -391,13 +391,13 @@ def chain_dynamics(
 FRAMES_PER_JOINT = 27
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chain_workspace_size(n: int) -> int:
     """Length of ``ws`` the allocation-free chain kernels need for n joints."""
     return FRAMES_PER_JOINT * n + 6 * n + 32
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _cr(
     ax: float, ay: float, az: float, bx: float, by: float, bz: float
 ) -> tuple[float, float, float]:
@@ -405,7 +405,7 @@ def _cr(
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _mvf(ws: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[float, float, float]:
     """The row-major 3 x 3 matrix ws[o : o + 9] times the vector (x, y, z)."""
     return (
@@ -415,7 +415,7 @@ def _mvf(ws: np.ndarray, o: int, x: float, y: float, z: float) -> tuple[float, f
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None:
     """The per-joint frames at q into ws[:27 n] (layout above); ws[27 n : 27 n + 18] is scratch.
 
@@ -506,7 +506,7 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
                 ws[io + 3 * s + r] = t
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def chain_kinematics_from_frames(
     chain: ChainArrays, x: np.ndarray, jac: np.ndarray, axes: np.ndarray, ws: np.ndarray
 ) -> None:
@@ -542,7 +542,7 @@ def chain_kinematics_from_frames(
                 axes[r, j] = 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def chain_kinematics_into(
     chain: ChainArrays,
     q: np.ndarray,
@@ -556,7 +556,7 @@ def chain_kinematics_into(
     chain_kinematics_from_frames(chain, x, jac, axes, ws)
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def _recursive_dynamics(
     mass: np.ndarray,
     armature: np.ndarray,
@@ -706,7 +706,7 @@ def _recursive_dynamics(
         out[j] = tau
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def chain_inverse_dynamics_from_frames(
     chain: ChainArrays,
     qd: np.ndarray,
@@ -719,7 +719,7 @@ def chain_inverse_dynamics_from_frames(
     _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, True, out, ws)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chain_inverse_dynamics_into(
     chain: ChainArrays,
     q: np.ndarray,
@@ -734,7 +734,7 @@ def chain_inverse_dynamics_into(
     _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, True, out, ws)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def chain_bias_from_frames(
     chain: ChainArrays, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
 ) -> None:
@@ -742,7 +742,7 @@ def chain_bias_from_frames(
     _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd, qd, False, out, ws)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chain_bias_into(
     chain: ChainArrays, q: np.ndarray, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
 ) -> None:
@@ -751,13 +751,13 @@ def chain_bias_into(
     _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd, qd, False, out, ws)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray) -> None:
     """M(q) (3), both triangles, from the frames in ws; O(n^2), no scratch (:func:`_crba`)."""
     _crba(chain[3], chain[6], mass, ws)
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def _crba(body_mass: np.ndarray, armature: np.ndarray, mass: np.ndarray, ws: np.ndarray) -> None:
     """M(q) (3), both triangles, from the frames in ws; O(n^2), no scratch.
 
@@ -807,7 +807,7 @@ def _crba(body_mass: np.ndarray, armature: np.ndarray, mass: np.ndarray, ws: np.
             mass[b, a] = v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chain_mass_into(chain: ChainArrays, q: np.ndarray, mass: np.ndarray, ws: np.ndarray) -> None:
     """M(q) (3) into mass (n, n); frames left in ws."""
     chain_frames_into(chain, q, ws)

@@ -31,7 +31,7 @@ def output_size(n: int, n_beta: int) -> int:
     return 4 * n + 6 + n_beta
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def output_views(
     out: np.ndarray, n: int, nb: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -47,14 +47,14 @@ def output_views(
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def frames_offset(n: int, nb: int) -> int:
     """Where in ws :func:`control_step_on` leaves the chain frames at q (chain kernels' layout):
     after jac, axes (3 n each), grad (nb n), qd_ref, qdd_ref, y_phi (n each) and v (3)."""
     return 9 * n + nb * n + 3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
     """Views of a packed chain (step.pack.pack_chain) as the chain kernels' tuple."""
     o = off
@@ -80,7 +80,7 @@ def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArr
     return (prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def subtasks_stage(
     fp: np.ndarray,
     ip: np.ndarray,
@@ -118,7 +118,7 @@ def subtasks_stage(
             row += int(fp[off + gk.B_B])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def control_step(
     fp: np.ndarray,
     ip: np.ndarray,
@@ -144,7 +144,7 @@ def control_step(
 # Inlined into its callers (control_step, the compiled loop): a numba call
 # passes and reference-counts each array argument, and this one has the
 # chain's ten arrays and nine more (~0.17 us a call, measured in the loop).
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def control_step_on(
     chain: ch.ChainArrays,
     fp: np.ndarray,
@@ -220,7 +220,7 @@ def control_step_on(
     return code
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observe_stage(
     fp: np.ndarray,
     ip: np.ndarray,
@@ -245,7 +245,7 @@ def observe_stage(
     subtasks_stage(fp, ip, q, jac, axes, beta, grad, cws[ch.chain_workspace_size(n) :], cws)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def checked_control_step(
     fp: np.ndarray,
     ip: np.ndarray,
@@ -259,10 +259,15 @@ def checked_control_step(
     dt: float,
     dynamic: bool,
 ) -> int:
-    """:func:`control_step` after checking that every input is finite (INVALID_STATE if not).
+    """:func:`control_step` after checking that every input is finite (INVALID_STATE if not)
+    and that the command it formed is finite (NON_FINITE if not).
 
     The real-time API's entry point: a NaN from a sensor gives a status and a
-    zero command, not a NaN torque. Memory is left unchanged on such a step.
+    zero command, not a NaN torque. Memory is left unchanged on an invalid
+    input. The kernels divide without Python's zero check (error_model
+    "numpy": an inf instead of an exception numba cannot report as a status),
+    so a finite but absurd input (qd = 1e308) that overflows or divides by
+    zero is caught here, on the output, with a zero command.
     """
     n = ip[P.I_N]
     bad = False
@@ -276,7 +281,15 @@ def checked_control_step(
         for i in range(out.size):
             out[i] = 0.0
         return S.INVALID_STATE
-    return control_step(fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
+    code = control_step(fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
+    if code != S.OK:
+        return code
+    for i in range(n):
+        if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
+            for k in range(out.size):
+                out[k] = 0.0
+            return S.NON_FINITE
+    return code
 
 
 # The real-time API keeps the packed vector, the memory, the scratch, the
@@ -299,7 +312,7 @@ def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, o
     return buf, ip_buf
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def buffer_control_step(
     buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray, x_d: np.ndarray,
     xd_d: np.ndarray,

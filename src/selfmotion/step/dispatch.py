@@ -23,7 +23,7 @@ from selfmotion.step import methods as M
 from selfmotion.step import status as S
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def resolve_stage(
     method: int,
     p: np.ndarray,

@@ -60,7 +60,7 @@ llvm.add_symbol(
 _POW: Any = types.ExternalFunction("selfmotion_pow", types.float64(types.float64, types.float64))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def py_pow(x: float, y: float) -> float:
     """x ** y for floats exactly as CPython computes it (C pow)."""
     return _POW(x, y)
@@ -103,7 +103,7 @@ SINGULAR_RCOND = 1e-12
 # formula is written once, in the ``*_at`` form.
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def cholesky_factor_at(a: np.ndarray, ao: int, low: np.ndarray, lo: int, m: int) -> bool:
     """:func:`cholesky_factor` of the row-major (m, m) block a[ao:] into low[lo:]."""
     scale = 0.0
@@ -125,7 +125,7 @@ def cholesky_factor_at(a: np.ndarray, ao: int, low: np.ndarray, lo: int, m: int)
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cholesky_factor(a: np.ndarray, low: np.ndarray) -> bool:
     """Lower-triangular L with L L^T = a (a symmetric positive definite); False if it is not.
 
@@ -137,7 +137,7 @@ def cholesky_factor(a: np.ndarray, low: np.ndarray) -> bool:
     return cholesky_factor_at(a.reshape(m * m), 0, low.reshape(m * m), 0, m)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def cholesky_solve_factored_at(
     low: np.ndarray, lo: int, m: int, x: np.ndarray, xo: int, c: int
 ) -> None:
@@ -155,7 +155,7 @@ def cholesky_solve_factored_at(
             x[xo + i * c + col] = t / low[lo + i * m + i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cholesky_solve_factored(low: np.ndarray, x: np.ndarray) -> None:
     """Overwrite the columns of x (m, c) with a^-1 x, a = L L^T (C-contiguous arrays)."""
     m = low.shape[0]
@@ -163,14 +163,14 @@ def cholesky_solve_factored(low: np.ndarray, x: np.ndarray) -> None:
     cholesky_solve_factored_at(low.reshape(m * m), 0, m, x.reshape(m * c), 0, c)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cholesky_solve_vec(low: np.ndarray, x: np.ndarray) -> None:
     """Overwrite the vector x (m,) with a^-1 x, a = L L^T (low C-contiguous)."""
     m = low.shape[0]
     cholesky_solve_factored_at(low.reshape(m * m), 0, m, x, 0, 1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def weighted_pinv_at(
     jac: np.ndarray,
     w: np.ndarray,
@@ -200,7 +200,7 @@ def weighted_pinv_at(
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def weighted_pinv_only_at(
     jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, po: int, ws: np.ndarray, so: int
 ) -> bool:
@@ -233,7 +233,7 @@ def weighted_pinv_only_at(
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _cholesky3(
     a00: float, a10: float, a11: float, a20: float, a21: float, a22: float
 ) -> tuple[bool, float, float, float, float, float, float]:
@@ -261,7 +261,7 @@ def _cholesky3(
     return True, l00, l10, l11, l20, l21, np.sqrt(s)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _solve3(
     l00: float, l10: float, l11: float, l20: float, l21: float, l22: float,
     b0: float, b1: float, b2: float,
@@ -277,7 +277,7 @@ def _solve3(
     return y0, y1, y2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def cholesky3_solve_at(a: np.ndarray, ao: int, x: np.ndarray, xo: int, c: int) -> bool:
     """:func:`cholesky_factor_at` of the row-major 3 x 3 block a[ao:], then
     :func:`cholesky_solve_factored_at` of the (3, c) block x[xo:] in place; False
@@ -304,7 +304,7 @@ def cholesky3_solve_at(a: np.ndarray, ao: int, x: np.ndarray, xo: int, c: int) -
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _weighted_pinv3_at(
     jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, po: int, ws: np.ndarray, so: int
 ) -> bool:
@@ -361,7 +361,7 @@ def _weighted_pinv3_at(
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def null_apply_at(
     jac: np.ndarray, pinv: np.ndarray, po: int, x: np.ndarray, xo: int, out: np.ndarray, oo: int,
     transpose: bool,
@@ -394,7 +394,7 @@ def null_apply_at(
             )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def weighted_pinv(
     jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, proj: np.ndarray, ws: np.ndarray
 ) -> bool:
@@ -403,7 +403,7 @@ def weighted_pinv(
     return weighted_pinv_at(jac, w, pinv.reshape(n * m), 0, proj.reshape(n * n), 0, ws, 0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def matvec_at(
     a: np.ndarray, ao: int, rows: int, cols: int, x: np.ndarray, xo: int, out: np.ndarray, oo: int
 ) -> None:
@@ -415,7 +415,7 @@ def matvec_at(
         out[oo + i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def matvec_t_at(
     a: np.ndarray, ao: int, rows: int, cols: int, x: np.ndarray, xo: int, out: np.ndarray, oo: int
 ) -> None:
@@ -428,21 +428,21 @@ def matvec_t_at(
             out[oo + j] += a[ao + i * cols + j] * xi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def matvec(a: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = a x (a C-contiguous)."""
     r, c = a.shape
     matvec_at(a.reshape(r * c), 0, r, c, x, 0, out, 0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def matvec_t(a: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = a^T x (a C-contiguous)."""
     r, c = a.shape
     matvec_t_at(a.reshape(r * c), 0, r, c, x, 0, out, 0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dot_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out = a b by BLAS (gemm / gemv), bitwise numpy's ``a @ b``; allocates nothing.
 
@@ -451,7 +451,7 @@ def dot_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     np.dot(a, b, out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def gram_into(jac: np.ndarray, a: np.ndarray, ws: np.ndarray) -> None:
     """a = J J^T (m, m) for a C-ordered J (m, n), bitwise numpy's ``J @ J.T``.
 
@@ -479,7 +479,7 @@ def gram_into(jac: np.ndarray, a: np.ndarray, ws: np.ndarray) -> None:
             a[j, i] = a[i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def damped_solve(
     jac: np.ndarray, damping: float, v: np.ndarray, out: np.ndarray, ws: np.ndarray
 ) -> bool:
@@ -533,7 +533,7 @@ def damped_solve(
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _gesdd(
     jobz: int,
     jac: np.ndarray,
@@ -584,7 +584,7 @@ def _gesdd(
     return int(ints[6])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def smallest_singular_value(jac: np.ndarray, ws: np.ndarray) -> float:
     """sigma_min of J (m, n), m <= n, by LAPACK dgesdd: bitwise ``svd(J, compute_uv=False)[-1]``.
 
@@ -606,7 +606,7 @@ def smallest_singular_value(jac: np.ndarray, ws: np.ndarray) -> float:
     return s[k - 1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pinv_projector(jac: np.ndarray, proj: np.ndarray, ws: np.ndarray) -> bool:
     """proj = I - J+ J (n, n), J+ the Moore-Penrose inverse of J (m, n) by SVD.
 
@@ -648,7 +648,7 @@ def pinv_projector(jac: np.ndarray, proj: np.ndarray, ws: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def weighted_pinv_blas(
     jac: np.ndarray, w: np.ndarray, pinv: np.ndarray, proj: np.ndarray, ws: np.ndarray
 ) -> bool:
@@ -681,7 +681,7 @@ def weighted_pinv_blas(
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def determinant(a: np.ndarray, ws: np.ndarray) -> float:
     """det(a) of a square a (m, m): LAPACK getrf, then sgn exp(sum log |u_kk|).
 
@@ -715,7 +715,7 @@ def determinant(a: np.ndarray, ws: np.ndarray) -> float:
     return (sgn + 0.0) * np.exp(acc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def manipulability_gradient(
     jac: np.ndarray, axes: np.ndarray, grad: np.ndarray, ws: np.ndarray
 ) -> float:
@@ -769,7 +769,7 @@ def manipulability_gradient(
     return beta
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def box_qp(
     h: np.ndarray,
     f: np.ndarray,

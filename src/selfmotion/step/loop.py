@@ -53,7 +53,7 @@ M_BLOCK = 6
 MONITOR_FLAGS = 7
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def monitor_distances(
     monitor: np.ndarray, flags: np.ndarray, q: np.ndarray, mws: np.ndarray, d: np.ndarray
 ) -> None:
@@ -74,7 +74,7 @@ def monitor_distances(
         d[k] = mws[ro + gk.PAIR_STRIDE * k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_loop(
     fp: np.ndarray,
     ip: np.ndarray,

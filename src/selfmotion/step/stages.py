@@ -23,13 +23,13 @@ from numba import njit
 from selfmotion.step.linalg import cholesky_factor_at, cholesky_solve_factored_at
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def friction_term(viscous: float, coulomb: float, qd: float) -> float:
     """One joint's F(qd) = B qd + F_c sign(qd) of (3), N m: the one place it is written."""
     return viscous * qd + coulomb * np.sign(qd)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def hold_stage(
     qd_ref: np.ndarray,
     ok: bool,
@@ -56,7 +56,7 @@ def hold_stage(
 
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def torque_stage(
     y_phi: np.ndarray,
     viscous: np.ndarray,
@@ -82,7 +82,7 @@ def torque_stage(
         tau[i] = y_phi[i] + f + gain[i] * (qd_cmd[i] - qd[i]) + s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def matrix_y_phi(
     mass: np.ndarray,
     coriolis: np.ndarray,
@@ -100,7 +100,7 @@ def matrix_y_phi(
         out[i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def plant_substep(
     mass: np.ndarray,
     bias: np.ndarray,

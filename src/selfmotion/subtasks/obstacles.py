@@ -190,7 +190,7 @@ class SelfCollisionSubtask(_BodyPairSubtask):
         super().__init__(collision, None, collision.self_pairs, d_safe, length_scale, backend)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _group_argmin(dist: np.ndarray, starts: np.ndarray) -> np.ndarray:
     """Index of the smallest entry of each contiguous group [starts[g], starts[g+1])."""
     out = np.empty(starts.size - 1, dtype=np.int64)
