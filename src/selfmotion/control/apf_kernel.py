@@ -155,8 +155,18 @@ def _subtask_input(
     ks: float, transpose: bool, ho: int, go: int, loops: bool,
 ) -> None:  # fmt: skip
     """g = -k_s N^T JJ^T y (45) if transpose, else -k_s N JJ^T y (Section 5.1), into ws[go:];
-    y, JJ (nb, n), J_w+ and N at yo, jo, po, no in ws; ws[ho:] scratch."""
+    y, JJ (nb, n), J_w+ and N at yo, jo, po, no in ws; h = JJ^T y left at ws[ho:]."""
     _mv_t(ws, jo, nb, n, ws, yo, ws, ho, loops)
+    _project_input(jac, ws, po, no, n, ks, transpose, ho, go, loops)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _project_input(
+    jac: np.ndarray, ws: np.ndarray, po: int, no: int, n: int, ks: float, transpose: bool,
+    ho: int, go: int, loops: bool,
+) -> None:  # fmt: skip
+    """The second half of :func:`_subtask_input`: g = -k_s N^T h (or N h) from h = JJ^T y
+    at ws[ho:], which does not depend on W (a new W needs only this half)."""
     _apply_n(jac, ws, po, no, ws, ho, ws, go, transpose, loops)
     for i in range(n):
         ws[go + i] = -ks * ws[go + i]
@@ -245,7 +255,8 @@ def resolve_apf(
                 continue
             if not _pinv(jac, w, ws, po, no, rest, loops):
                 return _fail(ws, wo, qd_ref, w, e_n, True)
-            _subtask_input(jac, ws, yo, jo, po, no, nb, n, ks, transpose, ho, go, loops)
+            # h = JJ^T y at ws[ho:] is still the first pass's: nothing has written there since
+            _project_input(jac, ws, po, no, n, ks, transpose, ho, go, loops)
     _mv(ws, po, n, m, v, 0, ws, do, loops)
     _apply_n(jac, ws, po, no, ws, go, ws, ho, False, loops)
     for i in range(n):
