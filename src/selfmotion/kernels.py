@@ -248,26 +248,26 @@ def _interp_packed(x: float, e: np.ndarray, xs0: int, ys0: int, k: int) -> float
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _interp_two(x: float, e: np.ndarray, xs0: int, ys0: int, slope: float) -> float:
-    """:func:`_interp_packed` for k = 2 breakpoints, with the slope (y1 - y0) / (x1 - x0)
-    given: the same branches and arithmetic, the division taken once per call."""
+def _interp_two(
+    x: float, x0: float, x1: float, y0: float, y1: float, slope: float
+) -> float:  # fmt: skip
+    """:func:`_interp_packed` for k = 2 breakpoints (x0, y0), (x1, y1), with the slope
+    (y1 - y0) / (x1 - x0) given: the same branches and arithmetic, the division
+    taken once per call of the inference and the four values held by the caller."""
     if np.isnan(x):
         return x
-    x0 = e[xs0]
-    x1 = e[xs0 + 1]
     if x > x1:
-        return e[ys0 + 1]
+        return y1
     if x < x0:
-        return e[ys0]
+        return y0
     if x >= x1:
-        return e[ys0 + 1]
+        return y1
     if x0 == x:
-        return e[ys0]
-    y0 = e[ys0]
+        return y0
     r = slope * (x - x0) + y0
     if np.isnan(r):
-        r = slope * (x - x1) + e[ys0 + 1]
-        if np.isnan(r) and y0 == e[ys0 + 1]:
+        r = slope * (x - x1) + y1
+        if np.isnan(r) and y0 == y1:
             r = y0
     return r
 
@@ -535,22 +535,53 @@ def mamdani_at(
             xs0 = err_xs + s * w_err
             ys0 = err_ys + s * w_err
             ws[slope + s] = (e[ys0 + 1] - e[ys0]) / (e[xs0 + 1] - e[xs0])
+    # two error sets of two breakpoints each (the paper's "small" and "large"):
+    # their eight numbers and two slopes in locals, mu1 never stored
+    two = n_err == 2 and int(e[err_len]) == 2 and int(e[err_len + 1]) == 2
+    ax0 = ax1 = ay0 = ay1 = bx0 = bx1 = by0 = by1 = sa = sb = 0.0
+    if two:
+        ax0 = e[err_xs]
+        ax1 = e[err_xs + 1]
+        ay0 = e[err_ys]
+        ay1 = e[err_ys + 1]
+        bx0 = e[err_xs + w_err]
+        bx1 = e[err_xs + w_err + 1]
+        by0 = e[err_ys + w_err]
+        by1 = e[err_ys + w_err + 1]
+        sa = ws[slope]
+        sb = ws[slope + 1]
     for i in range(n):
         xi = x[xo + i]
-        for s in range(n_err):
-            k = int(e[err_len + s])
-            if k == 2:
-                ws[mu1 + s] = _interp_two(xi, e, err_xs + s * w_err, err_ys + s * w_err,
-                                          ws[slope + s])  # fmt: skip
-            else:
-                ws[mu1 + s] = _interp_packed(xi, e, err_xs + s * w_err, err_ys + s * w_err, k)
-        for o in range(n_out):
-            lv = 0.0
-            for s in range(n_err):
-                m = min(ws[mu1 + s], ws[cap + s * n_out + o])
+        if two:
+            m0 = _interp_two(xi, ax0, ax1, ay0, ay1, sa)
+            m1 = _interp_two(xi, bx0, bx1, by0, by1, sb)
+            for o in range(n_out):
+                lv = 0.0
+                m = min(m0, ws[cap + o])
                 if m > lv:
                     lv = m
-            ws[level + o] = lv
+                m = min(m1, ws[cap + n_out + o])
+                if m > lv:
+                    lv = m
+                ws[level + o] = lv
+        else:
+            for s in range(n_err):
+                k = int(e[err_len + s])
+                xs0 = err_xs + s * w_err
+                ys0 = err_ys + s * w_err
+                if k == 2:
+                    ws[mu1 + s] = _interp_two(
+                        xi, e[xs0], e[xs0 + 1], e[ys0], e[ys0 + 1], ws[slope + s]
+                    )
+                else:
+                    ws[mu1 + s] = _interp_packed(xi, e, xs0, ys0, k)
+            for o in range(n_out):
+                lv = 0.0
+                for s in range(n_err):
+                    m = min(ws[mu1 + s], ws[cap + s * n_out + o])
+                    if m > lv:
+                        lv = m
+                ws[level + o] = lv
         if n_grid == 0:
             den, num = exact_centroid_at(ws, level, e, fa, fb, cuts)
         elif use_env:
