@@ -1,4 +1,4 @@
-"""Every compiled kernel divides without Python's zero check (docs/simulation.md, "Kernel flags")."""
+"""Every compiled kernel divides without Python's zero check (docs/simulation.md, kernel flags)."""
 
 from __future__ import annotations
 

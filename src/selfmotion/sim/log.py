@@ -49,7 +49,7 @@ class RunLog:
         widths = {"t": 1, "q": n, "qd": n, "qd_ref": n, "tau": n, "w": n, "beta": n_beta}
         widths.update(x=m, x_d=m, e=m, e_n=n)
         block = np.full(rows * sum(widths.values()), np.nan)
-        arrays: dict[str, FloatArray] = {}
+        arrays: dict[str, Any] = {}  # the eleven FloatArray fields
         at = 0
         for name in _ARRAYS:
             w = widths[name]
