@@ -291,16 +291,29 @@ def exact_centroid_into(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _piece1(f0: float, fb: float, a: float, ba: float) -> tuple[float, float]:
-    """Area and moment of the one nonzero scaled set (values f0, fb at a, a + ba)
-    on [a, a + ba]: the general piece with t0 = 0, t1 = 1, the same expressions."""
-    df = fb - f0
-    v0 = f0 + 0.0 * df
-    v1 = f0 + 1.0 * df
-    g0 = v0 if v0 > 0.0 else 0.0
-    g1 = v1 if v1 > 0.0 else 0.0
-    x0 = a + 0.0 * ba
-    x1 = a + 1.0 * ba
+def _raise_envelope(
+    g0: float, g1: float, f0: float, f1: float, t0: float, t1: float
+) -> tuple[float, float]:  # fmt: skip
+    """(g0, g1) raised to one scaled set's values at t0 and t1 of an interval on which it
+    runs linearly from f0 to f1: the max of the aggregation, one set at a time."""
+    df = f1 - f0
+    v0 = f0 + t0 * df
+    v1 = f0 + t1 * df
+    if v0 > g0:
+        g0 = v0
+    if v1 > g1:
+        g1 = v1
+    return g0, g1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _trapezoid(
+    t0: float, t1: float, g0: float, g1: float, a: float, ba: float
+) -> tuple[float, float]:  # fmt: skip
+    """Area and moment about 0 of the piece [a + t0 ba, a + t1 ba] of the aggregated set,
+    linear from g0 to g1 there (the exact centroid's (32) one formula)."""
+    x0 = a + t0 * ba
+    x1 = a + t1 * ba
     return (
         0.5 * (x1 - x0) * (g0 + g1),
         (x1 - x0) / 6.0 * (x0 * (2.0 * g0 + g1) + x1 * (g0 + 2.0 * g1)),
@@ -312,29 +325,10 @@ def _piece2(
     t0: float, t1: float, p0: float, r0: float, p1: float, r1: float, a: float, ba: float
 ) -> tuple[float, float]:
     """Area and moment of max(0, set 0, set 1) on the piece [t0, t1] of [a, a + ba]
-    (set k runs from pk to rk): the general loop's expressions for two sets."""
-    g0 = 0.0
-    g1 = 0.0
-    df = r0 - p0
-    v0 = p0 + t0 * df
-    v1 = p0 + t1 * df
-    if v0 > g0:
-        g0 = v0
-    if v1 > g1:
-        g1 = v1
-    df = r1 - p1
-    v0 = p1 + t0 * df
-    v1 = p1 + t1 * df
-    if v0 > g0:
-        g0 = v0
-    if v1 > g1:
-        g1 = v1
-    x0 = a + t0 * ba
-    x1 = a + t1 * ba
-    return (
-        0.5 * (x1 - x0) * (g0 + g1),
-        (x1 - x0) / 6.0 * (x0 * (2.0 * g0 + g1) + x1 * (g0 + 2.0 * g1)),
-    )
+    (set k runs from pk to rk): the general loop for two sets."""
+    g0, g1 = _raise_envelope(0.0, 0.0, p0, r0, t0, t1)
+    g0, g1 = _raise_envelope(g0, g1, p1, r1, t0, t1)
+    return _trapezoid(t0, t1, g0, g1, a, ba)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -395,8 +389,9 @@ def exact_centroid_at(
         if na == 0:
             continue
         ba = b - a
-        if na == 1:
-            da_, dm_ = _piece1(p0, r0, a, ba)
+        if na == 1:  # the general piece with t0 = 0, t1 = 1 and one set
+            g0, g1 = _raise_envelope(0.0, 0.0, p0, r0, 0.0, 1.0)
+            da_, dm_ = _trapezoid(0.0, 1.0, g0, g1, a, ba)
             area += da_
             moment += dm_
             continue
@@ -450,18 +445,10 @@ def exact_centroid_at(
             g0 = 0.0
             g1 = 0.0
             for o in range(na):
-                f0 = ws[fao + o]
-                df = ws[fbo + o] - f0
-                v0 = f0 + t0 * df
-                v1 = f0 + t1 * df
-                if v0 > g0:
-                    g0 = v0
-                if v1 > g1:
-                    g1 = v1
-            x0 = a + t0 * ba
-            x1 = a + t1 * ba
-            area += 0.5 * (x1 - x0) * (g0 + g1)
-            moment += (x1 - x0) / 6.0 * (x0 * (2.0 * g0 + g1) + x1 * (g0 + 2.0 * g1))
+                g0, g1 = _raise_envelope(g0, g1, ws[fao + o], ws[fbo + o], t0, t1)
+            da_, dm_ = _trapezoid(t0, t1, g0, g1, a, ba)
+            area += da_
+            moment += dm_
     return area, moment
 
 
