@@ -122,8 +122,12 @@ def test_overflowing_input_gives_a_status_not_a_nonfinite_torque(method: str) ->
     tau = rc.step(0.0, sc.q0, np.full(7, 1e308), x_d, xd_d)
     assert rc.status is Status.NON_FINITE and "non-finite" in rc.message
     assert np.all(tau == 0.0)
-    tau = rc.step(0.001, sc.q0, np.zeros(7), x_d, xd_d)
+    tau = rc.step(0.001, sc.q0, np.zeros(7), x_d, xd_d).copy()
     assert rc.status is Status.OK and np.all(np.isfinite(tau))
+    # the memory was cleared: the next step is that of a controller just reset
+    fresh = RealtimeController(sc, method)
+    fresh.reset(sc.q0)
+    np.testing.assert_array_equal(fresh.step(0.001, sc.q0, np.zeros(7), x_d, xd_d), tau)
 
 
 def test_bad_input_is_a_clear_error() -> None:

@@ -267,7 +267,9 @@ def checked_control_step(
     input. The kernels divide without Python's zero check (error_model
     "numpy": an inf instead of an exception numba cannot report as a status),
     so a finite but absurd input (qd = 1e308) that overflows or divides by
-    zero is caught here, on the output, with a zero command.
+    zero is caught here, on the output, with a zero command; the memory is
+    then cleared as ``reset`` clears it, so no non-finite reference is held
+    into the next step.
     """
     n = ip[P.I_N]
     bad = False
@@ -288,6 +290,8 @@ def checked_control_step(
         if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
             for k in range(out.size):
                 out[k] = 0.0
+            for k in range(mem.size):  # as reset leaves it: no non-finite history
+                mem[k] = 0.0
             return S.NON_FINITE
     return code
 
