@@ -247,7 +247,7 @@ def _interp_packed(x: float, e: np.ndarray, xs0: int, ys0: int, k: int) -> float
     return r
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _interp_two(
     x: float, x0: float, x1: float, y0: float, y1: float, slope: float
 ) -> float:  # fmt: skip
@@ -290,7 +290,7 @@ def exact_centroid_into(
     return exact_centroid_at(ws, 0, e, n_out, 2 * n_out, 3 * n_out)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _raise_envelope(
     g0: float, g1: float, f0: float, f1: float, t0: float, t1: float
 ) -> tuple[float, float]:  # fmt: skip
@@ -306,7 +306,7 @@ def _raise_envelope(
     return g0, g1
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _trapezoid(
     t0: float, t1: float, g0: float, g1: float, a: float, ba: float
 ) -> tuple[float, float]:  # fmt: skip
@@ -320,7 +320,7 @@ def _trapezoid(
     )
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _piece2(
     t0: float, t1: float, p0: float, r0: float, p1: float, r1: float, a: float, ba: float
 ) -> tuple[float, float]:
