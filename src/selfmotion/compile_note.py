@@ -1,10 +1,11 @@
 """A one-line note on stderr when numba is about to compile the control step.
 
-numba compiles the control kernels on first use (about 90 s for the compiled
-simulation loop on one free core, see :data:`ETA`) and caches the machine code on disk next to the
-sources; every later run loads it in well under a second. Without a word a
-first run looks like a hang, so the CLI calls :func:`announce_compile` once the
-input is checked and before the work starts.
+numba compiles the control kernels on first use (about 4 minutes for the
+compiled simulation loop on one free core, see :data:`ETA`) and caches the
+machine code on disk next to the sources; every later run loads it in well
+under a second. Without a word a first run looks like a hang, so the CLI
+calls :func:`announce_compile` once the input is checked and before the work
+starts.
 
 A cold cache is detected cheaply and without compiling: numba keeps one index
 file per cached kernel, and the index is valid only if it was written for the
@@ -22,10 +23,15 @@ from typing import Any, Literal, TextIO
 Path_ = Literal["compiled", "python"]
 
 NOTE = "selfmotion: compiling the control step (first use, {eta}; cached afterwards)"
-ETA: dict[str, str] = {"compiled": "about 90 s on a free core", "python": "up to about 90 s"}
-"""How long the first use takes. The compiled simulation loop: about 90 s on one
-free core (on a machine with a load average of 12 on 2 cores it took 626 s
-wall); the Python loop's kernels: 81 s wall at that load, less on a free core."""
+ETA: dict[str, str] = {
+    "compiled": "about 4 minutes on a free core",
+    "python": "up to about 90 s",
+}
+"""How long the first use takes. The compiled simulation loop with every built-in
+method's kernel: 220-280 s on one free core of this 2-core machine (measured
+2026-12-16: 220 s at the sixth session's start, 242 s after it; an earlier,
+smaller loop took about 90 s, and 626 s at a load average of 12); the Python
+loop's kernels: 81 s wall at that load, less on a free core."""
 
 
 def is_cached(dispatcher: Any) -> bool:
