@@ -35,13 +35,13 @@ import numpy as np
 from numba import njit
 
 from nsclock import now
-from selfmotion import kernels
-from selfmotion.control.apf import ApfResolver, ApfSettings
-from selfmotion.control.apf_kernel import PRODUCTS_LOOPS, resolve_apf
-from selfmotion.control.weights import IdentityWeights
+from selfmotion.core.workspace import workspace
 from selfmotion.fuzzy import PAPER_Z, FuzzyWeights, gaussian_family
+from selfmotion.methods.apf import ApfResolver, ApfSettings
+from selfmotion.methods.apf_kernel import PRODUCTS_LOOPS, resolve_apf
+from selfmotion.methods.weights import IdentityWeights
 from selfmotion.robot.wam import wam7
-from selfmotion.step.workspace import workspace
+from selfmotion.subtasks import apf
 from selfmotion.subtasks.base import evaluate_subtasks
 from selfmotion.subtasks.joint_limits import JointLimitSubtask
 from selfmotion.subtasks.manipulability import ManipulabilitySubtask
@@ -68,7 +68,7 @@ def _loop_old(
     for k in range(calls):
         s = k % jac.shape[0]
         t0 = now(buf)
-        y = kernels.auxiliary_signals(beta[s], ks)
+        y = apf.auxiliary_signals_compiled(beta[s], ks)
         qd_ref, w, e_n, status = reference_kernels.apf_resolve(
             jac[s], grad[s], y, qd[s], v[s], ks, transpose, w_prev, iterations, scale,
             fuzzy, adaptive,
@@ -160,7 +160,7 @@ def bench(name: str, resolver: ApfResolver, st: dict[str, np.ndarray], calls: in
     for k in range(warmup + calls):
         i = k % k_states
         t0 = time.perf_counter_ns()
-        y = kernels.auxiliary_signals(st["beta"][i], s.ks)
+        y = apf.auxiliary_signals_compiled(st["beta"][i], s.ks)
         _, w_new, _, status = reference_kernels.apf_resolve(
             st["jac"][i], st["grad"][i], y, st["qd"][i], st["v"][i], s.ks, transpose, w_prev,
             s.w_iterations, scale, fuzzy, adaptive,

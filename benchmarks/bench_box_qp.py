@@ -21,8 +21,8 @@ import time
 import numpy as np
 import qpsolvers
 
-from selfmotion.step import linalg
-from selfmotion.step.workspace import workspace
+from selfmotion.core import linalg
+from selfmotion.core.workspace import workspace
 from tests.baselines.test_box_qp import COUNT, MAX_ITER, kkt_residual, random_problem
 
 

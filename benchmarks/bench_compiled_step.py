@@ -34,19 +34,15 @@ import numpy as np
 from numba import njit
 
 from nsclock import clock_cost, now
-from selfmotion.controllers import ControllerOptions, run_scenario
-from selfmotion.realtime import RealtimeController
+from selfmotion.control import pack as P
+from selfmotion.control.dispatch import resolve_stage
+from selfmotion.control.realtime import RealtimeController
+from selfmotion.control.stages import hold_stage, torque_stage
+from selfmotion.control.step import checked_control_step, control_step, subtasks_stage, unpack_chain
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.robot import chain as ch
 from selfmotion.scenarios.paper import paper_scenario
-from selfmotion.step import pack as P
-from selfmotion.step.controller import (
-    checked_control_step,
-    control_step,
-    subtasks_stage,
-    unpack_chain,
-)
-from selfmotion.step.dispatch import resolve_stage
-from selfmotion.step.stages import hold_stage, torque_stage
+from selfmotion.sim.run import run_scenario
 
 STAGES = ("kinematics", "subtasks", "resolver", "dynamics", "control_step", "checked_step")
 

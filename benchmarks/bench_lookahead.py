@@ -29,9 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.baselines import registry
-from selfmotion.bench.metrics import DEFAULT_TOLERANCE, score_run
+from selfmotion.bench.metrics import score_run
 from selfmotion.bench.robots import load_robot
+from selfmotion.control.build import build_controller
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
@@ -42,7 +43,7 @@ HARD_INFEASIBLE = (92, 122, 172, 174)
 
 
 def run(scenario, name: str) -> dict:  # type: ignore[no-untyped-def]
-    ctrl = registry.build_task_controller(name, scenario)
+    ctrl = build_controller(scenario, name)
     robot = scenario.robot
     plant = RigidBodyPlant(robot, scenario.plant_substeps)
     monitor = SafetyMonitor(robot.lower, robot.upper)

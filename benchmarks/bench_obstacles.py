@@ -40,9 +40,12 @@ import numpy as np
 from numba import njit
 
 from nsclock import clock_cost, now
-from selfmotion.baselines.registry import build_task_controller
+from selfmotion.control import pack as P
+from selfmotion.control.build import build_controller, paper_subtasks
+from selfmotion.control.pack import pack_controller
+from selfmotion.control.step import control_step, output_size, subtasks_stage, unpack_chain
 from selfmotion.control.torque import TaskSpaceController
-from selfmotion.controllers import paper_subtasks
+from selfmotion.core.workspace import workspace
 from selfmotion.geometry import Obstacle, Scene, wam_collision_model
 from selfmotion.robot import chain as ch
 from selfmotion.robot.wam import wam7
@@ -50,10 +53,6 @@ from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.loop import simulate
 from selfmotion.sim.plant import KinematicPlant
-from selfmotion.step import pack as P
-from selfmotion.step.controller import control_step, output_size, subtasks_stage, unpack_chain
-from selfmotion.step.pack import pack_controller
-from selfmotion.step.workspace import workspace
 from selfmotion.subtasks import (
     JointLimitSubtask,
     ManipulabilitySubtask,
@@ -132,7 +131,7 @@ def _stats(us: np.ndarray) -> dict[str, float]:
 def _controller(
     robot: Any, subtasks: list[Subtask], method: str, sc: Scenario
 ) -> TaskSpaceController:
-    base = build_task_controller(method, sc)
+    base = build_controller(sc, method)
     return TaskSpaceController(robot, base.resolver, subtasks, base.gains, name=method)
 
 

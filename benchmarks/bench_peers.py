@@ -5,7 +5,7 @@ proposed run completes the 10 s; its logged states (q, qd, x_d, xd_d at every
 1 ms control step) are the input sequence every method steps through, in
 order, in one process:
 
-* ``RealtimeController.step`` (selfmotion.realtime), conventional and proposed:
+* ``RealtimeController.step`` (selfmotion.control.realtime), conventional and proposed:
   the compiled control step, torque (41) out;
 * ``TaskSpaceController.step``: the same controller stepped through its Python
   objects (Pinocchio kinematics and dynamics, the resolver's kernel, the
@@ -41,8 +41,10 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.controllers import ControllerOptions, run_scenario
+from selfmotion.control.build import build_controller
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios.paper import paper_scenario
+from selfmotion.sim.run import run_scenario
 
 
 def _states(steps: int) -> tuple[np.ndarray, ...]:
@@ -104,16 +106,15 @@ def main() -> None:
     results: dict[str, np.ndarray] = {}
     results["timer floor (a call that does nothing)"] = _time(_nothing, inputs, args.warmup)
 
-    from selfmotion.realtime import RealtimeController
+    from selfmotion.control.realtime import RealtimeController
 
     for name in ("conventional", "proposed_sec51"):
         rc = RealtimeController(scenario, name)
         rc.reset(scenario.q0)
         results[f"realtime {name}"] = _time(rc.step, inputs, args.warmup)
 
-    from selfmotion.baselines import registry
 
-    ctrl = registry.build_task_controller("proposed_sec51", scenario)
+    ctrl = build_controller(scenario, "proposed_sec51")
     ctrl.reset()
     results["TaskSpaceController proposed_sec51"] = _time(
         lambda t, q, qd, x, xd: ctrl.step(t, q, qd, x, xd, dt), inputs, args.warmup

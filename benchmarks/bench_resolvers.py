@@ -18,9 +18,9 @@ import time
 
 import numpy as np
 
-from selfmotion.baselines import registry
-from selfmotion.control.base import ResolverInput
-from selfmotion.controllers import paper_subtasks
+from selfmotion.control.build import paper_subtasks
+from selfmotion.methods import registry
+from selfmotion.methods.base import ResolverInput
 from selfmotion.robot.catalogue import load_arm
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.subtasks.base import evaluate_subtasks

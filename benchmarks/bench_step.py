@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.controllers import ControllerOptions, build_controller
+from selfmotion.control.build import build_controller
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.loop import simulate
 from selfmotion.sim.plant import RigidBodyPlant

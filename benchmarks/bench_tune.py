@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from selfmotion.controllers import ControllerOptions
-from selfmotion.engines import make_engine
+from selfmotion.core.engines import make_engine
+from selfmotion.core.validation import FloatArray
 from selfmotion.fuzzy.membership import PAPER_Z, Z_LOWER, Z_UPPER
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.tune.baselines import (
     MethodResult,
     evaluations_to_reach,
@@ -36,7 +37,6 @@ from selfmotion.tune.baselines import (
 )
 from selfmotion.tune.cost import ControllerCost, CostSpec, ScenarioSource
 from selfmotion.tune.functions import problems
-from selfmotion.validation import FloatArray
 
 TARGET = 1e-6
 

@@ -54,12 +54,12 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.apf import Projection
-from selfmotion.controllers import ControllerOptions, Kind
+from selfmotion.methods.options import ControllerOptions, Kind
 from selfmotion.mujoco.plant import VelocityLoop
 from selfmotion.robot.wam import FAULT_CURRENT_A, joint_to_motor_current
 from selfmotion.studies.experiment import ExperimentSettings, experiment
 from selfmotion.studies.reproduction import ReproductionSettings, reproduce
+from selfmotion.subtasks.apf import Projection
 
 KINDS: tuple[Kind, ...] = ("conventional", "proposed")
 STARTUP_END = 0.1  # s: the start-up current transient is over by then (docs/experiment.md)

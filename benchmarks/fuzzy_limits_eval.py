@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import sys
 
-from selfmotion.baselines import registry
 from selfmotion.cli import main
-from selfmotion.control.base import Resolver
-from selfmotion.control.fuzzy_limits import HAND_Z, FuzzyLimitsResolver, FuzzyLimitsSettings
+from selfmotion.methods import registry
+from selfmotion.methods.base import Resolver
+from selfmotion.methods.fuzzy_limits import HAND_Z, FuzzyLimitsResolver, FuzzyLimitsSettings
 from selfmotion.scenarios.paper import Scenario
 
 

@@ -19,10 +19,10 @@ import gzip
 import time
 from pathlib import Path
 
-from selfmotion.baselines import registry
-from selfmotion.baselines.lookahead import LookaheadResolver
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.runner import run_single
+from selfmotion.control.build import build_controller
+from selfmotion.methods.lookahead import LookaheadResolver
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 
 
@@ -49,7 +49,7 @@ def main() -> None:
     touched = []
     for i in range(args.scenarios):
         sc = generate_scenario(robot, args.seed, i, gen)
-        r = registry.build_task_controller("lookahead", sc).resolver
+        r = build_controller(sc, "lookahead").resolver
         assert isinstance(r, LookaheadResolver)
         r.solve_global(0.0, sc.q0, sc.qd0)
         if r.global_centred:

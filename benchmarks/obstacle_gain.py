@@ -16,15 +16,16 @@ import argparse
 import dataclasses
 import time
 
-from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.bench import runner
-from selfmotion.bench.metrics import DEFAULT_TOLERANCE, score_run
+from selfmotion.bench.metrics import score_run
 from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
-from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
-from selfmotion.scenarios.obstacle import OBSTACLE
-from selfmotion.scene_setup import score_clearance
+from selfmotion.bench.scenarios import benchmark_scenario
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.methods.obstacle_constraint import ClearanceRows
+from selfmotion.scenarios.generate import OBSTACLE, GeneratorSettings
 from selfmotion.sim.loop import simulate_scenario
+from selfmotion.sim.scene_setup import score_clearance
 
 METHODS = ("gradient_projection", "wln_nullspace")
 
@@ -42,7 +43,7 @@ def main() -> None:
     robot = load_robot(args.robot, None)
     gen = GeneratorSettings(families=(OBSTACLE,))
     feasible = [i for i in range(args.scenarios) if obstacle_verdict(gen, i) == "feasible"]
-    scenarios = [generate_scenario(robot, args.seed, i, gen) for i in feasible]
+    scenarios = [benchmark_scenario(robot, args.seed, i, gen) for i in feasible]
     print(f"{args.robot} seed {args.seed}: {len(scenarios)} feasible obstacle scenarios")
     print("| method | k_clear | success | contact stops | joint-limit stops | other stops |")
     print("|---|---|---|---|---|---|")

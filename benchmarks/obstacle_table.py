@@ -30,7 +30,7 @@ from typing import Any
 
 from selfmotion.bench import plots
 from selfmotion.bench.summary import read_table, summarize_runs, write_summary, write_table
-from selfmotion.scene_setup import D_SAFE
+from selfmotion.sim.scene_setup import D_SAFE
 
 
 def _complete(rows: list[dict[str, Any]], controllers: list[str]) -> list[dict[str, Any]]:

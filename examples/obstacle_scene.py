@@ -6,7 +6,7 @@ obstacles and one that avoids them, and draw the pictures:
 writes fig8.png (pose sequences with the obstacles, one panel per method),
 motion.gif and clearance.png (link-obstacle distances over time). Every method
 gets the benchmark's obstacle subtask and collision monitor
-(selfmotion.scene_setup.add_scene); ``dls`` ignores the subtask, the
+(selfmotion.sim.scene_setup.add_scene); ``dls`` ignores the subtask, the
 conventional APF acts on it. The MuJoCo pictures need the WAM (the MJCF
 generator builds the WAM from its DH table).
 """
@@ -16,14 +16,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from selfmotion.baselines import registry
+from selfmotion.control.build import build_controller
 from selfmotion.mujoco import render
 from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
 from selfmotion.report.figures import clearance_over_time
 from selfmotion.scenarios.files import load_scenario
-from selfmotion.scene_setup import D_SAFE, add_scene
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
+from selfmotion.sim.scene_setup import D_SAFE, add_scene
 
 
 def main() -> None:
@@ -40,7 +40,7 @@ def main() -> None:
     logs = {}
     rows = None
     for name in args.methods:
-        ctrl = registry.build_task_controller(name, sc)
+        ctrl = build_controller(sc, name)
         monitor, rows = add_scene(ctrl, sc)
         result = simulate_scenario(sc, ctrl, RigidBodyPlant(sc.robot), monitor, "dynamic")
         logs[name] = result.log

@@ -7,9 +7,9 @@ null space on pulling every joint towards the middle of its range,
 
 the textbook gradient-projection method with a plain quadratic cost. It is
 registered under "joint_centering" with
-:func:`selfmotion.baselines.registry.register`, so ``selfmotion benchmark
+:func:`selfmotion.methods.registry.register`, so ``selfmotion benchmark
 --controllers joint_centering`` (in a script that imports this module) and
-:func:`~selfmotion.baselines.registry.build_task_controller` know it; here it
+:func:`~selfmotion.control.build.build_controller` know it; here it
 runs on the paper's scenario next to the conventional APF controller.
 
     python examples/own_method.py [--t-final S]
@@ -21,8 +21,9 @@ import argparse
 
 import numpy as np
 
-from selfmotion.baselines import registry
-from selfmotion.control.base import Resolution, ResolverInput
+from selfmotion.control.build import build_controller
+from selfmotion.methods import registry
+from selfmotion.methods.base import Resolution, ResolverInput
 from selfmotion.scenarios import Scenario, paper_scenario
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
@@ -64,7 +65,7 @@ def main(t_final: float | None = None) -> None:
         scenario = scenario.with_(t_final=t_final)
     robot = scenario.robot
     for method in ("conventional", "joint_centering"):
-        controller = registry.build_task_controller(method, scenario)
+        controller = build_controller(scenario, method)
         plant = RigidBodyPlant(robot, scenario.plant_substeps)
         result = simulate_scenario(
             scenario, controller, plant, SafetyMonitor(robot.lower, robot.upper)

@@ -18,7 +18,7 @@ import argparse
 
 import numpy as np
 
-from selfmotion.baselines import registry
+from selfmotion.control.build import build_controller
 from selfmotion.robot.catalogue import load_arm, urdf_path
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.sim.loop import simulate_scenario
@@ -35,7 +35,7 @@ def main(t_final: float = 4.0, seed: int = 0) -> None:
     scenario = generate_scenario(robot, seed, 0, GeneratorSettings(t_final=t_final))
     print(f"scenario {scenario.name}, {scenario.t_final:g} s")
     for method in METHODS:
-        controller = registry.build_task_controller(method, scenario)
+        controller = build_controller(scenario, method)
         plant = RigidBodyPlant(robot, scenario.plant_substeps)
         monitor = SafetyMonitor(robot.lower, robot.upper)
         result = simulate_scenario(scenario, controller, plant, monitor, "dynamic")

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import argparse
 
-from selfmotion.controllers import ControllerOptions, run_scenario
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios import paper_scenario
+from selfmotion.sim.run import run_scenario
 
 
 def main(t_final: float | None = None) -> None:

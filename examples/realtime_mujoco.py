@@ -1,7 +1,7 @@
 """The proposed controller in a 1 kHz real-time loop, driving the MuJoCo WAM.
 
 This is how the controller sits in a robot's control loop: every millisecond
-read the joint encoders (q, qd), ask :class:`selfmotion.realtime.RealtimeController`
+read the joint encoders (q, qd), ask :class:`selfmotion.control.realtime.RealtimeController`
 for the joint torques, send them to the motors. Here the "robot" is the
 MuJoCo model of the WAM (``selfmotion.mujoco``: encoders of 4096 counts per
 motor turn, a filtered velocity, Coulomb friction), stepped with the torque
@@ -39,11 +39,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from selfmotion.control.realtime import RealtimeController
 from selfmotion.mujoco.mjcf import build_wam7_model
 from selfmotion.mujoco.plant import MujocoPlant
 from selfmotion.mujoco.run import capped_gains
 from selfmotion.mujoco.safety import WamSafetySystem
-from selfmotion.realtime import RealtimeController
 from selfmotion.scenarios import paper_scenario
 
 RATE_HZ = 1000.0

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from selfmotion.kernels import subtask_input, weighted_pinv
+from selfmotion.fuzzy.compiled import subtask_input, weighted_pinv
 
 
 @njit(cache=True)

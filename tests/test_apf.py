@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.apf import (
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.pinv import weighted_pinv
+from selfmotion.robot.model import RobotModel
+from selfmotion.subtasks import JointLimitSubtask, ManipulabilitySubtask, evaluate_subtasks
+from selfmotion.subtasks.apf import (
     apf_jacobians,
     auxiliary_signals,
     null_space_velocity_error,
     subtask_input,
 )
-from selfmotion.errors import SelfmotionError
-from selfmotion.pinv import weighted_pinv
-from selfmotion.robot.model import RobotModel
-from selfmotion.subtasks import JointLimitSubtask, ManipulabilitySubtask, evaluate_subtasks
 from tests.conftest import random_configurations
 from tests.fd import assert_gradient
 

@@ -103,7 +103,7 @@ def test_a_failure_during_a_run_is_a_stop_not_bad_input(
 ) -> None:
     """Exit code 2 is for bad input; a run that raises while stepping is reported
     as a stop ("run_error") beside the other run, and the command succeeds."""
-    from selfmotion.errors import SelfmotionError
+    from selfmotion.core.errors import SelfmotionError
     from selfmotion.studies import reproduction
 
     real = reproduction.run_scenario

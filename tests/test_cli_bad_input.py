@@ -32,7 +32,7 @@ def scratch(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def cold_cache(monkeypatch: pytest.MonkeyPatch) -> None:
     """numba's cache reported cold: a compile note printed before a refusal
     would be a second stderr line (whatever the cache's real state)."""
-    from selfmotion import compile_note
+    from selfmotion.sim import compile_note
 
     monkeypatch.setattr(compile_note, "cold", lambda path="compiled": True)
 
@@ -40,7 +40,7 @@ def cold_cache(monkeypatch: pytest.MonkeyPatch) -> None:
 @pytest.fixture
 def warm_cache(monkeypatch: pytest.MonkeyPatch) -> None:
     """numba's cache reported warm: no compile note in the stderr checked."""
-    from selfmotion import compile_note
+    from selfmotion.sim import compile_note
 
     monkeypatch.setattr(compile_note, "cold", lambda path="compiled": False)
 
@@ -263,7 +263,7 @@ def test_experiment_summary_records_hold_and_fuzzy_input_scale(tmp_path: Path) -
 def test_the_compile_note_is_printed_only_on_a_cold_cache(
     cold: bool, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from selfmotion import compile_note
+    from selfmotion.sim import compile_note
 
     def interrupt(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt

@@ -9,7 +9,7 @@ from types import ModuleType
 
 import pytest
 
-from selfmotion import compile_note
+from selfmotion.sim import compile_note
 
 KERNEL = "from numba import njit\n\n\n@njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
 
@@ -27,7 +27,7 @@ def test_cold_then_warm_then_stale(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     src = tmp_path / "note_kernel.py"
     src.write_text(KERNEL)
     first = _load(src, "note_kernel_a")
-    monkeypatch.setattr(compile_note, "_kernels", lambda path: [first.f])
+    monkeypatch.setattr(compile_note, "_kernels", lambda path, methods: [first.f])
     out = io.StringIO()
     assert compile_note.announce_compile("compiled", out)  # nothing cached yet
     assert out.getvalue() == (
@@ -38,7 +38,7 @@ def test_cold_then_warm_then_stale(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     assert not compile_note.announce_compile("compiled", io.StringIO())  # loaded in memory
 
     second = _load(src, "note_kernel_b")  # no overloads in memory: the index decides
-    monkeypatch.setattr(compile_note, "_kernels", lambda path: [second.f])
+    monkeypatch.setattr(compile_note, "_kernels", lambda path, methods: [second.f])
     assert compile_note.is_cached(second.f)
     assert not compile_note.announce_compile("compiled", io.StringIO())
 

@@ -1,4 +1,4 @@
-"""The engine layer (selfmotion.engines): pools sized by the jobs, the fork
+"""The engine layer (selfmotion.core.engines): pools sized by the jobs, the fork
 start method sharing the parent's state, a dead Dask address failing fast."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import time
 
 import pytest
 
-from selfmotion import engines
-from selfmotion.engines import ProcessEngine, make_engine
-from selfmotion.errors import SelfmotionError
+from selfmotion.core import engines
+from selfmotion.core.engines import ProcessEngine, make_engine
+from selfmotion.core.errors import SelfmotionError
 
 _PARENT_STATE: dict[str, int] = {}
 

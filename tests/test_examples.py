@@ -9,8 +9,8 @@ from typing import Any
 
 import pytest
 
-from selfmotion.baselines import registry
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods import registry
 from selfmotion.robot.catalogue import urdf_path
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -66,8 +66,8 @@ def test_own_method(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_realtime_mujoco(capsys: pytest.CaptureFixture[str]) -> None:
-    if importlib.util.find_spec("selfmotion.realtime") is None:
-        pytest.skip("selfmotion.realtime (RealtimeController) is not on this branch yet")
+    if importlib.util.find_spec("selfmotion.control.realtime") is None:
+        pytest.skip("selfmotion.control.realtime (RealtimeController) is not on this branch yet")
     load("realtime_mujoco")["main"](0.02)
     out = capsys.readouterr().out
     assert "controller status:" in out and "safety:" in out

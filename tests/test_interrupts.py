@@ -34,7 +34,7 @@ import pytest
 
 import selfmotion
 from selfmotion import cli
-from selfmotion.report.output import MANIFEST, TMP_MARK, read_manifest
+from selfmotion.core.output import MANIFEST, TMP_MARK, read_manifest
 
 pytestmark = pytest.mark.slow
 
@@ -66,8 +66,8 @@ DELAYS = [round(float(RNG.uniform(lo, hi)), 3) for _, _, lo, hi in CASES]
 def warm_numba_cache() -> None:
     """Compile (or load) the compiled loop here, so its cache files exist for the
     subprocesses (they read the same __pycache__ beside the sources)."""
-    from selfmotion.controllers import run_scenario
     from selfmotion.scenarios import paper_scenario
+    from selfmotion.sim.run import run_scenario
 
     short = paper_scenario().with_(t_final=0.01)
     for mode in ("kinematic", "dynamic"):

@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.mujoco.mjcf import (
     COULOMB_FRACTION,
     MOTOR_CONTINUOUS_TORQUE,

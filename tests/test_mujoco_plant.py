@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.control.base import StepStatus
+from selfmotion.control.build import build_controller
 from selfmotion.control.torque import ControlOutput
-from selfmotion.controllers import build_controller
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods.base import StepStatus
 from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
 from selfmotion.mujoco.plant import EncoderModel, MujocoPlant
 from selfmotion.mujoco.run import ExperimentConfig, capped_gains, run_on_mujoco

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.mujoco.mjcf import build_wam7_model
 from selfmotion.mujoco.plant import MujocoPlant
 from selfmotion.mujoco.safety import MOTOR_FAULT, WamSafetySystem, motor_currents

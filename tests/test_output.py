@@ -1,4 +1,4 @@
-"""Atomic writes, the run manifest and the rerun policy (selfmotion.report.output),
+"""Atomic writes, the run manifest and the rerun policy (selfmotion.core.output),
 the per-run stream of the benchmark, and ``reproduce --z`` on a tuning without
 best_z. All in-process and fast; the subprocess interrupt tests are in
 tests/test_interrupts.py."""
@@ -16,10 +16,10 @@ import pytest
 
 from selfmotion import cli
 from selfmotion.bench.summary import STREAM_INDEX, RowStream, read_stream
-from selfmotion.errors import SelfmotionError
-from selfmotion.interrupts import deferred_sigint
-from selfmotion.report import output
-from selfmotion.report.output import MANIFEST, TMP_MARK, RunOutput, read_manifest
+from selfmotion.core import output
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.interrupts import deferred_sigint
+from selfmotion.core.output import MANIFEST, TMP_MARK, RunOutput, read_manifest
 
 
 def _names(folder: Path) -> set[str]:

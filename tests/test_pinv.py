@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.pinv import SingularJacobianError, weighted_pinv
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.pinv import SingularJacobianError, weighted_pinv
 from selfmotion.robot.model import RobotModel
 from tests.conftest import random_configurations
 
@@ -103,7 +103,7 @@ def test_non_positive_weights_are_rejected(bad: float) -> None:
 def test_null_apply_equals_the_formed_projector(rng: np.random.Generator) -> None:
     """step.linalg.null_apply_at (N x and N^T x without forming N, the compiled APF's
     loop path) against N = I - J_w+ J formed by weighted_pinv_at, on random J, W, x."""
-    from selfmotion.step import linalg
+    from selfmotion.core import linalg
 
     for _ in range(50):
         jac = rng.normal(size=(3, 7))

@@ -19,14 +19,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from selfmotion.controllers import ControllerOptions, run_scenario
-from selfmotion.errors import SelfmotionError
-from selfmotion.pinv import weighted_pinv
-from selfmotion.realtime import RealtimeController
+from selfmotion.control.realtime import RealtimeController
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.pinv import weighted_pinv
+from selfmotion.core.status import Status
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.paper import PAPER_Q0, Scenario, paper_scenario
-from selfmotion.step.status import Status
+from selfmotion.sim.run import run_scenario
 
 N = 7
 FAST = settings(

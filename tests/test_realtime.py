@@ -1,4 +1,4 @@
-"""The real-time step (selfmotion.realtime): same torques as the Python controller,
+"""The real-time step (selfmotion.control.realtime): same torques as the Python controller,
 no allocation, a status for every step."""
 
 from __future__ import annotations
@@ -8,13 +8,14 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from selfmotion.baselines import registry
-from selfmotion.controllers import ControllerOptions, run_scenario
-from selfmotion.errors import SelfmotionError
-from selfmotion.realtime import RealtimeController
+from selfmotion.control.build import build_controller
+from selfmotion.control.realtime import RealtimeController
+from selfmotion.control.step import checked_control_step
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.status import Status
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios.paper import paper_scenario
-from selfmotion.step.controller import checked_control_step
-from selfmotion.step.status import Status
+from selfmotion.sim.run import run_scenario
 from tests.alloc import allocations_per_call
 
 STEPS = 300
@@ -49,7 +50,7 @@ def test_same_torque_as_task_space_controller(method: str, states: tuple[np.ndar
     sc = paper_scenario()
     rc = RealtimeController(sc, method)
     rc.reset(sc.q0)
-    ctrl = registry.build_task_controller(method, sc)
+    ctrl = build_controller(sc, method)
     ctrl.reset()
     worst = 0.0
     for k in range(STEPS):
@@ -69,7 +70,7 @@ def test_kinematic_mode_returns_the_velocity_command(states: tuple[np.ndarray, .
     ts, qs, qds, xs, xds = states
     sc = paper_scenario()
     rc = RealtimeController(sc, "proposed", mode="kinematic")
-    ctrl = registry.build_task_controller("proposed", sc)
+    ctrl = build_controller(sc, "proposed")
     for k in range(50):
         qd_ref = rc.step(ts[k], qs[k], qds[k], xs[k], xds[k])
         ref = ctrl.reference(ts[k], qs[k], qds[k], xs[k], xds[k], sc.dt)

@@ -1,6 +1,6 @@
 """A scenario's scene means the same to every command: run_scenario (reproduce,
 tune, sensitivity) gets the obstacle subtask and the contact stop of
-selfmotion.scene_setup, and ``reproduce`` reports the clearance."""
+selfmotion.sim.scene_setup, and ``reproduce`` reports the clearance."""
 
 from __future__ import annotations
 
@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from selfmotion.cli import main
-from selfmotion.controllers import paper_subtasks, run_scenario
+from selfmotion.control.build import paper_subtasks
 from selfmotion.geometry import Obstacle, Scene
-from selfmotion.scene_setup import D_SAFE, scene_rows, score_clearance
+from selfmotion.sim.run import run_scenario
+from selfmotion.sim.scene_setup import D_SAFE, scene_rows, score_clearance
 from tests.bench.test_obstacle_family import elbow_ball
 
 EXAMPLE = Path(__file__).parents[1] / "examples" / "obstacle_scene.toml"

@@ -5,7 +5,7 @@ and Won, "Fuzzy weighted subtask controller for redundant manipulator",
 Robotica (2014). Equation numbers in docstrings refer to that paper.
 """
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 
 __all__ = ["SelfmotionError"]
 __version__ = "0.1.0"

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from selfmotion import __version__, commands
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 1

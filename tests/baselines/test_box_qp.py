@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import qpsolvers
 
-from selfmotion.step import linalg
-from selfmotion.step.status import INVALID_STATE, OK
-from selfmotion.step.workspace import workspace
+from selfmotion.core import linalg
+from selfmotion.core.status import INVALID_STATE, OK
+from selfmotion.core.workspace import workspace
 from tests.alloc import allocations_per_call
 
 COUNT = 1200

@@ -14,8 +14,11 @@ import numpy as np
 import pytest
 import qpsolvers
 
-from selfmotion.apf import apf_jacobians, auxiliary_signals
-from selfmotion.baselines import (
+from selfmotion.control.build import paper_subtasks
+from selfmotion.core import linalg
+from selfmotion.core.status import OK, SINGULAR
+from selfmotion.core.workspace import workspace
+from selfmotion.methods import (
     DlsResolver,
     DlsSettings,
     GradientProjectionResolver,
@@ -25,21 +28,19 @@ from selfmotion.baselines import (
     WlnNullspaceResolver,
     WlnResolver,
 )
-from selfmotion.baselines.common import WEIGHT_CAP
-from selfmotion.baselines.dls import resolve_dls
-from selfmotion.baselines.gradient_projection import resolve_gradient_projection
-from selfmotion.baselines.qp import resolve_qp
-from selfmotion.baselines.task_priority import resolve_task_priority
-from selfmotion.baselines.wln import resolve_wln
-from selfmotion.baselines.wln_nullspace import resolve_wln_nullspace
-from selfmotion.control.base import ResolverInput, StepStatus
-from selfmotion.controllers import paper_subtasks
+from selfmotion.methods.base import ResolverInput, StepStatus
+from selfmotion.methods.common import WEIGHT_CAP
+from selfmotion.methods.dls import resolve_dls
+from selfmotion.methods.gradient_projection import resolve_gradient_projection
+from selfmotion.methods.qp import resolve_qp
+from selfmotion.methods.task_priority import resolve_task_priority
+from selfmotion.methods.wln import resolve_wln
+from selfmotion.methods.wln_nullspace import resolve_wln_nullspace
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios import paper_scenario
-from selfmotion.step import linalg, methods
-from selfmotion.step.status import OK, SINGULAR
-from selfmotion.step.workspace import workspace
+from selfmotion.subtasks.apf import apf_jacobians, auxiliary_signals
 from selfmotion.subtasks.base import evaluate_subtasks
+from selfmotion.subtasks.manipulability import manipulability_compiled
 from tests.alloc import allocations_per_call
 from tests.conftest import random_configurations
 
@@ -72,7 +73,7 @@ def ref_wln_weights(g_abs, prev):
 
 
 def ref_pinv(jac, w):
-    """(J_w+, N) or None where J W^-1 J^T is singular (Cholesky test of selfmotion.pinv)."""
+    """(J_w+, N) or None where J W^-1 J^T is singular (Cholesky test of selfmotion.core.pinv)."""
     jw = jac / w
     a = jw @ jac.T
     try:
@@ -172,22 +173,22 @@ def _args(resolver, inp: ResolverInput):
 KERNELS = {
     "gradient_projection": (
         resolve_gradient_projection,
-        methods.GRADIENT_PROJECTION,
+        resolve_gradient_projection,
         lambda r: GradientProjectionResolver(r.lower, r.upper),
     ),
-    "wln": (resolve_wln, methods.WLN, lambda r: WlnResolver(r.lower, r.upper)),
+    "wln": (resolve_wln, resolve_wln, lambda r: WlnResolver(r.lower, r.upper)),
     "wln_nullspace": (
         resolve_wln_nullspace,
-        methods.WLN_NULLSPACE,
+        resolve_wln_nullspace,
         lambda r: WlnNullspaceResolver(r.lower, r.upper),
     ),
-    "dls": (resolve_dls, methods.DLS, lambda r: DlsResolver()),
+    "dls": (resolve_dls, resolve_dls, lambda r: DlsResolver()),
     "task_priority": (
         resolve_task_priority,
-        methods.TASK_PRIORITY,
+        resolve_task_priority,
         lambda r: TaskPriorityResolver(),
     ),
-    "qp": (resolve_qp, methods.QP, lambda r: QpResolver(r.lower, r.upper, np.full(r.n, 2.0))),
+    "qp": (resolve_qp, resolve_qp, lambda r: QpResolver(r.lower, r.upper, np.full(r.n, 2.0))),
 }
 
 
@@ -310,7 +311,7 @@ def test_kernel_allocates_nothing_and_follows_the_contract(wam, rng, name):
     kernel, method, make = KERNELS[name]
     res = make(wam)
     spec = res.kernel_spec(wam.n)
-    assert spec.method == method
+    assert spec.kernel is method  # the kernel the compiled step specialises to
     assert spec.params.dtype == np.float64 and spec.params.ndim == 1
     assert res.memory.shape == (spec.memory_size,)
     q = random_configurations(wam, rng, 1)[0]
@@ -379,7 +380,6 @@ def test_qp_status_codes(wam, rng):
 # ------------------------------------------------------- linalg primitives
 def test_primitives_are_bitwise_the_old_numpy_and_numba_calls(wam, rng):
     """What lets the golden logs match to the last bit: the same BLAS / LAPACK calls."""
-    from selfmotion import kernels
 
     ws = np.zeros(9000)
     for q in random_configurations(wam, rng, 30):
@@ -388,11 +388,11 @@ def test_primitives_are_bitwise_the_old_numpy_and_numba_calls(wam, rng):
         w = rng.uniform(1.0, 5.0, wam.n)
         pinv, proj = np.zeros((wam.n, 3)), np.zeros((wam.n, wam.n))
         assert linalg.weighted_pinv_blas(jac, w, pinv, proj, ws)
-        p_ref, n_ref, _ = kernels.weighted_pinv(jac, w)
+        p_ref, n_ref, _ = pinv.weighted_pinv_compiled(jac, w)
         np.testing.assert_array_equal(pinv, p_ref)
         np.testing.assert_array_equal(proj, n_ref)
         grad = np.zeros(wam.n)
-        b_ref, g_ref = kernels.manipulability(jac, kin.axes)
+        b_ref, g_ref = manipulability_compiled(jac, kin.axes)
         assert linalg.manipulability_gradient(jac, kin.axes, grad, ws) == b_ref
         np.testing.assert_array_equal(grad, g_ref)
         assert linalg.smallest_singular_value(jac, ws) == np.linalg.svd(jac, compute_uv=False)[-1]
@@ -445,7 +445,6 @@ def test_smallest_singular_value_matches_the_svd(wam, rng):
 
 
 def test_determinant_and_manipulability_gradient(wam, rng):
-    from selfmotion import kernels
 
     ws = np.zeros(128)
     grad = np.zeros(wam.n)
@@ -454,7 +453,7 @@ def test_determinant_and_manipulability_gradient(wam, rng):
         a = kin.jacobian @ kin.jacobian.T
         assert linalg.determinant(a, ws) == pytest.approx(np.linalg.det(a), rel=1e-13)
         beta = linalg.manipulability_gradient(kin.jacobian, kin.axes, grad, ws)
-        beta_ref, grad_ref = kernels.manipulability(kin.jacobian, kin.axes)
+        beta_ref, grad_ref = manipulability_compiled(kin.jacobian, kin.axes)
         assert beta == pytest.approx(beta_ref, rel=1e-14)
         _close(grad, grad_ref, 1e-14)
         _close(grad, ref_manipulability_gradient(kin.jacobian, kin.axes), 1e-13)

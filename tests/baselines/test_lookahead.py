@@ -9,8 +9,9 @@ import pytest
 
 pytest.importorskip("casadi")
 
-from selfmotion.baselines import registry
-from selfmotion.baselines.lookahead import LookaheadResolver, LookaheadSettings
+from selfmotion.control.build import build_controller
+from selfmotion.methods import registry
+from selfmotion.methods.lookahead import LookaheadResolver, LookaheadSettings
 from selfmotion.scenarios import paper_scenario
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
@@ -28,7 +29,7 @@ def _resolver(**kw: object) -> LookaheadResolver:
 
 def _run(name_or_resolver: str | LookaheadResolver, t_final: float):
     scenario = paper_scenario().with_(t_final=t_final)
-    ctrl = registry.build_task_controller("lookahead", scenario)
+    ctrl = build_controller(scenario, "lookahead")
     if isinstance(name_or_resolver, LookaheadResolver):
         ctrl.resolver = name_or_resolver
     robot = scenario.robot
@@ -165,7 +166,7 @@ def test_the_global_plan_wins_a_scenario_that_needs_an_elbow_flip():
     robot = load_robot("wam")
     scenario = generate_scenario(robot, 0, 7, GeneratorSettings())
     assert scenario.name == "wam7-0007-toward_limit"
-    ctrl = registry.build_task_controller("lookahead", scenario)
+    ctrl = build_controller(scenario, "lookahead")
     m = _scored_run(scenario, ctrl)
     r = ctrl.resolver
     assert isinstance(r, LookaheadResolver)
@@ -200,7 +201,7 @@ def test_the_centred_rollout_keeps_the_global_plan_on_the_path():
     assert scenario.name == "panda-0153-near_singular"
     errs = {}
     for k in (0.0, 0.5):
-        r = registry.build_task_controller("lookahead", scenario).resolver
+        r = build_controller(scenario, "lookahead").resolver
         assert isinstance(r, LookaheadResolver)
         # follow_weight 0: no arrival stage, which would re-solve a departing plan
         r.settings = replace(r.settings, centring=k, follow_weight=0.0)
@@ -215,7 +216,7 @@ def test_a_follow_window_tracks_the_joint_path_it_is_given():
     the cost: asked to track its own hand targets along a joint path that differs from
     the plain window's solution in the null space, it ends on that path with a large
     w and not with w = 0."""
-    from selfmotion.baselines.lookahead import WindowProblem
+    from selfmotion.methods.lookahead import WindowProblem
 
     r = _resolver(horizon=0.6, knots=6)
     s = paper_scenario()
@@ -275,7 +276,7 @@ def test_windows_that_follow_a_global_plan_off_the_path_finish_it():
     assert scenario.name == "wam7-0049-large_error"
     finals = {}
     for weight in (0.0, 100.0):
-        ctrl = registry.build_task_controller("lookahead", scenario)
+        ctrl = build_controller(scenario, "lookahead")
         r = ctrl.resolver
         assert isinstance(r, LookaheadResolver)
         r.settings = replace(r.settings, follow_weight=weight)
@@ -292,7 +293,7 @@ def test_windows_that_follow_a_global_plan_off_the_path_finish_it():
 
 
 def test_settings_are_checked():
-    from selfmotion.errors import SelfmotionError
+    from selfmotion.core.errors import SelfmotionError
 
     with pytest.raises(SelfmotionError, match="correction"):
         LookaheadSettings(correction="nope")

@@ -6,19 +6,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.baselines import registry
-from selfmotion.baselines.obstacle_constraint import (
+from selfmotion.control.build import build_controller
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods.obstacle_constraint import (
     ClearanceRows,
     DamperSettings,
     clearance_params,
     clearance_push_into,
     damper_rows,
 )
-from selfmotion.errors import SelfmotionError
-from selfmotion.scene_setup import add_scene
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant
 from selfmotion.sim.safety import SafetyMonitor
+from selfmotion.sim.scene_setup import add_scene
 from selfmotion.subtasks.base import SubtaskValues
 from tests.bench.test_obstacle_family import elbow_ball
 
@@ -41,7 +41,7 @@ def test_damper_keeps_the_clearance(method: str) -> None:
     sc = elbow_ball()
     robot = sc.robot
     damper = DamperSettings()
-    ctrl = registry.build_task_controller(method, sc)
+    ctrl = build_controller(sc, method)
     monitor, rows = add_scene(ctrl, sc)
     assert getattr(ctrl.resolver, "clearance", None) == rows
     if method == "qp":
@@ -51,7 +51,7 @@ def test_damper_keeps_the_clearance(method: str) -> None:
     d = rows.distances(result.log.beta).min()
     assert d >= damper.d_safe - 1e-3
     # without the constraint (same subtasks logged, plain monitor) the elbow hits the ball
-    plain = registry.build_task_controller(method, sc)
+    plain = build_controller(sc, method)
     _, plain_rows = add_scene(plain, sc)
     plain.resolver.use_clearance(None)  # type: ignore[attr-defined]
     res2 = simulate_scenario(
@@ -104,7 +104,7 @@ def test_wln_nullspace_push_keeps_the_elbow_off_the_ball() -> None:
     robot = sc.robot
     clear = {}
     for use in (False, True):
-        ctrl = registry.build_task_controller("wln_nullspace", sc)
+        ctrl = build_controller(sc, "wln_nullspace")
         monitor, rows = add_scene(ctrl, sc)
         if not use:
             ctrl.resolver.use_clearance(None)  # type: ignore[attr-defined]
@@ -118,7 +118,7 @@ def test_stale_clearance_rows_are_refused() -> None:
     """Rows given with use_clearance that the subtasks no longer have: a clear error
     before the run, on either loop (the kernel would read other betas as distances)."""
     sc = elbow_ball()
-    ctrl = registry.build_task_controller("gradient_projection", sc)
+    ctrl = build_controller(sc, "gradient_projection")
     base = list(ctrl.subtasks)
     monitor, _ = add_scene(ctrl, sc)
     ctrl.subtasks = base
@@ -130,8 +130,8 @@ def test_stale_clearance_rows_are_refused() -> None:
 def test_solve_with_damper_stages() -> None:
     """As given, h clipped at 0, then the slack stage, which keeps the box and
     violates the row only as far as the box forces (qpsolvers with daqp)."""
-    from selfmotion.baselines.obstacle_constraint import solve_with_damper
-    from selfmotion.baselines.safety_layer import qp_solver
+    from selfmotion.methods.obstacle_constraint import solve_with_damper
+    from selfmotion.methods.safety_layer import qp_solver
 
     solve = qp_solver("daqp")
     hess, lin = np.eye(2), np.array([-1.0, 0.0])  # unconstrained optimum x = (1, 0)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.baselines import registry
-from selfmotion.baselines.dls import DlsResolver
 from selfmotion.bench.runner import run_single
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods import registry
+from selfmotion.methods.dls import DlsResolver
 from selfmotion.scenarios import paper_scenario
 from selfmotion.scenarios.line import StraightLine
 

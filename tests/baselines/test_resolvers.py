@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.baselines import (
+from selfmotion.control.build import paper_subtasks
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods import (
     DlsResolver,
     DlsSettings,
     GradientProjectionResolver,
@@ -15,17 +17,15 @@ from selfmotion.baselines import (
     WlnNullspaceResolver,
     WlnResolver,
 )
-from selfmotion.baselines.common import (
+from selfmotion.methods.base import ResolverInput, StepStatus
+from selfmotion.methods.common import (
     range_criterion,
     range_criterion_gradient,
     zghal_criterion,
     zghal_gradient,
 )
-from selfmotion.baselines.dls import variable_damping
-from selfmotion.baselines.wln import wln_weights
-from selfmotion.control.base import ResolverInput, StepStatus
-from selfmotion.controllers import paper_subtasks
-from selfmotion.errors import SelfmotionError
+from selfmotion.methods.dls import variable_damping
+from selfmotion.methods.wln import wln_weights
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios import paper_scenario
 from selfmotion.subtasks.base import evaluate_subtasks

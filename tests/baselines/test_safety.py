@@ -5,22 +5,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.baselines import registry
-from selfmotion.baselines.joint_bounds import (
+from selfmotion.control.build import build_controller, paper_subtasks
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
+from selfmotion.methods.joint_bounds import (
     BoundSettings,
     JointBounds,
     braking_bound,
     margin_from_log,
     tracking_drift,
 )
-from selfmotion.baselines.qp import velocity_limits
-from selfmotion.baselines.safe_qp import SafeQpResolver
-from selfmotion.baselines.safety_layer import SafeResolver, SafetyLayerSettings
-from selfmotion.baselines.sns import SnsResolver, SnsSettings, sns
-from selfmotion.baselines.wln import WlnResolver
-from selfmotion.control.base import Resolution, ResolverInput, StepStatus
-from selfmotion.controllers import paper_subtasks
-from selfmotion.errors import SelfmotionError
+from selfmotion.methods.safe_qp import SafeQpResolver
+from selfmotion.methods.safety_layer import SafeResolver, SafetyLayerSettings
+from selfmotion.methods.sns import SnsResolver, SnsSettings, sns
+from selfmotion.methods.wln import WlnResolver
+from selfmotion.robot.limits import velocity_limits
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios import paper_scenario
 from selfmotion.sim.loop import simulate_scenario
@@ -272,7 +271,7 @@ def test_sns_reports_a_singular_jacobian(wam, rng):
 def test_new_methods_complete_the_paper_scenarios_first_half_second(name):
     scenario = paper_scenario().with_(t_final=0.5)
     robot = scenario.robot
-    ctrl = registry.build_task_controller(name, scenario)
+    ctrl = build_controller(scenario, name)
     plant = RigidBodyPlant(robot, scenario.plant_substeps)
     result = simulate_scenario(
         scenario, ctrl, plant, SafetyMonitor(robot.lower, robot.upper), engine="python"
@@ -287,7 +286,7 @@ def test_safe_qp_and_margin_sizing_in_kinematic_mode():
     the safe QP keeps every joint a margin inside its limits."""
     scenario = paper_scenario().with_(t_final=0.3)
     robot = scenario.robot
-    ctrl = registry.build_task_controller("safe_qp", scenario)
+    ctrl = build_controller(scenario, "safe_qp")
     assert isinstance(ctrl.resolver, SafeQpResolver)
     result = simulate_scenario(
         scenario, ctrl, KinematicPlant(robot.n), mode="kinematic", engine="python"

@@ -12,7 +12,7 @@ from selfmotion.bench.metrics import score_run
 from selfmotion.bench.runner import BenchmarkConfig, run_benchmark
 from selfmotion.bench.summary import aggregate
 from selfmotion.cli import main
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.scenarios.generate import GeneratorSettings
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.loop import RunResult

@@ -19,12 +19,12 @@ from typing import Any
 
 import pytest
 
-from selfmotion.baselines import registry
 from selfmotion.bench import runner
 from selfmotion.bench.runner import BenchmarkConfig, make_benchmark_engine, run_benchmark
 from selfmotion.cli import main
-from selfmotion.engines import ProcessEngine, SerialEngine
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.engines import ProcessEngine, SerialEngine
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods import registry
 from selfmotion.scenarios.generate import GeneratorSettings
 
 TIMING = {"resolve_us_median", "resolve_us_p95", "step_us_median", "step_us_p95", "wall_time"}

@@ -15,12 +15,13 @@ from typing import Any
 
 import pytest
 
+from selfmotion.bench import feasibility_batch as batch
 from selfmotion.bench.feasibility import FeasibilityOptions
 from selfmotion.bench.runner import BenchmarkConfig, run_benchmark
 from selfmotion.bench.summary import clean_end, feasibility_summary, wilson
 from selfmotion.cli import main
-from selfmotion.errors import SelfmotionError
-from selfmotion.feasibility import _casadi, batch
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.feasibility import _casadi
 from selfmotion.scenarios.generate import GeneratorSettings
 
 FIXED = {0: "feasible", 1: "infeasible", 2: "unknown"}

@@ -6,25 +6,25 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.bench.metrics import DEFAULT_TOLERANCE
-from selfmotion.bench.obstacles import obstacle_verdict
-from selfmotion.bench.robots import load_robot
-from selfmotion.bench.runner import run_single
-from selfmotion.bench.summary import obstacle_summary, summarize_runs
-from selfmotion.errors import SelfmotionError
-from selfmotion.geometry import Obstacle, Scene
-from selfmotion.robot.wam import wam7
-from selfmotion.scenarios.generate import GeneratorSettings
-from selfmotion.scenarios.line import StraightLine
-from selfmotion.scenarios.obstacle import (
-    ObstacleSettings,
+from selfmotion.bench.obstacle_family import (
     PathGeometry,
     ee_point_gap,
     generate_obstacle_case,
     is_infeasible_index,
 )
+from selfmotion.bench.obstacles import obstacle_verdict
+from selfmotion.bench.robots import load_robot
+from selfmotion.bench.runner import run_single
+from selfmotion.bench.summary import obstacle_summary, summarize_runs
+from selfmotion.control.build import build_controller
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.geometry import Obstacle, Scene
+from selfmotion.robot.wam import wam7
+from selfmotion.scenarios.generate import GeneratorSettings, ObstacleSettings
+from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.paper import Scenario
-from selfmotion.scene_setup import D_SAFE, add_scene, cached_collision_model
+from selfmotion.sim.scene_setup import D_SAFE, add_scene, cached_collision_model
 
 # The elbow-ball run of docs/obstacles.md section 6 (tests/sim/test_collision.py).
 Q0 = np.array([0.0, 0.7, 0.0, 1.9, 0.0, 0.4, 0.0])
@@ -115,7 +115,6 @@ def test_infeasible_certificate_holds_where_the_hand_reaches_the_target() -> Non
 def test_feasible_by_construction(robot_name: str, index: int) -> None:
     """The reference run, made again on the scenario WITH its obstacle under the
     collision monitor, succeeds without contact at the recorded clearance."""
-    from selfmotion.baselines import registry
     from selfmotion.bench.metrics import score_run
     from selfmotion.sim.loop import simulate_scenario
     from selfmotion.sim.plant import KinematicPlant
@@ -127,7 +126,7 @@ def test_feasible_by_construction(robot_name: str, index: int) -> None:
     assert case.scenario.scene == again.scenario.scene  # deterministic
     assert case.certificate.feasible
     sc = case.scenario
-    ctrl = registry.build_task_controller(s.reference, sc)
+    ctrl = build_controller(sc, s.reference)
     base = list(ctrl.subtasks)
     monitor, _ = add_scene(ctrl, sc)
     ctrl.subtasks = base  # the reference method as generated, the monitor watching

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import load_urdf, packaged_urdf, panda
 from selfmotion.subtasks import ManipulabilitySubtask

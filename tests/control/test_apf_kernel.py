@@ -2,7 +2,7 @@
 
 States are random WAM configurations; the references are ``kernels.apf_resolve``
 as ApfResolver used it (a singular step reports the starting W and zeros) and
-``kernels.joint_limit_terms`` / ``manipulability``; the hold and torque stages
+``jl.joint_limit_terms`` / ``manipulability``; the hold and torque stages
 (step.stages) against their formulas.
 """
 
@@ -11,21 +11,27 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion import kernels
-from selfmotion.control.apf import ApfResolver, ApfSettings
-from selfmotion.control.apf_kernel import PRODUCTS_BLAS, PRODUCTS_LOOPS, resolve_apf
-from selfmotion.control.base import ResolverInput, StepStatus
-from selfmotion.control.weights import IdentityWeights
-from selfmotion.errors import SelfmotionError
+from selfmotion.control import stages
+from selfmotion.core import linalg
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.status import NO_RULE, OK, SINGULAR
+from selfmotion.core.workspace import workspace
 from selfmotion.fuzzy import PAPER_Z, FuzzyWeights, gaussian_family, triangular_family
+from selfmotion.fuzzy import compiled as kernels
+from selfmotion.methods.apf import ApfResolver, ApfSettings
+from selfmotion.methods.apf_kernel import PRODUCTS_BLAS, PRODUCTS_LOOPS, resolve_apf
+from selfmotion.methods.base import ResolverInput, StepStatus
+from selfmotion.methods.weights import IdentityWeights
 from selfmotion.robot.model import RobotModel
-from selfmotion.step import linalg, stages
-from selfmotion.step.methods import APF
-from selfmotion.step.status import NO_RULE, OK, SINGULAR
-from selfmotion.step.workspace import workspace
+from selfmotion.subtasks import apf
+from selfmotion.subtasks import joint_limits as jl
 from selfmotion.subtasks.base import evaluate_subtasks
 from selfmotion.subtasks.joint_limits import JointLimitSubtask
-from selfmotion.subtasks.manipulability import ManipulabilitySubtask
+from selfmotion.subtasks.manipulability import (
+    ManipulabilitySubtask,
+    manipulability_compiled,
+    manipulability_into,
+)
 from tests import reference_kernels
 from tests.alloc import allocations_per_call
 from tests.conftest import random_configurations
@@ -58,7 +64,7 @@ def _old(s: dict, resolver: ApfResolver, w_start: np.ndarray) -> tuple:
     qd_ref, w, e_n, status = reference_kernels.apf_resolve(
         s["jac"],
         s["grad"],
-        kernels.auxiliary_signals(s["beta"], st.ks),
+        apf.auxiliary_signals_compiled(s["beta"], st.ks),
         s["qd"],
         s["v"],
         st.ks,
@@ -114,7 +120,7 @@ def test_resolve_apf_equals_apf_resolve(
     resolver = ApfResolver(ApfSettings(projection=projection, w_iterations=passes), weights)
     n = wam.n
     spec = resolver.kernel_spec(n, products)
-    assert spec.method == APF and spec.memory_size == n + 1
+    assert spec.kernel is resolve_apf and spec.memory_size == n + 1
     ws = workspace(n, n + 1)
     worst = 0.0
     for k, q in enumerate(random_configurations(wam, rng, 60)):
@@ -256,25 +262,25 @@ def test_subtask_kernels_into_equal_the_originals(
     for q in random_configurations(wam, rng, 50):
         kin = wam.kinematics(q)
         jac, axes = np.ascontiguousarray(kin.jacobian), np.ascontiguousarray(kin.axes)
-        b0, slope = kernels.joint_limit_terms(q, wam.lower, wam.upper)
-        kernels.joint_limit_terms_into(q, wam.lower, wam.upper, beta[:n], grad[:n])
+        b0, slope = jl.joint_limit_terms(q, wam.lower, wam.upper)
+        jl.joint_limit_terms_into(q, wam.lower, wam.upper, beta[:n], grad[:n])
         np.testing.assert_array_equal(beta[:n], b0)
         np.testing.assert_array_equal(grad[:n], np.diag(slope))
-        bm, gm = kernels.manipulability(jac, axes)
-        kernels.manipulability_into(jac, axes, beta, grad, n, ws)
+        bm, gm = manipulability_compiled(jac, axes)
+        manipulability_into(jac, axes, beta, grad, n, ws)
         assert beta[n] == pytest.approx(bm, rel=TOL, abs=0.0)
         assert _close(grad[n], gm) <= TOL
     # a rank-deficient J: det J J^T <= 0 gives 0 and a zero gradient
     flat = np.ascontiguousarray(np.vstack([jac[:2], 2.0 * jac[1]]))
-    assert kernels.manipulability(flat, axes)[0] == 0.0
-    kernels.manipulability_into(flat, axes, beta, grad, n, ws)
+    assert manipulability_compiled(flat, axes)[0] == 0.0
+    manipulability_into(flat, axes, beta, grad, n, ws)
     assert beta[n] == 0.0 and not grad[n].any()
     # a non-finite J: NaN and a NaN gradient, as the original
     bad = jac.copy()
     bad[1, 3] = np.inf
-    kernels.manipulability_into(bad, axes, beta, grad, n, ws)
+    manipulability_into(bad, axes, beta, grad, n, ws)
     assert np.isnan(beta[n]) and np.all(np.isnan(grad[n]))
-    assert np.isnan(kernels.manipulability(bad, axes)[0])
+    assert np.isnan(manipulability_compiled(bad, axes)[0])
 
 
 def test_hold_and_torque_stages_against_the_formulas(
@@ -323,9 +329,9 @@ def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator)
     assert allocations_per_call(kernels.mamdani_into, a, a.sum(), grid, out[0], ws) == 0
     beta, grad = np.empty(n + 1), np.empty((n + 1, n))
     q, jac, axes = s["q"], s["jac"], s["axes"]
-    assert allocations_per_call(kernels.joint_limit_terms_into, q, wam.lower, wam.upper,
+    assert allocations_per_call(jl.joint_limit_terms_into, q, wam.lower, wam.upper,
                                 beta[:n], grad[:n]) == 0  # fmt: skip
-    assert allocations_per_call(kernels.manipulability_into, jac, axes, beta, grad, n, ws) == 0
+    assert allocations_per_call(manipulability_into, jac, axes, beta, grad, n, ws) == 0
     mem = np.zeros(n + 1)
     assert allocations_per_call(stages.hold_stage, out[0], True, mem, 1e-3, True, out[1],
                                 out[2]) == 0  # fmt: skip

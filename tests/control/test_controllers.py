@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.control.apf import ApfResolver, ApfSettings
-from selfmotion.control.base import StepStatus
+from selfmotion.control.build import build_controller, paper_subtasks
 from selfmotion.control.torque import TaskSpaceController, TorqueGains
-from selfmotion.controllers import build_controller, paper_subtasks
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.pinv import weighted_pinv
 from selfmotion.fuzzy import FuzzyWeights
-from selfmotion.pinv import weighted_pinv
+from selfmotion.methods.apf import ApfResolver, ApfSettings
+from selfmotion.methods.base import StepStatus
 from selfmotion.scenarios import paper_scenario
 
 DT = 1e-3
@@ -46,7 +46,7 @@ def test_fuzzy_weights_follow_the_previous_step_e_n() -> None:
     kin, inp, res = ref.kin, ref.inp, ref.res
     # First step: W_{-1} = I.
     n_ = weighted_pinv(kin.jacobian, np.ones(7)).projector
-    from selfmotion.apf import apf_jacobians, auxiliary_signals, subtask_input
+    from selfmotion.subtasks.apf import apf_jacobians, auxiliary_signals, subtask_input
 
     y = auxiliary_signals(inp.subtasks.beta, sc.ks)
     g = subtask_input(y, apf_jacobians(y, inp.subtasks.gradient, sc.ks), n_, sc.ks)

@@ -8,12 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from selfmotion.baselines.registry import build_task_controller
 from selfmotion.cli import main
-from selfmotion.control.apf import ApfResolver, ApfSettings
-from selfmotion.control.apf_kernel import PRODUCTS_BLAS, PRODUCTS_LOOPS
-from selfmotion.control.base import ResolverInput
-from selfmotion.control.fuzzy_limits import (
+from selfmotion.control.build import build_controller
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.workspace import workspace
+from selfmotion.methods.apf import ApfResolver, ApfSettings
+from selfmotion.methods.apf_kernel import PRODUCTS_BLAS, PRODUCTS_LOOPS
+from selfmotion.methods.base import ResolverInput
+from selfmotion.methods.fuzzy_limits import (
     DEFAULT_Z,
     HAND_Z,
     RULES,
@@ -24,15 +26,13 @@ from selfmotion.control.fuzzy_limits import (
     limit_engine,
     limit_levels,
 )
-from selfmotion.control.fuzzy_limits_kernel import limit_inputs_into, resolve_fuzzy_limits
-from selfmotion.errors import SelfmotionError
+from selfmotion.methods.fuzzy_limits_kernel import limit_inputs_into, resolve_fuzzy_limits
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
-from selfmotion.step.workspace import workspace
 from selfmotion.subtasks.base import evaluate_subtasks
 from selfmotion.subtasks.joint_limits import JointLimitSubtask
 from selfmotion.subtasks.manipulability import ManipulabilitySubtask
@@ -126,7 +126,7 @@ def test_compiled_and_python_loops_agree() -> None:
     sc = generate_scenario(robot, 3, 2, GeneratorSettings(t_final=1.5))
     runs = []
     for engine in ("python", "compiled"):
-        ctrl = build_task_controller("fuzzy_limits", sc)
+        ctrl = build_controller(sc, "fuzzy_limits")
         ctrl.resolver = FuzzyLimitsResolver(
             robot.lower, robot.upper, FuzzyLimitsSettings(alpha=tuple(sc.alpha), ks=sc.ks,
                                                           z=tuple(HAND_Z))

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from selfmotion.feasibility import batch
+from selfmotion.bench import feasibility_batch as batch
 from selfmotion.feasibility.cache import ENV_VAR, cache_dir
 from selfmotion.feasibility.oracle import Oracle, OracleSettings
 from selfmotion.feasibility.static_bound import reachable_box

@@ -7,7 +7,7 @@ import pytest
 import skfuzzy
 from skfuzzy import control as ctrl
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.fuzzy import (
     PAPER_Z,
     TABLE_I,

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import skfuzzy
 
-from selfmotion import kernels
 from selfmotion.fuzzy import (
     PAPER_Z,
     TABLE_I,
@@ -16,6 +15,7 @@ from selfmotion.fuzzy import (
     gaussian_family,
     triangular_family,
 )
+from selfmotion.fuzzy import compiled as kernels
 from tests import reference_kernels
 from tests.alloc import allocations_per_call
 

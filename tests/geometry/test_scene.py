@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.geometry import Obstacle, Scene
 from selfmotion.geometry.scene import rpy_to_quaternion
 

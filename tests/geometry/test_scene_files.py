@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.scenarios.files import load_scenario
 from tests.bench.test_scenarios import PAPER_TOML
 

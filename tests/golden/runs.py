@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from selfmotion.control.build import build_controller
+
 DATA = Path(__file__).with_name("data")
 STRIDE = 10
 SIGNALS = ("t", "q", "qd", "qd_ref", "tau", "w", "beta", "x", "e", "e_n")
@@ -55,8 +57,9 @@ class Case:
 
 def _paper(kind: str, mode: str, projection: str) -> Callable[[], Any]:
     def run() -> Any:
-        from selfmotion.controllers import ControllerOptions, run_scenario
+        from selfmotion.methods.options import ControllerOptions
         from selfmotion.scenarios.paper import paper_scenario
+        from selfmotion.sim.run import run_scenario
 
         return run_scenario(
             paper_scenario(), kind, mode, ControllerOptions(projection=projection)  # type: ignore[arg-type]
@@ -67,7 +70,6 @@ def _paper(kind: str, mode: str, projection: str) -> Callable[[], Any]:
 
 def _bench(robot: str, index: int, method: str, loop: str = "python") -> Callable[[], Any]:
     def run() -> Any:
-        from selfmotion.baselines import registry
         from selfmotion.bench.robots import load_robot
         from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
         from selfmotion.sim.loop import simulate_scenario
@@ -76,7 +78,7 @@ def _bench(robot: str, index: int, method: str, loop: str = "python") -> Callabl
 
         arm = load_robot(robot)
         scenario = generate_scenario(arm, 0, index, GeneratorSettings())
-        ctrl = registry.build_task_controller(method, scenario)
+        ctrl = build_controller(scenario, method)
         plant = RigidBodyPlant(arm, scenario.plant_substeps)
         monitor = SafetyMonitor(arm.lower, arm.upper)
         return simulate_scenario(scenario, ctrl, plant, monitor, "dynamic", loop)  # type: ignore[arg-type]

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from selfmotion.bench.robots import load_robot
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.robot.catalogue import builtin_names, load_arm, urdf_path
 from selfmotion.scenarios.files import load_scenario
 from tests.bench.arm_urdf import URDF

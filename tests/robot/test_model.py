@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.robot import wam as wam_data
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7

@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from selfmotion.control.build import build_controller, paper_subtasks
 from selfmotion.control.torque import TaskSpaceController
-from selfmotion.controllers import build_controller, paper_subtasks
+from selfmotion.core.status import Status
 from selfmotion.geometry import Obstacle, Scene, wam_collision_model
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.line import StraightLine
@@ -16,7 +17,6 @@ from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.loop import simulate
 from selfmotion.sim.plant import KinematicPlant
 from selfmotion.sim.safety import CollisionMonitor, CollisionStop
-from selfmotion.step.status import Status
 from selfmotion.subtasks import ObstacleSubtask
 
 # Found by experiment (docs/obstacles.md): from Q0 the hand slides 0.35 m along

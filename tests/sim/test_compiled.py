@@ -8,9 +8,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from selfmotion.baselines.registry import build_task_controller
-from selfmotion.controllers import ControllerOptions, build_controller
-from selfmotion.errors import SelfmotionError
+from selfmotion.control.build import build_controller
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.robot.urdf import panda
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.paper import Scenario, paper_scenario
@@ -18,7 +19,6 @@ from selfmotion.sim.log import _ARRAYS
 from selfmotion.sim.loop import RunResult, simulate, simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
-from selfmotion.validation import FloatArray
 
 
 def _both(
@@ -168,7 +168,7 @@ def test_another_arm_and_a_plain_trajectory() -> None:
 
 def test_configurations_without_a_compiled_form() -> None:
     sc = paper_scenario().with_(t_final=0.05)
-    controller = build_task_controller("dls", sc)
+    controller = build_controller(sc, "dls")
     inner = controller.resolver
 
     class UserResolver:  # a user's method: a Python object without a compiled kernel
@@ -202,7 +202,7 @@ def test_configurations_without_a_compiled_form() -> None:
 def test_the_loop_choice_reaches_the_run() -> None:
     from selfmotion.cli import build_parser
     from selfmotion.commands.common import controller_options
-    from selfmotion.controllers import run_scenario
+    from selfmotion.sim.run import run_scenario
 
     sc = paper_scenario().with_(t_final=0.02)
     assert run_scenario(sc, "proposed").log.meta["engine"] == "compiled"
@@ -259,7 +259,7 @@ def test_every_builtin_method_gives_the_same_run_on_both_loops(method: str) -> N
         sc = generate_scenario(robot, 0, index, GeneratorSettings(t_final=1.5))
         runs = []
         for engine in ("python", "compiled"):
-            controller = build_task_controller(method, sc)
+            controller = build_controller(sc, method)
             monitor = SafetyMonitor(robot.lower, robot.upper)
             plant = RigidBodyPlant(robot, sc.plant_substeps)
             runs.append(simulate_scenario(sc, controller, plant, monitor, engine=engine))

@@ -20,9 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.baselines.registry import build_task_controller
+from selfmotion.control.build import build_controller, paper_subtasks
 from selfmotion.control.torque import TaskSpaceController
-from selfmotion.controllers import paper_subtasks
 from selfmotion.geometry import Obstacle, Scene, wam_collision_model
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.line import StraightLine
@@ -59,7 +58,7 @@ def _run(
     sc = _scenario(t_final)
     robot = sc.robot
     cm = wam_collision_model(robot)
-    base = build_task_controller(method, sc)
+    base = build_controller(sc, method)
     subtasks = [
         *paper_subtasks(sc),
         ObstacleSubtask(cm, SCENE, d_safe=0.03),
@@ -67,7 +66,7 @@ def _run(
     ]
     ctrl = TaskSpaceController(robot, base.resolver, subtasks, base.gains, name=method)
     if clearance:  # the obstacle push of gradient projection / WLN + null space
-        from selfmotion.baselines.obstacle_constraint import ClearanceRows
+        from selfmotion.methods.obstacle_constraint import ClearanceRows
 
         ctrl.resolver.use_clearance(ClearanceRows.of(subtasks))  # type: ignore[attr-defined]
     monitor = CollisionMonitor(robot.lower, robot.upper, cm, SCENE)

@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
-from selfmotion.control.base import StepStatus
 from selfmotion.control.torque import ControlOutput
+from selfmotion.methods.base import StepStatus
 from selfmotion.robot.wam import wam7
 from selfmotion.sim import RigidBodyPlant
 from selfmotion.subtasks.base import SubtaskValues

@@ -7,10 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from selfmotion.controllers import ControllerOptions, build_controller, run_scenario
-from selfmotion.errors import SelfmotionError
+from selfmotion.control.build import build_controller
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios import paper_scenario
 from selfmotion.sim import KinematicPlant, RigidBodyPlant, RunLog, SafetyMonitor, simulate
+from selfmotion.sim.run import run_scenario
 
 
 @pytest.fixture(scope="module")

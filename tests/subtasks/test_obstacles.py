@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.geometry import Obstacle, Scene, panda_collision_model, wam_collision_model
 from selfmotion.robot.urdf import panda
 from selfmotion.robot.wam import wam7

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.controllers import ControllerOptions
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.tune.cost import CostSpec, ScenarioSource
 from selfmotion.tune.functions import rastrigin
 from selfmotion.tune.parallel import DaskEngine, ProcessEngine, SerialEngine, make_engine

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from selfmotion.cli import main
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.tune.functions import rastrigin
 from selfmotion.tune.parallel import RayEngine, SerialEngine, make_engine
 from selfmotion.tune.tuner import TuningResult, tune

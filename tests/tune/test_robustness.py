@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.controllers import ControllerOptions
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.fuzzy.membership import PAPER_Z
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.tune.cost import CostSpec, ScenarioSource, evaluate
 from selfmotion.tune.robustness import robustness
 

@@ -9,10 +9,10 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.tune.functions import SPHERE_CENTRE, rastrigin, rosenbrock, sphere
 from selfmotion.tune.udeas import UdeasSettings, candidate_key, decode, minimize
-from selfmotion.validation import FloatArray
 
 
 def batch(f: Callable[[FloatArray], float], log: list[FloatArray] | None = None):

@@ -20,11 +20,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 
 if TYPE_CHECKING:
+    from selfmotion.bench.feasibility_batch import BatchJob
     from selfmotion.bench.runner import BenchmarkConfig
-    from selfmotion.feasibility.batch import BatchJob
     from selfmotion.feasibility.oracle import OracleSettings
 
 VERDICTS = ("feasible", "infeasible", "unknown")
@@ -105,7 +105,7 @@ def oracle_settings(config: BenchmarkConfig, options: FeasibilityOptions) -> Ora
 def feasibility_jobs(config: BenchmarkConfig, options: FeasibilityOptions) -> list[BatchJob]:
     """One oracle job per scenario of ``config`` (the cache folder resolved here,
     in the calling process, so workers elsewhere use the same one)."""
-    from selfmotion.feasibility.batch import make_jobs
+    from selfmotion.bench.feasibility_batch import make_jobs
     from selfmotion.feasibility.cache import cache_dir
 
     return make_jobs(
@@ -122,7 +122,7 @@ def feasibility_jobs(config: BenchmarkConfig, options: FeasibilityOptions) -> li
 
 def feasibility_job(job: BatchJob) -> dict[str, Any]:
     """The oracle's row for one scenario; ``unknown`` (error in ``note``) if it raises."""
-    from selfmotion.feasibility.batch import check_one
+    from selfmotion.bench.feasibility_batch import check_one
 
     try:
         return check_one(job)

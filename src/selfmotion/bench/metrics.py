@@ -2,13 +2,13 @@
 
 success = completed (t_final reached, no stop) AND every logged q inside its
 limits AND every beta_i > 0 at every logged step AND |e(t_end)| < tolerance.
-With a scene (the ``obstacle`` family, selfmotion.scene_setup) success
+With a scene (the ``obstacle`` family, selfmotion.sim.scene_setup) success
 also requires no contact (``contact``: the run stopped with ``collision``);
 beta_i there means the paper's subtasks (62), (63) only: the obstacle
 subtask's beta = d - d_safe is scored as ``min_clearance`` (m, the smallest
 link-obstacle distance, at the pair ``clearance_pair``), since dipping below
 d_safe is not a contact. ``obstacle_feasible`` is the family's construction
-verdict (selfmotion.scenarios.obstacle), "" without a scene.
+verdict (selfmotion.bench.obstacle_family), "" without a scene.
 
 rms_error = sqrt(mean_k |e_k|^2) (m) over the logged steps; cost_w is the
 paper's (33) C = int qd^T W qd dt with each method's own W (as logged, so it
@@ -32,15 +32,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from selfmotion.baselines.obstacle_constraint import ClearanceRows
-from selfmotion.report.summary import limit_margin
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.obstacle_constraint import ClearanceRows
+from selfmotion.robot.limits import limit_margin
 from selfmotion.sim.loop import RunResult
-from selfmotion.validation import FloatArray
 
 if TYPE_CHECKING:
-    from selfmotion.scene_setup import ClearanceScore
+    from selfmotion.sim.scene_setup import ClearanceScore
 
-DEFAULT_TOLERANCE = 0.01  # m: final tracking error under which a run counts as successful
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from selfmotion.report.output import save_figure
+from selfmotion.core.output import save_figure
 
 
 def success_rates(summary: dict[str, Any], path: Path, title: str) -> Path:

@@ -1,13 +1,13 @@
 """Run every controller on every scenario, on an engine, with a progress bar.
 
-Runs are jobs on :mod:`selfmotion.engines` (``map(fn, xs, on_done)``): in
+Runs are jobs on :mod:`selfmotion.core.engines` (``map(fn, xs, on_done)``): in
 this process, on local processes, on Dask distributed or on Ray. A job is
 (config, scenario index, method name), a picklable tuple given to the
 module-level :func:`_job`; scenarios are regenerated inside each worker from
 (robot, seed, index) (see selfmotion.scenarios.generate) and cached per
 process, so only names and numbers cross process boundaries. Local workers
 are forked, so methods a user registered in the parent process
-(selfmotion.baselines.registry.register) are available in them; Dask and Ray
+(selfmotion.methods.registry.register) are available in them; Dask and Ray
 workers are separate interpreters and only know the methods registered when
 selfmotion is imported. A pool never has more workers than there are runs.
 
@@ -17,7 +17,7 @@ batch, on the same workers, and each row gets its scenario's verdict in
 ``feasible`` ("" without).
 
 A scenario with a scene (the ``obstacle`` family) gets the obstacle subtask,
-the damper rows and the collision monitor of selfmotion.scene_setup, and
+the damper rows and the collision monitor of selfmotion.sim.scene_setup, and
 its rows the clearance columns and ``obstacle_feasible``.
 
 Timing columns. On the Python loop (``loop`` "python") ``resolve_us_*`` and
@@ -37,23 +37,26 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from selfmotion.baselines import registry
-from selfmotion.baselines.obstacle_constraint import ClearanceRows
 from selfmotion.bench.feasibility import FeasibilityOptions, FeasibilityResult
-from selfmotion.bench.metrics import DEFAULT_TOLERANCE, RunMetrics, score_run
+from selfmotion.bench.metrics import RunMetrics, score_run
 from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
+from selfmotion.bench.scenarios import benchmark_scenario
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
-from selfmotion.engines import Engine, ProcessEngine, make_engine
-from selfmotion.errors import SelfmotionError
+from selfmotion.control.build import build_controller
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.engines import Engine, ProcessEngine, make_engine
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import check_horizon
+from selfmotion.methods import registry
+from selfmotion.methods.obstacle_constraint import ClearanceRows
 from selfmotion.robot.model import RobotModel
-from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
+from selfmotion.scenarios.generate import GeneratorSettings
 from selfmotion.scenarios.paper import Scenario
-from selfmotion.scene_setup import add_scene, score_clearance
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
-from selfmotion.validation import check_horizon
+from selfmotion.sim.scene_setup import add_scene, score_clearance
 
 MODES = ("dynamic", "kinematic")
 LOOPS = ("auto", "python", "compiled")
@@ -100,14 +103,14 @@ class BenchmarkConfig:
 
 
 def _setup(scenario: Scenario, controller: str, mode: str) -> tuple[Any, Plant, SafetyMonitor]:
-    ctrl = registry.build_task_controller(controller, scenario)
+    ctrl = build_controller(scenario, controller)
     robot = scenario.robot
     plant: Plant
     if mode == "dynamic":
         plant = RigidBodyPlant(robot, scenario.plant_substeps)
     else:
         plant = KinematicPlant(robot.n)
-    if scenario.scene is not None:  # the obstacle family (selfmotion.scene_setup)
+    if scenario.scene is not None:  # the obstacle family (selfmotion.sim.scene_setup)
         monitor, _ = add_scene(ctrl, scenario)
         return ctrl, plant, monitor
     return ctrl, plant, SafetyMonitor(robot.lower, robot.upper)
@@ -216,7 +219,7 @@ def _scenario(config: BenchmarkConfig, index: int) -> Scenario:
         _STATE["config"] = config
         cache.clear()
     if index not in cache:
-        cache[index] = generate_scenario(_arm(config), config.seed, index, config.generator)
+        cache[index] = benchmark_scenario(_arm(config), config.seed, index, config.generator)
     return cache[index]
 
 
@@ -235,7 +238,7 @@ def scenario_names(config: BenchmarkConfig) -> list[str]:
     """The name of every scenario of ``config``, by index (generated here)."""
     robot = _arm(config)
     return [
-        generate_scenario(robot, config.seed, i, config.generator).name
+        benchmark_scenario(robot, config.seed, i, config.generator).name
         for i in range(config.scenarios)
     ]
 
@@ -247,7 +250,7 @@ def jobs_of(config: BenchmarkConfig) -> list[tuple[BenchmarkConfig, int, str]]:
 
 def _check_compiled(cfg: BenchmarkConfig) -> None:
     """With ``loop="compiled"``, fail here (once) for methods with no compiled form."""
-    scenario = generate_scenario(_arm(cfg), cfg.seed, 0, cfg.generator)
+    scenario = benchmark_scenario(_arm(cfg), cfg.seed, 0, cfg.generator)
     missing = {c: no_compiled_form(scenario, c, cfg.mode) for c in cfg.controller_names()}
     bad = [f"{c} ({why})" for c, why in missing.items() if why is not None]
     if bad:

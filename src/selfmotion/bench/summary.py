@@ -49,8 +49,8 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.report.output import atomic, write_csv, write_json, write_text
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.output import atomic, write_csv, write_json, write_text
 
 _MEDIANS = (
     "min_limit_margin",

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.control.base import Resolution, Resolver, ResolverInput
 from selfmotion.control.torque import TaskSpaceController
+from selfmotion.methods.base import Resolution, Resolver, ResolverInput
 
 
 class TimedResolver:

@@ -1,5 +1,5 @@
 """``selfmotion benchmark``: every controller on many seeded scenarios, in parallel
-on local processes, Dask distributed or Ray (selfmotion.engines)."""
+on local processes, Dask distributed or Ray (selfmotion.core.engines)."""
 
 from __future__ import annotations
 
@@ -11,10 +11,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from selfmotion.baselines import registry
 from selfmotion.bench import plots
 from selfmotion.bench.feasibility import FeasibilityOptions
-from selfmotion.bench.metrics import DEFAULT_TOLERANCE
 from selfmotion.bench.runner import (
     ENGINES,
     LOOPS,
@@ -36,13 +34,11 @@ from selfmotion.bench.summary import (
     write_table,
 )
 from selfmotion.commands.common import add_force_argument, check_engine_flags, open_run
-from selfmotion.compile_note import announce_compile
-from selfmotion.errors import SelfmotionError
-from selfmotion.interrupts import deferred_sigint
-from selfmotion.report.output import MANIFEST, read_manifest
-from selfmotion.scenarios.generate import FAMILIES, KNOWN_FAMILIES, GeneratorSettings
-from selfmotion.scenarios.obstacle import ObstacleSettings
-from selfmotion.validation import (
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.interrupts import deferred_sigint
+from selfmotion.core.output import MANIFEST, read_manifest
+from selfmotion.core.validation import (
     DT,
     SCENARIOS,
     SEED,
@@ -52,6 +48,14 @@ from selfmotion.validation import (
     check_folder_path,
     cli_number,
 )
+from selfmotion.methods import registry
+from selfmotion.scenarios.generate import (
+    FAMILIES,
+    KNOWN_FAMILIES,
+    GeneratorSettings,
+    ObstacleSettings,
+)
+from selfmotion.sim.compile_note import announce_compile
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."
@@ -306,7 +310,7 @@ def _write(
         )
     )
     if "obstacle" in summary:
-        from selfmotion.scene_setup import D_SAFE
+        from selfmotion.sim.scene_setup import D_SAFE
 
         written.append(
             plots.clearance_distributions(

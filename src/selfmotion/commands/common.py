@@ -9,17 +9,17 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.controllers import ControllerOptions
-from selfmotion.errors import SelfmotionError
-from selfmotion.fuzzy.membership import check_z
-from selfmotion.report.output import RunOutput
-from selfmotion.validation import (
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.output import RunOutput
+from selfmotion.core.validation import (
     FUZZY_INPUT_SCALE,
     W_ITERATIONS,
     FloatArray,
     cli_number,
     read_text,
 )
+from selfmotion.fuzzy.membership import check_z
+from selfmotion.methods.options import ControllerOptions
 
 
 def prepare_output_dir(path: str | Path) -> Path:

@@ -13,10 +13,7 @@ from selfmotion.commands.common import (
     load_z,
     open_run,
 )
-from selfmotion.compile_note import announce_compile
-from selfmotion.report.experiment import write_experiment
-from selfmotion.studies.experiment import ExperimentSettings, check_settings, experiment
-from selfmotion.validation import (
+from selfmotion.core.validation import (
     COAST,
     DT,
     FILTER_TIME,
@@ -28,6 +25,9 @@ from selfmotion.validation import (
     check_render_environment,
     cli_number,
 )
+from selfmotion.report.experiment import write_experiment
+from selfmotion.sim.compile_note import announce_compile
+from selfmotion.studies.experiment import ExperimentSettings, check_settings, experiment
 
 NAME = "experiment"
 HELP = (

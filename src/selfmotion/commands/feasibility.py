@@ -8,12 +8,11 @@ import os
 from pathlib import Path
 from typing import Any
 
-from selfmotion.bench.metrics import DEFAULT_TOLERANCE
 from selfmotion.commands.common import add_force_argument, open_run
-from selfmotion.errors import SelfmotionError
-from selfmotion.report.output import write_csv, write_json
-from selfmotion.scenarios.generate import GeneratorSettings
-from selfmotion.validation import (
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.output import write_csv, write_json
+from selfmotion.core.validation import (
     DT,
     KNOTS,
     MARGIN,
@@ -26,6 +25,7 @@ from selfmotion.validation import (
     check_horizon,
     cli_number,
 )
+from selfmotion.scenarios.generate import GeneratorSettings
 
 NAME = "feasibility"
 HELP = "Decide for each seeded benchmark scenario whether a limit-respecting solution exists."
@@ -105,8 +105,8 @@ def _json_safe(value: Any) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
+    from selfmotion.bench.feasibility_batch import check_scenarios, make_jobs
     from selfmotion.feasibility._casadi import require_casadi
-    from selfmotion.feasibility.batch import check_scenarios, make_jobs
     from selfmotion.feasibility.oracle import OracleSettings
 
     require_casadi()

@@ -13,16 +13,16 @@ from selfmotion.commands.common import (
     open_run,
     parse_vector,
 )
-from selfmotion.compile_note import announce_compile
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import DT, cli_number
 from selfmotion.report.reproduction import write_reproduction
+from selfmotion.sim.compile_note import announce_compile
 from selfmotion.studies.reproduction import (
     DEFAULT_DT,
     ReproductionSettings,
     check_settings,
     reproduce,
 )
-from selfmotion.validation import DT, cli_number
 
 NAME = "reproduce"
 HELP = "Reproduce the paper's simulation (Section 5.1): Figs. 4(a), 4(b), 5 and a summary."

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 
 from selfmotion.commands.common import add_force_argument, open_run
-from selfmotion.compile_note import announce_compile
 from selfmotion.report.sensitivity import write_sensitivity
+from selfmotion.sim.compile_note import announce_compile
 from selfmotion.studies.sensitivity import SensitivitySettings, Variant, sensitivity
 
 NAME = "sensitivity"

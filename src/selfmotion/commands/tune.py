@@ -15,19 +15,7 @@ from selfmotion.commands.common import (
     controller_options,
     open_run,
 )
-from selfmotion.compile_note import announce_compile
-from selfmotion.report.tuning import write_tuning_study
-from selfmotion.studies.tuning import TuningSettings, tune_z
-from selfmotion.tune.cost import (
-    DEFAULT_ERROR_TOLERANCE,
-    DEFAULT_PENALTY_BASE,
-    DEFAULT_START_SIGMA,
-    CostResult,
-)
-from selfmotion.tune.robustness import DEFAULT_PERTURBATION
-from selfmotion.tune.tuner import GracefulInterrupt
-from selfmotion.tune.udeas import UdeasSettings
-from selfmotion.validation import (
+from selfmotion.core.validation import (
     AVERAGE_STARTS,
     BITS,
     BUDGET,
@@ -42,6 +30,18 @@ from selfmotion.validation import (
     WORKERS,
     cli_number,
 )
+from selfmotion.report.tuning import write_tuning_study
+from selfmotion.sim.compile_note import announce_compile
+from selfmotion.studies.tuning import TuningSettings, tune_z
+from selfmotion.tune.cost import (
+    DEFAULT_ERROR_TOLERANCE,
+    DEFAULT_PENALTY_BASE,
+    DEFAULT_START_SIGMA,
+    CostResult,
+)
+from selfmotion.tune.robustness import DEFAULT_PERTURBATION
+from selfmotion.tune.tuner import GracefulInterrupt
+from selfmotion.tune.udeas import UdeasSettings
 
 NAME = "tune"
 HELP = "Tune the fuzzy membership parameters z1..z6 with uDEAS (minimise C (33))."

@@ -1,9 +1,9 @@
 """Controllers: velocity-level resolvers (16) and the task-space torque law (37)-(41)."""
 
-from selfmotion.control.apf import ApfResolver, ApfSettings
-from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
 from selfmotion.control.torque import ControlOutput, TaskSpaceController, TorqueGains
-from selfmotion.control.weights import IdentityWeights, WeightPolicy
+from selfmotion.methods.apf import ApfResolver, ApfSettings
+from selfmotion.methods.base import Resolution, Resolver, ResolverInput, StepStatus
+from selfmotion.methods.weights import IdentityWeights, WeightPolicy
 
 __all__ = [
     "ApfResolver",

@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from selfmotion.control.base import Resolution, Resolver, ResolverInput, StepStatus
-from selfmotion.errors import SelfmotionError
+from selfmotion.control import stages
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, check_positive
+from selfmotion.methods.base import Resolution, Resolver, ResolverInput, StepStatus
 from selfmotion.robot.model import Kinematics, RobotModel
-from selfmotion.step import stages
 from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
-from selfmotion.validation import FloatArray, check_positive
 
 
 @dataclass(frozen=True)
@@ -104,8 +104,8 @@ class TaskSpaceController:
     ``model`` is the controller's own model of the arm (it may differ from the
     plant's). ``subtasks`` are evaluated at every step and handed to the
     resolver and to the log. This object runs the step's stages
-    (selfmotion.step.stages) around Pinocchio's kinematics and dynamics and a
-    Python resolver; the compiled step (selfmotion.step.controller) runs the
+    (selfmotion.control.stages) around Pinocchio's kinematics and dynamics and a
+    Python resolver; the compiled step (selfmotion.control.step) runs the
     same stages on the packed form of this controller.
 
     ``memory`` is the controller's own state between steps: the previous

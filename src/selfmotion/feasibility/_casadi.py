@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 
 
 def require_casadi() -> Any:

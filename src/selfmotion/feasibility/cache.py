@@ -21,15 +21,17 @@ import json
 import os
 from dataclasses import asdict, is_dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from selfmotion.baselines.qp import velocity_limits
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.robot.chain import SerialChain
+from selfmotion.robot.limits import velocity_limits
 from selfmotion.robot.model import RobotModel
-from selfmotion.scenarios.paper import Scenario
+
+if TYPE_CHECKING:
+    from selfmotion.scenarios.paper import Scenario
 
 CACHE_VERSION = 2
 ENV_VAR = "SELFMOTION_CACHE"

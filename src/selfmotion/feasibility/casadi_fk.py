@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
+from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.robot.chain import SerialChain
 from selfmotion.robot.model import RobotModel
-from selfmotion.validation import FloatArray
 
 
 @dataclass(frozen=True)

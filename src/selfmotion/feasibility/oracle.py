@@ -51,20 +51,22 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from selfmotion.baselines.qp import DEFAULT_VELOCITY_LIMIT, velocity_limits
-from selfmotion.bench.metrics import DEFAULT_TOLERANCE
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
 from selfmotion.feasibility.rigorous import radial_certificate
 from selfmotion.feasibility.static_bound import StaticBound, StaticBoundSolver, reachable_box
+from selfmotion.robot.limits import DEFAULT_VELOCITY_LIMIT, velocity_limits
 from selfmotion.robot.model import RobotModel
-from selfmotion.scenarios.paper import Scenario
-from selfmotion.validation import FloatArray, check_positive
+
+if TYPE_CHECKING:
+    from selfmotion.scenarios.paper import Scenario
 
 STATUSES = ("feasible", "infeasible", "unknown")
 

@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import RobotModel
-from selfmotion.validation import FloatArray
 
 _ON_LINE = 1e-9  # m: a point this close to an axis lies on it
 _TIGHT = 0.98  # stop refining once the bound is within 2 % of what is aimed at

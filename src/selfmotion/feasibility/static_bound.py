@@ -36,12 +36,12 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
 from selfmotion.robot.cache import per_robot
 from selfmotion.robot.model import RobotModel
-from selfmotion.validation import FloatArray
 
 AT_BOUND_TOL = 1e-6  # rad: a joint this close to its box bound at the minimiser is "limiting"
 

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from selfmotion import kernels
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
+from selfmotion.fuzzy import compiled as kernels
 from selfmotion.fuzzy.membership import FuzzySets, PiecewiseLinear
-from selfmotion.validation import FloatArray
 
 
 @dataclass(frozen=True)

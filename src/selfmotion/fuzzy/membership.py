@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.validation import FloatArray
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 
 # Section 5.1: ranges of z and the published optimum.
 Z_LOWER = np.array([0.1, 0.1, 8.0, 0.1, 0.3, 0.6])

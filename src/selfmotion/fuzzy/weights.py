@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.fuzzy.engine import MamdaniEngine, Rule
 from selfmotion.fuzzy.membership import (
     PAPER_Z,
@@ -15,7 +16,6 @@ from selfmotion.fuzzy.membership import (
     check_z,
     triangular_family,
 )
-from selfmotion.validation import FloatArray, check_positive
 
 S, M, L = 0, 1, 2
 ERR_SMALL, ERR_LARGE = 0, 1

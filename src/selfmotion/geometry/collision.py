@@ -31,10 +31,10 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import chain_locks, packaged_urdf
-from selfmotion.validation import FloatArray
 
 BASE = "base"
 

@@ -44,11 +44,11 @@ import pinocchio as pin
 from numba import njit
 from numpy.typing import NDArray
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.geometry import kernels as K
 from selfmotion.geometry.collision import CollisionModel
 from selfmotion.geometry.scene import Scene
-from selfmotion.validation import FloatArray
 
 # GJK/EPA tolerances for pairs coal does not solve in closed form (box,
 # cylinder, convex hulls): tight, so that finite differences and the

@@ -27,8 +27,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.validation import FloatArray
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 
 Kind = Literal["sphere", "box", "capsule", "cylinder"]
 KINDS: tuple[str, ...] = ("sphere", "box", "capsule", "cylinder")

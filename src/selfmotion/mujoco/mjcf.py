@@ -42,11 +42,11 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.geometry.scene import Scene
 from selfmotion.robot.dh import DHLink
 from selfmotion.robot.wam import J2MP, LOWER, UPPER, wam7_links
-from selfmotion.validation import FloatArray
 
 # Motor maximum continuous torques (N m), Barrett wiki
 # "WAM/Specifications:MotorsMaterialsPower" (as transcribed in the project's

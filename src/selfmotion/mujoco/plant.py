@@ -39,9 +39,9 @@ import mujoco
 import numpy as np
 
 from selfmotion.control.torque import ControlOutput
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, as_vector
 from selfmotion.robot.wam import J2MP
-from selfmotion.validation import FloatArray, as_vector
 
 VelocityLoop = Literal["analog", "digital"]
 _HUGE = 1e10  # MuJoCo's mjMAXVAL: larger controls are rejected as unstable

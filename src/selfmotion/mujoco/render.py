@@ -20,9 +20,9 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw
 
-from selfmotion.report.output import save_image
+from selfmotion.core.output import save_image
+from selfmotion.core.validation import FloatArray
 from selfmotion.sim.log import RunLog
-from selfmotion.validation import FloatArray
 
 Frame = NDArray[np.uint8]
 PATH_RGBA = (0.1, 0.75, 0.2, 1.0)

@@ -7,10 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.control.base import StepStatus
+from selfmotion.control.build import build_controller
 from selfmotion.control.torque import ControlOutput, TaskSpaceController
-from selfmotion.controllers import ControllerOptions, Kind, build_controller
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, check_positive
+from selfmotion.methods.base import StepStatus
+from selfmotion.methods.options import ControllerOptions, Kind
 from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
 from selfmotion.mujoco.plant import EncoderModel, MujocoPlant, VelocityLoop
 from selfmotion.mujoco.safety import WamSafetySystem
@@ -19,7 +21,6 @@ from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.loop import RunResult, simulate_scenario
 from selfmotion.subtasks.base import SubtaskValues
-from selfmotion.validation import FloatArray, check_positive
 
 # Our default for the fault rule's filter (docs/experiment.md): the literal,
 # instantaneous 3.91 A rule trips in the first physics step for both

@@ -19,11 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.mujoco.plant import MujocoPlant
 from selfmotion.robot.wam import FAULT_CURRENT_A, J2MP, MOTOR_KT
 from selfmotion.sim.safety import SafetyMonitor, StopEvent
-from selfmotion.validation import FloatArray, check_positive
 
 MOTOR_FAULT = "motor_current_fault"
 

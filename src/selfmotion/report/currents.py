@@ -14,9 +14,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from selfmotion.core.output import save_figure
+from selfmotion.core.validation import FloatArray
 from selfmotion.report.figures import STYLE
-from selfmotion.report.output import save_figure
-from selfmotion.validation import FloatArray
 
 
 def motor_currents(

@@ -9,13 +9,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from selfmotion.core.output import atomic, save_npz, write_json, write_text
+from selfmotion.core.validation import FloatArray
 from selfmotion.report import figures
 from selfmotion.report.currents import motor_currents
-from selfmotion.report.output import atomic, save_npz, write_json, write_text
 from selfmotion.report.summary import comparison_table
 from selfmotion.sim.log import RunLog
 from selfmotion.studies.experiment import PAPER_CLAIMS, ExperimentResult
-from selfmotion.validation import FloatArray
 
 GIF_FPS = 10.0
 PANEL = (400, 300)  # motion.gif, per controller (px)

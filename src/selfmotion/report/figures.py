@@ -12,9 +12,9 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from selfmotion.report.output import save_figure
+from selfmotion.core.output import save_figure
+from selfmotion.core.validation import FloatArray
 from selfmotion.sim.log import RunLog
-from selfmotion.validation import FloatArray
 
 # The conventional run is drawn above the proposed one: until it stops the two
 # often coincide, and a dashed line on top keeps both visible.

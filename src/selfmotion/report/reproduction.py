@@ -7,8 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from selfmotion.core.output import atomic, write_json, write_text
 from selfmotion.report import figures
-from selfmotion.report.output import atomic, write_json, write_text
 from selfmotion.report.summary import comparison_table
 from selfmotion.sim.log import RunLog
 from selfmotion.studies.reproduction import ReproductionResult

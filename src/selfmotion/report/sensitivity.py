@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from selfmotion.report.output import write_json, write_text
+from selfmotion.core.output import write_json, write_text
 from selfmotion.studies.sensitivity import SensitivityResult
 
 

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from selfmotion.studies.common import limit_margin, summarize
+from selfmotion.robot.limits import limit_margin
+from selfmotion.studies.common import summarize
 
 __all__ = ["SUMMARY_ROWS", "comparison_table", "format_value", "limit_margin", "summarize"]
 

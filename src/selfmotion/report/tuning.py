@@ -11,8 +11,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from selfmotion.core.output import save_figure, write_csv, write_json
 from selfmotion.fuzzy.membership import PAPER_Z, Z_LOWER, Z_UPPER
-from selfmotion.report.output import save_figure, write_csv, write_json
 from selfmotion.studies.tuning import TuningStudy
 from selfmotion.tune.cost import CostSpec
 from selfmotion.tune.robustness import Robustness

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import load_urdf, packaged_urdf, panda
 from selfmotion.robot.wam import wam7

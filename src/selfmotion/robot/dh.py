@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from selfmotion import kernels
-from selfmotion.errors import SelfmotionError
-from selfmotion.validation import FloatArray, as_vector
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, as_vector
+from selfmotion.robot import friction as fr
 
 _NDARRAY = np.ndarray
 _FLOAT64 = np.dtype(np.float64)
@@ -208,7 +208,7 @@ class RobotModel:
 
     def friction(self, qd: ArrayLike) -> FloatArray:
         """F(qd) = B qd + F_c sign(qd) of (3), N m."""
-        f: FloatArray = kernels.friction(
+        f: FloatArray = fr.friction(
             self.viscous, self.coulomb, np.ascontiguousarray(self._arg(qd, "qd"))
         )
         return f

@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import silenced_stderr
 from selfmotion.robot.model import RobotModel
-from selfmotion.validation import silenced_stderr
 
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 

@@ -7,7 +7,7 @@ described once in docs/usage.md, "Scenario files"; the tables are
 ``name``, ``t_final``, ``dt``, ``plant_substeps``.
 
 Checks: unknown keys and tables (with the allowed ones listed), wrong types
-and lengths, the ranges of selfmotion.validation (dt, t_final, qd0, the
+and lengths, the ranges of selfmotion.core.validation (dt, t_final, qd0, the
 gains, the desired speed), q0 outside the joint limits, lengths that look like
 millimetres (|value| > 10 m), angles that look like degrees, and targets
 beyond the arm's reach (selfmotion.scenarios.reach); in the scene: unknown
@@ -25,16 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.fuzzy.membership import PAPER_Z, check_z
-from selfmotion.geometry.scene import KINDS, Obstacle, Scene
-from selfmotion.robot.catalogue import builtin_names, is_builtin, load_arm
-from selfmotion.robot.model import RobotModel
-from selfmotion.scenarios.line import StraightLine
-from selfmotion.scenarios.paper import Scenario
-from selfmotion.scenarios.reach import check_reachable
-from selfmotion.scenarios.trajectory import Lissajous, Trajectory
-from selfmotion.validation import (
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import (
     DT,
     GAIN,
     JOINT_SPEED,
@@ -45,6 +37,14 @@ from selfmotion.validation import (
     FloatArray,
     read_text,
 )
+from selfmotion.fuzzy.membership import PAPER_Z, check_z
+from selfmotion.geometry.scene import KINDS, Obstacle, Scene
+from selfmotion.robot.catalogue import builtin_names, is_builtin, load_arm
+from selfmotion.robot.model import RobotModel
+from selfmotion.scenarios.line import StraightLine
+from selfmotion.scenarios.paper import Scenario
+from selfmotion.scenarios.reach import check_reachable
+from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 
 _TOP = {
     "name", "t_final", "dt", "plant_substeps", "robot", "start", "trajectory", "gains", "scene",

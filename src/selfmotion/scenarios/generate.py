@@ -20,7 +20,7 @@ scenarios are asked for. Families, in turn (i mod 5):
   x(q0) (``large_error_range``), the regime of the paper's Section 5 scenario
   (0.458 m): the initial transient is fast and drives joints hard.
 
-``obstacle`` (selfmotion.scenarios.obstacle) is not in the default cycle: ask
+``obstacle`` (selfmotion.bench.obstacle_family) is not in the default cycle: ask
 for it with ``families=("obstacle",)`` (``selfmotion benchmark --family
 obstacle``); it adds one obstacle near the elbow or wrist path and certifies
 each scenario feasible or infeasible.
@@ -47,19 +47,65 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.line import StraightLine
-from selfmotion.scenarios.obstacle import OBSTACLE, ObstacleSettings, generate_obstacle_case
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.scenarios.reach import check_reachable, reach_bound
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 from selfmotion.subtasks.manipulability import manipulability
-from selfmotion.validation import FloatArray, check_positive
+
+OBSTACLE = "obstacle"
+
+
+@dataclass(frozen=True)
+class ObstacleSettings:
+    """How the obstacle family is drawn (module docstring).
+
+    clearance: target clearance of the reference path (m); reference: the
+    registered method of the reference run; plain: the method whose path the
+    obstacle is pushed toward; tolerance: the benchmark's
+    final-error tolerance (m), used by the reference run and the infeasibility
+    certificate; infeasible_every: one scenario in this many is infeasible;
+    extra_range: how much larger than needed the swallowing sphere is (m);
+    stride: steps between the samples the bisection uses.
+    """
+
+    clearance: tuple[float, float] = (0.01, 0.06)
+    reference: str = "gradient_projection"
+    plain: str = "qp"
+    tolerance: float = 0.01
+    infeasible_every: int = 14
+    extra_range: tuple[float, float] = (0.03, 0.08)
+    sphere_radius: tuple[float, float] = (0.03, 0.08)
+    box_edge: tuple[float, float] = (0.04, 0.15)
+    capsule_radius: tuple[float, float] = (0.02, 0.05)
+    capsule_length: tuple[float, float] = (0.1, 0.3)
+    stride: int = 10
+
+    def __post_init__(self) -> None:
+        for lo_hi, what in (
+            (self.clearance, "clearance"),
+            (self.extra_range, "extra_range"),
+            (self.sphere_radius, "sphere_radius"),
+            (self.box_edge, "box_edge"),
+            (self.capsule_radius, "capsule_radius"),
+            (self.capsule_length, "capsule_length"),
+        ):
+            if not 0.0 < lo_hi[0] <= lo_hi[1]:
+                raise SelfmotionError(f"{what} range must satisfy 0 < low <= high, got {lo_hi}")
+        if self.infeasible_every < 2:
+            raise SelfmotionError("infeasible_every must be >= 2")
+        if self.stride < 1:
+            raise SelfmotionError("stride must be >= 1")
+        if not self.tolerance > 0.0:
+            raise SelfmotionError("tolerance must be > 0 m")
+
 
 FAMILIES = ("figure8", "line", "toward_limit", "near_singular", "large_error")
 # Families one may ask for: the default cycle above plus the obstacle family
-# (selfmotion.scenarios.obstacle), which is not in the cycle so the default
+# (selfmotion.bench.obstacle_family), which is not in the cycle so the default
 # benchmark does not change.
 KNOWN_FAMILIES = (*FAMILIES, OBSTACLE)
 _MAX_TRIES = 50
@@ -213,9 +259,11 @@ def generate_scenario(
     s = settings or GeneratorSettings()
     family = s.families[index % len(s.families)]
     if family == OBSTACLE:
-        return generate_obstacle_case(
-            robot, seed, index, s.t_final, s.dt, s.obstacle
-        ).scenario
+        # Drawing one runs two controllers to place the obstacle, which this layer
+        # cannot: the benchmark's scenario source does it.
+        raise SelfmotionError(
+            "the obstacle family is drawn by selfmotion.bench.scenarios.benchmark_scenario"
+        )
     rng = np.random.default_rng([seed, index])
     for _ in range(_MAX_TRIES):
         q0, traj = _draw(robot, family, rng, s)

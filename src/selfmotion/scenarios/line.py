@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.validation import FloatArray, as_vector, check_positive
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, as_vector, check_positive
 
 
 @dataclass(frozen=True)

@@ -6,13 +6,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.fuzzy.membership import PAPER_Z, check_z
-from selfmotion.geometry.scene import Scene
-from selfmotion.robot.model import RobotModel
-from selfmotion.robot.wam import wam7
-from selfmotion.scenarios.trajectory import Lissajous, Trajectory
-from selfmotion.validation import (
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import (
     GAIN,
     JOINT_SPEED,
     SUBSTEPS,
@@ -23,6 +18,11 @@ from selfmotion.validation import (
     check_number,
     check_task_speed,
 )
+from selfmotion.fuzzy.membership import PAPER_Z, check_z
+from selfmotion.geometry.scene import Scene
+from selfmotion.robot.model import RobotModel
+from selfmotion.robot.wam import wam7
+from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 
 # (64): initial configuration, rad.
 PAPER_Q0 = (-2.0, -1.0, -2.0, 2.5, -3.0, 0.0, 0.5)
@@ -57,14 +57,14 @@ class Scenario:
         """Check every field; return self or raise SelfmotionError with the reason.
 
         Checked: the robot type; q0 inside the joint limits; qd0 finite and
-        within :data:`~selfmotion.validation.JOINT_SPEED`; dt and t_final in
+        within :data:`~selfmotion.core.validation.JOINT_SPEED`; dt and t_final in
         their ranges, dt <= t_final and the run's log fitting in memory
-        (:func:`~selfmotion.validation.check_horizon`); alpha (3 entries), k_s
+        (:func:`~selfmotion.core.validation.check_horizon`); alpha (3 entries), k_s
         and K positive and alpha_i dt < 1 (the discrete task loop
         e_{k+1} = (1 - alpha dt) e_k must not overshoot); z as in
         :func:`~selfmotion.fuzzy.membership.check_z`; plant_substeps a whole
         number >= 1; the trajectory finite at t = 0 and slower than
-        :data:`~selfmotion.validation.TASK_SPEED_MAX` (at t = 0, and throughout
+        :data:`~selfmotion.core.validation.TASK_SPEED_MAX` (at t = 0, and throughout
         for a Lissajous or a StraightLine, whose peak speed is known).
         """
         if not isinstance(self.robot, RobotModel):

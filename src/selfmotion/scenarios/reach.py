@@ -7,10 +7,10 @@ import itertools
 import numpy as np
 import pinocchio as pin
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.trajectory import Trajectory
-from selfmotion.validation import FloatArray
 
 
 def reach_bound(robot: RobotModel) -> tuple[FloatArray, float]:

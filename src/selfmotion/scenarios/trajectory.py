@@ -7,8 +7,8 @@ from typing import Protocol
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.validation import FloatArray, as_vector
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, as_vector
 
 
 class Trajectory(Protocol):

@@ -24,15 +24,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.control.pack import PackedController, PackedPlant, pack_controller, pack_plant
+from selfmotion.core import status as S
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.status import MESSAGES
+from selfmotion.core.validation import FloatArray
+from selfmotion.core.workspace import workspace
 from selfmotion.robot.chain import SerialChain
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.plant import KinematicPlant, RigidBodyPlant
 from selfmotion.sim.safety import CollisionMonitor, SafetyMonitor, StopEvent
-from selfmotion.step import status as S
-from selfmotion.step.pack import PackedController, PackedPlant, pack_controller, pack_plant
-from selfmotion.step.workspace import workspace
-from selfmotion.validation import FloatArray
 
 if TYPE_CHECKING:
     from selfmotion.control.torque import TaskSpaceController
@@ -88,7 +89,7 @@ def prepare(
 
 def shares_frames(controller: PackedController, plant: PackedPlant) -> bool:
     """Whether the plant's packed chain is the controller's (step.loop.run_loop's shared_frames)."""
-    from selfmotion.step import pack as P
+    from selfmotion.control import pack as P
 
     start = int(controller.ip[P.I_CHAIN])
     block = controller.fp[start : start + plant.fp.size]
@@ -125,9 +126,9 @@ def simulate_compiled(
     On return the plant holds the final state, and the controller's and the
     resolver's ``memory`` the state the Python loop would leave.
     """
-    from selfmotion.interrupts import deferred_sigint
-    from selfmotion.step.controller import output_size
-    from selfmotion.step.loop import run_loop
+    from selfmotion.control.step import output_size
+    from selfmotion.core.interrupts import deferred_sigint
+    from selfmotion.sim.compiled_loop import M_CONTACT, specialised_loop
 
     pc = setup.controller
     n, nb = pc.n, pc.n_beta
@@ -148,6 +149,7 @@ def simulate_compiled(
         ]
     )
     bounds, flags = monitor_vectors(mon, n, bounds)
+    run_loop = specialised_loop(pc.spec(contact=bool(flags[M_CONTACT])))
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
     pp = setup.plant
@@ -206,8 +208,8 @@ def monitor_vectors(
     """(monitor, monitor_flags) of step.loop.run_loop: the bounds [lower | upper |
     torque limit], then for a CollisionMonitor the margin, its arm's chain and
     its distance block (one group per monitored geometry pair)."""
-    from selfmotion.step import loop as L
-    from selfmotion.step.pack import pack_chain
+    from selfmotion.control.pack import pack_chain
+    from selfmotion.sim import compiled_loop as L
 
     flags = np.zeros(L.MONITOR_FLAGS, dtype=np.int64)
     if monitor is None:
@@ -255,10 +257,3 @@ def stop_from_code(
     return StopEvent(t_stop, status.reason, None, None, MESSAGES.get(status, status.reason))
 
 
-MESSAGES = {
-    S.Status.SINGULAR: "the Jacobian is singular: J W^-1 J^T is not positive definite",
-    S.Status.NO_RULE: "no fuzzy rule fired: the input sets do not cover the input",
-    S.Status.INVALID_STATE: "the state is outside what the method accepts",
-    S.Status.SOLVER_FAILED: "the method's inner solver found no solution",
-    S.Status.PLANT_NOT_PD: "the plant's M + h D is not positive definite: check its inertias",
-}

@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.validation import FloatArray
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 
 _ARRAYS = ("t", "q", "qd", "qd_ref", "tau", "w", "beta", "x", "x_d", "e", "e_n")
 

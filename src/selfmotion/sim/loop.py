@@ -15,22 +15,22 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from selfmotion.control.base import StepStatus
 from selfmotion.control.torque import ControlOutput, TaskSpaceController
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.status import Status as Code
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.base import StepStatus
+from selfmotion.methods.options import Engine
 from selfmotion.scenarios.trajectory import Trajectory
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.plant import Plant, PlantError
 from selfmotion.sim.safety import SafetyMonitor, StopEvent
-from selfmotion.step.status import Status as Code
 from selfmotion.subtasks.base import evaluate_subtasks
-from selfmotion.validation import FloatArray
 
 if TYPE_CHECKING:
     from selfmotion.scenarios.paper import Scenario
 
 Status = Literal["completed", "stopped"]
-Engine = Literal["auto", "python", "compiled"]
 
 
 @dataclass
@@ -58,7 +58,7 @@ def simulate(
     """Run ``controller`` on ``plant`` from (q0, qd0) for t in [0, t_final].
 
     ``engine``: "python" steps the objects below; "compiled" runs the whole
-    loop as one numba function (step/loop.py; every built-in method on a
+    loop as one numba function (sim/compiled_loop.py; every built-in method on a
     serial revolute arm) and raises if the configuration has no compiled
     form; "auto" (default) takes the compiled loop where it applies. Both give
     the same log to round-off (tests/sim/test_compiled.py).
@@ -66,7 +66,7 @@ def simulate(
     start = time.perf_counter()
     if engine not in ("auto", "python", "compiled"):
         raise SelfmotionError(f"unknown engine {engine!r}: use 'auto', 'python' or 'compiled'")
-    from selfmotion.baselines.obstacle_constraint import check_clearance_rows
+    from selfmotion.methods.obstacle_constraint import check_clearance_rows
 
     check_clearance_rows(controller.resolver, controller.subtasks)
     if engine != "python":

@@ -19,11 +19,11 @@ from typing import Protocol
 
 import numpy as np
 
+from selfmotion.control import stages
 from selfmotion.control.torque import ControlOutput
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import RobotModel
-from selfmotion.step import stages
-from selfmotion.validation import FloatArray
 
 
 class PlantError(SelfmotionError):

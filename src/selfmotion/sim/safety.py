@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numba import njit
 
-from selfmotion.step import status as S
-from selfmotion.validation import FloatArray
+from selfmotion.core import status as S
+from selfmotion.core.validation import FloatArray
 
 if TYPE_CHECKING:
     from selfmotion.geometry.collision import CollisionModel
@@ -76,7 +76,7 @@ class SafetyMonitor:
         return stop_event(rule, joint, value, t0, t1, self.lower, self.upper, limit)
 
 
-# The rules report the codes of the one status set (selfmotion.step.status).
+# The rules report the codes of the one status set (selfmotion.core.status).
 RULE_NONE = S.OK
 RULE_NON_FINITE = S.NON_FINITE
 RULE_TORQUE = S.TORQUE_LIMIT
@@ -228,7 +228,7 @@ class CollisionMonitor(SafetyMonitor):
         torque_limit: FloatArray | None = None,
         stop_at_joint_limit: bool = True,
     ) -> None:
-        from selfmotion.errors import SelfmotionError
+        from selfmotion.core.errors import SelfmotionError
         from selfmotion.geometry.distance import PairDistances
 
         super().__init__(lower, upper, torque_limit, stop_at_joint_limit)

@@ -8,14 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.baselines.obstacle_constraint import ClearanceRows
-from selfmotion.controllers import paper_subtasks
-from selfmotion.errors import SelfmotionError
+from selfmotion.control.build import paper_subtasks
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.obstacle_constraint import ClearanceRows
+from selfmotion.robot.limits import limit_margin
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.loop import RunResult
 from selfmotion.sim.safety import StopEvent
-from selfmotion.validation import FloatArray
 
 RUN_ERROR = "run_error"
 """Stop reason of a run that raised (bad input is checked before any run starts)."""
@@ -49,9 +50,6 @@ def failed_run(scenario: Scenario, controller: str, mode: str, exc: SelfmotionEr
     return RunResult(log=log, status="stopped", stop=stop, wall_time=0.0)
 
 
-def limit_margin(q: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
-    """Distance to the nearer joint limit (rad) per sample and joint; negative if crossed."""
-    return np.minimum(q - lower, upper - q)
 
 
 def summarize(
@@ -83,7 +81,7 @@ def summarize(
         "wall_time": float(result.wall_time),
     }
     if clearance is not None and log.beta.shape[1] >= clearance.stop:
-        from selfmotion.scene_setup import score_clearance
+        from selfmotion.sim.scene_setup import score_clearance
 
         out["clearance"] = dataclasses.asdict(score_clearance(result, clearance))
     return out

@@ -15,11 +15,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from selfmotion.controllers import ControllerOptions, Kind, build_controller
-from selfmotion.errors import SelfmotionError
+from selfmotion.control.build import build_controller
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import check_positive
+from selfmotion.methods.options import ControllerOptions, Kind
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.studies.common import failed_run, summarize
-from selfmotion.validation import check_positive
 
 if TYPE_CHECKING:  # MuJoCo is imported only when the study runs
     from selfmotion.mujoco.plant import VelocityLoop

@@ -14,20 +14,15 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.baselines.obstacle_constraint import ClearanceRows
-from selfmotion.controllers import (
-    ControllerOptions,
-    Kind,
-    Mode,
-    build_controller,
-    paper_subtasks,
-    run_scenario,
-)
-from selfmotion.errors import SelfmotionError
+from selfmotion.control.build import build_controller, paper_subtasks
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import TORQUE_LIMIT, FloatArray, check_entries
+from selfmotion.methods.obstacle_constraint import ClearanceRows
+from selfmotion.methods.options import ControllerOptions, Kind
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.loop import RunResult
+from selfmotion.sim.run import Mode, run_scenario
 from selfmotion.studies.common import failed_run, summarize
-from selfmotion.validation import TORQUE_LIMIT, FloatArray, check_entries
 
 DEFAULT_DT = 1e-3
 KINDS: tuple[Kind, ...] = ("conventional", "proposed")
@@ -136,7 +131,7 @@ def reproduce(settings: ReproductionSettings) -> ReproductionResult:
     runs: dict[Kind, RunResult] = {}
     rows = None
     if scenario.scene is not None:
-        from selfmotion.scene_setup import scene_rows
+        from selfmotion.sim.scene_setup import scene_rows
 
         rows = scene_rows(scenario, paper_subtasks(scenario))
     for kind in KINDS:

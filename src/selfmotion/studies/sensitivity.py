@@ -16,11 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.controllers import ControllerOptions, Kind, Mode, run_scenario
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods.options import ControllerOptions, Kind
+from selfmotion.robot.limits import limit_margin
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.paper import Scenario, paper_scenario
-from selfmotion.studies.common import limit_margin
+from selfmotion.sim.run import Mode, run_scenario
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ class Variant:
 
 def _start_on_reference(s: Scenario) -> Scenario:
     """qd(0) = q_r(0) of the conventional controller instead of rest."""
-    from selfmotion.controllers import build_controller
+    from selfmotion.control.build import build_controller
 
     c = build_controller(s, "conventional")
     x_d, xd_d = s.trajectory(0.0)

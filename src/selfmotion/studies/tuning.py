@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-from selfmotion.controllers import ControllerOptions
-from selfmotion.engines import make_engine
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.engines import make_engine
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.tune.cost import (
     DEFAULT_ERROR_TOLERANCE,
     DEFAULT_PENALTY_BASE,

@@ -8,8 +8,8 @@ from typing import Protocol
 
 import numpy as np
 
+from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import Kinematics
-from selfmotion.validation import FloatArray
 
 
 @dataclass(frozen=True)

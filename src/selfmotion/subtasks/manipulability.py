@@ -10,11 +10,13 @@ P_k = sum_{j < k} B_j x z_j: O(n) instead of forming the (3, n, n) Hessian.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from selfmotion import kernels
+from selfmotion.core import linalg
+from selfmotion.core.pinv import cholesky_solve
+from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
-from selfmotion.validation import FloatArray
 
 
 def manipulability(jacobian: FloatArray) -> float:
@@ -29,8 +31,114 @@ class ManipulabilitySubtask:
     size = 1
 
     def evaluate(self, q: FloatArray, kin: Kinematics) -> SubtaskValues:
-        beta, grad = kernels.manipulability(kin.jacobian, kin.axes)
+        beta, grad = manipulability_compiled(kin.jacobian, kin.axes)
         return SubtaskValues(beta=np.array([beta]), gradient=grad[None, :])
 
     def labels(self) -> list[str]:
         return ["beta_8"]
+
+
+@njit(cache=True, error_model="numpy")
+def manipulability_compiled(jac: np.ndarray, axes: np.ndarray) -> tuple[float, np.ndarray]:
+    """beta_8 = sqrt(det J J^T) (63) and its gradient for revolute joints.
+
+    d beta/d q_k = beta (z_k . S_k + J_k . P_k), S_k = sum_{j>=k} J_j x B_j,
+    P_k = sum_{j<k} B_j x z_j, B = (J J^T)^-1 J.
+    """
+    n = jac.shape[1]
+    for v in jac.flat:
+        if not np.isfinite(v):  # a NaN state (the run is stopping): no value, no crash
+            return np.nan, np.full(n, np.nan)
+    a = jac @ jac.T
+    det = np.linalg.det(a)
+    grad = np.zeros(n)
+    if not det > 0.0:
+        return 0.0, grad
+    beta = np.sqrt(det)
+    b, ok = cholesky_solve(a, jac)
+    if not ok:
+        return beta, grad
+    s_k = np.zeros((3, n))
+    s0 = s1 = s2 = 0.0
+    for k in range(n - 1, -1, -1):  # suffix sums of J_j x B_j
+        s0 += jac[1, k] * b[2, k] - jac[2, k] * b[1, k]
+        s1 += jac[2, k] * b[0, k] - jac[0, k] * b[2, k]
+        s2 += jac[0, k] * b[1, k] - jac[1, k] * b[0, k]
+        s_k[0, k], s_k[1, k], s_k[2, k] = s0, s1, s2
+    p0 = p1 = p2 = 0.0  # prefix sums of B_j x z_j
+    for k in range(n):
+        zs = axes[0, k] * s_k[0, k] + axes[1, k] * s_k[1, k] + axes[2, k] * s_k[2, k]
+        jp = jac[0, k] * p0 + jac[1, k] * p1 + jac[2, k] * p2
+        grad[k] = beta * (zs + jp)
+        p0 += b[1, k] * axes[2, k] - b[2, k] * axes[1, k]
+        p1 += b[2, k] * axes[0, k] - b[0, k] * axes[2, k]
+        p2 += b[0, k] * axes[1, k] - b[1, k] * axes[0, k]
+    return beta, grad
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def manipulability_into(
+    jac: np.ndarray, axes: np.ndarray, beta: np.ndarray, grad: np.ndarray, row: int, ws: np.ndarray
+) -> None:
+    """``manipulability`` (63) into beta[row] and grad[row, :]; uses 9 + 3 + 6 n entries of ws.
+
+    NaN and a NaN gradient for a non-finite J; 0 and a zero gradient for
+    det J J^T <= 0; the value with a zero gradient if J J^T does not factor.
+    """
+    n = jac.shape[1]
+    finite = True
+    for i in range(3):
+        for j in range(n):
+            if not np.isfinite(jac[i, j]):
+                finite = False
+    if not finite:
+        beta[row] = np.nan
+        for k in range(n):
+            grad[row, k] = np.nan
+        return
+    for k in range(n):
+        grad[row, k] = 0.0
+    a = 0  # offsets in ws: J J^T (3, 3), 9 unused, B (3, n), the S_k (3, n)
+    b = 18
+    s_k = 18 + 3 * n
+    for i in range(3):
+        for k in range(3):
+            s = 0.0
+            for j in range(n):
+                s += jac[i, j] * jac[k, j]
+            ws[a + 3 * i + k] = s
+    det = (
+        ws[a] * (ws[a + 4] * ws[a + 8] - ws[a + 5] * ws[a + 7])
+        - ws[a + 1] * (ws[a + 3] * ws[a + 8] - ws[a + 5] * ws[a + 6])
+        + ws[a + 2] * (ws[a + 3] * ws[a + 7] - ws[a + 4] * ws[a + 6])
+    )
+    if not det > 0.0:
+        beta[row] = 0.0
+        return
+    bv = np.sqrt(det)
+    beta[row] = bv
+    for i in range(3):
+        for j in range(n):
+            ws[b + i * n + j] = jac[i, j]
+    # B = (J J^T)^-1 J: cholesky_factor_at + cholesky_solve_factored_at, in scalars
+    if not linalg.cholesky3_solve_at(ws, a, ws, b, n):
+        return
+    s0 = s1 = s2 = 0.0
+    for k in range(n - 1, -1, -1):  # suffix sums of J_j x B_j
+        s0 += jac[1, k] * ws[b + 2 * n + k] - jac[2, k] * ws[b + n + k]
+        s1 += jac[2, k] * ws[b + k] - jac[0, k] * ws[b + 2 * n + k]
+        s2 += jac[0, k] * ws[b + n + k] - jac[1, k] * ws[b + k]
+        ws[s_k + k], ws[s_k + n + k], ws[s_k + 2 * n + k] = s0, s1, s2
+    p0 = p1 = p2 = 0.0  # prefix sums of B_j x z_j
+    for k in range(n):
+        zs = (
+            axes[0, k] * ws[s_k + k]
+            + axes[1, k] * ws[s_k + n + k]
+            + axes[2, k] * ws[s_k + 2 * n + k]
+        )
+        jp = jac[0, k] * p0 + jac[1, k] * p1 + jac[2, k] * p2
+        grad[row, k] = bv * (zs + jp)
+        b0, b1, b2 = ws[b + k], ws[b + n + k], ws[b + 2 * n + k]
+        p0 += b1 * axes[2, k] - b2 * axes[1, k]
+        p1 += b2 * axes[0, k] - b0 * axes[2, k]
+        p2 += b0 * axes[1, k] - b1 * axes[0, k]

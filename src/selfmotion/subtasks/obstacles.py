@@ -37,14 +37,14 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.geometry import kernels as K
 from selfmotion.geometry.collision import CollisionModel
 from selfmotion.geometry.distance import PairDistances, PairResult
 from selfmotion.geometry.scene import Scene
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
-from selfmotion.validation import FloatArray, check_positive
 
 IntArray = NDArray[np.int64]
 

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.tune.udeas import BatchObjective, UdeasSettings, minimize
-from selfmotion.validation import FloatArray
 
 
 class BudgetExhausted(Exception):

@@ -26,12 +26,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from selfmotion.controllers import ControllerOptions, Mode, run_scenario
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.fuzzy.membership import Z_LOWER, Z_UPPER
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.loop import RunResult
-from selfmotion.validation import FloatArray, check_positive
+from selfmotion.sim.run import Mode, run_scenario
 
 Outcome = Literal["feasible", "lost_task", "stopped"]
 

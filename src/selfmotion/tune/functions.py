@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from selfmotion.validation import FloatArray
+from selfmotion.core.validation import FloatArray
 
 SPHERE_CENTRE = 0.3
 

@@ -47,26 +47,29 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.bench.metrics import DEFAULT_TOLERANCE, RunMetrics, score_run
+from selfmotion.bench.metrics import RunMetrics, score_run
 from selfmotion.bench.robots import load_robot
-from selfmotion.control.fuzzy_limits import (
+from selfmotion.bench.scenarios import benchmark_scenario
+from selfmotion.control.build import paper_subtasks
+from selfmotion.control.torque import TaskSpaceController, TorqueGains
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.engines import ProcessEngine, SerialEngine
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.fuzzy_limits import (
     Z_LOWER,
     Z_UPPER,
     FuzzyLimitsResolver,
     FuzzyLimitsSettings,
     check_limits_z,
 )
-from selfmotion.control.torque import TaskSpaceController, TorqueGains
-from selfmotion.controllers import paper_subtasks
-from selfmotion.engines import ProcessEngine, SerialEngine
-from selfmotion.errors import SelfmotionError
-from selfmotion.scenarios.generate import FAMILIES, GeneratorSettings, generate_scenario
+from selfmotion.methods.options import Engine
+from selfmotion.scenarios.generate import FAMILIES, GeneratorSettings
 from selfmotion.scenarios.paper import Scenario
-from selfmotion.sim.loop import Engine, simulate_scenario
+from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
 from selfmotion.tune.udeas import UdeasSettings, minimize
-from selfmotion.validation import FloatArray
 
 HARD_FAMILIES = ("toward_limit", "large_error")
 MARGIN_SCALE = 0.05
@@ -139,7 +142,7 @@ def _scenario(ts: TrainingSet, index: int) -> Scenario:
     cache: dict[int, Scenario] = _CACHE["scenarios"]
     if index not in cache:
         settings = GeneratorSettings(t_final=ts.t_final)
-        cache[index] = generate_scenario(_CACHE["robot"], ts.seed, index, settings)
+        cache[index] = benchmark_scenario(_CACHE["robot"], ts.seed, index, settings)
     return cache[index]
 
 

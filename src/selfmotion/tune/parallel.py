@@ -1,7 +1,7 @@
-"""Moved to :mod:`selfmotion.engines` (shared by ``tune`` and ``benchmark``);
+"""Moved to :mod:`selfmotion.core.engines` (shared by ``tune`` and ``benchmark``);
 this module re-exports it so that existing imports keep working."""
 
-from selfmotion.engines import (
+from selfmotion.core.engines import (
     DaskEngine,
     Engine,
     EngineName,

@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.engines import Engine, SerialEngine
-from selfmotion.errors import SelfmotionError
+from selfmotion.core.engines import Engine, SerialEngine
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 from selfmotion.tune.cost import (
     DEFAULT_START_SIGMA,
     CostResult,
@@ -25,7 +26,6 @@ from selfmotion.tune.cost import (
     cached_scenario,
     evaluate,
 )
-from selfmotion.validation import FloatArray
 
 DEFAULT_PERTURBATION = DEFAULT_START_SIGMA
 """rad: the standard deviation of the q0 offsets (round-off level)."""

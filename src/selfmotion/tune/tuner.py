@@ -1,7 +1,7 @@
 """Tuning z1..z6 of the proposed controller with uDEAS (paper Section 5.1).
 
 Glue between :mod:`udeas` (the search), :mod:`cost` (C (33) with the
-infeasibility penalty) and :mod:`selfmotion.engines` (where the runs happen). Every
+infeasibility penalty) and :mod:`selfmotion.core.engines` (where the runs happen). Every
 distinct candidate is simulated once: uDEAS caches on the candidate's exact
 value, and this module keeps each run's :class:`CostResult` for the report.
 """
@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from selfmotion.engines import Engine, SerialEngine
+from selfmotion.core.engines import Engine, SerialEngine
+from selfmotion.core.validation import FloatArray
 from selfmotion.fuzzy.membership import Z_LOWER, Z_UPPER
 from selfmotion.tune.cost import ControllerCost, CostResult, CostSpec
 from selfmotion.tune.udeas import HistoryPoint, RestartRecord, UdeasSettings, minimize
-from selfmotion.validation import FloatArray
 
 Progress = Callable[[CostResult, float], None]
 """Called after every finished run with its result and the best value so far."""

@@ -36,8 +36,8 @@ from typing import Literal
 
 import numpy as np
 
-from selfmotion.errors import SelfmotionError
-from selfmotion.validation import FloatArray
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
 
 Matrix = tuple[tuple[int, ...], tuple[int, ...]]
 """(N_1..N_n, m_1..m_n): row integers and their string lengths."""

@@ -1,0 +1,114 @@
+"""The oracle on scenarios 0..N-1 of a seed, cached, optionally in worker processes."""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from selfmotion.bench.robots import load_robot
+from selfmotion.bench.scenarios import benchmark_scenario
+from selfmotion.feasibility.cache import ResultCache, scenario_key
+from selfmotion.feasibility.oracle import STATUSES, Oracle, OracleResult, OracleSettings
+from selfmotion.robot.model import RobotModel
+from selfmotion.scenarios.generate import GeneratorSettings
+
+_ORACLES: dict[tuple[str, str | None, OracleSettings], Oracle] = {}
+_ROBOTS: dict[tuple[str, str | None], RobotModel] = {}
+
+
+@dataclass(frozen=True)
+class BatchJob:
+    """What a worker needs for one scenario."""
+
+    robot: str
+    ee_frame: str | None
+    seed: int
+    index: int
+    generator: GeneratorSettings
+    settings: OracleSettings
+    cache: str | None
+    use_cache: bool
+
+
+def _oracle(robot: str, ee_frame: str | None, settings: OracleSettings) -> Oracle:
+    key = (robot, ee_frame, settings)
+    if key not in _ORACLES:
+        _ORACLES[key] = Oracle(_robot(robot, ee_frame), settings)
+    return _ORACLES[key]
+
+
+def _robot(robot: str, ee_frame: str | None) -> RobotModel:
+    key = (robot, ee_frame)
+    if key not in _ROBOTS:
+        _ROBOTS[key] = load_robot(robot, ee_frame)
+    return _ROBOTS[key]
+
+
+def check_one(job: BatchJob) -> dict[str, Any]:
+    """The verdict row of one scenario: from the cache if it is there, else solved and stored.
+
+    The cache is read before the oracle is built, so a hit costs only the
+    scenario's generation (no casadi function is built)."""
+    scenario = benchmark_scenario(_robot(job.robot, job.ee_frame), job.seed, job.index,
+                                 job.generator)
+    cache = ResultCache(job.cache)
+    key = scenario_key(scenario, job.seed, job.index, job.generator, job.settings)
+    if job.use_cache:
+        row = cache.get(key)
+        if row is not None:
+            row["cached"] = True
+            return {"index": job.index, **row}
+    oracle = _oracle(job.robot, job.ee_frame, job.settings)
+    result: OracleResult = oracle.check(scenario)
+    row = result.row()
+    if job.use_cache:
+        cache.put(key, row)
+    return {"index": job.index, **row}
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    rows: list[dict[str, Any]]
+    counts: dict[str, int]
+    wall_time: float
+
+
+def check_scenarios(jobs: list[BatchJob], workers: int = 1) -> BatchResult:
+    """Run ``jobs`` (in ``workers`` processes when > 1); rows in index order."""
+    t0 = time.perf_counter()
+    if workers > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            rows = list(pool.map(check_one, jobs))
+    else:
+        rows = [check_one(j) for j in jobs]
+    rows.sort(key=lambda r: int(r["index"]))
+    counts = {s: sum(r["status"] == s for r in rows) for s in STATUSES}
+    return BatchResult(rows=rows, counts=counts, wall_time=time.perf_counter() - t0)
+
+
+def make_jobs(
+    robot: str,
+    ee_frame: str | None,
+    count: int,
+    seed: int,
+    generator: GeneratorSettings,
+    settings: OracleSettings,
+    cache: str | Path | None,
+    use_cache: bool,
+) -> list[BatchJob]:
+    return [
+        BatchJob(
+            robot=robot,
+            ee_frame=ee_frame,
+            seed=seed,
+            index=i,
+            generator=generator,
+            settings=settings,
+            cache=None if cache is None else str(cache),
+            use_cache=use_cache,
+        )
+        for i in range(count)
+    ]

@@ -1,0 +1,127 @@
+"""The specialisation key of a compiled run, and the stages chosen by it at compile time.
+
+numba compiles a function once per argument types; a string literal argument
+is a type of its own. The compiled step and loop take a *spec* string as their
+first argument, made literal with ``numba.literally``, and every stage that
+depends on the configuration is an ``overload`` that reads the literal and
+returns the implementation for it. So a run compiles only what it uses: its
+method's kernel, and the distance kernels only when a distance block or the
+contact rule is present. Each spec is compiled once and cached on disk.
+
+spec = ``"<module>:<kernel>@<source hash>|d<0/1>|c<0/1>"``: the method's
+kernel (methods.kernel contract) named by module and name, with a hash of
+its source so that an edited kernel is compiled afresh rather than found in a
+stale cache entry; ``d1`` when the subtasks have a distance block (obstacles,
+self-collision), ``c1`` when the safety monitor checks contacts.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib
+import inspect
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import types
+from numba.extending import overload
+
+from selfmotion.core.errors import SelfmotionError
+
+__all__ = ["Spec", "kernel_key", "literal_spec", "make_spec", "parse_spec", "resolve_stage"]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A parsed spec string (module docstring)."""
+
+    module: str
+    name: str
+    distance: bool
+    contact: bool
+
+    def kernel(self) -> Any:
+        """The method's kernel the spec names."""
+        return getattr(importlib.import_module(self.module), self.name)
+
+
+@functools.cache
+def kernel_key(kernel: Any) -> str:
+    """``module:name@hash`` of an ``njit`` kernel defined at a module's top level."""
+    py = getattr(kernel, "py_func", None)
+    if py is None:
+        raise SelfmotionError(f"{kernel!r} is not a numba njit function: it cannot be compiled in")
+    module, name = py.__module__, py.__name__
+    try:
+        found = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError):
+        found = None
+    if found is not kernel:
+        raise SelfmotionError(
+            f"kernel {module}.{name} must be defined at the top level of an importable module "
+            "to be compiled into the step (a cached compiled run finds it again by name)"
+        )
+    try:
+        source = inspect.getsource(py)
+    except (OSError, TypeError):
+        source = name
+    digest = hashlib.sha256(source.encode()).hexdigest()[:12]
+    return f"{module}:{name}@{digest}"
+
+
+def make_spec(kernel: Any, distance: bool, contact: bool) -> str:
+    """The spec string of a run (module docstring)."""
+    return f"{kernel_key(kernel)}|d{int(distance)}|c{int(contact)}"
+
+
+def parse_spec(spec: str) -> Spec:
+    head, d, c = spec.split("|")
+    module, rest = head.split(":")
+    return Spec(module, rest.split("@")[0], d == "d1", c == "c1")
+
+
+def literal_spec(spec: Any) -> Spec | None:
+    """The parsed spec of a numba argument type, if it is a string literal (in overloads)."""
+    if not isinstance(spec, types.StringLiteral):
+        return None
+    return parse_spec(spec.literal_value)
+
+
+def resolve_stage(
+    spec: str,
+    p: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    qd_ref: np.ndarray,
+    w: np.ndarray,
+    e_n: np.ndarray,
+) -> int:
+    """qd_ref, w, e_n of the kernel ``spec`` names (methods.kernel contract); a status code.
+
+    Compiled code only: the overload below chooses the kernel when the caller
+    is compiled, so no other method's kernel is typed or compiled.
+    """
+    raise SelfmotionError("resolve_stage runs only inside compiled code")
+
+
+@overload(resolve_stage, prefer_literal=True)
+def _resolve_stage(spec, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
+    s = literal_spec(spec)
+    if s is None:
+        return None
+    kernel = s.kernel()
+
+    def impl(spec, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
+        return kernel(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)
+
+    return impl

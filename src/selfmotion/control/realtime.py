@@ -1,0 +1,178 @@
+"""A controller step for your own control loop: compiled, allocation-free, with a status.
+
+    from selfmotion.control.realtime import RealtimeController
+    rc = RealtimeController(scenario, "proposed")
+    rc.reset()
+    tau = rc.step(t, q, qd, x_d, xd_d)      # joint torques of (41), N m
+    if rc.status is not Status.OK: ...     # ok / singular / no_rule / invalid_state / ...
+
+Any registered built-in method name works ("conventional", "proposed",
+"wln", "qp", ...; see selfmotion.methods.registry). With
+``mode="kinematic"`` ``step`` returns the joint-velocity command qd_ref
+(rad/s) instead, for a robot with its own velocity loop.
+
+The step is one call of the compiled control step (step.controller), the
+same code the compiled simulation loop runs, on the arm's packed model; its
+output equals ``TaskSpaceController.step`` (Pinocchio path) to round-off.
+It allocates nothing: the array it returns is the controller's own output
+buffer, overwritten by the next step (copy it to keep it). Inputs must be
+float64 arrays of shapes (n,), (n,), (3,), (3,); a non-finite input gives
+status INVALID_STATE and a zero command, a command that comes out non-finite
+(an input far out of range) status NON_FINITE and a zero command. See
+docs/realtime.md.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from selfmotion.control.build import build_controller
+from selfmotion.control.pack import pack_controller
+from selfmotion.control.step import (
+    BUFFER_FIELDS,
+    WRONG_SHAPE,
+    buffer_layout,
+    output_size,
+    output_views,
+    realtime_step,
+)
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.status import MESSAGES, Status
+from selfmotion.core.validation import DT, GAIN, FloatArray, as_vector, check_entries
+from selfmotion.core.workspace import workspace
+from selfmotion.scenarios.paper import Scenario
+
+RealtimeMode = Literal["dynamic", "kinematic"]
+
+
+class RealtimeController:
+    """Method ``method`` of the registry on ``scenario``'s arm, gains and control period.
+
+    ``dt`` (s) defaults to the scenario's control period; the reference hold
+    and the backward difference of qd_ref assume ``step`` is called every dt.
+    ``gain`` replaces the velocity gain K of (41) (N m s/rad, one per joint or
+    a scalar): a K held for dt is stable only for dt K_i / M_ii < 2, so a
+    torque-only 1 kHz loop needs the WAM's wrist gains capped
+    (``selfmotion.mujoco.run.capped_gains``; docs/realtime.md).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        method: str = "proposed",
+        mode: RealtimeMode = "dynamic",
+        dt: float | None = None,
+        gain: FloatArray | float | None = None,
+    ) -> None:
+
+        if mode not in ("dynamic", "kinematic"):
+            raise SelfmotionError(f"unknown mode {mode!r}: use 'dynamic' or 'kinematic'")
+        if not isinstance(scenario, Scenario):
+            raise SelfmotionError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+        scenario.validated()
+        self.dt = DT.check(scenario.dt if dt is None else dt, "dt")
+        self.controller = build_controller(scenario, method)
+        if gain is not None:
+            n = scenario.robot.n
+            if np.ndim(gain) == 0:
+                k = np.full(n, GAIN.check(gain, "gain K"))
+            else:
+                k = check_entries(gain, n, "gain K", GAIN)
+            self.controller.gain = k
+        packed = pack_controller(self.controller)
+        if isinstance(packed, str):
+            raise SelfmotionError(f"no compiled step for {method!r} on this arm: {packed}")
+        self.method = method
+        self.mode: RealtimeMode = mode
+        self.n = packed.n
+        self.n_beta = packed.n_beta
+        self._dynamic = mode == "dynamic"
+        # fp, the memory, the scratch, the output vector and dt in one buffer
+        # (step.controller.buffer_layout); the attributes are views of it.
+        ws_size = workspace(packed.n, packed.n_beta).size
+        out_size = output_size(packed.n, packed.n_beta)
+        self._buf, self._ip_buf = buffer_layout(
+            packed.fp, packed.ip, packed.memory_size, ws_size, out_size, self.dt, self._dynamic
+        )
+        ends = self._ip_buf[-BUFFER_FIELDS:-1]
+        self._fp = self._buf[: ends[0]]
+        self._ip = packed.ip
+        self._step_fn = realtime_step(packed.spec())
+        self._mem = self._buf[ends[0] : ends[1]]
+        self._ws = self._buf[ends[1] : ends[2]]
+        self._out = self._buf[ends[2] : ends[3]]
+        # The last step's tau (N m), held qd_ref (rad/s), W, e_N, x, e (m) and beta:
+        # views of the output buffer the compiled step writes.
+        views = output_views(self._out, packed.n, packed.n_beta)
+        self.tau, self.qd_ref, self.w, self.e_n, self.x, self.e, self.beta = views
+        self._result = self.tau if self._dynamic else self.qd_ref
+        self._code = int(Status.OK)
+        self._warm_up(scenario)
+
+    def _warm_up(self, scenario: Scenario) -> None:
+        """Load (or compile) the step now, not in the first real step, then forbid recompiling.
+
+        After this the dispatcher accepts only the float64 signature, so an
+        array of another dtype raises at once instead of compiling a new
+        version inside a control loop.
+        """
+        x_d, xd_d = scenario.trajectory(0.0)
+        q = np.ascontiguousarray(scenario.q0, dtype=float)
+        self.step(0.0, q, np.zeros(self.n), np.asarray(x_d, float), np.asarray(xd_d, float))
+        self._step_fn.disable_compile()
+        self.reset()
+
+    def reset(self, q0: FloatArray | None = None) -> None:
+        """Forget the previous step (the held reference, the previous W, ...).
+
+        ``q0`` (rad), if given, is checked against the arm's joint count and
+        for finite values, so a bad start fails here rather than in the loop.
+        """
+        if q0 is not None:
+            as_vector(q0, self.n, "q0")
+        self._mem[:] = 0.0
+        self._out[:] = 0.0
+        self._code = int(Status.OK)
+
+    def step(
+        self, t: float, q: np.ndarray, qd: np.ndarray, x_d: np.ndarray, xd_d: np.ndarray
+    ) -> np.ndarray:
+        """tau (dynamic mode, N m) or qd_ref (kinematic mode, rad/s) at the measured (q, qd).
+
+        t (s) is the step's time (the methods here do not use it beyond the
+        task); x_d, xd_d the desired position (m) and velocity (m/s).
+        """
+        try:
+            code = self._step_fn(self._buf, self._ip_buf, q, qd, x_d, xd_d)
+        except (TypeError, ValueError) as exc:
+            # numba's dispatcher refuses other dtypes / layouts (TypeError) and
+            # cannot type an empty list (ValueError); free when nothing is raised
+            raise SelfmotionError(
+                f"step needs C-contiguous float64 arrays for q, qd, x_d and xd_d: {exc}"
+            ) from None
+        if code == WRONG_SHAPE:
+            raise SelfmotionError(
+                f"step needs q, qd of length {self.n} and x_d, xd_d of length 3; got "
+                f"{np.shape(q)}, {np.shape(qd)}, {np.shape(x_d)}, {np.shape(xd_d)}"
+            )
+        self._code = code
+        return self._result
+
+    @property
+    def status(self) -> Status:
+        """The last step's status (Status.OK when a command was formed)."""
+        return Status(self._code)
+
+    @property
+    def message(self) -> str:
+        """What the last status means, in words ('' when OK)."""
+        status = Status(self._code)
+        if status is Status.OK:
+            return ""
+        if status is Status.INVALID_STATE:
+            return "an input was not finite, or the state is outside what the method accepts"
+        if status is Status.NON_FINITE:
+            return "the command came out non-finite (an input far out of range?); it was zeroed"
+        return MESSAGES.get(status, status.reason)

@@ -1,0 +1,398 @@
+"""The control step of a packed controller, compiled: the one definition of its sequence.
+
+    kinematics -> subtasks -> resolver -> reference hold -> torque law (41)
+
+:func:`control_step` is what the compiled simulation loop, the real-time API
+(selfmotion.control.realtime) and the benchmark run. The Python controller
+(control/torque.py) runs the same stages around Pinocchio's kinematics and a
+Python resolver object, for arms and methods that have no packed form.
+
+Output vector ``out`` (float64, :func:`output_size`):
+[tau (n) | qd_cmd (n) | w (n) | e_n (n) | x (3) | e (3) | beta (nb)].
+tau is NaN in kinematic mode and zero on a step that is not OK.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from numba import literally, njit
+from numba.extending import overload
+
+from selfmotion.control import pack as P
+from selfmotion.control.dispatch import literal_spec, resolve_stage
+from selfmotion.control.stages import hold_stage, torque_stage
+from selfmotion.core import status as S
+from selfmotion.geometry import kernels as gk
+from selfmotion.robot import chain as ch
+from selfmotion.subtasks import joint_limits as jl
+from selfmotion.subtasks.manipulability import manipulability_into
+
+
+def output_size(n: int, n_beta: int) -> int:
+    """Length of a control step's output vector."""
+    return 4 * n + 6 + n_beta
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def output_views(
+    out: np.ndarray, n: int, nb: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(tau, qd_cmd, w, e_n, x, e, beta): the parts of the output vector (module docstring)."""
+    return (
+        out[0:n],
+        out[n : 2 * n],
+        out[2 * n : 3 * n],
+        out[3 * n : 4 * n],
+        out[4 * n : 4 * n + 3],
+        out[4 * n + 3 : 4 * n + 6],
+        out[4 * n + 6 : 4 * n + 6 + nb],
+    )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def frames_offset(n: int, nb: int) -> int:
+    """Where in ws :func:`control_step_on` leaves the chain frames at q (chain kernels' layout):
+    after jac, axes (3 n each), grad (nb n), qd_ref, qdd_ref, y_phi (n each) and v (3)."""
+    return 9 * n + nb * n + 3
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
+    """Views of a packed chain (step.pack.pack_chain) as the chain kernels' tuple."""
+    o = off
+    prot = fp[o : o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    ppos = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    axis = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    mass = fp[o : o + n]
+    o += n
+    com = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    inertia = fp[o : o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    armature = fp[o : o + n]
+    o += n
+    gravity = fp[o : o + 3]
+    o += 3
+    ee_rot = fp[o : o + 9].reshape((3, 3))
+    o += 9
+    ee_trans = fp[o : o + 3]
+    return (prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans)
+
+
+def distance_stage(
+    spec: str,
+    fp: np.ndarray,
+    off: int,
+    n: int,
+    ws: np.ndarray,
+    frames: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    row: int,
+) -> int:
+    """A distance block's rows of beta and grad from ``row`` on (geometry.kernels'
+    distance block at ``fp[off:]``); the number of rows. Compiled in only when
+    ``spec`` says the subtasks have a distance block (control.dispatch)."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(distance_stage, prefer_literal=True)
+def _distance_stage(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ignore[no-untyped-def]
+    s = literal_spec(spec)
+    if s is None:
+        return None
+    if not s.distance:
+
+        def none(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ignore[no-untyped-def]
+            return 0
+
+        return none
+
+    def impl(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ignore[no-untyped-def]
+        jo = gk.FRAME_STRIDE * (n + 1)
+        gk.chain_frames_to_block(frames, n, ws, 0, ws, jo)
+        gk.distance_block_into(fp, off, ws, 0, ws, jo, beta, grad, row, ws, jo + 6 * n)
+        return int(fp[off + gk.B_B])
+
+    return impl
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def subtasks_stage(
+    spec: str,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    q: np.ndarray,
+    jac: np.ndarray,
+    axes: np.ndarray,
+    beta: np.ndarray,
+    grad: np.ndarray,
+    ws: np.ndarray,
+    frames: np.ndarray,
+) -> None:
+    """Stack the blocks' beta and gradient in order (subtasks.base.evaluate_subtasks):
+    joint limits (62) n rows, manipulability (63) one row, a distance block
+    (obstacles, self-collision) one row per body pair. ``frames`` is the chain
+    workspace with the joint frames at q (robot.chain.chain_frames_into), which
+    the distance blocks read."""
+    n = q.size
+    bo = ip[P.I_BOUNDS]
+    nblocks = ip[P.I_NBLOCKS]
+    row = 0
+    for b in range(nblocks):
+        kind = ip[P.HEADER + b]
+        if kind == P.BLOCK_JOINT_LIMITS:
+            lo = bo + 2 * b * n
+            jl.joint_limit_terms_at(q, fp, lo, fp, lo + n, beta, grad, row)
+            row += n
+        elif kind == P.BLOCK_MANIPULABILITY:
+            manipulability_into(jac, axes, beta, grad, row, ws)
+            row += 1
+        else:
+            row += distance_stage(spec, fp, ip[P.HEADER + nblocks + b], n, ws, frames, beta,
+                                  grad, row)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def control_step(
+    spec: str,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    x_d: np.ndarray,
+    xd_d: np.ndarray,
+    dt: float,
+    dynamic: bool,
+) -> int:
+    """One control step at the measured (q, qd) and the task (x_d, xd_d); a step.status code.
+
+    mem is the controller's memory (step.pack), updated in place; ws is scratch
+    (step.workspace); out receives the step's signals (module docstring).
+    """
+    literally(spec)
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], ip[P.I_N])
+    return control_step_on(spec, chain, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
+
+
+# Inlined into its callers (control_step, the compiled loop): a numba call
+# passes and reference-counts each array argument, and this one has the
+# chain's ten arrays and nine more (~0.17 us a call, measured in the loop).
+@njit(cache=True, inline="always", error_model="numpy")
+def control_step_on(
+    spec: str,
+    chain: ch.ChainArrays,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    x_d: np.ndarray,
+    xd_d: np.ndarray,
+    dt: float,
+    dynamic: bool,
+) -> int:
+    """:func:`control_step` on the controller's chain already unpacked (the compiled loop)."""
+    n = ip[P.I_N]
+    nb = ip[P.I_NB]
+    tau, qd_cmd, w, e_n, x, e, beta = output_views(out, n, nb)
+    o = 0
+    jac = ws[o : o + 3 * n].reshape((3, n))
+    o += 3 * n
+    axes = ws[o : o + 3 * n].reshape((3, n))
+    o += 3 * n
+    grad = ws[o : o + nb * n].reshape((nb, n))
+    o += nb * n
+    qd_ref = ws[o : o + n]
+    o += n
+    qdd_ref = ws[o : o + n]
+    o += n
+    y_phi = ws[o : o + n]
+    o += n
+    v = ws[o : o + 3]
+    # the frames stay here for the dynamics (and the compiled loop's plant,
+    # which finds them through the same frames_offset)
+    o = frames_offset(n, nb)
+    cws = ws[o : o + ch.chain_workspace_size(n)]
+    o += ch.chain_workspace_size(n)
+    rest = ws[o:]
+
+    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+    alpha = ip[P.I_ALPHA]
+    for r in range(3):
+        e[r] = x_d[r] - x[r]
+        v[r] = xd_d[r] + fp[alpha + r] * e[r]
+    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, rest, cws)
+    p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
+    code = resolve_stage(
+        spec, p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
+    )
+    ok = code == S.OK
+    if not ok:
+        for i in range(n):
+            qd_ref[i] = 0.0
+            e_n[i] = 0.0
+    hold_stage(qd_ref, ok, mem[0 : n + 1], dt, ip[P.I_MIDPOINT] != 0, qd_cmd, qdd_ref)
+    if not dynamic:
+        for i in range(n):
+            tau[i] = np.nan
+        return code
+    if not ok:
+        for i in range(n):
+            tau[i] = 0.0
+        return code
+    if ip[P.I_FEEDFORWARD] == 0:
+        for i in range(n):
+            qdd_ref[i] = 0.0
+    ch.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
+    fo = ip[P.I_FRICTION]
+    go = ip[P.I_GAIN]
+    torque_stage(
+        y_phi, fp[fo : fo + n], fp[fo + n : fo + 2 * n], fp[go : go + n], qd_cmd, qd, jac, e, tau
+    )
+    return code
+
+
+@njit(cache=True, error_model="numpy")
+def observe_stage(
+    spec: str,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    ws: np.ndarray,
+    q: np.ndarray,
+    x_d: np.ndarray,
+    x: np.ndarray,
+    e: np.ndarray,
+    beta: np.ndarray,
+) -> None:
+    """x, e = x_d - x and beta at q, without forming a command (a run's terminal row)."""
+    literally(spec)
+    n = ip[P.I_N]
+    nb = ip[P.I_NB]
+    jac = ws[0 : 3 * n].reshape((3, n))
+    axes = ws[3 * n : 6 * n].reshape((3, n))
+    grad = ws[6 * n : 6 * n + nb * n].reshape((nb, n))
+    cws = ws[6 * n + nb * n :]
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
+    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+    for r in range(3):
+        e[r] = x_d[r] - x[r]
+    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, cws[ch.chain_workspace_size(n) :],
+                   cws)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def checked_control_step(
+    spec: str,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    x_d: np.ndarray,
+    xd_d: np.ndarray,
+    dt: float,
+    dynamic: bool,
+) -> int:
+    """:func:`control_step` after checking that every input is finite (INVALID_STATE if not)
+    and that the command it formed is finite (NON_FINITE if not).
+
+    The real-time API's entry point: a NaN from a sensor gives a status and a
+    zero command, not a NaN torque. Memory is left unchanged on an invalid
+    input. The kernels divide without Python's zero check (error_model
+    "numpy": an inf instead of an exception numba cannot report as a status),
+    so a finite but absurd input (qd = 1e308) that overflows or divides by
+    zero is caught here, on the output, with a zero command; the memory is
+    then cleared as ``reset`` clears it, so no non-finite reference is held
+    into the next step.
+    """
+    literally(spec)
+    n = ip[P.I_N]
+    bad = False
+    for i in range(n):
+        if not (np.isfinite(q[i]) and np.isfinite(qd[i])):
+            bad = True
+    for r in range(3):
+        if not (np.isfinite(x_d[r]) and np.isfinite(xd_d[r])):
+            bad = True
+    if bad:
+        for i in range(out.size):
+            out[i] = 0.0
+        return S.INVALID_STATE
+    code = control_step(spec, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
+    if code != S.OK:
+        return code
+    for i in range(n):
+        if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
+            for k in range(out.size):
+                out[k] = 0.0
+            for k in range(mem.size):  # as reset leaves it: no non-finite history
+                mem[k] = 0.0
+            return S.NON_FINITE
+    return code
+
+
+# The real-time API keeps the packed vector, the memory, the scratch, the
+# output vector and dt in one float64 buffer, carved by BUFFER_FIELDS offsets
+# appended to ip: every array argument costs numba's dispatcher about 50 ns
+# per call from Python, a third of the Python-side cost of a step.
+BUFFER_FIELDS = 5  # ip[-5:] = [end of fp, end of mem, end of ws, end of out, 1 = dynamic]
+WRONG_SHAPE = -1
+
+
+def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, out_size: int,
+                  dt: float, dynamic: bool) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(buf, ip_buf) for :func:`buffer_control_step`: buf = [fp | mem | ws | out | dt], zeros
+    but fp and dt; ip_buf = ip followed by the BUFFER_FIELDS offsets."""
+    ends = np.cumsum([fp.size, mem_size, ws_size, out_size])
+    buf = np.zeros(int(ends[-1]) + 1)
+    buf[: fp.size] = fp
+    buf[-1] = dt
+    ip_buf = np.concatenate([ip, ends.astype(ip.dtype), np.array([1 if dynamic else 0], ip.dtype)])
+    return buf, ip_buf
+
+
+@njit(cache=True, error_model="numpy")
+def buffer_control_step(
+    spec: str, buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray, x_d: np.ndarray,
+    xd_d: np.ndarray,
+) -> int:  # fmt: skip
+    """:func:`checked_control_step` on the buffer of :func:`buffer_layout`; WRONG_SHAPE
+    (nothing computed) when q, qd are not of length n or x_d, xd_d not of length 3."""
+    literally(spec)
+    b = ip.size - BUFFER_FIELDS
+    n = ip[P.I_N]
+    if q.size != n or qd.size != n or x_d.size != 3 or xd_d.size != 3:
+        return WRONG_SHAPE
+    fp = buf[0 : ip[b]]
+    mem = buf[ip[b] : ip[b + 1]]
+    ws = buf[ip[b + 1] : ip[b + 2]]
+    out = buf[ip[b + 2] : ip[b + 3]]
+    return checked_control_step(spec, fp, ip, mem, ws, out, q, qd, x_d, xd_d, buf[ip[b + 3]],
+                                ip[b + 4] != 0)  # fmt: skip
+
+
+@functools.cache
+def realtime_step(spec: str) -> Any:
+    """:func:`buffer_control_step` specialised to ``spec`` (control.dispatch):
+    ``step(buf, ip, q, qd, x_d, xd_d) -> code``, cached on disk under the spec
+    (sim.compiled_loop.specialised_loop says how)."""
+
+    @njit(cache=True, error_model="numpy")
+    def step(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
+        return buffer_control_step(spec, buf, ip, q, qd, x_d, xd_d)
+
+    return step

@@ -1,0 +1,5 @@
+"""What success means, shared by the scoring of a run and the feasibility oracle."""
+
+from __future__ import annotations
+
+DEFAULT_TOLERANCE = 0.01  # m: final tracking error under which a run counts as successful

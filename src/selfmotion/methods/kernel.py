@@ -1,0 +1,49 @@
+"""Method ids and the kernel contract every built-in resolver follows.
+
+A built-in method's velocity-level resolution is one numba kernel
+
+    resolve_<name>(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt,
+                   qd_ref, w, e_n) -> status
+
+* p: float64 (k,), the method's parameters (``Resolver.kernel_spec().params``),
+  layout documented on the kernel;
+* mem: float64 (``memory_size``,), the method's memory between steps; all
+  zeros after ``reset`` (a flag entry says whether a previous value exists);
+* ws: scratch (step.workspace), contents undefined on entry;
+* q, qd (n,) rad, rad/s; jac (3, n) position Jacobian, m/rad; axes (3, n)
+  joint axes in the world frame; beta (nb,), grad (nb, n): the subtask
+  functions and their gradients at q; v (3,) the task velocity
+  xd_d + alpha e, m/s; dt the control period, s;
+* outputs: qd_ref (n,) rad/s, w (n,) the diagonal of W used (ones for an
+  unweighted method), e_n (n,) the null-space velocity error (20) or zeros;
+* returns a code of step.status (OK, SINGULAR, NO_RULE, INVALID_STATE,
+  SOLVER_FAILED).
+
+Kernels allocate nothing (tests/alloc.py). The Python resolver object is a
+thin adapter: it owns p and mem and calls the kernel, so the Python loop, the
+compiled loop and the real-time API run the same code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["KernelSpec"]
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    """A resolver's compiled form: its kernel (an ``njit`` function following the
+    contract above), its parameters ``p`` and its memory length.
+
+    The compiled step is specialised to the kernel (control.specialise): a run
+    compiles the kernel it uses and no other, so a method of one's own needs no
+    entry anywhere else to run on the compiled loop and the real-time step.
+    """
+
+    kernel: Any
+    params: np.ndarray
+    memory_size: int

@@ -1,0 +1,114 @@
+"""A one-line note on stderr when numba is about to compile the control step.
+
+numba compiles the control kernels on first use (about 4 minutes for the
+compiled simulation loop on one free core, see :data:`ETA`) and caches the
+machine code on disk next to the sources; every later run loads it in well
+under a second. Without a word a first run looks like a hang, so the CLI
+calls :func:`announce_compile` once the input is checked and before the work
+starts.
+
+A cold cache is detected cheaply and without compiling: numba keeps one index
+file per cached kernel, and the index is valid only if it was written for the
+kernel's current source file (numba compares a stamp of the file stored in the
+index); :func:`is_cached` reads that index through numba's own cache object. Any
+failure to tell (a numba version without these internals) counts as "cached",
+so the note can be missing but never printed on a warm run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+from collections.abc import Sequence
+from typing import Any, Literal, TextIO
+
+Path_ = Literal["compiled", "python"]
+PAPER_METHODS = ("conventional", "proposed")
+
+NOTE = "selfmotion: compiling the control step (first use, {eta}; cached afterwards)"
+ETA: dict[str, str] = {
+    "compiled": "about 4 minutes on a free core",
+    "python": "up to about 90 s",
+}
+"""How long the first use takes. The compiled simulation loop with every built-in
+method's kernel: 220-280 s on one free core of this 2-core machine (measured
+2026-12-16: 220 s at the sixth session's start, 242 s after it; an earlier,
+smaller loop took about 90 s, and 626 s at a load average of 12); the Python
+loop's kernels: 81 s wall at that load, less on a free core."""
+
+
+def is_cached(dispatcher: Any) -> bool:
+    """Whether numba holds valid cached machine code of ``dispatcher`` (an ``njit(cache=True)``
+    function, a closure included) on disk or in memory; True when that cannot be told.
+
+    A closure made per spec (sim.compiled_loop.specialised_loop) shares one index
+    file with its siblings; its entries are those whose key holds the hash of
+    the values it captures, as numba's cache computes it.
+    """
+    try:
+        if dispatcher.overloads:
+            return True  # compiled or loaded in this process already
+        index = dispatcher._cache._cache_file._load_index()
+        closure = dispatcher.py_func.__closure__
+        if closure is None:
+            return bool(index)
+        from numba.core.serialize import dumps
+
+        cvars = tuple(c.cell_contents for c in closure)
+        want = hashlib.sha256(dumps(cvars)).hexdigest()
+        return any(key[2][1] == want for key in index)
+    except Exception:  # numba internals differ: never claim a cold cache
+        return True
+
+
+def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
+    """The top-level compiled functions a run of ``methods`` on ``path`` calls (their callees
+    are compiled into them): on the compiled loop, the loop specialised to each
+    method's kernel (no scene); on the Python loop, the APF kernel and (41)."""
+    if path == "compiled":
+        from selfmotion.sim.compiled_loop import specialised_loop
+
+        return [specialised_loop(spec) for spec in loop_specs(methods)]
+    from selfmotion.control.stages import matrix_y_phi
+    from selfmotion.methods.apf_kernel import resolve_apf
+
+    return [resolve_apf, matrix_y_phi]  # the APF resolver and the torque law (41)
+
+
+def loop_specs(methods: Sequence[str]) -> list[str]:
+    """The specs (control.dispatch) of the compiled loop for ``methods`` on the paper's arm,
+    without a scene; methods without a compiled form are left out."""
+    from selfmotion.control.build import build_controller
+    from selfmotion.control.pack import pack_controller
+    from selfmotion.scenarios.paper import paper_scenario
+
+    scenario = paper_scenario()
+    specs: list[str] = []
+    for name in methods:
+        try:
+            packed = pack_controller(build_controller(scenario, name))
+        except Exception:  # a method that needs an extra, or a user's: no note for it
+            continue
+        if not isinstance(packed, str) and packed.spec() not in specs:
+            specs.append(packed.spec())
+    return specs
+
+
+def cold(path: Path_ = "compiled", methods: Sequence[str] = PAPER_METHODS) -> bool:
+    """True if a run of ``methods`` on ``path`` ("compiled": the compiled simulation loop;
+    "python": the Python loop's compiled stages) will have to compile first."""
+    return not all(is_cached(k) for k in _kernels(path, methods))
+
+
+def announce_compile(
+    path: Path_ = "compiled",
+    stream: TextIO | None = None,
+    methods: Sequence[str] = PAPER_METHODS,
+) -> bool:
+    """Print the note on ``stream`` (stderr) if a run of ``methods`` will compile first;
+    return whether it printed."""
+    if not cold(path, methods):
+        return False
+    out = sys.stderr if stream is None else stream
+    print(NOTE.format(eta=ETA[path]), file=out, flush=True)
+    return True

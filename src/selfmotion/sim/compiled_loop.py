@@ -1,0 +1,313 @@
+"""The compiled simulation loop: a short loop over the step's stages.
+
+Per control step k (t = k dt), as the Python loop (sim/loop.py): the control
+step (step.controller.control_step) at the measured state, the log row, then
+``substeps`` implicit plant substeps (step.stages.plant_substep) on the
+plant's own model (or q += dt qd_cmd in kinematic mode), then the safety
+rules (sim.safety.check_step). A run ends at t_final, at the first step that
+is not OK, or at the first safety stop, whose terminal row records the state
+reached (step.controller.observe_stage).
+
+The collision rule (sim.safety.CollisionMonitor) rides in the monitor
+vectors: monitor = [lower (n) | upper (n) | torque limit (n) | margin (1) |
+the monitor's chain | its distance block (geometry.kernels, one group per
+geometry pair)], monitor_flags = [has monitor, check torque, stop at joint
+limit, check contact, chain offset, chain end-effector joint, block offset].
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from numba import literally, njit
+from numba.extending import overload
+
+from selfmotion.control import pack as P
+from selfmotion.control.dispatch import literal_spec
+from selfmotion.control.stages import plant_substep
+from selfmotion.control.step import (
+    control_step_on,
+    frames_offset,
+    observe_stage,
+    output_views,
+    unpack_chain,
+)
+from selfmotion.core import status as S
+from selfmotion.geometry import kernels as gk
+from selfmotion.robot import chain as ch
+from selfmotion.sim.safety import (
+    RULE_LOWER,
+    RULE_NON_FINITE,
+    RULE_NONE,
+    RULE_TORQUE,
+    RULE_UPPER,
+    check_step,
+    contact_rule,
+)
+
+# monitor_flags entries
+M_HAS = 0
+M_TORQUE = 1
+M_JOINT = 2
+M_CONTACT = 3
+M_CHAIN = 4
+M_EE = 5
+M_BLOCK = 6
+MONITOR_FLAGS = 7
+
+
+@njit(cache=True, error_model="numpy")
+def monitor_distances(
+    monitor: np.ndarray, flags: np.ndarray, q: np.ndarray, mws: np.ndarray, d: np.ndarray
+) -> None:
+    """d = the distance of every monitored geometry pair at q (m), through the
+    monitor's chain frames and geometry.kernels.pair_distances_into; mws scratch
+    (chain workspace, frames, Jacobian columns, geometry.kernels.block_scratch_size)."""
+    n = q.size
+    chain = unpack_chain(monitor, flags[M_CHAIN], flags[M_EE], n)
+    cs = ch.chain_workspace_size(n)
+    ch.chain_frames_into(chain, q, mws)
+    jo = cs + gk.FRAME_STRIDE * (n + 1)
+    gk.chain_frames_to_block(mws, n, mws, cs, mws, jo)
+    bo = flags[M_BLOCK]
+    wo = jo + 6 * n
+    gk.pair_distances_into(monitor, bo, mws, cs, mws, wo)
+    ro = wo + gk.WORLD_STRIDE * int(monitor[bo + gk.B_G])
+    for k in range(d.size):
+        d[k] = mws[ro + gk.PAIR_STRIDE * k]
+
+
+def contact_distances(
+    spec: str, monitor: np.ndarray, flags: np.ndarray, q: np.ndarray, mws: np.ndarray,
+    d: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`monitor_distances`, compiled in only when ``spec`` says the monitor checks
+    contacts (control.dispatch); a run without contacts never calls it."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(contact_distances, prefer_literal=True)
+def _contact_distances(spec, monitor, flags, q, mws, d):  # type: ignore[no-untyped-def]
+    s = literal_spec(spec)
+    if s is None:
+        return None
+    if not s.contact:
+
+        def none(spec, monitor, flags, q, mws, d):  # type: ignore[no-untyped-def]
+            return None
+
+        return none
+
+    def impl(spec, monitor, flags, q, mws, d):  # type: ignore[no-untyped-def]
+        monitor_distances(monitor, flags, q, mws, d)
+
+    return impl
+
+
+@njit(cache=True, error_model="numpy")
+def run_loop(
+    spec: str,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    plant_fp: np.ndarray,
+    plant_ee: int,
+    plant_friction: np.ndarray,
+    dynamic: bool,
+    substeps: int,
+    shared_frames: bool,
+    q: np.ndarray,
+    qd: np.ndarray,
+    xs_d: np.ndarray,
+    xds_d: np.ndarray,
+    dt: float,
+    steps: int,
+    monitor: np.ndarray,
+    monitor_flags: np.ndarray,
+    log_t: np.ndarray,
+    log_q: np.ndarray,
+    log_qd: np.ndarray,
+    log_qd_ref: np.ndarray,
+    log_tau: np.ndarray,
+    log_w: np.ndarray,
+    log_beta: np.ndarray,
+    log_x: np.ndarray,
+    log_x_d: np.ndarray,
+    log_e: np.ndarray,
+    log_e_n: np.ndarray,
+) -> tuple[int, int, int, float, float, float]:
+    """Run the loop; q and qd hold the final state on return.
+
+    shared_frames: the plant's chain is the controller's (the same packed
+    floats), so the plant's first substep, at the q the control step just
+    saw, takes M(q) and the bias from the frames the control step left in ws
+    instead of computing them again (the same numbers).
+
+    monitor, monitor_flags: the module docstring. Returns (rows, code, joint,
+    value, t_stop, distance): code is a step.status code (OK = completed),
+    joint 0-based (-1 if none; the monitored pair for a COLLISION), value the
+    check_step value (fraction of the step for a joint-limit crossing or a
+    contact, tau_i for a torque limit), distance the touching pair's distance
+    at the end of the step (m, COLLISION only).
+    """
+    literally(spec)
+    n = q.size
+    nb = ip[P.I_NB]
+    tau, qd_cmd, w, e_n, x, e, beta = output_views(out, n, nb)
+    q_before = np.empty(n)
+    qd_meas = np.empty(n)
+    bias = np.empty(n)
+    plant_ws = np.empty(2 * n * n + n)
+    chain_ws = np.empty(ch.chain_workspace_size(n))
+    ctrl_ws = ws[frames_offset(n, nb) : frames_offset(n, nb) + ch.chain_workspace_size(n)]
+    big_m = np.empty((n, n))
+    plant = unpack_chain(plant_fp, 0, plant_ee, n)
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
+    gain = fp[ip[P.I_GAIN] : ip[P.I_GAIN] + n]
+    viscous = plant_friction[0:n]
+    coulomb = plant_friction[n : 2 * n]
+    lower = monitor[0:n]
+    upper = monitor[n : 2 * n]
+    torque_limit = monitor[2 * n : 3 * n]
+    rows = 0
+    code = S.OK
+    joint = -1
+    value = 0.0
+    t_stop = 0.0
+    distance = 0.0
+    contact = monitor_flags[M_HAS] != 0 and monitor_flags[M_CONTACT] != 0
+    nk = 0
+    mws_size = 0
+    if contact:
+        bo = monitor_flags[M_BLOCK]
+        nk = int(monitor[bo + gk.B_K])
+        ng = int(monitor[bo + gk.B_G])
+        mws_size = ch.chain_workspace_size(n) + gk.FRAME_STRIDE * (n + 1) + 6 * n
+        mws_size += gk.block_scratch_size(ng, nk, nk)
+    margin = monitor[3 * n] if contact else 0.0
+    mws = np.empty(mws_size)
+    d_prev = np.empty(nk)
+    d_cur = np.empty(nk)
+    if contact:
+        contact_distances(spec, monitor, monitor_flags, q, mws, d_prev)
+    h = dt / substeps
+    for k in range(steps + 1):
+        t = k * dt
+        code = control_step_on(spec, chain, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic)
+        # the log row element by element: a row view (log_q[rows] = q) costs
+        # numba more than the copy itself at this size
+        log_t[rows] = t
+        for i in range(n):
+            log_q[rows, i] = q[i]
+            log_qd[rows, i] = qd[i]
+            log_qd_ref[rows, i] = qd_cmd[i]
+            log_tau[rows, i] = tau[i]
+            log_w[rows, i] = w[i]
+            log_e_n[rows, i] = e_n[i]
+        for b in range(nb):
+            log_beta[rows, b] = beta[b]
+        for r in range(3):
+            log_x[rows, r] = x[r]
+            log_x_d[rows, r] = xs_d[k, r]
+            log_e[rows, r] = e[r]
+        rows += 1
+        if code != S.OK:
+            t_stop = t
+            break
+        if k == steps:
+            break
+        for i in range(n):
+            q_before[i] = q[i]
+        if dynamic:
+            for i in range(n):
+                qd_meas[i] = qd[i]
+            for sub in range(substeps):
+                if sub == 0 and shared_frames:
+                    ch.chain_mass_from_frames(plant, big_m, ctrl_ws)
+                    ch.chain_bias_from_frames(plant, qd, bias, ctrl_ws)
+                else:
+                    ch.chain_mass_into(plant, q, big_m, chain_ws)
+                    ch.chain_bias_from_frames(plant, qd, bias, chain_ws)
+                if not plant_substep(
+                    big_m, bias, viscous, coulomb, tau, gain, qd_meas, h, q, qd, plant_ws
+                ):
+                    code = S.PLANT_NOT_PD
+                    break
+            if code != S.OK:
+                t_stop = t
+                break
+        else:
+            for i in range(n):
+                qd[i] = qd_cmd[i]
+                q[i] += dt * qd[i]
+        if monitor_flags[M_HAS] != 0:
+            rule, joint, value = check_step(
+                q_before,
+                q,
+                tau,
+                lower,
+                upper,
+                torque_limit,
+                monitor_flags[M_TORQUE] != 0 and dynamic,
+                monitor_flags[M_JOINT] != 0,
+            )
+            if contact and rule != RULE_NON_FINITE:
+                # CollisionMonitor.check: the contact wins if it comes strictly first
+                contact_distances(spec, monitor, monitor_flags, q, mws, d_cur)
+                hit, frac = contact_rule(d_prev, d_cur, margin)
+                core_frac = value if (rule == RULE_LOWER or rule == RULE_UPPER) else 0.0
+                if hit >= 0 and (rule == RULE_NONE or frac < core_frac):
+                    rule, joint, value = S.COLLISION, hit, frac
+                    distance = d_cur[hit]
+                for i in range(nk):
+                    d_prev[i] = d_cur[i]
+            if rule != RULE_NONE:
+                if rule == RULE_NON_FINITE:
+                    code = S.NON_FINITE
+                elif rule == RULE_TORQUE:
+                    code = S.TORQUE_LIMIT
+                elif rule == RULE_LOWER:
+                    code = S.JOINT_LIMIT_LOWER
+                elif rule == RULE_UPPER:
+                    code = S.JOINT_LIMIT_UPPER
+                else:
+                    code = S.COLLISION
+                t_stop = t
+                observe_stage(spec, fp, ip, ws, q, xs_d[k + 1], x, e, beta)
+                log_t[rows] = t + dt
+                log_q[rows] = q
+                log_qd[rows] = qd
+                log_beta[rows] = beta
+                log_x[rows] = x
+                log_x_d[rows] = xs_d[k + 1]
+                log_e[rows] = e
+                rows += 1
+                break
+    return rows, code, joint, value, t_stop, distance
+
+
+@functools.cache
+def specialised_loop(spec: str) -> Any:
+    """:func:`run_loop` specialised to ``spec`` (control.dispatch): a compiled function of
+    run_loop's other arguments. One per spec and process; numba caches its
+    machine code on disk under the spec (a closure's cache key holds the values
+    it captures), so a later process loads it instead of compiling."""
+
+    @njit(cache=True, error_model="numpy")
+    def run(  # type: ignore[no-untyped-def]
+        fp, ip, mem, ws, out, plant_fp, plant_ee, plant_friction, dynamic, substeps,
+        shared_frames, q, qd, xs_d, xds_d, dt, steps, monitor, monitor_flags, log_t, log_q,
+        log_qd, log_qd_ref, log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
+    ):
+        return run_loop(
+            spec,
+            fp, ip, mem, ws, out, plant_fp, plant_ee, plant_friction, dynamic, substeps,
+            shared_frames, q, qd, xs_d, xds_d, dt, steps, monitor, monitor_flags, log_t, log_q,
+            log_qd, log_qd_ref, log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
+        )
+
+    return run
