@@ -13,6 +13,14 @@ kernel (methods.kernel contract) named by module and name, with a hash of
 its source so that an edited kernel is compiled afresh rather than found in a
 stale cache entry; ``d1`` when the subtasks have a distance block (obstacles,
 self-collision), ``c1`` when the safety monitor checks contacts.
+
+The kernel part may instead be ``*`` (:data:`GENERIC`): the compiled loop takes
+the kernel as a first-class function argument of type :data:`KERNEL` and is
+compiled once for every method (a run is thousands of steps, so the
+~0.1 ms it takes to pass a function from Python is nothing), while the
+real-time step, called from Python at every step, names its kernel in the
+spec. Either way a kernel is compiled only when a run uses it, once, as a
+function of its own that every path shares.
 """
 
 from __future__ import annotations
@@ -30,7 +38,26 @@ from numba.extending import overload
 
 from selfmotion.core.errors import SelfmotionError
 
-__all__ = ["Spec", "kernel_key", "literal_spec", "make_spec", "parse_spec", "resolve_stage"]
+__all__ = [
+    "GENERIC",
+    "KERNEL",
+    "KERNEL_SIGNATURE",
+    "Spec",
+    "kernel_key",
+    "literal_spec",
+    "make_spec",
+    "parse_spec",
+    "resolve_stage",
+]
+
+_V = types.float64[::1]
+_M = types.float64[:, ::1]
+KERNEL_SIGNATURE = types.int64(_V, _V, _V, _V, _V, _M, _M, _V, _M, _V, types.float64, _V, _V, _V)
+"""The methods.kernel contract as a numba signature: (p, mem, ws, q, qd, jac, axes, beta,
+grad, v, dt, qd_ref, w, e_n) -> status, every array C-contiguous float64."""
+KERNEL = types.FunctionType(KERNEL_SIGNATURE)
+"""A kernel passed as a first-class function (the compiled loop's argument)."""
+GENERIC = "*"
 
 
 @dataclass(frozen=True)
@@ -41,6 +68,11 @@ class Spec:
     name: str
     distance: bool
     contact: bool
+
+    @property
+    def generic(self) -> bool:
+        """The kernel is an argument (:data:`KERNEL`), not named by the spec."""
+        return self.module == GENERIC
 
     def kernel(self) -> Any:
         """The method's kernel the spec names."""
@@ -72,12 +104,15 @@ def kernel_key(kernel: Any) -> str:
 
 
 def make_spec(kernel: Any, distance: bool, contact: bool) -> str:
-    """The spec string of a run (module docstring)."""
-    return f"{kernel_key(kernel)}|d{int(distance)}|c{int(contact)}"
+    """The spec string of a run (module docstring); ``kernel`` None for :data:`GENERIC`."""
+    head = GENERIC if kernel is None else kernel_key(kernel)
+    return f"{head}|d{int(distance)}|c{int(contact)}"
 
 
 def parse_spec(spec: str) -> Spec:
     head, d, c = spec.split("|")
+    if head == GENERIC:
+        return Spec(GENERIC, "", d == "d1", c == "c1")
     module, rest = head.split(":")
     return Spec(module, rest.split("@")[0], d == "d1", c == "c1")
 
@@ -91,6 +126,7 @@ def literal_spec(spec: Any) -> Spec | None:
 
 def resolve_stage(
     spec: str,
+    kernel: Any,
     p: np.ndarray,
     mem: np.ndarray,
     ws: np.ndarray,
@@ -106,22 +142,29 @@ def resolve_stage(
     w: np.ndarray,
     e_n: np.ndarray,
 ) -> int:
-    """qd_ref, w, e_n of the kernel ``spec`` names (methods.kernel contract); a status code.
+    """qd_ref, w, e_n of the kernel ``spec`` names, or of ``kernel`` (a :data:`KERNEL`)
+    when the spec is generic (methods.kernel contract); a status code.
 
-    Compiled code only: the overload below chooses the kernel when the caller
+    Compiled code only: the overload below chooses the call when the caller
     is compiled, so no other method's kernel is typed or compiled.
     """
     raise SelfmotionError("resolve_stage runs only inside compiled code")
 
 
 @overload(resolve_stage, prefer_literal=True)
-def _resolve_stage(spec, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
+def _resolve_stage(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]  # noqa: E501
     s = literal_spec(spec)
     if s is None:
         return None
-    kernel = s.kernel()
+    if s.generic:
 
-    def impl(spec, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
-        return kernel(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)
+        def call(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]  # noqa: E501
+            return kernel(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)
+
+        return call
+    named = s.kernel()
+
+    def impl(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]  # noqa: E501
+        return named(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)
 
     return impl

@@ -181,7 +181,7 @@ def control_step(
     """
     literally(spec)
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], ip[P.I_N])
-    return control_step_on(spec, chain, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
+    return control_step_on(spec, 0, chain, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
 
 
 # Inlined into its callers (control_step, the compiled loop): a numba call
@@ -190,6 +190,7 @@ def control_step(
 @njit(cache=True, inline="always", error_model="numpy")
 def control_step_on(
     spec: str,
+    kernel: Any,
     chain: ch.ChainArrays,
     fp: np.ndarray,
     ip: np.ndarray,
@@ -203,7 +204,10 @@ def control_step_on(
     dt: float,
     dynamic: bool,
 ) -> int:
-    """:func:`control_step` on the controller's chain already unpacked (the compiled loop)."""
+    """:func:`control_step` on the controller's chain already unpacked (the compiled loop).
+
+    ``kernel`` is the method's kernel as a first-class function when ``spec`` is
+    generic (control.dispatch), else unused (the spec names the kernel)."""
     n = ip[P.I_N]
     nb = ip[P.I_NB]
     tau, qd_cmd, w, e_n, x, e, beta = output_views(out, n, nb)
@@ -236,7 +240,7 @@ def control_step_on(
     subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, rest, cws)
     p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
     code = resolve_stage(
-        spec, p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
+        spec, kernel, p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
     )
     ok = code == S.OK
     if not ok:

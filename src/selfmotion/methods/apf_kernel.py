@@ -182,7 +182,11 @@ def _null_error(jac: np.ndarray, ws: np.ndarray, po: int, no: int, go: int, qd: 
     _apply_n(jac, ws, po, no, ws, do, e_n, 0, False, loops)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+# Not inlined: one compiled function shared by the compiled loop (which calls it
+# through a function pointer), the real-time step and the Python resolver, so a
+# cold start compiles it once; inlining it saved ~0.1 us a step but copied it
+# into every caller's compile.
+@njit(cache=True, error_model="numpy")
 def resolve_apf(
     p: np.ndarray,
     mem: np.ndarray,

@@ -62,36 +62,36 @@ def is_cached(dispatcher: Any) -> bool:
 
 
 def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
-    """The top-level compiled functions a run of ``methods`` on ``path`` calls (their callees
-    are compiled into them): on the compiled loop, the loop specialised to each
-    method's kernel (no scene); on the Python loop, the APF kernel and (41)."""
+    """The compiled functions a run of ``methods`` on ``path`` calls (their callees are
+    compiled into them): on the compiled loop, the loop (no scene) and each
+    method's kernel; on the Python loop, the APF kernel and (41)."""
     if path == "compiled":
         from selfmotion.sim.compiled_loop import specialised_loop
 
-        return [specialised_loop(spec) for spec in loop_specs(methods)]
+        return [specialised_loop(False, False), *method_kernels(methods)]
     from selfmotion.control.stages import matrix_y_phi
     from selfmotion.methods.apf_kernel import resolve_apf
 
     return [resolve_apf, matrix_y_phi]  # the APF resolver and the torque law (41)
 
 
-def loop_specs(methods: Sequence[str]) -> list[str]:
-    """The specs (control.dispatch) of the compiled loop for ``methods`` on the paper's arm,
-    without a scene; methods without a compiled form are left out."""
+def method_kernels(methods: Sequence[str]) -> list[Any]:
+    """The kernels (methods.kernel) of ``methods`` on the paper's arm; methods without a
+    compiled form are left out."""
     from selfmotion.control.build import build_controller
     from selfmotion.control.pack import pack_controller
     from selfmotion.scenarios.paper import paper_scenario
 
     scenario = paper_scenario()
-    specs: list[str] = []
+    kernels: list[Any] = []
     for name in methods:
         try:
             packed = pack_controller(build_controller(scenario, name))
         except Exception:  # a method that needs an extra, or a user's: no note for it
             continue
-        if not isinstance(packed, str) and packed.spec() not in specs:
-            specs.append(packed.spec())
-    return specs
+        if not isinstance(packed, str) and packed.kernel not in kernels:
+            kernels.append(packed.kernel)
+    return kernels
 
 
 def cold(path: Path_ = "compiled", methods: Sequence[str] = PAPER_METHODS) -> bool:

@@ -128,7 +128,7 @@ def simulate_compiled(
     """
     from selfmotion.control.step import output_size
     from selfmotion.core.interrupts import deferred_sigint
-    from selfmotion.sim.compiled_loop import M_CONTACT, specialised_loop
+    from selfmotion.sim.compiled_loop import M_CONTACT, loop_for
 
     pc = setup.controller
     n, nb = pc.n, pc.n_beta
@@ -149,7 +149,7 @@ def simulate_compiled(
         ]
     )
     bounds, flags = monitor_vectors(mon, n, bounds)
-    run_loop = specialised_loop(pc.spec(contact=bool(flags[M_CONTACT])))
+    run_loop = loop_for(pc.distance, bool(flags[M_CONTACT]))
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
     pp = setup.plant
@@ -159,6 +159,7 @@ def simulate_compiled(
     # once (a cold compile takes over a minute).
     with deferred_sigint(patience=2):
         rows, code, joint, value, t_stop, distance = run_loop(
+            pc.kernel,
             pc.fp,
             pc.ip,
             mem,

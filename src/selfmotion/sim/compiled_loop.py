@@ -21,11 +21,11 @@ import functools
 from typing import Any
 
 import numpy as np
-from numba import literally, njit
+from numba import literally, njit, types
 from numba.extending import overload
 
 from selfmotion.control import pack as P
-from selfmotion.control.dispatch import literal_spec
+from selfmotion.control.dispatch import KERNEL, literal_spec, make_spec
 from selfmotion.control.stages import plant_substep
 from selfmotion.control.step import (
     control_step_on,
@@ -109,6 +109,7 @@ def _contact_distances(spec, monitor, flags, q, mws, d):  # type: ignore[no-unty
 @njit(cache=True, error_model="numpy")
 def run_loop(
     spec: str,
+    kernel: Any,
     fp: np.ndarray,
     ip: np.ndarray,
     mem: np.ndarray,
@@ -197,7 +198,7 @@ def run_loop(
     h = dt / substeps
     for k in range(steps + 1):
         t = k * dt
-        code = control_step_on(spec, chain, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic)
+        code = control_step_on(spec, kernel, chain, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic)
         # the log row element by element: a row view (log_q[rows] = q) costs
         # numba more than the copy itself at this size
         log_t[rows] = t
@@ -290,24 +291,52 @@ def run_loop(
     return rows, code, joint, value, t_stop, distance
 
 
+_V = types.float64[::1]
+_M = types.float64[:, ::1]
+_I = types.int64[::1]
+LOOP_SIGNATURE = types.Tuple(
+    (types.int64, types.int64, types.int64, types.float64, types.float64, types.float64)
+)(
+    KERNEL, _V, _I, _V, _V, _V,  # kernel, fp, ip, mem, ws, out
+    _V, types.int64, _V, types.boolean, types.int64, types.boolean,  # the plant
+    _V, _V, _M, _M, types.float64, types.int64,  # q, qd, xs_d, xds_d, dt, steps
+    _V, _I,  # monitor, monitor_flags
+    _V, _M, _M, _M, _M, _M, _M, _M, _M, _M, _M,  # the log: t, q, ..., e_n
+)  # fmt: skip
+"""run_loop's arguments after the spec, the kernel first (control.dispatch.KERNEL)."""
+
+
 @functools.cache
-def specialised_loop(spec: str) -> Any:
-    """:func:`run_loop` specialised to ``spec`` (control.dispatch): a compiled function of
-    run_loop's other arguments. One per spec and process; numba caches its
-    machine code on disk under the spec (a closure's cache key holds the values
-    it captures), so a later process loads it instead of compiling."""
+def specialised_loop(distance: bool, contact: bool) -> Any:
+    """:func:`run_loop` for runs with or without a distance block and the contact rule:
+    a compiled function of the kernel (a first-class function, control.dispatch)
+    and run_loop's other arguments. Every method shares it, so it is compiled
+    once (per variant) and cached on disk; a method's own kernel is compiled
+    when a run first uses it."""
+    spec = make_spec(None, distance, contact)
 
     @njit(cache=True, error_model="numpy")
     def run(  # type: ignore[no-untyped-def]
-        fp, ip, mem, ws, out, plant_fp, plant_ee, plant_friction, dynamic, substeps,
+        kernel, fp, ip, mem, ws, out, plant_fp, plant_ee, plant_friction, dynamic, substeps,
         shared_frames, q, qd, xs_d, xds_d, dt, steps, monitor, monitor_flags, log_t, log_q,
         log_qd, log_qd_ref, log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
     ):
         return run_loop(
-            spec,
+            spec, kernel,
             fp, ip, mem, ws, out, plant_fp, plant_ee, plant_friction, dynamic, substeps,
             shared_frames, q, qd, xs_d, xds_d, dt, steps, monitor, monitor_flags, log_t, log_q,
             log_qd, log_qd_ref, log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
-        )
+        )  # fmt: skip
 
+    return run
+
+
+@functools.cache
+def loop_for(distance: bool, contact: bool) -> Any:
+    """:func:`specialised_loop` compiled (or loaded from the cache) for
+    :data:`LOOP_SIGNATURE` and closed to other signatures, so the kernel argument
+    is always a first-class function (one machine code for every method)."""
+    run = specialised_loop(distance, contact)
+    run.compile(LOOP_SIGNATURE)
+    run.disable_compile()
     return run
