@@ -1,0 +1,138 @@
+"""The 3-D scene of a :class:`Recording` on a viser server: arms, paths, obstacles.
+
+The first track's arm is opaque (blue); a second track's arm is translucent
+(orange). Each arm shape is a scene frame whose pose is updated per frame;
+its children (cylinder and end spheres of a capsule, a mesh, ...) never change.
+The desired path is green, each track's actual hand path has its arm's colour,
+and with a scene the closest arm-obstacle segment of the first track is a red line.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from selfmotion.viewer.geometry import ArmShapes, Shape
+from selfmotion.viewer.recording import Recording
+
+__all__ = ["ARM_COLOURS", "SceneView", "add_arm"]
+
+ARM_COLOURS = ((60, 110, 200), (240, 140, 0))
+ARM_OPACITY = (None, 0.35)
+DESIRED = (30, 160, 60)
+
+
+def _segments(points: np.ndarray) -> np.ndarray:
+    return np.stack([points[:-1], points[1:]], axis=1) if points.shape[0] > 1 else np.zeros(
+        (0, 2, 3)
+    )
+
+
+def _shape(server: Any, name: str, s: Shape, colour: tuple[int, int, int],
+           opacity: float | None) -> None:  # fmt: skip
+    sc = server.scene
+    kw: dict[str, Any] = {"color": colour, "opacity": opacity}
+    if s.kind in ("capsule", "cylinder"):
+        sc.add_cylinder(f"{name}/body", radius=s.radius, height=s.length, **kw)
+        if s.kind == "capsule":
+            for end, z in (("a", -0.5), ("b", 0.5)):
+                sc.add_icosphere(f"{name}/{end}", radius=s.radius, subdivisions=2,
+                                 position=(0.0, 0.0, z * s.length), **kw)  # fmt: skip
+    elif s.kind == "sphere":
+        sc.add_icosphere(f"{name}/body", radius=s.radius, subdivisions=2, **kw)
+    elif s.kind == "box":
+        sc.add_box(f"{name}/body", dimensions=s.size, **kw)
+    elif s.kind == "mesh" and s.faces.size:
+        sc.add_mesh_simple(f"{name}/body", vertices=s.vertices.astype(np.float32),
+                           faces=s.faces.astype(np.uint32), **kw)  # fmt: skip
+
+
+def add_arm(server: Any, arm: ArmShapes, prefix: str, colour: tuple[int, int, int],
+            opacity: float | None = None) -> list[Any]:  # fmt: skip
+    """One frame node per arm shape under ``prefix`` (their poses are set later)."""
+    nodes = []
+    for i, s in enumerate(arm.shapes):
+        name = f"{prefix}/s{i}"
+        nodes.append(server.scene.add_frame(name, show_axes=False))
+        _shape(server, name, s, colour, opacity)
+    return nodes
+
+
+class SceneView:
+    """Scene nodes for ``rec`` on ``server`` (a ``viser.ViserServer``)."""
+
+    def __init__(self, server: Any, rec: Recording) -> None:
+        self.server = server
+        self.rec = rec
+        self.arms: list[list[Any]] = []
+        self.hands: list[Any] = []
+        self.targets: list[Any] = []
+        self.extra: list[Any] = []
+        self.closest: Any = None
+        self.tracks: list[int] = list(range(min(2, len(rec.tracks))))
+        self._build()
+
+    def _build(self) -> None:
+        sc, rec = self.server.scene, self.rec
+        sc.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1, position=(0.0, 0.0, -0.35))
+        for k, ti in enumerate(self.tracks):
+            tr = rec.tracks[ti]
+            colour, opacity = ARM_COLOURS[k], ARM_OPACITY[k]
+            self.arms.append(add_arm(self.server, rec.arm, f"/arm{k}", colour, opacity))
+            sc.add_line_segments(f"/path{k}", _segments(tr.path), colour, thickness=0.004)
+            self.hands.append(sc.add_icosphere(f"/hand{k}", radius=0.015, color=colour))
+        first = rec.tracks[self.tracks[0]]
+        sc.add_line_segments("/desired", _segments(first.path_d), DESIRED, thickness=0.004)
+        self.targets.append(sc.add_icosphere("/target", radius=0.012, color=DESIRED))
+        for j, ob in enumerate(rec.obstacles):
+            self._obstacle(j, ob)
+        if first.closest:
+            self.closest = sc.add_line_segments(
+                "/closest", np.zeros((1, 2, 3)), (220, 30, 30), thickness=0.006
+            )
+
+    def _obstacle(self, j: int, ob: Any) -> None:
+        sc = self.server.scene
+        w, x, y, z = ob.quaternion
+        kw: dict[str, Any] = {"color": (200, 60, 60), "opacity": 0.5,
+                              "wxyz": (w, x, y, z), "position": tuple(ob.position)}  # fmt: skip
+        name = f"/obstacles/{j}"
+        if ob.kind == "sphere":
+            sc.add_icosphere(name, radius=ob.radius, **kw)
+        elif ob.kind == "box":
+            sc.add_box(name, dimensions=tuple(ob.size), **kw)
+        else:
+            sc.add_cylinder(name, radius=ob.radius, height=ob.length, **kw)
+            if ob.kind == "capsule":
+                for end, sign in (("a", -1.0), ("b", 1.0)):
+                    rot = np.asarray(ob.placement().rotation)
+                    centre = np.asarray(ob.position) + sign * 0.5 * ob.length * rot[:, 2]
+                    sc.add_icosphere(f"{name}{end}", radius=ob.radius, color=(200, 60, 60),
+                                     opacity=0.5, position=tuple(centre))  # fmt: skip
+
+    def show(self, frame: int) -> None:
+        """Put every moving node at ``frame``."""
+        rec = self.rec
+        with self.server.atomic():
+            for k, ti in enumerate(self.tracks):
+                tr = rec.tracks[ti]
+                f = min(frame, tr.frames - 1)
+                poses = tr.poses[f]
+                for node, pose in zip(self.arms[k], poses, strict=True):
+                    node.wxyz = pose[:4]
+                    node.position = pose[4:]
+                if np.isfinite(tr.x[f]).all():
+                    self.hands[k].position = tr.x[f]
+            first = rec.tracks[self.tracks[0]]
+            f = min(frame, first.frames - 1)
+            if np.isfinite(first.x_d[f]).all():
+                self.targets[0].position = first.x_d[f]
+            if self.closest is not None:
+                c = first.closest[f]
+                if c is not None:
+                    self.closest.points = np.array([[c[0], c[1]]], dtype=np.float32)
+
+    def remove(self) -> None:
+        """Take every node of this scene off the server."""
+        self.server.scene.reset()
