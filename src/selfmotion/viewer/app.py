@@ -47,6 +47,9 @@ def quiet_server(host: str, port: int) -> Any:
 
     with contextlib.redirect_stdout(io.StringIO()):
         server = viser.ViserServer(host=host, port=port, verbose=False)
+    # no shadows: in a software-rendered browser (no GPU) they halve the frame rate
+    server.scene.configure_default_lights(enabled=True, cast_shadow=False)
+    server.scene.configure_environment_map(None)  # image-based lighting costs the most
     server.initial_camera.position = (1.6, -1.4, 1.1)
     server.initial_camera.look_at = (0.0, 0.0, 0.35)
     return server

@@ -119,8 +119,7 @@ def _viewer_main(spec: str, slot_name: str, n: int, n_beta: int, host: str, port
             last_seq, s = got
             poses = arm.poses(s["q"])
             with server.atomic():
-                for node, pose in zip(nodes, poses, strict=True):
-                    node.wxyz, node.position = pose[:4], pose[4:]
+                nodes.set(poses)
                 if np.isfinite(s["x"]).all():
                     hand.position = s["x"]
                 if np.isfinite(s["x_d"]).all():

@@ -16,7 +16,7 @@ import numpy as np
 from selfmotion.viewer.geometry import ArmShapes, Shape
 from selfmotion.viewer.recording import Recording
 
-__all__ = ["ARM_COLOURS", "SceneView", "add_arm"]
+__all__ = ["ARM_COLOURS", "ArmNodes", "SceneView", "add_arm"]
 
 ARM_COLOURS = ((60, 110, 200), (240, 140, 0))
 ARM_OPACITY = (None, 0.35)
@@ -32,7 +32,8 @@ def _segments(points: np.ndarray) -> np.ndarray:
 def _shape(server: Any, name: str, s: Shape, colour: tuple[int, int, int],
            opacity: float | None) -> None:  # fmt: skip
     sc = server.scene
-    kw: dict[str, Any] = {"color": colour, "opacity": opacity}
+    kw: dict[str, Any] = {"color": colour, "opacity": opacity, "cast_shadow": False,
+                          "receive_shadow": False}  # fmt: skip
     if s.kind in ("capsule", "cylinder"):
         sc.add_cylinder(f"{name}/body", radius=s.radius, height=s.length, **kw)
         if s.kind == "capsule":
@@ -48,15 +49,87 @@ def _shape(server: Any, name: str, s: Shape, colour: tuple[int, int, int],
                            faces=s.faces.astype(np.uint32), **kw)  # fmt: skip
 
 
+class ArmNodes:
+    """An arm on the server: every capsule body and cylinder in ONE batched
+    cylinder mesh, every sphere (capsule ends included) in one batched sphere
+    mesh, boxes and meshes as frame nodes. A frame then costs the browser two
+    instance-array updates instead of one pose message per shape (measured:
+    the per-node updates held software-rendered Chromium to ~3 frames/s)."""
+
+    def __init__(self, server: Any, arm: ArmShapes, prefix: str, colour: tuple[int, int, int],
+                 opacity: float | None = None) -> None:  # fmt: skip
+        import trimesh
+
+        self.arm = arm
+        self.cyl: list[tuple[int, float, float]] = []  # (shape, radius, length)
+        self.sph: list[tuple[int, float, float]] = []  # (shape, radius, offset along z)
+        self.other: list[tuple[int, Any]] = []
+        for i, s in enumerate(arm.shapes):
+            if s.kind in ("capsule", "cylinder"):
+                self.cyl.append((i, s.radius, s.length))
+                if s.kind == "capsule":
+                    self.sph += [(i, s.radius, -0.5 * s.length), (i, s.radius, 0.5 * s.length)]
+            elif s.kind == "sphere":
+                self.sph.append((i, s.radius, 0.0))
+            else:
+                name = f"{prefix}/s{i}"
+                self.other.append((i, server.scene.add_frame(name, show_axes=False)))
+                _shape(server, name, s, colour, opacity)
+        kw: dict[str, Any] = {"batched_colors": colour, "opacity": opacity,
+                              "cast_shadow": False, "receive_shadow": False}  # fmt: skip
+        self.cyl_node = self.sph_node = None
+        zero = self._instances(np.tile([1.0, 0, 0, 0, 0, 0, 0], (len(arm.shapes), 1)))
+        if self.cyl:
+            unit = trimesh.creation.cylinder(radius=1.0, height=1.0, sections=24)
+            self.cyl_node = server.scene.add_batched_meshes_simple(
+                f"{prefix}/cylinders", unit.vertices.astype(np.float32),
+                unit.faces.astype(np.uint32), zero[0][0], zero[0][1], batched_scales=zero[0][2],
+                lod="off", **kw)  # fmt: skip
+        if self.sph:
+            unit = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+            self.sph_node = server.scene.add_batched_meshes_simple(
+                f"{prefix}/spheres", unit.vertices.astype(np.float32),
+                unit.faces.astype(np.uint32), zero[1][0], zero[1][1], batched_scales=zero[1][2],
+                lod="off", **kw)  # fmt: skip
+
+    def _instances(self, poses: np.ndarray) -> list[tuple[np.ndarray, ...]]:
+        """(wxyz, position, scale) arrays of the cylinder and the sphere batch."""
+        out = []
+        rots = [_rotation(p[:4]) for p in poses]
+        cyl_w = np.array([poses[i, :4] for i, _, _ in self.cyl]).reshape(-1, 4)
+        cyl_p = np.array([poses[i, 4:] for i, _, _ in self.cyl]).reshape(-1, 3)
+        cyl_s = np.array([(r, r, L) for _, r, L in self.cyl]).reshape(-1, 3)
+        out.append((cyl_w, cyl_p, cyl_s))
+        sph_w = np.tile([1.0, 0.0, 0.0, 0.0], (len(self.sph), 1))
+        sph_p = np.array([poses[i, 4:] + z * rots[i][:, 2] for i, _, z in self.sph]).reshape(-1, 3)
+        sph_s = np.array([(r, r, r) for _, r, _ in self.sph]).reshape(-1, 3)
+        out.append((sph_w, sph_p, sph_s))
+        return out
+
+    def set(self, poses: np.ndarray) -> None:
+        """Put the arm at ``poses`` ((shapes, 7) rows of ArmShapes.poses)."""
+        (cw, cp, _), (sw, sp, _) = self._instances(poses)
+        if self.cyl_node is not None:
+            self.cyl_node.batched_wxyzs, self.cyl_node.batched_positions = cw, cp
+        if self.sph_node is not None:
+            self.sph_node.batched_wxyzs, self.sph_node.batched_positions = sw, sp
+        for i, node in self.other:
+            node.wxyz, node.position = poses[i, :4], poses[i, 4:]
+
+
+def _rotation(wxyz: np.ndarray) -> np.ndarray:
+    w, x, y, z = wxyz
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])  # fmt: skip
+
+
 def add_arm(server: Any, arm: ArmShapes, prefix: str, colour: tuple[int, int, int],
-            opacity: float | None = None) -> list[Any]:  # fmt: skip
-    """One frame node per arm shape under ``prefix`` (their poses are set later)."""
-    nodes = []
-    for i, s in enumerate(arm.shapes):
-        name = f"{prefix}/s{i}"
-        nodes.append(server.scene.add_frame(name, show_axes=False))
-        _shape(server, name, s, colour, opacity)
-    return nodes
+            opacity: float | None = None) -> ArmNodes:  # fmt: skip
+    """The arm's nodes under ``prefix`` (their poses are set with ``.set(poses)``)."""
+    return ArmNodes(server, arm, prefix, colour, opacity)
 
 
 class SceneView:
@@ -65,7 +138,7 @@ class SceneView:
     def __init__(self, server: Any, rec: Recording) -> None:
         self.server = server
         self.rec = rec
-        self.arms: list[list[Any]] = []
+        self.arms: list[ArmNodes] = []
         self.hands: list[Any] = []
         self.targets: list[Any] = []
         self.extra: list[Any] = []
@@ -118,10 +191,7 @@ class SceneView:
             for k, ti in enumerate(self.tracks):
                 tr = rec.tracks[ti]
                 f = min(frame, tr.frames - 1)
-                poses = tr.poses[f]
-                for node, pose in zip(self.arms[k], poses, strict=True):
-                    node.wxyz = pose[:4]
-                    node.position = pose[4:]
+                self.arms[k].set(tr.poses[f])
                 if np.isfinite(tr.x[f]).all():
                     self.hands[k].position = tr.x[f]
             first = rec.tracks[self.tracks[0]]
