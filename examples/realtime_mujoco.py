@@ -28,7 +28,12 @@ runs into the q1 limit at ~0.53 s on it, as in docs/experiment.md.
 ``selfmotion experiment`` closes K r in a fast inner servo instead
 (``--velocity-loop analog``, its default).
 
-    python examples/realtime_mujoco.py [--t-final S]
+    python examples/realtime_mujoco.py [--t-final S] [--view] [--port P]
+
+``--view`` streams the loop into the browser viewer (selfmotion.viewer.LiveViewer,
+``pip install 'selfmotion[view]'``): a separate process shows the latest state at
+30 Hz; the loop only hands it a copy of the state 30 times a second
+(docs/viewer.md has the measured cost on the step time).
 """
 
 from __future__ import annotations
@@ -58,7 +63,7 @@ class TorqueCommand:
     tau: np.ndarray
 
 
-def main(t_final: float = 2.0) -> None:
+def main(t_final: float = 2.0, view: bool = False, port: int = 8080) -> None:
     dt = 1.0 / RATE_HZ
     scenario = paper_scenario(dt=dt).with_(t_final=t_final)
     robot = scenario.robot
@@ -73,21 +78,36 @@ def main(t_final: float = 2.0) -> None:
     plant.reset(scenario.q0, scenario.qd0)
     rc.reset(scenario.q0)
 
+    viewer = None
+    if view:
+        from selfmotion.viewer import LiveViewer
+
+        path = np.array([scenario.trajectory(t)[0] for t in np.linspace(0.0, t_final, 400)])
+        viewer = LiveViewer("wam", n=robot.n, n_beta=rc.n_beta, port=port, desired=path)
+        print(f"live viewer: open {viewer.url}", flush=True)
+
     steps = round(t_final / dt)
     compute = np.zeros(steps)
+    loop = np.zeros(steps)  # the whole period's work: read, step, push, apply, check
     stop = None
     t = 0.0
     for k in range(steps):
         t = k * dt
+        begin = time.perf_counter()
         q, qd = plant.q, plant.qd  # what the encoders report
         x_d, xd_d = scenario.trajectory(t)
         start = time.perf_counter()
         tau = rc.step(t, q, qd, x_d, xd_d)
         compute[k] = time.perf_counter() - start
+        if viewer is not None:  # never blocks; copies 30 times a second
+            viewer.push(t, q, x=rc.x, x_d=x_d, tau=tau, w=rc.w, e=rc.e, beta=rc.beta)
         plant.apply(TorqueCommand(tau), dt)  # type: ignore[arg-type]
         stop = safety.check(t, q, t + dt, plant.q, tau)
+        loop[k] = time.perf_counter() - begin
         if stop is not None:
             break
+    if viewer is not None:
+        viewer.close()
     x = robot.kinematics(plant.true_q).x
     error = np.linalg.norm(scenario.trajectory(t + dt)[0] - x)
     used = compute[1 : k + 1] * 1e6 if k >= 1 else compute[:1] * 1e6  # after the first call
@@ -98,9 +118,19 @@ def main(t_final: float = 2.0) -> None:
         f"controller step (after the first): median {np.median(used):.0f} us, "
         f"max {used.max():.0f} us of the {dt * 1e6:.0f} us period"
     )
+    whole = loop[1 : k + 1] * 1e6 if k >= 1 else loop[:1] * 1e6
+    misses = int((whole > dt * 1e6).sum())
+    print(
+        f"loop body (step, push, plant, safety): median {np.median(whole):.1f} us, "
+        f"p99 {np.percentile(whole, 99):.1f} us, {misses} over the {dt * 1e6:.0f} us period"
+        + (" (viewer attached)" if view else "")
+    )
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--t-final", type=float, default=2.0, help="run length in s (default 2)")
-    main(parser.parse_args().t_final)
+    parser.add_argument("--view", action="store_true", help="stream the loop into the viewer")
+    parser.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    args = parser.parse_args()
+    main(args.t_final, args.view, args.port)

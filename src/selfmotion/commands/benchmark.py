@@ -247,6 +247,7 @@ def run(args: argparse.Namespace) -> int:
     print((out / "summary.md").read_text())
     print(json.dumps({"wall_time_s": round(result.wall_time, 1)}))
     print("wrote " + ", ".join(str(p) for p in written))
+    print(f"view the runs: selfmotion view {out}")
     if result.interrupted:
         print(f"selfmotion: interrupted: wrote the {len(result.rows)} of {result.total} runs "
               f"that had finished (continue with --resume)", file=sys.stderr)

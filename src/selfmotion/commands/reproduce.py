@@ -94,4 +94,5 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"wrote {out}/fig4a.png, fig4b.png, fig5.png, weights.png{scene}, summary.json, summary.md"
     )
+    print(f"view the runs: selfmotion view {out}")
     return 0
