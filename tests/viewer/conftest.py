@@ -76,7 +76,8 @@ def bench_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("bench") / "bench"
     cmd = [sys.executable, "-m", "selfmotion.cli", "benchmark", "--scenarios", "2",
            "--t-final", "0.1", "--workers", "1", "--no-feasibility", "--loop", "python",
-           "--no-progress", "--controllers", "conventional", "proposed", "--out", str(out)]  # fmt: skip
+           "--no-progress", "--controllers", "conventional", "proposed",
+           "--out", str(out)]  # fmt: skip
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     return out

@@ -19,10 +19,10 @@ from tests.viewer.conftest import sweep_log
 
 pytest.importorskip("viser")
 pytest.importorskip("playwright")
-from PIL import Image  # noqa: E402
+from PIL import Image
 
-from selfmotion.viewer.app import ViewerApp  # noqa: E402
-from selfmotion.viewer.loader import load_path  # noqa: E402
+from selfmotion.viewer.app import ViewerApp
+from selfmotion.viewer.loader import load_path
 
 pytestmark = pytest.mark.slow
 SHOTS = Path(os.environ.get("SELFMOTION_VIEW_SHOTS", "")) if os.environ.get(
@@ -42,7 +42,7 @@ def _not_blank(img: np.ndarray) -> None:
 
 def _arm_pixels(img: np.ndarray) -> np.ndarray:
     """Pixels of the blue arm (60, 110, 200 shaded): blue clearly above red."""
-    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    r, b = img[..., 0], img[..., 2]
     return (b - r > 40) & (b > 90)
 
 

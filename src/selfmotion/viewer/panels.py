@@ -48,6 +48,7 @@ def ratio_levels(ratio: FloatArray) -> list[str]:
 
 def bar(kind: str, index: int, fraction: float, level: str, label: str, value: str) -> str:
     width = 100.0 * min(max(fraction, 0.0), 1.0) if math.isfinite(fraction) else 0.0
+    width = max(width, 4.0)  # a joint at its lower limit still shows its colour
     return (
         f'<div class="sm-row"><span class="sm-lab">{label}</span>'
         f'<span class="sm-track"><span class="sm-bar" data-kind="{kind}" data-index="{index}"'

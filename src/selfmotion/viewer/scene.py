@@ -94,7 +94,7 @@ class ArmNodes:
 
     def _instances(self, poses: np.ndarray) -> list[tuple[np.ndarray, ...]]:
         """(wxyz, position, scale) arrays of the cylinder and the sphere batch."""
-        out = []
+        out: list[tuple[np.ndarray, ...]] = []
         rots = [_rotation(p[:4]) for p in poses]
         cyl_w = np.array([poses[i, :4] for i, _, _ in self.cyl]).reshape(-1, 4)
         cyl_p = np.array([poses[i, 4:] for i, _, _ in self.cyl]).reshape(-1, 3)
