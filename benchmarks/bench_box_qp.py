@@ -1,4 +1,4 @@
-"""Benchmark: step.linalg.box_qp against daqp through qpsolvers, on the same problems.
+"""Benchmark: core.linalg.box_qp against daqp through qpsolvers, on the same problems.
 
 The 1,200 random box QPs of tests/baselines/test_box_qp.py (seed 7), plus
 the QP resolver's own problems (H = J^T J + 1e-6 I on random WAM

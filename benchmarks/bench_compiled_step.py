@@ -31,7 +31,7 @@ import time
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import literally, njit
 
 from nsclock import clock_cost, now
 from selfmotion.control import pack as P
@@ -39,7 +39,6 @@ from selfmotion.control.dispatch import resolve_stage
 from selfmotion.control.realtime import RealtimeController
 from selfmotion.control.stages import hold_stage, torque_stage
 from selfmotion.control.step import checked_control_step, control_step, subtasks_stage, unpack_chain
-from selfmotion.methods.options import ControllerOptions
 from selfmotion.robot import chain as ch
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.run import run_scenario
@@ -49,6 +48,7 @@ STAGES = ("kinematics", "subtasks", "resolver", "dynamics", "control_step", "che
 
 @njit
 def _time_stages(
+    spec: str,
     fp: np.ndarray,
     ip: np.ndarray,
     mem: np.ndarray,
@@ -62,7 +62,9 @@ def _time_stages(
     calls: int,
     ns: np.ndarray,
 ) -> None:
-    """ns[s, c]: nanoseconds of stage s (STAGES order) in call c."""
+    """ns[s, c]: nanoseconds of stage s (STAGES order) in call c; ``spec`` the real-time
+    step's (control.dispatch), which names the method's kernel."""
+    literally(spec)
     n = ip[P.I_N]
     nb = ip[P.I_NB]
     ts = np.zeros(2, np.int64)
@@ -100,10 +102,10 @@ def _time_stages(
             e[r] = xs_d[k, r] - x[r]
             v[r] = xds_d[k, r] + alpha[r] * e[r]
         t2 = now(ts)
-        subtasks_stage(fp, ip, q, jac, axes, beta, grad, ws, cws)
+        subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, ws, cws)
         t3 = now(ts)
         code = resolve_stage(
-            ip[P.I_METHOD], p, smem[n + 1 :], ws, q, qd, jac, axes, beta, grad, v, dt,
+            spec, 0, p, smem[n + 1 :], ws, q, qd, jac, axes, beta, grad, v, dt,
             qd_ref, w, e_n,
         )  # fmt: skip
         t4 = now(ts)
@@ -115,9 +117,9 @@ def _time_stages(
             e, tau,
         )  # fmt: skip
         t6 = now(ts)
-        control_step(fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, True)
+        control_step(spec, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, True)
         t7 = now(ts)
-        checked_control_step(fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, True)
+        checked_control_step(spec, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, True)
         t8 = now(ts)
         ns[0, c] = t1 - t0
         ns[1, c] = t3 - t2
@@ -138,16 +140,14 @@ def _stats(us: np.ndarray) -> dict[str, float]:
 def bench_method(method: str, calls: int, runs: int) -> dict[str, Any]:
     scenario = paper_scenario()
     rt = RealtimeController(scenario, method, "dynamic")
-    kind, _, projection = method.partition("_")
-    options = ControllerOptions(projection=projection) if projection else None  # type: ignore[arg-type]
-    result = run_scenario(scenario, kind, "dynamic", options)  # type: ignore[arg-type]
+    result = run_scenario(scenario, method, "dynamic")
     log = result.log
     qs = np.ascontiguousarray(log.q)
     qds = np.ascontiguousarray(log.qd)
     xs_d = np.ascontiguousarray(log.x_d)
     xds_d = np.ascontiguousarray([scenario.trajectory(float(t))[1] for t in log.t])
     ns = np.zeros((len(STAGES), calls))
-    args = (rt._fp, rt._ip, rt._mem, rt._ws, rt._out, qs, qds, xs_d, xds_d, rt.dt)
+    args = (rt.spec, rt._fp, rt._ip, rt._mem, rt._ws, rt._out, qs, qds, xs_d, xds_d, rt.dt)
     _time_stages(*args, min(calls, 2000), ns)  # compile and warm up
     _time_stages(*args, calls, ns)
     clock = clock_cost(np.zeros(2, np.int64), 10000)
@@ -167,7 +167,7 @@ def bench_method(method: str, calls: int, runs: int) -> dict[str, Any]:
     row["realtime_step_python"] = _stats(py * 1e6)
     walls = []
     for _ in range(runs):
-        walls.append(run_scenario(scenario, kind, "dynamic", options).wall_time)  # type: ignore[arg-type]
+        walls.append(run_scenario(scenario, method, "dynamic").wall_time)
     row["run_10s_wall_s"] = {"best": min(walls), "median": statistics.median(walls)}
     row["run_status"] = str(result.status)
     return row

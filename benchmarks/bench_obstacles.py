@@ -7,7 +7,7 @@ configurations drawn uniformly within the joint limits (seeded).
 1. **Subtask evaluation per step** (microseconds per call, median / p95 / p99
    after a warm-up):
 
-   * compiled: the step's subtask stage (``step.controller.subtasks_stage``)
+   * compiled: the step's subtask stage (``control.step.subtasks_stage``)
      inside numba, each call timed by clock_gettime around it (the clock
      pair's cost subtracted), on controllers packed with (a) the paper's
      joint-limit (62) + manipulability (63) blocks, (b) those + the
@@ -37,7 +37,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import literally, njit
 
 from nsclock import clock_cost, now
 from selfmotion.control import pack as P
@@ -73,9 +73,10 @@ Q0 = np.array([0.0, 0.7, 0.0, 1.9, 0.0, 0.4, 0.0])
 
 @njit
 def _time_subtasks(
-    fp: np.ndarray, ip: np.ndarray, qs: np.ndarray, calls: int, ns: np.ndarray
+    spec: str, fp: np.ndarray, ip: np.ndarray, qs: np.ndarray, calls: int, ns: np.ndarray
 ) -> None:
     """ns[c]: nanoseconds of subtasks_stage at qs[c % rows] (frames computed before)."""
+    literally(spec)
     n = ip[P.I_N]
     nb = ip[P.I_NB]
     ts = np.zeros(2, np.int64)
@@ -91,12 +92,13 @@ def _time_subtasks(
         q = qs[c % qs.shape[0]]
         ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
         t0 = now(ts)
-        subtasks_stage(fp, ip, q, jac, axes, beta, grad, rest, cws)
+        subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, rest, cws)
         ns[c] = now(ts) - t0
 
 
 @njit
 def _time_steps(
+    spec: str,
     fp: np.ndarray,
     ip: np.ndarray,
     mem: np.ndarray,
@@ -111,12 +113,13 @@ def _time_steps(
     ns: np.ndarray,
 ) -> None:
     """ns[c]: nanoseconds of one control_step (dynamic) at state c % rows."""
+    literally(spec)
     ts = np.zeros(2, np.int64)
     rows = qs.shape[0]
     for c in range(calls):
         k = c % rows
         t0 = now(ts)
-        control_step(fp, ip, mem, ws, out, qs[k], qds[k], xs_d[k], xds_d[k], dt, True)
+        control_step(spec, fp, ip, mem, ws, out, qs[k], qds[k], xs_d[k], xds_d[k], dt, True)
         ns[c] = now(ts) - t0
 
 
@@ -161,8 +164,8 @@ def compiled_subtasks(qs: np.ndarray, calls: int, warmup: int, sc: Scenario) -> 
         packed = pack_controller(_controller(robot, subs, "gradient_projection", sc))
         assert not isinstance(packed, str), packed
         ns = np.zeros(max(calls, warmup))
-        _time_subtasks(packed.fp, packed.ip, qs, warmup, ns)
-        _time_subtasks(packed.fp, packed.ip, qs, calls, ns)
+        _time_subtasks(packed.spec(), packed.fp, packed.ip, qs, warmup, ns)
+        _time_subtasks(packed.spec(), packed.fp, packed.ip, qs, calls, ns)
         out[name] = {"betas": packed.n_beta, **_stats((ns[:calls] - clock) / 1e3)}
     return out
 
@@ -224,7 +227,7 @@ def compiled_steps(calls: int, warmup: int, sc: Scenario) -> dict[str, Any]:
             ws = workspace(packed.n, packed.n_beta)
             out = np.zeros(output_size(packed.n, packed.n_beta))
             ns = np.zeros(max(calls, warmup))
-            args = (packed.fp, packed.ip, mem, ws, out, qs, qds, xs_d, xds_d, sc.dt)
+            args = (packed.spec(), packed.fp, packed.ip, mem, ws, out, qs, qds, xs_d, xds_d, sc.dt)
             _time_steps(*args, warmup, ns)
             _time_steps(*args, calls, ns)
             res[f"{method}: {label}"] = {

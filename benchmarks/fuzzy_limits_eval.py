@@ -3,7 +3,7 @@
     python benchmarks/fuzzy_limits_eval.py [benchmark arguments ...]
 
 Registers ``fuzzy_limits_hand`` (fuzzy_limits with the hand-chosen z,
-``control.fuzzy_limits.HAND_Z``) in this process and then runs the
+``methods.fuzzy_limits.HAND_Z``) in this process and then runs the
 ``benchmark`` command with the given arguments; the local engine forks its
 workers, so they see the entry (docs/benchmark.md). Used for the table of
 docs/fuzzy.md, "fuzzy_limits": what the tuning bought.

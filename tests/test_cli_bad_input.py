@@ -201,24 +201,35 @@ def test_one_line_even_for_a_multi_line_message(capsys: pytest.CaptureFixture[st
 
 
 # ------------------------------------------------------------------- the README
-def _readme_flags() -> dict[str, set[str]]:
-    """The flags each ``selfmotion CMD [...]`` command line of the README shows."""
-    text = (ROOT / "README.md").read_text()
+def _shown_flags(doc: str) -> dict[str, set[str]]:
+    """The flags each ``selfmotion CMD [...]`` command line of ``doc`` shows."""
+    text = (ROOT / doc).read_text()
     found: dict[str, set[str]] = {}
     for m in re.finditer(r"`selfmotion (\w+) ((?:[^`])*)`", text):
         found.setdefault(m.group(1), set()).update(re.findall(r"--[a-z][a-z0-9-]*", m.group(2)))
     return found
 
 
-def test_the_readme_lists_every_flag_of_every_command() -> None:
-    parser = build_parser()
-    sub = next(a for a in parser._actions if a.dest == "command")
-    shown = _readme_flags()
-    for name, p in sub.choices.items():  # type: ignore[union-attr]
-        flags = {
+def _parser_flags() -> dict[str, set[str]]:
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    return {
+        name: {
             s for a in p._actions for s in a.option_strings if s.startswith("--") and s != "--help"
         }
+        for name, p in sub.choices.items()  # type: ignore[union-attr]
+    }
+
+
+def test_the_usage_doc_lists_every_flag_of_every_command() -> None:
+    shown = _shown_flags("docs/usage.md")
+    for name, flags in _parser_flags().items():
         assert shown.get(name, set()) == flags, (name, flags ^ shown.get(name, set()))
+
+
+def test_the_readme_shows_only_commands_and_flags_that_exist() -> None:
+    real = _parser_flags()
+    for name, flags in _shown_flags("README.md").items():
+        assert name in real and flags <= real[name], (name, flags - real.get(name, set()))
 
 
 # --------------------------------------------------- the scenario file format doc

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import runpy
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,12 @@ def load(name: str) -> dict[str, Any]:
 def test_every_example_has_a_docstring_and_a_test() -> None:
     scripts = sorted(p.stem for p in EXAMPLES.glob("*.py"))
     assert scripts == [
-        "obstacle_scene", "own_method", "own_urdf_arm", "paper_scenario", "realtime_mujoco"
+        "obstacle_scene",
+        "own_compiled_method",
+        "own_method",
+        "own_urdf_arm",
+        "paper_scenario",
+        "realtime_mujoco",
     ]
     for name in scripts:
         text = (EXAMPLES / f"{name}.py").read_text()
@@ -63,6 +69,33 @@ def test_own_method(capsys: pytest.CaptureFixture[str]) -> None:
             registry.unregister("joint_centering")
     out = capsys.readouterr().out
     assert "joint_centering: completed" in out
+
+
+@pytest.mark.slow
+def test_own_compiled_method_runs_on_the_compiled_loop_and_the_realtime_step(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # imported under its own name, as `python examples/own_compiled_method.py` is as
+    # __main__: the compiled step finds a user's kernel again by module and name
+    spec = importlib.util.spec_from_file_location(
+        "own_compiled_method", EXAMPLES / "own_compiled_method.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["own_compiled_method"] = module
+    try:
+        spec.loader.exec_module(module)
+        module.main(SHORT)  # loop="compiled" raises if the method had no compiled form
+    finally:
+        sys.modules.pop("own_compiled_method", None)
+        if "compiled_centering" in registry.names():
+            registry.unregister("compiled_centering")
+    out = capsys.readouterr().out.splitlines()
+    compiled = next(line for line in out if "compiled loop:" in line)
+    python = next(line for line in out if "python loop:" in line)
+    assert "completed" in compiled
+    assert compiled.split("final")[1] == python.split("final")[1]  # same error to 0.01 mm
+    assert any(line.startswith("real-time step: status OK") for line in out)
 
 
 def test_realtime_mujoco(capsys: pytest.CaptureFixture[str]) -> None:

@@ -101,7 +101,7 @@ def test_non_positive_weights_are_rejected(bad: float) -> None:
 
 
 def test_null_apply_equals_the_formed_projector(rng: np.random.Generator) -> None:
-    """step.linalg.null_apply_at (N x and N^T x without forming N, the compiled APF's
+    """core.linalg.null_apply_at (N x and N^T x without forming N, the compiled APF's
     loop path) against N = I - J_w+ J formed by weighted_pinv_at, on random J, W, x."""
     from selfmotion.core import linalg
 

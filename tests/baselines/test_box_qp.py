@@ -1,4 +1,4 @@
-"""step.linalg.box_qp (the QP resolver's solver) against daqp through qpsolvers.
+"""core.linalg.box_qp (the QP resolver's solver) against daqp through qpsolvers.
 
 1,200 random problems min 1/2 x^T H x + f^T x s.t. lb <= x <= ub, n = 1..10,
 in three families of H (random SPD; J^T J + 1e-6 I with J 3 x n, the QP

@@ -3,7 +3,7 @@
 States are random WAM configurations; the references are ``kernels.apf_resolve``
 as ApfResolver used it (a singular step reports the starting W and zeros) and
 ``jl.joint_limit_terms`` / ``manipulability``; the hold and torque stages
-(step.stages) against their formulas.
+(control.stages) against their formulas.
 """
 
 from __future__ import annotations
@@ -286,7 +286,7 @@ def test_subtask_kernels_into_equal_the_originals(
 def test_hold_and_torque_stages_against_the_formulas(
     wam: RobotModel, rng: np.random.Generator
 ) -> None:
-    """step.stages.hold_stage and torque_stage (41) against the formulas written in numpy."""
+    """control.stages.hold_stage and torque_stage (41) against the formulas written in numpy."""
     n, dt = wam.n, 1e-3
     cmd, acc, tau, y_phi = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for q in random_configurations(wam, rng, 20):

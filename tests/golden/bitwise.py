@@ -143,7 +143,9 @@ def snapshot(result: Any) -> dict[str, np.ndarray]:
 
 
 def digest(arrays: dict[str, np.ndarray]) -> dict[str, str]:
-    return {k: hashlib.sha256(np.ascontiguousarray(v).tobytes()).hexdigest() for k, v in arrays.items()}
+    return {
+        k: hashlib.sha256(np.ascontiguousarray(v).tobytes()).hexdigest() for k, v in arrays.items()
+    }
 
 
 def all_snapshots() -> Iterator[tuple[str, dict[str, np.ndarray]]]:

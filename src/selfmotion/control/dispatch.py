@@ -152,19 +152,19 @@ def resolve_stage(
 
 
 @overload(resolve_stage, prefer_literal=True)
-def _resolve_stage(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]  # noqa: E501
+def _resolve_stage(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
         return None
     if s.generic:
 
-        def call(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]  # noqa: E501
+        def call(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
             return kernel(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)
 
         return call
     named = s.kernel()
 
-    def impl(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]  # noqa: E501
+    def impl(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
         return named(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)
 
     return impl

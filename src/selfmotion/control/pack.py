@@ -3,7 +3,7 @@
 numba pays for every argument at a call from Python (about 60 ns per array),
 and a tuple of arrays costs as much as its items, so the compiled control
 step takes a controller as two flat vectors: ``fp`` (float64 parameters) and
-``ip`` (int64 header and codes). This module writes them; ``step.controller``
+``ip`` (int64 header and codes). This module writes them; ``control.step``
 reads them back as views (no copy, no allocation).
 
 ``ip`` header (indices below), then the subtask block kinds (one per block),
@@ -83,7 +83,7 @@ def same_kinematics(robot: RobotModel, chain: SerialChain) -> bool:
 
 def rest_size(n: int, n_beta: int) -> int:
     """Scratch left to the subtask stage after the control step's own arrays
-    (step.controller.control_step_on: jac, axes, grad, qd_ref, qdd_ref, y_phi, v,
+    (control.step.control_step_on: jac, axes, grad, qd_ref, qdd_ref, y_phi, v,
     the chain workspace)."""
     from selfmotion.core.workspace import workspace_size
     from selfmotion.robot.chain import chain_workspace_size

@@ -11,7 +11,7 @@ Any registered built-in method name works ("conventional", "proposed",
 ``mode="kinematic"`` ``step`` returns the joint-velocity command qd_ref
 (rad/s) instead, for a robot with its own velocity loop.
 
-The step is one call of the compiled control step (step.controller), the
+The step is one call of the compiled control step (control.step), the
 same code the compiled simulation loop runs, on the arm's packed model; its
 output equals ``TaskSpaceController.step`` (Pinocchio path) to round-off.
 It allocates nothing: the array it returns is the controller's own output
@@ -90,7 +90,7 @@ class RealtimeController:
         self.n_beta = packed.n_beta
         self._dynamic = mode == "dynamic"
         # fp, the memory, the scratch, the output vector and dt in one buffer
-        # (step.controller.buffer_layout); the attributes are views of it.
+        # (control.step.buffer_layout); the attributes are views of it.
         ws_size = workspace(packed.n, packed.n_beta).size
         out_size = output_size(packed.n, packed.n_beta)
         self._buf, self._ip_buf = buffer_layout(
@@ -99,7 +99,9 @@ class RealtimeController:
         ends = self._ip_buf[-BUFFER_FIELDS:-1]
         self._fp = self._buf[: ends[0]]
         self._ip = packed.ip
-        self._step_fn = realtime_step(packed.spec())
+        self.spec = packed.spec()
+        """The compiled step's specialisation key (control.dispatch): the method's kernel."""
+        self._step_fn = realtime_step(self.spec)
         self._mem = self._buf[ends[0] : ends[1]]
         self._ws = self._buf[ends[1] : ends[2]]
         self._out = self._buf[ends[2] : ends[3]]

@@ -61,7 +61,7 @@ def frames_offset(n: int, nb: int) -> int:
 
 @njit(cache=True, inline="always", error_model="numpy")
 def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
-    """Views of a packed chain (step.pack.pack_chain) as the chain kernels' tuple."""
+    """Views of a packed chain (control.pack.pack_chain) as the chain kernels' tuple."""
     o = off
     prot = fp[o : o + 9 * n].reshape((n, 3, 3))
     o += 9 * n
@@ -174,10 +174,10 @@ def control_step(
     dt: float,
     dynamic: bool,
 ) -> int:
-    """One control step at the measured (q, qd) and the task (x_d, xd_d); a step.status code.
+    """One control step at the measured (q, qd) and the task (x_d, xd_d); a core.status code.
 
-    mem is the controller's memory (step.pack), updated in place; ws is scratch
-    (step.workspace); out receives the step's signals (module docstring).
+    mem is the controller's memory (control.pack), updated in place; ws is scratch
+    (core.workspace); out receives the step's signals (module docstring).
     """
     literally(spec)
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], ip[P.I_N])

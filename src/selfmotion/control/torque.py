@@ -143,7 +143,7 @@ class TaskSpaceController:
         the coming period is qd_cmd = qd_ref + (dt/2) qdd_ref, the reference
         extrapolated to the middle of the hold interval, which removes the
         half-period delay of a zero-order hold (the loop then converges as dt^2
-        instead of dt); with "zoh" qd_cmd = qd_ref (step.stages.hold_stage).
+        instead of dt); with "zoh" qd_cmd = qd_ref (control.stages.hold_stage).
         """
         kin = self.model.kinematics(q)
         e = x_d - kin.x

@@ -2,7 +2,7 @@
 
 Small matrices (3 x 3 task space, 7 x 7 joint space): loops are faster than
 BLAS calls at this size and allocate nothing. Outputs are written into
-arguments; scratch comes from a ``ws`` vector (see step.workspace).
+arguments; scratch comes from a ``ws`` vector (see core.workspace).
 
 Where a kernel must reproduce an existing numpy formula to the last bit (the
 baselines against their golden logs), the ``*_blas`` / LAPACK-backed

@@ -123,7 +123,7 @@ class ApfResolver:
         """
         if self.weights.adaptive and getattr(self.weights, "engine", None) is None:
             return None  # a user's weight policy: the Python loop calls it
-        return KernelSpec(kernel=resolve_apf, params=self._kernel_params(n, products), memory_size=n + 1)
+        return KernelSpec(resolve_apf, self._kernel_params(n, products), n + 1)
 
     def _kernel_params(self, n: int, products: int = PRODUCTS_BLAS) -> np.ndarray:
         s = self.settings

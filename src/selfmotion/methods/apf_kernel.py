@@ -6,9 +6,9 @@ allocating nothing: the fuzzy engine is read from the packed parameter
 vector and every temporary lives in ``ws`` at a fixed offset (no array
 views on the loop path). The products go through the same BLAS calls as
 ``tests.reference_kernels.apf_resolve`` (``np.dot(a, b, out)``,
-``step.linalg.weighted_pinv_blas``), so the results are bit for bit those of
+``core.linalg.weighted_pinv_blas``), so the results are bit for bit those of
 the allocating kernel and the frozen golden logs still hold at 1e-12 (with
-loop products (``step.linalg.weighted_pinv_at``, ``matvec_at``) the last-bit differences
+loop products (``core.linalg.weighted_pinv_at``, ``matvec_at``) the last-bit differences
 grow to 1.3e-12 in tau over a 4 s closed-loop run).
 
 Parameters ``p`` (float64; ints and flags stored as floats):
@@ -24,7 +24,7 @@ p[5]  n, the number of joints the vector was built for
 p[6]  offset of the packed fuzzy engine in p (= APF_HEADER), or 0
       when not adaptive
 p[7]  products: 0 = BLAS, bit for bit tests.reference_kernels.apf_resolve (default);
-      1 = loops (step.linalg.weighted_pinv_only_at, matvec_at, and N
+      1 = loops (core.linalg.weighted_pinv_only_at, matvec_at, and N
       applied as x - J_w+ (J x) without forming it, null_apply_at):
       faster, equal to about 1e-13 but not bit for bit
 p[8:] the packed engine (``MamdaniEngine.packed``, layout
@@ -91,7 +91,7 @@ def pack_params(
 
 # The temporaries live in ws at fixed offsets (resolve_apf); the helpers take
 # (array, offset) pairs so that the loop products create no array views
-# (step.linalg's ``*_at`` kernels). The BLAS path makes its views here, for
+# (core.linalg's ``*_at`` kernels). The BLAS path makes its views here, for
 # the np.dot calls of tests.reference_kernels.apf_resolve.
 
 
@@ -139,7 +139,7 @@ def _apply_n(
     oo: int, transpose: bool, loops: bool,
 ) -> None:  # fmt: skip
     """out = N x (N^T x if transpose): on the loop path as x - J_w+ (J x) from J_w+ at ws[po:]
-    (step.linalg.null_apply_at), on the BLAS path with the N formed at ws[no:]."""
+    (core.linalg.null_apply_at), on the BLAS path with the N formed at ws[no:]."""
     n = jac.shape[1]
     if loops:
         linalg.null_apply_at(jac, ws, po, x, xo, out, oo, transpose)

@@ -37,7 +37,7 @@ def call_kernel(
     inp: ResolverInput,
     v: FloatArray,
 ) -> tuple[int, FloatArray, FloatArray, FloatArray]:
-    """Run a method kernel (step.methods contract) on ``inp``: (status, qd_ref, w, e_n).
+    """Run a method kernel (methods.kernel contract) on ``inp``: (status, qd_ref, w, e_n).
 
     The outputs and a scratch ``ws`` are allocated here, so the kernel itself
     allocates nothing; ``mem`` is updated in place.

@@ -9,14 +9,14 @@ A built-in method's velocity-level resolution is one numba kernel
   layout documented on the kernel;
 * mem: float64 (``memory_size``,), the method's memory between steps; all
   zeros after ``reset`` (a flag entry says whether a previous value exists);
-* ws: scratch (step.workspace), contents undefined on entry;
+* ws: scratch (core.workspace), contents undefined on entry;
 * q, qd (n,) rad, rad/s; jac (3, n) position Jacobian, m/rad; axes (3, n)
   joint axes in the world frame; beta (nb,), grad (nb, n): the subtask
   functions and their gradients at q; v (3,) the task velocity
   xd_d + alpha e, m/s; dt the control period, s;
 * outputs: qd_ref (n,) rad/s, w (n,) the diagonal of W used (ones for an
   unweighted method), e_n (n,) the null-space velocity error (20) or zeros;
-* returns a code of step.status (OK, SINGULAR, NO_RULE, INVALID_STATE,
+* returns a code of core.status (OK, SINGULAR, NO_RULE, INVALID_STATE,
   SOLVER_FAILED).
 
 Kernels allocate nothing (tests/alloc.py). The Python resolver object is a

@@ -18,7 +18,7 @@ limit in one step, so q never crosses a limit in kinematic mode. The posture
 term (c_p >= 0, default 0) is the optional "posture task" both libraries
 offer, pulling toward the mid-range a. The two box constraints are merged
 into one box, lb <= dq <= ub, and solved in the compiled kernel by an exact
-primal active-set method (step.linalg.box_qp; it agrees with daqp through
+primal active-set method (core.linalg.box_qp; it agrees with daqp through
 qpsolvers to 1e-9 on random problems, tests/baselines/test_box_qp.py).
 
 Obstacles (``use_clearance``, set by the benchmark for scenarios with a
@@ -68,7 +68,7 @@ from selfmotion.methods.obstacle_constraint import (
     solve_with_damper,
 )
 
-# The compiled kernel's box-QP solver (step.linalg.box_qp), the only one.
+# The compiled kernel's box-QP solver (core.linalg.box_qp), the only one.
 SOLVERS = ("active_set",)
 
 # Iteration cap of box_qp: a primal active-set method on n bounds needs about

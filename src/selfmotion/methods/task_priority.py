@@ -10,7 +10,7 @@ as the secondary task.
   of J_si = dy_i/dq (27) (j x n), and v2 = -k_h y, which drives every y_i
   toward 0, i.e. every beta_i up; J2^# = J2^T (J2 J2^T + lambda2^2 I)^-1;
 * I - J1+ J1 is the exact projector onto null(J), J1+ the SVD pseudo-inverse
-  (step.linalg.pinv_projector, numpy's pinv: singular values below 1e-15
+  (core.linalg.pinv_projector, numpy's pinv: singular values below 1e-15
   sigma_max count as zero). For full-row-rank J it equals
   I - J^T (J J^T)^-1 J; where J has lost rank it is the projector onto the
   larger null space, so the step stays defined and OK at a singularity (the

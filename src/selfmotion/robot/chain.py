@@ -382,7 +382,7 @@ def chain_dynamics(
 # reference counting and layout checks, which made the first version of
 # these kernels (views throughout) no faster than chain_dynamics; flat
 # indexing is about 10 times faster on the same arithmetic. Like the step's
-# other kernels (step.linalg), these do not check the length of ws: numba
+# other kernels (core.linalg), these do not check the length of ws: numba
 # does not bounds-check, so a ws shorter than chain_workspace_size(n) is
 # silently overrun. (A length test that raises cost about 37 % of the
 # four-kernel step time in an interleaved A/B, so the caller owns it.)

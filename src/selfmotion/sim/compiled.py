@@ -1,4 +1,4 @@
-"""The compiled simulation loop's Python side: pack the run, call step.loop.run_loop.
+"""The compiled simulation loop's Python side: pack the run, call sim.compiled_loop.run_loop.
 
 ``simulate(engine="auto")`` (sim/loop.py) takes this path when the run has a
 packed form:
@@ -6,7 +6,7 @@ packed form:
 * controller: a :class:`TaskSpaceController` (exactly that class: a subclass
   may change ``step``) whose resolver has a compiled kernel (every built-in
   method: ``kernel_spec``) and whose subtasks are joint-limit (62) and
-  manipulability (63) blocks, on a serial revolute arm (step.pack);
+  manipulability (63) blocks, on a serial revolute arm (control.pack);
 * plant: :class:`RigidBodyPlant` (any substeps, its own model) or
   :class:`KinematicPlant`;
 * monitor: :class:`SafetyMonitor`, :class:`CollisionMonitor` (when its
@@ -88,7 +88,7 @@ def prepare(
 
 
 def shares_frames(controller: PackedController, plant: PackedPlant) -> bool:
-    """Whether the plant's packed chain is the controller's (step.loop.run_loop's shared_frames)."""
+    """Whether the plant's packed chain is the controller's (run_loop's shared_frames)."""
     from selfmotion.control import pack as P
 
     start = int(controller.ip[P.I_CHAIN])
@@ -206,7 +206,7 @@ def simulate_compiled(
 def monitor_vectors(
     monitor: SafetyMonitor | None, n: int, bounds: FloatArray
 ) -> tuple[FloatArray, np.ndarray]:
-    """(monitor, monitor_flags) of step.loop.run_loop: the bounds [lower | upper |
+    """(monitor, monitor_flags) of sim.compiled_loop.run_loop: the bounds [lower | upper |
     torque limit], then for a CollisionMonitor the margin, its arm's chain and
     its distance block (one group per monitored geometry pair)."""
     from selfmotion.control.pack import pack_chain

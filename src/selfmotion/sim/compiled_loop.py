@@ -1,12 +1,12 @@
 """The compiled simulation loop: a short loop over the step's stages.
 
 Per control step k (t = k dt), as the Python loop (sim/loop.py): the control
-step (step.controller.control_step) at the measured state, the log row, then
-``substeps`` implicit plant substeps (step.stages.plant_substep) on the
+step (control.step.control_step) at the measured state, the log row, then
+``substeps`` implicit plant substeps (control.stages.plant_substep) on the
 plant's own model (or q += dt qd_cmd in kinematic mode), then the safety
 rules (sim.safety.check_step). A run ends at t_final, at the first step that
 is not OK, or at the first safety stop, whose terminal row records the state
-reached (step.controller.observe_stage).
+reached (control.step.observe_stage).
 
 The collision rule (sim.safety.CollisionMonitor) rides in the monitor
 vectors: monitor = [lower (n) | upper (n) | torque limit (n) | margin (1) |
@@ -149,7 +149,7 @@ def run_loop(
     instead of computing them again (the same numbers).
 
     monitor, monitor_flags: the module docstring. Returns (rows, code, joint,
-    value, t_stop, distance): code is a step.status code (OK = completed),
+    value, t_stop, distance): code is a core.status code (OK = completed),
     joint 0-based (-1 if none; the monitored pair for a COLLISION), value the
     check_step value (fraction of the step for a joint-limit crossing or a
     contact, tau_i for a torque limit), distance the touching pair's distance
@@ -198,7 +198,9 @@ def run_loop(
     h = dt / substeps
     for k in range(steps + 1):
         t = k * dt
-        code = control_step_on(spec, kernel, chain, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic)
+        code = control_step_on(
+            spec, kernel, chain, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic
+        )
         # the log row element by element: a row view (log_q[rows] = q) costs
         # numba more than the copy itself at this size
         log_t[rows] = t

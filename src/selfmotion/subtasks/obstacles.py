@@ -24,7 +24,7 @@ Evaluation: when the geometry is made of primitives the distance kernels take
 (geometry.distance, backend "kernel": the WAM, any scene), ``evaluate`` runs
 ``geometry.kernels.distance_block_into`` on the packed block ``block`` with
 Pinocchio's joint frames; the compiled step runs the same kernel on the same
-block with the chain's frames (step.controller.subtasks_stage). Otherwise
+block with the chain's frames (control.step.subtasks_stage). Otherwise
 (meshes: the Panda's URDF) it takes coal's distances and runs on the Python
 loop only.
 """
