@@ -37,8 +37,9 @@ from nsclock import clock_cost, now
 from selfmotion.control import pack as P
 from selfmotion.control.dispatch import resolve_stage
 from selfmotion.control.realtime import RealtimeController
+from selfmotion.control.realtime_step import checked_control_step
 from selfmotion.control.stages import hold_stage, torque_stage
-from selfmotion.control.step import checked_control_step, control_step, subtasks_stage, unpack_chain
+from selfmotion.control.step import control_step, subtasks_stage, unpack_chain
 from selfmotion.robot import chain as ch
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.run import run_scenario

@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from selfmotion.fuzzy.compiled import subtask_input, weighted_pinv
+from selfmotion.core.pinv import weighted_pinv_compiled as weighted_pinv
+from selfmotion.subtasks.apf import subtask_input_compiled as subtask_input
 
 
 @njit(cache=True)

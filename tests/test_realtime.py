@@ -10,7 +10,6 @@ import pytest
 
 from selfmotion.control.build import build_controller
 from selfmotion.control.realtime import RealtimeController
-from selfmotion.control.step import checked_control_step
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.status import Status
 from selfmotion.methods.options import ControllerOptions
@@ -83,8 +82,8 @@ def test_step_allocates_nothing(states: tuple[np.ndarray, ...]) -> None:
     sc = paper_scenario()
     for method in ("conventional", "proposed", "wln", "qp", "task_priority", "dls"):
         rc = RealtimeController(sc, method)
-        args = (rc._fp, rc._ip, rc._mem, rc._ws, rc._out, qs[5], qds[5], xs[5], xds[5], sc.dt, True)
-        assert allocations_per_call(checked_control_step, *args) == 0, method
+        args = (rc._buf, rc._ip_buf, qs[5], qds[5], xs[5], xds[5])
+        assert allocations_per_call(rc._step_fn, *args) == 0, method  # the step rc.step calls
     rc = RealtimeController(sc, "proposed")
     for k in range(100):  # warm
         rc.step(ts[k], qs[k], qds[k], xs[k], xds[k])

@@ -30,14 +30,13 @@ import numpy as np
 
 from selfmotion.control.build import build_controller
 from selfmotion.control.pack import pack_controller
-from selfmotion.control.step import (
+from selfmotion.control.realtime_step import (
     BUFFER_FIELDS,
     WRONG_SHAPE,
     buffer_layout,
-    output_size,
-    output_views,
     realtime_step,
 )
+from selfmotion.control.step import output_size, output_views
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.status import MESSAGES, Status
 from selfmotion.core.validation import DT, GAIN, FloatArray, as_vector, check_entries

@@ -14,7 +14,6 @@ tau is NaN in kinematic mode and zero on a step that is not OK.
 
 from __future__ import annotations
 
-import functools
 from typing import Any
 
 import numpy as np
@@ -184,6 +183,128 @@ def control_step(
     return control_step_on(spec, 0, chain, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def step_views(ws: np.ndarray, n: int, nb: int) -> tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray,
+]:  # fmt: skip
+    """(jac, axes, grad, qd_ref, qdd_ref, y_phi, v, cws, rest): the control step's arrays
+    in its scratch ws. The chain frames (cws) stay there for the dynamics, and the
+    compiled loop's plant finds them through the same :func:`frames_offset`."""
+    o = 0
+    jac = ws[o : o + 3 * n].reshape((3, n))
+    o += 3 * n
+    axes = ws[o : o + 3 * n].reshape((3, n))
+    o += 3 * n
+    grad = ws[o : o + nb * n].reshape((nb, n))
+    o += nb * n
+    qd_ref = ws[o : o + n]
+    o += n
+    qdd_ref = ws[o : o + n]
+    o += n
+    y_phi = ws[o : o + n]
+    o += n
+    v = ws[o : o + 3]
+    o = frames_offset(n, nb)
+    cws = ws[o : o + ch.chain_workspace_size(n)]
+    o += ch.chain_workspace_size(n)
+    return jac, axes, grad, qd_ref, qdd_ref, y_phi, v, cws, ws[o:]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def sense_stage(
+    spec: str,
+    chain: ch.ChainArrays,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    x_d: np.ndarray,
+    xd_d: np.ndarray,
+) -> None:
+    """The step before the resolver: x, J and the frames at q (1), (2), e = x_d - x (34),
+    the task velocity v = xd_d + alpha e (m/s), beta and its gradient (62), (63)."""
+    n = ip[P.I_N]
+    nb = ip[P.I_NB]
+    _tau, _qd_cmd, _w, _e_n, x, e, beta = output_views(out, n, nb)
+    jac, axes, grad, _qd_ref, _qdd_ref, _y_phi, v, cws, rest = step_views(ws, n, nb)
+    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+    alpha = ip[P.I_ALPHA]
+    for r in range(3):
+        e[r] = x_d[r] - x[r]
+        v[r] = xd_d[r] + fp[alpha + r] * e[r]
+    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, rest, cws)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def act_stage(
+    code: int,
+    chain: ch.ChainArrays,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    qd: np.ndarray,
+    dt: float,
+    dynamic: bool,
+) -> None:
+    """The step after the resolver (status ``code``): the reference hold, then in dynamic
+    mode the torque law (41) with Y phi from the recursive dynamics at the frames."""
+    n = ip[P.I_N]
+    nb = ip[P.I_NB]
+    tau, qd_cmd, _w, e_n, _x, e, _beta = output_views(out, n, nb)
+    jac, _axes, _grad, qd_ref, qdd_ref, y_phi, _v, cws, _rest = step_views(ws, n, nb)
+    ok = code == S.OK
+    if not ok:
+        for i in range(n):
+            qd_ref[i] = 0.0
+            e_n[i] = 0.0
+    hold_stage(qd_ref, ok, mem[0 : n + 1], dt, ip[P.I_MIDPOINT] != 0, qd_cmd, qdd_ref)
+    if not dynamic:
+        for i in range(n):
+            tau[i] = np.nan
+        return
+    if not ok:
+        for i in range(n):
+            tau[i] = 0.0
+        return
+    if ip[P.I_FEEDFORWARD] == 0:
+        for i in range(n):
+            qdd_ref[i] = 0.0
+    ch.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
+    fo = ip[P.I_FRICTION]
+    go = ip[P.I_GAIN]
+    torque_stage(
+        y_phi, fp[fo : fo + n], fp[fo + n : fo + 2 * n], fp[go : go + n], qd_cmd, qd, jac, e, tau
+    )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def resolver_call(
+    spec: str,
+    kernel: Any,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    dt: float,
+) -> int:
+    """The method's kernel (control.dispatch.resolve_stage) on the step's arrays."""
+    n = ip[P.I_N]
+    nb = ip[P.I_NB]
+    _tau, _qd_cmd, w, e_n, _x, _e, beta = output_views(out, n, nb)
+    jac, axes, grad, qd_ref, _qdd_ref, _y_phi, v, _cws, rest = step_views(ws, n, nb)
+    p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
+    return resolve_stage(
+        spec, kernel, p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
+    )
+
+
 # Inlined into its callers (control_step, the compiled loop): a numba call
 # passes and reference-counts each array argument, and this one has the
 # chain's ten arrays and nine more (~0.17 us a call, measured in the loop).
@@ -204,67 +325,14 @@ def control_step_on(
     dt: float,
     dynamic: bool,
 ) -> int:
-    """:func:`control_step` on the controller's chain already unpacked (the compiled loop).
+    """:func:`control_step` on the controller's chain already unpacked (the compiled loop):
+    sense, resolve, act.
 
     ``kernel`` is the method's kernel as a first-class function when ``spec`` is
     generic (control.dispatch), else unused (the spec names the kernel)."""
-    n = ip[P.I_N]
-    nb = ip[P.I_NB]
-    tau, qd_cmd, w, e_n, x, e, beta = output_views(out, n, nb)
-    o = 0
-    jac = ws[o : o + 3 * n].reshape((3, n))
-    o += 3 * n
-    axes = ws[o : o + 3 * n].reshape((3, n))
-    o += 3 * n
-    grad = ws[o : o + nb * n].reshape((nb, n))
-    o += nb * n
-    qd_ref = ws[o : o + n]
-    o += n
-    qdd_ref = ws[o : o + n]
-    o += n
-    y_phi = ws[o : o + n]
-    o += n
-    v = ws[o : o + 3]
-    # the frames stay here for the dynamics (and the compiled loop's plant,
-    # which finds them through the same frames_offset)
-    o = frames_offset(n, nb)
-    cws = ws[o : o + ch.chain_workspace_size(n)]
-    o += ch.chain_workspace_size(n)
-    rest = ws[o:]
-
-    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
-    alpha = ip[P.I_ALPHA]
-    for r in range(3):
-        e[r] = x_d[r] - x[r]
-        v[r] = xd_d[r] + fp[alpha + r] * e[r]
-    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, rest, cws)
-    p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
-    code = resolve_stage(
-        spec, kernel, p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
-    )
-    ok = code == S.OK
-    if not ok:
-        for i in range(n):
-            qd_ref[i] = 0.0
-            e_n[i] = 0.0
-    hold_stage(qd_ref, ok, mem[0 : n + 1], dt, ip[P.I_MIDPOINT] != 0, qd_cmd, qdd_ref)
-    if not dynamic:
-        for i in range(n):
-            tau[i] = np.nan
-        return code
-    if not ok:
-        for i in range(n):
-            tau[i] = 0.0
-        return code
-    if ip[P.I_FEEDFORWARD] == 0:
-        for i in range(n):
-            qdd_ref[i] = 0.0
-    ch.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
-    fo = ip[P.I_FRICTION]
-    go = ip[P.I_GAIN]
-    torque_stage(
-        y_phi, fp[fo : fo + n], fp[fo + n : fo + 2 * n], fp[go : go + n], qd_cmd, qd, jac, e, tau
-    )
+    sense_stage(spec, chain, fp, ip, ws, out, q, x_d, xd_d)
+    code = resolver_call(spec, kernel, fp, ip, mem, ws, out, q, qd, dt)
+    act_stage(code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
     return code
 
 
@@ -296,107 +364,17 @@ def observe_stage(
                    cws)  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy")
-def checked_control_step(
-    spec: str,
-    fp: np.ndarray,
-    ip: np.ndarray,
-    mem: np.ndarray,
-    ws: np.ndarray,
-    out: np.ndarray,
-    q: np.ndarray,
-    qd: np.ndarray,
-    x_d: np.ndarray,
-    xd_d: np.ndarray,
-    dt: float,
-    dynamic: bool,
-) -> int:
-    """:func:`control_step` after checking that every input is finite (INVALID_STATE if not)
-    and that the command it formed is finite (NON_FINITE if not).
-
-    The real-time API's entry point: a NaN from a sensor gives a status and a
-    zero command, not a NaN torque. Memory is left unchanged on an invalid
-    input. The kernels divide without Python's zero check (error_model
-    "numpy": an inf instead of an exception numba cannot report as a status),
-    so a finite but absurd input (qd = 1e308) that overflows or divides by
-    zero is caught here, on the output, with a zero command; the memory is
-    then cleared as ``reset`` clears it, so no non-finite reference is held
-    into the next step.
-    """
-    literally(spec)
-    n = ip[P.I_N]
-    bad = False
-    for i in range(n):
-        if not (np.isfinite(q[i]) and np.isfinite(qd[i])):
-            bad = True
-    for r in range(3):
-        if not (np.isfinite(x_d[r]) and np.isfinite(xd_d[r])):
-            bad = True
-    if bad:
-        for i in range(out.size):
-            out[i] = 0.0
-        return S.INVALID_STATE
-    code = control_step(spec, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
-    if code != S.OK:
-        return code
-    for i in range(n):
-        if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
-            for k in range(out.size):
-                out[k] = 0.0
-            for k in range(mem.size):  # as reset leaves it: no non-finite history
-                mem[k] = 0.0
-            return S.NON_FINITE
-    return code
 
 
-# The real-time API keeps the packed vector, the memory, the scratch, the
-# output vector and dt in one float64 buffer, carved by BUFFER_FIELDS offsets
-# appended to ip: every array argument costs numba's dispatcher about 50 ns
-# per call from Python, a third of the Python-side cost of a step.
-BUFFER_FIELDS = 5  # ip[-5:] = [end of fp, end of mem, end of ws, end of out, 1 = dynamic]
-WRONG_SHAPE = -1
 
 
-def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, out_size: int,
-                  dt: float, dynamic: bool) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """(buf, ip_buf) for :func:`buffer_control_step`: buf = [fp | mem | ws | out | dt], zeros
-    but fp and dt; ip_buf = ip followed by the BUFFER_FIELDS offsets."""
-    ends = np.cumsum([fp.size, mem_size, ws_size, out_size])
-    buf = np.zeros(int(ends[-1]) + 1)
-    buf[: fp.size] = fp
-    buf[-1] = dt
-    ip_buf = np.concatenate([ip, ends.astype(ip.dtype), np.array([1 if dynamic else 0], ip.dtype)])
-    return buf, ip_buf
 
 
-@njit(cache=True, error_model="numpy")
-def buffer_control_step(
-    spec: str, buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray, x_d: np.ndarray,
-    xd_d: np.ndarray,
-) -> int:  # fmt: skip
-    """:func:`checked_control_step` on the buffer of :func:`buffer_layout`; WRONG_SHAPE
-    (nothing computed) when q, qd are not of length n or x_d, xd_d not of length 3."""
-    literally(spec)
-    b = ip.size - BUFFER_FIELDS
-    n = ip[P.I_N]
-    if q.size != n or qd.size != n or x_d.size != 3 or xd_d.size != 3:
-        return WRONG_SHAPE
-    fp = buf[0 : ip[b]]
-    mem = buf[ip[b] : ip[b + 1]]
-    ws = buf[ip[b + 1] : ip[b + 2]]
-    out = buf[ip[b + 2] : ip[b + 3]]
-    return checked_control_step(spec, fp, ip, mem, ws, out, q, qd, x_d, xd_d, buf[ip[b + 3]],
-                                ip[b + 4] != 0)  # fmt: skip
 
 
-@functools.cache
-def realtime_step(spec: str) -> Any:
-    """:func:`buffer_control_step` specialised to ``spec`` (control.dispatch):
-    ``step(buf, ip, q, qd, x_d, xd_d) -> code``, cached on disk under the spec
-    (sim.compiled_loop.specialised_loop says how)."""
 
-    @njit(cache=True, error_model="numpy")
-    def step(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
-        return buffer_control_step(spec, buf, ip, q, qd, x_d, xd_d)
 
-    return step
+
+
+
+

@@ -1,0 +1,221 @@
+"""The compiled step of the real-time API: one flat buffer, checked inputs and outputs.
+
+``RealtimeController`` keeps the packed controller, its memory, the scratch,
+the output vector and dt in one float64 buffer (:func:`buffer_layout`), since
+every array argument costs numba's dispatcher about 50 ns per call from
+Python. :func:`realtime_step` is the step of one method: generic
+:func:`realtime_sense` and :func:`realtime_act` around a direct call of the
+method's kernel. :func:`checked_control_step` is the same step on separate
+arrays, for benchmarks and tests that time the stages.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from numba import literally, njit
+
+from selfmotion.control import pack as P
+from selfmotion.control.dispatch import make_spec, parse_spec
+from selfmotion.control.step import (
+    act_stage,
+    control_step,
+    resolver_call,
+    sense_stage,
+    unpack_chain,
+)
+from selfmotion.core import status as S
+
+__all__ = [
+    "BUFFER_FIELDS",
+    "WRONG_SHAPE",
+    "buffer_control_step",
+    "buffer_layout",
+    "checked_control_step",
+    "realtime_act",
+    "realtime_sense",
+    "realtime_step",
+]
+
+@njit(cache=True, error_model="numpy")
+def checked_control_step(
+    spec: str,
+    fp: np.ndarray,
+    ip: np.ndarray,
+    mem: np.ndarray,
+    ws: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    x_d: np.ndarray,
+    xd_d: np.ndarray,
+    dt: float,
+    dynamic: bool,
+) -> int:
+    """:func:`control_step` after checking that every input is finite (INVALID_STATE if not)
+    and that the command it formed is finite (NON_FINITE if not).
+
+    The real-time API's entry point: a NaN from a sensor gives a status and a
+    zero command, not a NaN torque. Memory is left unchanged on an invalid
+    input. The kernels divide without Python's zero check (error_model
+    "numpy": an inf instead of an exception numba cannot report as a status),
+    so a finite but absurd input (qd = 1e308) that overflows or divides by
+    zero is caught here, on the output, with a zero command; the memory is
+    then cleared as ``reset`` clears it, so no non-finite reference is held
+    into the next step.
+    """
+    literally(spec)
+    n = ip[P.I_N]
+    bad = False
+    for i in range(n):
+        if not (np.isfinite(q[i]) and np.isfinite(qd[i])):
+            bad = True
+    for r in range(3):
+        if not (np.isfinite(x_d[r]) and np.isfinite(xd_d[r])):
+            bad = True
+    if bad:
+        for i in range(out.size):
+            out[i] = 0.0
+        return S.INVALID_STATE
+    code = control_step(spec, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
+    if code != S.OK:
+        return code
+    for i in range(n):
+        if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
+            for k in range(out.size):
+                out[k] = 0.0
+            for k in range(mem.size):  # as reset leaves it: no non-finite history
+                mem[k] = 0.0
+            return S.NON_FINITE
+    return code
+
+
+# The real-time API keeps the packed vector, the memory, the scratch, the
+# output vector and dt in one float64 buffer, carved by BUFFER_FIELDS offsets
+# appended to ip: every array argument costs numba's dispatcher about 50 ns
+# per call from Python, a third of the Python-side cost of a step.
+BUFFER_FIELDS = 5  # ip[-5:] = [end of fp, end of mem, end of ws, end of out, 1 = dynamic]
+
+
+WRONG_SHAPE = -1
+
+
+def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, out_size: int,
+                  dt: float, dynamic: bool) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(buf, ip_buf) for :func:`buffer_control_step`: buf = [fp | mem | ws | out | dt], zeros
+    but fp and dt; ip_buf = ip followed by the BUFFER_FIELDS offsets."""
+    ends = np.cumsum([fp.size, mem_size, ws_size, out_size])
+    buf = np.zeros(int(ends[-1]) + 1)
+    buf[: fp.size] = fp
+    buf[-1] = dt
+    ip_buf = np.concatenate([ip, ends.astype(ip.dtype), np.array([1 if dynamic else 0], ip.dtype)])
+    return buf, ip_buf
+
+
+@njit(cache=True, error_model="numpy")
+def buffer_control_step(
+    spec: str, buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray, x_d: np.ndarray,
+    xd_d: np.ndarray,
+) -> int:  # fmt: skip
+    """:func:`checked_control_step` on the buffer of :func:`buffer_layout`; WRONG_SHAPE
+    (nothing computed) when q, qd are not of length n or x_d, xd_d not of length 3."""
+    literally(spec)
+    b = ip.size - BUFFER_FIELDS
+    n = ip[P.I_N]
+    if q.size != n or qd.size != n or x_d.size != 3 or xd_d.size != 3:
+        return WRONG_SHAPE
+    fp = buf[0 : ip[b]]
+    mem = buf[ip[b] : ip[b + 1]]
+    ws = buf[ip[b + 1] : ip[b + 2]]
+    out = buf[ip[b + 2] : ip[b + 3]]
+    return checked_control_step(spec, fp, ip, mem, ws, out, q, qd, x_d, xd_d, buf[ip[b + 3]],
+                                ip[b + 4] != 0)  # fmt: skip
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def buffer_views(
+    buf: np.ndarray, ip: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, bool]:
+    """(fp, mem, ws, out, dt, dynamic) of a real-time buffer (:func:`buffer_layout`)."""
+    b = ip.size - BUFFER_FIELDS
+    return (buf[0 : ip[b]], buf[ip[b] : ip[b + 1]], buf[ip[b + 1] : ip[b + 2]],
+            buf[ip[b + 2] : ip[b + 3]], buf[ip[b + 3]], ip[b + 4] != 0)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def realtime_sense(
+    gspec: str, buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray,
+    x_d: np.ndarray, xd_d: np.ndarray,
+) -> int:  # fmt: skip
+    """The real-time step up to the resolver, for every method (``gspec`` generic: only its
+    distance flag counts): WRONG_SHAPE (nothing computed) for inputs of the wrong
+    length, INVALID_STATE and a zero output for a non-finite input (memory kept),
+    else OK with x, e, v, beta and the frames in the buffer."""
+    literally(gspec)
+    n = ip[P.I_N]
+    if q.size != n or qd.size != n or x_d.size != 3 or xd_d.size != 3:
+        return WRONG_SHAPE
+    fp, _mem, ws, out, _dt, _dynamic = buffer_views(buf, ip)
+    bad = False
+    for i in range(n):
+        if not (np.isfinite(q[i]) and np.isfinite(qd[i])):
+            bad = True
+    for r in range(3):
+        if not (np.isfinite(x_d[r]) and np.isfinite(xd_d[r])):
+            bad = True
+    if bad:
+        for i in range(out.size):
+            out[i] = 0.0
+        return S.INVALID_STATE
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
+    sense_stage(gspec, chain, fp, ip, ws, out, q, x_d, xd_d)
+    return S.OK
+
+
+@njit(cache=True, error_model="numpy")
+def realtime_act(code: int, buf: np.ndarray, ip: np.ndarray, qd: np.ndarray) -> int:
+    """The real-time step after the resolver, for every method: the hold and the torque
+    law (:func:`act_stage`); then a command that came out non-finite gives
+    NON_FINITE, a zero output and the memory cleared as ``reset`` clears it
+    (:func:`checked_control_step`)."""
+    n = ip[P.I_N]
+    fp, mem, ws, out, dt, dynamic = buffer_views(buf, ip)
+    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
+    act_stage(code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
+    if code != S.OK:
+        return code
+    for i in range(n):
+        if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
+            for k in range(out.size):
+                out[k] = 0.0
+            for k in range(mem.size):  # as reset leaves it: no non-finite history
+                mem[k] = 0.0
+            return S.NON_FINITE
+    return code
+
+
+@functools.cache
+def realtime_step(spec: str) -> Any:
+    """The real-time step of the method ``spec`` names (control.dispatch):
+    ``step(buf, ip, q, qd, x_d, xd_d) -> code``, the same operations as
+    :func:`checked_control_step` on the buffer of :func:`buffer_layout`.
+
+    Only a thin function is specialised to the method: it calls the generic
+    :func:`realtime_sense`, the method's kernel (directly, no function pointer)
+    and the generic :func:`realtime_act`, so a new method costs its kernel and
+    this wrapper to compile, and numba caches it under the spec."""
+    s = parse_spec(spec)
+    gspec = make_spec(None, s.distance, False)
+
+    @njit(cache=True, error_model="numpy")
+    def step(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
+        code = realtime_sense(gspec, buf, ip, q, qd, x_d, xd_d)
+        if code != S.OK:
+            return code
+        fp, mem, ws, out, dt, _dynamic = buffer_views(buf, ip)
+        code = resolver_call(spec, 0, fp, ip, mem, ws, out, q, qd, dt)
+        return realtime_act(code, buf, ip, qd)
+
+    return step
