@@ -1,4 +1,4 @@
-"""Benchmark: step.linalg.box_qp against daqp through qpsolvers, on the same problems.
+"""Benchmark: core.box_qp.box_qp against daqp through qpsolvers, on the same problems.
 
 The 1,200 random box QPs of tests/baselines/test_box_qp.py (seed 7), plus
 the QP resolver's own problems (H = J^T J + 1e-6 I on random WAM
@@ -21,7 +21,7 @@ import time
 import numpy as np
 import qpsolvers
 
-from selfmotion.core import linalg
+from selfmotion.core.box_qp import box_qp
 from selfmotion.core.workspace import workspace
 from tests.baselines.test_box_qp import COUNT, MAX_ITER, kkt_residual, random_problem
 
@@ -52,10 +52,10 @@ def run(problems, repeats: int, label: str) -> None:
     for h, f, lb, ub in problems:  # warm-up and answers
         n = f.size
         x, st = np.zeros(n), np.zeros(n)
-        _, it = linalg.box_qp(h, f, lb, ub, x, st, False, ws, MAX_ITER)
+        _, it = box_qp(h, f, lb, ub, x, st, False, ws, MAX_ITER)
         cold.append(it)
         st2 = st.copy()
-        _, it2 = linalg.box_qp(h, f, lb, ub, np.zeros(n), st2, True, ws, MAX_ITER)
+        _, it2 = box_qp(h, f, lb, ub, np.zeros(n), st2, True, ws, MAX_ITER)
         warm.append(it2)
         qpsolvers.solve_qp(h, f, lb=lb, ub=ub, solver="daqp")
     t_box, t_daqp = [], []
@@ -65,7 +65,7 @@ def run(problems, repeats: int, label: str) -> None:
         x, st = np.zeros(n), np.zeros(n)
         for _ in range(repeats):
             t0 = time.perf_counter()
-            linalg.box_qp(h, f, lb, ub, x, st, False, ws, MAX_ITER)
+            box_qp(h, f, lb, ub, x, st, False, ws, MAX_ITER)
             t1 = time.perf_counter()
             xd = qpsolvers.solve_qp(h, f, lb=lb, ub=ub, solver="daqp")
             t2 = time.perf_counter()

@@ -11,7 +11,7 @@ Tolerances, relative to max(1, |value|), each one measured and explained:
   difference (qd_ref_k - qd_ref_k-1) / dt, so one unit in the last place of
   qd_ref becomes ~1e-12 in tau (dt = 1 ms); measured at most 9e-12;
 * the QP (``*_qp``): its solver changed from daqp (through qpsolvers) to the
-  compiled exact active-set solver (step.linalg.box_qp). Its Hessian
+  compiled exact active-set solver (core.box_qp.box_qp). Its Hessian
   J^T J + 1e-6 I has condition ~1e6 and both solvers are ~1e-11 from the
   exact solution, so q agrees to 1e-11 (measured 5.5e-13), qd to 1e-9
   (9.6e-11), tau to 1e-7 (1.8e-8);

@@ -1,4 +1,4 @@
-"""step.linalg.box_qp (the QP resolver's solver) against daqp through qpsolvers.
+"""core.box_qp.box_qp (the QP resolver's solver) against daqp through qpsolvers.
 
 1,200 random problems min 1/2 x^T H x + f^T x s.t. lb <= x <= ub, n = 1..10,
 in three families of H (random SPD; J^T J + 1e-6 I with J 3 x n, the QP
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import qpsolvers
 
-from selfmotion.core import linalg
+from selfmotion.core.box_qp import box_qp
 from selfmotion.core.status import INVALID_STATE, OK
 from selfmotion.core.workspace import workspace
 from tests.alloc import allocations_per_call
@@ -68,7 +68,7 @@ def solve(h, f, lb, ub, warm_state=None):
     n = f.size
     x = np.zeros(n)
     state = np.zeros(n) if warm_state is None else warm_state.copy()
-    status, iters = linalg.box_qp(
+    status, iters = box_qp(
         h, f, lb, ub, x, state, warm_state is not None, workspace(n, 0), MAX_ITER
     )
     return status, iters, x, state
@@ -115,7 +115,7 @@ def test_box_qp_allocates_nothing():
     h, f, lb, ub = random_problem(rng, 1)
     n = f.size
     args = (h, f, lb, ub, np.zeros(n), np.zeros(n), False, workspace(n, 0), MAX_ITER)
-    assert allocations_per_call(linalg.box_qp, *args) == 0
+    assert allocations_per_call(box_qp, *args) == 0
 
 
 @pytest.mark.parametrize("n", [1, 7])

@@ -15,7 +15,8 @@ import pytest
 import qpsolvers
 
 from selfmotion.control.build import paper_subtasks
-from selfmotion.core import linalg
+from selfmotion.core import lapack, pinv_kernels
+from selfmotion.core.manipulability import manipulability_gradient
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.core.workspace import workspace
 from selfmotion.methods import (
@@ -377,7 +378,7 @@ def test_qp_status_codes(wam, rng):
     assert bad.message == "q_3 is outside its limits: the QP is infeasible"
 
 
-# ------------------------------------------------------- linalg primitives
+# ------------------------------------------------------- lapack and pinv primitives
 def test_primitives_are_bitwise_the_old_numpy_and_numba_calls(wam, rng):
     """What lets the golden logs match to the last bit: the same BLAS / LAPACK calls."""
 
@@ -387,31 +388,31 @@ def test_primitives_are_bitwise_the_old_numpy_and_numba_calls(wam, rng):
         jac = kin.jacobian
         w = rng.uniform(1.0, 5.0, wam.n)
         pinv, proj = np.zeros((wam.n, 3)), np.zeros((wam.n, wam.n))
-        assert linalg.weighted_pinv_blas(jac, w, pinv, proj, ws)
+        assert pinv_kernels.weighted_pinv_blas(jac, w, pinv, proj, ws)
         p_ref, n_ref, _ = pinv.weighted_pinv_compiled(jac, w)
         np.testing.assert_array_equal(pinv, p_ref)
         np.testing.assert_array_equal(proj, n_ref)
         grad = np.zeros(wam.n)
         b_ref, g_ref = manipulability_compiled(jac, kin.axes)
-        assert linalg.manipulability_gradient(jac, kin.axes, grad, ws) == b_ref
+        assert manipulability_gradient(jac, kin.axes, grad, ws) == b_ref
         np.testing.assert_array_equal(grad, g_ref)
-        assert linalg.smallest_singular_value(jac, ws) == np.linalg.svd(jac, compute_uv=False)[-1]
-        assert linalg.determinant(jac @ jac.T, ws) == np.linalg.det(jac @ jac.T)
-        linalg.pinv_projector(jac, proj, ws)
+        assert lapack.smallest_singular_value(jac, ws) == np.linalg.svd(jac, compute_uv=False)[-1]
+        assert lapack.determinant(jac @ jac.T, ws) == np.linalg.det(jac @ jac.T)
+        lapack.pinv_projector(jac, proj, ws)
         np.testing.assert_array_equal(proj, np.eye(wam.n) - np.linalg.pinv(jac) @ jac)
         v = rng.normal(size=3)
         out = np.zeros(wam.n)
         lam = float(rng.uniform(0.0, 0.1))
-        assert linalg.damped_solve(jac, lam, v, out, ws)
+        assert lapack.damped_solve(jac, lam, v, out, ws)
         np.testing.assert_array_equal(out, ref_damped_inverse(jac, lam) @ v)
         j2 = rng.normal(size=(8, wam.n))
         v2 = rng.normal(size=8)
-        assert linalg.damped_solve(j2, 0.1, v2, out, ws)
+        assert lapack.damped_solve(j2, 0.1, v2, out, ws)
         np.testing.assert_array_equal(out, ref_damped_inverse(j2, 0.1) @ v2)
         a = np.zeros((8, 8))
-        linalg.gram_into(j2, a, ws)
+        lapack.gram_into(j2, a, ws)
         np.testing.assert_array_equal(a, j2 @ j2.T)
-        assert linalg.py_pow(lam, 2.0) == lam**2
+        assert lapack.py_pow(lam, 2.0) == lam**2
 
 
 def test_damped_solve_matches_numpy(rng):
@@ -421,12 +422,12 @@ def test_damped_solve_matches_numpy(rng):
         jac = rng.normal(size=(m, 7))
         v = rng.normal(size=m)
         for lam in (0.0, 0.1) if m == 3 else (0.1,):
-            assert linalg.damped_solve(jac, lam, v, out, ws)
+            assert lapack.damped_solve(jac, lam, v, out, ws)
             _close(out, ref_damped_inverse(jac, lam) @ v, 1e-13)
-    assert allocations_per_call(linalg.damped_solve, jac, 0.1, v, out, ws) == 0
+    assert allocations_per_call(lapack.damped_solve, jac, 0.1, v, out, ws) == 0
     jac = rng.normal(size=(3, 7))
     jac[2] = jac[0]
-    assert not linalg.damped_solve(jac, 0.0, v[:3], out, ws)
+    assert not lapack.damped_solve(jac, 0.0, v[:3], out, ws)
 
 
 def test_smallest_singular_value_matches_the_svd(wam, rng):
@@ -434,14 +435,14 @@ def test_smallest_singular_value_matches_the_svd(wam, rng):
     for q in random_configurations(wam, rng, 50):
         jac = wam.kinematics(q).jacobian
         s = np.linalg.svd(jac, compute_uv=False)
-        assert abs(linalg.smallest_singular_value(jac, ws) - s[-1]) <= 1e-14 * s[0]
+        assert abs(lapack.smallest_singular_value(jac, ws) - s[-1]) <= 1e-14 * s[0]
     u, _, vt = np.linalg.svd(rng.normal(size=(3, 7)), full_matrices=False)
     for smin in (1e-3, 1e-8, 0.0):
         jac = u @ np.diag([1.0, 0.3, smin]) @ vt
-        assert abs(linalg.smallest_singular_value(jac, ws) - smin) <= 1e-15
-        assert linalg.smallest_singular_value(jac, ws) == np.linalg.svd(jac, compute_uv=False)[-1]
-    assert np.isnan(linalg.smallest_singular_value(np.full((3, 7), np.nan), ws))
-    assert allocations_per_call(linalg.smallest_singular_value, jac, ws) == 0
+        assert abs(lapack.smallest_singular_value(jac, ws) - smin) <= 1e-15
+        assert lapack.smallest_singular_value(jac, ws) == np.linalg.svd(jac, compute_uv=False)[-1]
+    assert np.isnan(lapack.smallest_singular_value(np.full((3, 7), np.nan), ws))
+    assert allocations_per_call(lapack.smallest_singular_value, jac, ws) == 0
 
 
 def test_determinant_and_manipulability_gradient(wam, rng):
@@ -451,18 +452,18 @@ def test_determinant_and_manipulability_gradient(wam, rng):
     for q in random_configurations(wam, rng, 20):
         kin = wam.kinematics(q)
         a = kin.jacobian @ kin.jacobian.T
-        assert linalg.determinant(a, ws) == pytest.approx(np.linalg.det(a), rel=1e-13)
-        beta = linalg.manipulability_gradient(kin.jacobian, kin.axes, grad, ws)
+        assert lapack.determinant(a, ws) == pytest.approx(np.linalg.det(a), rel=1e-13)
+        beta = manipulability_gradient(kin.jacobian, kin.axes, grad, ws)
         beta_ref, grad_ref = manipulability_compiled(kin.jacobian, kin.axes)
         assert beta == pytest.approx(beta_ref, rel=1e-14)
         _close(grad, grad_ref, 1e-14)
         _close(grad, ref_manipulability_gradient(kin.jacobian, kin.axes), 1e-13)
     assert (
-        allocations_per_call(linalg.manipulability_gradient, kin.jacobian, kin.axes, grad, ws) == 0
+        allocations_per_call(manipulability_gradient, kin.jacobian, kin.axes, grad, ws) == 0
     )
     singular = kin.jacobian.copy()
     singular[2] = singular[1]
-    assert linalg.manipulability_gradient(singular, kin.axes, grad, ws) < 1e-6
+    assert manipulability_gradient(singular, kin.axes, grad, ws) < 1e-6
     np.testing.assert_array_equal(grad, 0.0)
-    assert np.isnan(linalg.manipulability_gradient(np.full((3, wam.n), np.nan), kin.axes, grad, ws))
+    assert np.isnan(manipulability_gradient(np.full((3, wam.n), np.nan), kin.axes, grad, ws))
     assert np.all(np.isnan(grad))

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from selfmotion.core.linalg import cholesky_factor_at, cholesky_solve_factored_at
+from selfmotion.core.cholesky import cholesky_factor_at, cholesky_solve_factored_at
 from selfmotion.robot.friction import friction_term
 
 

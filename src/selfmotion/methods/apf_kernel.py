@@ -6,10 +6,11 @@ allocating nothing: the fuzzy engine is read from the packed parameter
 vector and every temporary lives in ``ws`` at a fixed offset (no array
 views on the loop path). The products go through the same BLAS calls as
 ``tests.reference_kernels.apf_resolve`` (``np.dot(a, b, out)``,
-``step.linalg.weighted_pinv_blas``), so the results are bit for bit those of
-the allocating kernel and the frozen golden logs still hold at 1e-12 (with
-loop products (``step.linalg.weighted_pinv_at``, ``matvec_at``) the last-bit differences
-grow to 1.3e-12 in tau over a 4 s closed-loop run).
+``core.pinv_kernels.weighted_pinv_blas``), so the results are bit for bit
+those of the allocating kernel and the frozen golden logs still hold at
+1e-12 (with loop products (``core.pinv_kernels.weighted_pinv_at``,
+``core.matvec.matvec_at``) the last-bit differences grow to 1.3e-12 in tau
+over a 4 s closed-loop run).
 
 Parameters ``p`` (float64; ints and flags stored as floats):
 
@@ -24,7 +25,7 @@ p[5]  n, the number of joints the vector was built for
 p[6]  offset of the packed fuzzy engine in p (= APF_HEADER), or 0
       when not adaptive
 p[7]  products: 0 = BLAS, bit for bit tests.reference_kernels.apf_resolve (default);
-      1 = loops (step.linalg.weighted_pinv_only_at, matvec_at, and N
+      1 = loops (core.pinv_kernels.weighted_pinv_only_at, core.matvec.matvec_at, and N
       applied as x - J_w+ (J x) without forming it, null_apply_at):
       faster, equal to about 1e-13 but not bit for bit
 p[8:] the packed engine (``MamdaniEngine.packed``, layout
@@ -48,9 +49,25 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from selfmotion.core import linalg
+from selfmotion.core import matvec, pinv_kernels
 from selfmotion.core.status import NO_RULE, OK, SINGULAR
 from selfmotion.fuzzy import compiled as kernels
+
+__all__ = [
+    "APF_HEADER",
+    "PRODUCTS_BLAS",
+    "PRODUCTS_LOOPS",
+    "P_ADAPTIVE",
+    "P_ENGINE",
+    "P_INPUT_SCALE",
+    "P_ITERATIONS",
+    "P_KS",
+    "P_N",
+    "P_PRODUCTS",
+    "P_TRANSPOSE",
+    "pack_params",
+    "resolve_apf",
+]
 
 APF_HEADER = 8
 P_KS = 0
@@ -91,8 +108,8 @@ def pack_params(
 
 # The temporaries live in ws at fixed offsets (resolve_apf); the helpers take
 # (array, offset) pairs so that the loop products create no array views
-# (step.linalg's ``*_at`` kernels). The BLAS path makes its views here, for
-# the np.dot calls of tests.reference_kernels.apf_resolve.
+# (the ``*_at`` kernels of core.pinv_kernels and core.matvec). The BLAS path
+# makes its views here, for the np.dot calls of tests.reference_kernels.apf_resolve.
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -102,7 +119,7 @@ def _mv(
 ) -> None:  # fmt: skip
     """out = A x, A the (rows, cols) block of a at ao (BLAS dgemv as ``a @ x``, or loops)."""
     if loops:
-        linalg.matvec_at(a, ao, rows, cols, x, xo, out, oo)
+        matvec.matvec_at(a, ao, rows, cols, x, xo, out, oo)
     else:
         np.dot(a[ao : ao + rows * cols].reshape((rows, cols)), x[xo : xo + cols],
                out[oo : oo + rows])  # fmt: skip
@@ -115,7 +132,7 @@ def _mv_t(
 ) -> None:  # fmt: skip
     """out = A^T x, A the (rows, cols) block of a at ao (BLAS dgemv as ``a.T @ x``, or loops)."""
     if loops:
-        linalg.matvec_t_at(a, ao, rows, cols, x, xo, out, oo)
+        matvec.matvec_t_at(a, ao, rows, cols, x, xo, out, oo)
     else:
         np.dot(a[ao : ao + rows * cols].reshape((rows, cols)).T, x[xo : xo + rows],
                out[oo : oo + cols])  # fmt: skip
@@ -126,9 +143,9 @@ def _pinv(jac: np.ndarray, w: np.ndarray, ws: np.ndarray, po: int, no: int, so: 
           loops: bool) -> bool:  # fmt: skip
     """J_w+ into ws[po:] (n, m) and, on the BLAS path, N into ws[no:] (n, n); scratch ws[so:]."""
     if loops:  # N is applied as I - J_w+ J (_apply_n), never formed
-        return linalg.weighted_pinv_only_at(jac, w, ws, po, ws, so)
+        return pinv_kernels.weighted_pinv_only_at(jac, w, ws, po, ws, so)
     m, n = jac.shape
-    return linalg.weighted_pinv_blas(
+    return pinv_kernels.weighted_pinv_blas(
         jac, w, ws[po : po + n * m].reshape((n, m)), ws[no : no + n * n].reshape((n, n)), ws[so:]
     )
 
@@ -139,10 +156,10 @@ def _apply_n(
     oo: int, transpose: bool, loops: bool,
 ) -> None:  # fmt: skip
     """out = N x (N^T x if transpose): on the loop path as x - J_w+ (J x) from J_w+ at ws[po:]
-    (step.linalg.null_apply_at), on the BLAS path with the N formed at ws[no:]."""
+    (core.pinv_kernels.null_apply_at), on the BLAS path with the N formed at ws[no:]."""
     n = jac.shape[1]
     if loops:
-        linalg.null_apply_at(jac, ws, po, x, xo, out, oo, transpose)
+        pinv_kernels.null_apply_at(jac, ws, po, x, xo, out, oo, transpose)
     elif transpose:
         _mv_t(ws, no, n, n, x, xo, out, oo, False)
     else:

@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.linalg import (
+from selfmotion.core.lapack import (
     damped_solve,
     determinant,
     gram_into,
@@ -41,6 +41,17 @@ from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.methods.base import Resolution, ResolverInput
 from selfmotion.methods.common import alpha_vector, call_kernel, no_reference, task_velocity
 from selfmotion.methods.kernel import KernelSpec
+
+__all__ = [
+    "DAMPED_SINGULAR_MESSAGE",
+    "SCHEDULE_CODES",
+    "DlsResolver",
+    "DlsSettings",
+    "Schedule",
+    "damping_schedule",
+    "resolve_dls",
+    "variable_damping",
+]
 
 Schedule = Literal["manipulability", "sigma_min"]
 

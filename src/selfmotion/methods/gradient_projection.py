@@ -24,7 +24,8 @@ import numpy as np
 from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.linalg import dot_into, weighted_pinv_blas
+from selfmotion.core.lapack import dot_into
+from selfmotion.core.pinv_kernels import weighted_pinv_blas
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput
@@ -44,6 +45,12 @@ from selfmotion.methods.obstacle_constraint import (
     clearance_params,
     clearance_push_into,
 )
+
+__all__ = [
+    "GradientProjectionResolver",
+    "GradientProjectionSettings",
+    "resolve_gradient_projection",
+]
 
 
 @njit(cache=True, error_model="numpy")

@@ -18,7 +18,7 @@ limit in one step, so q never crosses a limit in kinematic mode. The posture
 term (c_p >= 0, default 0) is the optional "posture task" both libraries
 offer, pulling toward the mid-range a. The two box constraints are merged
 into one box, lb <= dq <= ub, and solved in the compiled kernel by an exact
-primal active-set method (step.linalg.box_qp; it agrees with daqp through
+primal active-set method (core.box_qp.box_qp; it agrees with daqp through
 qpsolvers to 1e-9 on random problems, tests/baselines/test_box_qp.py).
 
 Obstacles (``use_clearance``, set by the benchmark for scenarios with a
@@ -48,8 +48,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from selfmotion.core.box_qp import box_qp
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.linalg import box_qp
 from selfmotion.core.status import INVALID_STATE, OK, SOLVER_FAILED
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
@@ -68,7 +68,9 @@ from selfmotion.methods.obstacle_constraint import (
     solve_with_damper,
 )
 
-# The compiled kernel's box-QP solver (step.linalg.box_qp), the only one.
+__all__ = ["MAX_ITER_PER_JOINT", "SOLVERS", "QpResolver", "QpSettings", "memory_size", "resolve_qp"]
+
+# The compiled kernel's box-QP solver (core.box_qp.box_qp), the only one.
 SOLVERS = ("active_set",)
 
 # Iteration cap of box_qp: a primal active-set method on n bounds needs about
@@ -132,7 +134,7 @@ def resolve_qp(
         lb = max(gamma (q_min - q), -qd_max dt),  ub = min(gamma (q_max - q), qd_max dt),
 
     (the module's cost divided by 2; a = the mid-range), solved by
-    linalg.box_qp and clipped into [lb, ub]. p = [mu, gamma, c_p, k_p (1/s),
+    core.box_qp.box_qp and clipped into [lb, ub]. p = [mu, gamma, c_p, k_p (1/s),
     max_iter, q_min (n), q_max (n), qd_max (n) (rad/s)]; mem = [has_warm_start,
     the last active set (n), the last iteration count]: each solve starts from
     the previous active set (the solution does not depend on it). w = ones,

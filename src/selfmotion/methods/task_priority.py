@@ -10,7 +10,7 @@ as the secondary task.
   of J_si = dy_i/dq (27) (j x n), and v2 = -k_h y, which drives every y_i
   toward 0, i.e. every beta_i up; J2^# = J2^T (J2 J2^T + lambda2^2 I)^-1;
 * I - J1+ J1 is the exact projector onto null(J), J1+ the SVD pseudo-inverse
-  (step.linalg.pinv_projector, numpy's pinv: singular values below 1e-15
+  (core.lapack.pinv_projector, numpy's pinv: singular values below 1e-15
   sigma_max count as zero). For full-row-rank J it equals
   I - J^T (J J^T)^-1 J; where J has lost rank it is the projector onto the
   larger null space, so the step stays defined and OK at a singularity (the
@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from selfmotion.core.linalg import damped_solve, dot_into, pinv_projector
+from selfmotion.core.lapack import damped_solve, dot_into, pinv_projector
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.methods.base import Resolution, ResolverInput
@@ -41,6 +41,8 @@ from selfmotion.methods.common import alpha_vector, call_kernel, no_reference, t
 from selfmotion.methods.dls import DAMPED_SINGULAR_MESSAGE, DlsSettings, damping_schedule
 from selfmotion.methods.kernel import KernelSpec
 from selfmotion.subtasks.apf import apf_jacobians, auxiliary_signals
+
+__all__ = ["TaskPriorityResolver", "TaskPrioritySettings", "resolve_task_priority"]
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,8 @@ import numpy as np
 from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.linalg import dot_into, weighted_pinv_blas
+from selfmotion.core.lapack import dot_into
+from selfmotion.core.pinv_kernels import weighted_pinv_blas
 from selfmotion.core.status import INVALID_STATE, OK, SINGULAR
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput
@@ -43,6 +44,16 @@ from selfmotion.methods.common import (
     zghal_gradient_into,
 )
 from selfmotion.methods.kernel import KernelSpec
+
+__all__ = [
+    "WlnResolver",
+    "WlnSettings",
+    "chan_dubey_weights",
+    "memory_size",
+    "resolve_wln",
+    "weights_error",
+    "wln_weights",
+]
 
 
 @dataclass(frozen=True)

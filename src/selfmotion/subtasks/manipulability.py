@@ -12,11 +12,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from selfmotion.core import linalg
+from selfmotion.core import cholesky
 from selfmotion.core.pinv import cholesky_solve
 from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
+
+__all__ = [
+    "ManipulabilitySubtask",
+    "manipulability",
+    "manipulability_compiled",
+    "manipulability_into",
+]
 
 
 def manipulability(jacobian: FloatArray) -> float:
@@ -121,7 +128,7 @@ def manipulability_into(
         for j in range(n):
             ws[b + i * n + j] = jac[i, j]
     # B = (J J^T)^-1 J: cholesky_factor_at + cholesky_solve_factored_at, in scalars
-    if not linalg.cholesky3_solve_at(ws, a, ws, b, n):
+    if not cholesky.cholesky3_solve_at(ws, a, ws, b, n):
         return
     s0 = s1 = s2 = 0.0
     for k in range(n - 1, -1, -1):  # suffix sums of J_j x B_j
