@@ -1,4 +1,4 @@
-"""The numba distance kernels (geometry.kernels) against coal.distance on random poses.
+"""The numba distance kernels (geometry.primitives, .pairs, .block) against coal.distance.
 
 Per pair type, 300 random poses (sizes and positions drawn so that about a
 third penetrate). Exact pairs (two swept spheres, a swept sphere and a box,
@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from selfmotion.geometry import kernels as K
+from selfmotion.geometry import block as gb
+from selfmotion.geometry import pairs as gp
 from tests.alloc import allocations_per_call
 
 REQ = coal.DistanceRequest()
@@ -34,21 +35,21 @@ def _shape(kind: str, rng: np.random.Generator) -> Shape:
     c = rng.uniform(-0.3, 0.3, 3)
     if kind == "sphere":
         r = rng.uniform(0.02, 0.15)
-        return kind, coal.Sphere(r), rot, c, [r, 0.0, 0.0, K.KIND_SWEPT]
+        return kind, coal.Sphere(r), rot, c, [r, 0.0, 0.0, gp.KIND_SWEPT]
     if kind == "capsule":
         r, hl = rng.uniform(0.02, 0.1), rng.uniform(0.05, 0.3)
-        return kind, coal.Capsule(r, 2 * hl), rot, c, [r, hl, 0.0, K.KIND_SWEPT]
+        return kind, coal.Capsule(r, 2 * hl), rot, c, [r, hl, 0.0, gp.KIND_SWEPT]
     if kind == "box":
         h = rng.uniform(0.03, 0.3, 3)
-        return kind, coal.Box(*(2 * h)), rot, c, [*h, K.KIND_BOX]
+        return kind, coal.Box(*(2 * h)), rot, c, [*h, gp.KIND_BOX]
     r, hl = rng.uniform(0.03, 0.2), rng.uniform(0.05, 0.3)
-    return kind, coal.Cylinder(r, 2 * hl), rot, c, [r, hl, 0.0, K.KIND_CYLINDER]
+    return kind, coal.Cylinder(r, 2 * hl), rot, c, [r, hl, 0.0, gp.KIND_CYLINDER]
 
 
 def _kernel(s1: Shape, s2: Shape) -> np.ndarray:
     w = np.concatenate([np.concatenate([s[2].ravel(), s[3], s[4]]) for s in (s1, s2)])
-    out = np.zeros(K.PAIR_STRIDE)
-    K.pair_into(w, 0, K.WORLD_STRIDE, out, 0)
+    out = np.zeros(gp.PAIR_STRIDE)
+    gp.pair_into(w, 0, gp.WORLD_STRIDE, out, 0)
     return out
 
 
@@ -226,10 +227,10 @@ def test_kernels_allocate_nothing() -> None:
     rng = np.random.default_rng(0)
     shapes = [_shape(k, rng) for k in ("capsule", "box", "cylinder", "sphere")]
     w = np.concatenate([np.concatenate([s[2].ravel(), s[3], s[4]]) for s in shapes])
-    out = np.zeros(K.PAIR_STRIDE)
+    out = np.zeros(gp.PAIR_STRIDE)
     for b in (1, 2, 3):
-        assert allocations_per_call(K.pair_into, w, 0, K.WORLD_STRIDE * b, out, 0) == 0
-        assert allocations_per_call(K.pair_into, w, K.WORLD_STRIDE * b, 0, out, 0) == 0
+        assert allocations_per_call(gp.pair_into, w, 0, gp.WORLD_STRIDE * b, out, 0) == 0
+        assert allocations_per_call(gp.pair_into, w, gp.WORLD_STRIDE * b, 0, out, 0) == 0
 
 
 def test_distance_block_allocates_nothing_and_matches_pair_distances() -> None:
@@ -255,7 +256,7 @@ def test_distance_block_allocates_nothing_and_matches_pair_distances() -> None:
     grad = np.zeros((sub.size, robot.n))
     ws = np.zeros(4096)
     args = (sub.block, 0, frames, 0, jac6, 0, beta, grad, 0, ws, 0)
-    assert allocations_per_call(K.distance_block_into, *args) == 0
+    assert allocations_per_call(gb.distance_block_into, *args) == 0
     d = sub.distances.distances(q)
     expected = [d[sub.group == g].min() - 0.05 for g in range(sub.size)]
     np.testing.assert_allclose(beta, expected, atol=1e-15)

@@ -95,10 +95,10 @@ def rest_size(n: int, n_beta: int) -> int:
 def distance_scratch(blk: np.ndarray, n: int) -> int:
     """Scratch a distance block takes in the subtask stage: frames, joint Jacobian
     columns, then geometry.kernels.block_scratch_size."""
-    from selfmotion.geometry import kernels as gk
+    from selfmotion.geometry import block as gb
 
-    ng, nk, nbg = int(blk[gk.B_G]), int(blk[gk.B_K]), int(blk[gk.B_B])
-    return gk.FRAME_STRIDE * (n + 1) + 6 * n + int(gk.block_scratch_size(ng, nk, nbg))
+    ng, nk, nbg = int(blk[gb.B_G]), int(blk[gb.B_K]), int(blk[gb.B_B])
+    return gb.FRAME_STRIDE * (n + 1) + 6 * n + int(gb.block_scratch_size(ng, nk, nbg))
 
 
 def memory_size(n: int, method_memory: int) -> int:

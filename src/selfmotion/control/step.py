@@ -25,7 +25,7 @@ from selfmotion.control import pack as P
 from selfmotion.control.dispatch import literal_spec, resolve_stage
 from selfmotion.control.stages import hold_stage, torque_stage
 from selfmotion.core import status as S
-from selfmotion.geometry import kernels as gk
+from selfmotion.geometry import block as gb
 from selfmotion.robot import chain as ch
 from selfmotion.subtasks import joint_limits as jl
 from selfmotion.subtasks.manipulability import manipulability_into
@@ -115,10 +115,10 @@ def _distance_stage(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ign
         return none
 
     def impl(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ignore[no-untyped-def]
-        jo = gk.FRAME_STRIDE * (n + 1)
-        gk.chain_frames_to_block(frames, n, ws, 0, ws, jo)
-        gk.distance_block_into(fp, off, ws, 0, ws, jo, beta, grad, row, ws, jo + 6 * n)
-        return int(fp[off + gk.B_B])
+        jo = gb.FRAME_STRIDE * (n + 1)
+        gb.chain_frames_to_block(frames, n, ws, 0, ws, jo)
+        gb.distance_block_into(fp, off, ws, 0, ws, jo, beta, grad, row, ws, jo + 6 * n)
+        return int(fp[off + gb.B_B])
 
     return impl
 

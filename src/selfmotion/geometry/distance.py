@@ -26,7 +26,8 @@ Two backends compute d, p1, p2, n (docs/obstacles.md section 1):
 
 * ``"kernel"`` (whenever every pair has a sphere or capsule on one side and a
   sphere, capsule, box or cylinder on the other: the WAM and any scene): the
-  allocation-free numba kernels of :mod:`selfmotion.geometry.kernels`, the
+  allocation-free numba kernels of :mod:`selfmotion.geometry.primitives`,
+  :mod:`~selfmotion.geometry.pairs` and :mod:`~selfmotion.geometry.block`, the
   same ones the compiled loop runs; coal is their test reference.
 * ``"coal"`` (meshes and convex hulls, e.g. the Panda's URDF geometry, or a
   pair of two boxes/cylinders): ``pin.computeDistances``; such a model runs on
@@ -46,9 +47,21 @@ from numpy.typing import NDArray
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
-from selfmotion.geometry import kernels as K
+from selfmotion.geometry import block as gb
+from selfmotion.geometry import pairs as gp
 from selfmotion.geometry.collision import CollisionModel
 from selfmotion.geometry.scene import Scene
+
+__all__ = [
+    "EPA_TOLERANCE",
+    "GJK_TOLERANCE",
+    "PairDistances",
+    "PairResult",
+    "coal_pair_distance",
+    "point_jacobian",
+    "shape_row",
+    "shape_table",
+]
 
 # GJK/EPA tolerances for pairs coal does not solve in closed form (box,
 # cylinder, convex hulls): tight, so that finite differences and the
@@ -135,28 +148,28 @@ class PairDistances:
             self.table, self.kernel_reason = None, "backend='coal' was asked for"
         self.backend = "kernel" if self.table is not None else "coal"
         self.nj = int(model.njoints)
-        self._frames = np.zeros(K.FRAME_STRIDE * self.nj)
+        self._frames = np.zeros(gb.FRAME_STRIDE * self.nj)
         self._frames[0:9] = np.eye(3).ravel()
         self._jac6 = np.zeros(6 * n)
         self._pair_block: np.ndarray | None = None
         self._ws = np.zeros(0)
-        self._res = np.zeros((self.k, K.PAIR_STRIDE))
+        self._res = np.zeros((self.k, gp.PAIR_STRIDE))
         if self.table is not None:
             self._pair_block = self.pack_block(np.arange(self.k + 1), 0.0, 1.0)
-            self._ws = np.zeros(K.block_scratch_size(len(geom.geometryObjects), self.k, self.k))
+            self._ws = np.zeros(gb.block_scratch_size(len(geom.geometryObjects), self.k, self.k))
 
     def pack_block(self, starts: NDArray[np.int64], d_safe: float, scale: float) -> np.ndarray:
-        """The flat distance block (geometry.kernels, ``distance_block_into``) of these
+        """The flat distance block (geometry.block, ``distance_block_into``) of these
         pairs, grouped into contiguous runs ``starts`` (g + 1 entries), with
         beta_g = (d_g - d_safe) / scale. Raises if the backend is coal."""
         if self.table is None:
             raise SelfmotionError(f"no distance kernel for this geometry: {self.kernel_reason}")
         ng, nk, nbg = self.table.shape[0], self.k, int(len(starts) - 1)
         n = self.robot.n
-        header = np.zeros(K.BLOCK_HEADER)
-        header[K.B_G], header[K.B_K], header[K.B_B] = ng, nk, nbg
-        header[K.B_NJ], header[K.B_N] = self.nj, n
-        header[K.B_D_SAFE], header[K.B_SCALE] = d_safe, scale
+        header = np.zeros(gb.BLOCK_HEADER)
+        header[gb.B_G], header[gb.B_K], header[gb.B_B] = ng, nk, nbg
+        header[gb.B_NJ], header[gb.B_N] = self.nj, n
+        header[gb.B_D_SAFE], header[gb.B_SCALE] = d_safe, scale
         blk = np.concatenate(
             [
                 header,
@@ -166,7 +179,7 @@ class PairDistances:
                 self._mask.ravel(),
             ]
         )
-        assert blk.size == K.block_size(ng, nk, nbg, self.nj, n)
+        assert blk.size == gb.block_size(ng, nk, nbg, self.nj, n)
         return blk
 
     def frames(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -177,7 +190,7 @@ class PairDistances:
         fr = self._frames
         for j in range(1, self.nj):
             m = data.oMi[j]
-            o = K.FRAME_STRIDE * j
+            o = gb.FRAME_STRIDE * j
             fr[o : o + 9] = m.rotation.reshape(-1)
             fr[o + 9 : o + 12] = m.translation
         self._jac6[:] = np.asarray(data.J).reshape(-1)
@@ -202,9 +215,9 @@ class PairDistances:
         model, data = self.robot.model, self.data
         if self._pair_block is not None:
             frames, _ = self.frames(q)
-            K.pair_distances_into(self._pair_block, 0, frames, 0, self._ws, 0)
-            o = K.WORLD_STRIDE * self.table.shape[0]  # type: ignore[union-attr]
-            self._res = self._ws[o : o + K.PAIR_STRIDE * self.k].reshape(self.k, K.PAIR_STRIDE)
+            gb.pair_distances_into(self._pair_block, 0, frames, 0, self._ws, 0)
+            o = gp.WORLD_STRIDE * self.table.shape[0]  # type: ignore[union-attr]
+            self._res = self._ws[o : o + gp.PAIR_STRIDE * self.k].reshape(self.k, gp.PAIR_STRIDE)
             self._dist = self._res[:, 0].copy()
             return self._dist
         pin.computeJointJacobians(model, data, q)
@@ -247,7 +260,7 @@ class PairDistances:
         :meth:`distances` call (module docstring).
         """
         out = np.empty((result.rows.size, self.robot.n))
-        res = np.empty((result.rows.size, K.PAIR_STRIDE))
+        res = np.empty((result.rows.size, gp.PAIR_STRIDE))
         res[:, 0] = result.distance[result.rows]
         res[:, 1:4], res[:, 4:7], res[:, 7:10] = result.p1, result.p2, result.normal
         _gradient_rows(
@@ -270,11 +283,11 @@ def _gradient_rows(
     mask: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """out[r] = n^T (J_p2 - J_p1) of pair result r (geometry.kernels.pair_gradient_row)."""
+    """out[r] = n^T (J_p2 - J_p1) of pair result r (geometry.block.pair_gradient_row)."""
     n = out.shape[1]
     for r in range(out.shape[0]):
-        K.pair_gradient_row(
-            jac6, 0, n, mask, 0, joint1[r], joint2[r], res, K.PAIR_STRIDE * r, 1.0, out, r
+        gb.pair_gradient_row(
+            jac6, 0, n, mask, 0, joint1[r], joint2[r], res, gp.PAIR_STRIDE * r, 1.0, out, r
         )
 
 
@@ -284,14 +297,14 @@ def shape_row(obj: pin.GeometryObject) -> FloatArray | None:
     g = obj.geometry
     sizes: tuple[float, float, float]
     if isinstance(g, coal.Sphere):
-        kind, sizes = K.KIND_SWEPT, (g.radius, 0.0, 0.0)
+        kind, sizes = gp.KIND_SWEPT, (g.radius, 0.0, 0.0)
     elif isinstance(g, coal.Capsule):
-        kind, sizes = K.KIND_SWEPT, (g.radius, g.halfLength, 0.0)
+        kind, sizes = gp.KIND_SWEPT, (g.radius, g.halfLength, 0.0)
     elif isinstance(g, coal.Box):
         h = [float(v) for v in g.halfSide]
-        kind, sizes = K.KIND_BOX, (h[0], h[1], h[2])
+        kind, sizes = gp.KIND_BOX, (h[0], h[1], h[2])
     elif isinstance(g, coal.Cylinder):
-        kind, sizes = K.KIND_CYLINDER, (g.radius, g.halfLength, 0.0)
+        kind, sizes = gp.KIND_CYLINDER, (g.radius, g.halfLength, 0.0)
     else:
         return None
     m = obj.placement
@@ -314,12 +327,12 @@ def shape_table(
                     "(the distance kernels take spheres, capsules, boxes and cylinders)"
                 )
         ka, kb = int(rows[a][0]), int(rows[b][0])  # type: ignore[index]
-        if ka != K.KIND_SWEPT and kb != K.KIND_SWEPT:
+        if ka != gp.KIND_SWEPT and kb != gp.KIND_SWEPT:
             return None, (
                 f"the pair ({objs[a].name!r}, {objs[b].name!r}) has no sphere or capsule "
                 "(the distance kernels need one on a side)"
             )
-    table = np.zeros((len(objs), K.TABLE_STRIDE))
+    table = np.zeros((len(objs), gb.TABLE_STRIDE))
     for g, r in enumerate(rows):
         if r is not None:
             table[g] = r

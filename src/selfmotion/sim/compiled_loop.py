@@ -35,7 +35,8 @@ from selfmotion.control.step import (
     unpack_chain,
 )
 from selfmotion.core import status as S
-from selfmotion.geometry import kernels as gk
+from selfmotion.geometry import block as gb
+from selfmotion.geometry import pairs as gp
 from selfmotion.robot import chain as ch
 from selfmotion.sim.safety import (
     RULE_LOWER,
@@ -69,14 +70,14 @@ def monitor_distances(
     chain = unpack_chain(monitor, flags[M_CHAIN], flags[M_EE], n)
     cs = ch.chain_workspace_size(n)
     ch.chain_frames_into(chain, q, mws)
-    jo = cs + gk.FRAME_STRIDE * (n + 1)
-    gk.chain_frames_to_block(mws, n, mws, cs, mws, jo)
+    jo = cs + gb.FRAME_STRIDE * (n + 1)
+    gb.chain_frames_to_block(mws, n, mws, cs, mws, jo)
     bo = flags[M_BLOCK]
     wo = jo + 6 * n
-    gk.pair_distances_into(monitor, bo, mws, cs, mws, wo)
-    ro = wo + gk.WORLD_STRIDE * int(monitor[bo + gk.B_G])
+    gb.pair_distances_into(monitor, bo, mws, cs, mws, wo)
+    ro = wo + gp.WORLD_STRIDE * int(monitor[bo + gb.B_G])
     for k in range(d.size):
-        d[k] = mws[ro + gk.PAIR_STRIDE * k]
+        d[k] = mws[ro + gp.PAIR_STRIDE * k]
 
 
 def contact_distances(
@@ -184,10 +185,10 @@ def run_loop(
     mws_size = 0
     if contact:
         bo = monitor_flags[M_BLOCK]
-        nk = int(monitor[bo + gk.B_K])
-        ng = int(monitor[bo + gk.B_G])
-        mws_size = ch.chain_workspace_size(n) + gk.FRAME_STRIDE * (n + 1) + 6 * n
-        mws_size += gk.block_scratch_size(ng, nk, nk)
+        nk = int(monitor[bo + gb.B_K])
+        ng = int(monitor[bo + gb.B_G])
+        mws_size = ch.chain_workspace_size(n) + gb.FRAME_STRIDE * (n + 1) + 6 * n
+        mws_size += gb.block_scratch_size(ng, nk, nk)
     margin = monitor[3 * n] if contact else 0.0
     mws = np.empty(mws_size)
     d_prev = np.empty(nk)

@@ -22,7 +22,7 @@ y = exp(-k_s beta) (22): with 1 m, beta is the clearance in metres.
 
 Evaluation: when the geometry is made of primitives the distance kernels take
 (geometry.distance, backend "kernel": the WAM, any scene), ``evaluate`` runs
-``geometry.kernels.distance_block_into`` on the packed block ``block`` with
+``geometry.block.distance_block_into`` on the packed block ``block`` with
 Pinocchio's joint frames; the compiled step runs the same kernel on the same
 block with the chain's frames (step.controller.subtasks_stage). Otherwise
 (meshes: the Panda's URDF) it takes coal's distances and runs on the Python
@@ -39,12 +39,15 @@ from numpy.typing import NDArray
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, check_positive
-from selfmotion.geometry import kernels as K
+from selfmotion.geometry import block as gb
+from selfmotion.geometry import pairs as gp
 from selfmotion.geometry.collision import CollisionModel
 from selfmotion.geometry.distance import PairDistances, PairResult
 from selfmotion.geometry.scene import Scene
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
+
+__all__ = ["IntArray", "ObstacleSubtask", "SelfCollisionSubtask"]
 
 IntArray = NDArray[np.int64]
 
@@ -90,9 +93,9 @@ class _BodyPairSubtask:
         if d.backend == "kernel":
             self.block = d.pack_block(self._starts, self.d_safe, self.length_scale)
             ng = d.table.shape[0]  # type: ignore[union-attr]
-            self._ws = np.zeros(K.block_scratch_size(ng, d.k, self.size))
-            self._res_at = K.WORLD_STRIDE * ng
-            self._best_at = self._res_at + K.PAIR_STRIDE * d.k
+            self._ws = np.zeros(gb.block_scratch_size(ng, d.k, self.size))
+            self._res_at = gp.WORLD_STRIDE * ng
+            self._best_at = self._res_at + gp.PAIR_STRIDE * d.k
 
     @property
     def compiled_reason(self) -> str | None:
@@ -116,9 +119,9 @@ class _BodyPairSubtask:
             beta = np.empty(self.size)
             grad = np.empty((self.size, self.distances.robot.n))
             ws = self._ws
-            K.distance_block_into(self.block, 0, frames, 0, jac6, 0, beta, grad, 0, ws, 0)
+            gb.distance_block_into(self.block, 0, frames, 0, jac6, 0, beta, grad, 0, ws, 0)
             k = self.distances.k
-            res = ws[self._res_at : self._res_at + K.PAIR_STRIDE * k].reshape(k, K.PAIR_STRIDE)
+            res = ws[self._res_at : self._res_at + gp.PAIR_STRIDE * k].reshape(k, gp.PAIR_STRIDE)
             best = ws[self._best_at : self._best_at + self.size].astype(np.int64)
             self.last_pair = best
             rb = res[best]
