@@ -40,19 +40,17 @@ import numpy as np
 from numba import njit
 
 from nsclock import now
-from selfmotion.robot.chain import (
-    SerialChain,
+from selfmotion.robot.chain import SerialChain
+from selfmotion.robot.chain_dynamics import (
     chain_bias_from_frames,
     chain_bias_into,
-    chain_dynamics,
     chain_inverse_dynamics_from_frames,
     chain_inverse_dynamics_into,
-    chain_kinematics,
-    chain_kinematics_into,
     chain_mass_from_frames,
     chain_mass_into,
-    chain_workspace_size,
 )
+from selfmotion.robot.chain_kinematics import chain_kinematics_into, chain_workspace_size
+from selfmotion.robot.chain_reference import chain_dynamics, chain_kinematics
 from selfmotion.robot.wam import wam7
 
 POOL = 64  # distinct states cycled through

@@ -40,7 +40,8 @@ from selfmotion.control.realtime import RealtimeController
 from selfmotion.control.stages import hold_stage, torque_stage
 from selfmotion.control.step import checked_control_step, control_step, subtasks_stage, unpack_chain
 from selfmotion.methods.options import ControllerOptions
-from selfmotion.robot import chain as ch
+from selfmotion.robot import chain_dynamics as cd
+from selfmotion.robot import chain_kinematics as ck
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.run import run_scenario
 
@@ -80,7 +81,7 @@ def _time_stages(
     y_phi = np.empty(n)
     tau = np.empty(n)
     e = np.empty(3)
-    cws = np.empty(ch.chain_workspace_size(n))
+    cws = np.empty(ck.chain_workspace_size(n))
     hold = np.zeros(n + 1)
     smem = np.zeros(mem.size)
     rows = qs.shape[0]
@@ -94,7 +95,7 @@ def _time_stages(
         qd = qds[k]
         t0 = now(ts)
         chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
-        ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+        ck.chain_kinematics_into(chain, q, x, jac, axes, cws)
         t1 = now(ts)
         for r in range(3):
             e[r] = xs_d[k, r] - x[r]
@@ -109,7 +110,7 @@ def _time_stages(
         t4 = now(ts)
         hold_stage(qd_ref, code == 0, hold, dt, ip[P.I_MIDPOINT] != 0, qd_cmd, qdd_ref)
         t5 = now(ts)
-        ch.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
+        cd.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
         torque_stage(
             y_phi, fp[fo : fo + n], fp[fo + n : fo + 2 * n], fp[go : go + n], qd_cmd, qd, jac,
             e, tau,

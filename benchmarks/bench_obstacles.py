@@ -47,7 +47,7 @@ from selfmotion.control.step import control_step, output_size, subtasks_stage, u
 from selfmotion.control.torque import TaskSpaceController
 from selfmotion.core.workspace import workspace
 from selfmotion.geometry import Obstacle, Scene, wam_collision_model
-from selfmotion.robot import chain as ch
+from selfmotion.robot import chain_kinematics as ck
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.paper import Scenario
@@ -84,12 +84,12 @@ def _time_subtasks(
     axes = np.empty((3, n))
     beta = np.empty(nb)
     grad = np.empty((nb, n))
-    cws = np.empty(ch.chain_workspace_size(n))
+    cws = np.empty(ck.chain_workspace_size(n))
     rest = np.empty(24 * (n + nb + 3) ** 2 + 256)
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
     for c in range(calls):
         q = qs[c % qs.shape[0]]
-        ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+        ck.chain_kinematics_into(chain, q, x, jac, axes, cws)
         t0 = now(ts)
         subtasks_stage(fp, ip, q, jac, axes, beta, grad, rest, cws)
         ns[c] = now(ts) - t0

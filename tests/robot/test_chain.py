@@ -7,22 +7,23 @@ import pinocchio as pin
 import pytest
 
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.robot.chain import (
-    FRAMES_PER_JOINT,
-    SerialChain,
+from selfmotion.robot.chain import SerialChain
+from selfmotion.robot.chain_dynamics import (
     chain_bias_from_frames,
     chain_bias_into,
-    chain_dynamics,
-    chain_frames_into,
     chain_inverse_dynamics_from_frames,
     chain_inverse_dynamics_into,
-    chain_kinematics,
-    chain_kinematics_from_frames,
-    chain_kinematics_into,
     chain_mass_from_frames,
     chain_mass_into,
+)
+from selfmotion.robot.chain_kinematics import (
+    FRAMES_PER_JOINT,
+    chain_frames_into,
+    chain_kinematics_from_frames,
+    chain_kinematics_into,
     chain_workspace_size,
 )
+from selfmotion.robot.chain_reference import chain_dynamics, chain_kinematics
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import panda
 from tests.alloc import allocations_per_call

@@ -86,7 +86,7 @@ def rest_size(n: int, n_beta: int) -> int:
     (step.controller.control_step_on: jac, axes, grad, qd_ref, qdd_ref, y_phi, v,
     the chain workspace)."""
     from selfmotion.core.workspace import workspace_size
-    from selfmotion.robot.chain import chain_workspace_size
+    from selfmotion.robot.chain_kinematics import chain_workspace_size
 
     used = 6 * n + n_beta * n + 3 * n + 3 + int(chain_workspace_size(n))
     return workspace_size(n, n_beta) - used

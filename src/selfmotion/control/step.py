@@ -27,6 +27,8 @@ from selfmotion.control.stages import hold_stage, torque_stage
 from selfmotion.core import status as S
 from selfmotion.geometry import block as gb
 from selfmotion.robot import chain as ch
+from selfmotion.robot import chain_dynamics as cd
+from selfmotion.robot import chain_kinematics as ck
 from selfmotion.subtasks import joint_limits as jl
 from selfmotion.subtasks.manipulability import manipulability_into
 
@@ -224,11 +226,11 @@ def control_step_on(
     # the frames stay here for the dynamics (and the compiled loop's plant,
     # which finds them through the same frames_offset)
     o = frames_offset(n, nb)
-    cws = ws[o : o + ch.chain_workspace_size(n)]
-    o += ch.chain_workspace_size(n)
+    cws = ws[o : o + ck.chain_workspace_size(n)]
+    o += ck.chain_workspace_size(n)
     rest = ws[o:]
 
-    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+    ck.chain_kinematics_into(chain, q, x, jac, axes, cws)
     alpha = ip[P.I_ALPHA]
     for r in range(3):
         e[r] = x_d[r] - x[r]
@@ -255,7 +257,7 @@ def control_step_on(
     if ip[P.I_FEEDFORWARD] == 0:
         for i in range(n):
             qdd_ref[i] = 0.0
-    ch.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
+    cd.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
     fo = ip[P.I_FRICTION]
     go = ip[P.I_GAIN]
     torque_stage(
@@ -285,10 +287,10 @@ def observe_stage(
     grad = ws[6 * n : 6 * n + nb * n].reshape((nb, n))
     cws = ws[6 * n + nb * n :]
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
-    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+    ck.chain_kinematics_into(chain, q, x, jac, axes, cws)
     for r in range(3):
         e[r] = x_d[r] - x[r]
-    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, cws[ch.chain_workspace_size(n) :],
+    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, cws[ck.chain_workspace_size(n) :],
                    cws)  # fmt: skip
 
 

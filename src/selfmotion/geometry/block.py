@@ -222,8 +222,8 @@ def chain_frames_to_block(
 ) -> None:
     """The world frames (FRAME_STRIDE per joint, joint 0 = identity) and the joint
     Jacobian columns [v_O = o x z; w = z] (flat 6 x n) from the frames that
-    robot.chain.chain_frames_into leaves at the head of chain_ws (joint i + 1 =
-    chain frame i)."""
+    robot.chain_kinematics.chain_frames_into leaves at the head of chain_ws
+    (joint i + 1 = chain frame i)."""
     for i in range(FRAME_STRIDE):
         frames[fo + i] = 0.0
     frames[fo] = 1.0

@@ -37,7 +37,8 @@ from selfmotion.control.step import (
 from selfmotion.core import status as S
 from selfmotion.geometry import block as gb
 from selfmotion.geometry import pairs as gp
-from selfmotion.robot import chain as ch
+from selfmotion.robot import chain_dynamics as cd
+from selfmotion.robot import chain_kinematics as ck
 from selfmotion.sim.safety import (
     RULE_LOWER,
     RULE_NON_FINITE,
@@ -68,8 +69,8 @@ def monitor_distances(
     (chain workspace, frames, Jacobian columns, geometry.kernels.block_scratch_size)."""
     n = q.size
     chain = unpack_chain(monitor, flags[M_CHAIN], flags[M_EE], n)
-    cs = ch.chain_workspace_size(n)
-    ch.chain_frames_into(chain, q, mws)
+    cs = ck.chain_workspace_size(n)
+    ck.chain_frames_into(chain, q, mws)
     jo = cs + gb.FRAME_STRIDE * (n + 1)
     gb.chain_frames_to_block(mws, n, mws, cs, mws, jo)
     bo = flags[M_BLOCK]
@@ -163,8 +164,8 @@ def run_loop(
     qd_meas = np.empty(n)
     bias = np.empty(n)
     plant_ws = np.empty(2 * n * n + n)
-    chain_ws = np.empty(ch.chain_workspace_size(n))
-    ctrl_ws = ws[frames_offset(n, nb) : frames_offset(n, nb) + ch.chain_workspace_size(n)]
+    chain_ws = np.empty(ck.chain_workspace_size(n))
+    ctrl_ws = ws[frames_offset(n, nb) : frames_offset(n, nb) + ck.chain_workspace_size(n)]
     big_m = np.empty((n, n))
     plant = unpack_chain(plant_fp, 0, plant_ee, n)
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
@@ -187,7 +188,7 @@ def run_loop(
         bo = monitor_flags[M_BLOCK]
         nk = int(monitor[bo + gb.B_K])
         ng = int(monitor[bo + gb.B_G])
-        mws_size = ch.chain_workspace_size(n) + gb.FRAME_STRIDE * (n + 1) + 6 * n
+        mws_size = ck.chain_workspace_size(n) + gb.FRAME_STRIDE * (n + 1) + 6 * n
         mws_size += gb.block_scratch_size(ng, nk, nk)
     margin = monitor[3 * n] if contact else 0.0
     mws = np.empty(mws_size)
@@ -228,11 +229,11 @@ def run_loop(
                 qd_meas[i] = qd[i]
             for sub in range(substeps):
                 if sub == 0 and shared_frames:
-                    ch.chain_mass_from_frames(plant, big_m, ctrl_ws)
-                    ch.chain_bias_from_frames(plant, qd, bias, ctrl_ws)
+                    cd.chain_mass_from_frames(plant, big_m, ctrl_ws)
+                    cd.chain_bias_from_frames(plant, qd, bias, ctrl_ws)
                 else:
-                    ch.chain_mass_into(plant, q, big_m, chain_ws)
-                    ch.chain_bias_from_frames(plant, qd, bias, chain_ws)
+                    cd.chain_mass_into(plant, q, big_m, chain_ws)
+                    cd.chain_bias_from_frames(plant, qd, bias, chain_ws)
                 if not plant_substep(
                     big_m, bias, viscous, coulomb, tau, gain, qd_meas, h, q, qd, plant_ws
                 ):
