@@ -1,6 +1,6 @@
 """resolve_apf and the allocation-free subtask / torque kernels against the allocating originals.
 
-States are random WAM configurations; the references are ``kernels.apf_resolve``
+States are random WAM configurations; the references are ``reference_kernels.apf_resolve``
 as ApfResolver used it (a singular step reports the starting W and zeros) and
 ``jl.joint_limit_terms`` / ``manipulability``; the hold and torque stages
 (step.stages) against their formulas.
@@ -17,7 +17,7 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.status import NO_RULE, OK, SINGULAR
 from selfmotion.core.workspace import workspace
 from selfmotion.fuzzy import PAPER_Z, FuzzyWeights, gaussian_family, triangular_family
-from selfmotion.fuzzy import compiled as kernels
+from selfmotion.fuzzy import compiled as fz
 from selfmotion.methods.apf import ApfResolver, ApfSettings
 from selfmotion.methods.apf_kernel import PRODUCTS_BLAS, PRODUCTS_LOOPS, resolve_apf
 from selfmotion.methods.base import ResolverInput, StepStatus
@@ -56,7 +56,7 @@ def _state(wam: RobotModel, rng: np.random.Generator, q: np.ndarray) -> dict:
 
 
 def _old(s: dict, resolver: ApfResolver, w_start: np.ndarray) -> tuple:
-    """kernels.apf_resolve as ApfResolver called it, with its failure outputs."""
+    """reference_kernels.apf_resolve as ApfResolver called it, with its failure outputs."""
     st = resolver.settings
     weights = resolver.weights
     adaptive = bool(weights.adaptive)
@@ -324,9 +324,9 @@ def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator)
             assert allocations_per_call(resolve_apf, *args) == 0
     engine = FuzzyWeights(PAPER_Z).engine
     a = np.abs(s["qd"])
-    assert allocations_per_call(kernels.mamdani_into, a, a.sum(), engine.packed, out[0], ws) == 0
+    assert allocations_per_call(fz.mamdani_into, a, a.sum(), engine.packed, out[0], ws) == 0
     grid = FuzzyWeights(PAPER_Z, grid_points=401).engine.packed
-    assert allocations_per_call(kernels.mamdani_into, a, a.sum(), grid, out[0], ws) == 0
+    assert allocations_per_call(fz.mamdani_into, a, a.sum(), grid, out[0], ws) == 0
     beta, grad = np.empty(n + 1), np.empty((n + 1, n))
     q, jac, axes = s["q"], s["jac"], s["axes"]
     assert allocations_per_call(jl.joint_limit_terms_into, q, wam.lower, wam.upper,

@@ -15,7 +15,8 @@ from selfmotion.fuzzy import (
     gaussian_family,
     triangular_family,
 )
-from selfmotion.fuzzy import compiled as kernels
+from selfmotion.fuzzy import compiled as fz
+from selfmotion.fuzzy.centroid import exact_centroid_into
 from tests import reference_kernels
 from tests.alloc import allocations_per_call
 
@@ -46,7 +47,7 @@ def test_packed_mamdani_equals_kernels_mamdani(
         for total in (e.sum(), z[1], z[2], 0.0, 3.0 * z[2]):
             old, fired = reference_kernels.mamdani(e, total, *fw.engine.arrays)
             # a 3-point grid can miss every fired set: both must say so
-            assert kernels.mamdani_into(e, total, fw.engine.packed, out, scratch) == fired
+            assert fz.mamdani_into(e, total, fw.engine.packed, out, scratch) == fired
             if not fired:
                 continue
             worst = max(worst, float(np.max(np.abs(out - old))))
@@ -57,13 +58,13 @@ def test_packed_mamdani_equals_kernels_mamdani(
 def test_grid_centroid_without_room_for_the_envelope(rng: np.random.Generator) -> None:
     """A ws too short for the grid envelope gives the same answer (point by point)."""
     fw = FuzzyWeights(PAPER_Z, grid_points=401)
-    short = np.empty(kernels.mamdani_scratch(3))
-    full = np.empty(kernels.mamdani_scratch(3, n_grid=401))
+    short = np.empty(fz.mamdani_scratch(3))
+    full = np.empty(fz.mamdani_scratch(3, n_grid=401))
     a, b = np.empty(7), np.empty(7)
     for _ in range(50):
         e = _inputs(rng, PAPER_Z)
-        assert kernels.mamdani_into(e, e.sum(), fw.engine.packed, a, short)
-        assert kernels.mamdani_into(e, e.sum(), fw.engine.packed, b, full)
+        assert fz.mamdani_into(e, e.sum(), fw.engine.packed, a, short)
+        assert fz.mamdani_into(e, e.sum(), fw.engine.packed, b, full)
         np.testing.assert_array_equal(a, b)
 
 
@@ -75,7 +76,7 @@ def test_exact_centroid_into_equals_exact_centroid(rng: np.random.Generator) -> 
         for _ in range(200):
             level = rng.uniform(size=3) * (rng.uniform(size=3) < 0.7)
             old = reference_kernels.exact_centroid(level, pts, vals)
-            new = kernels.exact_centroid_into(level, fw.engine.packed, fa, fb, cuts)
+            new = exact_centroid_into(level, fw.engine.packed, fa, fb, cuts)
             assert new[0] == pytest.approx(old[0], rel=TOL, abs=TOL)
             assert new[1] == pytest.approx(old[1], rel=TOL, abs=TOL)
 
@@ -87,7 +88,7 @@ def test_packed_interp_is_numpy_interp(rng: np.random.Generator) -> None:
     probes = np.concatenate([rng.uniform(-1.0, 3.0, 500), xs, [np.inf, -np.inf, np.nan]])
     for k in (2, 3, 5, 7):
         for x in probes:
-            got = kernels._interp_packed(float(x), e, 0, xs.size, k)
+            got = fz._interp_packed(float(x), e, 0, xs.size, k)
             want = np.interp(x, xs[:k], ys[:k])
             assert got == want or (np.isnan(got) and np.isnan(want))
 
@@ -95,7 +96,7 @@ def test_packed_interp_is_numpy_interp(rng: np.random.Generator) -> None:
 def test_no_rule_is_reported() -> None:
     fw = FuzzyWeights(PAPER_Z)
     e = np.array([0.1, np.nan, 0.2])
-    assert not kernels.mamdani_into(e, 0.3, fw.engine.packed, np.empty(3), np.empty(64))
+    assert not fz.mamdani_into(e, 0.3, fw.engine.packed, np.empty(3), np.empty(64))
     assert not reference_kernels.mamdani(e, 0.3, *fw.engine.arrays)[1]
 
 
@@ -110,7 +111,7 @@ def test_packed_exact_centroid_against_scikit_fuzzy(family: str, rng: np.random.
         sets = FAMILIES[family](z)
         engine = FuzzyWeights(z, FAMILIES[family]).engine
         e = np.abs(rng.normal(scale=rng.choice([0.1, 1.0, 3.0]), size=7))
-        assert kernels.mamdani_into(e, e.sum(), engine.packed, out, np.empty(64))
+        assert fz.mamdani_into(e, e.sum(), engine.packed, out, np.empty(64))
         grid = np.linspace(*sets.universe, fine)
         for i in range(7):
             agg = np.zeros_like(grid)
@@ -127,4 +128,4 @@ def test_packed_mamdani_allocates_nothing(rng: np.random.Generator) -> None:
     for family in FAMILIES.values():
         for grid in (0, 401):
             packed = FuzzyWeights(PAPER_Z, family, grid_points=grid).engine.packed
-            assert allocations_per_call(kernels.mamdani_into, e, e.sum(), packed, e.copy(), ws) == 0
+            assert allocations_per_call(fz.mamdani_into, e, e.sum(), packed, e.copy(), ws) == 0

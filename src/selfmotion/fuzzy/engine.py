@@ -17,8 +17,11 @@ from numpy.typing import NDArray
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
-from selfmotion.fuzzy import compiled as kernels
+from selfmotion.fuzzy import compiled as fz
 from selfmotion.fuzzy.membership import FuzzySets, PiecewiseLinear
+from selfmotion.fuzzy.packed import pack_engine
+
+__all__ = ["MamdaniEngine", "Rule"]
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,7 @@ class MamdaniEngine:
 
     Product implication followed by max aggregation equals scaling each output
     set by the largest strength among the rules that name it; the compiled
-    kernel (``kernels.mamdani_into`` on ``packed``; ``tests.reference_kernels.mamdani`` on
+    kernel (``fuzzy.compiled.mamdani_into`` on ``packed``; ``tests.reference_kernels.mamdani`` on
     ``arrays`` is the allocating original) aggregates that way, one joint at a
     time.
     """
@@ -95,10 +98,10 @@ class MamdaniEngine:
             self._rule_tot,
             self._rule_out,
         )
-        # The same arrays as one float64 vector (layout kernels.ENG_*), the form
-        # the allocation-free kernels (kernels.mamdani_into, resolve_apf) read.
-        self.packed: FloatArray = kernels.pack_engine(self.arrays)
-        self._scratch_size = kernels.mamdani_scratch(
+        # The same arrays as one float64 vector (layout fuzzy.packed.ENG_*), the form
+        # the allocation-free kernels (fz.mamdani_into, resolve_apf) read.
+        self.packed: FloatArray = pack_engine(self.arrays)
+        self._scratch_size = fz.mamdani_scratch(
             len(sets.weight), len(sets.error), len(sets.total), self.grid.size
         )
 
@@ -112,7 +115,7 @@ class MamdaniEngine:
         """Crisp output for every entry of x1 (shared x2), by the centroid (32)."""
         x = np.ascontiguousarray(x1, dtype=float).reshape(-1)
         crisp = np.empty(x.size)
-        if not kernels.mamdani_into(x, float(x2), self.packed, crisp, np.empty(self._scratch_size)):
+        if not fz.mamdani_into(x, float(x2), self.packed, crisp, np.empty(self._scratch_size)):
             raise SelfmotionError("no fuzzy rule fired: the input sets do not cover the input")
         result: FloatArray = crisp
         return result

@@ -29,7 +29,7 @@ p[7]  products: 0 = BLAS, bit for bit tests.reference_kernels.apf_resolve (defau
       applied as x - J_w+ (J x) without forming it, null_apply_at):
       faster, equal to about 1e-13 but not bit for bit
 p[8:] the packed engine (``MamdaniEngine.packed``, layout
-      ``kernels.ENG_*``: a 21-entry header of counts and offsets
+      ``fuzzy.packed.ENG_*``: a 21-entry header of counts and offsets
       relative to the engine's start, then the 13 arrays of
       ``MamdaniEngine.arrays`` flattened row-major, ints as floats)
 ====  ==========================================================
@@ -51,7 +51,7 @@ from numba import njit
 
 from selfmotion.core import matvec, pinv_kernels
 from selfmotion.core.status import NO_RULE, OK, SINGULAR
-from selfmotion.fuzzy import compiled as kernels
+from selfmotion.fuzzy import compiled as fz
 
 __all__ = [
     "APF_HEADER",
@@ -262,7 +262,7 @@ def resolve_apf(
                 ws[ao + i] = ai
                 total += ai
                 ws[uo + i] = w[i]
-            if not kernels.mamdani_at(ws, ao, n, total, engine, w, ws, rest):
+            if not fz.mamdani_at(ws, ao, n, total, engine, w, ws, rest):
                 return _fail(ws, wo, qd_ref, w, e_n, False)
             same = True
             for i in range(n):

@@ -63,7 +63,7 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.status import NO_RULE, SINGULAR
 from selfmotion.core.validation import FloatArray, check_positive
-from selfmotion.fuzzy import compiled as kernels
+from selfmotion.fuzzy import compiled as fz
 from selfmotion.fuzzy.engine import MamdaniEngine, Rule
 from selfmotion.fuzzy.membership import FuzzySets, PiecewiseLinear
 from selfmotion.methods import apf_kernel
@@ -82,6 +82,26 @@ from selfmotion.methods.fuzzy_limits_kernel import (
     resolve_fuzzy_limits,
 )
 from selfmotion.methods.kernel import KernelSpec
+
+__all__ = [
+    "APPROACHING",
+    "CLOSE",
+    "DEFAULT_Z",
+    "FAR",
+    "HAND_Z",
+    "NEAR",
+    "OUTPUT_HALF_WIDTH",
+    "RULES",
+    "STEADY",
+    "Z_LOWER",
+    "Z_UPPER",
+    "FuzzyLimitsResolver",
+    "FuzzyLimitsSettings",
+    "check_limits_z",
+    "limit_engine",
+    "limit_levels",
+    "limit_sets",
+]
 
 # Input sets: d Near / Close / Far; r Steady / Approaching; w the levels L_0..L_3.
 NEAR, CLOSE, FAR = 0, 1, 2
@@ -210,7 +230,7 @@ class FuzzyLimitsResolver:
         self.memory = np.zeros(n + 1)
         self._blas = self._params(apf_kernel.PRODUCTS_BLAS)
         # ws of fuzzy_limit_weights_into: d_i, w_i, then the inference's scratch
-        self._scratch = np.zeros(2 + kernels.mamdani_scratch(4, 3, 2))
+        self._scratch = np.zeros(2 + fz.mamdani_scratch(4, 3, 2))
 
     def _params(self, products: int) -> np.ndarray:
         head = apf_kernel.pack_params(

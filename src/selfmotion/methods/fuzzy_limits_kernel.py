@@ -4,7 +4,7 @@ A step is two APF resolutions (16), (26), (45), both ``apf_kernel.resolve_apf``
 itself (W "kept", not adaptive, so no APF equation is written twice):
 
 1. with W = I: the conventional controller's reference qd0 at this state;
-2. with W = diag(w_i), each w_i one Mamdani inference (``kernels.mamdani_at``:
+2. with W = diag(w_i), each w_i one Mamdani inference (``fuzzy.compiled.mamdani_at``:
    min / product / max / centroid (32), the engine of the paper's Section 4.1)
    on two inputs of joint i:
 
@@ -50,8 +50,16 @@ import numpy as np
 from numba import njit
 
 from selfmotion.core.status import NO_RULE, OK
-from selfmotion.fuzzy import compiled as kernels
+from selfmotion.fuzzy import compiled as fz
 from selfmotion.methods.apf_kernel import APF_HEADER, P_N, resolve_apf
+
+__all__ = [
+    "fuzzy_limit_weights_into",
+    "limit_input",
+    "limit_inputs_into",
+    "pack_params",
+    "resolve_fuzzy_limits",
+]
 
 
 def pack_params(
@@ -101,7 +109,7 @@ def _weights_at(
     for i in range(n):
         ws[0], rate = limit_input(q[i], qd0[i], p[lo + i], p[hi + i])
         # one joint: input 1 = d_i at ws[0], input 2 = r_i, crisp w_i into ws[1]
-        if not kernels.mamdani_at(ws, 0, 1, rate, engine, ws[1:2], ws, 2):
+        if not fz.mamdani_at(ws, 0, 1, rate, engine, ws[1:2], ws, 2):
             return False
         mem[1 + i] = ws[1]
     mem[0] = 1.0
@@ -113,7 +121,7 @@ def fuzzy_limit_weights_into(
     q: np.ndarray, qd0: np.ndarray, p: np.ndarray, w: np.ndarray, ws: np.ndarray
 ) -> bool:
     """The diagonal of W of ``resolve_fuzzy_limits`` at q for the unweighted reference qd0
-    into w; ws scratch (2 + ``kernels.mamdani_scratch`` of the engine's set counts)."""
+    into w; ws scratch (2 + ``fuzzy.compiled.mamdani_scratch`` of the engine's set counts)."""
     n = q.size
     mem = np.empty(n + 1)  # a helper for tests and the Python API, not the loop path
     ok = _weights_at(q, qd0, p, n, p[APF_HEADER + 2 * n :], mem, ws)
