@@ -34,7 +34,8 @@ import pytest
 
 import selfmotion
 from selfmotion import cli
-from selfmotion.core.output import MANIFEST, TMP_MARK, read_manifest
+from selfmotion.core.manifest import MANIFEST, read_manifest
+from selfmotion.core.output import TMP_MARK
 
 pytestmark = pytest.mark.slow
 

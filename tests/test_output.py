@@ -1,6 +1,6 @@
-"""Atomic writes, the run manifest and the rerun policy (selfmotion.core.output),
-the per-run stream of the benchmark, and ``reproduce --z`` on a tuning without
-best_z. All in-process and fast; the subprocess interrupt tests are in
+"""Atomic writes, the run manifest and the rerun policy (selfmotion.core.output and
+selfmotion.core.manifest), the per-run stream of the benchmark, and ``reproduce --z``
+on a tuning without best_z. All in-process and fast; the subprocess interrupt tests are in
 tests/test_interrupts.py."""
 
 from __future__ import annotations
@@ -19,7 +19,8 @@ from selfmotion.bench.summary import STREAM_INDEX, RowStream, read_stream
 from selfmotion.core import output
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.interrupts import deferred_sigint
-from selfmotion.core.output import MANIFEST, TMP_MARK, RunOutput, read_manifest
+from selfmotion.core.manifest import MANIFEST, RunOutput, read_manifest
+from selfmotion.core.output import TMP_MARK
 
 
 def _names(folder: Path) -> set[str]:

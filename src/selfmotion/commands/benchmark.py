@@ -37,7 +37,7 @@ from selfmotion.commands.common import add_force_argument, check_engine_flags, o
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.interrupts import deferred_sigint
-from selfmotion.core.output import MANIFEST, read_manifest
+from selfmotion.core.manifest import MANIFEST, read_manifest
 from selfmotion.core.validation import (
     DT,
     SCENARIOS,
@@ -56,6 +56,8 @@ from selfmotion.scenarios.generate import (
     ObstacleSettings,
 )
 from selfmotion.sim.compile_note import announce_compile
+
+__all__ = ["HELP", "NAME", "add_arguments", "identity", "resumable_rows", "run"]
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."

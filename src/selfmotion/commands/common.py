@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.output import RunOutput
+from selfmotion.core.manifest import RunOutput
 from selfmotion.core.validation import (
     FUZZY_INPUT_SCALE,
     W_ITERATIONS,
@@ -20,6 +20,17 @@ from selfmotion.core.validation import (
 )
 from selfmotion.fuzzy.membership import check_z
 from selfmotion.methods.options import ControllerOptions
+
+__all__ = [
+    "add_controller_options",
+    "add_force_argument",
+    "check_engine_flags",
+    "controller_options",
+    "load_z",
+    "open_run",
+    "parse_vector",
+    "prepare_output_dir",
+]
 
 
 def prepare_output_dir(path: str | Path) -> Path:
