@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from selfmotion.core.engines import make_engine
+from selfmotion.core.engine_factory import make_engine
 from selfmotion.core.validation import FloatArray
 from selfmotion.fuzzy.membership import PAPER_Z, Z_LOWER, Z_UPPER
 from selfmotion.methods.options import ControllerOptions

@@ -10,8 +10,9 @@ import time
 
 import pytest
 
-from selfmotion.core import engines
-from selfmotion.core.engines import ProcessEngine, make_engine
+from selfmotion.core import engine_factory, engines
+from selfmotion.core.engine_factory import make_engine
+from selfmotion.core.engines import ProcessEngine
 from selfmotion.core.errors import SelfmotionError
 
 _PARENT_STATE: dict[str, int] = {}
@@ -84,7 +85,7 @@ def test_tune_parallel_is_the_same_module() -> None:
     from selfmotion.tune import parallel
 
     assert parallel.ProcessEngine is engines.ProcessEngine
-    assert parallel.make_engine is engines.make_engine
+    assert parallel.make_engine is engine_factory.make_engine
 
 
 def test_a_dask_local_cluster_is_no_larger_than_the_jobs() -> None:

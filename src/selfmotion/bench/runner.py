@@ -45,7 +45,8 @@ from selfmotion.bench.scenarios import benchmark_scenario
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
 from selfmotion.control.build import build_controller
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
-from selfmotion.core.engines import Engine, ProcessEngine, make_engine
+from selfmotion.core.engine_factory import make_engine
+from selfmotion.core.engines import Engine, ProcessEngine
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import check_horizon
 from selfmotion.methods import registry

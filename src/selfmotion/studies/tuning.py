@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-from selfmotion.core.engines import make_engine
+from selfmotion.core.engine_factory import make_engine
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods.options import ControllerOptions
 from selfmotion.tune.cost import (

@@ -1,16 +1,10 @@
-"""Moved to :mod:`selfmotion.core.engines` (shared by ``tune`` and ``benchmark``);
-this module re-exports it so that existing imports keep working."""
+"""Moved to :mod:`selfmotion.core.engines`, :mod:`~selfmotion.core.cluster_engines` and
+:mod:`~selfmotion.core.engine_factory` (shared by ``tune`` and ``benchmark``);
+this module re-exports them so that existing imports keep working."""
 
-from selfmotion.core.engines import (
-    DaskEngine,
-    Engine,
-    EngineName,
-    OnDone,
-    ProcessEngine,
-    RayEngine,
-    SerialEngine,
-    make_engine,
-)
+from selfmotion.core.cluster_engines import DaskEngine, RayEngine
+from selfmotion.core.engine_factory import make_engine
+from selfmotion.core.engines import Engine, EngineName, OnDone, ProcessEngine, SerialEngine
 
 __all__ = [
     "DaskEngine",
