@@ -24,8 +24,10 @@ from selfmotion.control import pack as P
 from selfmotion.control.dispatch import literal_spec, resolve_stage
 from selfmotion.control.stages import hold_stage, torque_stage
 from selfmotion.core import status as S
-from selfmotion.geometry import kernels as gk
+from selfmotion.geometry import block as gb
 from selfmotion.robot import chain as ch
+from selfmotion.robot import chain_dynamics as cd
+from selfmotion.robot import chain_kinematics as ck
 from selfmotion.subtasks import joint_limits as jl
 from selfmotion.subtasks.manipulability import manipulability_into
 
@@ -114,10 +116,10 @@ def _distance_stage(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ign
         return none
 
     def impl(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ignore[no-untyped-def]
-        jo = gk.FRAME_STRIDE * (n + 1)
-        gk.chain_frames_to_block(frames, n, ws, 0, ws, jo)
-        gk.distance_block_into(fp, off, ws, 0, ws, jo, beta, grad, row, ws, jo + 6 * n)
-        return int(fp[off + gk.B_B])
+        jo = gb.FRAME_STRIDE * (n + 1)
+        gb.chain_frames_to_block(frames, n, ws, 0, ws, jo)
+        gb.distance_block_into(fp, off, ws, 0, ws, jo, beta, grad, row, ws, jo + 6 * n)
+        return int(fp[off + gb.B_B])
 
     return impl
 
@@ -206,8 +208,8 @@ def step_views(ws: np.ndarray, n: int, nb: int) -> tuple[
     o += n
     v = ws[o : o + 3]
     o = frames_offset(n, nb)
-    cws = ws[o : o + ch.chain_workspace_size(n)]
-    o += ch.chain_workspace_size(n)
+    cws = ws[o : o + ck.chain_workspace_size(n)]
+    o += ck.chain_workspace_size(n)
     return jac, axes, grad, qd_ref, qdd_ref, y_phi, v, cws, ws[o:]
 
 
@@ -229,7 +231,7 @@ def sense_stage(
     nb = ip[P.I_NB]
     _tau, _qd_cmd, _w, _e_n, x, e, beta = output_views(out, n, nb)
     jac, axes, grad, _qd_ref, _qdd_ref, _y_phi, v, cws, rest = step_views(ws, n, nb)
-    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+    ck.chain_kinematics_into(chain, q, x, jac, axes, cws)
     alpha = ip[P.I_ALPHA]
     for r in range(3):
         e[r] = x_d[r] - x[r]
@@ -273,7 +275,7 @@ def act_stage(
     if ip[P.I_FEEDFORWARD] == 0:
         for i in range(n):
             qdd_ref[i] = 0.0
-    ch.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
+    cd.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
     fo = ip[P.I_FRICTION]
     go = ip[P.I_GAIN]
     torque_stage(
@@ -357,10 +359,10 @@ def observe_stage(
     grad = ws[6 * n : 6 * n + nb * n].reshape((nb, n))
     cws = ws[6 * n + nb * n :]
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
-    ch.chain_kinematics_into(chain, q, x, jac, axes, cws)
+    ck.chain_kinematics_into(chain, q, x, jac, axes, cws)
     for r in range(3):
         e[r] = x_d[r] - x[r]
-    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, cws[ch.chain_workspace_size(n) :],
+    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, cws[ck.chain_workspace_size(n) :],
                    cws)  # fmt: skip
 
 

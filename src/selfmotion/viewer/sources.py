@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.output import read_manifest
+from selfmotion.core.manifest import read_manifest
 from selfmotion.core.validation import FloatArray
 from selfmotion.geometry.collision import CollisionModel, collision_model
 from selfmotion.geometry.scene import Obstacle, Scene
