@@ -11,7 +11,7 @@ adds the grid centroid (401 points), Gaussian sets and 2 passes.
   with clock_gettime(CLOCK_MONOTONIC) through ctypes (its own cost, printed
   as "timer", is included in every figure);
 * "new" is resolve_apf with BLAS products (what ApfResolver runs, bit for
-  bit the old kernel), "loops" with p[7] = PRODUCTS_LOOPS (core.pinv_kernels and core.matvec loops);
+  bit the old kernel), "loops" with p[7] = PRODUCTS_LOOPS (core.pinv and core.matvec loops);
 * python: each call is made from Python and timed with perf_counter_ns
   (numba's argument unboxing included). The old kernel is called as
   ApfResolver called it (auxiliary_signals, then apf_resolve with the

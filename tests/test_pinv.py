@@ -101,9 +101,9 @@ def test_non_positive_weights_are_rejected(bad: float) -> None:
 
 
 def test_null_apply_equals_the_formed_projector(rng: np.random.Generator) -> None:
-    """core.pinv_kernels.null_apply_at (N x and N^T x without forming N, the compiled APF's
+    """core.pinv.null_apply_at (N x and N^T x without forming N, the compiled APF's
     loop path) against N = I - J_w+ J formed by weighted_pinv_at, on random J, W, x."""
-    from selfmotion.core import pinv_kernels
+    from selfmotion.core import pinv as wp
 
     for _ in range(50):
         jac = rng.normal(size=(3, 7))
@@ -112,15 +112,15 @@ def test_null_apply_equals_the_formed_projector(rng: np.random.Generator) -> Non
         pinv = np.empty(21)
         proj = np.empty(49)
         ws = np.empty(64)
-        assert pinv_kernels.weighted_pinv_at(jac, w, pinv, 0, proj, 0, ws, 0)
+        assert wp.weighted_pinv_at(jac, w, pinv, 0, proj, 0, ws, 0)
         only = np.empty(21)
-        assert pinv_kernels.weighted_pinv_only_at(jac, w, only, 0, ws, 0)
+        assert wp.weighted_pinv_only_at(jac, w, only, 0, ws, 0)
         np.testing.assert_array_equal(only, pinv)
         n_ = proj.reshape(7, 7)
         for transpose, ref in ((False, n_ @ x), (True, n_.T @ x)):
             out = np.empty(7)
-            pinv_kernels.null_apply_at(jac, pinv, 0, x, 0, out, 0, transpose)
+            wp.null_apply_at(jac, pinv, 0, x, 0, out, 0, transpose)
             np.testing.assert_allclose(out, ref, rtol=0, atol=1e-12 * (1 + np.abs(x).max()))
             inplace = x.copy()  # out may be x
-            pinv_kernels.null_apply_at(jac, pinv, 0, inplace, 0, inplace, 0, transpose)
+            wp.null_apply_at(jac, pinv, 0, inplace, 0, inplace, 0, transpose)
             np.testing.assert_array_equal(inplace, out)

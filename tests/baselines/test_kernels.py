@@ -15,8 +15,8 @@ import pytest
 import qpsolvers
 
 from selfmotion.control.build import paper_subtasks
-from selfmotion.core import lapack, pinv_kernels
-from selfmotion.core.manipulability import manipulability_gradient
+from selfmotion.core import lapack
+from selfmotion.core import pinv as wp
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.core.workspace import workspace
 from selfmotion.methods import (
@@ -41,7 +41,7 @@ from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios import paper_scenario
 from selfmotion.subtasks.apf import apf_jacobians, auxiliary_signals
 from selfmotion.subtasks.base import evaluate_subtasks
-from selfmotion.subtasks.manipulability import manipulability_compiled
+from selfmotion.subtasks.manipulability import manipulability_compiled, manipulability_gradient
 from tests.alloc import allocations_per_call
 from tests.conftest import random_configurations
 
@@ -388,7 +388,7 @@ def test_primitives_are_bitwise_the_old_numpy_and_numba_calls(wam, rng):
         jac = kin.jacobian
         w = rng.uniform(1.0, 5.0, wam.n)
         pinv, proj = np.zeros((wam.n, 3)), np.zeros((wam.n, wam.n))
-        assert pinv_kernels.weighted_pinv_blas(jac, w, pinv, proj, ws)
+        assert wp.weighted_pinv_blas(jac, w, pinv, proj, ws)
         p_ref, n_ref, _ = pinv.weighted_pinv_compiled(jac, w)
         np.testing.assert_array_equal(pinv, p_ref)
         np.testing.assert_array_equal(proj, n_ref)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from selfmotion.control import stages
-from selfmotion.core import pinv_kernels
+from selfmotion.core import pinv as wp
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.status import NO_RULE, OK, SINGULAR
 from selfmotion.core.workspace import workspace
@@ -338,7 +338,7 @@ def test_new_kernels_allocate_nothing(wam: RobotModel, rng: np.random.Generator)
     assert allocations_per_call(stages.torque_stage, q, q, q, q, q, q, jac, s["v"],
                                 out[0]) == 0  # fmt: skip
     pinv, proj = np.empty((n, 3)), np.empty((n, n))
-    assert allocations_per_call(pinv_kernels.weighted_pinv_blas, jac, q, pinv, proj, ws) == 0
+    assert allocations_per_call(wp.weighted_pinv_blas, jac, q, pinv, proj, ws) == 0
 
 
 def test_kernel_params_follow_a_changed_policy(wam: RobotModel) -> None:

@@ -11,7 +11,7 @@ then each block's data offset in fp (-1 if none). ``fp`` holds, at the
 offsets the header names: the arm (``CHAIN_*`` layout, 29 n + 15 floats),
 friction (viscous, Coulomb), alpha (3), K (n), the subtask blocks' bounds
 (lower n, upper n per block), the method's parameters, and the distance
-blocks (obstacles, self-collision: geometry.kernels' flat block layout).
+blocks (obstacles, self-collision: geometry.block's flat block layout).
 
 Controller memory ``mem`` (float64): [qd_ref of the previous step (n) |
 has-previous flag (1) | the method's memory].
@@ -52,7 +52,7 @@ HEADER = 16
 
 BLOCK_JOINT_LIMITS = 0
 BLOCK_MANIPULABILITY = 1
-BLOCK_DISTANCE = 2  # ObstacleSubtask / SelfCollisionSubtask (geometry.kernels)
+BLOCK_DISTANCE = 2  # ObstacleSubtask / SelfCollisionSubtask (geometry.block)
 
 
 def chain_size(n: int) -> int:
@@ -94,7 +94,7 @@ def rest_size(n: int, n_beta: int) -> int:
 
 def distance_scratch(blk: np.ndarray, n: int) -> int:
     """Scratch a distance block takes in the subtask stage: frames, joint Jacobian
-    columns, then geometry.kernels.block_scratch_size."""
+    columns, then geometry.block.block_scratch_size."""
     from selfmotion.geometry import block as gb
 
     ng, nk, nbg = int(blk[gb.B_G]), int(blk[gb.B_K]), int(blk[gb.B_B])

@@ -97,7 +97,7 @@ def distance_stage(
     grad: np.ndarray,
     row: int,
 ) -> int:
-    """A distance block's rows of beta and grad from ``row`` on (geometry.kernels'
+    """A distance block's rows of beta and grad from ``row`` on (geometry.block's
     distance block at ``fp[off:]``); the number of rows. Compiled in only when
     ``spec`` says the subtasks have a distance block (control.dispatch)."""
     raise NotImplementedError("compiled code only")

@@ -7,7 +7,7 @@ their arguments, scratch comes from a ``ws`` vector. A pivot below
 SINGULAR_RCOND * trace(A) / m counts as a failure, so a numerically singular
 matrix is reported (False) rather than factored. The 3 x 3 scalar forms
 (:func:`cholesky3_solve_at`, and the ``_cholesky3`` / ``_solve3`` pieces
-selfmotion.core.pinv_kernels builds the position-task pseudo-inverse from)
+selfmotion.core.pinv builds the position-task pseudo-inverse from)
 make the same operations in the same order as the general loops, so the
 same bits.
 
@@ -33,7 +33,7 @@ __all__ = [
     "cholesky_solve_vec",
 ]
 
-# Reciprocal pivot bound below which a matrix counts as singular (kernels.SINGULAR_RCOND).
+# Reciprocal pivot bound below which a matrix counts as singular: the one definition.
 SINGULAR_RCOND = 1e-12
 
 

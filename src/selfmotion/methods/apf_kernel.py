@@ -6,9 +6,9 @@ allocating nothing: the fuzzy engine is read from the packed parameter
 vector and every temporary lives in ``ws`` at a fixed offset (no array
 views on the loop path). The products go through the same BLAS calls as
 ``tests.reference_kernels.apf_resolve`` (``np.dot(a, b, out)``,
-``core.pinv_kernels.weighted_pinv_blas``), so the results are bit for bit
+``core.pinv.weighted_pinv_blas``), so the results are bit for bit
 those of the allocating kernel and the frozen golden logs still hold at
-1e-12 (with loop products (``core.pinv_kernels.weighted_pinv_at``,
+1e-12 (with loop products (``core.pinv.weighted_pinv_at``,
 ``core.matvec.matvec_at``) the last-bit differences grow to 1.3e-12 in tau
 over a 4 s closed-loop run).
 
@@ -25,7 +25,7 @@ p[5]  n, the number of joints the vector was built for
 p[6]  offset of the packed fuzzy engine in p (= APF_HEADER), or 0
       when not adaptive
 p[7]  products: 0 = BLAS, bit for bit tests.reference_kernels.apf_resolve (default);
-      1 = loops (core.pinv_kernels.weighted_pinv_only_at, core.matvec.matvec_at, and N
+      1 = loops (core.pinv.weighted_pinv_only_at, core.matvec.matvec_at, and N
       applied as x - J_w+ (J x) without forming it, null_apply_at):
       faster, equal to about 1e-13 but not bit for bit
 p[8:] the packed engine (``MamdaniEngine.packed``, layout
@@ -49,7 +49,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from selfmotion.core import matvec, pinv_kernels
+from selfmotion.core import matvec
+from selfmotion.core import pinv as wp
 from selfmotion.core.status import NO_RULE, OK, SINGULAR
 from selfmotion.fuzzy import compiled as fz
 
@@ -108,7 +109,7 @@ def pack_params(
 
 # The temporaries live in ws at fixed offsets (resolve_apf); the helpers take
 # (array, offset) pairs so that the loop products create no array views
-# (the ``*_at`` kernels of core.pinv_kernels and core.matvec). The BLAS path
+# (the ``*_at`` kernels of core.pinv and core.matvec). The BLAS path
 # makes its views here, for the np.dot calls of tests.reference_kernels.apf_resolve.
 
 
@@ -143,9 +144,9 @@ def _pinv(jac: np.ndarray, w: np.ndarray, ws: np.ndarray, po: int, no: int, so: 
           loops: bool) -> bool:  # fmt: skip
     """J_w+ into ws[po:] (n, m) and, on the BLAS path, N into ws[no:] (n, n); scratch ws[so:]."""
     if loops:  # N is applied as I - J_w+ J (_apply_n), never formed
-        return pinv_kernels.weighted_pinv_only_at(jac, w, ws, po, ws, so)
+        return wp.weighted_pinv_only_at(jac, w, ws, po, ws, so)
     m, n = jac.shape
-    return pinv_kernels.weighted_pinv_blas(
+    return wp.weighted_pinv_blas(
         jac, w, ws[po : po + n * m].reshape((n, m)), ws[no : no + n * n].reshape((n, n)), ws[so:]
     )
 
@@ -156,10 +157,10 @@ def _apply_n(
     oo: int, transpose: bool, loops: bool,
 ) -> None:  # fmt: skip
     """out = N x (N^T x if transpose): on the loop path as x - J_w+ (J x) from J_w+ at ws[po:]
-    (core.pinv_kernels.null_apply_at), on the BLAS path with the N formed at ws[no:]."""
+    (core.pinv.null_apply_at), on the BLAS path with the N formed at ws[no:]."""
     n = jac.shape[1]
     if loops:
-        pinv_kernels.null_apply_at(jac, ws, po, x, xo, out, oo, transpose)
+        wp.null_apply_at(jac, ws, po, x, xo, out, oo, transpose)
     elif transpose:
         _mv_t(ws, no, n, n, x, xo, out, oo, False)
     else:

@@ -25,7 +25,7 @@ from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.lapack import dot_into
-from selfmotion.core.pinv_kernels import weighted_pinv_blas
+from selfmotion.core.pinv import weighted_pinv_blas
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput

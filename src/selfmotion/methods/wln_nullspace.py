@@ -26,8 +26,7 @@ from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.lapack import dot_into
-from selfmotion.core.manipulability import manipulability_gradient
-from selfmotion.core.pinv_kernels import weighted_pinv_blas
+from selfmotion.core.pinv import weighted_pinv_blas
 from selfmotion.core.status import INVALID_STATE, OK, SINGULAR
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput
@@ -47,6 +46,7 @@ from selfmotion.methods.obstacle_constraint import (
     clearance_push_into,
 )
 from selfmotion.methods.wln import chan_dubey_weights, memory_size, weights_error
+from selfmotion.subtasks.manipulability import manipulability_gradient
 
 __all__ = ["WlnNullspaceResolver", "WlnNullspaceSettings", "resolve_wln_nullspace"]
 
@@ -90,7 +90,7 @@ def resolve_wln_nullspace(
 
     W = chan_dubey_weights (wln), H2 = sqrt(det J J^T) (63) with its gradient
     (m^3/rad) computed here from J and the joint axes
-    (core.manipulability.manipulability_gradient; the subtask rows are not used), v (m/s)
+    (subtasks.manipulability.manipulability_gradient; the subtask rows are not used), v (m/s)
     the task velocity. p = [k_m, q_min (n), q_max (n)] and the clearance tail
     of obstacle_constraint.clearance_params (qd_c, none when its rows are
     empty); mem as resolve_wln's

@@ -10,7 +10,7 @@ reached (control.step.observe_stage).
 
 The collision rule (sim.safety.CollisionMonitor) rides in the monitor
 vectors: monitor = [lower (n) | upper (n) | torque limit (n) | margin (1) |
-the monitor's chain | its distance block (geometry.kernels, one group per
+the monitor's chain | its distance block (geometry.block, one group per
 geometry pair)], monitor_flags = [has monitor, check torque, stop at joint
 limit, check contact, chain offset, chain end-effector joint, block offset].
 """
@@ -65,8 +65,8 @@ def monitor_distances(
     monitor: np.ndarray, flags: np.ndarray, q: np.ndarray, mws: np.ndarray, d: np.ndarray
 ) -> None:
     """d = the distance of every monitored geometry pair at q (m), through the
-    monitor's chain frames and geometry.kernels.pair_distances_into; mws scratch
-    (chain workspace, frames, Jacobian columns, geometry.kernels.block_scratch_size)."""
+    monitor's chain frames and geometry.block.pair_distances_into; mws scratch
+    (chain workspace, frames, Jacobian columns, geometry.block.block_scratch_size)."""
     n = q.size
     chain = unpack_chain(monitor, flags[M_CHAIN], flags[M_EE], n)
     cs = ck.chain_workspace_size(n)
