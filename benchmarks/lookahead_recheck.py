@@ -1,7 +1,7 @@
 """Which scenarios the lookahead's centred-rollout stage touches, and their runs.
 
     python benchmarks/lookahead_recheck.py --robot panda --seed 0 --t-final 4 \
-        --old docs/results/issue10/bench_panda_s0_4s/runs.csv.gz
+        --old docs/results/panda_seed0_4s_mixed_benchmark/runs.csv.gz
 
 The global plan's extra stage (LookaheadSettings.centring, docs/baselines.md)
 runs only when the first stage's plan leaves the path; on every other scenario

@@ -229,7 +229,7 @@ def runtimes_block(
                 f"| {m.get('loop')} | {m.get('wall_time_s', float('nan')):.0f} s "
                 f"| {times.get(name, '-')} |"
             )
-    extra = [k for k in times if k.startswith("feas_")]
+    extra = [k for k in times if k in oracle_meta]
     for k in extra:
         f = oracle_meta.get(k, {})
         lines.append(
