@@ -3,7 +3,8 @@
     python benchmarks/bench_lookahead.py [--random N] [--seed S] [--json FILE] [--indices I ...]
     python benchmarks/bench_lookahead.py --events FILE [--json OUT]
 
-The second form reads the planner's event log that ``lookahead`` appends to
+The second form (also ``selfmotion tables events FILE``) reads the planner's event
+log that ``lookahead`` appends to
 ``$SELFMOTION_LOOKAHEAD_LOG`` (one JSON line per solve, from every worker of a
 ``selfmotion benchmark`` run) and prints the solve-time statistics of the
 global plans (before the motion), the initial windows (t = 0) and the budgeted
@@ -25,7 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from typing import Any
+from pathlib import Path
 
 import numpy as np
 
@@ -37,6 +38,7 @@ from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
+from selfmotion.studies.lookahead_events import load_events
 
 HARD_FEASIBLE = (2, 7, 24, 32, 79, 149, 194)
 HARD_INFEASIBLE = (92, 122, 172, 174)
@@ -86,57 +88,6 @@ def run(scenario, name: str) -> dict:  # type: ignore[no-untyped-def]
     return row
 
 
-def _stats(values: list[float]) -> dict[str, float]:
-    a = np.asarray(values, dtype=float)
-    if a.size == 0:
-        return {"count": 0}
-    return {
-        "count": int(a.size),
-        "median_ms": float(1e3 * np.median(a)),
-        "p95_ms": float(1e3 * np.percentile(a, 95)),
-        "max_ms": float(1e3 * a.max()),
-    }
-
-
-def event_summary(path: str) -> dict[str, Any]:
-    """Solve-time statistics and fallbacks of an event log (module docstring)."""
-    events = [json.loads(line) for line in open(path) if line.strip()]
-    glob = [e for e in events if str(e["status"]).startswith("global:")]
-    rest = [e for e in events if not str(e["status"]).startswith("global:")]
-    initial = [e for e in rest if e["start"] == e["t"] and e["budget"] > e["start"] + 0.5]
-    replans = [e for e in rest if e not in initial]
-    falls = [e for e in events if e["fallback"]]
-    reasons: dict[str, int] = {}
-    for e in falls:
-        reasons[e["status"]] = reasons.get(e["status"], 0) + 1
-    runs = sorted({e["run"] for e in events})
-    return {
-        "runs": len(runs),
-        "events": len(events),
-        "global": _stats([e["solve_time"] for e in glob]),
-        "global_iterations_median": float(np.median([e["iterations"] for e in glob]))
-        if glob
-        else None,
-        "global_status": sorted({e["status"] for e in glob}),
-        # runs whose global plan leaves the path and is followed in joint space
-        "global_following": sorted({e["run"] for e in glob if e.get("following")}),
-        "initial": _stats([e["solve_time"] for e in initial]),
-        "replans": _stats([e["solve_time"] for e in replans]),
-        # Events from before the CPU-time budget have no wall_time: their solve_time is it.
-        "global_wall": _stats([e.get("wall_time", e["solve_time"]) for e in glob]),
-        "replans_wall": _stats([e.get("wall_time", e["solve_time"]) for e in replans]),
-        "clock": "cpu" if any("wall_time" in e for e in events) else "wall",
-        "replans_over_budget": sum(e["solve_time"] > e["budget"] for e in replans),
-        "fallbacks": len(falls),
-        "fallback_reasons": reasons,
-        "runs_with_fallback": sorted({e["run"] for e in falls}),
-        "fallback_list": [
-            {"run": e["run"], "t": e["t"], "status": e["status"], "solve_ms": 1e3 * e["solve_time"]}
-            for e in falls
-        ],
-    }
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--events", help="summarise this lookahead event log instead")
@@ -147,7 +98,7 @@ def main() -> None:
     parser.add_argument("--json")
     args = parser.parse_args()
     if args.events:
-        summary = event_summary(args.events)
+        summary = load_events(Path(args.events))
         brief = {k: v for k, v in summary.items() if k != "fallback_list"}
         print(json.dumps(brief, indent=1))
         if args.json:

@@ -156,7 +156,7 @@ def damper_rows(
 
 
 # rad^2/(m s): the default k_c of gradient projection and WLN + null space, chosen
-# on the training seed 1 (docs/obstacles.md section 9, benchmarks/obstacle_gain.py).
+# on the training seed 1 (docs/obstacles.md section 9, selfmotion tables obstacle-gain).
 K_CLEAR = 4.0
 
 

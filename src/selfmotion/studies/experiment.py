@@ -4,8 +4,9 @@
 :class:`ExperimentSettings` and returns the runs (logs, motor currents, the
 coast after a stop) and the summary that ``summary.json`` holds.
 ``selfmotion experiment`` writes them with :mod:`selfmotion.report.experiment`;
-``benchmarks/experiment_table.py`` runs one configuration per row of
-docs/experiment.md's tables through the same function.
+``selfmotion tables experiment`` (:mod:`selfmotion.studies.experiment_table`)
+runs one configuration per row of docs/experiment.md's tables through the
+same function.
 """
 
 from __future__ import annotations

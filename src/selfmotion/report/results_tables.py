@@ -1,0 +1,219 @@
+"""The result tables of docs/benchmark.md and docs/feasibility.md, as Markdown.
+
+Each function renders one block of :class:`~selfmotion.studies.results_tables.ResultsTables`;
+:func:`blocks` gives them all under their keys (``ceiling``, ``methods``,
+``runtimes``, and ``oracle`` / ``lookahead`` when there are oracle runs /
+event summaries), and :func:`write_docs` puts each between its
+``<!-- results:KEY begin -->`` and ``<!-- results:KEY end -->`` markers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from selfmotion.bench.summary import wilson
+from selfmotion.report.markers import write_blocks
+from selfmotion.studies.results_tables import OracleRun, ResultsTables
+
+__all__ = [
+    "blocks",
+    "ceiling_block",
+    "lookahead_block",
+    "methods_block",
+    "oracle_block",
+    "runtimes_block",
+    "write_docs",
+]
+
+
+def _pct(k: int, n: int) -> str:
+    return "-" if n == 0 else f"{100.0 * k / n:.1f}% ({k}/{n})"
+
+
+def _ci(k: int, n: int) -> str:
+    if n == 0:
+        return "-"
+    lo, hi = wilson(k, n)
+    return f"{100 * lo:.1f}-{100 * hi:.1f}%"
+
+
+def _g(v: Any, digits: int = 3) -> str:
+    if v is None or not isinstance(v, int | float) or not math.isfinite(v):
+        return "-"
+    return f"{v:.{digits}g}"
+
+
+def _seconds(s: int | None) -> str:
+    return "-" if s is None else f"{s} s ({s // 60} min {s % 60:02d} s)"
+
+
+def ceiling_block(figures: dict[str, dict[str, Any]]) -> str:
+    """The feasibility ceiling of each set: the oracle's verdicts and the rate with
+    its Wilson 95 % interval."""
+    lines = [
+        "| set | scenarios | feasible | infeasible | unknown | ceiling (95 % CI) | "
+        "infeasible scenarios |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label, fig in figures.items():
+        f = fig["feasibility"]
+        n = f["scenarios"]
+        lines.append(
+            f"| {label} | {n} | {f['feasible']} | {f['infeasible']} | {f['unknown']} "
+            f"| {_pct(f['feasible'], n)} ({_ci(f['feasible'], n)}) "
+            f"| {', '.join(str(i) for i in f['infeasible_scenarios']) or '-'} |"
+        )
+    return "\n".join(lines)
+
+
+def oracle_block(oracles: Sequence[OracleRun]) -> str:
+    """The oracle's own runs (``selfmotion feasibility`` folders)."""
+    lines = [
+        "| oracle run | robot | seed | horizon (s) | scenarios | feasible | infeasible "
+        "(proved) | unknown | ceiling (95 % CI) | infeasible / unknown scenarios | "
+        "solved / from cache | wall time |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for o in oracles:
+        f = o.doc
+        c, n = f["counts"], f["scenarios"]
+        proved = sum(bool(r.get("proved")) for r in f["rows"] if r["status"] == "infeasible")
+        bad = [str(i) for i in f["infeasible"]] + [f"{i}?" for i in f["unknown"]]
+        lines.append(
+            f"| {o.label} | {f['robot']} | {f['seed']} | {f['t_final']} | {n} | {c['feasible']} "
+            f"| {c['infeasible']} ({proved}) | {c['unknown']} "
+            f"| {_pct(c['feasible'], n)} ({_ci(c['feasible'], n)}) "
+            f"| {', '.join(bad) or '-'} | {n - f['cached']} / {f['cached']} "
+            f"| {f['wall_time_s']:.0f} s |"
+        )
+    lines.append("")
+    lines.append("(`?`: unknown, neither a trajectory nor a certificate was found.)")
+    return "\n".join(lines)
+
+
+def _fail_cell(fails: list[int]) -> str:
+    if not fails:
+        return "-"
+    return ", ".join(str(i) for i in fails) if len(fails) <= 12 else f"{len(fails)} scenarios"
+
+
+def methods_block(figures: dict[str, dict[str, Any]]) -> str:
+    """Per set, one row per controller: success on all and on the feasible scenarios,
+    limit stops, clean ends on infeasible ones, torque and task-error figures."""
+    out: list[str] = []
+    for label, fig in figures.items():
+        f = fig["feasibility"]
+        out += [
+            f"**{label}** ({f['feasible']} feasible, {f['infeasible']} infeasible, "
+            f"{f['unknown']} unknown):",
+            "",
+            "| controller | success (all) | 95 % CI | success on feasible | 95 % CI | "
+            "limit stops (all / on feasible) | infeasible: clean end | "
+            "peak tau N m (med / p95 / max) | peak tau / limit (med / max) | "
+            "RMS err m (med) | int abs(e) dt m s (med) | final err m (med) | "
+            "failed feasible scenarios |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for c, a in fig["controllers"].items():
+            n, k = a["runs"], a["wins"]
+            kf, nf = a["successes_feasible"], a["feasible_runs"]
+            out.append(
+                f"| {c} | {_pct(k, n)} | {_ci(k, n)} | {_pct(kf, nf)} | {_ci(kf, nf)} "
+                f"| {a['limit_violations']} / {a['limit_stops_feasible']} "
+                f"| {a['infeasible_clean']}/{a['infeasible_runs']} "
+                f"| {_g(a['median_peak_torque'])} / {_g(a['p95_peak_torque'])} / "
+                f"{_g(a['max_peak_torque'])} "
+                f"| {_g(a['median_peak_torque_ratio'])} / {_g(a['max_peak_torque_ratio'])} "
+                f"| {_g(a['median_rms_error'])} | {_g(a['median_task_error_integral'])} "
+                f"| {_g(a['median_final_error'])} "
+                f"| {_fail_cell(a['feasible_failures'])} |"
+            )
+        out.append("")
+    return "\n".join(out).rstrip()
+
+
+def runtimes_block(
+    metas: dict[str, list[dict[str, Any]]],
+    times: dict[str, int],
+    oracles: Sequence[OracleRun] = (),
+) -> str:
+    """The wall times of every set's folders (the command's timer and the run
+    script's), then of the oracle runs that have a script time."""
+    lines = [
+        "| run | folder | controllers | runs | horizon (s) | workers | loop | "
+        "wall time (command's timer) | wall time (script) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for label, ms in metas.items():
+        for m in ms:
+            name = m["folder"]
+            cs = m.get("controllers", [])
+            lines.append(
+                f"| {label} | {name} | {len(cs) if len(cs) > 2 else ', '.join(cs)} "
+                f"| {m.get('runs')} | {m.get('t_final')} | {m.get('workers')} "
+                f"| {m.get('loop')} | {m.get('wall_time_s', float('nan')):.0f} s "
+                f"| {_seconds(times.get(name))} |"
+            )
+    for o in oracles:
+        if o.folder not in times:
+            continue
+        f = o.doc
+        lines.append(
+            f"| oracle | {o.folder} | - | {f.get('scenarios', 200)} | {f.get('t_final', '-')} "
+            f"| {f.get('workers', '-')} | - | {f.get('wall_time_s', float('nan')):.0f} s "
+            f"| {_seconds(times[o.folder])} |"
+        )
+    return "\n".join(lines)
+
+
+def lookahead_block(events: dict[str, dict[str, Any]]) -> str:
+    """The planner's solve times and fallbacks, one row per event summary."""
+    lines = [
+        "| set | budget clock | runs | global plan s (med / p95 / max) | global plan wall s "
+        "(med / max) | initial window ms (med / p95 / max) | replans | replan ms "
+        "(med / p95 / max) | replan wall ms (med / p95 / max) | fallbacks (late / failed) | "
+        "runs with a fallback |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for label, e in events.items():
+        g, i, r = e["global"], e["initial"], e["replans"]
+        gw, rw = e["global_wall"], e["replans_wall"]
+        late = e["fallback_reasons"].get("over_budget", 0)
+        lines.append(
+            f"| {label} | {e['clock']} | {e['runs']} "
+            f"| {g['median_ms'] / 1e3:.2f} / {g['p95_ms'] / 1e3:.2f} / {g['max_ms'] / 1e3:.2f} "
+            f"| {gw['median_ms'] / 1e3:.2f} / {gw['max_ms'] / 1e3:.2f} "
+            f"| {i['median_ms']:.0f} / {i['p95_ms']:.0f} / {i['max_ms']:.0f} "
+            f"| {r['count']} | {r['median_ms']:.1f} / {r['p95_ms']:.1f} / {r['max_ms']:.0f} "
+            f"| {rw['median_ms']:.1f} / {rw['p95_ms']:.1f} / {rw['max_ms']:.0f} "
+            f"| {e['fallbacks']} ({late} / {e['fallbacks'] - late}) "
+            f"| {len(e['runs_with_fallback'])} |"
+        )
+    return "\n".join(lines)
+
+
+def blocks(data: ResultsTables) -> dict[str, str]:
+    """Every block of ``data`` under its key (module docstring)."""
+    out = {
+        "ceiling": ceiling_block(data.figures),
+        "methods": methods_block(data.figures),
+        "runtimes": runtimes_block(data.metas, data.times, data.oracles),
+    }
+    if data.oracles:
+        out["oracle"] = oracle_block(data.oracles)
+    if data.events:
+        out["lookahead"] = lookahead_block(data.events)
+    return out
+
+
+def write_docs(docs: Sequence[Path], rendered: dict[str, str]) -> dict[Path, list[str]]:
+    """Each block of ``rendered`` into every doc that has its markers; the keys
+    written, per doc."""
+    marked = {
+        key: (f"<!-- results:{key} begin -->", f"<!-- results:{key} end -->", body)
+        for key, body in rendered.items()
+    }
+    return {doc: write_blocks(doc, marked) for doc in docs}

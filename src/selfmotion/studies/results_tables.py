@@ -1,0 +1,162 @@
+"""The figures of the result tables of docs/benchmark.md and docs/feasibility.md.
+
+docs/benchmark.md, "Reaching the ceiling", quotes four tables made from
+``selfmotion benchmark`` folders: the feasibility ceiling of each set
+(``ceiling``), the per-method success and torque figures (``methods``), the
+planner's solve times (``lookahead``) and the run times (``runtimes``);
+docs/feasibility.md quotes the oracle's own runs (``oracle``). A *set* is one
+configuration (robot, seed, horizon) made of one or more folders (say the
+baselines in one and ``lookahead`` in another): their rows are merged, a
+controller in two folders taking the later folder's rows, and every figure is
+recomputed from the rows with :mod:`selfmotion.bench.summary` (success rates
+and Wilson intervals, the oracle's verdicts in the ``feasible`` column, the
+peak-torque and task-cost columns), so no table holds a hand-copied number.
+
+:func:`results_tables` returns the data; :mod:`selfmotion.report.results_tables`
+renders it; ``selfmotion tables results`` runs both.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from selfmotion.bench.summary import aggregate, feasibility_summary
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.studies.folders import read_json, read_runs
+from selfmotion.studies.lookahead_events import load_events
+
+__all__ = [
+    "OracleRun",
+    "ResultsTables",
+    "RunSet",
+    "load_oracle",
+    "load_set",
+    "results_tables",
+    "set_figures",
+]
+
+
+@dataclass(frozen=True)
+class RunSet:
+    """One set: its merged rows and the ``summary.json`` meta of each folder (with the
+    folder's name under ``"folder"``), in the order given."""
+
+    label: str
+    rows: list[dict[str, Any]]
+    metas: list[dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class OracleRun:
+    """One ``selfmotion feasibility`` folder: its label, its name and its feasibility.json."""
+
+    label: str
+    folder: str
+    doc: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class ResultsTables:
+    """Everything the five tables show (module docstring).
+
+    ``figures``: label -> :func:`set_figures` of the set; ``metas``: label ->
+    the set's folder metas; ``oracles``: the oracle runs in the order given;
+    ``events``: label -> event summary (:mod:`~selfmotion.studies.lookahead_events`);
+    ``times``: folder name -> wall time measured around the command (s).
+    """
+
+    figures: dict[str, dict[str, Any]]
+    metas: dict[str, list[dict[str, Any]]]
+    oracles: list[OracleRun] = field(default_factory=list)
+    events: dict[str, dict[str, Any]] = field(default_factory=dict)
+    times: dict[str, int] = field(default_factory=dict)
+
+
+def _check_folder(folder: Path, needs: str) -> None:
+    if not folder.is_dir():
+        raise SelfmotionError(f"result folder {folder} does not exist")
+    if not ((folder / needs).is_file() or (folder / f"{needs}.gz").is_file()):
+        raise SelfmotionError(f"result folder {folder} has no {needs}")
+
+
+def load_set(label: str, folders: Sequence[Path]) -> RunSet:
+    """The merged rows of ``folders`` (a controller in two: the later folder's rows
+    win) and their metas."""
+    if not folders:
+        raise SelfmotionError(f"set {label!r} names no folder")
+    by_controller: dict[str, list[dict[str, Any]]] = {}
+    metas: list[dict[str, Any]] = []
+    for folder in folders:
+        _check_folder(folder, "summary.json")
+        mine: dict[str, list[dict[str, Any]]] = {}
+        for r in read_runs(folder):
+            mine.setdefault(str(r["controller"]), []).append(r)
+        by_controller.update(mine)
+        summary = read_json(folder / "summary.json")
+        metas.append({**summary["meta"], "folder": folder.name})
+    rows = [r for rs in by_controller.values() for r in rs]
+    return RunSet(label, rows, metas)
+
+
+def _index(scenario: str) -> int:
+    """The scenario's index in its seed, from its name (``wam7-0042-line`` -> 42)."""
+    return int(scenario.split("-")[1])
+
+
+def set_figures(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """The set's oracle verdicts (``feasibility``, :func:`feasibility_summary`) and per
+    controller (``controllers``): :func:`aggregate`, the feasibility figures, the
+    failing feasible scenarios' indices (``feasible_failures``), the joint-limit
+    stops on feasible scenarios (``limit_stops_feasible``) and the successes
+    (``wins``)."""
+    controllers = list(dict.fromkeys(str(r["controller"]) for r in rows))
+    scenarios = sorted({str(r["scenario"]) for r in rows})
+    verdict = {str(r["scenario"]): str(r.get("feasible", "")) for r in rows}
+    verdicts = {_index(s): (verdict[s] or "unknown") for s in scenarios}
+    feas = feasibility_summary(list(rows), controllers, len(scenarios), verdicts)
+    out: dict[str, Any] = {"feasibility": feas, "controllers": {}}
+    for c in controllers:
+        mine = [r for r in rows if r["controller"] == c]
+        fails = sorted(
+            _index(str(r["scenario"]))
+            for r in mine
+            if r.get("feasible") == "feasible" and not r["success"]
+        )
+        out["controllers"][c] = {
+            **aggregate(mine),
+            **feas["controllers"][c],
+            "feasible_failures": fails,
+            "limit_stops_feasible": sum(
+                bool(r["limit_violation"]) for r in mine if r.get("feasible") == "feasible"
+            ),
+            "wins": sum(bool(r["success"]) for r in mine),
+        }
+    return out
+
+
+def load_oracle(label: str, folder: Path) -> OracleRun:
+    """A ``selfmotion feasibility`` folder's feasibility.json (or .json.gz)."""
+    _check_folder(folder, "feasibility.json")
+    return OracleRun(label, folder.name, read_json(folder / "feasibility.json"))
+
+
+def results_tables(
+    sets: Sequence[tuple[str, Sequence[Path]]],
+    oracles: Sequence[tuple[str, Path]] = (),
+    events: Sequence[tuple[str, Path]] = (),
+    times: dict[str, int] | None = None,
+) -> ResultsTables:
+    """The data of the five tables: ``sets`` (label, folders), ``oracles`` (label,
+    feasibility folder), ``events`` (label, event log or events_summary.json) and
+    ``times`` (folder name -> s), each in the order the tables list them."""
+    loaded = [load_set(label, folders) for label, folders in sets]
+    return ResultsTables(
+        figures={s.label: set_figures(s.rows) for s in loaded},
+        metas={s.label: s.metas for s in loaded},
+        oracles=[load_oracle(label, folder) for label, folder in oracles],
+        events={label: load_events(path) for label, path in events},
+        times=dict(times or {}),
+    )
