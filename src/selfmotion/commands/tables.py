@@ -39,7 +39,16 @@ from selfmotion.commands import benchmark
 from selfmotion.commands.common import add_force_argument, open_run
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.output import write_json, write_text
-from selfmotion.core.validation import SCENARIOS, SEED, T_FINAL, WORKERS, Bound, cli_number
+from selfmotion.core.validation import (
+    SCENARIOS,
+    SEED,
+    T_FINAL,
+    WORKERS,
+    Bound,
+    check_folder_path,
+    cli_number,
+    read_text,
+)
 from selfmotion.report import experiment_table as experiment_report
 from selfmotion.report import obstacle_table as obstacle_report
 from selfmotion.report import results_tables as results_report
@@ -47,6 +56,7 @@ from selfmotion.report.fuzzy_limits_table import fuzzy_limits_table
 from selfmotion.report.lookahead_recheck import recheck_row, recheck_table
 from selfmotion.report.obstacle_gain import gain_header, gain_row, gain_table
 from selfmotion.studies import catalogue, experiment_table, lookahead_events, obstacle_gain
+from selfmotion.studies.folders import read_walltime
 from selfmotion.studies.fuzzy_limits_hand import register_hand
 from selfmotion.studies.fuzzy_limits_table import fuzzy_limits_rows
 from selfmotion.studies.lookahead_recheck import recheck
@@ -243,9 +253,6 @@ def _results(args: argparse.Namespace) -> int:
     if not sets:
         raise SelfmotionError("no set: give --set LABEL DIR [DIR ...] or --committed")
     if args.times is not None:
-        from selfmotion.core.validation import read_text
-        from selfmotion.studies.folders import read_walltime
-
         times.update(read_walltime(read_text(args.times, "wall-time file")))
     data = results_tables(sets, oracles, events, times)
     rendered = results_report.blocks(data)
@@ -357,4 +364,7 @@ _ACTIONS: dict[str, Callable[[argparse.Namespace], int]] = {
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.action != "fuzzy-limits-benchmark" and getattr(args, "out", None) is not None:
+        # refused before any work; the folder itself is made only once there is a table
+        check_folder_path(args.out, "output folder")
     return _ACTIONS[args.action](args)

@@ -169,6 +169,21 @@ def runtimes_block(
     return "\n".join(lines)
 
 
+def _stats(
+    st: dict[str, Any],
+    scale: float,
+    fmt: str,
+    keys: tuple[str, ...] = ("median_ms", "p95_ms", "max_ms"),
+    last: str | None = None,
+) -> str:
+    """"a / b / c" of the solve-time statistics ``st`` (ms) divided by ``scale``, the
+    last one with format ``last`` if given; "-" when there were no solves."""
+    if not st.get("count"):
+        return "-"
+    cells = [format(st[k] / scale, last if (last and k == keys[-1]) else fmt) for k in keys]
+    return " / ".join(cells)
+
+
 def lookahead_block(events: dict[str, dict[str, Any]]) -> str:
     """The planner's solve times and fallbacks, one row per event summary."""
     lines = [
@@ -184,11 +199,10 @@ def lookahead_block(events: dict[str, dict[str, Any]]) -> str:
         late = e["fallback_reasons"].get("over_budget", 0)
         lines.append(
             f"| {label} | {e['clock']} | {e['runs']} "
-            f"| {g['median_ms'] / 1e3:.2f} / {g['p95_ms'] / 1e3:.2f} / {g['max_ms'] / 1e3:.2f} "
-            f"| {gw['median_ms'] / 1e3:.2f} / {gw['max_ms'] / 1e3:.2f} "
-            f"| {i['median_ms']:.0f} / {i['p95_ms']:.0f} / {i['max_ms']:.0f} "
-            f"| {r['count']} | {r['median_ms']:.1f} / {r['p95_ms']:.1f} / {r['max_ms']:.0f} "
-            f"| {rw['median_ms']:.1f} / {rw['p95_ms']:.1f} / {rw['max_ms']:.0f} "
+            f"| {_stats(g, 1e3, '.2f')} | {_stats(gw, 1e3, '.2f', ('median_ms', 'max_ms'))} "
+            f"| {_stats(i, 1.0, '.0f')} "
+            f"| {r['count']} | {_stats(r, 1.0, '.1f', last='.0f')} "
+            f"| {_stats(rw, 1.0, '.1f', last='.0f')} "
             f"| {e['fallbacks']} ({late} / {e['fallbacks'] - late}) "
             f"| {len(e['runs_with_fallback'])} |"
         )
