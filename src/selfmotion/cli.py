@@ -31,6 +31,14 @@ from pathlib import Path
 from selfmotion import __version__, commands
 from selfmotion.core.errors import SelfmotionError
 
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERNAL",
+    "build_parser",
+    "main",
+    "run",
+]
+
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 1
 

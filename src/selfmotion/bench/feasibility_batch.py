@@ -15,6 +15,14 @@ from selfmotion.feasibility.oracle import STATUSES, Oracle, OracleResult, Oracle
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.generate import GeneratorSettings
 
+__all__ = [
+    "BatchJob",
+    "BatchResult",
+    "check_one",
+    "check_scenarios",
+    "make_jobs",
+]
+
 _ORACLES: dict[tuple[str, str | None, OracleSettings], Oracle] = {}
 _ROBOTS: dict[tuple[str, str | None], RobotModel] = {}
 

@@ -41,6 +41,8 @@ from selfmotion.sim.loop import RunResult
 if TYPE_CHECKING:
     from selfmotion.sim.scene_setup import ClearanceScore
 
+__all__ = ["RunMetrics", "score_run"]
+
 
 
 @dataclass(frozen=True)

@@ -67,6 +67,15 @@ from selfmotion.scenarios.generate import OBSTACLE, GeneratorSettings, ObstacleS
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.scenarios.reach import check_reachable
 
+__all__ = [
+    "ObstacleCase",
+    "ObstacleCertificate",
+    "PathGeometry",
+    "ee_point_gap",
+    "generate_obstacle_case",
+    "is_infeasible_index",
+]
+
 _MAX_TRIES = 50
 _REACH_MARGIN = 0.9
 _KINDS = ("sphere", "box", "capsule")

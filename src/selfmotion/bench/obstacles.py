@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+__all__ = ["obstacle_verdict"]
+
 
 def obstacle_verdict(settings: Any, index: int) -> str:
     """"feasible" / "infeasible": the obstacle family's construction verdict of

@@ -8,6 +8,13 @@ from typing import Any
 
 import matplotlib
 
+__all__ = [
+    "clearance_distributions",
+    "error_distributions",
+    "margin_distributions",
+    "success_rates",
+]
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np

@@ -11,6 +11,8 @@ import numpy as np
 from selfmotion.control.torque import TaskSpaceController
 from selfmotion.methods.base import Resolution, Resolver, ResolverInput
 
+__all__ = ["TimedResolver", "median_p95_us", "time_controller_steps"]
+
 
 class TimedResolver:
     """Wraps a Resolver and records the wall time of every ``resolve`` call (ns)."""

@@ -29,6 +29,14 @@ from selfmotion.report.experiment import write_experiment
 from selfmotion.sim.compile_note import announce_compile
 from selfmotion.studies.experiment import ExperimentSettings, check_settings, experiment
 
+__all__ = [
+    "HELP",
+    "NAME",
+    "add_arguments",
+    "run",
+    "settings_from",
+]
+
 NAME = "experiment"
 HELP = (
     "The paper's experiment (Section 5.2) on a MuJoCo WAM with a 3.91 A current fault: "

@@ -27,6 +27,14 @@ from selfmotion.core.validation import (
 )
 from selfmotion.scenarios.generate import GeneratorSettings
 
+__all__ = [
+    "COLUMNS",
+    "HELP",
+    "NAME",
+    "add_arguments",
+    "run",
+]
+
 NAME = "feasibility"
 HELP = "Decide for each seeded benchmark scenario whether a limit-respecting solution exists."
 

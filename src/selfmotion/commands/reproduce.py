@@ -24,6 +24,14 @@ from selfmotion.studies.reproduction import (
     reproduce,
 )
 
+__all__ = [
+    "HELP",
+    "NAME",
+    "add_arguments",
+    "run",
+    "settings_from",
+]
+
 NAME = "reproduce"
 HELP = "Reproduce the paper's simulation (Section 5.1): Figs. 4(a), 4(b), 5 and a summary."
 

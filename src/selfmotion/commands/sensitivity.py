@@ -9,6 +9,13 @@ from selfmotion.report.sensitivity import write_sensitivity
 from selfmotion.sim.compile_note import announce_compile
 from selfmotion.studies.sensitivity import SensitivitySettings, Variant, sensitivity
 
+__all__ = [
+    "HELP",
+    "NAME",
+    "add_arguments",
+    "run",
+]
+
 NAME = "sensitivity"
 HELP = "Run both controllers under each documented choice and tabulate the outcome."
 

@@ -43,6 +43,14 @@ from selfmotion.tune.robustness import DEFAULT_PERTURBATION
 from selfmotion.tune.tuner import GracefulInterrupt
 from selfmotion.tune.udeas import UdeasSettings
 
+__all__ = [
+    "HELP",
+    "NAME",
+    "add_arguments",
+    "run",
+    "settings_from",
+]
+
 NAME = "tune"
 HELP = "Tune the fuzzy membership parameters z1..z6 with uDEAS (minimise C (33))."
 

@@ -9,6 +9,13 @@ from pathlib import Path
 
 from selfmotion.core.errors import SelfmotionError
 
+__all__ = [
+    "HELP",
+    "NAME",
+    "add_arguments",
+    "run",
+]
+
 NAME = "view"
 HELP = "Open a run log, a reproduce/experiment/benchmark folder or a scenario file in the browser."
 

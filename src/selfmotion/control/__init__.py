@@ -1,4 +1,5 @@
-"""Controllers: velocity-level resolvers (16) and the task-space torque law (37)-(41)."""
+"""The controller around a method: the torque law (37)-(41), the packed compiled step,
+its specialisation to a method (control.dispatch) and the real-time API."""
 
 from selfmotion.control.torque import ControlOutput, TaskSpaceController, TorqueGains
 from selfmotion.methods.apf import ApfResolver, ApfSettings

@@ -32,6 +32,37 @@ if TYPE_CHECKING:
     from selfmotion.control.torque import TaskSpaceController
     from selfmotion.robot.model import RobotModel
 
+__all__ = [
+    "BLOCK_DISTANCE",
+    "BLOCK_JOINT_LIMITS",
+    "BLOCK_MANIPULABILITY",
+    "HEADER",
+    "I_ALPHA",
+    "I_BOUNDS",
+    "I_CHAIN",
+    "I_EE_JOINT",
+    "I_FEEDFORWARD",
+    "I_FRICTION",
+    "I_GAIN",
+    "I_MEM_LEN",
+    "I_MIDPOINT",
+    "I_N",
+    "I_NB",
+    "I_NBLOCKS",
+    "I_P_LEN",
+    "I_P_OFF",
+    "PackedController",
+    "PackedPlant",
+    "chain_size",
+    "distance_scratch",
+    "memory_size",
+    "pack_chain",
+    "pack_controller",
+    "pack_plant",
+    "rest_size",
+    "same_kinematics",
+]
+
 # ip header
 I_N = 0
 I_NB = 1  # number of subtask functions

@@ -43,6 +43,8 @@ from selfmotion.core.validation import DT, GAIN, FloatArray, as_vector, check_en
 from selfmotion.core.workspace import workspace
 from selfmotion.scenarios.paper import Scenario
 
+__all__ = ["RealtimeController", "RealtimeMode"]
+
 RealtimeMode = Literal["dynamic", "kinematic"]
 
 

@@ -23,6 +23,13 @@ from numba import njit
 from selfmotion.core.cholesky import cholesky_factor_at, cholesky_solve_factored_at
 from selfmotion.robot.friction import friction_term
 
+__all__ = [
+    "hold_stage",
+    "matrix_y_phi",
+    "plant_substep",
+    "torque_stage",
+]
+
 
 @njit(cache=True, inline="always", error_model="numpy")
 def hold_stage(

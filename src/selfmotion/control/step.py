@@ -31,6 +31,22 @@ from selfmotion.robot import chain_kinematics as ck
 from selfmotion.subtasks import joint_limits as jl
 from selfmotion.subtasks.manipulability import manipulability_into
 
+__all__ = [
+    "act_stage",
+    "control_step",
+    "control_step_on",
+    "distance_stage",
+    "frames_offset",
+    "observe_stage",
+    "output_size",
+    "output_views",
+    "resolver_call",
+    "sense_stage",
+    "step_views",
+    "subtasks_stage",
+    "unpack_chain",
+]
+
 
 def output_size(n: int, n_beta: int) -> int:
     """Length of a control step's output vector."""

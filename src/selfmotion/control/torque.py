@@ -24,6 +24,13 @@ from selfmotion.methods.base import Resolution, Resolver, ResolverInput, StepSta
 from selfmotion.robot.model import Kinematics, RobotModel
 from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
 
+__all__ = [
+    "ControlOutput",
+    "Reference",
+    "TaskSpaceController",
+    "TorqueGains",
+]
+
 
 @dataclass(frozen=True)
 class TorqueGains:

@@ -2,4 +2,6 @@
 
 from __future__ import annotations
 
+__all__ = ["DEFAULT_TOLERANCE"]
+
 DEFAULT_TOLERANCE = 0.01  # m: final tracking error under which a run counts as successful

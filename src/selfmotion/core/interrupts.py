@@ -16,6 +16,8 @@ import signal
 import threading
 from collections.abc import Iterator
 
+__all__ = ["deferred_sigint"]
+
 
 @contextlib.contextmanager
 def deferred_sigint(patience: int | None = None) -> Iterator[None]:

@@ -40,6 +40,19 @@ from selfmotion.core.cholesky import (
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 
+__all__ = [
+    "SingularJacobianError",
+    "WeightedPinv",
+    "cholesky_solve",
+    "null_apply_at",
+    "weighted_pinv",
+    "weighted_pinv_at",
+    "weighted_pinv_blas",
+    "weighted_pinv_compiled",
+    "weighted_pinv_into",
+    "weighted_pinv_only_at",
+]
+
 
 class SingularJacobianError(SelfmotionError):
     """J W^-1 J^T is singular (or numerically so): J has lost rank."""

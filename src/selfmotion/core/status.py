@@ -10,6 +10,22 @@ from __future__ import annotations
 
 from enum import IntEnum
 
+__all__ = [
+    "COLLISION",
+    "INVALID_STATE",
+    "JOINT_LIMIT_LOWER",
+    "JOINT_LIMIT_UPPER",
+    "MESSAGES",
+    "NON_FINITE",
+    "NO_RULE",
+    "OK",
+    "PLANT_NOT_PD",
+    "SINGULAR",
+    "SOLVER_FAILED",
+    "TORQUE_LIMIT",
+    "Status",
+]
+
 
 class Status(IntEnum):
     """What a step, a stop or a run ended with."""

@@ -30,6 +30,52 @@ from numpy.typing import ArrayLike, NDArray
 
 from selfmotion.core.errors import SelfmotionError
 
+__all__ = [
+    "AVERAGE_STARTS",
+    "BITS",
+    "BUDGET",
+    "COAST",
+    "DT",
+    "FILTER_TIME",
+    "FRACTION",
+    "FUZZY_INPUT_SCALE",
+    "GAIN",
+    "GAIN_CAP",
+    "JOINT_SPEED",
+    "KNOTS",
+    "MARGIN",
+    "PAYLOAD",
+    "PENALTY_BASE",
+    "RESTARTS",
+    "ROBUSTNESS_RUNS",
+    "SCENARIOS",
+    "SEED",
+    "START_SIGMA",
+    "SUBSTEPS",
+    "TASK_SPEED_MAX",
+    "TOLERANCE",
+    "TORQUE_LIMIT",
+    "T_FINAL",
+    "WORKERS",
+    "W_ITERATIONS",
+    "Bound",
+    "FloatArray",
+    "as_vector",
+    "available_memory",
+    "check_choice",
+    "check_entries",
+    "check_folder_path",
+    "check_horizon",
+    "check_number",
+    "check_positive",
+    "check_render_environment",
+    "check_task_speed",
+    "cli_number",
+    "mujoco_gl_values",
+    "read_text",
+    "silenced_stderr",
+]
+
 FloatArray = NDArray[np.float64]
 
 

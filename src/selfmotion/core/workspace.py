@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["workspace", "workspace_size"]
+
 
 def workspace_size(n: int, n_beta: int, m: int = 3) -> int:
     """Length of ``ws`` that every stage kernel may assume for n joints and n_beta subtasks."""

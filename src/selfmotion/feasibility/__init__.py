@@ -7,3 +7,5 @@ with IPOPT (casadi, an optional dependency imported lazily) decides
 ``feasible`` (re-checked independently with Pinocchio), a multi-start static
 bound certifies ``infeasible``; the rest is ``unknown``.
 """
+
+__all__: list[str] = []

@@ -6,6 +6,8 @@ from typing import Any
 
 from selfmotion.core.errors import SelfmotionError
 
+__all__ = ["require_casadi"]
+
 
 def require_casadi() -> Any:
     """The casadi module, or a SelfmotionError saying how to install it."""

@@ -33,6 +33,15 @@ from selfmotion.robot.model import RobotModel
 if TYPE_CHECKING:
     from selfmotion.scenarios.paper import Scenario
 
+__all__ = [
+    "CACHE_VERSION",
+    "ENV_VAR",
+    "ResultCache",
+    "cache_dir",
+    "robot_fingerprint",
+    "scenario_key",
+]
+
 CACHE_VERSION = 2
 ENV_VAR = "SELFMOTION_CACHE"
 

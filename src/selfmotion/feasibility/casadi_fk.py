@@ -27,6 +27,8 @@ from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.robot.chain import SerialChain
 from selfmotion.robot.model import RobotModel
 
+__all__ = ["CasadiKinematics", "casadi_kinematics", "fk_expression"]
+
 
 @dataclass(frozen=True)
 class CasadiKinematics:

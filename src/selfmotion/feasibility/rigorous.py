@@ -37,6 +37,8 @@ import pinocchio as pin
 from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import RobotModel
 
+__all__ = ["RadialCertificate", "radial_certificate", "radial_geometry"]
+
 _ON_LINE = 1e-9  # m: a point this close to an axis lies on it
 _TIGHT = 0.98  # stop refining once the bound is within 2 % of what is aimed at
 

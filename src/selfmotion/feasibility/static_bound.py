@@ -43,6 +43,15 @@ from selfmotion.feasibility.casadi_fk import fk_expression
 from selfmotion.robot.cache import per_robot
 from selfmotion.robot.model import RobotModel
 
+__all__ = [
+    "AT_BOUND_TOL",
+    "StaticBound",
+    "StaticBoundSolver",
+    "reachable_box",
+    "solver_for",
+    "unreachable_targets",
+]
+
 AT_BOUND_TOL = 1e-6  # rad: a joint this close to its box bound at the minimiser is "limiting"
 
 

@@ -25,6 +25,19 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 
+__all__ = [
+    "PAPER_Z",
+    "Z_LOWER",
+    "Z_UPPER",
+    "FuzzySets",
+    "MembershipFamily",
+    "PiecewiseLinear",
+    "check_z",
+    "family_by_name",
+    "gaussian_family",
+    "triangular_family",
+]
+
 # Section 5.1: ranges of z and the published optimum.
 Z_LOWER = np.array([0.1, 0.1, 8.0, 0.1, 0.3, 0.6])
 Z_UPPER = np.array([2.0, 4.0, 15.0, 0.2, 0.5, 1.0])

@@ -17,6 +17,8 @@ from selfmotion.fuzzy.membership import (
     triangular_family,
 )
 
+__all__ = ["TABLE_I", "FuzzyWeights"]
+
 S, M, L = 0, 1, 2
 ERR_SMALL, ERR_LARGE = 0, 1
 

@@ -36,6 +36,19 @@ from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import chain_locks, packaged_urdf
 
+__all__ = [
+    "BASE",
+    "WAM_GEOMETRY",
+    "CollisionModel",
+    "WamGeometry",
+    "collision_model",
+    "panda_collision_model",
+    "reference_configuration",
+    "self_collision_pairs",
+    "urdf_collision_model",
+    "wam_collision_model",
+]
+
 BASE = "base"
 
 

@@ -30,6 +30,15 @@ import pinocchio as pin
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 
+__all__ = [
+    "KINDS",
+    "MAX_SIZE_M",
+    "Kind",
+    "Obstacle",
+    "Scene",
+    "rpy_to_quaternion",
+]
+
 Kind = Literal["sphere", "box", "capsule", "cylinder"]
 KINDS: tuple[str, ...] = ("sphere", "box", "capsule", "cylinder")
 # Sizes and positions beyond this are taken for a unit mistake (the scenario

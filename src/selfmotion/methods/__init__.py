@@ -1,5 +1,6 @@
-"""Baseline redundancy-resolution methods, all behind the Resolver protocol
-(selfmotion.methods.base), and the registry that names them."""
+"""Redundancy-resolution methods, one module each, all behind the Resolver protocol
+(selfmotion.methods.base), the kernel contract (methods.kernel) and the registry
+that names them (methods.registry)."""
 
 from selfmotion.methods.dls import DlsResolver, DlsSettings
 from selfmotion.methods.gradient_projection import (

@@ -38,6 +38,8 @@ from selfmotion.subtasks.apf import (
     subtask_input,
 )
 
+__all__ = ["ApfResolver", "ApfSettings", "apf_resolver"]
+
 
 @dataclass(frozen=True)
 class ApfSettings:

@@ -15,6 +15,13 @@ from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
 
+__all__ = [
+    "Resolution",
+    "Resolver",
+    "ResolverInput",
+    "StepStatus",
+]
+
 # One code set for steps, stops and runs (selfmotion.core.status); the old name stays.
 StepStatus = Status
 

@@ -22,6 +22,23 @@ from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.core.workspace import workspace_size
 from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
 
+__all__ = [
+    "SINGULAR_MESSAGE",
+    "WEIGHT_CAP",
+    "alpha_vector",
+    "call_kernel",
+    "check_limits",
+    "damped_inverse",
+    "no_reference",
+    "range_criterion",
+    "range_criterion_gradient",
+    "range_gradient_into",
+    "task_velocity",
+    "zghal_criterion",
+    "zghal_gradient",
+    "zghal_gradient_into",
+]
+
 # A weight / criterion value that stands for "infinite" at a joint limit, so
 # that W stays finite (the weighted pseudo-inverse (6) needs 0 < w_i < inf).
 WEIGHT_CAP = 1e8

@@ -51,6 +51,16 @@ from selfmotion.robot.limits import DEFAULT_VELOCITY_LIMIT
 if TYPE_CHECKING:
     from selfmotion.sim.log import RunLog
 
+__all__ = [
+    "DEFAULT_ACCEL",
+    "DEFAULT_MARGIN",
+    "BoundSettings",
+    "JointBounds",
+    "braking_bound",
+    "margin_from_log",
+    "tracking_drift",
+]
+
 DEFAULT_MARGIN = 5e-3  # rad
 DEFAULT_ACCEL = 10.0  # rad/s^2
 

@@ -54,6 +54,20 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.subtasks.base import Subtask, SubtaskValues
 
+__all__ = [
+    "K_CLEAR",
+    "OBSTACLE_BLOCK",
+    "SLACK_WEIGHT",
+    "ClearanceRows",
+    "DamperSettings",
+    "QpSolve",
+    "check_clearance_rows",
+    "clearance_params",
+    "clearance_push_into",
+    "damper_rows",
+    "solve_with_damper",
+]
+
 # Name of the subtask block whose rows are clearances (ObstacleSubtask.name).
 OBSTACLE_BLOCK = "obstacles"
 

@@ -57,6 +57,17 @@ from selfmotion.robot.limits import velocity_limits
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.subtasks.apf import Projection
 
+__all__ = [
+    "Entry",
+    "OptionsFactory",
+    "ResolverFactory",
+    "build_resolver",
+    "entry",
+    "names",
+    "register",
+    "unregister",
+]
+
 ResolverFactory = Callable[[Scenario], Resolver]
 OptionsFactory = Callable[[Scenario, ControllerOptions], Resolver]
 

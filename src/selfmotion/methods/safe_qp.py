@@ -41,6 +41,8 @@ from selfmotion.methods.obstacle_constraint import (
 )
 from selfmotion.methods.safety_layer import qp_solver
 
+__all__ = ["SafeQpResolver", "SafeQpSettings"]
+
 
 @dataclass(frozen=True)
 class SafeQpSettings:

@@ -57,6 +57,8 @@ from selfmotion.methods.obstacle_constraint import (
     solve_with_damper,
 )
 
+__all__ = ["SafeResolver", "SafetyLayerSettings", "qp_solver"]
+
 
 @dataclass(frozen=True)
 class SafetyLayerSettings:

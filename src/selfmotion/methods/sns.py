@@ -83,6 +83,16 @@ from selfmotion.methods.common import (
 )
 from selfmotion.methods.joint_bounds import BoundSettings, JointBounds
 
+__all__ = [
+    "A_TOL",
+    "BOX_TOL",
+    "Sns",
+    "SnsResolver",
+    "SnsSettings",
+    "scaling_factor",
+    "sns",
+]
+
 BOX_TOL = 1e-12  # rad/s
 A_TOL = 1e-12  # rad/s per unit of s
 

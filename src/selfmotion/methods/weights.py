@@ -8,6 +8,8 @@ import numpy as np
 
 from selfmotion.core.validation import FloatArray
 
+__all__ = ["IdentityWeights", "WeightPolicy"]
+
 
 class WeightPolicy(Protocol):
     """Maps the null-space velocity error e_N (20) to the diagonal of W."""

@@ -48,6 +48,17 @@ from selfmotion.geometry.scene import Scene
 from selfmotion.robot.dh import DHLink
 from selfmotion.robot.wam import J2MP, LOWER, UPPER, wam7_links
 
+__all__ = [
+    "COULOMB_FRACTION",
+    "MOTOR_CONTINUOUS_TORQUE",
+    "OBSTACLE_RGBA",
+    "PlantDifferences",
+    "build_wam7_model",
+    "default_coulomb",
+    "scene_geoms",
+    "wam7_mjcf",
+]
+
 # Motor maximum continuous torques (N m), Barrett wiki
 # "WAM/Specifications:MotorsMaterialsPower" (as transcribed in the project's
 # reference sheet, wam7_parameters.json transmission.motors).

@@ -43,6 +43,14 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, as_vector
 from selfmotion.robot.wam import J2MP
 
+__all__ = [
+    "ENCODER_COUNTS",
+    "VELOCITY_CUTOFF",
+    "EncoderModel",
+    "MujocoPlant",
+    "VelocityLoop",
+]
+
 VelocityLoop = Literal["analog", "digital"]
 _HUGE = 1e10  # MuJoCo's mjMAXVAL: larger controls are rejected as unstable
 _INSTABILITY_WARNINGS = (

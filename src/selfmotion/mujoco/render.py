@@ -24,6 +24,23 @@ from selfmotion.core.output import save_image
 from selfmotion.core.validation import FloatArray
 from selfmotion.sim.log import RunLog
 
+__all__ = [
+    "PATH_RGBA",
+    "TARGET_RGBA",
+    "TRACE_RGBA",
+    "ArmScene",
+    "Frame",
+    "RenderUnavailable",
+    "RendererFactory",
+    "View",
+    "make_renderer",
+    "pose_sequence",
+    "target_path",
+    "thin",
+    "write_fig8",
+    "write_motion_gif",
+]
+
 Frame = NDArray[np.uint8]
 PATH_RGBA = (0.1, 0.75, 0.2, 1.0)
 TARGET_RGBA = (0.1, 0.9, 0.2, 1.0)

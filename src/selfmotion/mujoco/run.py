@@ -22,6 +22,16 @@ from selfmotion.sim.log import RunLog
 from selfmotion.sim.loop import RunResult, simulate_scenario
 from selfmotion.subtasks.base import SubtaskValues
 
+__all__ = [
+    "DEFAULT_FAULT_FILTER",
+    "ExperimentConfig",
+    "ExperimentRun",
+    "capped_gain_controller",
+    "capped_gains",
+    "motors_off",
+    "run_on_mujoco",
+]
+
 # Our default for the fault rule's filter (docs/experiment.md): the literal,
 # instantaneous 3.91 A rule trips in the first physics step for both
 # controllers, which the real arm evidently did not; 50 ms treats the level as

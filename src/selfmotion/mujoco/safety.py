@@ -25,6 +25,13 @@ from selfmotion.mujoco.plant import MujocoPlant
 from selfmotion.robot.wam import FAULT_CURRENT_A, J2MP, MOTOR_KT
 from selfmotion.sim.safety import SafetyMonitor, StopEvent
 
+__all__ = [
+    "MOTOR_FAULT",
+    "SafetyStop",
+    "WamSafetySystem",
+    "motor_currents",
+]
+
 MOTOR_FAULT = "motor_current_fault"
 
 

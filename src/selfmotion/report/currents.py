@@ -10,6 +10,8 @@ from typing import Any
 
 import matplotlib
 
+__all__ = ["motor_currents"]
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np

@@ -17,6 +17,16 @@ from selfmotion.report.summary import comparison_table
 from selfmotion.sim.log import RunLog
 from selfmotion.studies.experiment import PAPER_CLAIMS, ExperimentResult
 
+__all__ = [
+    "FIG8_PANEL",
+    "GIF_FPS",
+    "PANEL",
+    "ExperimentReport",
+    "render_motion",
+    "summary_markdown",
+    "write_experiment",
+]
+
 GIF_FPS = 10.0
 PANEL = (400, 300)  # motion.gif, per controller (px)
 FIG8_PANEL = (640, 480)

@@ -9,6 +9,15 @@ from typing import Any
 import matplotlib
 import numpy as np
 
+__all__ = [
+    "STYLE",
+    "clearance_over_time",
+    "joint_angles",
+    "subtask_functions",
+    "tracking_errors",
+    "weights_and_null_space_error",
+]
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 

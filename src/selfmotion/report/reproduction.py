@@ -13,6 +13,8 @@ from selfmotion.report.summary import comparison_table
 from selfmotion.sim.log import RunLog
 from selfmotion.studies.reproduction import ReproductionResult
 
+__all__ = ["summary_markdown", "write_reproduction"]
+
 
 def summary_markdown(summary: dict[str, Any]) -> str:
     """The summary table; the paper's figures stand beside ours for the paper's scenario."""

@@ -8,6 +8,8 @@ from typing import Any
 from selfmotion.core.output import write_json, write_text
 from selfmotion.studies.sensitivity import SensitivityResult
 
+__all__ = ["markdown_table", "write_sensitivity"]
+
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:
     """The sensitivity table as Markdown."""

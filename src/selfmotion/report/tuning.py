@@ -8,6 +8,14 @@ from typing import Any
 
 import matplotlib
 
+__all__ = [
+    "convergence_plot",
+    "tuning_dict",
+    "write_runs_csv",
+    "write_tuning",
+    "write_tuning_study",
+]
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 

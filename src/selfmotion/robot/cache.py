@@ -7,6 +7,8 @@ from typing import TypeVar
 
 from selfmotion.robot.model import RobotModel
 
+__all__ = ["T", "per_robot"]
+
 T = TypeVar("T")
 
 

@@ -21,6 +21,14 @@ from selfmotion.robot.model import RobotModel
 from selfmotion.robot.urdf import load_urdf, packaged_urdf, panda
 from selfmotion.robot.wam import wam7
 
+__all__ = [
+    "BUILTIN",
+    "builtin_names",
+    "is_builtin",
+    "load_arm",
+    "urdf_path",
+]
+
 _BUILDERS: dict[str, Callable[[], RobotModel]] = {"wam": wam7, "panda": panda}
 
 BUILTIN: tuple[str, ...] = tuple(_BUILDERS)

@@ -21,6 +21,8 @@ import pinocchio as pin
 
 from selfmotion.core.errors import SelfmotionError
 
+__all__ = ["DHLink", "build_dh_model"]
+
 
 @dataclass(frozen=True)
 class DHLink:

@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+__all__ = ["friction", "friction_term"]
+
 
 @njit(cache=True, inline="always", error_model="numpy")
 def friction_term(viscous: float, coulomb: float, qd: float) -> float:

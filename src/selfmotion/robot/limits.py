@@ -10,6 +10,8 @@ import numpy as np
 
 from selfmotion.core.validation import FloatArray
 
+__all__ = ["DEFAULT_VELOCITY_LIMIT", "limit_margin", "velocity_limits"]
+
 # Joint-velocity limit used when the robot description gives none (the WAM's
 # manufacturer publishes none): rad/s. A documented choice, see docs/baselines.md.
 DEFAULT_VELOCITY_LIMIT = 2.0

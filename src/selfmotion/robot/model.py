@@ -16,6 +16,8 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, as_vector
 from selfmotion.robot import friction as fr
 
+__all__ = ["Dynamics", "Kinematics", "RobotModel"]
+
 _NDARRAY = np.ndarray
 _FLOAT64 = np.dtype(np.float64)
 

@@ -28,6 +28,13 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import silenced_stderr
 from selfmotion.robot.model import RobotModel
 
+__all__ = [
+    "chain_locks",
+    "load_urdf",
+    "packaged_urdf",
+    "panda",
+]
+
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 
 

@@ -28,6 +28,25 @@ import numpy as np
 from selfmotion.robot.dh import DHLink, build_dh_model
 from selfmotion.robot.model import RobotModel
 
+__all__ = [
+    "DH_A",
+    "DH_ALPHA",
+    "DH_D",
+    "FAULT_CURRENT_A",
+    "J2MP",
+    "LINK_COM",
+    "LINK_INERTIA",
+    "LINK_MASS",
+    "LOWER",
+    "MOTOR_KT",
+    "ROTOR_INERTIA",
+    "UPPER",
+    "VISCOUS_FRICTION",
+    "joint_to_motor_current",
+    "wam7",
+    "wam7_links",
+]
+
 _HALF_PI = np.pi / 2.0
 
 # Paper Table III (standard DH): a_i, alpha_i, d_i.

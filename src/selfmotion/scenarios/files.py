@@ -46,6 +46,8 @@ from selfmotion.scenarios.paper import Scenario
 from selfmotion.scenarios.reach import check_reachable
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 
+__all__ = ["load_scenario"]
+
 _TOP = {
     "name", "t_final", "dt", "plant_substeps", "robot", "start", "trajectory", "gains", "scene",
 }  # fmt: skip

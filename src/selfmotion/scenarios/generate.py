@@ -56,6 +56,16 @@ from selfmotion.scenarios.reach import check_reachable, reach_bound
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 from selfmotion.subtasks.manipulability import manipulability
 
+__all__ = [
+    "FAMILIES",
+    "KNOWN_FAMILIES",
+    "OBSTACLE",
+    "GeneratorSettings",
+    "ObstacleSettings",
+    "generate_scenario",
+    "generate_scenarios",
+]
+
 OBSTACLE = "obstacle"
 
 

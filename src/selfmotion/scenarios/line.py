@@ -9,6 +9,8 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, as_vector, check_positive
 
+__all__ = ["StraightLine"]
+
 
 @dataclass(frozen=True)
 class StraightLine:

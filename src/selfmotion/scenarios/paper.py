@@ -24,6 +24,13 @@ from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 
+__all__ = [
+    "PAPER_Q0",
+    "Scenario",
+    "paper_scenario",
+    "paper_trajectory",
+]
+
 # (64): initial configuration, rad.
 PAPER_Q0 = (-2.0, -1.0, -2.0, 2.5, -3.0, 0.0, 0.5)
 

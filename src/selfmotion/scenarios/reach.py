@@ -12,6 +12,8 @@ from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.trajectory import Trajectory
 
+__all__ = ["check_reachable", "reach_bound"]
+
 
 def reach_bound(robot: RobotModel) -> tuple[FloatArray, float]:
     """(o_1, R): the first joint's origin (m) and R = sum_i |o_{i+1} - o_i| + |x - o_n|.

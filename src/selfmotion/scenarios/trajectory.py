@@ -10,6 +10,8 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, as_vector
 
+__all__ = ["Lissajous", "SampledTrajectory", "Trajectory"]
+
 
 class Trajectory(Protocol):
     """x_d(t) and xd_d(t)."""

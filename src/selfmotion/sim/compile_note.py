@@ -22,6 +22,17 @@ import sys
 from collections.abc import Sequence
 from typing import Any, Literal, TextIO
 
+__all__ = [
+    "ETA",
+    "NOTE",
+    "PAPER_METHODS",
+    "Path_",
+    "announce_compile",
+    "cold",
+    "is_cached",
+    "method_kernels",
+]
+
 Path_ = Literal["compiled", "python"]
 PAPER_METHODS = ("conventional", "proposed")
 

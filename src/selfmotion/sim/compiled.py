@@ -40,6 +40,16 @@ if TYPE_CHECKING:
     from selfmotion.scenarios.trajectory import Trajectory
     from selfmotion.sim.plant import Plant
 
+__all__ = [
+    "Setup",
+    "monitor_vectors",
+    "prepare",
+    "sample_trajectory",
+    "shares_frames",
+    "simulate_compiled",
+    "stop_from_code",
+]
+
 
 @dataclass(frozen=True)
 class Setup:

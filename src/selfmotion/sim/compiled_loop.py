@@ -49,6 +49,23 @@ from selfmotion.sim.safety import (
     contact_rule,
 )
 
+__all__ = [
+    "LOOP_SIGNATURE",
+    "MONITOR_FLAGS",
+    "M_BLOCK",
+    "M_CHAIN",
+    "M_CONTACT",
+    "M_EE",
+    "M_HAS",
+    "M_JOINT",
+    "M_TORQUE",
+    "contact_distances",
+    "loop_for",
+    "monitor_distances",
+    "run_loop",
+    "specialised_loop",
+]
+
 # monitor_flags entries
 M_HAS = 0
 M_TORQUE = 1

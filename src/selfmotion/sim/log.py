@@ -12,6 +12,8 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 
+__all__ = ["RunLog"]
+
 _ARRAYS = ("t", "q", "qd", "qd_ref", "tau", "w", "beta", "x", "x_d", "e", "e_n")
 
 

@@ -30,6 +30,13 @@ from selfmotion.subtasks.base import evaluate_subtasks
 if TYPE_CHECKING:
     from selfmotion.scenarios.paper import Scenario
 
+__all__ = [
+    "RunResult",
+    "Status",
+    "simulate",
+    "simulate_scenario",
+]
+
 Status = Literal["completed", "stopped"]
 
 

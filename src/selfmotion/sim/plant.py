@@ -25,6 +25,13 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import RobotModel
 
+__all__ = [
+    "KinematicPlant",
+    "Plant",
+    "PlantError",
+    "RigidBodyPlant",
+]
+
 
 class PlantError(SelfmotionError):
     """The plant cannot take the step (its M + h D is not positive definite)."""

@@ -16,6 +16,22 @@ if TYPE_CHECKING:
     from selfmotion.geometry.collision import CollisionModel
     from selfmotion.geometry.scene import Scene
 
+__all__ = [
+    "COLLISION",
+    "RULE_LOWER",
+    "RULE_NONE",
+    "RULE_NON_FINITE",
+    "RULE_TORQUE",
+    "RULE_UPPER",
+    "CollisionMonitor",
+    "CollisionStop",
+    "SafetyMonitor",
+    "StopEvent",
+    "check_step",
+    "contact_rule",
+    "stop_event",
+]
+
 
 @dataclass(frozen=True)
 class StopEvent:

@@ -39,6 +39,16 @@ from selfmotion.sim.loop import RunResult
 from selfmotion.sim.safety import COLLISION, CollisionMonitor
 from selfmotion.subtasks.base import Subtask
 
+__all__ = [
+    "D_SAFE",
+    "ClearanceScore",
+    "add_scene",
+    "cached_collision_model",
+    "obstacle_subtask",
+    "scene_rows",
+    "score_clearance",
+]
+
 # m: the ObstacleSubtask's d_safe in the benchmark (= the damper's d_s).
 D_SAFE = 0.03
 

@@ -18,6 +18,8 @@ from selfmotion.sim.log import RunLog
 from selfmotion.sim.loop import RunResult
 from selfmotion.sim.safety import StopEvent
 
+__all__ = ["RUN_ERROR", "failed_run", "summarize"]
+
 RUN_ERROR = "run_error"
 """Stop reason of a run that raised (bad input is checked before any run starts)."""
 

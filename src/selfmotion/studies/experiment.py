@@ -27,6 +27,17 @@ if TYPE_CHECKING:  # MuJoCo is imported only when the study runs
     from selfmotion.mujoco.plant import VelocityLoop
     from selfmotion.mujoco.run import ExperimentConfig, ExperimentRun
 
+__all__ = [
+    "KINDS",
+    "PAPER_CLAIMS",
+    "ExperimentResult",
+    "ExperimentSettings",
+    "check_settings",
+    "experiment",
+    "experiment_config",
+    "experiment_scenario",
+]
+
 KINDS: tuple[Kind, ...] = ("conventional", "proposed")
 
 # Section 5.2 of the paper, for the side-by-side table.

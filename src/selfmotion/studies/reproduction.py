@@ -24,6 +24,17 @@ from selfmotion.sim.loop import RunResult
 from selfmotion.sim.run import Mode, run_scenario
 from selfmotion.studies.common import failed_run, summarize
 
+__all__ = [
+    "DEFAULT_DT",
+    "KINDS",
+    "PAPER_CLAIMS",
+    "ReproductionResult",
+    "ReproductionSettings",
+    "build_scenario",
+    "check_settings",
+    "reproduce",
+]
+
 DEFAULT_DT = 1e-3
 KINDS: tuple[Kind, ...] = ("conventional", "proposed")
 

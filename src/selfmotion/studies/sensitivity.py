@@ -23,6 +23,15 @@ from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.run import Mode, run_scenario
 
+__all__ = [
+    "SensitivityResult",
+    "SensitivitySettings",
+    "Variant",
+    "default_variants",
+    "run_variant",
+    "sensitivity",
+]
+
 
 @dataclass(frozen=True)
 class Variant:

@@ -35,6 +35,13 @@ from selfmotion.tune.tuner import (
 )
 from selfmotion.tune.udeas import UdeasSettings
 
+__all__ = [
+    "TuningProgress",
+    "TuningSettings",
+    "TuningStudy",
+    "tune_z",
+]
+
 
 class TuningProgress(Protocol):
     """Told when the engine is up (with the planned number of runs), after every

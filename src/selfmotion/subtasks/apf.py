@@ -22,6 +22,16 @@ from numba import njit
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 
+__all__ = [
+    "Projection",
+    "apf_jacobians",
+    "auxiliary_signals",
+    "auxiliary_signals_compiled",
+    "null_space_velocity_error",
+    "subtask_input",
+    "subtask_input_compiled",
+]
+
 Projection = Literal["eq45", "sec51"]
 
 

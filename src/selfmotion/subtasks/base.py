@@ -11,6 +11,8 @@ import numpy as np
 from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import Kinematics
 
+__all__ = ["Subtask", "SubtaskValues", "evaluate_subtasks"]
+
 
 @dataclass(frozen=True)
 class SubtaskValues:

@@ -14,6 +14,14 @@ from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
 
+__all__ = [
+    "JointLimitSubtask",
+    "joint_limit_beta",
+    "joint_limit_terms",
+    "joint_limit_terms_at",
+    "joint_limit_terms_into",
+]
+
 
 def joint_limit_beta(q: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
     """beta_i(q) of (62) for every joint, shape (n,)."""

@@ -23,6 +23,16 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.tune.udeas import BatchObjective, UdeasSettings, minimize
 
+__all__ = [
+    "BudgetExhausted",
+    "Budgeted",
+    "MethodResult",
+    "evaluations_to_reach",
+    "run_cmaes",
+    "run_de",
+    "run_udeas",
+]
+
 
 class BudgetExhausted(Exception):
     """Raised inside a baseline when the evaluation budget is used up."""

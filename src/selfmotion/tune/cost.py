@@ -34,6 +34,24 @@ from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.loop import RunResult
 from selfmotion.sim.run import Mode, run_scenario
 
+__all__ = [
+    "DEFAULT_ERROR_TOLERANCE",
+    "DEFAULT_PENALTY_BASE",
+    "DEFAULT_START_SIGMA",
+    "ControllerCost",
+    "CostResult",
+    "CostSpec",
+    "Outcome",
+    "ScenarioSource",
+    "average_results",
+    "cached_scenario",
+    "check_box",
+    "evaluate",
+    "file_source",
+    "penalised_value",
+    "result_cost",
+]
+
 Outcome = Literal["feasible", "lost_task", "stopped"]
 
 DEFAULT_ERROR_TOLERANCE = 1e-3

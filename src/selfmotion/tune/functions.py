@@ -14,6 +14,15 @@ import numpy as np
 
 from selfmotion.core.validation import FloatArray
 
+__all__ = [
+    "SPHERE_CENTRE",
+    "TestProblem",
+    "problems",
+    "rastrigin",
+    "rosenbrock",
+    "sphere",
+]
+
 SPHERE_CENTRE = 0.3
 
 

@@ -71,6 +71,19 @@ from selfmotion.sim.plant import RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
 from selfmotion.tune.udeas import UdeasSettings, minimize
 
+__all__ = [
+    "HARD_FAMILIES",
+    "MARGIN_SCALE",
+    "TORQUE_SCALE",
+    "TrainingCost",
+    "TrainingSet",
+    "main",
+    "run_z",
+    "training_cost",
+    "training_indices",
+    "tune_fuzzy_limits",
+]
+
 HARD_FAMILIES = ("toward_limit", "large_error")
 MARGIN_SCALE = 0.05
 """m0 (rad) of the margin term of C."""

@@ -27,6 +27,13 @@ from selfmotion.tune.cost import (
     evaluate,
 )
 
+__all__ = [
+    "DEFAULT_PERTURBATION",
+    "PerturbedCost",
+    "Robustness",
+    "robustness",
+]
+
 DEFAULT_PERTURBATION = DEFAULT_START_SIGMA
 """rad: the standard deviation of the q0 offsets (round-off level)."""
 

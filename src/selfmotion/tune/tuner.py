@@ -21,6 +21,14 @@ from selfmotion.fuzzy.membership import Z_LOWER, Z_UPPER
 from selfmotion.tune.cost import ControllerCost, CostResult, CostSpec
 from selfmotion.tune.udeas import HistoryPoint, RestartRecord, UdeasSettings, minimize
 
+__all__ = [
+    "GracefulInterrupt",
+    "Progress",
+    "TuningResult",
+    "estimated_evaluations",
+    "tune",
+]
+
 Progress = Callable[[CostResult, float], None]
 """Called after every finished run with its result and the best value so far."""
 

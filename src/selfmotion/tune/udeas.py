@@ -39,6 +39,22 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 
+__all__ = [
+    "BatchObjective",
+    "HistoryPoint",
+    "Key",
+    "Matrix",
+    "RestartRecord",
+    "RestartStatus",
+    "RunStatus",
+    "UdeasResult",
+    "UdeasSettings",
+    "bits",
+    "candidate_key",
+    "decode",
+    "minimize",
+]
+
 Matrix = tuple[tuple[int, ...], tuple[int, ...]]
 """(N_1..N_n, m_1..m_n): row integers and their string lengths."""
 
