@@ -85,7 +85,7 @@ class Case:
         """The arguments with {tmp} and {out} filled in; --out added unless given."""
         out = str(tmp / "out")
         argv = [a.replace("{tmp}", str(tmp)).replace("{out}", out) for a in self.argv]
-        if "--out" not in self.argv:
+        if "--out" not in self.argv and self.command != "view":  # view writes no folder
             argv += ["--out", out]
         return argv
 
@@ -232,6 +232,10 @@ CASES: tuple[Case, ...] = (
     _c("NaN fuzzy input scale", "experiment --fuzzy-input-scale nan", "--fuzzy-input-scale"),
     _c("bad rendering backend", "experiment", "MUJOCO_GL", MUJOCO_GL="nonsense"),
     _c("unwritable --out", "experiment --out {tmp}/blocker/out", "output folder"),
+    # --------------------------------------------------------------------- view
+    _c("missing run", "view {tmp}/none", "does not exist"),
+    _c("negative port", "view {tmp} --port -1", "--port"),
+    _c("NaN port", "view {tmp} --port nan", "--port"),
     # ------------------------------------------------------------------- tables
     _c("no action", "tables", "ACTION"),
     _c("unknown action", "tables figures", "ACTION"),

@@ -19,7 +19,7 @@ API: list[tuple[str, list[str]]] = [
     ("selfmotion", []),  # the flat API: its __all__
     ("selfmotion.studies.reproduction", ["ReproductionSettings", "reproduce"]),
     ("selfmotion.studies.sensitivity", ["sensitivity"]),
-    ("selfmotion.studies.tuning", ["TuningSettings", "tune"]),
+    ("selfmotion.studies.tuning", ["TuningSettings", "tune_z"]),
     ("selfmotion.studies.experiment", ["ExperimentSettings", "experiment"]),
     ("selfmotion.report.reproduction", ["write_reproduction"]),
     ("selfmotion.sim.run", ["run_scenario"]),

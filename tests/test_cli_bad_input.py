@@ -34,7 +34,7 @@ def cold_cache(monkeypatch: pytest.MonkeyPatch) -> None:
     would be a second stderr line (whatever the cache's real state)."""
     from selfmotion.sim import compile_note
 
-    monkeypatch.setattr(compile_note, "cold", lambda path="compiled": True)
+    monkeypatch.setattr(compile_note, "cold", lambda path="compiled", methods=(): True)
 
 
 @pytest.fixture
@@ -42,7 +42,7 @@ def warm_cache(monkeypatch: pytest.MonkeyPatch) -> None:
     """numba's cache reported warm: no compile note in the stderr checked."""
     from selfmotion.sim import compile_note
 
-    monkeypatch.setattr(compile_note, "cold", lambda path="compiled": False)
+    monkeypatch.setattr(compile_note, "cold", lambda path="compiled", methods=(): False)
 
 
 def _tree(folder: Path) -> dict[str, bytes | None]:
@@ -89,7 +89,7 @@ def test_the_table_covers_every_command_and_flag_family() -> None:
     sub = next(a for a in parser._actions if a.dest == "command")
     commands = set(sub.choices)  # type: ignore[arg-type]
     assert commands <= {c.command for c in CASES}
-    for command in commands:
+    for command in commands - {"view"}:  # view writes nothing (--export: docs/viewer.md)
         flags = {a for c in CASES if c.command == command for a in c.argv[1:]}
         assert any(f.startswith("--out") for f in flags), command  # unwritable --out
     text = " ".join(" ".join(c.argv) for c in CASES)
@@ -201,11 +201,14 @@ def test_one_line_even_for_a_multi_line_message(capsys: pytest.CaptureFixture[st
 
 
 # ------------------------------------------------------------------- the README
-def _shown_flags(doc: str) -> dict[str, set[str]]:
-    """The flags each ``selfmotion CMD [...]`` command line of ``doc`` shows."""
+def _shown_flags(doc: str, section: str | None = None) -> dict[str, set[str]]:
+    """The flags each ``selfmotion CMD [...]`` command line of ``doc`` (of its ``## section``
+    if given) shows; ``CMD`` in capitals is a placeholder, not a command."""
     text = (ROOT / doc).read_text()
+    if section is not None:
+        text = text.split(f"\n## {section}\n", 1)[1].split("\n## ", 1)[0]
     found: dict[str, set[str]] = {}
-    for m in re.finditer(r"`selfmotion (\w+) ((?:[^`])*)`", text):
+    for m in re.finditer(r"`selfmotion ([a-z]\w*) ((?:[^`])*)`", text):
         found.setdefault(m.group(1), set()).update(re.findall(r"--[a-z][a-z0-9-]*", m.group(2)))
     return found
 
@@ -221,7 +224,7 @@ def _parser_flags() -> dict[str, set[str]]:
 
 
 def test_the_usage_doc_lists_every_flag_of_every_command() -> None:
-    shown = _shown_flags("docs/usage.md")
+    shown = _shown_flags("docs/usage.md", "Commands")
     for name, flags in _parser_flags().items():
         assert shown.get(name, set()) == flags, (name, flags ^ shown.get(name, set()))
 
@@ -279,7 +282,7 @@ def test_the_compile_note_is_printed_only_on_a_cold_cache(
     def interrupt(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(compile_note, "cold", lambda path="compiled": cold)
+    monkeypatch.setattr(compile_note, "cold", lambda path="compiled", methods=(): cold)
     monkeypatch.setattr("selfmotion.commands.sensitivity.sensitivity", interrupt)
     assert main(["sensitivity", "--out", str(tmp_path / "s")]) == 130
     lines = capsys.readouterr().err.strip().splitlines()

@@ -49,13 +49,12 @@ from selfmotion.core.validation import (
     cli_number,
     read_text,
 )
-from selfmotion.report import experiment_table as experiment_report
 from selfmotion.report import obstacle_table as obstacle_report
 from selfmotion.report import results_tables as results_report
 from selfmotion.report.fuzzy_limits_table import fuzzy_limits_table
 from selfmotion.report.lookahead_recheck import recheck_row, recheck_table
 from selfmotion.report.obstacle_gain import gain_header, gain_row, gain_table
-from selfmotion.studies import catalogue, experiment_table, lookahead_events, obstacle_gain
+from selfmotion.studies import catalogue, lookahead_events, obstacle_gain
 from selfmotion.studies.folders import read_walltime
 from selfmotion.studies.fuzzy_limits_hand import register_hand
 from selfmotion.studies.fuzzy_limits_table import fuzzy_limits_rows
@@ -298,6 +297,11 @@ def _fuzzy_benchmark(args: argparse.Namespace) -> int:
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    # imported here: the MuJoCo experiment loads mujoco's renderer, which reads
+    # MUJOCO_GL on import, and the other commands check that variable first
+    from selfmotion.report import experiment_table as experiment_report
+    from selfmotion.studies import experiment_table
+
     def progress(r: dict[str, Any], done: int, total: int) -> None:
         print(f"[{done}/{total}] {r['case']} {r['kind']}: {experiment_report.outcome(r)} "
               f"({r['wall_time']:.1f} s)", file=sys.stderr, flush=True)  # fmt: skip

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw
 
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.output import save_image
 from selfmotion.core.validation import FloatArray
 from selfmotion.sim.log import RunLog
@@ -47,7 +48,7 @@ TARGET_RGBA = (0.1, 0.9, 0.2, 1.0)
 TRACE_RGBA = (0.85, 0.1, 0.1, 1.0)
 
 
-class RenderUnavailable(RuntimeError):
+class RenderUnavailable(SelfmotionError, RuntimeError):
     """No OpenGL context (EGL / OSMesa) could be created for off-screen rendering."""
 
 
