@@ -241,7 +241,7 @@ def test_a_follow_window_tracks_the_joint_path_it_is_given():
 def test_the_transcription_bounds_the_final_velocity_when_asked():
     """Transcription.solve(v_final=...) bounds |qd| at the last knot (the arrival
     stage of a global plan that leaves the path); without it the plan ends moving."""
-    from selfmotion.feasibility.oracle import Transcription
+    from selfmotion.feasibility.transcription import Transcription
 
     s = paper_scenario().with_(t_final=0.5)
     r = _resolver()

@@ -186,7 +186,7 @@ def test_the_real_oracle_end_to_end_and_its_cache_on_a_rerun(
 
 def test_options_use_the_benchmark_tolerance(stub: list[int]) -> None:
     from selfmotion.bench.feasibility import feasibility_jobs
-    from selfmotion.feasibility.oracle import OracleSettings
+    from selfmotion.feasibility.oracle_settings import OracleSettings
 
     cfg = BenchmarkConfig(scenarios=2, tolerance=0.02, generator=GeneratorSettings(t_final=1.0))
     jobs = feasibility_jobs(cfg, FeasibilityOptions(settings=OracleSettings(knots=10)))

@@ -9,7 +9,8 @@ import pytest
 
 from selfmotion.bench import feasibility_batch as batch
 from selfmotion.feasibility.cache import ENV_VAR, cache_dir
-from selfmotion.feasibility.oracle import Oracle, OracleSettings
+from selfmotion.feasibility.oracle import Oracle
+from selfmotion.feasibility.oracle_settings import OracleSettings
 from selfmotion.feasibility.static_bound import reachable_box
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario

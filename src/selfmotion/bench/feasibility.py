@@ -25,7 +25,7 @@ from selfmotion.core.errors import SelfmotionError
 if TYPE_CHECKING:
     from selfmotion.bench.feasibility_batch import BatchJob
     from selfmotion.bench.runner import BenchmarkConfig
-    from selfmotion.feasibility.oracle import OracleSettings
+    from selfmotion.feasibility.oracle_settings import OracleSettings
 
 VERDICTS = ("feasible", "infeasible", "unknown")
 
@@ -96,7 +96,7 @@ def casadi_missing() -> str | None:
 def oracle_settings(config: BenchmarkConfig, options: FeasibilityOptions) -> OracleSettings:
     from dataclasses import replace
 
-    from selfmotion.feasibility.oracle import OracleSettings
+    from selfmotion.feasibility.oracle_settings import OracleSettings
 
     base = options.settings or OracleSettings()
     return replace(base, tolerance=config.tolerance)

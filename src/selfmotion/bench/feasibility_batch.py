@@ -11,9 +11,13 @@ from typing import Any
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.scenarios import benchmark_scenario
 from selfmotion.feasibility.cache import ResultCache, scenario_key
-from selfmotion.feasibility.oracle import STATUSES, Oracle, OracleResult, OracleSettings
+from selfmotion.feasibility.oracle import Oracle
+from selfmotion.feasibility.oracle_result import STATUSES, OracleResult
+from selfmotion.feasibility.oracle_settings import OracleSettings
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.generate import GeneratorSettings
+
+__all__ = ["BatchJob", "BatchResult", "check_one", "check_scenarios", "make_jobs"]
 
 _ORACLES: dict[tuple[str, str | None, OracleSettings], Oracle] = {}
 _ROBOTS: dict[tuple[str, str | None], RobotModel] = {}

@@ -27,6 +27,8 @@ from selfmotion.core.validation import (
 )
 from selfmotion.scenarios.generate import GeneratorSettings
 
+__all__ = ["COLUMNS", "HELP", "NAME", "add_arguments", "run"]
+
 NAME = "feasibility"
 HELP = "Decide for each seeded benchmark scenario whether a limit-respecting solution exists."
 
@@ -107,7 +109,7 @@ def _json_safe(value: Any) -> Any:
 def run(args: argparse.Namespace) -> int:
     from selfmotion.bench.feasibility_batch import check_scenarios, make_jobs
     from selfmotion.feasibility._casadi import require_casadi
-    from selfmotion.feasibility.oracle import OracleSettings
+    from selfmotion.feasibility.oracle_settings import OracleSettings
 
     require_casadi()
     settings = OracleSettings(margin=args.margin, tolerance=args.tolerance, knots=args.knots)

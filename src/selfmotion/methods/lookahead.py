@@ -3,7 +3,7 @@
 Every ``replan_period`` (s) the resolver solves a limit-aware trajectory
 optimisation over a window of ``horizon`` seconds on the known task
 trajectory x_d(t), and between replans it tracks the plan. The window is the
-oracle's direct transcription (selfmotion.feasibility.oracle, docs/feasibility.md)
+oracle's direct transcription (selfmotion.feasibility.transcription, docs/feasibility.md)
 over N knots h = horizon / N apart: states q_j, qd_j, accelerations u_j
 constant on each interval, the double integrator integrated exactly,
 
@@ -108,8 +108,8 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
-from selfmotion.feasibility.oracle import (
-    DEFAULT_ACCELERATION_LIMIT,
+from selfmotion.feasibility.oracle_settings import DEFAULT_ACCELERATION_LIMIT
+from selfmotion.feasibility.transcription import (
     Transcription,
     first_guess,
     pack_trajectory,
@@ -879,7 +879,7 @@ class LookaheadResolver:
     def solve_global(self, t: float, q0: FloatArray, qd0: FloatArray) -> Plan | None:
         """The plan over the whole known task [t, T] (T = ``t_final``), before the motion.
 
-        The oracle's transcription (selfmotion.feasibility.oracle.Transcription) on the
+        The oracle's transcription (selfmotion.feasibility.transcription.Transcription) on the
         window's box and knot spacing h, ceil((T - t) / h) knots, solved in the oracle's
         stages: (1) tracking (w_T, rho of the windows) from the DLS rollout; if it ends
         farther than stuck_error / 2 from x_d(T), (2) the final error alone from (1);

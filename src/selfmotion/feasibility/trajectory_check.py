@@ -1,0 +1,99 @@
+"""The oracle's independent check of an optimised trajectory (docs/feasibility.md).
+
+The controls u_k alone are integrated again in numpy from (q0, qd0), exactly,
+
+    q_{k+1} = q_k + h qd_k + h^2 u_k / 2,    qd_{k+1} = qd_k + h u_k
+
+(:func:`integrate`), sampled every ``scenario.dt``, and the samples judged with
+Pinocchio's FK (:func:`check_trajectory`): every position within ``check_tol`` of
+the margin box, |qd| <= v, |qdd| <= a, and a final error below the tolerance."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from selfmotion.core.validation import FloatArray
+from selfmotion.feasibility.oracle_settings import OracleSettings
+
+if TYPE_CHECKING:
+    from selfmotion.scenarios.paper import Scenario
+
+__all__ = ["TrajectoryCheck", "check_trajectory", "integrate"]
+
+
+@dataclass(frozen=True)
+class TrajectoryCheck:
+    """The independent numpy/Pinocchio check of an optimised trajectory.
+
+    final_error, rms_error (m, Pinocchio FK at every sample); min_margin (rad,
+    smallest distance to a joint limit); peak_velocity_ratio, peak_acceleration_ratio
+    (max_i |qd_i| / v_i, |qdd_i| / a_i); ok: every bound held and final_error < tol.
+    """
+
+    final_error: float
+    rms_error: float
+    min_margin: float
+    peak_velocity_ratio: float
+    peak_acceleration_ratio: float
+    ok: bool
+
+
+def integrate(
+    q0: FloatArray, qd0: FloatArray, u: FloatArray, h: float, t: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(q, qd, qdd) at times t (rows) of the double integrator driven by the
+    piecewise-constant u (n, N) on knots h apart, integrated exactly from (q0, qd0)."""
+    n, big_n = u.shape
+    qk = np.empty((n, big_n + 1))
+    vk = np.empty((n, big_n + 1))
+    qk[:, 0], vk[:, 0] = q0, qd0
+    for k in range(big_n):
+        qk[:, k + 1] = qk[:, k] + h * vk[:, k] + 0.5 * h**2 * u[:, k]
+        vk[:, k + 1] = vk[:, k] + h * u[:, k]
+    idx = np.minimum((t / h).astype(int), big_n - 1)
+    tau = t - idx * h
+    acc = u[:, idx]
+    q = qk[:, idx] + tau * vk[:, idx] + 0.5 * tau**2 * acc
+    qd = vk[:, idx] + tau * acc
+    return q.T, qd.T, acc.T
+
+
+def check_trajectory(
+    scenario: Scenario,
+    u: FloatArray,
+    h: float,
+    v_max: FloatArray,
+    a_max: FloatArray,
+    settings: OracleSettings,
+) -> TrajectoryCheck:
+    """Re-check controls u independently: integrate, sample every scenario.dt, Pinocchio FK."""
+    robot = scenario.robot
+    t_final = scenario.t_final
+    steps = round(t_final / scenario.dt)
+    t = np.linspace(0.0, t_final, steps + 1)
+    q, qd, qdd = integrate(scenario.q0, scenario.qd0, u, h, t)
+    x = np.array([robot.forward_kinematics(qi) for qi in q])
+    x_d = np.array([scenario.trajectory(float(ti))[0] for ti in t])
+    err = np.linalg.norm(x - x_d, axis=1)
+    margin = np.minimum(q - robot.lower, robot.upper - q)
+    min_margin = float(np.min(margin))
+    v_ratio = float(np.max(np.abs(qd) / v_max))
+    a_ratio = float(np.max(np.abs(qdd) / a_max))
+    slack = 1e-9
+    ok = bool(
+        min_margin >= settings.margin - settings.check_tol
+        and v_ratio <= 1.0 + slack
+        and a_ratio <= 1.0 + slack
+        and err[-1] < settings.tolerance
+    )
+    return TrajectoryCheck(
+        final_error=float(err[-1]),
+        rms_error=float(np.sqrt(np.mean(err**2))),
+        min_margin=min_margin,
+        peak_velocity_ratio=v_ratio,
+        peak_acceleration_ratio=a_ratio,
+        ok=ok,
+    )

@@ -1,0 +1,169 @@
+"""The oracle's direct transcription (docs/feasibility.md), an NLP for IPOPT.
+
+N knots t_k = k h, h = T / N; states q_k, qd_k, controls u_k (the
+acceleration, constant on [t_k, t_k+1)). The double integrator is integrated
+exactly,
+
+    q_{k+1} = q_k + h qd_k + h^2 u_k / 2,    qd_{k+1} = qd_k + h u_k,
+
+so the continuous trajectory between knots is known in closed form. qd is
+linear on an interval, so |qd| <= v at the knots holds everywhere. q is a
+quadratic of curvature |u| <= a; it is constrained at the knots and at the
+interval midpoints, points h/2 apart, and a quadratic of curvature a rises
+at most a (h/2)^2 / 8 above the larger of two samples h/2 apart, so the box
+at those points is shrunk by that pad: then l + m <= q(t) <= u - m for every t.
+
+**Cost** (tracking, m^2, with a small regulariser):
+
+    J = w (1/T) sum_k c_k h |x(q_k) - x_d(t_k)|^2 + w_T |x(q_N) - x_d(T)|^2
+        + rho (1/T) sum_k h |u_k|^2,
+
+c_k the trapezoid weights; the weights (w, w_T, rho) are parameters of the
+solve, so one NLP serves every stage of the oracle (selfmotion.feasibility.oracle)
+and of the lookahead planner's global plan (selfmotion.methods.lookahead).
+Here too: the decision vector's layout (:func:`pack_trajectory`,
+:func:`unpack_trajectory`) and the knot arrays of a guess from knot positions
+(:func:`first_guess`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from selfmotion.core.validation import FloatArray
+from selfmotion.feasibility._casadi import require_casadi
+from selfmotion.feasibility.casadi_fk import fk_expression
+from selfmotion.robot.model import RobotModel
+
+__all__ = ["Transcription", "first_guess", "pack_trajectory", "unpack_trajectory"]
+
+
+def pack_trajectory(q: FloatArray, qd: FloatArray, u: FloatArray) -> FloatArray:
+    """The decision vector z of a transcription from its (n, N+1) q, (n, N+1) qd and
+    (n, N) qdd arrays (column-major, like casadi's vec)."""
+    return np.concatenate([q.ravel(order="F"), qd.ravel(order="F"), u.ravel(order="F")])
+
+
+def unpack_trajectory(
+    z: FloatArray, n: int, knots: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(q, qd, qdd) of :func:`pack_trajectory`'s z for n joints and ``knots`` intervals."""
+    a, b = n * (knots + 1), 2 * n * (knots + 1)
+    return (
+        z[:a].reshape((n, knots + 1), order="F"),
+        z[a:b].reshape((n, knots + 1), order="F"),
+        z[b:].reshape((n, knots), order="F"),
+    )
+
+
+class Transcription:
+    """The NLP of the module docstring for one arm, N and T, built once (casadi SX)."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        knots: int,
+        t_final: float,
+        max_iter: int,
+        tol: float = 1e-9,
+        constr_viol_tol: float = 1e-10,
+    ) -> None:
+        """IPOPT's ``tol`` and ``constr_viol_tol``: the oracle's 1e-9 / 1e-10 by default;
+        the lookahead planner's initial global plan uses looser ones (it is refined by
+        the receding windows)."""
+        ca = require_casadi()
+        n, big_n = robot.n, knots
+        self.robot, self.n, self.knots, self.t_final = robot, n, big_n, t_final
+        h = t_final / big_n
+        self.h = h
+        q = ca.SX.sym("q", n, big_n + 1)
+        qd = ca.SX.sym("qd", n, big_n + 1)
+        u = ca.SX.sym("u", n, big_n)
+        xd = ca.SX.sym("xd", 3, big_n + 1)
+        w = ca.SX.sym("w", 3)  # tracking weight, final weight w_T, regulariser rho
+        qs = ca.SX.sym("qs", n)
+        x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
+        x_all = x_of.map(big_n + 1)(q)
+        err = x_all - xd
+        c = np.full(big_n + 1, h / t_final)
+        c[0] = c[-1] = 0.5 * h / t_final
+        track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
+        final = ca.sumsqr(err[:, big_n])
+        reg = ca.sumsqr(u) * h / t_final
+        cost = w[0] * track + w[1] * final + w[2] * reg
+        g_dyn = ca.vertcat(
+            ca.vec(q[:, 1:] - q[:, :-1] - h * qd[:, :-1] - 0.5 * h**2 * u),
+            ca.vec(qd[:, 1:] - qd[:, :-1] - h * u),
+        )
+        g_mid = ca.vec(q[:, :-1] + 0.5 * h * qd[:, :-1] + 0.125 * h**2 * u)
+        z = ca.vertcat(ca.vec(q), ca.vec(qd), ca.vec(u))
+        self.n_dyn = int(g_dyn.shape[0])
+        self.n_mid = int(g_mid.shape[0])
+        self.last_iterations = 0  # IPOPT's iterations in the last solve
+        self._solver = ca.nlpsol(
+            "transcription",
+            "ipopt",
+            {"x": z, "p": ca.vertcat(ca.vec(xd), w), "f": cost, "g": ca.vertcat(g_dyn, g_mid)},
+            {
+                "print_time": False,
+                "ipopt.print_level": 0,
+                "ipopt.sb": "yes",
+                "ipopt.max_iter": max_iter,
+                "ipopt.tol": tol,
+                "ipopt.constr_viol_tol": constr_viol_tol,
+            },
+        )
+
+    def pack(self, q: FloatArray, qd: FloatArray, u: FloatArray) -> FloatArray:
+        return pack_trajectory(q, qd, u)
+
+    def unpack(self, z: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return unpack_trajectory(z, self.n, self.knots)
+
+    def solve(
+        self,
+        z0: FloatArray,
+        xd: FloatArray,
+        weights: tuple[float, float, float],
+        q0: FloatArray,
+        qd0: FloatArray,
+        box: tuple[FloatArray, FloatArray],
+        v_max: FloatArray,
+        a_max: FloatArray,
+        v_final: FloatArray | None = None,
+    ) -> tuple[FloatArray, str, bool]:
+        """(z, IPOPT return status, success) for targets xd (3, N+1) at the knots;
+        ``v_final`` (rad/s) bounds |qd| at the last knot tighter than v_max."""
+        n, k = self.n, self.knots
+        lo, hi = box
+        q_lo = np.tile(lo[:, None], (1, k + 1))
+        q_hi = np.tile(hi[:, None], (1, k + 1))
+        q_lo[:, 0] = q_hi[:, 0] = q0
+        v_lo = np.tile(-v_max[:, None], (1, k + 1))
+        v_hi = np.tile(v_max[:, None], (1, k + 1))
+        v_lo[:, 0] = v_hi[:, 0] = qd0
+        if v_final is not None:
+            v_hi[:, k] = np.minimum(v_hi[:, k], v_final)
+            v_lo[:, k] = np.maximum(v_lo[:, k], -np.asarray(v_final))
+        a_hi = np.tile(a_max[:, None], (1, k))
+        lbx = self.pack(q_lo, v_lo, -a_hi)
+        ubx = self.pack(q_hi, v_hi, a_hi)
+        lbg = np.concatenate([np.zeros(self.n_dyn), np.tile(lo, k)])
+        ubg = np.concatenate([np.zeros(self.n_dyn), np.tile(hi, k)])
+        del n
+        p = np.concatenate([xd.ravel(order="F"), np.asarray(weights, dtype=float)])
+        sol = self._solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        stats = self._solver.stats()
+        self.last_iterations = int(stats.get("iter_count", -1))
+        z = np.asarray(sol["x"], dtype=float).reshape(-1)
+        return z, str(stats["return_status"]), bool(stats["success"])
+
+
+def first_guess(
+    q: FloatArray, h: float, qd0: FloatArray, v_max: FloatArray, a_max: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(q, qd, u) knot arrays from knot positions: finite differences, clipped."""
+    qd = np.empty_like(q)
+    qd[:, 0] = qd0
+    qd[:, 1:] = np.clip(np.diff(q, axis=1) / h, -v_max[:, None], v_max[:, None])
+    u = np.clip(np.diff(qd, axis=1) / h, -a_max[:, None], a_max[:, None])
+    return q, qd, u
