@@ -1,0 +1,138 @@
+"""The lookahead resolver (selfmotion.methods.lookahead): when to replan, which
+plan is tracked, and the tracking law.
+
+**Real time.** The plan for [t_k+1, t_k+1 + H] is computed at t_k and installed
+at t_k+1 = t_k + replan_period (``latency=True``), from the state predicted at
+t_k+1: the current plan's state there plus the present tracking offset, decayed
+by exp(-k_p (t_k+1 - t_k)) (or the measured state moved on at its velocity). The
+very first plan (and the global plan before it) is installed at once. While no
+plan is active, safe_qp's law is used.
+
+**Tracking law** (every control step):
+
+    qd_nom = qd_p(t) + k_p (q_p(t) - q) + J^+ (alpha e),
+    e = x_d - x                                  (no global plan, or correction "task")
+    e = w (x_d - x) + (1 - w) (x(q_p) - x),  w = clip(1 - |x(q_p) - x_d| / stuck_error, 0, 1)
+                                             (with a global plan: correction "blend")
+
+projected into the safe joint box of :mod:`selfmotion.methods.joint_bounds` in the
+task metric, argmin |J (qd - qd_nom)|^2 + mu |qd - qd_nom|^2 in the box."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.base import Resolution, ResolverInput
+from selfmotion.methods.common import damped_inverse
+from selfmotion.methods.lookahead.global_plan import GlobalPlanner
+from selfmotion.methods.lookahead.settings import _EPS_T
+
+__all__ = ["LookaheadResolver"]
+
+
+class LookaheadResolver(GlobalPlanner):
+    """The receding-horizon planner and its tracking law (package docstring)."""
+
+    def predicted_start(self, inp: ResolverInput, start: float) -> tuple[FloatArray, FloatArray]:
+        """The state expected at ``start``: the active plan's there plus the present
+        tracking offset (decayed by exp(-k_p (start - t))), else the measured state
+        moved on at its velocity."""
+        lead = start - inp.t
+        plan = self.active
+        if plan is not None and plan.start - _EPS_T <= inp.t and start <= plan.end + _EPS_T:
+            q_now, _ = plan.at(inp.t)
+            q_s, qd_s = plan.at(start)
+            decay = float(np.exp(-self.settings.position_gain * lead))
+            return q_s + decay * (inp.q - q_now), qd_s
+        return inp.q + lead * inp.qd, inp.qd.copy()
+
+    def _replan(self, inp: ResolverInput) -> None:
+        s = self.settings
+        budget = s.replan_period if s.budget is None else s.budget
+        if self.steps == 0:
+            if s.global_plan and self.t_final is not None:
+                # Before the motion, like a trajectory planner: the whole known horizon.
+                self.solve_global(inp.t, inp.q, inp.qd)
+            # The plan a controller computes before it moves: installed at once.
+            first = self.plan(inp.t, inp.t, inp.q, inp.qd, s.initial_budget)
+            self.active = first
+            if first is None:
+                self._fallback_from = inp.t
+        if s.latency:
+            start = inp.t + s.replan_period
+            q0, qd0 = self.predicted_start(inp, start)
+            self.pending = self.plan(inp.t, start, q0, qd0, budget)
+            if self.pending is None:
+                self._fallback_from = start
+        elif self.steps > 0:
+            new = self.plan(inp.t, inp.t, inp.q, inp.qd, budget)
+            if new is None:
+                self._fallback_from = inp.t
+            else:
+                self.active = new
+        self.next_replan = inp.t + s.replan_period
+
+    def resolve(self, inp: ResolverInput) -> Resolution:
+        t = inp.t
+        # Install the plan due now before starting the next solve (which predicts from it).
+        if self.pending is not None and t >= self.pending.start - _EPS_T:
+            self.active, self.pending = self.pending, None
+            self._fallback_from = None
+        if t >= self.next_replan - _EPS_T:
+            self._replan(inp)
+        if self._fallback_from is not None and t >= self._fallback_from - _EPS_T:
+            self.active = None
+        self.steps += 1
+        plan = self.active
+        if plan is None or t > plan.end + _EPS_T:
+            return self._fallback(inp)
+        q_p, qd_p = plan.at(t)
+        jac = inp.kin.jacobian
+        s = self.settings
+        correction = s.correction
+        if correction == "auto":
+            correction = "task" if self.global_ is None else "blend"
+        if correction == "task":
+            e = inp.e
+        else:  # toward the plan's own task point, x(q_p) - x
+            x_p = np.asarray(self.robot.forward_kinematics(q_p))
+            e = x_p - inp.kin.x
+            if correction == "blend":
+                # Where the plan leaves x_d on purpose (a reconfiguration, a large start
+                # error) a pull toward x_d would drag the arm back into the local
+                # minimum; where it follows x_d the task error is the precise one.
+                d = float(np.linalg.norm(x_p - inp.x_d))
+                w = min(max(1.0 - d / s.stuck_error, 0.0), 1.0)
+                e = w * inp.e + (1.0 - w) * e
+        qd_nom = (
+            qd_p + s.position_gain * (q_p - inp.q) + damped_inverse(jac, 0.0) @ (self._alpha * e)
+        )
+        previous = inp.qd if self._prev is None else self._prev
+        lb, ub = self.bounds.box(inp.q, inp.dt, previous)
+        qd = self._project(qd_nom, jac, lb, ub)
+        self._prev = qd
+        n = inp.q.size
+        return Resolution(qd_ref=qd, w=np.ones(n), e_n=np.zeros(n))
+
+    def _project(
+        self, qd_in: FloatArray, jac: FloatArray, lb: FloatArray, ub: FloatArray
+    ) -> FloatArray:
+        """argmin |J (qd - qd_in)|^2 + mu |qd - qd_in|^2 in [lb, ub] (the safety layer's)."""
+        if np.all(qd_in >= lb) and np.all(qd_in <= ub):
+            return qd_in.copy()
+        hess = jac.T @ jac + self.settings.damping * np.eye(qd_in.size)
+        sol = self._solve_qp(hess, -hess @ qd_in, lb=lb, ub=ub, solver="daqp")
+        if sol is None or not np.all(np.isfinite(sol)):
+            sol = qd_in
+        out: FloatArray = np.clip(np.asarray(sol, dtype=float), lb, ub)
+        return out
+
+    def _fallback(self, inp: ResolverInput) -> Resolution:
+        """safe_qp's law, its rate limit continued from this resolver's last command."""
+        self.fallback_steps += 1
+        # The fallback's rate window must start from the command actually sent last.
+        self.fallback_law._prev = self._prev
+        res = self.fallback_law.resolve(inp)
+        self._prev = np.asarray(res.qd_ref, dtype=float)
+        return res

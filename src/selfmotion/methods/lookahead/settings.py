@@ -1,0 +1,131 @@
+"""The lookahead planner's settings (selfmotion.methods.lookahead).
+
+:class:`LookaheadSettings`: the window (replan period, horizon H over N knots,
+h = H / N = :attr:`LookaheadSettings.step`; the plan's margin m, acceleration a and
+velocity bounds; the cost's w_T and rho), IPOPT's caps and tolerances, the
+real-time budget and the clock it is judged on, the tracking law's k_p and alpha,
+the reconfiguration's stuck_error and goal search, and the global plan's stages
+(centring, terminal_weight w_g, follow_weight, arrival_velocity); ``_EPS_T``, the
+slack on time comparisons."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import check_positive
+from selfmotion.feasibility.oracle_settings import DEFAULT_ACCELERATION_LIMIT
+from selfmotion.methods.common import alpha_vector
+from selfmotion.methods.joint_bounds import BoundSettings
+from selfmotion.robot.limits import DEFAULT_VELOCITY_LIMIT
+
+__all__ = ["LookaheadSettings"]
+
+
+_EPS_T = 1e-9  # s, slack on time comparisons (t = k dt in floating point)
+
+
+@dataclass(frozen=True)
+class LookaheadSettings:
+    """See the package docstring and docs/baselines.md ("lookahead") for the reasons.
+
+    replan_period (s); horizon H (s) over ``knots`` N intervals; margin (rad) of the
+    plan's box; acceleration a (rad/s^2) and velocity_default (rad/s, where the model
+    has none) bounds of the plan; final_weight w_T and regulariser rho of the cost;
+    position_gain k_p (1/s) and alpha (1/s) of the tracking law; max_iter, tol and
+    acceptable_tol of IPOPT; budget (s, None: the replan period) and initial_budget
+    (s) of wall time per solve; latency: install a plan one replan period after the
+    solve started (True) or at once (False); warm_start; bounds: the safe box of the
+    final clamp and of the fallback; damping mu (m^2) of the clamp's projection;
+    follow_weight (m^2/rad^2, 0: off) and arrival_velocity (rad/s) of a global plan
+    that leaves the path (package docstring).
+    """
+
+    replan_period: float = 0.1
+    horizon: float = 1.2
+    knots: int = 12
+    margin: float = 8e-3
+    acceleration: float = DEFAULT_ACCELERATION_LIMIT
+    velocity_default: float = DEFAULT_VELOCITY_LIMIT
+    final_weight: float = 10.0
+    regulariser: float = 1e-6
+    position_gain: float = 5.0
+    alpha: tuple[float, ...] = (2.0, 2.0, 2.0)
+    max_iter: int = 40
+    tol: float = 1e-4
+    acceptable_tol: float = 1e-3
+    warm_mu: float = 1e-6
+    budget: float | None = None
+    initial_budget: float = 2.0
+    latency: bool = True
+    warm_start: bool = True
+    accept_unconverged: bool = True
+    ipopt_options: tuple[tuple[str, Any], ...] = ()
+    correction: str = "auto"
+    reconfigure: bool = True
+    stuck_error: float = 0.01
+    goal_starts: int = 16
+    goal_batch: int = 3
+    global_plan: bool = True
+    global_tol: float = 1e-6
+    global_max_iter: int = 300
+    global_budget: float = 60.0
+    centring: float = 0.5
+    terminal_weight: float = 1.0
+    follow_weight: float = 100.0
+    arrival_velocity: float = 0.0
+    clock: str = "cpu"
+    bounds: BoundSettings = field(default_factory=BoundSettings)
+    damping: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in (
+            "replan_period",
+            "horizon",
+            "acceleration",
+            "velocity_default",
+            "final_weight",
+            "tol",
+            "acceptable_tol",
+            "initial_budget",
+            "damping",
+            "warm_mu",
+            "stuck_error",
+            "global_tol",
+            "global_budget",
+        ):
+            check_positive(getattr(self, name), name)
+        alpha_vector(self.alpha)
+        if self.knots < 2:
+            raise SelfmotionError(f"knots must be >= 2, got {self.knots}")
+        if self.correction not in ("auto", "task", "plan", "blend"):
+            raise SelfmotionError(
+                f"correction must be auto, task, plan or blend, got {self.correction!r}"
+            )
+        if self.clock not in ("cpu", "wall"):
+            raise SelfmotionError(f"clock must be 'cpu' or 'wall', got {self.clock!r}")
+        if self.max_iter < 1 or self.global_max_iter < 1:
+            raise SelfmotionError(
+                f"max_iter and global_max_iter must be >= 1, got {self.max_iter},"
+                f" {self.global_max_iter}"
+            )
+        if not np.isfinite(self.centring) or self.centring < 0.0:
+            raise SelfmotionError(f"centring must be >= 0, got {self.centring}")
+        for name in ("terminal_weight", "follow_weight", "arrival_velocity"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0.0:
+                raise SelfmotionError(f"{name} must be >= 0, got {value}")
+        if self.margin < 0.0 or self.regulariser < 0.0 or self.position_gain < 0.0:
+            raise SelfmotionError("margin, regulariser and position_gain must be >= 0")
+        if self.budget is not None:
+            check_positive(self.budget, "budget")
+        if self.replan_period > self.horizon:
+            raise SelfmotionError("replan_period must not exceed the horizon")
+
+    @property
+    def step(self) -> float:
+        """h = H / N (s)."""
+        return self.horizon / self.knots
