@@ -240,7 +240,7 @@ CASES: tuple[Case, ...] = (
 def _interrupted_benchmark() -> str:
     """The manifest of an interrupted ``benchmark --scenarios 1 --controllers
     proposed --seed 7`` (what ``--resume`` compares its settings with)."""
-    from selfmotion.bench.runner import BenchmarkConfig
+    from selfmotion.bench.config import BenchmarkConfig
     from selfmotion.commands.benchmark import identity
     from selfmotion.scenarios.generate import GeneratorSettings
 

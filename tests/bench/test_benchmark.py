@@ -8,8 +8,9 @@ import json
 import numpy as np
 import pytest
 
+from selfmotion.bench.config import BenchmarkConfig
 from selfmotion.bench.metrics import score_run
-from selfmotion.bench.runner import BenchmarkConfig, run_benchmark
+from selfmotion.bench.runner import run_benchmark
 from selfmotion.bench.summary import aggregate
 from selfmotion.cli import main
 from selfmotion.core.errors import SelfmotionError

@@ -20,7 +20,8 @@ from typing import Any
 import pytest
 
 from selfmotion.bench import runner
-from selfmotion.bench.runner import BenchmarkConfig, make_benchmark_engine, run_benchmark
+from selfmotion.bench.config import BenchmarkConfig
+from selfmotion.bench.runner import make_benchmark_engine, run_benchmark
 from selfmotion.cli import main
 from selfmotion.core.engines import ProcessEngine, SerialEngine
 from selfmotion.core.errors import SelfmotionError

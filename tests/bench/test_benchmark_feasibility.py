@@ -16,8 +16,9 @@ from typing import Any
 import pytest
 
 from selfmotion.bench import feasibility_batch as batch
+from selfmotion.bench.config import BenchmarkConfig
 from selfmotion.bench.feasibility import FeasibilityOptions
-from selfmotion.bench.runner import BenchmarkConfig, run_benchmark
+from selfmotion.bench.runner import run_benchmark
 from selfmotion.bench.summary import clean_end, feasibility_summary, wilson
 from selfmotion.cli import main
 from selfmotion.core.errors import SelfmotionError

@@ -20,12 +20,24 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from selfmotion.bench.config import BenchmarkConfig
 from selfmotion.core.errors import SelfmotionError
 
 if TYPE_CHECKING:
     from selfmotion.bench.feasibility_batch import BatchJob
-    from selfmotion.bench.runner import BenchmarkConfig
     from selfmotion.feasibility.oracle_settings import OracleSettings
+
+__all__ = [
+    "VERDICTS",
+    "FeasibilityOptions",
+    "FeasibilityResult",
+    "casadi_missing",
+    "collect",
+    "feasibility_job",
+    "feasibility_jobs",
+    "oracle_settings",
+    "unavailable",
+]
 
 VERDICTS = ("feasible", "infeasible", "unknown")
 

@@ -33,73 +33,29 @@ JIT or cache load is counted) and ``resolve_us_*`` is NaN.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
-from selfmotion.bench.feasibility import FeasibilityOptions, FeasibilityResult
+from selfmotion.bench import feasibility as feas
+from selfmotion.bench.config import LOOPS, BenchmarkConfig
+from selfmotion.bench.feasibility import FeasibilityOptions, FeasibilityResult, feasibility_job
 from selfmotion.bench.metrics import RunMetrics, score_run
 from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.scenarios import benchmark_scenario
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
 from selfmotion.control.build import build_controller
-from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.engines import Engine, ProcessEngine, make_engine
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import check_horizon
-from selfmotion.methods import registry
 from selfmotion.methods.obstacle_constraint import ClearanceRows
 from selfmotion.robot.model import RobotModel
-from selfmotion.scenarios.generate import GeneratorSettings
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
 from selfmotion.sim.safety import SafetyMonitor
 from selfmotion.sim.scene_setup import add_scene, score_clearance
-
-MODES = ("dynamic", "kinematic")
-LOOPS = ("auto", "python", "compiled")
-ENGINES = ("local", "dask", "ray")
-
-
-@dataclass(frozen=True)
-class BenchmarkConfig:
-    """What to run (robot spec, scenario count and seed, controllers, mode, the
-    simulation loop) and where (engine, its address, workers)."""
-
-    robot: str = "wam"
-    ee_frame: str | None = None
-    scenarios: int = 200
-    seed: int = 0
-    controllers: tuple[str, ...] = ()
-    mode: str = "dynamic"
-    workers: int = 2
-    tolerance: float = DEFAULT_TOLERANCE
-    generator: GeneratorSettings = field(default_factory=GeneratorSettings)
-    loop: str = "auto"
-    engine: str = "local"
-    address: str | None = None
-
-    def validated(self) -> BenchmarkConfig:
-        if self.mode not in MODES:
-            raise SelfmotionError(f"unknown mode {self.mode!r}: use 'dynamic' or 'kinematic'")
-        if self.scenarios < 1:
-            raise SelfmotionError(f"--scenarios must be >= 1, got {self.scenarios}")
-        if self.workers < 1:
-            raise SelfmotionError(f"--workers must be >= 1, got {self.workers}")
-        if self.loop not in LOOPS:
-            raise SelfmotionError(f"unknown loop {self.loop!r}: use auto, python or compiled")
-        if self.engine not in ENGINES:
-            raise SelfmotionError(f"unknown engine {self.engine!r}: use local, dask or ray")
-        if not self.tolerance > 0.0:
-            raise SelfmotionError(f"the success tolerance must be > 0 m, got {self.tolerance}")
-        for name in self.controllers:
-            registry.entry(name)
-        return self
-
-    def controller_names(self) -> tuple[str, ...]:
-        return self.controllers or tuple(registry.names())
 
 
 def _setup(scenario: Scenario, controller: str, mode: str) -> tuple[Any, Plant, SafetyMonitor]:
@@ -286,8 +242,6 @@ def _work(item: tuple[str, Any]) -> dict[str, Any]:
     ("feasibility", an oracle BatchJob)."""
     kind, payload = item
     if kind == "feasibility":
-        from selfmotion.bench.feasibility import feasibility_job
-
         return feasibility_job(payload)
     return _job(payload)
 
@@ -336,8 +290,6 @@ def run_benchmark(
     the timing columns). ``on_run(scenario index, row)`` is called like
     ``on_row``, with the scenario's index (what the command streams)."""
     from tqdm import tqdm
-
-    from selfmotion.bench import feasibility as feas
 
     cfg = preflight(config)
     every = jobs_of(cfg)
@@ -416,12 +368,3 @@ def run_benchmark(
         feasibility=verdicts,
         resumed=len(kept),
     )
-
-
-def controllers_for(names: Sequence[str] | None) -> tuple[str, ...]:
-    """Validated controller names (all registered ones when ``names`` is empty)."""
-    if not names:
-        return tuple(registry.names())
-    for n in names:
-        registry.entry(n)
-    return tuple(names)

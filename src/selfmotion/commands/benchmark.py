@@ -12,17 +12,9 @@ from pathlib import Path
 from typing import Any
 
 from selfmotion.bench import plots
+from selfmotion.bench.config import ENGINES, LOOPS, MODES, BenchmarkConfig, controllers_for
 from selfmotion.bench.feasibility import FeasibilityOptions
-from selfmotion.bench.runner import (
-    ENGINES,
-    LOOPS,
-    MODES,
-    BenchmarkConfig,
-    BenchmarkResult,
-    controllers_for,
-    preflight,
-    run_benchmark,
-)
+from selfmotion.bench.runner import BenchmarkResult, preflight, run_benchmark
 from selfmotion.bench.summary import (
     STREAM,
     RowStream,
@@ -56,6 +48,8 @@ from selfmotion.scenarios.generate import (
     ObstacleSettings,
 )
 from selfmotion.sim.compile_note import announce_compile
+
+__all__ = ["HELP", "NAME", "add_arguments", "identity", "resumable_rows", "run"]
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."

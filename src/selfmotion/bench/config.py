@@ -1,0 +1,71 @@
+"""What a benchmark runs and where: :class:`BenchmarkConfig` (robot spec, scenario
+count and seed, controllers, mode, the simulation loop, engine, address, workers),
+the values its fields take (``MODES``, ``LOOPS``, ``ENGINES``) and
+:func:`controllers_for`. Its own module, below both, so the runner
+(selfmotion.bench.runner) and the oracle's part of a benchmark
+(selfmotion.bench.feasibility) import it at module level."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods import registry
+from selfmotion.scenarios.generate import GeneratorSettings
+
+__all__ = ["ENGINES", "LOOPS", "MODES", "BenchmarkConfig", "controllers_for"]
+
+
+MODES = ("dynamic", "kinematic")
+LOOPS = ("auto", "python", "compiled")
+ENGINES = ("local", "dask", "ray")
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """What to run (robot spec, scenario count and seed, controllers, mode, the
+    simulation loop) and where (engine, its address, workers)."""
+
+    robot: str = "wam"
+    ee_frame: str | None = None
+    scenarios: int = 200
+    seed: int = 0
+    controllers: tuple[str, ...] = ()
+    mode: str = "dynamic"
+    workers: int = 2
+    tolerance: float = DEFAULT_TOLERANCE
+    generator: GeneratorSettings = field(default_factory=GeneratorSettings)
+    loop: str = "auto"
+    engine: str = "local"
+    address: str | None = None
+
+    def validated(self) -> BenchmarkConfig:
+        if self.mode not in MODES:
+            raise SelfmotionError(f"unknown mode {self.mode!r}: use 'dynamic' or 'kinematic'")
+        if self.scenarios < 1:
+            raise SelfmotionError(f"--scenarios must be >= 1, got {self.scenarios}")
+        if self.workers < 1:
+            raise SelfmotionError(f"--workers must be >= 1, got {self.workers}")
+        if self.loop not in LOOPS:
+            raise SelfmotionError(f"unknown loop {self.loop!r}: use auto, python or compiled")
+        if self.engine not in ENGINES:
+            raise SelfmotionError(f"unknown engine {self.engine!r}: use local, dask or ray")
+        if not self.tolerance > 0.0:
+            raise SelfmotionError(f"the success tolerance must be > 0 m, got {self.tolerance}")
+        for name in self.controllers:
+            registry.entry(name)
+        return self
+
+    def controller_names(self) -> tuple[str, ...]:
+        return self.controllers or tuple(registry.names())
+
+
+def controllers_for(names: Sequence[str] | None) -> tuple[str, ...]:
+    """Validated controller names (all registered ones when ``names`` is empty)."""
+    if not names:
+        return tuple(registry.names())
+    for n in names:
+        registry.entry(n)
+    return tuple(names)
