@@ -15,7 +15,7 @@ Runs the 11 scenarios that defeat ``safe_qp`` (0002, 0007, 0024, 0032, 0079, 014
 each with ``lookahead`` and ``safe_qp`` on the benchmark's dynamic loop (4 s,
 RigidBodyPlant, SafetyMonitor, Python loop), one process. The benchmark row
 (bench/metrics.py) has no column for the planner's fallbacks, so this script
-builds the run itself (as ``selfmotion.bench.runner.run_single`` does, without
+builds the run itself (as ``selfmotion.bench.single_run.run_single`` does, without
 its timing wrapper) and reads ``resolver.events``. Prints one line per run and
 the solve-time statistics; ``--json`` writes every row.
 """

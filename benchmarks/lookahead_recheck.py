@@ -7,7 +7,7 @@ The global plan's extra stage (LookaheadSettings.centring, docs/baselines.md)
 runs only when the first stage's plan leaves the path; on every other scenario
 the lookahead's code path, and so its run, is unchanged. This solves the global
 plan of every scenario, lists those where the stage ran, re-runs lookahead on
-them in the benchmark's dynamic loop (selfmotion.bench.runner.run_single) and
+them in the benchmark's dynamic loop (selfmotion.bench.single_run.run_single) and
 prints old and new outcome side by side.
 """
 
@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 from selfmotion.bench.robots import load_robot
-from selfmotion.bench.runner import run_single
+from selfmotion.bench.single_run import run_single
 from selfmotion.control.build import build_controller
 from selfmotion.methods.lookahead import LookaheadResolver
 from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario

@@ -6,7 +6,7 @@ was chosen (docs/obstacles.md section 9): success on a *training* seed of the
         --gains 0 0.5 1 2 4 8
 
 Each (gain, method, scenario) is one dynamic 4 s run on the benchmark's set-up
-(selfmotion.bench.runner: the obstacle subtask, the collision monitor); the
+(selfmotion.bench.single_run: the obstacle subtask, the collision monitor); the
 table gives successes, contact stops and joint-limit stops per gain.
 """
 
@@ -16,7 +16,7 @@ import argparse
 import dataclasses
 import time
 
-from selfmotion.bench import runner
+from selfmotion.bench import single_run
 from selfmotion.bench.metrics import score_run
 from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
@@ -52,7 +52,7 @@ def main() -> None:
         for gain in args.gains:
             ok = contact = limit = other = 0
             for sc in scenarios:
-                ctrl, plant, monitor = runner._setup(sc, method, "dynamic")
+                ctrl, plant, monitor = single_run._setup(sc, method, "dynamic")
                 res = ctrl.resolver
                 res.settings = dataclasses.replace(res.settings, k_clear=gain)
                 res.use_clearance(res.clearance)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfmotion.bench.runner import run_single
+from selfmotion.bench.single_run import run_single
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods import registry
 from selfmotion.methods.dls import DlsResolver

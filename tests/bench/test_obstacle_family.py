@@ -14,7 +14,7 @@ from selfmotion.bench.obstacle_family import (
 )
 from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
-from selfmotion.bench.runner import run_single
+from selfmotion.bench.single_run import run_single
 from selfmotion.bench.summary import obstacle_summary, summarize_runs
 from selfmotion.control.build import build_controller
 from selfmotion.core.criteria import DEFAULT_TOLERANCE

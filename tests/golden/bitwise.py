@@ -48,7 +48,7 @@ def _paper(kind: str, mode: str, projection: str, engine: str) -> Callable[[], A
 def _bench(robot: str, index: int, method: str) -> Callable[[], Any]:
     def run() -> Any:
         from selfmotion.bench.robots import load_robot
-        from selfmotion.bench.runner import _setup
+        from selfmotion.bench.single_run import _setup
         from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
         from selfmotion.sim.loop import simulate_scenario
 
@@ -62,7 +62,7 @@ def _bench(robot: str, index: int, method: str) -> Callable[[], Any]:
 
 def _scene(method: str) -> Callable[[], Any]:
     def run() -> Any:
-        from selfmotion.bench.runner import _setup
+        from selfmotion.bench.single_run import _setup
         from selfmotion.scenarios.files import load_scenario
         from selfmotion.sim.loop import simulate_scenario
 

@@ -22,7 +22,7 @@ NaN), and peak_torque_joint the 1-based joint where it occurs (0 if none);
 task_error_integral = int |e| dt (m s, rectangle rule over the logged steps), the
 integrated task error.
 ``loop`` is the simulation loop that made the run ("python" or "compiled");
-the timing columns' meaning depends on it (see selfmotion.bench.runner).
+the timing columns' meaning depends on it (see selfmotion.bench.single_run).
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ from selfmotion.sim.loop import RunResult
 if TYPE_CHECKING:
     from selfmotion.sim.scene_setup import ClearanceScore
 
+__all__ = ["RunMetrics", "score_run"]
 
 
 @dataclass(frozen=True)

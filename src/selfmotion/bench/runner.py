@@ -2,32 +2,21 @@
 
 Runs are jobs on :mod:`selfmotion.core.engines` (``map(fn, xs, on_done)``): in
 this process, on local processes, on Dask distributed or on Ray. A job is
-(config, scenario index, method name), a picklable tuple given to the
-module-level :func:`_job`; scenarios are regenerated inside each worker from
-(robot, seed, index) (see selfmotion.scenarios.generate) and cached per
-process, so only names and numbers cross process boundaries. Local workers
+(config, scenario index, method name) (:mod:`selfmotion.bench.jobs`: the
+scenarios are regenerated and cached inside each worker, so only names and
+numbers cross process boundaries; one run is
+:func:`selfmotion.bench.single_run.run_single`). Local workers
 are forked, so methods a user registered in the parent process
 (selfmotion.methods.registry.register) are available in them; Dask and Ray
 workers are separate interpreters and only know the methods registered when
 selfmotion is imported. A pool never has more workers than there are runs.
+Before local workers are forked, the compiled loop is compiled (or loaded)
+once in this process, so they inherit it.
 
 With ``feasibility`` options (the command's default), the oracle's job of
 every scenario (selfmotion.bench.feasibility) is queued first in the same
 batch, on the same workers, and each row gets its scenario's verdict in
 ``feasible`` ("" without).
-
-A scenario with a scene (the ``obstacle`` family) gets the obstacle subtask,
-the damper rows and the collision monitor of selfmotion.sim.scene_setup, and
-its rows the clearance columns and ``obstacle_feasible``.
-
-Timing columns. On the Python loop (``loop`` "python") ``resolve_us_*`` and
-``step_us_*`` are the median and p95 over the run's calls of the method's
-``resolve`` and of the whole controller step (dynamic mode), as timed by
-wrappers around them. Those wrappers would force the Python loop, so a run on
-the compiled loop (``loop`` "compiled") is not wrapped: its ``step_us_median``
-= ``step_us_p95`` = the run's wall time / its logged steps (the whole loop:
-controller, plant, monitor and log; one process-wide warm-up run first, so no
-JIT or cache load is counted) and ``resolve_us_*`` is NaN.
 """
 
 from __future__ import annotations
@@ -38,61 +27,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from selfmotion.bench import feasibility as feas
-from selfmotion.bench.config import LOOPS, BenchmarkConfig
+from selfmotion.bench.config import BenchmarkConfig
 from selfmotion.bench.feasibility import FeasibilityOptions, FeasibilityResult, feasibility_job
-from selfmotion.bench.metrics import RunMetrics, score_run
-from selfmotion.bench.obstacles import obstacle_verdict
-from selfmotion.bench.robots import load_robot
+from selfmotion.bench.jobs import _arm, _job, _scenario, jobs_of
 from selfmotion.bench.scenarios import benchmark_scenario
-from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
-from selfmotion.control.build import build_controller
+from selfmotion.bench.single_run import _warm_up, no_compiled_form
 from selfmotion.core.engines import Engine, ProcessEngine, make_engine
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import check_horizon
-from selfmotion.methods.obstacle_constraint import ClearanceRows
-from selfmotion.robot.model import RobotModel
-from selfmotion.scenarios.paper import Scenario
-from selfmotion.sim.loop import simulate_scenario
-from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
-from selfmotion.sim.safety import SafetyMonitor
-from selfmotion.sim.scene_setup import add_scene, score_clearance
 
-
-def _setup(scenario: Scenario, controller: str, mode: str) -> tuple[Any, Plant, SafetyMonitor]:
-    ctrl = build_controller(scenario, controller)
-    robot = scenario.robot
-    plant: Plant
-    if mode == "dynamic":
-        plant = RigidBodyPlant(robot, scenario.plant_substeps)
-    else:
-        plant = KinematicPlant(robot.n)
-    if scenario.scene is not None:  # the obstacle family (selfmotion.sim.scene_setup)
-        monitor, _ = add_scene(ctrl, scenario)
-        return ctrl, plant, monitor
-    return ctrl, plant, SafetyMonitor(robot.lower, robot.upper)
-
-
-def no_compiled_form(scenario: Scenario, controller: str, mode: str) -> str | None:
-    """Why ``controller`` has no compiled loop on ``scenario`` (None if it has one)."""
-    from selfmotion.sim import compiled
-
-    setup = compiled.prepare(*_setup(scenario, controller, mode))
-    return setup if isinstance(setup, str) else None
-
-
-# (controller, mode) pairs this process has run once on the compiled loop.
-_WARM: set[tuple[str, str]] = set()
-
-
-def _warm_up(scenario: Scenario, controller: str, mode: str) -> None:
-    """One 2-step compiled run, so a timed run never includes JIT compilation or
-    loading numba's cache."""
-    if (controller, mode) in _WARM:
-        return
-    short = scenario.with_(t_final=2 * scenario.dt)
-    ctrl, plant, monitor = _setup(short, controller, mode)
-    simulate_scenario(short, ctrl, plant, monitor, mode, engine="compiled")
-    _WARM.add((controller, mode))
+__all__ = ["BenchmarkResult", "make_benchmark_engine", "preflight", "run_benchmark"]
 
 
 def _compile_before_fork(cfg: BenchmarkConfig) -> None:
@@ -105,103 +49,6 @@ def _compile_before_fork(cfg: BenchmarkConfig) -> None:
         if no_compiled_form(scenario, name, cfg.mode) is None:
             _warm_up(scenario, name, cfg.mode)
             return
-
-
-def run_single(
-    scenario: Scenario, controller: str, mode: str, tolerance: float, loop: str = "python"
-) -> RunMetrics:
-    """One closed-loop run of registered method ``controller`` on ``scenario``.
-
-    ``loop`` "python" (the default here, for per-call timings), "compiled"
-    (raises if the method has no compiled form) or "auto" (compiled where there
-    is one); the module docstring says what the timing columns hold for each.
-    """
-    if loop not in LOOPS:
-        raise SelfmotionError(f"unknown loop {loop!r}: use auto, python or compiled")
-    ctrl, plant, monitor = _setup(scenario, controller, mode)
-    on_compiled = loop == "compiled" or (
-        loop == "auto" and no_compiled_form(scenario, controller, mode) is None
-    )
-    resolve_us = step_us = (float("nan"), float("nan"))
-    if on_compiled:
-        _warm_up(scenario, controller, mode)
-        result = simulate_scenario(scenario, ctrl, plant, monitor, mode, engine="compiled")
-        per_step = result.wall_time * 1e6 / max(1, result.log.t.size)
-        step_us = (per_step, per_step)
-    else:
-        timed = TimedResolver(ctrl.resolver)
-        ctrl.resolver = timed
-        step_samples = time_controller_steps(ctrl) if mode == "dynamic" else []
-        result = simulate_scenario(scenario, ctrl, plant, monitor, mode, engine="python")
-        resolve_us = median_p95_us(timed.samples_ns)
-        step_us = median_p95_us(step_samples)
-    family = scenario.name.rsplit("-", 1)[-1]
-    robot = scenario.robot
-    rows = ClearanceRows.of(ctrl.subtasks) if scenario.scene is not None else None
-    return score_run(
-        result,
-        robot.lower,
-        robot.upper,
-        scenario=scenario.name,
-        family=family,
-        controller=controller,
-        mode=mode,
-        loop=str(result.log.meta.get("engine", "compiled" if on_compiled else "python")),
-        tolerance=tolerance,
-        resolve_us=resolve_us,
-        step_us=step_us,
-        clearance=None if rows is None else (rows, score_clearance(result, rows)),
-        effort_limit=robot.model.effortLimit,
-    )
-
-
-# Per-process state: the config and the scenarios built so far.
-_STATE: dict[str, Any] = {}
-
-
-def _arm(config: BenchmarkConfig) -> RobotModel:
-    """The arm of ``config``, loaded once per process (preflight, the parent's
-    scenario names and every worker's scenarios share it)."""
-    arms: dict[tuple[str, str | None], RobotModel] = _STATE.setdefault("arms", {})
-    key = (config.robot, config.ee_frame)
-    if key not in arms:
-        arms[key] = load_robot(*key)
-    return arms[key]
-
-
-def _scenario(config: BenchmarkConfig, index: int) -> Scenario:
-    cache: dict[int, Scenario] = _STATE.setdefault("scenarios", {})
-    if _STATE.get("config") != config:
-        _STATE["config"] = config
-        cache.clear()
-    if index not in cache:
-        cache[index] = benchmark_scenario(_arm(config), config.seed, index, config.generator)
-    return cache[index]
-
-
-def _job(args: tuple[BenchmarkConfig, int, str]) -> dict[str, Any]:
-    """One run, as a row of the per-run table (module-level, so any engine can ship it)."""
-    config, index, controller = args
-    scenario = _scenario(config, index)
-    loop = config.loop
-    row = run_single(scenario, controller, config.mode, config.tolerance, loop).row()
-    if scenario.scene is not None:
-        row["obstacle_feasible"] = obstacle_verdict(config.generator, index)
-    return row
-
-
-def scenario_names(config: BenchmarkConfig) -> list[str]:
-    """The name of every scenario of ``config``, by index (generated here)."""
-    robot = _arm(config)
-    return [
-        benchmark_scenario(robot, config.seed, i, config.generator).name
-        for i in range(config.scenarios)
-    ]
-
-
-def jobs_of(config: BenchmarkConfig) -> list[tuple[BenchmarkConfig, int, str]]:
-    """Every (config, scenario index, controller) run, in table order."""
-    return [(config, i, c) for i in range(config.scenarios) for c in config.controller_names()]
 
 
 def _check_compiled(cfg: BenchmarkConfig) -> None:

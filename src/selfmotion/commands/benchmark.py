@@ -168,7 +168,7 @@ def resumable_rows(
     if not table.is_file():
         return {}
     # a finished folder keeps no stream: runs.csv has every row, by scenario name
-    from selfmotion.bench.runner import scenario_names
+    from selfmotion.bench.jobs import scenario_names
 
     index = {name: i for i, name in enumerate(scenario_names(config))}
     done: dict[tuple[int, str], dict[str, Any]] = {}
