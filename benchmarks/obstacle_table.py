@@ -29,7 +29,8 @@ from pathlib import Path
 from typing import Any
 
 from selfmotion.bench import plots
-from selfmotion.bench.summary import read_table, summarize_runs, write_summary, write_table
+from selfmotion.bench.run_table import read_table, write_table
+from selfmotion.bench.summary import summarize_runs, write_summary
 from selfmotion.sim.scene_setup import D_SAFE
 
 

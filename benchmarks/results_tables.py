@@ -34,12 +34,10 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_lookahead import event_summary
-from selfmotion.bench.summary import (
-    aggregate,
-    feasibility_summary,
-    read_table,
-    wilson,
-)
+from selfmotion.bench.feasibility_summary import feasibility_summary
+from selfmotion.bench.run_table import read_table
+from selfmotion.bench.stats import wilson
+from selfmotion.bench.summary import aggregate
 
 
 def _pct(k: int, n: int) -> str:

@@ -153,7 +153,7 @@ def check_tune(out: Path) -> str:
 
 
 def check_benchmark(out: Path, rc: int) -> str:
-    from selfmotion.bench.summary import STREAM, read_stream
+    from selfmotion.bench.run_table import STREAM, read_stream
 
     if (out / "runs.csv").exists():
         with (out / "runs.csv").open() as fh:
@@ -221,7 +221,7 @@ def _summary(folder: Path) -> Any:
 def test_resume_gives_the_outputs_of_an_uninterrupted_run(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from selfmotion.bench.summary import STREAM, RowStream, read_stream
+    from selfmotion.bench.run_table import STREAM, RowStream, read_stream
 
     argv = [*BENCH, "--workers", "1"]
     clean, cut = tmp_path / "clean", tmp_path / "cut"

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from selfmotion import cli
-from selfmotion.bench.summary import STREAM_INDEX, RowStream, read_stream
+from selfmotion.bench.run_table import STREAM_INDEX, RowStream, read_stream
 from selfmotion.core import output
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.interrupts import deferred_sigint

@@ -182,7 +182,8 @@ def _keys():
 
 
 def test_the_table_reads_back_and_pairwise_counts(tmp_path):
-    from selfmotion.bench.summary import pairwise, read_table, write_table
+    from selfmotion.bench.run_table import read_table, write_table
+    from selfmotion.bench.summary import pairwise
 
     rows = run_benchmark(
         BenchmarkConfig(
@@ -207,7 +208,7 @@ def test_the_table_reads_back_and_pairwise_counts(tmp_path):
 
 def test_parquet_table_when_pyarrow_is_installed(tmp_path):
     pq = pytest.importorskip("pyarrow.parquet")
-    from selfmotion.bench.summary import write_table
+    from selfmotion.bench.run_table import write_table
 
     rows = [{"scenario": "s", "controller": "c", "success": True, "final_error": 0.5}]
     paths = write_table(rows, tmp_path)

@@ -18,8 +18,9 @@ import pytest
 from selfmotion.bench import feasibility_batch as batch
 from selfmotion.bench.config import BenchmarkConfig
 from selfmotion.bench.feasibility import FeasibilityOptions
+from selfmotion.bench.feasibility_summary import clean_end, feasibility_summary
 from selfmotion.bench.runner import run_benchmark
-from selfmotion.bench.summary import clean_end, feasibility_summary, wilson
+from selfmotion.bench.stats import wilson
 from selfmotion.cli import main
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.feasibility import _casadi

@@ -12,10 +12,11 @@ from selfmotion.bench.obstacle_family import (
     generate_obstacle_case,
     is_infeasible_index,
 )
+from selfmotion.bench.obstacle_summary import obstacle_summary
 from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.single_run import run_single
-from selfmotion.bench.summary import obstacle_summary, summarize_runs
+from selfmotion.bench.summary import summarize_runs
 from selfmotion.control.build import build_controller
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError

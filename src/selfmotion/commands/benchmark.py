@@ -14,17 +14,10 @@ from typing import Any
 from selfmotion.bench import plots
 from selfmotion.bench.config import ENGINES, LOOPS, MODES, BenchmarkConfig, controllers_for
 from selfmotion.bench.feasibility import FeasibilityOptions
+from selfmotion.bench.feasibility_summary import feasibility_summary
+from selfmotion.bench.run_table import STREAM, RowStream, read_stream, read_table, write_table
 from selfmotion.bench.runner import BenchmarkResult, preflight, run_benchmark
-from selfmotion.bench.summary import (
-    STREAM,
-    RowStream,
-    feasibility_summary,
-    read_stream,
-    read_table,
-    summarize_runs,
-    write_summary,
-    write_table,
-)
+from selfmotion.bench.summary import summarize_runs, write_summary
 from selfmotion.commands.common import add_force_argument, check_engine_flags, open_run
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
