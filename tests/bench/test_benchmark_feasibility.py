@@ -16,9 +16,11 @@ from typing import Any
 import pytest
 
 from selfmotion.bench import feasibility_batch as batch
+from selfmotion.bench.config import BenchmarkConfig
 from selfmotion.bench.feasibility import FeasibilityOptions
-from selfmotion.bench.runner import BenchmarkConfig, run_benchmark
-from selfmotion.bench.summary import clean_end, feasibility_summary, wilson
+from selfmotion.bench.feasibility_summary import clean_end, feasibility_summary
+from selfmotion.bench.runner import run_benchmark
+from selfmotion.bench.stats import wilson
 from selfmotion.cli import main
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.feasibility import _casadi
@@ -186,7 +188,7 @@ def test_the_real_oracle_end_to_end_and_its_cache_on_a_rerun(
 
 def test_options_use_the_benchmark_tolerance(stub: list[int]) -> None:
     from selfmotion.bench.feasibility import feasibility_jobs
-    from selfmotion.feasibility.oracle import OracleSettings
+    from selfmotion.feasibility.oracle_settings import OracleSettings
 
     cfg = BenchmarkConfig(scenarios=2, tolerance=0.02, generator=GeneratorSettings(t_final=1.0))
     jobs = feasibility_jobs(cfg, FeasibilityOptions(settings=OracleSettings(knots=10)))

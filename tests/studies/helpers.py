@@ -10,7 +10,8 @@ import re
 from pathlib import Path
 from typing import Any
 
-from selfmotion.bench.summary import feasibility_summary, summarize_runs
+from selfmotion.bench.feasibility_summary import feasibility_summary
+from selfmotion.bench.summary import summarize_runs
 
 # One row of a real `selfmotion benchmark --scenarios 2 --t-final 0.2` run (WAM).
 TEMPLATE: dict[str, Any] = {

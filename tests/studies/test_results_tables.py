@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from selfmotion.bench.summary import wilson
+from selfmotion.bench.stats import wilson
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.report.results_tables import blocks, write_docs
 from selfmotion.studies.catalogue import COMMITTED_SETS, committed

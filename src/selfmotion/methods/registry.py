@@ -78,11 +78,12 @@ class Entry:
 
     ``factory(scenario)`` builds a fresh resolver; a built-in whose resolver
     reads the :class:`ControllerOptions` (the APF methods: projection, fuzzy
-    engine) has ``options_factory(scenario, options)`` instead.
+    engine) also has ``options_factory(scenario, options)``, which
+    :func:`build_resolver` prefers (``factory`` is it with the default options).
     """
 
     name: str
-    factory: ResolverFactory | None
+    factory: ResolverFactory
     description: str
     options_factory: OptionsFactory | None = None
 
@@ -102,7 +103,10 @@ def register(
 
 
 def _register_with_options(name: str, factory: OptionsFactory, description: str) -> None:
-    _REGISTRY[name] = Entry(name, None, description, options_factory=factory)
+    def with_defaults(s: Scenario) -> Resolver:
+        return factory(s, ControllerOptions())
+
+    _REGISTRY[name] = Entry(name, with_defaults, description, options_factory=factory)
 
 
 def unregister(name: str) -> None:
@@ -134,7 +138,6 @@ def build_resolver(
     if e.options_factory is not None:
         resolver = e.options_factory(scenario, options or ControllerOptions())
     else:
-        assert e.factory is not None
         resolver = e.factory(scenario)
     resolver.name = name
     return resolver

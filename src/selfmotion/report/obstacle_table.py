@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from selfmotion.bench import plots
-from selfmotion.bench.summary import write_summary, write_table
+from selfmotion.bench.run_table import write_table
+from selfmotion.bench.summary import write_summary
 from selfmotion.report.markers import write_blocks
 from selfmotion.sim.scene_setup import D_SAFE
 from selfmotion.studies.obstacle_table import ObstacleResult

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from selfmotion.bench.summary import wilson
+from selfmotion.bench.stats import wilson
 from selfmotion.report.markers import write_blocks
 from selfmotion.studies.results_tables import OracleRun, ResultsTables
 

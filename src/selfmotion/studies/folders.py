@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from selfmotion.bench.summary import read_table
+from selfmotion.bench.run_table import read_table
 from selfmotion.core.errors import SelfmotionError
 
 __all__ = ["read_json", "read_runs", "read_walltime", "runs_file"]
@@ -34,7 +34,7 @@ def runs_file(folder: Path) -> Path:
 
 def read_runs(folder: Path) -> list[dict[str, Any]]:
     """The rows of a benchmark folder, numbers and booleans restored
-    (:func:`selfmotion.bench.summary.read_table`), from whichever file
+    (:func:`selfmotion.bench.run_table.read_table`), from whichever file
     :func:`runs_file` finds."""
     path = runs_file(folder)
     if path.suffix != ".gz":

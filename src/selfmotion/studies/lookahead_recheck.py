@@ -7,7 +7,7 @@ runs only when the first stage's plan leaves the path; on every other scenario
 the lookahead's code path, and so its run, is unchanged. :func:`recheck`
 solves the global plan of every scenario, keeps those where the stage ran,
 re-runs ``lookahead`` on them in the benchmark's dynamic loop
-(:func:`selfmotion.bench.runner.run_single`) and pairs each new outcome with
+(:func:`selfmotion.bench.single_run.run_single`) and pairs each new outcome with
 the one of an earlier runs.csv(.gz).
 """
 
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from selfmotion.bench.robots import load_robot
-from selfmotion.bench.runner import run_single
+from selfmotion.bench.single_run import run_single
 from selfmotion.control.build import build_controller
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods.lookahead import LookaheadResolver

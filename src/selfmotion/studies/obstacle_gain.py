@@ -14,7 +14,7 @@ import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from selfmotion.bench import runner
+from selfmotion.bench import single_run
 from selfmotion.bench.metrics import score_run
 from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
@@ -59,7 +59,7 @@ class GainSweep:
 
 def run_with_gain(scenario: Scenario, method: str, gain: float) -> tuple[bool, str]:
     """One dynamic run of ``method`` with k_clear = ``gain``: (success, stop reason or "")."""
-    ctrl, plant, monitor = runner._setup(scenario, method, "dynamic")
+    ctrl, plant, monitor = single_run._setup(scenario, method, "dynamic")
     res = ctrl.resolver
     res.settings = dataclasses.replace(res.settings, k_clear=gain)
     res.use_clearance(res.clearance)

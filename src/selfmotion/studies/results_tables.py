@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from selfmotion.bench.summary import aggregate, feasibility_summary
+from selfmotion.bench.feasibility_summary import feasibility_summary
+from selfmotion.bench.summary import aggregate
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.studies.folders import read_json, read_runs
 from selfmotion.studies.lookahead_events import load_events

@@ -103,7 +103,7 @@ def motor_currents(tau: FloatArray) -> FloatArray:
 
 def benchmark_rows(folder: Path) -> list[dict[str, Any]]:
     """The per-run rows of a benchmark folder (runs.csv, else runs.partial.csv)."""
-    from selfmotion.bench.summary import STREAM, read_stream, read_table
+    from selfmotion.bench.run_table import STREAM, read_stream, read_table
 
     if (folder / "runs.csv").is_file():
         return read_table(folder / "runs.csv")
@@ -141,7 +141,7 @@ def rerun_benchmark(identity: dict[str, Any], scenario_name: str, method: str) -
     the same closed loop (selfmotion.bench.runner), so its log is the run the
     table's row scored.
     """
-    from selfmotion.bench.runner import _setup
+    from selfmotion.bench.single_run import _setup
     from selfmotion.scenarios.generate import generate_scenario
     from selfmotion.sim.loop import simulate_scenario
 
@@ -169,7 +169,7 @@ def rerun_benchmark(identity: dict[str, Any], scenario_name: str, method: str) -
 def simulate_method(scenario: Scenario, method: str, mode: str = "dynamic") -> RunLog:
     """One run of registered method ``method`` on ``scenario`` (the benchmark's set-up:
     obstacle subtask and collision monitor when the scenario has a scene)."""
-    from selfmotion.bench.runner import _setup
+    from selfmotion.bench.single_run import _setup
     from selfmotion.sim.loop import simulate_scenario
 
     ctrl, plant, monitor = _setup(scenario, method, mode)
