@@ -41,6 +41,7 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.status import MESSAGES, Status
 from selfmotion.core.validation import DT, GAIN, FloatArray, as_vector, check_entries
 from selfmotion.core.workspace import workspace
+from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios.paper import Scenario
 
 __all__ = ["RealtimeController", "RealtimeMode"]
@@ -56,7 +57,10 @@ class RealtimeController:
     ``gain`` replaces the velocity gain K of (41) (N m s/rad, one per joint or
     a scalar): a K held for dt is stable only for dt K_i / M_ii < 2, so a
     torque-only 1 kHz loop needs the WAM's wrist gains capped
-    (``selfmotion.mujoco.run.capped_gains``; docs/realtime.md).
+    (``selfmotion.mujoco.run.capped_gains``; docs/realtime.md). ``options``
+    (:class:`ControllerOptions`) as for ``run_scenario``: the reference hold
+    and feed-forward of (41), and the projection and fuzzy engine of the APF
+    methods.
     """
 
     def __init__(
@@ -66,6 +70,7 @@ class RealtimeController:
         mode: RealtimeMode = "dynamic",
         dt: float | None = None,
         gain: FloatArray | float | None = None,
+        options: ControllerOptions | None = None,
     ) -> None:
 
         if mode not in ("dynamic", "kinematic"):
@@ -74,7 +79,7 @@ class RealtimeController:
             raise SelfmotionError(f"scenario must be a Scenario, got {type(scenario).__name__}")
         scenario.validated()
         self.dt = DT.check(scenario.dt if dt is None else dt, "dt")
-        self.controller = build_controller(scenario, method)
+        self.controller = build_controller(scenario, method, options)
         if gain is not None:
             n = scenario.robot.n
             if np.ndim(gain) == 0:
