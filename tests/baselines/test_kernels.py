@@ -389,7 +389,7 @@ def test_primitives_are_bitwise_the_old_numpy_and_numba_calls(wam, rng):
         w = rng.uniform(1.0, 5.0, wam.n)
         pinv, proj = np.zeros((wam.n, 3)), np.zeros((wam.n, wam.n))
         assert wp.weighted_pinv_blas(jac, w, pinv, proj, ws)
-        p_ref, n_ref, _ = pinv.weighted_pinv_compiled(jac, w)
+        p_ref, n_ref, _ = wp.weighted_pinv_compiled(jac, w)
         np.testing.assert_array_equal(pinv, p_ref)
         np.testing.assert_array_equal(proj, n_ref)
         grad = np.zeros(wam.n)
