@@ -24,7 +24,6 @@ from selfmotion.core.validation import FloatArray
 from selfmotion.tune.udeas import BatchObjective, UdeasSettings, minimize
 
 __all__ = [
-    "BudgetExhausted",
     "Budgeted",
     "MethodResult",
     "evaluations_to_reach",
@@ -34,7 +33,7 @@ __all__ = [
 ]
 
 
-class BudgetExhausted(Exception):
+class _BudgetExhausted(Exception):  # control flow inside run_at_budget, never raised out
     """Raised inside a baseline when the evaluation budget is used up."""
 
 
@@ -50,14 +49,14 @@ class Budgeted:
     def __call__(self, points: Sequence[FloatArray]) -> list[float]:
         room = self.budget - len(self.fs)
         if room <= 0:
-            raise BudgetExhausted
+            raise _BudgetExhausted
         pts = [np.asarray(p, dtype=float) for p in points[:room]]
         vals = [float(v) for v in self.objective(pts)]
         vals = [math.inf if math.isnan(v) else v for v in vals]
         self.xs.extend(pts)
         self.fs.extend(vals)
         if len(pts) < len(points):
-            raise BudgetExhausted
+            raise _BudgetExhausted
         return vals
 
     def best(self) -> tuple[FloatArray, float]:
@@ -128,7 +127,7 @@ def run_de(
             updating="deferred",
             workers=mapper,
         )
-    except BudgetExhausted:
+    except _BudgetExhausted:
         pass
     x, f = b.best()
     return MethodResult("DE (scipy)", x, f, len(b.fs), b.trace())
@@ -157,7 +156,7 @@ def run_cmaes(
                 us = es.ask()
                 es.tell(us, batch_unit(us))
             attempt += 1
-    except BudgetExhausted:
+    except _BudgetExhausted:
         pass
     x, f = b.best()
     return MethodResult("CMA-ES (cma)", x, f, len(b.fs), b.trace())
