@@ -1,7 +1,7 @@
 """A one-line note on stderr when numba is about to compile the control step.
 
-numba compiles the control kernels on first use (about 4 minutes for the
-compiled simulation loop on one free core, see :data:`ETA`) and caches the
+numba compiles the control kernels on first use (about a minute for the
+paper's run on the compiled loop, see :data:`ETA`) and caches the
 machine code on disk next to the sources; every later run loads it in well
 under a second. Without a word a first run looks like a hang, so the CLI
 calls :func:`announce_compile` once the input is checked and before the work
@@ -38,14 +38,15 @@ PAPER_METHODS = ("conventional", "proposed")
 
 NOTE = "selfmotion: compiling the control step (first use, {eta}; cached afterwards)"
 ETA: dict[str, str] = {
-    "compiled": "about 4 minutes on a free core",
-    "python": "up to about 90 s",
+    "compiled": "about a minute on a free core",
+    "python": "up to about a minute",
 }
-"""How long the first use takes. The compiled simulation loop with every built-in
-method's kernel: 220-280 s on one free core of this 2-core machine (measured
-2026-12-16: 220 s at the sixth session's start, 242 s after it; an earlier,
-smaller loop took about 90 s, and 626 s at a load average of 12); the Python
-loop's kernels: 81 s wall at that load, less on a free core."""
+"""How long the first use takes (measured 2026-12-23 on this 2-core machine with the
+other core busy): the paper's reproduction from a fresh clone, which compiles
+the compiled loop once and the APF kernel, 78 s for the whole command (it was
+about 5 minutes when every built-in method's kernel was compiled into the loop);
+each further method adds its own kernel (a few to 25 s). The Python loop's
+kernels: under a minute."""
 
 
 def is_cached(dispatcher: Any) -> bool:
