@@ -34,10 +34,41 @@ __all__ = [
     "buffer_control_step",
     "buffer_layout",
     "checked_control_step",
+    "checked_output",
+    "inputs_finite",
     "realtime_act",
     "realtime_sense",
     "realtime_step",
 ]
+
+@njit(cache=True, inline="always", error_model="numpy")
+def inputs_finite(q: np.ndarray, qd: np.ndarray, x_d: np.ndarray, xd_d: np.ndarray, n: int) -> bool:
+    """Whether every entry of q, qd (n) and x_d, xd_d (3) is finite."""
+    bad = False
+    for i in range(n):
+        if not (np.isfinite(q[i]) and np.isfinite(qd[i])):
+            bad = True
+    for r in range(3):
+        if not (np.isfinite(x_d[r]) and np.isfinite(xd_d[r])):
+            bad = True
+    return not bad
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def checked_output(code: int, out: np.ndarray, mem: np.ndarray, n: int, dynamic: bool) -> int:
+    """``code``, or NON_FINITE with a zero output and the memory cleared as ``reset``
+    clears it (no non-finite history) when an OK step's command is not finite."""
+    if code != S.OK:
+        return code
+    for i in range(n):
+        if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
+            for k in range(out.size):
+                out[k] = 0.0
+            for k in range(mem.size):
+                mem[k] = 0.0
+            return S.NON_FINITE
+    return code
+
 
 @njit(cache=True, error_model="numpy")
 def checked_control_step(
@@ -68,28 +99,12 @@ def checked_control_step(
     """
     literally(spec)
     n = ip[P.I_N]
-    bad = False
-    for i in range(n):
-        if not (np.isfinite(q[i]) and np.isfinite(qd[i])):
-            bad = True
-    for r in range(3):
-        if not (np.isfinite(x_d[r]) and np.isfinite(xd_d[r])):
-            bad = True
-    if bad:
+    if not inputs_finite(q, qd, x_d, xd_d, n):
         for i in range(out.size):
             out[i] = 0.0
         return S.INVALID_STATE
     code = control_step(spec, fp, ip, mem, ws, out, q, qd, x_d, xd_d, dt, dynamic)
-    if code != S.OK:
-        return code
-    for i in range(n):
-        if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
-            for k in range(out.size):
-                out[k] = 0.0
-            for k in range(mem.size):  # as reset leaves it: no non-finite history
-                mem[k] = 0.0
-            return S.NON_FINITE
-    return code
+    return checked_output(code, out, mem, n, dynamic)
 
 
 # The real-time API keeps the packed vector, the memory, the scratch, the
@@ -158,14 +173,7 @@ def realtime_sense(
     if q.size != n or qd.size != n or x_d.size != 3 or xd_d.size != 3:
         return WRONG_SHAPE
     fp, _mem, ws, out, _dt, _dynamic = buffer_views(buf, ip)
-    bad = False
-    for i in range(n):
-        if not (np.isfinite(q[i]) and np.isfinite(qd[i])):
-            bad = True
-    for r in range(3):
-        if not (np.isfinite(x_d[r]) and np.isfinite(xd_d[r])):
-            bad = True
-    if bad:
+    if not inputs_finite(q, qd, x_d, xd_d, n):
         for i in range(out.size):
             out[i] = 0.0
         return S.INVALID_STATE
@@ -184,16 +192,7 @@ def realtime_act(code: int, buf: np.ndarray, ip: np.ndarray, qd: np.ndarray) -> 
     fp, mem, ws, out, dt, dynamic = buffer_views(buf, ip)
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
     act_stage(code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
-    if code != S.OK:
-        return code
-    for i in range(n):
-        if not (np.isfinite(out[n + i]) and (np.isfinite(out[i]) or not dynamic)):
-            for k in range(out.size):
-                out[k] = 0.0
-            for k in range(mem.size):  # as reset leaves it: no non-finite history
-                mem[k] = 0.0
-            return S.NON_FINITE
-    return code
+    return checked_output(code, out, mem, n, dynamic)
 
 
 @functools.cache
