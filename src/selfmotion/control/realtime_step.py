@@ -31,7 +31,6 @@ from selfmotion.core import status as S
 __all__ = [
     "BUFFER_FIELDS",
     "WRONG_SHAPE",
-    "buffer_control_step",
     "buffer_layout",
     "checked_control_step",
     "checked_output",
@@ -119,7 +118,7 @@ WRONG_SHAPE = -1
 
 def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, out_size: int,
                   dt: float, dynamic: bool) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """(buf, ip_buf) for :func:`buffer_control_step`: buf = [fp | mem | ws | out | dt], zeros
+    """(buf, ip_buf) for :func:`realtime_step`: buf = [fp | mem | ws | out | dt], zeros
     but fp and dt; ip_buf = ip followed by the BUFFER_FIELDS offsets."""
     ends = np.cumsum([fp.size, mem_size, ws_size, out_size])
     buf = np.zeros(int(ends[-1]) + 1)
@@ -129,24 +128,6 @@ def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, o
     return buf, ip_buf
 
 
-@njit(cache=True, error_model="numpy")
-def buffer_control_step(
-    spec: str, buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray, x_d: np.ndarray,
-    xd_d: np.ndarray,
-) -> int:  # fmt: skip
-    """:func:`checked_control_step` on the buffer of :func:`buffer_layout`; WRONG_SHAPE
-    (nothing computed) when q, qd are not of length n or x_d, xd_d not of length 3."""
-    literally(spec)
-    b = ip.size - BUFFER_FIELDS
-    n = ip[P.I_N]
-    if q.size != n or qd.size != n or x_d.size != 3 or xd_d.size != 3:
-        return WRONG_SHAPE
-    fp = buf[0 : ip[b]]
-    mem = buf[ip[b] : ip[b + 1]]
-    ws = buf[ip[b + 1] : ip[b + 2]]
-    out = buf[ip[b + 2] : ip[b + 3]]
-    return checked_control_step(spec, fp, ip, mem, ws, out, q, qd, x_d, xd_d, buf[ip[b + 3]],
-                                ip[b + 4] != 0)  # fmt: skip
 
 
 @njit(cache=True, inline="always", error_model="numpy")
