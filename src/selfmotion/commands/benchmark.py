@@ -211,7 +211,10 @@ def run(args: argparse.Namespace) -> int:
     done = resumable_rows(Path(args.out), config) if args.resume else {}
     with open_run(args, NAME, resume=args.resume, extra={"benchmark": identity(config)}) as run_out:
         # the note after the folder's rerun policy, so a refused folder prints one line
-        announce_compile("python" if config.loop == "python" else "compiled")
+        announce_compile(
+            "python" if config.loop == "python" else "compiled",
+            methods=config.controller_names(),  # each method's kernel is compiled on first use
+        )
         out = run_out.folder
         stream = RowStream(out / STREAM, sorted(((i, r) for (i, _), r in done.items()),
                                                 key=lambda t: t[0]))
