@@ -107,7 +107,7 @@ def test_an_internal_error_is_one_line_with_a_report_in_out(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
     warm_cache: None,
 ) -> None:
-    monkeypatch.setattr("selfmotion.commands.sensitivity.sensitivity", _boom)
+    monkeypatch.setattr("selfmotion.studies.sensitivity.sensitivity", _boom)
     out = tmp_path / "out"
     assert main(["sensitivity", "--out", str(out)]) == 1
     err = capsys.readouterr().err
@@ -128,7 +128,7 @@ def test_an_internal_error_before_the_out_folder_reports_to_the_temp_folder(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
     warm_cache: None,
 ) -> None:
-    monkeypatch.setattr("selfmotion.commands.reproduce.check_settings", _boom)
+    monkeypatch.setattr("selfmotion.studies.reproduction.check_settings", _boom)
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "temp"))
     (tmp_path / "temp").mkdir()
     out = tmp_path / "out"
@@ -147,7 +147,7 @@ def test_a_write_failure_is_bad_input_and_ctrl_c_stays_130(
     def refuse(*args: object, **kwargs: object) -> None:
         raise PermissionError(errno.EACCES, "Permission denied", str(tmp_path / "summary.md"))
 
-    monkeypatch.setattr("selfmotion.commands.sensitivity.sensitivity", refuse)
+    monkeypatch.setattr("selfmotion.studies.sensitivity.sensitivity", refuse)
     assert main(["sensitivity", "--out", str(tmp_path / "a")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"selfmotion: error: file system: Permission denied: {tmp_path / 'summary.md'}"
@@ -155,14 +155,14 @@ def test_a_write_failure_is_bad_input_and_ctrl_c_stays_130(
     def full(*args: object, **kwargs: object) -> None:
         raise MemoryError("Unable to allocate 75 GiB")
 
-    monkeypatch.setattr("selfmotion.commands.sensitivity.sensitivity", full)
+    monkeypatch.setattr("selfmotion.studies.sensitivity.sensitivity", full)
     assert main(["sensitivity", "--out", str(tmp_path / "b")]) == 2
     assert "out of memory" in capsys.readouterr().err
 
     def interrupt(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("selfmotion.commands.sensitivity.sensitivity", interrupt)
+    monkeypatch.setattr("selfmotion.studies.sensitivity.sensitivity", interrupt)
     assert main(["sensitivity", "--out", str(tmp_path / "c")]) == 130
     assert capsys.readouterr().err.strip() == "selfmotion: interrupted"
 
@@ -283,7 +283,7 @@ def test_the_compile_note_is_printed_only_on_a_cold_cache(
         raise KeyboardInterrupt
 
     monkeypatch.setattr(compile_note, "cold", lambda path="compiled", methods=(): cold)
-    monkeypatch.setattr("selfmotion.commands.sensitivity.sensitivity", interrupt)
+    monkeypatch.setattr("selfmotion.studies.sensitivity.sensitivity", interrupt)
     assert main(["sensitivity", "--out", str(tmp_path / "s")]) == 130
     lines = capsys.readouterr().err.strip().splitlines()
     note = (

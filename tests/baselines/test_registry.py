@@ -68,3 +68,10 @@ def test_every_method_tracks_in_both_modes(name, mode):
     assert m.completed, m.stop_reason
     assert m.final_error < 5e-3
     assert m.resolve_us_median > 0.0
+
+
+def test_the_light_list_of_built_in_names_is_the_registry_s() -> None:
+    # The command line's --help reads methods.names instead of importing the registry.
+    from selfmotion.methods.names import BUILTIN_METHODS
+
+    assert tuple(registry.names()[: len(BUILTIN_METHODS)]) == BUILTIN_METHODS

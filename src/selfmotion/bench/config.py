@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from selfmotion.bench.choices import ENGINES, LOOPS, MODES
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods import registry
@@ -18,9 +19,6 @@ from selfmotion.scenarios.generate import GeneratorSettings
 __all__ = ["ENGINES", "LOOPS", "MODES", "BenchmarkConfig", "controllers_for"]
 
 
-MODES = ("dynamic", "kinematic")
-LOOPS = ("auto", "python", "compiled")
-ENGINES = ("local", "dask", "ray")
 
 
 @dataclass(frozen=True)

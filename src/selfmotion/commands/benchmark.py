@@ -9,18 +9,13 @@ import os
 import sys
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from selfmotion.bench import plots
-from selfmotion.bench.config import ENGINES, LOOPS, MODES, BenchmarkConfig, controllers_for
-from selfmotion.bench.feasibility import FeasibilityOptions
-from selfmotion.bench.feasibility_summary import feasibility_summary
-from selfmotion.bench.run_table import STREAM, RowStream, read_stream, read_table, write_table
-from selfmotion.bench.runner import BenchmarkResult, preflight, run_benchmark
-from selfmotion.bench.summary import summarize_runs, write_summary
+from selfmotion.bench.choices import ENGINES, LOOPS, MODES
 from selfmotion.commands.common import add_force_argument, check_engine_flags, open_run
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.extras import check_robot_extra
 from selfmotion.core.interrupts import deferred_sigint
 from selfmotion.core.manifest import MANIFEST, read_manifest
 from selfmotion.core.validation import (
@@ -33,14 +28,13 @@ from selfmotion.core.validation import (
     check_folder_path,
     cli_number,
 )
-from selfmotion.methods import registry
-from selfmotion.scenarios.generate import (
-    FAMILIES,
-    KNOWN_FAMILIES,
-    GeneratorSettings,
-    ObstacleSettings,
-)
+from selfmotion.methods.names import BUILTIN_METHODS
+from selfmotion.scenarios.families import FAMILIES, KNOWN_FAMILIES
 from selfmotion.sim.compile_note import announce_compile
+
+if TYPE_CHECKING:
+    from selfmotion.bench.config import BenchmarkConfig
+    from selfmotion.bench.runner import BenchmarkResult
 
 __all__ = ["HELP", "NAME", "add_arguments", "identity", "resumable_rows", "run"]
 
@@ -61,7 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--controllers",
         nargs="+",
         metavar="NAME",
-        help=f"methods to run (default all: {', '.join(registry.names())})",
+        help=f"methods to run (default all: {', '.join(BUILTIN_METHODS)})",
     )
     parser.add_argument("--mode", default="dynamic", help="dynamic (default) or kinematic")
     parser.add_argument(
@@ -136,6 +130,8 @@ def resumable_rows(
     """The finished runs of the benchmark in ``folder`` (for ``--resume``), keyed
     by (scenario index, controller); SelfmotionError, before anything is
     written, if there is none or it was run with other settings."""
+    from selfmotion.bench.run_table import STREAM, read_stream, read_table
+
     prev = read_manifest(folder)
     if prev is None:
         raise SelfmotionError(f"nothing to resume in {folder}: it has no {MANIFEST} of selfmotion")
@@ -177,9 +173,17 @@ def run(args: argparse.Namespace) -> int:
     row as its run finishes, and the table, summary and plots of the finished
     runs are written (the manifest says "interrupted"); ``--resume`` runs the
     rest. A complete run writes runs.csv and removes the stream."""
+    # What the install cannot run is refused before the heavy imports below (seconds).
     if args.mode not in MODES:
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
     check_engine_flags(args.engine, args.address)
+    check_robot_extra(args.robot)
+    from selfmotion.bench.config import BenchmarkConfig, controllers_for
+    from selfmotion.bench.feasibility import FeasibilityOptions
+    from selfmotion.bench.run_table import STREAM, RowStream
+    from selfmotion.bench.runner import preflight, run_benchmark
+    from selfmotion.scenarios.generate import GeneratorSettings, ObstacleSettings
+
     controllers = controllers_for(args.controllers)
     config = BenchmarkConfig(
         robot=args.robot,
@@ -253,6 +257,11 @@ def _write(
     args: argparse.Namespace, result: BenchmarkResult, controllers: tuple[str, ...], out: Path
 ) -> list[Path]:
     """runs.csv (and .parquet), summary.json, summary.md and the three plots."""
+    from selfmotion.bench import plots
+    from selfmotion.bench.feasibility_summary import feasibility_summary
+    from selfmotion.bench.run_table import write_table
+    from selfmotion.bench.summary import summarize_runs, write_summary
+
     written = write_table(result.rows, out)
     summary = summarize_runs(result.rows, controllers)
     ran = {r["controller"] for r in result.rows}

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.extras import check_engine_extra
 from selfmotion.core.manifest import RunOutput
 from selfmotion.core.validation import (
     FUZZY_INPUT_SCALE,
@@ -98,6 +99,7 @@ def check_engine_flags(engine: str, address: str | None) -> None:
         )
     if address is not None and not address.strip():
         raise SelfmotionError("--address must not be empty")
+    check_engine_extra(engine)
 
 
 def add_controller_options(parser: argparse.ArgumentParser) -> None:

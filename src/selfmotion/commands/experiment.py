@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
 from selfmotion.commands.common import (
     add_controller_options,
@@ -25,9 +26,10 @@ from selfmotion.core.validation import (
     check_render_environment,
     cli_number,
 )
-from selfmotion.report.experiment import write_experiment
 from selfmotion.sim.compile_note import announce_compile
-from selfmotion.studies.experiment import ExperimentSettings, check_settings, experiment
+
+if TYPE_CHECKING:
+    from selfmotion.studies.experiment import ExperimentSettings
 
 __all__ = [
     "HELP",
@@ -107,6 +109,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def settings_from(args: argparse.Namespace) -> ExperimentSettings:
     """The study's settings from the parsed arguments (reads the --z file)."""
+    from selfmotion.studies.experiment import ExperimentSettings
+
     return ExperimentSettings(
         options=controller_options(args),
         dt=args.dt,
@@ -125,6 +129,9 @@ def settings_from(args: argparse.Namespace) -> ExperimentSettings:
 
 
 def run(args: argparse.Namespace) -> int:
+    from selfmotion.report.experiment import write_experiment
+    from selfmotion.studies.experiment import check_settings, experiment
+
     check_render_environment()  # before anything imports mujoco, which would fail on it
     settings = settings_from(args)
     check_settings(settings)  # every input checked before the output folder is made

@@ -11,6 +11,7 @@ from typing import Any
 from selfmotion.commands.common import add_force_argument, open_run
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.extras import check_robot_extra
 from selfmotion.core.output import write_csv, write_json
 from selfmotion.core.validation import (
     DT,
@@ -25,7 +26,6 @@ from selfmotion.core.validation import (
     check_horizon,
     cli_number,
 )
-from selfmotion.scenarios.generate import GeneratorSettings
 
 __all__ = ["COLUMNS", "HELP", "NAME", "add_arguments", "run"]
 
@@ -107,9 +107,11 @@ def _json_safe(value: Any) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_robot_extra(args.robot)  # before the heavy imports (seconds)
     from selfmotion.bench.feasibility_batch import check_scenarios, make_jobs
     from selfmotion.feasibility._casadi import require_casadi
     from selfmotion.feasibility.oracle_settings import OracleSettings
+    from selfmotion.scenarios.generate import GeneratorSettings
 
     require_casadi()
     settings = OracleSettings(margin=args.margin, tolerance=args.tolerance, knots=args.knots)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from selfmotion.commands.common import (
     add_controller_options,
@@ -15,14 +16,13 @@ from selfmotion.commands.common import (
 )
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import DT, cli_number
-from selfmotion.report.reproduction import write_reproduction
 from selfmotion.sim.compile_note import announce_compile
-from selfmotion.studies.reproduction import (
-    DEFAULT_DT,
-    ReproductionSettings,
-    check_settings,
-    reproduce,
-)
+from selfmotion.studies.defaults import REPRODUCTION_DT
+
+if TYPE_CHECKING:
+    from selfmotion.studies.reproduction import (
+        ReproductionSettings,
+    )
 
 __all__ = [
     "HELP",
@@ -51,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "the paper's Section 5",
     )
     parser.add_argument(
-        "--dt", type=cli_number(DT), default=DEFAULT_DT,
+        "--dt", type=cli_number(DT), default=REPRODUCTION_DT,
         help=f"control period in s (default 1e-3; allowed {DT.describe()})",
     )
     parser.add_argument(
@@ -71,6 +71,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def settings_from(args: argparse.Namespace) -> ReproductionSettings:
     """The study's settings from the parsed arguments (reads the --z file)."""
+    from selfmotion.studies.reproduction import ReproductionSettings
+
     return ReproductionSettings(
         mode=args.mode,
         options=controller_options(args),
@@ -87,6 +89,9 @@ def settings_from(args: argparse.Namespace) -> ReproductionSettings:
 
 
 def run(args: argparse.Namespace) -> int:
+    from selfmotion.report.reproduction import write_reproduction
+    from selfmotion.studies.reproduction import check_settings, reproduce
+
     if args.mode not in ("dynamic", "kinematic"):
         raise SelfmotionError(f"unknown --mode {args.mode!r}: use 'dynamic' or 'kinematic'")
     settings = settings_from(args)  # reads --z: a bad file fails before the folder is touched

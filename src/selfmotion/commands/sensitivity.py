@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from selfmotion.commands.common import add_force_argument, open_run
-from selfmotion.report.sensitivity import write_sensitivity
 from selfmotion.sim.compile_note import announce_compile
-from selfmotion.studies.sensitivity import SensitivitySettings, Variant, sensitivity
+
+if TYPE_CHECKING:
+    from selfmotion.studies.sensitivity import Variant
 
 __all__ = [
     "HELP",
@@ -32,6 +34,9 @@ def _done(variant: Variant) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from selfmotion.report.sensitivity import write_sensitivity
+    from selfmotion.studies.sensitivity import SensitivitySettings, sensitivity
+
     with open_run(args, NAME) as run_out:
         announce_compile("compiled")  # after the folder's rerun policy: a refusal is one line
         result = sensitivity(SensitivitySettings(), progress=_done)

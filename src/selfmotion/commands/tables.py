@@ -33,9 +33,8 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from selfmotion.commands import benchmark
 from selfmotion.commands.common import add_force_argument, open_run
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.output import write_json, write_text
@@ -49,18 +48,10 @@ from selfmotion.core.validation import (
     cli_number,
     read_text,
 )
-from selfmotion.report import obstacle_table as obstacle_report
-from selfmotion.report import results_tables as results_report
-from selfmotion.report.fuzzy_limits_table import fuzzy_limits_table
-from selfmotion.report.lookahead_recheck import recheck_row, recheck_table
-from selfmotion.report.obstacle_gain import gain_header, gain_row, gain_table
-from selfmotion.studies import catalogue, lookahead_events, obstacle_gain
-from selfmotion.studies.folders import read_walltime
-from selfmotion.studies.fuzzy_limits_hand import register_hand
-from selfmotion.studies.fuzzy_limits_table import fuzzy_limits_rows
-from selfmotion.studies.lookahead_recheck import recheck
-from selfmotion.studies.obstacle_table import resummarise
-from selfmotion.studies.results_tables import results_tables
+from selfmotion.studies.defaults import DEFAULT_GAINS, GAIN_METHODS
+
+if TYPE_CHECKING:
+    from selfmotion.studies import obstacle_gain
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -183,11 +174,11 @@ def _add_gain(p: argparse.ArgumentParser) -> None:
         "--gains",
         type=cli_number(K_CLEAR),
         nargs="+",
-        default=list(obstacle_gain.DEFAULT_GAINS),
+        default=list(DEFAULT_GAINS),
         help="k_clear values",
     )
     p.add_argument(
-        "--methods", nargs="+", default=list(obstacle_gain.METHODS), choices=obstacle_gain.METHODS
+        "--methods", nargs="+", default=list(GAIN_METHODS), choices=GAIN_METHODS
     )
     _out(p)  # fmt: skip
 
@@ -207,6 +198,8 @@ def _add_events(p: argparse.ArgumentParser) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from selfmotion.commands import benchmark
+
     sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     for name, add, help_ in (
         ("results", _add_results, "docs/benchmark.md and docs/feasibility.md result tables"),
@@ -234,6 +227,11 @@ def _emit(args: argparse.Namespace, markdown: str, data: Any = None) -> None:
 
 
 def _results(args: argparse.Namespace) -> int:
+    from selfmotion.report import results_tables as results_report
+    from selfmotion.studies import catalogue
+    from selfmotion.studies.folders import read_walltime
+    from selfmotion.studies.results_tables import results_tables
+
     sets: list[tuple[str, list[Path]]] = []
     oracles = [(label, Path(d)) for label, d in args.oracle]
     events = [(label, Path(f)) for label, f in args.events]
@@ -262,6 +260,9 @@ def _results(args: argparse.Namespace) -> int:
 
 
 def _obstacle(args: argparse.Namespace) -> int:
+    from selfmotion.report import obstacle_table as obstacle_report
+    from selfmotion.studies.obstacle_table import resummarise
+
     walls = args.wall_time or [float("nan")] * len(args.dirs)
     if len(walls) != len(args.dirs):
         raise SelfmotionError(f"give one --wall-time per DIR ({len(args.dirs)}), got {len(walls)}")
@@ -277,6 +278,9 @@ def _obstacle(args: argparse.Namespace) -> int:
 
 
 def _fuzzy(args: argparse.Namespace) -> int:
+    from selfmotion.report.fuzzy_limits_table import fuzzy_limits_table
+    from selfmotion.studies.fuzzy_limits_table import fuzzy_limits_rows
+
     folders: list[tuple[str | None, Path]] = []
     for arg in args.dirs:
         label, _, path = arg.rpartition("=")
@@ -287,6 +291,9 @@ def _fuzzy(args: argparse.Namespace) -> int:
 
 
 def _fuzzy_benchmark(args: argparse.Namespace) -> int:
+    from selfmotion.commands import benchmark
+    from selfmotion.studies.fuzzy_limits_hand import register_hand
+
     if args.engine != "local":
         raise SelfmotionError(
             "fuzzy-limits-benchmark needs --engine local: fuzzy_limits_hand is registered in "
@@ -319,6 +326,9 @@ def _experiment(args: argparse.Namespace) -> int:
 
 
 def _gain(args: argparse.Namespace) -> int:
+    from selfmotion.report.obstacle_gain import gain_header, gain_row, gain_table
+    from selfmotion.studies import obstacle_gain
+
     t0 = time.perf_counter()
     shown: list[bool] = []
 
@@ -336,6 +346,9 @@ def _gain(args: argparse.Namespace) -> int:
 
 
 def _recheck(args: argparse.Namespace) -> int:
+    from selfmotion.report.lookahead_recheck import recheck_row, recheck_table
+    from selfmotion.studies.lookahead_recheck import recheck
+
     t0 = time.perf_counter()
     progress: Callable[[Any], None] = lambda row: print(  # noqa: E731
         recheck_row(row), file=sys.stderr, flush=True
@@ -346,6 +359,8 @@ def _recheck(args: argparse.Namespace) -> int:
 
 
 def _events(args: argparse.Namespace) -> int:
+    from selfmotion.studies import lookahead_events
+
     summary = lookahead_events.load_events(args.log)
     brief = {k: v for k, v in summary.items() if k != "fallback_list"}
     print(json.dumps(brief, indent=1))

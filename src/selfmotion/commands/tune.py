@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
@@ -30,18 +31,17 @@ from selfmotion.core.validation import (
     WORKERS,
     cli_number,
 )
-from selfmotion.report.tuning import write_tuning_study
 from selfmotion.sim.compile_note import announce_compile
-from selfmotion.studies.tuning import TuningSettings, tune_z
-from selfmotion.tune.cost import (
+from selfmotion.tune.defaults import (
     DEFAULT_ERROR_TOLERANCE,
     DEFAULT_PENALTY_BASE,
+    DEFAULT_PERTURBATION,
     DEFAULT_START_SIGMA,
-    CostResult,
 )
-from selfmotion.tune.robustness import DEFAULT_PERTURBATION
-from selfmotion.tune.tuner import GracefulInterrupt
-from selfmotion.tune.udeas import UdeasSettings
+
+if TYPE_CHECKING:
+    from selfmotion.studies.tuning import TuningSettings
+    from selfmotion.tune.cost import CostResult
 
 __all__ = [
     "HELP",
@@ -130,6 +130,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def settings_from(args: argparse.Namespace) -> TuningSettings:
     """The study's settings from the parsed arguments."""
+    from selfmotion.studies.tuning import TuningSettings
+    from selfmotion.tune.udeas import UdeasSettings
+
     return TuningSettings(
         scenario_file=Path(args.scenario) if args.scenario else None,
         dt=args.dt,
@@ -187,7 +190,11 @@ def run(args: argparse.Namespace) -> int:
     search (or the robustness re-runs) and tuning.json, runs.csv and
     convergence.png are still written, tuning.json first, with the best
     evaluated z (no ``best_z`` if none finished); a second SIGINT aborts."""
-    check_engine_flags(args.engine, args.address)
+    check_engine_flags(args.engine, args.address)  # before the heavy imports (seconds)
+    from selfmotion.report.tuning import write_tuning_study
+    from selfmotion.studies.tuning import tune_z
+    from selfmotion.tune.tuner import GracefulInterrupt
+
     settings = settings_from(args)
     settings.check()  # bad input fails before the output folder is made
     with GracefulInterrupt() as interrupt, open_run(args, NAME) as run_out:

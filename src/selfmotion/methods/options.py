@@ -9,12 +9,14 @@ which simulation loop runs a scenario.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FUZZY_INPUT_SCALE, W_ITERATIONS, check_choice
 from selfmotion.fuzzy.membership import family_by_name
-from selfmotion.subtasks.apf import Projection
+
+if TYPE_CHECKING:  # a Literal alias: importing subtasks.apf at run time loads numba
+    from selfmotion.subtasks.apf import Projection
 
 __all__ = ["ControllerOptions", "Engine", "Kind"]
 

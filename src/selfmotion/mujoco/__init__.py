@@ -9,12 +9,16 @@ already chose one.
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
+
+from selfmotion.core.lazy import lazy_exports
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model, wam7_mjcf
-from selfmotion.mujoco.plant import EncoderModel, MujocoPlant
-from selfmotion.mujoco.safety import SafetyStop, WamSafetySystem
+if TYPE_CHECKING:
+    from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model, wam7_mjcf
+    from selfmotion.mujoco.plant import EncoderModel, MujocoPlant
+    from selfmotion.mujoco.safety import SafetyStop, WamSafetySystem
 
 __all__ = [
     "EncoderModel",
@@ -25,3 +29,16 @@ __all__ = [
     "build_wam7_model",
     "wam7_mjcf",
 ]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "EncoderModel": "selfmotion.mujoco.plant",
+        "MujocoPlant": "selfmotion.mujoco.plant",
+        "PlantDifferences": "selfmotion.mujoco.mjcf",
+        "SafetyStop": "selfmotion.mujoco.safety",
+        "WamSafetySystem": "selfmotion.mujoco.safety",
+        "build_wam7_model": "selfmotion.mujoco.mjcf",
+        "wam7_mjcf": "selfmotion.mujoco.mjcf",
+    },
+)

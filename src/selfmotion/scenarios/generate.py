@@ -50,6 +50,7 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.robot.model import RobotModel
+from selfmotion.scenarios.families import FAMILIES, KNOWN_FAMILIES, OBSTACLE
 from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.scenarios.reach import check_reachable, reach_bound
@@ -65,8 +66,6 @@ __all__ = [
     "generate_scenario",
     "generate_scenarios",
 ]
-
-OBSTACLE = "obstacle"
 
 
 @dataclass(frozen=True)
@@ -113,11 +112,6 @@ class ObstacleSettings:
             raise SelfmotionError("tolerance must be > 0 m")
 
 
-FAMILIES = ("figure8", "line", "toward_limit", "near_singular", "large_error")
-# Families one may ask for: the default cycle above plus the obstacle family
-# (selfmotion.bench.obstacle_family), which is not in the cycle so the default
-# benchmark does not change.
-KNOWN_FAMILIES = (*FAMILIES, OBSTACLE)
 _MAX_TRIES = 50
 _REACH_MARGIN = 0.9
 

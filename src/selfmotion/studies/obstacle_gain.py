@@ -26,12 +26,12 @@ from selfmotion.scenarios.generate import OBSTACLE, GeneratorSettings
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.scene_setup import score_clearance
+from selfmotion.studies.defaults import DEFAULT_GAINS, GAIN_METHODS
 
 __all__ = ["DEFAULT_GAINS", "METHODS", "GainRow", "GainSweep", "gain_sweep", "run_with_gain"]
 
-METHODS = ("gradient_projection", "wln_nullspace")
+METHODS = GAIN_METHODS
 """The methods with an obstacle push k_clear."""
-DEFAULT_GAINS = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0)  # rad^2/(m s)
 
 
 @dataclass(frozen=True)

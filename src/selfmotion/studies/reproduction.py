@@ -23,6 +23,7 @@ from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.loop import RunResult
 from selfmotion.sim.run import Mode, run_scenario
 from selfmotion.studies.common import failed_run, summarize
+from selfmotion.studies.defaults import REPRODUCTION_DT
 
 __all__ = [
     "DEFAULT_DT",
@@ -35,7 +36,7 @@ __all__ = [
     "reproduce",
 ]
 
-DEFAULT_DT = 1e-3
+DEFAULT_DT = REPRODUCTION_DT
 KINDS: tuple[Kind, ...] = ("conventional", "proposed")
 
 # Section 5.1 of the paper, for the side-by-side table.

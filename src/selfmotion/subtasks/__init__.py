@@ -1,9 +1,16 @@
 """Subtask functions beta(q) and their gradients (paper (62), (63))."""
 
-from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
-from selfmotion.subtasks.joint_limits import JointLimitSubtask, joint_limit_beta
-from selfmotion.subtasks.manipulability import ManipulabilitySubtask, manipulability
-from selfmotion.subtasks.obstacles import ObstacleSubtask, SelfCollisionSubtask
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from selfmotion.core.lazy import lazy_exports
+
+if TYPE_CHECKING:
+    from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
+    from selfmotion.subtasks.joint_limits import JointLimitSubtask, joint_limit_beta
+    from selfmotion.subtasks.manipulability import ManipulabilitySubtask, manipulability
+    from selfmotion.subtasks.obstacles import ObstacleSubtask, SelfCollisionSubtask
 
 __all__ = [
     "JointLimitSubtask",
@@ -16,3 +23,18 @@ __all__ = [
     "joint_limit_beta",
     "manipulability",
 ]
+
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    {
+        "JointLimitSubtask": "selfmotion.subtasks.joint_limits",
+        "ManipulabilitySubtask": "selfmotion.subtasks.manipulability",
+        "ObstacleSubtask": "selfmotion.subtasks.obstacles",
+        "SelfCollisionSubtask": "selfmotion.subtasks.obstacles",
+        "Subtask": "selfmotion.subtasks.base",
+        "SubtaskValues": "selfmotion.subtasks.base",
+        "evaluate_subtasks": "selfmotion.subtasks.base",
+        "joint_limit_beta": "selfmotion.subtasks.joint_limits",
+        "manipulability": "selfmotion.subtasks.manipulability",
+    },
+)

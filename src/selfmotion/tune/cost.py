@@ -33,6 +33,11 @@ from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.loop import RunResult
 from selfmotion.sim.run import Mode, run_scenario
+from selfmotion.tune.defaults import (
+    DEFAULT_ERROR_TOLERANCE,
+    DEFAULT_PENALTY_BASE,
+    DEFAULT_START_SIGMA,
+)
 
 __all__ = [
     "DEFAULT_ERROR_TOLERANCE",
@@ -54,14 +59,6 @@ __all__ = [
 
 Outcome = Literal["feasible", "lost_task", "stopped"]
 
-DEFAULT_ERROR_TOLERANCE = 1e-3
-"""m: the final tracking error a feasible run must not exceed (our choice)."""
-
-DEFAULT_PENALTY_BASE = 1e4
-"""B: above every feasible C we have seen on the paper's scenario (C ~ 1-10)."""
-
-DEFAULT_START_SIGMA = 1e-12
-"""rad: std of the start perturbations when the cost averages over starts."""
 
 
 @dataclass(frozen=True)

@@ -20,12 +20,12 @@ from selfmotion.core.engines import Engine, SerialEngine
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.tune.cost import (
-    DEFAULT_START_SIGMA,
     CostResult,
     CostSpec,
     cached_scenario,
     evaluate,
 )
+from selfmotion.tune.defaults import DEFAULT_PERTURBATION
 
 __all__ = [
     "DEFAULT_PERTURBATION",
@@ -34,8 +34,6 @@ __all__ = [
     "robustness",
 ]
 
-DEFAULT_PERTURBATION = DEFAULT_START_SIGMA
-"""rad: the standard deviation of the q0 offsets (round-off level)."""
 
 
 @dataclass(frozen=True)
