@@ -39,6 +39,21 @@ SLOW = {
 }
 
 
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    from tests import compile_lock
+
+    compile_lock.install()
+
+if os.environ.get("SELFMOTION_COMPILE_LOG"):
+    from tests import compile_log
+
+    compile_log.install(os.environ["SELFMOTION_COMPILE_LOG"])
+
+    @pytest.hookimpl(tryfirst=True)
+    def pytest_runtest_setup(item: pytest.Item) -> None:
+        compile_log.set_test(item.nodeid)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         path = item.nodeid.split("::", 1)[0]

@@ -214,15 +214,16 @@ def run(args: argparse.Namespace) -> int:
     options = None if args.no_feasibility else FeasibilityOptions(cache=args.feasibility_cache)
     done = resumable_rows(Path(args.out), config) if args.resume else {}
     with open_run(args, NAME, resume=args.resume, extra={"benchmark": identity(config)}) as run_out:
-        # the note after the folder's rerun policy, so a refused folder prints one line
-        announce_compile(
-            "python" if config.loop == "python" else "compiled",
-            methods=config.controller_names(),  # each method's kernel is compiled on first use
-        )
         out = run_out.folder
+        # the stream first: a Ctrl-C from here on leaves it (with the runs that finished)
         stream = RowStream(out / STREAM, sorted(((i, r) for (i, _), r in done.items()),
                                                 key=lambda t: t[0]))
         try:
+            # the note after the folder's rerun policy, so a refused folder prints one line
+            announce_compile(
+                "python" if config.loop == "python" else "compiled",
+                methods=config.controller_names(),  # each kernel is compiled on first use
+            )
             result = run_benchmark(
                 config, progress=not args.no_progress, feasibility=options, done=done,
                 on_run=stream.append,

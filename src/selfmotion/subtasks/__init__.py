@@ -6,10 +6,16 @@ from typing import TYPE_CHECKING
 
 from selfmotion.core.lazy import lazy_exports
 
+# `manipulability` names both a submodule and the function (63) exported here.
+# Importing the submodule sets the package attribute to the module, which a lazy
+# __getattr__ would never override, so this one name is bound eagerly (the
+# subtasks all import numba anyway).
+from selfmotion.subtasks.manipulability import manipulability
+
 if TYPE_CHECKING:
     from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
     from selfmotion.subtasks.joint_limits import JointLimitSubtask, joint_limit_beta
-    from selfmotion.subtasks.manipulability import ManipulabilitySubtask, manipulability
+    from selfmotion.subtasks.manipulability import ManipulabilitySubtask
     from selfmotion.subtasks.obstacles import ObstacleSubtask, SelfCollisionSubtask
 
 __all__ = [
@@ -35,6 +41,5 @@ __getattr__, __dir__ = lazy_exports(
         "SubtaskValues": "selfmotion.subtasks.base",
         "evaluate_subtasks": "selfmotion.subtasks.base",
         "joint_limit_beta": "selfmotion.subtasks.joint_limits",
-        "manipulability": "selfmotion.subtasks.manipulability",
     },
 )
