@@ -148,11 +148,13 @@ def digest(arrays: dict[str, np.ndarray]) -> dict[str, str]:
     }
 
 
-def all_snapshots() -> Iterator[tuple[str, dict[str, np.ndarray]]]:
+def all_snapshots(only: str | None = None) -> Iterator[tuple[str, dict[str, np.ndarray]]]:
     for name, run in run_cases():
-        yield name, snapshot(run())
+        if only is None or only in name:
+            yield name, snapshot(run())
     for m in compiled_methods():
-        yield f"realtime_{m}", realtime_outputs(m)
+        if only is None or only in f"realtime_{m}":
+            yield f"realtime_{m}", realtime_outputs(m)
 
 
 def main() -> int:
@@ -160,6 +162,9 @@ def main() -> int:
     group = parser.add_mutually_exclusive_group(required=True)
     group.add_argument("--freeze", type=Path, metavar="DIR")
     group.add_argument("--compare", type=Path, metavar="DIR")
+    parser.add_argument(
+        "--only", metavar="TEXT", help="compare only the cases whose name contains TEXT"
+    )
     args = parser.parse_args()
     if args.freeze:
         args.freeze.mkdir(parents=True, exist_ok=True)
@@ -173,7 +178,7 @@ def main() -> int:
     index = json.loads((args.compare / "index.json").read_text())
     bad = 0
     seen = set()
-    for name, snap in all_snapshots():
+    for name, snap in all_snapshots(args.only):
         seen.add(name)
         if name not in index:
             print(f"NEW   {name}")
@@ -192,7 +197,7 @@ def main() -> int:
             print(f"DIFF  {name}: {worst}")
         else:
             print(f"same  {name}", flush=True)
-    for name in sorted(set(index) - seen):
+    for name in sorted(n for n in set(index) - seen if args.only is None or args.only in n):
         bad += 1
         print(f"GONE  {name}")
     print(f"{len(seen) - bad} same, {bad} differ")
