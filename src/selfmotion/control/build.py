@@ -44,5 +44,6 @@ def build_controller(
         reference_hold=opts.reference_hold,
     )
     return TaskSpaceController(
-        scenario.robot, resolver, paper_subtasks(scenario), gains, name=method
-    )
+        scenario.robot, resolver, paper_subtasks(scenario), gains, name=method,
+        task=scenario.task,
+    )  # fmt: skip

@@ -184,6 +184,10 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
     from selfmotion.subtasks.manipulability import ManipulabilitySubtask
     from selfmotion.subtasks.obstacles import ObstacleSubtask, SelfCollisionSubtask
 
+    task = getattr(controller, "task", None)
+    if task is not None and not task.is_position:
+        # the compiled step's sense stage forms the paper's position task only
+        return f"the {task.kind} task has no compiled form yet (it runs on the Python loop)"
     resolver = controller.resolver
     spec_fn = getattr(resolver, "kernel_spec", None)
     if spec_fn is None:

@@ -9,6 +9,13 @@ qdd_ref = d/dt qd_ref is the backward difference of qd_ref over one control
 period (zero at the first step, when there is no previous reference); see
 docs/discrete_time.md. Any resolver can supply qd_ref, so the baselines run
 in the same loop.
+
+With a pose task (selfmotion.tasks.pose, docs/tasks.md) the same law runs on
+the task's rows: e, J and xd_d of (34)-(41) become e_t (m,), J_t (m, n) and
+xd_t (m,), m = 3 or 6 (fewer with a mask); the orientation rows of e are
+log3(R_d R^T) (rad) and of J the angular rows of the LOCAL_WORLD_ALIGNED
+frame Jacobian, so J_t^T e_t adds J_w^T e_o (N m) to (41) with the same unit
+gain as the position rows. The subtasks still see the position kinematics.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.methods.base import Resolution, Resolver, ResolverInput, StepStatus
 from selfmotion.robot.model import Kinematics, RobotModel
 from selfmotion.subtasks.base import Subtask, SubtaskValues, evaluate_subtasks
+from selfmotion.tasks.pose import PoseTask
 
 __all__ = [
     "ControlOutput",
@@ -60,6 +68,8 @@ class ControlOutput:
     tau: joint torque (41), N m; velocity_gain: K, which a plant may apply
     implicitly (tau is then tau - K (qd_next - qd)); qd_ref: rad/s; x, e: m;
     w, e_n: as in Resolution; subtasks: beta at q; status and message.
+    e is the position error (3,) m whatever the task; e_rot the orientation
+    error log3(R_d R^T) (3,) rad of a task with an orientation, else None.
     """
 
     tau: FloatArray
@@ -72,6 +82,7 @@ class ControlOutput:
     subtasks: SubtaskValues
     status: StepStatus
     message: str = ""
+    e_rot: FloatArray | None = None
 
 
 @dataclass(frozen=True)
@@ -81,6 +92,8 @@ class Reference:
     kin, inp, res: kinematics, resolver input and resolver answer at q_k;
     qd_cmd: the velocity command held over the coming period (rad/s);
     qdd_ref: backward difference of the resolver's qd_ref (rad/s^2).
+    With a pose task kin.jacobian and inp.e are the task's rows, and
+    e_pos, e_rot the world position (m) and orientation (rad) errors.
     """
 
     kin: Kinematics
@@ -88,6 +101,8 @@ class Reference:
     res: Resolution
     qd_cmd: FloatArray
     qdd_ref: FloatArray
+    e_pos: FloatArray | None = None
+    e_rot: FloatArray | None = None
 
     def output(self, tau: FloatArray, velocity_gain: FloatArray) -> ControlOutput:
         """The step's ControlOutput with this torque (N m) and velocity gain."""
@@ -96,12 +111,13 @@ class Reference:
             velocity_gain=velocity_gain,
             qd_ref=self.qd_cmd,
             x=self.kin.x,
-            e=self.inp.e,
+            e=self.inp.e if self.e_pos is None else self.e_pos,
             w=self.res.w,
             e_n=self.res.e_n,
             subtasks=self.inp.subtasks,
             status=self.res.status,
             message=self.res.message,
+            e_rot=self.e_rot,
         )
 
 
@@ -127,7 +143,11 @@ class TaskSpaceController:
         subtasks: list[Subtask],
         gains: TorqueGains,
         name: str | None = None,
+        task: PoseTask | None = None,
     ) -> None:
+        self.task = PoseTask() if task is None else task
+        if not isinstance(self.task, PoseTask):
+            raise SelfmotionError(f"task must be a PoseTask, got {type(self.task).__name__}")
         self.model = model
         self.resolver = resolver
         self.subtasks = subtasks
@@ -153,10 +173,17 @@ class TaskSpaceController:
         instead of dt); with "zoh" qd_cmd = qd_ref (control.stages.hold_stage).
         """
         kin = self.model.kinematics(q)
-        e = x_d - kin.x
-        sub = evaluate_subtasks(self.subtasks, q, kin)
-        inp = ResolverInput(t=t, q=q, qd=qd, kin=kin, x_d=x_d, xd_d=xd_d, e=e, subtasks=sub, dt=dt)
-        res = self.resolver.resolve(inp)
+        e_pos = e_rot = None
+        if self.task.is_position:  # the paper's task: the original code, bit for bit
+            e = x_d - kin.x
+            sub = evaluate_subtasks(self.subtasks, q, kin)
+            inp = ResolverInput(
+                t=t, q=q, qd=qd, kin=kin, x_d=x_d, xd_d=xd_d, e=e, subtasks=sub, dt=dt
+            )
+            res = self.resolver.resolve(inp)
+        else:
+            inp, res, e_pos, e_rot = self._task_resolve(t, q, qd, kin, x_d, xd_d, dt)
+            kin = inp.kin
         ok = res.status is StepStatus.OK
         n = q.size
         qd_ref = np.ascontiguousarray(res.qd_ref, dtype=float)
@@ -165,7 +192,39 @@ class TaskSpaceController:
         stages.hold_stage(
             qd_ref, ok, self.memory, dt, self.gains.reference_hold == "midpoint", qd_cmd, qdd_ref
         )
-        return Reference(kin=kin, inp=inp, res=res, qd_cmd=qd_cmd, qdd_ref=qdd_ref)
+        return Reference(
+            kin=kin, inp=inp, res=res, qd_cmd=qd_cmd, qdd_ref=qdd_ref, e_pos=e_pos, e_rot=e_rot
+        )
+
+    def _task_resolve(
+        self,
+        t: float,
+        q: FloatArray,
+        qd: FloatArray,
+        kin: Kinematics,
+        x_d: FloatArray,
+        xd_d: FloatArray,
+        dt: float,
+    ) -> tuple[ResolverInput, Resolution, FloatArray, FloatArray | None]:
+        """The resolver on the task's rows (module docstring); a task that cannot be
+        formed (NaN, non-unit quaternion, error near pi) is INVALID_STATE, zero qd_ref."""
+        assert kin.rotation is not None and kin.angular is not None
+        terms = self.task.terms(kin.x, kin.rotation, kin.jacobian, kin.angular, x_d, xd_d)
+        tkin = Kinematics(
+            x=kin.x, jacobian=terms.jacobian, axes=kin.axes, rotation=kin.rotation,
+            angular=kin.angular,
+        )  # fmt: skip
+        sub = evaluate_subtasks(self.subtasks, q, kin)
+        inp = ResolverInput(
+            t=t, q=q, qd=qd, kin=tkin, x_d=x_d, xd_d=terms.velocity, e=terms.error,
+            subtasks=sub, dt=dt,
+        )  # fmt: skip
+        e_rot = terms.orientation_error if self.task.has_orientation else None
+        if terms.status is not StepStatus.OK:
+            n = q.size
+            res = Resolution(np.zeros(n), np.ones(n), np.zeros(n), terms.status, terms.message)
+            return inp, res, terms.position_error, e_rot
+        return inp, self.resolver.resolve(inp), terms.position_error, e_rot
 
     def step(
         self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float

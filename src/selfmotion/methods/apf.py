@@ -26,6 +26,7 @@ from selfmotion.fuzzy.membership import family_by_name
 from selfmotion.fuzzy.weights import FuzzyWeights
 from selfmotion.methods.apf_kernel import PRODUCTS_BLAS, PRODUCTS_LOOPS, pack_params, resolve_apf
 from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
+from selfmotion.methods.common import task_gain
 from selfmotion.methods.kernel import KernelSpec
 from selfmotion.methods.options import ControllerOptions, Kind
 from selfmotion.methods.weights import IdentityWeights, WeightPolicy
@@ -151,7 +152,7 @@ class ApfResolver:
         s = self.settings
         pw = weighted_pinv(inp.kin.jacobian, w)
         g = subtask_input(y, js, pw.projector, s.ks, s.projection)
-        qd_ref = pw.pinv @ (inp.xd_d + self._alpha * inp.e) + pw.projector @ g
+        qd_ref = pw.pinv @ (inp.xd_d + task_gain(self._alpha, inp.e.size) * inp.e) + pw.projector @ g
         return _ApfTerms(pinv=pw, g=g, qd_ref=qd_ref)
 
     def resolve(self, inp: ResolverInput) -> Resolution:
@@ -179,7 +180,7 @@ class ApfResolver:
             np.ascontiguousarray(inp.kin.axes, dtype=float),
             beta,
             grad,
-            np.ascontiguousarray(inp.xd_d + self._alpha * inp.e, dtype=float),
+            np.ascontiguousarray(inp.xd_d + task_gain(self._alpha, inp.e.size) * inp.e, dtype=float),
             float(inp.dt),
             qd_ref,
             w,

@@ -33,6 +33,7 @@ __all__ = [
     "range_criterion",
     "range_criterion_gradient",
     "range_gradient_into",
+    "task_gain",
     "task_velocity",
     "zghal_criterion",
     "zghal_gradient",
@@ -119,8 +120,28 @@ def zghal_gradient_into(
 
 
 def task_velocity(inp: ResolverInput, alpha: FloatArray) -> FloatArray:
-    """v = xd_d + alpha e (m/s), the closed-loop task velocity of (37)."""
-    return inp.xd_d + alpha * inp.e
+    """v = xd_d + alpha e (m/s, rad/s), the closed-loop task velocity of (37).
+
+    alpha is per axis (3,); on a task of another size m (a pose task,
+    selfmotion.tasks.pose) it is :func:`task_gain`'s (m,) vector.
+    """
+    return inp.xd_d + task_gain(alpha, inp.e.size) * inp.e
+
+
+def task_gain(alpha: FloatArray, m: int) -> FloatArray:
+    """alpha (3,) for a task of m rows: itself for m = 3, (alpha, alpha) for the six
+    pose rows (the same per-axis gain on the position and orientation rows, 1/s),
+    the common value for a masked task (a per-axis alpha needs all the rows)."""
+    a = np.asarray(alpha, dtype=float)
+    if a.size == m or a.ndim == 0:
+        return a
+    if m == 2 * a.size:
+        return np.concatenate([a, a])
+    if np.all(a == a.flat[0]):
+        return np.full(m, float(a.flat[0]))
+    raise SelfmotionError(
+        f"alpha = {a.tolist()} is per axis, but the task has {m} rows (a mask): give one alpha"
+    )
 
 
 def alpha_vector(alpha: tuple[float, ...] | float) -> FloatArray:

@@ -95,7 +95,9 @@ def resolve_wln_nullspace(
     of obstacle_constraint.clearance_params (qd_c, none when its rows are
     empty); mem as resolve_wln's
     ([has_previous, previous |dH/dq| (n)], updated before the pseudo-inverse).
-    e_n = zeros. INVALID_STATE for a non-finite weight, SINGULAR (qd_ref = 0)
+    On a task of m != 3 rows (selfmotion.tasks.pose) the gradient is the
+    subtasks' manipulability row (63) instead (row n of grad, after the joint
+    limits). e_n = zeros. INVALID_STATE for a non-finite weight, SINGULAR (qd_ref = 0)
     when J W^-1 J^T is not positive definite.
     """
     m, n = jac.shape
@@ -115,7 +117,16 @@ def resolve_wln_nullspace(
     rest = ws[o + 2 * n :]
     if not weighted_pinv_blas(jac, w, pinv, proj, rest):
         return SINGULAR
-    manipulability_gradient(jac, axes, qs, rest)
+    if m == 3:
+        manipulability_gradient(jac, axes, qs, rest)
+    elif grad.shape[0] > n:
+        # A pose task's rows are not the position Jacobian the formula of (63)
+        # differentiates: take the paper's beta_8 row (63) of the subtasks
+        # (joint limits n rows, then manipulability: control.build.paper_subtasks).
+        for i in range(n):
+            qs[i] = grad[n, i]
+    else:
+        return INVALID_STATE
     tail = p[1 + 2 * n :]
     if tail[2] > tail[1]:  # obstacle rows; without them the frozen logs' arithmetic
         for i in range(n):

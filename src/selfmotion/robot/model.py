@@ -1,6 +1,8 @@
 """Kinematic and dynamic model of a serial arm (paper eqs. (1)-(3)) on Pinocchio.
 
-Only the end-effector *position* is a task (m = 3), as in the paper's Section 5.
+The paper's task is the end-effector position (m = 3, Section 5);
+``kinematics`` also returns the orientation and the angular Jacobian rows for
+the pose task (selfmotion.tasks.pose).
 Units: rad, rad/s, m, N m, kg m^2.
 """
 
@@ -30,11 +32,21 @@ class Kinematics:
         x: end-effector position f(q) (1), shape (3,), m.
         jacobian: position Jacobian J = df/dq (2), shape (3, n), m/rad.
         axes: joint axes z_i in the world frame, shape (3, n).
+        rotation: the end-effector orientation R (3, 3), world from end effector
+            (None where a caller built the kinematics without it).
+        angular: the angular rows J_w of the LOCAL_WORLD_ALIGNED frame Jacobian,
+            (3, n), rad/rad (the pose task's rows 3-5, selfmotion.tasks.pose).
+
+    ``jacobian`` is the Jacobian of the task the resolver tracks: the position
+    Jacobian (2) for the paper's task, the selected rows (m, n) of the frame
+    Jacobian for a pose task (control.torque.TaskSpaceController).
     """
 
     x: FloatArray
     jacobian: FloatArray
     axes: FloatArray
+    rotation: FloatArray | None = None
+    angular: FloatArray | None = None
 
 
 @dataclass(frozen=True)
@@ -148,6 +160,8 @@ class RobotModel:
             x=np.array(d.oMf[self.ee_id].translation),
             jacobian=np.ascontiguousarray(jac6[:3]),
             axes=np.ascontiguousarray(jac6[3:]),
+            rotation=np.array(d.oMf[self.ee_id].rotation),
+            angular=np.ascontiguousarray(jac6[3:]),
         )
 
     def forward_kinematics(self, q: ArrayLike) -> FloatArray:

@@ -23,6 +23,7 @@ from selfmotion.geometry.scene import Scene
 from selfmotion.robot.model import RobotModel
 from selfmotion.robot.wam import wam7
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
+from selfmotion.tasks.pose import PoseTask
 
 __all__ = [
     "PAPER_Q0",
@@ -43,7 +44,10 @@ class Scenario:
     period (s); plant_substeps splits it for the rigid-body plant. scene: the
     fixed obstacles around the arm (docs/obstacles.md), none by default; the
     paper's controllers do not look at it (an ObstacleSubtask and a
-    CollisionMonitor do).
+    CollisionMonitor do). task: what the end effector tracks
+    (selfmotion.tasks.pose); the paper's position task by default; a task
+    with an orientation needs a trajectory giving the pose (7,) and the twist
+    (6,) (selfmotion.scenarios.orientation.PoseTrajectory).
     """
 
     name: str
@@ -59,6 +63,7 @@ class Scenario:
     z: FloatArray = field(default_factory=lambda: PAPER_Z.copy())
     plant_substeps: int = 1
     scene: Scene | None = None
+    task: PoseTask = field(default_factory=PoseTask)
 
     def validated(self) -> Scenario:
         """Check every field; return self or raise SelfmotionError with the reason.
@@ -102,7 +107,12 @@ class Scenario:
         # The trajectory at t = 0 (any callable), and the peak speed of the built-in
         # kinds in closed form; a user's trajectory that breaks later in the run
         # is a run outcome (the stop non_finite), not bad input.
+        if not isinstance(self.task, PoseTask):
+            raise SelfmotionError(f"task must be a PoseTask, got {type(self.task).__name__}")
         x_d, xd_d = self.trajectory(0.0)
+        if self.task.has_orientation:
+            _check_pose_start(self.trajectory)
+            x_d, xd_d = np.asarray(x_d)[:3], np.asarray(xd_d)[:3]
         x = as_vector(x_d, 3, "x_d(0)")
         if float(np.abs(x).max()) > 10.0:
             raise SelfmotionError(
@@ -119,9 +129,33 @@ class Scenario:
         return replace(self, **changes).validated()  # type: ignore[arg-type]
 
 
+def _check_pose_start(trajectory: Trajectory) -> None:
+    """x_d(0) a pose (7,) with a unit quaternion and xd_d(0) a twist (6,) whose angular
+    part is at most ANGULAR_SPEED_MAX (at t = 0 and, for the built-in kinds, throughout)."""
+    from selfmotion.scenarios.orientation import ANGULAR_SPEED_MAX, PoseTrajectory
+    from selfmotion.tasks.so3 import quaternion_to_matrix
+
+    x_d, xd_d = trajectory(0.0)
+    x = as_vector(x_d, 7, "x_d(0) of a pose task (x, y, z, qw, qx, qy, qz)")
+    xd = as_vector(xd_d, 6, "xd_d(0) of a pose task (vx, vy, vz, wx, wy, wz)")
+    quaternion_to_matrix(x[3:], "the quaternion of x_d(0)")
+    rate = float(np.linalg.norm(xd[3:]))
+    if isinstance(trajectory, PoseTrajectory):
+        rate = max(rate, trajectory.orientation.peak_rate())
+    if rate > ANGULAR_SPEED_MAX:
+        raise SelfmotionError(
+            f"the trajectory asks for {rate:.3g} rad/s; at most {ANGULAR_SPEED_MAX:.3g} rad/s "
+            "is allowed (angular rates are in rad/s, not deg/s)"
+        )
+
+
 def _peak_speed(trajectory: Trajectory) -> float:
     """An upper bound of |xd_d(t)| (m/s) for the built-in trajectories, else 0."""
     from selfmotion.scenarios.line import StraightLine
+    from selfmotion.scenarios.orientation import PoseTrajectory
+
+    if isinstance(trajectory, PoseTrajectory):
+        return _peak_speed(trajectory.position)
 
     if isinstance(trajectory, Lissajous):
         return float(np.linalg.norm(np.multiply(trajectory.amplitude, trajectory.omega)))

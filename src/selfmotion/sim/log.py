@@ -24,6 +24,10 @@ class RunLog:
     t (s); q (rad); qd, qd_ref (rad/s); tau (N m, NaN in kinematic mode);
     w (diagonal of W); beta (subtask functions); x, x_d, e (m); e_n (rad/s).
     ``meta`` holds the controller name, mode, dt and the stop event.
+    x, x_d and e are the end-effector position, its target and the position
+    error whatever the task; a run of a task with an orientation also logs
+    e_rot, the orientation error log3(R_d R^T) (rad, world axes;
+    selfmotion.tasks.pose), None otherwise (and absent from the saved file).
     """
 
     t: FloatArray
@@ -38,6 +42,7 @@ class RunLog:
     e: FloatArray
     e_n: FloatArray
     meta: dict[str, Any] = field(default_factory=dict)
+    e_rot: FloatArray | None = None
 
     @classmethod
     def allocate(cls, rows: int, n: int, n_beta: int, m: int = 3) -> RunLog:
@@ -64,6 +69,8 @@ class RunLog:
     def truncate(self, rows: int) -> None:
         for name in _ARRAYS:
             setattr(self, name, getattr(self, name)[:rows])
+        if self.e_rot is not None:
+            self.e_rot = self.e_rot[:rows]
 
     @property
     def dt(self) -> float:
@@ -78,6 +85,8 @@ class RunLog:
     def save(self, path: str | Path) -> Path:
         p = Path(path)
         arrays: dict[str, Any] = {name: getattr(self, name) for name in _ARRAYS}
+        if self.e_rot is not None:
+            arrays["e_rot"] = self.e_rot
         arrays["meta_json"] = np.array(json.dumps(self.meta))
         np.savez_compressed(p, **arrays)
         return p if p.suffix == ".npz" else p.with_suffix(p.suffix + ".npz")
@@ -88,6 +97,7 @@ class RunLog:
             with np.load(Path(path), allow_pickle=False) as data:
                 fields = {name: np.array(data[name]) for name in _ARRAYS}
                 meta = json.loads(str(data["meta_json"]))
+                e_rot = np.array(data["e_rot"]) if "e_rot" in data.files else None
         except (OSError, KeyError, ValueError) as exc:
             raise SelfmotionError(f"cannot read run log {path}: {exc}") from None
-        return cls(**fields, meta=meta)
+        return cls(**fields, meta=meta, e_rot=e_rot)

@@ -92,6 +92,8 @@ def simulate(
     n = model.n
     n_beta = sum(s.size for s in controller.subtasks)
     log = RunLog.allocate(steps + 2, n, n_beta)
+    if controller.task.has_orientation:
+        log.e_rot = np.full((steps + 2, 3), np.nan)
     controller.reset()
     plant.reset(q0, qd0)
     stop: StopEvent | None = None
@@ -203,9 +205,11 @@ def _record(
     log.w[k] = out.w
     log.beta[k] = out.subtasks.beta
     log.x[k] = out.x
-    log.x_d[k] = x_d
+    log.x_d[k] = x_d[:3]  # the position part of a pose target
     log.e[k] = out.e
     log.e_n[k] = out.e_n
+    if log.e_rot is not None and out.e_rot is not None:
+        log.e_rot[k] = out.e_rot
 
 
 def _record_terminal(
@@ -219,11 +223,15 @@ def _record_terminal(
 ) -> None:
     """The state where the run stopped (no command is formed from it)."""
     kin = controller.model.kinematics(q)
-    x_d, _ = trajectory(t)
+    x_d, xd_d = trajectory(t)
     log.t[k] = t
     log.q[k] = q
     log.qd[k] = qd
     log.beta[k] = evaluate_subtasks(controller.subtasks, q, kin).beta
     log.x[k] = kin.x
-    log.x_d[k] = x_d
-    log.e[k] = x_d - kin.x
+    log.x_d[k] = x_d[:3]
+    log.e[k] = x_d[:3] - kin.x
+    if log.e_rot is not None:
+        assert kin.rotation is not None and kin.angular is not None
+        terms = controller.task.terms(kin.x, kin.rotation, kin.jacobian, kin.angular, x_d, xd_d)
+        log.e_rot[k] = terms.orientation_error

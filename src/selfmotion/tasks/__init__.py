@@ -1,0 +1,3 @@
+"""The task a controller tracks: position, orientation or full pose (docs/tasks.md)."""
+
+__all__: list[str] = []
