@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from selfmotion.bench.choices import ENGINES, LOOPS, MODES
-from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods import registry
 from selfmotion.scenarios.generate import GeneratorSettings
@@ -34,6 +34,7 @@ class BenchmarkConfig:
     mode: str = "dynamic"
     workers: int = 2
     tolerance: float = DEFAULT_TOLERANCE
+    orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE
     generator: GeneratorSettings = field(default_factory=GeneratorSettings)
     loop: str = "auto"
     engine: str = "local"
@@ -52,6 +53,11 @@ class BenchmarkConfig:
             raise SelfmotionError(f"unknown engine {self.engine!r}: use local, dask or ray")
         if not self.tolerance > 0.0:
             raise SelfmotionError(f"the success tolerance must be > 0 m, got {self.tolerance}")
+        if not 0.0 < self.orientation_tolerance <= 180.0:
+            raise SelfmotionError(
+                "the orientation tolerance must be in (0, 180] deg, "
+                f"got {self.orientation_tolerance}"
+            )
         for name in self.controllers:
             registry.entry(name)
         return self

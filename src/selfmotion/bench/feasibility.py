@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     from selfmotion.feasibility.oracle_settings import OracleSettings
 
 __all__ = [
+    "POSE_NOTE",
     "VERDICTS",
     "FeasibilityOptions",
     "FeasibilityResult",
@@ -40,6 +41,7 @@ __all__ = [
 ]
 
 VERDICTS = ("feasible", "infeasible", "unknown")
+POSE_NOTE = "no feasibility oracle for pose tasks yet: the ceiling of a pose scenario is unknown"
 
 
 @dataclass(frozen=True)
@@ -135,7 +137,13 @@ def feasibility_jobs(config: BenchmarkConfig, options: FeasibilityOptions) -> li
 def feasibility_job(job: BatchJob) -> dict[str, Any]:
     """The oracle's row for one scenario; ``unknown`` (error in ``note``) if it raises."""
     from selfmotion.bench.feasibility_batch import check_one
+    from selfmotion.scenarios.generate import POSE_FAMILIES
 
+    families = job.generator.families
+    if families[job.index % len(families)] in POSE_FAMILIES:
+        # The oracle transcribes the position task only; a pose oracle is issue 20, item 4.
+        return {"index": job.index, "status": "unknown", "cached": False,
+                "note": POSE_NOTE}
     try:
         return check_one(job)
     except Exception as exc:  # the oracle must never stop the benchmark

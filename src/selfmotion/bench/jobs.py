@@ -51,7 +51,9 @@ def _job(args: tuple[BenchmarkConfig, int, str]) -> dict[str, Any]:
     config, index, controller = args
     scenario = _scenario(config, index)
     loop = config.loop
-    row = run_single(scenario, controller, config.mode, config.tolerance, loop).row()
+    row = run_single(
+        scenario, controller, config.mode, config.tolerance, loop, config.orientation_tolerance
+    ).row()
     if scenario.scene is not None:
         row["obstacle_feasible"] = obstacle_verdict(config.generator, index)
     return row

@@ -21,6 +21,12 @@ effort limit in the model (the Panda's URDF has them, the WAM's description none
 NaN), and peak_torque_joint the 1-based joint where it occurs (0 if none);
 task_error_integral = int |e| dt (m s, rectangle rule over the logged steps), the
 integrated task error.
+On a task with an orientation (selfmotion.tasks.pose) the log has e_rot:
+final_orientation_error and rms_orientation_error are |e_rot| (deg) at the
+end and its RMS over the logged steps, and success also requires the final
+orientation error below ``orientation_tolerance`` (deg, 1 by default);
+final_error and rms_error stay the position error (m). Both orientation
+columns are NaN on a position task.
 ``loop`` is the simulation loop that made the run ("python" or "compiled");
 the timing columns' meaning depends on it (see selfmotion.bench.single_run).
 """
@@ -32,7 +38,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.obstacle_constraint import ClearanceRows
 from selfmotion.robot.limits import limit_margin
@@ -83,6 +89,8 @@ class RunMetrics:
     min_clearance: float = float("nan")
     clearance_pair: str = ""
     obstacle_feasible: str = ""
+    final_orientation_error: float = float("nan")
+    rms_orientation_error: float = float("nan")
 
     def row(self) -> dict[str, Any]:
         return asdict(self)
@@ -104,11 +112,12 @@ def score_run(
     clearance: tuple[ClearanceRows, ClearanceScore] | None = None,
     obstacle_feasible: str = "",
     effort_limit: FloatArray | None = None,
+    orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
 ) -> RunMetrics:
     """RunMetrics of ``result`` (a run of ``controller`` on ``scenario``); with
     ``clearance`` (the obstacle rows and their score) the run had a scene;
     ``effort_limit`` (N m per joint; values >= 1e300 or non-finite mean none) for
-    peak_torque_ratio."""
+    peak_torque_ratio; ``orientation_tolerance`` (deg) for a pose task's success."""
     log = result.log
     stop = result.stop
     q = log.q[np.isfinite(log.q).all(axis=1)]
@@ -136,6 +145,13 @@ def score_run(
             ratio_joint = int(np.argmax(per_joint)) + 1
             ratio = float(per_joint[ratio_joint - 1])
     iae = float(np.sum(err) * log.dt) if err.size else float("nan")
+    final_rot = rms_rot = float("nan")
+    oriented = True
+    if log.e_rot is not None:
+        rot = np.degrees(np.linalg.norm(log.e_rot[np.isfinite(log.e_rot).all(axis=1)], axis=1))
+        final_rot = float(rot[-1]) if rot.size else float("nan")
+        rms_rot = float(np.sqrt(np.mean(rot**2))) if rot.size else float("nan")
+        oriented = bool(final_rot < orientation_tolerance)
     completed = result.status == "completed"
     within = bool(margin >= 0.0)
     positive = bool(min_beta > 0.0)
@@ -158,6 +174,7 @@ def score_run(
         rms_error=rms,
         success=bool(
             completed and within and positive and final_error < tolerance and not contact
+            and oriented
         ),
         limit_violation=stop is not None and stop.reason == "joint_limit",
         min_limit_margin=margin,
@@ -178,4 +195,6 @@ def score_run(
         min_clearance=float("nan") if clearance is None else clearance[1].min_clearance,
         clearance_pair="" if clearance is None else clearance[1].pair,
         obstacle_feasible=obstacle_feasible,
+        final_orientation_error=final_rot,
+        rms_orientation_error=rms_rot,
     )

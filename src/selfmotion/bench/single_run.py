@@ -23,6 +23,7 @@ from selfmotion.bench.config import LOOPS
 from selfmotion.bench.metrics import RunMetrics, score_run
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
 from selfmotion.control.build import build_controller
+from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods.obstacle_constraint import ClearanceRows
 from selfmotion.scenarios.paper import Scenario
@@ -72,7 +73,12 @@ def _warm_up(scenario: Scenario, controller: str, mode: str) -> None:
 
 
 def run_single(
-    scenario: Scenario, controller: str, mode: str, tolerance: float, loop: str = "python"
+    scenario: Scenario,
+    controller: str,
+    mode: str,
+    tolerance: float,
+    loop: str = "python",
+    orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
 ) -> RunMetrics:
     """One closed-loop run of registered method ``controller`` on ``scenario``.
 
@@ -116,4 +122,5 @@ def run_single(
         step_us=step_us,
         clearance=None if rows is None else (rows, score_clearance(result, rows)),
         effort_limit=robot.model.effortLimit,
+        orientation_tolerance=orientation_tolerance,
     )

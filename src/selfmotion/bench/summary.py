@@ -28,6 +28,7 @@ from selfmotion.core.output import write_json, write_text
 
 __all__ = [
     "aggregate",
+    "orientation_markdown",
     "pairwise",
     "summarize_runs",
     "summary_markdown",
@@ -93,6 +94,11 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         out[f"median_{key}"] = _median([r[key] for r in rows])
     completed = [r for r in rows if r["completed"]]
     out["median_final_error_completed"] = _median([r["final_error"] for r in completed])
+    for key in ("final_orientation_error", "rms_orientation_error"):  # pose tasks, deg
+        vals = _finite([r.get(key, float("nan")) for r in rows])
+        if vals:
+            out[f"median_{key}"] = float(np.median(vals))
+            out[f"p95_{key}"] = float(np.percentile(vals, 95))
     out.update(torque_and_cost(rows))
     return out
 
@@ -160,6 +166,27 @@ def torque_markdown(cs: dict[str, Any]) -> list[str]:
     return lines
 
 
+def orientation_markdown(cs: dict[str, Any]) -> list[str]:
+    """The orientation-error table of the runs on a pose task (none without any)."""
+    named = [(n, a) for n, a in cs.items() if "median_final_orientation_error" in a]
+    if not named:
+        return []
+    lines = [
+        "",
+        "Orientation error on the pose task (|log3(R_d R^T)|, deg; median / p95 over runs):",
+        "",
+        "| controller | RMS orientation err (deg) | final orientation err (deg) |",
+        "|---|---|---|",
+    ]
+    for name, a in named:
+        lines.append(
+            f"| {name} | {_f(a['median_rms_orientation_error'])} / "
+            f"{_f(a['p95_rms_orientation_error'])} | {_f(a['median_final_orientation_error'])} / "
+            f"{_f(a['p95_final_orientation_error'])} |"
+        )
+    return lines
+
+
 def summary_markdown(summary: dict[str, Any], header: str) -> str:
     """The summary as Markdown tables (one overall, one success rate per family)."""
     cs = summary["controllers"]
@@ -183,6 +210,7 @@ def summary_markdown(summary: dict[str, Any], header: str) -> str:
             f"| {_f(a['median_step_us_median'])} / {_f(a['median_step_us_p95'])} |"
         )
     lines += torque_markdown(cs)
+    lines += orientation_markdown(cs)
     fams = summary["families"]
     lines += ["", "Success rate by scenario family:", ""]
     lines.append("| controller | " + " | ".join(fams) + " |")
@@ -220,6 +248,8 @@ def write_summary(summary: dict[str, Any], meta: dict[str, Any], out: Path) -> l
         f"Success = completed, every joint inside its limits, every beta_i > 0, "
         f"final |e| < {meta['tolerance']} m"
         + (", no contact" if meta.get("family") == "obstacle" else "")
+        + (f", final orientation error < {meta['orientation_tolerance']:g} deg on a pose task"
+           if meta.get("task") == "pose" else "")
         + ". Medians over runs. "
         f"Wall time {meta['wall_time_s']:.0f} s on {meta['workers']} worker(s)."
     )

@@ -13,13 +13,14 @@ from typing import TYPE_CHECKING, Any
 
 from selfmotion.bench.choices import ENGINES, LOOPS, MODES
 from selfmotion.commands.common import add_force_argument, check_engine_flags, open_run
-from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.extras import check_robot_extra
 from selfmotion.core.interrupts import deferred_sigint
 from selfmotion.core.manifest import MANIFEST, read_manifest
 from selfmotion.core.validation import (
     DT,
+    ORIENTATION_TOLERANCE,
     SCENARIOS,
     SEED,
     T_FINAL,
@@ -29,14 +30,16 @@ from selfmotion.core.validation import (
     cli_number,
 )
 from selfmotion.methods.names import BUILTIN_METHODS
-from selfmotion.scenarios.families import FAMILIES, KNOWN_FAMILIES
+from selfmotion.scenarios.families import FAMILIES, KNOWN_FAMILIES, POSE_FAMILIES
 from selfmotion.sim.compile_note import announce_compile
 
 if TYPE_CHECKING:
     from selfmotion.bench.config import BenchmarkConfig
     from selfmotion.bench.runner import BenchmarkResult
 
-__all__ = ["HELP", "NAME", "add_arguments", "identity", "resumable_rows", "run"]
+__all__ = ["HELP", "NAME", "TASKS", "add_arguments", "identity", "resumable_rows", "run"]
+
+TASKS = ("position", "pose")
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."
@@ -76,6 +79,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--family", choices=KNOWN_FAMILIES,
         help="draw every scenario from one family, e.g. 'obstacle' (docs/obstacles.md); "
         "default: the cycle " + ", ".join(FAMILIES),
+    )
+    parser.add_argument(
+        "--task", choices=TASKS,
+        help="position or pose: with pose and no --family, the pose families "
+        + ", ".join(POSE_FAMILIES) + " (docs/tasks.md); default: what the family defines",
+    )
+    parser.add_argument(
+        "--orientation-tolerance", type=cli_number(ORIENTATION_TOLERANCE),
+        default=DEFAULT_ORIENTATION_TOLERANCE,
+        help=f"final orientation error for success on a pose task, deg "
+        f"({DEFAULT_ORIENTATION_TOLERANCE:g})",
     )
     parser.add_argument(
         "--t-final", type=cli_number(T_FINAL), default=4.0, help="horizon per scenario, s (4)"
@@ -119,6 +133,8 @@ def identity(config: BenchmarkConfig) -> dict[str, Any]:
         "controllers": list(config.controller_names()),
         "mode": config.mode,
         "tolerance": config.tolerance,
+        **({} if config.orientation_tolerance == DEFAULT_ORIENTATION_TOLERANCE
+           else {"orientation_tolerance": config.orientation_tolerance}),
         "generator": asdict(config.generator),
         "loop": config.loop,
     }
@@ -168,6 +184,20 @@ def resumable_rows(
     return done
 
 
+def _families(family: str | None, task: str | None) -> tuple[str, ...]:
+    """The scenario families of --family and --task (a family defines its task)."""
+    if family is None:
+        return POSE_FAMILIES if task == "pose" else FAMILIES
+    is_pose = family in POSE_FAMILIES
+    if task is not None and (task == "pose") != is_pose:
+        kinds = ", ".join(POSE_FAMILIES) if task == "pose" else "a position family"
+        raise SelfmotionError(
+            f"--family {family} is a {'pose' if is_pose else 'position'} family; "
+            f"--task {task} needs {kinds}"
+        )
+    return (family,)
+
+
 def run(args: argparse.Namespace) -> int:
     """Ctrl-C (exit 130) keeps every finished run: runs.partial.csv gets each
     row as its run finishes, and the table, summary and plots of the finished
@@ -194,10 +224,11 @@ def run(args: argparse.Namespace) -> int:
         mode=args.mode,
         workers=args.workers,
         tolerance=args.tolerance,
+        orientation_tolerance=args.orientation_tolerance,
         generator=GeneratorSettings(
             t_final=args.t_final,
             dt=args.dt,
-            families=(args.family,) if args.family else FAMILIES,
+            families=_families(args.family, args.task),
             obstacle=ObstacleSettings(tolerance=args.tolerance),
         ),
         loop=args.loop,
@@ -284,6 +315,8 @@ def _write(
         "t_final": args.t_final,
         "dt": args.dt,
         "tolerance": args.tolerance,
+        **({"task": "pose", "orientation_tolerance": args.orientation_tolerance}
+           if args.task == "pose" or args.family in POSE_FAMILIES else {}),
         "engine": result.engine,
         "address": args.address,
         "workers": result.workers,

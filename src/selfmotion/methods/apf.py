@@ -152,7 +152,8 @@ class ApfResolver:
         s = self.settings
         pw = weighted_pinv(inp.kin.jacobian, w)
         g = subtask_input(y, js, pw.projector, s.ks, s.projection)
-        qd_ref = pw.pinv @ (inp.xd_d + task_gain(self._alpha, inp.e.size) * inp.e) + pw.projector @ g
+        v = inp.xd_d + task_gain(self._alpha, inp.e.size) * inp.e
+        qd_ref = pw.pinv @ v + pw.projector @ g
         return _ApfTerms(pinv=pw, g=g, qd_ref=qd_ref)
 
     def resolve(self, inp: ResolverInput) -> Resolution:
@@ -180,7 +181,9 @@ class ApfResolver:
             np.ascontiguousarray(inp.kin.axes, dtype=float),
             beta,
             grad,
-            np.ascontiguousarray(inp.xd_d + task_gain(self._alpha, inp.e.size) * inp.e, dtype=float),
+            np.ascontiguousarray(
+                inp.xd_d + task_gain(self._alpha, inp.e.size) * inp.e, dtype=float
+            ),
             float(inp.dt),
             qd_ref,
             w,

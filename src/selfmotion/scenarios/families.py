@@ -7,11 +7,14 @@ Pinocchio and numba).
 
 from __future__ import annotations
 
-__all__ = ["FAMILIES", "KNOWN_FAMILIES", "OBSTACLE"]
+__all__ = ["FAMILIES", "KNOWN_FAMILIES", "OBSTACLE", "POSE_FAMILIES"]
 
 OBSTACLE = "obstacle"
 FAMILIES = ("figure8", "line", "toward_limit", "near_singular", "large_error")
 # Families one may ask for: the default cycle above plus the obstacle family
 # (selfmotion.bench.obstacle_family), which is not in the cycle so the default
 # benchmark does not change.
-KNOWN_FAMILIES = (*FAMILIES, OBSTACLE)
+# The pose families (selfmotion.scenarios.pose_families, docs/tasks.md): the pose
+# task, drawn with `--task pose`; not in the cycle either.
+POSE_FAMILIES = ("pose_hold", "pose_path")
+KNOWN_FAMILIES = (*FAMILIES, OBSTACLE, *POSE_FAMILIES)

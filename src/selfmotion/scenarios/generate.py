@@ -20,6 +20,11 @@ scenarios are asked for. Families, in turn (i mod 5):
   x(q0) (``large_error_range``), the regime of the paper's Section 5 scenario
   (0.458 m): the initial transient is fast and drives joints hard.
 
+The pose families ``pose_hold`` and ``pose_path``
+(selfmotion.scenarios.pose_families: targets that are the FK of in-limit
+configurations, the pose task) are not in the default cycle either: ask for
+them with ``families=POSE_FAMILIES`` (``selfmotion benchmark --task pose``).
+
 ``obstacle`` (selfmotion.bench.obstacle_family) is not in the default cycle: ask
 for it with ``families=("obstacle",)`` (``selfmotion benchmark --family
 obstacle``); it adds one obstacle near the elbow or wrist path and certifies
@@ -50,17 +55,20 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.robot.model import RobotModel
-from selfmotion.scenarios.families import FAMILIES, KNOWN_FAMILIES, OBSTACLE
+from selfmotion.scenarios.families import FAMILIES, KNOWN_FAMILIES, OBSTACLE, POSE_FAMILIES
 from selfmotion.scenarios.line import StraightLine
 from selfmotion.scenarios.paper import Scenario
+from selfmotion.scenarios.pose_families import draw_pose
 from selfmotion.scenarios.reach import check_reachable, reach_bound
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
 from selfmotion.subtasks.manipulability import manipulability
+from selfmotion.tasks.pose import PoseTask
 
 __all__ = [
     "FAMILIES",
     "KNOWN_FAMILIES",
     "OBSTACLE",
+    "POSE_FAMILIES",
     "GeneratorSettings",
     "ObstacleSettings",
     "generate_scenario",
@@ -269,6 +277,19 @@ def generate_scenario(
             "the obstacle family is drawn by selfmotion.bench.scenarios.benchmark_scenario"
         )
     rng = np.random.default_rng([seed, index])
+    if family in POSE_FAMILIES:
+        q_c = _inner_configuration(robot, rng, s.inner)
+        q0, pose = draw_pose(robot, family, rng, q_c, float(rng.uniform(*s.period)), s.inner)
+        return Scenario(
+            name=f"{robot.name}-{index:04d}-{family}",
+            robot=robot,
+            trajectory=pose,
+            q0=q0,
+            qd0=np.zeros(robot.n),
+            t_final=s.t_final,
+            dt=s.dt,
+            task=PoseTask("pose"),
+        ).validated()
     for _ in range(_MAX_TRIES):
         q0, traj = _draw(robot, family, rng, s)
         try:

@@ -118,9 +118,13 @@ class AxisRotation:
     def __post_init__(self) -> None:
         a = np.asarray(self.axis, dtype=float)
         if a.shape != (3,) or not np.all(np.isfinite(a)) or float(np.linalg.norm(a)) < 1e-9:
-            raise SelfmotionError(f"orientation axis must be 3 finite numbers, not all 0: {self.axis!r}")
+            raise SelfmotionError(
+                f"orientation axis must be 3 finite numbers, not all 0, got {self.axis!r}"
+            )
         if not math.isfinite(self.rate):
-            raise SelfmotionError(f"orientation rate must be a finite number (rad/s), got {self.rate!r}")
+            raise SelfmotionError(
+                f"orientation rate must be a finite number (rad/s), got {self.rate!r}"
+            )
         object.__setattr__(self, "_r0", _unit(self.start, "orientation start"))
         object.__setattr__(self, "_a", a / np.linalg.norm(a))
 
