@@ -27,6 +27,7 @@ import numpy as np
 from selfmotion.control.dispatch import make_spec
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.robot.chain import SerialChain
+from selfmotion.tasks.compiled import pack_task
 
 if TYPE_CHECKING:
     from selfmotion.control.torque import TaskSpaceController
@@ -51,6 +52,7 @@ __all__ = [
     "I_NBLOCKS",
     "I_P_LEN",
     "I_P_OFF",
+    "I_TASK",
     "PackedController",
     "PackedPlant",
     "chain_size",
@@ -79,6 +81,7 @@ I_FRICTION = 11  # viscous (n) then Coulomb (n) in fp
 I_ALPHA = 12
 I_GAIN = 13
 I_BOUNDS = 14  # block bounds in fp
+I_TASK = 15  # a pose task's block in fp (tasks.compiled.pack_task); 0: the paper's task
 HEADER = 16
 
 BLOCK_JOINT_LIMITS = 0
@@ -184,10 +187,6 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
     from selfmotion.subtasks.manipulability import ManipulabilitySubtask
     from selfmotion.subtasks.obstacles import ObstacleSubtask, SelfCollisionSubtask
 
-    task = getattr(controller, "task", None)
-    if task is not None and not task.is_position:
-        # the compiled step's sense stage forms the paper's position task only
-        return f"the {task.kind} task has no compiled form yet (it runs on the Python loop)"
     resolver = controller.resolver
     spec_fn = getattr(resolver, "kernel_spec", None)
     if spec_fn is None:
@@ -234,6 +233,10 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
     if alpha_setting is None:
         return f"the resolver {resolver.name!r} has no task gain alpha in its settings"
     alpha = np.broadcast_to(np.asarray(alpha_setting, dtype=np.float64), (3,))
+    task = getattr(controller, "task", None)
+    pose = task is not None and not task.is_position
+    if pose and task.size not in (3, 6) and not np.all(alpha == alpha[0]):
+        return "a masked pose task needs one alpha, not one per axis"
     pieces: list[np.ndarray] = []
     offsets: dict[int, int] = {}
     cursor = 0
@@ -244,6 +247,7 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
         (I_GAIN, np.asarray(controller.gain, dtype=float)),
         (I_BOUNDS, np.concatenate(bounds) if bounds else np.zeros(0)),
         (I_P_OFF, np.asarray(spec.params, dtype=float).ravel()),
+        (I_TASK, pack_task(task) if pose else np.zeros(0)),
     ):
         offsets[key] = cursor
         pieces.append(np.ascontiguousarray(arr, dtype=float).ravel())
@@ -271,6 +275,7 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
     for key in (I_CHAIN, I_FRICTION, I_ALPHA, I_GAIN, I_BOUNDS):
         ip[key] = offsets[key]
     ip[I_EE_JOINT] = ee_joint
+    ip[I_TASK] = offsets[I_TASK] if pose else 0
     ip[HEADER : HEADER + len(kinds)] = kinds
     ip[HEADER + len(kinds) :] = block_off
     return PackedController(

@@ -20,6 +20,13 @@ float64 arrays of shapes (n,), (n,), (3,), (3,); a non-finite input gives
 status INVALID_STATE and a zero command, a command that comes out non-finite
 (an input far out of range) status NON_FINITE and a zero command. See
 docs/realtime.md.
+
+With ``task="pose"`` (or "orientation", or a PoseTask with weights and a
+frame: selfmotion.tasks.pose, docs/tasks.md) the step tracks the pose:
+``step(t, q, qd, x_d, xd_d)`` takes x_d = (x, y, z, qw, qx, qy, qz) or a 4 x 4
+homogeneous matrix and xd_d = (vx, vy, vz, wx, wy, wz) (m/s, rad/s, world
+axes); a non-unit quaternion, a NaN or an orientation error within 0.57 deg
+of 180 gives status INVALID_STATE and a zero command.
 """
 
 from __future__ import annotations
@@ -36,13 +43,16 @@ from selfmotion.control.realtime_step import (
     buffer_layout,
     realtime_step,
 )
-from selfmotion.control.step import output_size, output_views
+from selfmotion.control.step import frames_offset, output_size, output_views
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.status import MESSAGES, Status
 from selfmotion.core.validation import DT, GAIN, FloatArray, as_vector, check_entries
 from selfmotion.core.workspace import workspace
 from selfmotion.methods.options import ControllerOptions
+from selfmotion.robot.chain_kinematics import chain_workspace_size
 from selfmotion.scenarios.paper import Scenario
+from selfmotion.tasks.pose import PoseTask, pose_vector
+from selfmotion.tasks.so3 import matrix_to_quaternion
 
 __all__ = ["RealtimeController", "RealtimeMode"]
 
@@ -71,8 +81,8 @@ class RealtimeController:
         dt: float | None = None,
         gain: FloatArray | float | None = None,
         options: ControllerOptions | None = None,
+        task: str | PoseTask | None = None,
     ) -> None:
-
         if mode not in ("dynamic", "kinematic"):
             raise SelfmotionError(f"unknown mode {mode!r}: use 'dynamic' or 'kinematic'")
         if not isinstance(scenario, Scenario):
@@ -80,6 +90,10 @@ class RealtimeController:
         scenario.validated()
         self.dt = DT.check(scenario.dt if dt is None else dt, "dt")
         self.controller = build_controller(scenario, method, options)
+        if task is not None:
+            self.controller.task = task if isinstance(task, PoseTask) else _task(task)
+        self.task: PoseTask = self.controller.task
+        self._pose = not self.task.is_position
         if gain is not None:
             n = scenario.robot.n
             if np.ndim(gain) == 0:
@@ -97,7 +111,7 @@ class RealtimeController:
         self._dynamic = mode == "dynamic"
         # fp, the memory, the scratch, the output vector and dt in one buffer
         # (control.step.buffer_layout); the attributes are views of it.
-        ws_size = workspace(packed.n, packed.n_beta).size
+        ws_size = workspace(packed.n, packed.n_beta, 6 if self._pose else 3).size
         out_size = output_size(packed.n, packed.n_beta)
         self._buf, self._ip_buf = buffer_layout(
             packed.fp, packed.ip, packed.memory_size, ws_size, out_size, self.dt, self._dynamic
@@ -115,6 +129,11 @@ class RealtimeController:
         # views of the output buffer the compiled step writes.
         views = output_views(self._out, packed.n, packed.n_beta)
         self.tau, self.qd_ref, self.w, self.e_n, self.x, self.e, self.beta = views
+        self.e_rot: np.ndarray | None = None
+        """A pose task's last orientation error log3(R_d R^T) (rad, world axes)."""
+        if self._pose:
+            o = frames_offset(packed.n, packed.n_beta) + chain_workspace_size(packed.n)
+            self.e_rot = self._ws[o + 6 * packed.n + 12 : o + 6 * packed.n + 15]
         self._result = self.tau if self._dynamic else self.qd_ref
         self._code = int(Status.OK)
         self._warm_up(scenario)
@@ -128,6 +147,11 @@ class RealtimeController:
         """
         x_d, xd_d = scenario.trajectory(0.0)
         q = np.ascontiguousarray(scenario.q0, dtype=float)
+        if self._pose and not scenario.task.has_orientation:  # the pose at q0, held
+            kin = scenario.robot.kinematics(q)
+            assert kin.rotation is not None
+            x_d = np.concatenate([kin.x, matrix_to_quaternion(kin.rotation)])
+            xd_d = np.zeros(6)
         self.step(0.0, q, np.zeros(self.n), np.asarray(x_d, float), np.asarray(xd_d, float))
         self._step_fn.disable_compile()
         self.reset()
@@ -151,7 +175,15 @@ class RealtimeController:
 
         t (s) is the step's time (the methods here do not use it beyond the
         task); x_d, xd_d the desired position (m) and velocity (m/s).
+
+        On a pose task (``task="pose"``): x_d the desired pose, either
+        (x, y, z, qw, qx, qy, qz) -- m, then a unit quaternion in (w, x, y, z)
+        order, scalar first, as MuJoCo, mink and Pinocchio's Quaternion(w, x,
+        y, z) constructor take it -- or a 4 x 4 homogeneous matrix; xd_d the
+        desired twist (vx, vy, vz, wx, wy, wz), m/s and rad/s in world axes.
         """
+        if self._pose and np.ndim(x_d) == 2:
+            x_d = pose_vector(x_d)
         try:
             code = self._step_fn(self._buf, self._ip_buf, q, qd, x_d, xd_d)
         except (TypeError, ValueError) as exc:
@@ -161,8 +193,9 @@ class RealtimeController:
                 f"step needs C-contiguous float64 arrays for q, qd, x_d and xd_d: {exc}"
             ) from None
         if code == WRONG_SHAPE:
+            sizes = "7 (or a 4 x 4 matrix) and 6" if self._pose else "3"
             raise SelfmotionError(
-                f"step needs q, qd of length {self.n} and x_d, xd_d of length 3; got "
+                f"step needs q, qd of length {self.n} and x_d, xd_d of length {sizes}; got "
                 f"{np.shape(q)}, {np.shape(qd)}, {np.shape(x_d)}, {np.shape(xd_d)}"
             )
         self._code = code
@@ -180,7 +213,18 @@ class RealtimeController:
         if status is Status.OK:
             return ""
         if status is Status.INVALID_STATE:
+            if self._pose:
+                return (
+                    "an input was not finite, the quaternion not unit, the orientation error "
+                    "within 0.57 deg of 180, or the state outside what the method accepts"
+                )
             return "an input was not finite, or the state is outside what the method accepts"
         if status is Status.NON_FINITE:
             return "the command came out non-finite (an input far out of range?); it was zeroed"
         return MESSAGES.get(status, status.reason)
+
+
+def _task(kind: str) -> PoseTask:
+    if kind not in ("position", "orientation", "pose"):
+        raise SelfmotionError(f"unknown task {kind!r}: use 'position', 'orientation' or 'pose'")
+    return PoseTask(kind)  # type: ignore[arg-type]

@@ -24,9 +24,11 @@ from selfmotion.control.step import (
     control_step,
     resolver_call,
     sense_stage,
+    step_views,
     unpack_chain,
 )
 from selfmotion.core import status as S
+from selfmotion.tasks.compiled import pose_task_into, task_region_size
 
 __all__ = [
     "BUFFER_FIELDS",
@@ -151,7 +153,9 @@ def realtime_sense(
     else OK with x, e, v, beta and the frames in the buffer."""
     literally(gspec)
     n = ip[P.I_N]
-    if q.size != n or qd.size != n or x_d.size != 3 or xd_d.size != 3:
+    pose = ip[P.I_TASK] != 0  # x_d = (p, quaternion) (7,), xd_d = (v, w) (6,)
+    if q.size != n or qd.size != n or x_d.size != (7 if pose else 3) \
+            or xd_d.size != (6 if pose else 3):  # fmt: skip
         return WRONG_SHAPE
     fp, _mem, ws, out, _dt, _dynamic = buffer_views(buf, ip)
     if not inputs_finite(q, qd, x_d, xd_d, n):
@@ -160,6 +164,17 @@ def realtime_sense(
         return S.INVALID_STATE
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
     sense_stage(gspec, chain, fp, ip, ws, out, q, x_d, xd_d)
+    if pose:  # the task rows after the subtasks, which use the same scratch
+        nb = ip[P.I_NB]
+        jac, axes, _g, _r, _dd, _y, _v, cws, rest = step_views(ws, n, nb)
+        x = out[4 * n : 4 * n + 3]
+        a = ip[P.I_ALPHA]
+        code = pose_task_into(fp, ip[P.I_TASK], fp[a : a + 3], chain, cws, x, jac, axes, x_d,
+                              xd_d, rest[0 : task_region_size(n)])  # fmt: skip
+        if code != S.OK:
+            for i in range(out.size):
+                out[i] = 0.0
+            return code
     return S.OK
 
 

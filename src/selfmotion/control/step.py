@@ -30,6 +30,7 @@ from selfmotion.robot import chain_dynamics as cd
 from selfmotion.robot import chain_kinematics as ck
 from selfmotion.subtasks import joint_limits as jl
 from selfmotion.subtasks.manipulability import manipulability_into
+from selfmotion.tasks import compiled as tc
 
 __all__ = [
     "act_stage",
@@ -273,7 +274,9 @@ def act_stage(
     n = ip[P.I_N]
     nb = ip[P.I_NB]
     tau, qd_cmd, _w, e_n, _x, e, _beta = output_views(out, n, nb)
-    jac, _axes, _grad, qd_ref, qdd_ref, y_phi, _v, cws, _rest = step_views(ws, n, nb)
+    jac, _axes, _grad, qd_ref, qdd_ref, y_phi, _v, cws, rest = step_views(ws, n, nb)
+    if ip[P.I_TASK] != 0:  # a pose task: its rows J_t, e_t in (41) (tasks.compiled)
+        jac, _v, e, rest = tc.task_operands(fp, ip[P.I_TASK], rest, n)
     ok = code == S.OK
     if not ok:
         for i in range(n):
@@ -317,6 +320,8 @@ def resolver_call(
     nb = ip[P.I_NB]
     _tau, _qd_cmd, w, e_n, _x, _e, beta = output_views(out, n, nb)
     jac, axes, grad, qd_ref, _qdd_ref, _y_phi, v, _cws, rest = step_views(ws, n, nb)
+    if ip[P.I_TASK] != 0:  # a pose task: the resolver sees its rows J_t, v_t
+        jac, v, _e, rest = tc.task_operands(fp, ip[P.I_TASK], rest, n)
     p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
     return resolve_stage(
         spec, kernel, p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
@@ -380,19 +385,3 @@ def observe_stage(
         e[r] = x_d[r] - x[r]
     subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, cws[ck.chain_workspace_size(n) :],
                    cws)  # fmt: skip
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-

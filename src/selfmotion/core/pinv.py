@@ -295,8 +295,11 @@ def null_apply_at(
     """out = N x = x - J_w+ (J x), or N^T x = x - J^T (J_w+^T x) if transpose, with N = I -
     J_w+ J (6) never formed: 4 m n products instead of the n^2 (m + 1) of forming N and
     applying it. For the position task, m = 3: J (3, n), J_w+ (n, 3) row-major at
-    pinv[po:]; out may be x (same offset)."""
+    pinv[po:]; out may be x (same offset). Other m <= 6 (a pose task): _null_apply6_at."""
     n = jac.shape[1]
+    if jac.shape[0] != 3:
+        _null_apply6_at(jac, pinv, po, x, xo, out, oo, transpose)
+        return
     u0 = 0.0
     u1 = 0.0
     u2 = 0.0
@@ -318,6 +321,34 @@ def null_apply_at(
             out[oo + j] = x[xo + j] - (
                 pinv[po + j * 3] * u0 + pinv[po + j * 3 + 1] * u1 + pinv[po + j * 3 + 2] * u2
             )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _v6(u: tuple[float, float, float, float, float, float], i: int) -> float:
+    return u[0] if i == 0 else u[1] if i == 1 else u[2] if i == 2 else u[3] if i == 3 \
+        else u[4] if i == 4 else u[5]  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def _null_apply6_at(
+    jac: np.ndarray, pinv: np.ndarray, po: int, x: np.ndarray, xo: int, out: np.ndarray, oo: int,
+    transpose: bool,
+) -> None:  # fmt: skip
+    """:func:`null_apply_at` for J of m <= 6 rows, J_w+ (n, m) row-major at pinv[po:]: the
+    m intermediate products in scalars (no scratch, no allocation), so out may be x."""
+    m, n = jac.shape
+    t = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for i in range(m):
+        s = 0.0
+        for j in range(n):
+            s += (pinv[po + j * m + i] if transpose else jac[i, j]) * x[xo + j]
+        t = (s if i == 0 else t[0], s if i == 1 else t[1], s if i == 2 else t[2],
+             s if i == 3 else t[3], s if i == 4 else t[4], s if i == 5 else t[5])  # fmt: skip
+    for j in range(n):
+        acc = 0.0
+        for i in range(m):
+            acc += (jac[i, j] if transpose else pinv[po + j * m + i]) * _v6(t, i)
+        out[oo + j] = x[xo + j] - acc
 
 
 @njit(cache=True, error_model="numpy")

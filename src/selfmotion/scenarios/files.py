@@ -3,7 +3,8 @@
 The format, every table and key with its unit and allowed range, is
 described once in docs/usage.md, "Scenario files"; the tables are
 ``[robot]``, ``[start]``, ``[trajectory]`` (lissajous or line), the optional
-``[gains]`` and ``[scene]`` (``[[scene.obstacles]]``), and the top-level keys
+``[gains]``, ``[scene]`` (``[[scene.obstacles]]``), ``[task]`` and
+``[orientation]`` (a pose task: selfmotion.scenarios.orientation_file), and the top-level keys
 ``name``, ``t_final``, ``dt``, ``plant_substeps``.
 
 Checks: unknown keys and tables (with the allowed ones listed), wrong types
@@ -42,6 +43,13 @@ from selfmotion.geometry.scene import KINDS, Obstacle, Scene
 from selfmotion.robot.catalogue import builtin_names, is_builtin, load_arm
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.line import StraightLine
+from selfmotion.scenarios.orientation import PoseTrajectory
+from selfmotion.scenarios.orientation_file import (
+    ORIENTATION_KEYS,
+    TASK_KEYS,
+    read_orientation,
+    read_task,
+)
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.scenarios.reach import check_reachable
 from selfmotion.scenarios.trajectory import Lissajous, Trajectory
@@ -50,6 +58,7 @@ __all__ = ["load_scenario"]
 
 _TOP = {
     "name", "t_final", "dt", "plant_substeps", "robot", "start", "trajectory", "gains", "scene",
+    "task", "orientation",
 }  # fmt: skip
 _ROBOT = {"name", "urdf", "ee_frame"}
 _START = {"q0", "q0_deg", "qd0"}
@@ -308,6 +317,8 @@ def load_scenario(path: str | Path) -> Scenario:
     traj_r = top.sub("trajectory", _LISSAJOUS | _LINE)
     gains_r = top.sub("gains", _GAINS, required=False)
     scene_r = top.sub("scene", _SCENE, required=False)
+    task_r = top.sub("task", TASK_KEYS, required=False)
+    orient_r = top.sub("orientation", ORIENTATION_KEYS, required=False)
     assert robot_r is not None and start_r is not None and traj_r is not None
     t_final = top.number("t_final", bound=T_FINAL)
     dt = top.number("dt", 1e-3, bound=DT)
@@ -316,11 +327,14 @@ def load_scenario(path: str | Path) -> Scenario:
     substeps = top.number("plant_substeps", 1.0, bound=SUBSTEPS)
     robot = _robot(robot_r, p)
     q0, qd0 = _start(start_r, robot)
-    trajectory = _trajectory(traj_r)
+    trajectory: Trajectory = _trajectory(traj_r)
     try:
         check_reachable(robot, trajectory, t_final)
     except SelfmotionError as exc:
         raise top.error(str(exc)) from None
+    task = read_task(task_r, orient_r is not None, top.error)
+    if orient_r is not None:
+        trajectory = PoseTrajectory(trajectory, read_orientation(orient_r))
     alpha: tuple[float, float, float] = (2.0, 2.0, 2.0)
     ks, k_gain, z = 5.0, 40.0, PAPER_Z.copy()
     if gains_r is not None:
@@ -349,6 +363,7 @@ def load_scenario(path: str | Path) -> Scenario:
         z=z,
         plant_substeps=int(substeps),
         scene=scene,
+        task=task,
     )
     try:
         return scenario.validated()

@@ -69,6 +69,11 @@ def prepare(
 
     if type(controller) is not TaskSpaceController:
         return f"the controller is a {type(controller).__name__}, not a TaskSpaceController"
+    if not controller.task.is_position:
+        return (
+            f"the {controller.task.kind} task has no compiled loop yet: it runs on the Python "
+            "loop (its compiled step is the real-time step's, docs/tasks.md)"
+        )
     packed = pack_controller(controller)
     if isinstance(packed, str):
         return packed

@@ -1,0 +1,97 @@
+"""Every velocity-level method on a short pose scenario of the WAM: the orientation
+and position errors fall below the pose task's success tolerances; lookahead
+refuses the pose task in one line; a pose scenario file loads and runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from selfmotion.bench.single_run import run_single
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.methods import registry
+from selfmotion.robot.wam import wam7
+from selfmotion.scenarios.files import load_scenario
+from selfmotion.scenarios.generate import POSE_FAMILIES, GeneratorSettings, generate_scenario
+from selfmotion.scenarios.paper import Scenario
+from selfmotion.sim.run import run_scenario
+from selfmotion.tasks.so3 import angle_between, quaternion_to_matrix
+
+METHODS = [m for m in registry.names() if m != "lookahead"]
+
+
+@pytest.fixture(scope="module")
+def pose_scenario() -> Scenario:
+    """pose_hold scenario 2 of seed 0: a 15 deg, 7.5 cm step of the pose, 2.5 s."""
+    s = GeneratorSettings(families=POSE_FAMILIES, t_final=2.5)
+    scenario = generate_scenario(wam7(), 0, 2, s)
+    assert scenario.name.endswith("pose_hold")
+    return scenario
+
+
+def test_the_pose_scenario_starts_with_an_orientation_error(pose_scenario: Scenario) -> None:
+    x_d, _ = pose_scenario.trajectory(0.0)
+    kin = pose_scenario.robot.kinematics(pose_scenario.q0)
+    assert kin.rotation is not None
+    start = np.degrees(angle_between(kin.rotation, quaternion_to_matrix(x_d[3:])))
+    assert start > 10.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", METHODS)
+def test_every_method_converges_on_a_pose_task(pose_scenario: Scenario, method: str) -> None:
+    m = run_single(pose_scenario, method, "dynamic", tolerance=0.01, loop="auto")
+    assert m.completed and m.within_limits, m
+    assert m.final_orientation_error < 1.0, m.final_orientation_error  # deg
+    assert m.final_error < 0.01, m.final_error  # m
+    assert m.success
+    # the log's orientation error is the world-frame log3 the task formed
+    assert m.rms_orientation_error > m.final_orientation_error
+
+
+def test_lookahead_refuses_a_pose_task_in_one_line(pose_scenario: Scenario) -> None:
+    with pytest.raises(SelfmotionError, match="position task only") as info:
+        run_scenario(pose_scenario, "lookahead")
+    assert "\n" not in str(info.value)
+
+
+def test_a_pose_task_has_no_compiled_loop_yet(pose_scenario: Scenario) -> None:
+    with pytest.raises(SelfmotionError, match="pose task has no compiled form"):
+        run_scenario(pose_scenario.with_(t_final=0.01), "wln", engine="compiled")
+
+
+POSE_TOML = """\
+t_final = 0.5
+[robot]
+name = "wam"
+[start]
+q0 = [0.0, 0.6, 0.0, 1.6, 0.0, 0.5, 0.0]
+[trajectory]
+type = "line"
+start = [0.55, 0.0, 0.45]
+end = [0.55, 0.05, 0.45]
+period = 4.0
+[task]
+kind = "pose"
+frame = "ee"
+weights = [1, 1, 1, 1, 1, 0]
+[orientation]
+type = "slerp"
+start_rpy = [0.0, 1.57, 0.0]
+end_rpy = [0.0, 1.57, 0.3]
+duration = 2.0
+"""
+
+
+def test_a_pose_scenario_file_loads_and_runs(tmp_path: Path) -> None:
+    path = tmp_path / "pose.toml"
+    path.write_text(POSE_TOML)
+    scenario = load_scenario(path)
+    assert scenario.task.kind == "pose" and scenario.task.size == 5
+    x_d, xd_d = scenario.trajectory(1.0)
+    assert x_d.shape == (7,) and xd_d.shape == (6,)
+    result = run_scenario(scenario, "wln", mode="kinematic")
+    assert result.status == "completed"
+    assert result.log.e_rot is not None and np.all(np.isfinite(result.log.e_rot))
