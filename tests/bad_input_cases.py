@@ -56,7 +56,8 @@ FILES: dict[str, str | bytes] = {
     "z_text.json": '{"best_z": "fast"}',
     "z_syntax.json": "[1, 2,",
     "binary.json": bytes(range(128, 256)),
-    "quat_norm.toml": _toml(extra='[orientation]\ntype = "constant"\nquaternion = [2.0, 0, 0, 0]\n'),
+    "quat_norm.toml": _toml(extra='[orientation]\ntype = "constant"\n'
+                            'quaternion = [2.0, 0, 0, 0]\n'),
     "orient_key.toml": _toml(extra='[orientation]\ntype = "constant"\nangle = 1.0\n'),
     "orient_deg.toml": _toml(extra='[orientation]\ntype = "constant"\nrpy = [0, 90, 0]\n'),
     "orient_type.toml": _toml(extra='[orientation]\ntype = "spin"\n'),
@@ -188,6 +189,8 @@ CASES: tuple[Case, ...] = (
     _c("unknown task", "benchmark --task twist", "--task"),
     _c("pose task on a position family", "benchmark --task pose --family figure8",
        "--family figure8"),
+    _c("lookahead on a pose task", "benchmark --task pose --controllers lookahead",
+       "--controllers lookahead"),
     _c("unknown robot", "benchmark --robot ur5", "--robot"),
     _c("missing URDF", "benchmark --robot {tmp}/arm.urdf", "arm.urdf"),
     _c("URDF that is not one", "benchmark --robot {tmp}/garbage.urdf", "garbage.urdf"),

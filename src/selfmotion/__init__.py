@@ -32,20 +32,32 @@ if TYPE_CHECKING:
     from selfmotion.robot.catalogue import load_arm
     from selfmotion.scenarios.files import load_scenario
     from selfmotion.scenarios.generate import GeneratorSettings, generate_scenario
+    from selfmotion.scenarios.orientation import (
+        AxisRotation,
+        ConstantOrientation,
+        PoseTrajectory,
+        SlerpOrientation,
+    )
     from selfmotion.scenarios.paper import Scenario, paper_scenario
     from selfmotion.sim.log import RunLog
     from selfmotion.sim.loop import RunResult
     from selfmotion.sim.run import run_scenario
+    from selfmotion.tasks.pose import PoseTask
 
 __version__ = "0.1.0"
 
 _PUBLIC: dict[str, tuple[str, str]] = {
+    "AxisRotation": ("selfmotion.scenarios.orientation", "AxisRotation"),
+    "ConstantOrientation": ("selfmotion.scenarios.orientation", "ConstantOrientation"),
     "ControllerOptions": ("selfmotion.methods.options", "ControllerOptions"),
     "GeneratorSettings": ("selfmotion.scenarios.generate", "GeneratorSettings"),
+    "PoseTask": ("selfmotion.tasks.pose", "PoseTask"),
+    "PoseTrajectory": ("selfmotion.scenarios.orientation", "PoseTrajectory"),
     "RealtimeController": ("selfmotion.control.realtime", "RealtimeController"),
     "RunLog": ("selfmotion.sim.log", "RunLog"),
     "RunResult": ("selfmotion.sim.loop", "RunResult"),
     "Scenario": ("selfmotion.scenarios.paper", "Scenario"),
+    "SlerpOrientation": ("selfmotion.scenarios.orientation", "SlerpOrientation"),
     "Status": ("selfmotion.core.status", "Status"),
     "build_controller": ("selfmotion.control.build", "build_controller"),
     "generate_scenario": ("selfmotion.scenarios.generate", "generate_scenario"),
@@ -58,13 +70,18 @@ _PUBLIC: dict[str, tuple[str, str]] = {
 }
 
 __all__ = [
+    "AxisRotation",
+    "ConstantOrientation",
     "ControllerOptions",
     "GeneratorSettings",
+    "PoseTask",
+    "PoseTrajectory",
     "RealtimeController",
     "RunLog",
     "RunResult",
     "Scenario",
     "SelfmotionError",
+    "SlerpOrientation",
     "Status",
     "build_controller",
     "generate_scenario",

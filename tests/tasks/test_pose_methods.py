@@ -58,8 +58,17 @@ def test_lookahead_refuses_a_pose_task_in_one_line(pose_scenario: Scenario) -> N
 
 
 def test_a_pose_task_has_no_compiled_loop_yet(pose_scenario: Scenario) -> None:
-    with pytest.raises(SelfmotionError, match="pose task has no compiled form"):
-        run_scenario(pose_scenario.with_(t_final=0.01), "wln", engine="compiled")
+    from selfmotion.control.build import build_controller
+    from selfmotion.sim.loop import simulate_scenario
+    from selfmotion.sim.plant import KinematicPlant
+
+    short = pose_scenario.with_(t_final=0.01)
+    ctrl = build_controller(short, "wln")
+    with pytest.raises(SelfmotionError, match="pose task has no compiled loop yet") as info:
+        simulate_scenario(short, ctrl, KinematicPlant(7), mode="kinematic", engine="compiled")
+    assert "\n" not in str(info.value)
+    auto = simulate_scenario(short, ctrl, KinematicPlant(7), mode="kinematic")
+    assert auto.log.meta["engine"] == "python"
 
 
 POSE_TOML = """\
@@ -95,3 +104,25 @@ def test_a_pose_scenario_file_loads_and_runs(tmp_path: Path) -> None:
     result = run_scenario(scenario, "wln", mode="kinematic")
     assert result.status == "completed"
     assert result.log.e_rot is not None and np.all(np.isfinite(result.log.e_rot))
+
+
+def test_the_obstacle_subtask_works_on_a_pose_task(tmp_path: Path) -> None:
+    """The example scene with the pose held at x(q0): the APF with the obstacle
+    subtask goes round the ball keeping the orientation; WLN, which ignores it, hits it."""
+    example = Path(__file__).resolve().parents[2] / "examples" / "obstacle_scene.toml"
+    text = example.read_text().replace(
+        "[[scene.obstacles]]",
+        '[orientation]\ntype = "constant"\nquaternion = [0.070737, 0.0, 0.997495, 0.0]\n\n'
+        "[[scene.obstacles]]",
+        1,
+    )
+    path = tmp_path / "pose_scene.toml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    assert scenario.task.kind == "pose" and scenario.scene is not None
+    apf = run_scenario(scenario, "proposed", mode="kinematic")
+    assert apf.status == "completed"
+    assert apf.log.e_rot is not None
+    assert np.degrees(np.linalg.norm(apf.log.e_rot, axis=1)).max() < 0.1
+    wln = run_scenario(scenario, "wln", mode="kinematic")
+    assert wln.stop is not None and wln.stop.reason == "collision"

@@ -40,6 +40,7 @@ if TYPE_CHECKING:
 __all__ = ["HELP", "NAME", "TASKS", "add_arguments", "identity", "resumable_rows", "run"]
 
 TASKS = ("position", "pose")
+POSITION_ONLY = "lookahead"  # the one method that refuses a pose task (docs/tasks.md)
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."
@@ -215,6 +216,14 @@ def run(args: argparse.Namespace) -> int:
     from selfmotion.scenarios.generate import GeneratorSettings, ObstacleSettings
 
     controllers = controllers_for(args.controllers)
+    families = _families(args.family, args.task)
+    if any(f in POSE_FAMILIES for f in families) and POSITION_ONLY in controllers:
+        if args.controllers:  # asked for by name: say why not
+            raise SelfmotionError(
+                f"--controllers {POSITION_ONLY}: it plans the position task only; "
+                "leave it out for a pose task"
+            )
+        controllers = tuple(c for c in controllers if c != POSITION_ONLY)  # docs/tasks.md
     config = BenchmarkConfig(
         robot=args.robot,
         ee_frame=args.ee_frame,
@@ -228,7 +237,7 @@ def run(args: argparse.Namespace) -> int:
         generator=GeneratorSettings(
             t_final=args.t_final,
             dt=args.dt,
-            families=_families(args.family, args.task),
+            families=families,
             obstacle=ObstacleSettings(tolerance=args.tolerance),
         ),
         loop=args.loop,

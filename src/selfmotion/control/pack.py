@@ -235,7 +235,7 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
     alpha = np.broadcast_to(np.asarray(alpha_setting, dtype=np.float64), (3,))
     task = getattr(controller, "task", None)
     pose = task is not None and not task.is_position
-    if pose and task.size not in (3, 6) and not np.all(alpha == alpha[0]):
+    if task is not None and pose and task.size not in (3, 6) and not np.all(alpha == alpha[0]):
         return "a masked pose task needs one alpha, not one per axis"
     pieces: list[np.ndarray] = []
     offsets: dict[int, int] = {}
@@ -247,7 +247,7 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
         (I_GAIN, np.asarray(controller.gain, dtype=float)),
         (I_BOUNDS, np.concatenate(bounds) if bounds else np.zeros(0)),
         (I_P_OFF, np.asarray(spec.params, dtype=float).ravel()),
-        (I_TASK, pack_task(task) if pose else np.zeros(0)),
+        (I_TASK, pack_task(task) if task is not None and pose else np.zeros(0)),
     ):
         offsets[key] = cursor
         pieces.append(np.ascontiguousarray(arr, dtype=float).ravel())

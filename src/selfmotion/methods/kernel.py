@@ -10,10 +10,12 @@ A built-in method's velocity-level resolution is one numba kernel
 * mem: float64 (``memory_size``,), the method's memory between steps; all
   zeros after ``reset`` (a flag entry says whether a previous value exists);
 * ws: scratch (core.workspace), contents undefined on entry;
-* q, qd (n,) rad, rad/s; jac (3, n) position Jacobian, m/rad; axes (3, n)
+* q, qd (n,) rad, rad/s; jac (m, n) the task Jacobian: the position
+  Jacobian (m = 3, m/rad) for the paper's task, the kept rows of the frame
+  Jacobian for a pose task (m <= 6, selfmotion.tasks.pose); axes (3, n)
   joint axes in the world frame; beta (nb,), grad (nb, n): the subtask
-  functions and their gradients at q; v (3,) the task velocity
-  xd_d + alpha e, m/s; dt the control period, s;
+  functions and their gradients at q; v (m,) the task velocity
+  xd_d + alpha e, m/s (rad/s on orientation rows); dt the control period, s;
 * outputs: qd_ref (n,) rad/s, w (n,) the diagonal of W used (ones for an
   unweighted method), e_n (n,) the null-space velocity error (20) or zeros;
 * returns a code of core.status (OK, SINGULAR, NO_RULE, INVALID_STATE,
