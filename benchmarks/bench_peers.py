@@ -26,6 +26,15 @@ timed. Prints median and p99 (us) and each method's median as a multiple of
 the real-time proposed step.
 
     python benchmarks/bench_peers.py [--steps 5000] [--warmup 500] [--json FILE]
+                                     [--task position|pose]
+
+``--task pose``: the pose task (docs/tasks.md) instead: the states of a
+``proposed_sec51`` run on the WAM pose scenario ``pose_path`` of seed 0
+(index 1, t_final = steps x 1 ms, on the Python loop), x_d = (p, quaternion
+w-x-y-z), xd_d = (v, w); the real-time step with ``task="pose"``, the Python
+controller, pink's FrameTask and mink's with position and orientation cost 1
+and the full SE3 target. (mink's "ee" site is the MJCF's; its orientation
+target is the Pinocchio frame's quaternion as given, the same cost per solve.)
 
 Needs the peers extra: pip install 'selfmotion[peers]'.
 """
@@ -43,12 +52,21 @@ import numpy as np
 
 from selfmotion.control.build import build_controller
 from selfmotion.methods.options import ControllerOptions
-from selfmotion.scenarios.paper import paper_scenario
+from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.run import run_scenario
 
 
-def _states(steps: int) -> tuple[np.ndarray, ...]:
-    scenario = paper_scenario()
+def _scenario(task: str) -> Scenario:
+    if task == "position":
+        return paper_scenario()
+    from selfmotion.robot.wam import wam7
+    from selfmotion.scenarios.generate import POSE_FAMILIES, GeneratorSettings, generate_scenario
+
+    return generate_scenario(wam7(), 0, 1, GeneratorSettings(families=POSE_FAMILIES, t_final=10.0))
+
+
+def _states(steps: int, task: str = "position") -> tuple[np.ndarray, ...]:
+    scenario = _scenario(task)
     run = run_scenario(scenario, "proposed", "dynamic", ControllerOptions(projection="sec51"))
     log = run.log
     if log.t.size < steps:
@@ -97,11 +115,13 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--warmup", type=int, default=500)
     parser.add_argument("--json", default=None, help="also write the figures to this file")
+    parser.add_argument("--task", choices=("position", "pose"), default="position")
     args = parser.parse_args()
     steps = args.steps
-    ts, qs, qds, xs, xds = _states(steps)
+    pose = args.task == "pose"
+    ts, qs, qds, xs, xds = _states(steps, args.task)
     inputs: Inputs = [(float(ts[k]), qs[k], qds[k], xs[k], xds[k]) for k in range(steps)]
-    scenario = paper_scenario()
+    scenario = _scenario(args.task)
     dt = scenario.dt
     results: dict[str, np.ndarray] = {}
     results["timer floor (a call that does nothing)"] = _time(_nothing, inputs, args.warmup)
@@ -127,13 +147,15 @@ def main() -> None:
 
     robot = scenario.robot
     pconf = pink.Configuration(robot.model, robot.model.createData(), qs[0].copy())
-    ptask = PinkTask(robot.ee_frame, position_cost=1.0, orientation_cost=0.0)
+    ptask = PinkTask(robot.ee_frame, position_cost=1.0, orientation_cost=1.0 if pose else 0.0)
     plimit = PinkLimit(robot.model)
     target = pin.SE3.Identity()
 
     def pink_step(t: float, q: np.ndarray, qd: np.ndarray, x: np.ndarray, xd: np.ndarray) -> Any:
         pconf.update(q)
-        target.translation = x
+        target.translation = x[:3]
+        if pose:
+            target.rotation = pin.Quaternion(x[3], x[4], x[5], x[6]).toRotationMatrix()
         ptask.set_target(target)
         return pink.solve_ik(pconf, [ptask], dt, solver="daqp", limits=[plimit])
 
@@ -145,7 +167,7 @@ def main() -> None:
 
     mj_model = build_wam7_model()
     mconf = mink.Configuration(mj_model)
-    mtask = mink.FrameTask("ee", "site", position_cost=1.0, orientation_cost=0.0)
+    mtask = mink.FrameTask("ee", "site", position_cost=1.0, orientation_cost=1.0 if pose else 0.0)
     mlimit = mink.ConfigurationLimit(mj_model)
     nq = mj_model.nq
     qfull = np.zeros(nq)
@@ -153,13 +175,17 @@ def main() -> None:
     def mink_step(t: float, q: np.ndarray, qd: np.ndarray, x: np.ndarray, xd: np.ndarray) -> Any:
         qfull[:7] = q
         mconf.update(qfull)
-        mtask.set_target(mink.SE3.from_translation(x))
+        if pose:  # mink's SE3 is (qw, qx, qy, qz, x, y, z)
+            mtask.set_target(mink.SE3(np.concatenate([x[3:], x[:3]])))
+        else:
+            mtask.set_target(mink.SE3.from_translation(x))
         return mink.solve_ik(mconf, [mtask], dt, solver="daqp", limits=[mlimit])
 
     results["mink solve_ik"] = _time(mink_step, inputs, args.warmup)
 
     ref = float(np.median(results["realtime proposed_sec51"]))
-    print(f"{steps} steps after {args.warmup} warm-up steps, paper scenario (sec51), one process")
+    where = "WAM pose scenario pose_path 1" if pose else "paper scenario (sec51)"
+    print(f"{steps} steps after {args.warmup} warm-up steps, {where}, one process")
     print(f"{'method':40s} {'median us':>10s} {'p99 us':>10s} {'x realtime proposed':>20s}")
     table = {}
     for name, us in results.items():

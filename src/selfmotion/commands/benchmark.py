@@ -20,12 +20,12 @@ from selfmotion.core.interrupts import deferred_sigint
 from selfmotion.core.manifest import MANIFEST, read_manifest
 from selfmotion.core.validation import (
     DT,
-    ORIENTATION_TOLERANCE,
     SCENARIOS,
     SEED,
     T_FINAL,
     TOLERANCE,
     WORKERS,
+    Bound,
     check_folder_path,
     cli_number,
 )
@@ -40,6 +40,7 @@ if TYPE_CHECKING:
 __all__ = ["HELP", "NAME", "TASKS", "add_arguments", "identity", "resumable_rows", "run"]
 
 TASKS = ("position", "pose")
+ORIENTATION_TOLERANCE = Bound(0.0, 180.0, "deg", low_open=True)
 POSITION_ONLY = "lookahead"  # the one method that refuses a pose task (docs/tasks.md)
 
 NAME = "benchmark"

@@ -44,7 +44,6 @@ __all__ = [
     "JOINT_SPEED",
     "KNOTS",
     "MARGIN",
-    "ORIENTATION_TOLERANCE",
     "PAYLOAD",
     "PENALTY_BASE",
     "RESTARTS",
@@ -221,8 +220,6 @@ GAIN = Bound(0.0, 1e6, low_open=True)
 """A positive gain (alpha in 1/s, k_s, K in N m s/rad)."""
 TOLERANCE = Bound(0.0, 10.0, "m", low_open=True)
 """A task-space error tolerance."""
-ORIENTATION_TOLERANCE = Bound(0.0, 180.0, "deg", low_open=True)
-"""An orientation error tolerance (a pose task's success)."""
 FUZZY_INPUT_SCALE = Bound(0.0, 1e4, low_open=True)
 """Factor on |e_N| before the fuzzy rules (1 = rad/s, 57.29578 = deg/s)."""
 W_ITERATIONS = Bound(1, 100, integer=True)
