@@ -236,29 +236,36 @@ def test_the_readme_shows_only_commands_and_flags_that_exist() -> None:
 
 
 # --------------------------------------------------- the scenario file format doc
-def _scenario_doc() -> str:
+def _scenario_doc(block: int = 1) -> str:
+    """The ``block``-th TOML example of the section (1: the format, 2: a pose task's tables)."""
     text = (ROOT / "docs" / "usage.md").read_text()
     section = text.split("## Scenario files", 1)[1].split("\n## ", 1)[0]
-    return section.split("```toml\n", 1)[1].split("```", 1)[0]
+    return section.split("```toml\n")[block].split("```", 1)[0]
 
 
 def test_the_scenario_format_doc_names_every_table_and_key_and_loads(tmp_path: Path) -> None:
     from selfmotion.scenarios import files
 
     doc = _scenario_doc()
-    keys = set(re.findall(r"^#? ?([a-z_0-9]+) = ", doc, flags=re.M))
-    tables = set(re.findall(r"^\[+([a-z.]+)\]+", doc, flags=re.M))
+    pose = _scenario_doc(2)
+    keys = set(re.findall(r"^#? ?([a-z_0-9]+) = ", doc + pose, flags=re.M))
+    tables = set(re.findall(r"^\[+([a-z.]+)\]+", doc + pose, flags=re.M))
     allowed = (
         files._TOP | files._ROBOT | files._START | files._LISSAJOUS | files._LINE | files._GAINS
-        | files._SCENE | set().union(*files._OBSTACLE.values())
+        | files._SCENE | set().union(*files._OBSTACLE.values()) | files.TASK_KEYS
+        | files.ORIENTATION_KEYS
     )
-    assert {"robot", "start", "trajectory", "gains", "scene", "scene.obstacles"} <= tables
+    assert {"robot", "start", "trajectory", "gains", "scene", "scene.obstacles", "task",
+            "orientation"} <= tables  # fmt: skip
     assert allowed - tables - {"obstacles"} <= keys, allowed - keys
     assert keys <= allowed, keys - allowed
     path = tmp_path / "doc.toml"
     path.write_text(doc)
     scenario = files.load_scenario(path)  # the documented example is a valid file
     assert scenario.name == "my-run" and scenario.scene is not None
+    path.write_text(doc.split("[scene]", 1)[0] + pose)  # and so is it with the pose tables
+    posed = files.load_scenario(path)
+    assert posed.task.kind == "pose" and posed.task.size == 5
 
 
 @pytest.mark.slow
