@@ -88,6 +88,9 @@ class FeasibilityResult:
             "cache_dir": self.cache_dir,
             "cached": self.cached,
             "solved": len(self.rows) - self.cached,
+            "infeasible_proved": sum(
+                r.get("status") == "infeasible" and bool(r.get("proved")) for r in self.rows
+            ),
             "solve_time_s": self.solve_time,
             "oracle": self.settings,
             "unknown_notes": notes,

@@ -2,7 +2,9 @@
 a section of summary.md), from the oracle's verdict per scenario in the
 ``feasible`` column: counts, the ceiling = feasible / scenarios (the best
 success rate a controller could have if it solved every scenario the oracle
-proved solvable; ``unknown`` counts as not feasible), per controller the
+proved solvable; ``unknown`` counts as not feasible; ``infeasible_proved``, from
+the oracle's rows, how many infeasible verdicts carry a proof: all of them under
+the ``limits`` criterion, not so under ``kinematic-legacy``), per controller the
 success rate on the feasible scenarios and how its runs on the infeasible ones
 ended. A run on an infeasible scenario ends **cleanly** when the safety monitor
 did not have to stop it at a joint limit, every logged q is inside its limits
@@ -91,7 +93,9 @@ def feasibility_markdown(f: dict[str, Any]) -> list[str]:
         return ["", f"Feasibility: not computed ({f.get('reason', 'skipped')}).", ""]
     head = (
         f"Feasibility ceiling (oracle, docs/feasibility.md): {f['feasible']} feasible, "
-        f"{f['infeasible']} infeasible, {f['unknown']} unknown of {f['scenarios']} scenarios"
+        f"{f['infeasible']} infeasible"
+        + (f" ({f['infeasible_proved']} proved)" if "infeasible_proved" in f else "")
+        + f", {f['unknown']} unknown of {f['scenarios']} scenarios"
     )
     if f.get("ceiling") is not None:
         head += f"; ceiling {_pct(f['ceiling'])} (95 % CI {_ci_cell(f['ceiling_ci95'])})"

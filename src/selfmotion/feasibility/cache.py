@@ -11,7 +11,11 @@ else ``~/.cache/selfmotion/feasibility/``. The key is the SHA-256 of
 * seed, index and the generator settings the scenario was drawn with, and
   the scenario itself (q0, qd0, horizon, dt, the trajectory's repr), so a
   change of the generator's code is noticed too;
-* the oracle settings and ``CACHE_VERSION`` (bumped when the method changes).
+* the oracle settings and ``CACHE_VERSION`` (bumped when the method changes);
+  under the ``limits`` criterion also the criterion's name, the resolved velocity
+  and effort limits it judges on and ``LIMITS_CACHE_VERSION``, so its verdicts
+  never share a key with the ``kinematic-legacy`` ones (whose keys are unchanged,
+  so caches filled before issue 21 still answer the legacy criterion).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ if TYPE_CHECKING:
 __all__ = [
     "CACHE_VERSION",
     "ENV_VAR",
+    "LIMITS_CACHE_VERSION",
     "ResultCache",
     "cache_dir",
     "robot_fingerprint",
@@ -43,6 +48,7 @@ __all__ = [
 ]
 
 CACHE_VERSION = 2
+LIMITS_CACHE_VERSION = 3
 ENV_VAR = "SELFMOTION_CACHE"
 
 
@@ -76,19 +82,30 @@ def _plain(obj: Any) -> Any:
 
 def scenario_key(scenario: Scenario, seed: int, index: int, generator: Any, oracle: Any) -> str:
     """The cache key of one verdict (hex SHA-256)."""
-    payload = {
+    settings = oracle.as_dict() if hasattr(oracle, "as_dict") else _plain(oracle)
+    payload: dict[str, Any] = {
         "version": CACHE_VERSION,
         "robot": robot_fingerprint(scenario.robot),
         "seed": int(seed),
         "index": int(index),
         "generator": _plain(generator),
-        "oracle": _plain(oracle),
+        "oracle": settings,
         "q0": np.asarray(scenario.q0, dtype=float).round(15).tolist(),
         "qd0": np.asarray(scenario.qd0, dtype=float).round(15).tolist(),
         "t_final": scenario.t_final,
         "dt": scenario.dt,
         "trajectory": repr(scenario.trajectory),
     }
+    if not getattr(oracle, "legacy", True):
+        from selfmotion.feasibility.oracle_settings import (
+            joint_effort_limits,
+            joint_velocity_limits,
+        )
+
+        payload["version"] = LIMITS_CACHE_VERSION
+        payload["criterion"] = oracle.criterion
+        payload["velocity_limits"] = joint_velocity_limits(scenario.robot, oracle).tolist()
+        payload["effort_limits"] = joint_effort_limits(scenario.robot, oracle).tolist()
     text = json.dumps(payload, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 

@@ -36,6 +36,16 @@ at least tol (no start found a configuration within tolerance); ``proved``
 says whether the rigorous radial bound of :mod:`.rigorous` confirms it.
 Otherwise ``unknown``. The settings are :mod:`.oracle_settings`', the verdict
 an :class:`~selfmotion.feasibility.oracle_result.OracleResult`.
+
+That is the ``kinematic-legacy`` criterion. Under the default ``limits`` criterion
+(issue 21) the question is the success criterion's: no margin, no acceleration
+bound, the velocity limits v_i and the effort limits tau_i^max with the inverse
+dynamics of model (3) inside the transcription (:mod:`.casadi_dynamics`). The NLP
+works ``nlp_margin`` inside the joint box and ``nlp_inset`` inside v and tau^max
+(tau^max also less the Coulomb friction F_c, which covers either sign of qd), and
+the check judges on the true limits. ``infeasible`` only when the radial bound
+proves it (over the true joint box); a multi-start bound >= tol that is not proved
+is ``unknown``, with the bound kept in the row.
 """
 
 from __future__ import annotations
@@ -51,6 +61,7 @@ from selfmotion.feasibility.oracle_result import OracleResult
 from selfmotion.feasibility.oracle_settings import (
     OracleSettings,
     acceleration_limits,
+    joint_effort_limits,
     joint_velocity_limits,
 )
 from selfmotion.feasibility.rigorous import radial_certificate
@@ -111,8 +122,15 @@ class Oracle:
     def _transcription(self, t_final: float) -> Transcription:
         key = (self.settings.knots, t_final)
         if key not in self._transcriptions:
+            legacy = self.settings.legacy
+            tau = joint_effort_limits(self.robot, self.settings)
             self._transcriptions[key] = Transcription(
-                self.robot, self.settings.knots, t_final, self.settings.max_iter
+                self.robot,
+                self.settings.knots,
+                t_final,
+                self.settings.max_iter,
+                exact_box=not legacy,
+                torque_joints=tuple(int(i) for i in np.flatnonzero(np.isfinite(tau))),
             )
         return self._transcriptions[key]
 
@@ -123,7 +141,7 @@ class Oracle:
 
     def box(self, pad: float = 0.0) -> tuple[FloatArray, FloatArray]:
         """[l + m + pad, u - m - pad] (rad)."""
-        m = self.settings.margin + pad
+        m = float(self.settings.margin) + pad  # type: ignore[arg-type]
         lo, hi = self.robot.lower + m, self.robot.upper - m
         if np.any(lo >= hi):
             raise SelfmotionError(f"margin {m:.4g} rad leaves no room inside the joint limits")
@@ -137,14 +155,23 @@ class Oracle:
         t0 = time.perf_counter()
         tr = self._transcription(float(scenario.t_final))
         h = tr.h
-        v_max = joint_velocity_limits(self.robot, s)
+        v_true = joint_velocity_limits(self.robot, s)
         a_max = acceleration_limits(self.robot, s)
-        pad = float(np.max(a_max)) * (0.5 * h) ** 2 / 8.0
+        tau_true = joint_effort_limits(self.robot, s)
+        if s.legacy:
+            v_max = v_true
+            tau_nlp = None
+            pad = float(np.max(a_max)) * (0.5 * h) ** 2 / 8.0
+        else:
+            # The NLP's numerical inset; the check below judges on the true limits.
+            v_max = v_true * (1.0 - s.nlp_inset)
+            tau_nlp = np.maximum(tau_true - self.robot.coulomb, 0.0) * (1.0 - s.nlp_inset)
+            pad = s.nlp_margin
         box = self.box(pad)
         notes: list[str] = []
         if np.any(scenario.q0 < box[0]) or np.any(scenario.q0 > box[1]):
             notes.append("q0 lies inside the margin band")
-        if np.any(np.abs(scenario.qd0) > v_max):
+        if np.any(np.abs(scenario.qd0) > v_true):
             notes.append("|qd0| exceeds the velocity bound")
         t_knots: FloatArray = np.arange(tr.knots + 1, dtype=float) * h
         xd = np.array([scenario.trajectory(float(t))[0] for t in t_knots]).T
@@ -157,9 +184,9 @@ class Oracle:
             nonlocal best, stages
             stages += 1
             z1, ipopt_status, _ = tr.solve(
-                z0, xd, weights, scenario.q0, scenario.qd0, box, v_max, a_max
+                z0, xd, weights, scenario.q0, scenario.qd0, box, v_max, a_max, tau_max=tau_nlp
             )
-            chk = check_trajectory(scenario, tr.unpack(z1)[2], h, v_max, a_max, s)
+            chk = check_trajectory(scenario, tr.unpack(z1)[2], h, v_true, a_max, s, tau_true)
             if best is None or _rank(chk) > _rank(best[0]):
                 best = (chk, ipopt_status)
             return z1
@@ -170,7 +197,7 @@ class Oracle:
             z = stage(z, final_only)
         bounds: tuple[StaticBound, StaticBound] | None = None
         if not best or not best[0].ok:
-            bounds = self.certificate(scenario, v_max, a_max, tr.unpack(z)[0][:, -1])
+            bounds = self.certificate(scenario, v_true, a_max, tr.unpack(z)[0][:, -1])
             if bounds[1].distance < s.tolerance:
                 # Stage 3: head for the static minimiser along a smooth joint-space path.
                 q_goal = np.clip(bounds[1].q, *box)
@@ -193,6 +220,8 @@ class Oracle:
             solve_time=0.0,
             ipopt_status=ipopt_status,
             stages=stages,
+            peak_velocity_ratio=chk.peak_velocity_ratio,
+            peak_torque_ratio=chk.peak_torque_ratio,
         )
         if bounds is not None:
             joint, reach = bounds
@@ -208,11 +237,17 @@ class Oracle:
                 )
                 result.proved_bound = cert.lower_bound
                 result.proved = cert.proved
+                if not s.legacy and not cert.proved:
+                    # Only a proof makes a verdict of infeasibility under this criterion.
+                    result.status = "unknown"
+                    notes.append("no start came within tolerance, but not proved")
         if not chk.ok and chk.final_error < s.tolerance:
             notes.append(
                 "final error below tolerance but a bound was violated "
                 f"(min margin {chk.min_margin:.3g} rad, velocity x{chk.peak_velocity_ratio:.3g},"
-                f" acceleration x{chk.peak_acceleration_ratio:.3g})"
+                f" acceleration x{chk.peak_acceleration_ratio:.3g}"
+                + ("" if s.legacy else f", torque x{chk.peak_torque_ratio:.3g}")
+                + ")"
             )
         result.note = "; ".join(notes)
         result.solve_time = time.perf_counter() - t0

@@ -24,7 +24,10 @@ class OracleResult:
     box ∩ reachable box) with limiting joints (1-based) and the minimiser,
     computed when the trajectory did not succeed; for an infeasible verdict
     proved_bound (m), the rigorous radial lower bound of :mod:`.rigorous` over
-    the margin box, and proved = proved_bound >= tolerance.
+    the margin box, and proved = proved_bound >= tolerance; peak_velocity_ratio and
+    peak_torque_ratio (max_i |qd_i| / v_i, |tau_i| / tau_i^max of the best trajectory,
+    NaN where no joint has a finite limit or, for the torque, under the legacy
+    criterion).
     """
 
     scenario: str
@@ -44,6 +47,8 @@ class OracleResult:
     proved: bool = False
     note: str = ""
     cached: bool = False
+    peak_velocity_ratio: float = float("nan")
+    peak_torque_ratio: float = float("nan")
     extra: dict[str, Any] = field(default_factory=dict)
 
     def row(self) -> dict[str, Any]:

@@ -22,7 +22,8 @@ most D_i^+ upward,
     D_i^+ = qd0_i T + a_i T^2 / 2                   if t_1 >= T,
     D_i^+ = qd0_i t_1 + a_i t_1^2 / 2 + v_i (T - t_1)   otherwise,
 
-and D_i^- likewise with -qd0_i, so d* over B ∩ [q0 - D^-, q0 + D^+] bounds the
+and D_i^- likewise with -qd0_i (with no acceleration bound, a_i = inf, D_i^+ =
+v_i T), so d* over B ∩ [q0 - D^-, q0 + D^+] bounds the
 final error of every trajectory that respects the velocity and acceleration
 bounds, too.
 """
@@ -150,10 +151,13 @@ def reachable_box(
     (rad; see the module docstring)."""
 
     def travel(v0: FloatArray) -> FloatArray:
-        t1 = np.clip((v_max - v0) / a_max, 0.0, None)
-        short = v0 * t_final + 0.5 * a_max * t_final**2
-        long = v0 * t1 + 0.5 * a_max * t1**2 + v_max * (t_final - t1)
+        with np.errstate(invalid="ignore"):
+            t1 = np.clip((v_max - v0) / a_max, 0.0, None)
+            short = v0 * t_final + 0.5 * a_max * t_final**2
+            long = v0 * t1 + 0.5 * a_max * t1**2 + v_max * (t_final - t1)
         d: FloatArray = np.where(t1 >= t_final, short, long)
+        # no acceleration bound (the limits criterion): the velocity bound from t = 0
+        d = np.where(np.isinf(a_max), v_max * t_final, d)
         return d
 
     return q0 - travel(-qd0), q0 + travel(qd0)

@@ -6,7 +6,14 @@ The controls u_k alone are integrated again in numpy from (q0, qd0), exactly,
 
 (:func:`integrate`), sampled every ``scenario.dt``, and the samples judged with
 Pinocchio's FK (:func:`check_trajectory`): every position within ``check_tol`` of
-the margin box, |qd| <= v, |qdd| <= a, and a final error below the tolerance."""
+the margin box, |qd| <= v, |qdd| <= a, and a final error below the tolerance.
+
+Under the ``limits`` criterion the check is the success criterion's, with no
+slack: every sample inside [lower, upper] (no margin, no ``check_tol``),
+|qd_i| <= v_i, and |tau_i| <= tau_i^max for the torque of model (3) that the
+plant needs to follow the trajectory, tau = rnea(q, qd, qdd) + F(qd) (Pinocchio's
+``rnea``, an implementation independent of the transcription's casadi one, plus
+the viscous and Coulomb friction of selfmotion.robot.friction)."""
 
 from __future__ import annotations
 
@@ -14,14 +21,16 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pinocchio as pin
 
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility.oracle_settings import OracleSettings
+from selfmotion.robot.model import RobotModel
 
 if TYPE_CHECKING:
     from selfmotion.scenarios.paper import Scenario
 
-__all__ = ["TrajectoryCheck", "check_trajectory", "integrate"]
+__all__ = ["TrajectoryCheck", "check_trajectory", "integrate", "peak_torque_ratio"]
 
 
 @dataclass(frozen=True)
@@ -30,7 +39,9 @@ class TrajectoryCheck:
 
     final_error, rms_error (m, Pinocchio FK at every sample); min_margin (rad,
     smallest distance to a joint limit); peak_velocity_ratio, peak_acceleration_ratio
-    (max_i |qd_i| / v_i, |qdd_i| / a_i); ok: every bound held and final_error < tol.
+    (max_i |qd_i| / v_i, |qdd_i| / a_i); peak_torque_ratio (max_i |tau_i| / tau_i^max
+    over the joints with a finite effort limit, NaN if none or legacy); ok: every bound
+    held and final_error < tol.
     """
 
     final_error: float
@@ -39,6 +50,23 @@ class TrajectoryCheck:
     peak_velocity_ratio: float
     peak_acceleration_ratio: float
     ok: bool
+    peak_torque_ratio: float = float("nan")
+
+
+def peak_torque_ratio(
+    robot: RobotModel, q: FloatArray, qd: FloatArray, qdd: FloatArray, tau_max: FloatArray
+) -> float:
+    """max over samples (rows) and joints with a finite tau_max of |tau_i| / tau_i^max,
+    tau = rnea(q, qd, qdd) + F(qd) (N m; NaN when no joint has a finite limit)."""
+    finite = np.isfinite(tau_max)
+    if not finite.any():
+        return float("nan")
+    data = robot.model.createData()
+    peak = 0.0
+    for qi, vi, ai in zip(q, qd, qdd, strict=True):
+        tau = pin.rnea(robot.model, data, qi, vi, ai) + robot.friction(vi)
+        peak = max(peak, float(np.max(np.abs(tau[finite]) / tau_max[finite])))
+    return peak
 
 
 def integrate(
@@ -68,8 +96,10 @@ def check_trajectory(
     v_max: FloatArray,
     a_max: FloatArray,
     settings: OracleSettings,
+    tau_max: FloatArray | None = None,
 ) -> TrajectoryCheck:
-    """Re-check controls u independently: integrate, sample every scenario.dt, Pinocchio FK."""
+    """Re-check controls u independently: integrate, sample every scenario.dt, Pinocchio FK
+    (and, under the ``limits`` criterion, Pinocchio's inverse dynamics against tau_max)."""
     robot = scenario.robot
     t_final = scenario.t_final
     steps = round(t_final / scenario.dt)
@@ -82,6 +112,24 @@ def check_trajectory(
     min_margin = float(np.min(margin))
     v_ratio = float(np.max(np.abs(qd) / v_max))
     a_ratio = float(np.max(np.abs(qdd) / a_max))
+    if not settings.legacy:
+        limits = np.full(robot.n, np.inf) if tau_max is None else np.asarray(tau_max, dtype=float)
+        t_ratio = peak_torque_ratio(robot, q, qd, qdd, limits)
+        return TrajectoryCheck(
+            final_error=float(err[-1]),
+            rms_error=float(np.sqrt(np.mean(err**2))),
+            min_margin=min_margin,
+            peak_velocity_ratio=v_ratio,
+            peak_acceleration_ratio=a_ratio,
+            ok=bool(
+                min_margin >= settings.margin  # type: ignore[operator]
+                and v_ratio <= 1.0
+                and a_ratio <= 1.0
+                and not t_ratio > 1.0
+                and err[-1] < settings.tolerance
+            ),
+            peak_torque_ratio=t_ratio,
+        )
     slack = 1e-9
     ok = bool(
         min_margin >= settings.margin - settings.check_tol

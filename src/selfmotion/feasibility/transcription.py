@@ -13,6 +13,13 @@ interval midpoints, points h/2 apart, and a quadratic of curvature a rises
 at most a (h/2)^2 / 8 above the larger of two samples h/2 apart, so the box
 at those points is shrunk by that pad: then l + m <= q(t) <= u - m for every t.
 
+With ``exact_box`` (the oracle's ``limits`` criterion, no acceleration bound a)
+the pad is u_k's own: q + c u_k and q - c u_k, c = (h/2)^2 / 8, lie in the box at
+the start, midpoint and end of interval k (linear constraints, equivalent to
+q + c |u_k| <= hi and q - c |u_k| >= lo). With ``torque_joints`` the torque
+tau = rnea(q, qd, u_k) + B qd (selfmotion.feasibility.casadi_dynamics) of those
+joints is bounded at the same three points of every interval.
+
 **Cost** (tracking, m^2, with a small regulariser):
 
     J = w (1/T) sum_k c_k h |x(q_k) - x_d(t_k)|^2 + w_T |x(q_N) - x_d(T)|^2
@@ -31,6 +38,7 @@ import numpy as np
 
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
+from selfmotion.feasibility.casadi_dynamics import torque_expression
 from selfmotion.feasibility.casadi_fk import fk_expression
 from selfmotion.robot.model import RobotModel
 
@@ -66,10 +74,13 @@ class Transcription:
         max_iter: int,
         tol: float = 1e-9,
         constr_viol_tol: float = 1e-10,
+        exact_box: bool = False,
+        torque_joints: tuple[int, ...] = (),
     ) -> None:
         """IPOPT's ``tol`` and ``constr_viol_tol``: the oracle's 1e-9 / 1e-10 by default;
         the lookahead planner's initial global plan uses looser ones (it is refined by
-        the receding windows)."""
+        the receding windows). ``exact_box`` and ``torque_joints`` (0-based): see the
+        module docstring; off by default (the legacy oracle and the lookahead planner)."""
         ca = require_casadi()
         n, big_n = robot.n, knots
         self.robot, self.n, self.knots, self.t_final = robot, n, big_n, t_final
@@ -94,15 +105,33 @@ class Transcription:
             ca.vec(q[:, 1:] - q[:, :-1] - h * qd[:, :-1] - 0.5 * h**2 * u),
             ca.vec(qd[:, 1:] - qd[:, :-1] - h * u),
         )
-        g_mid = ca.vec(q[:, :-1] + 0.5 * h * qd[:, :-1] + 0.125 * h**2 * u)
+        q_mid = q[:, :-1] + 0.5 * h * qd[:, :-1] + 0.125 * h**2 * u
+        qd_mid = qd[:, :-1] + 0.5 * h * u
+        if exact_box:
+            pad = (0.5 * h) ** 2 / 8.0 * u
+            ends = (q[:, :-1], q_mid, q[:, 1:])
+            g_mid = ca.vertcat(*[ca.vec(p + s * pad) for p in ends for s in (1.0, -1.0)])
+        else:
+            g_mid = ca.vec(q_mid)
+        g_parts = [g_dyn, g_mid]
+        self.torque_joints = tuple(int(j) for j in torque_joints)
+        if self.torque_joints:
+            qa, qb, qc = ca.SX.sym("qa", n), ca.SX.sym("qb", n), ca.SX.sym("qc", n)
+            tau_of = ca.Function(
+                "tau_of", [qa, qb, qc], [torque_expression(robot, qa, qb, qc)[list(self.torque_joints)]]
+            )
+            tau_map = tau_of.map(big_n)
+            for qq, vv in ((q[:, :-1], qd[:, :-1]), (q_mid, qd_mid), (q[:, 1:], qd[:, 1:])):
+                g_parts.append(ca.vec(tau_map(qq, vv, u)))
         z = ca.vertcat(ca.vec(q), ca.vec(qd), ca.vec(u))
         self.n_dyn = int(g_dyn.shape[0])
         self.n_mid = int(g_mid.shape[0])
+        self.exact_box = exact_box
         self.last_iterations = 0  # IPOPT's iterations in the last solve
         self._solver = ca.nlpsol(
             "transcription",
             "ipopt",
-            {"x": z, "p": ca.vertcat(ca.vec(xd), w), "f": cost, "g": ca.vertcat(g_dyn, g_mid)},
+            {"x": z, "p": ca.vertcat(ca.vec(xd), w), "f": cost, "g": ca.vertcat(*g_parts)},
             {
                 "print_time": False,
                 "ipopt.print_level": 0,
@@ -130,9 +159,11 @@ class Transcription:
         v_max: FloatArray,
         a_max: FloatArray,
         v_final: FloatArray | None = None,
+        tau_max: FloatArray | None = None,
     ) -> tuple[FloatArray, str, bool]:
         """(z, IPOPT return status, success) for targets xd (3, N+1) at the knots;
-        ``v_final`` (rad/s) bounds |qd| at the last knot tighter than v_max."""
+        ``v_final`` (rad/s) bounds |qd| at the last knot tighter than v_max; ``tau_max``
+        (N m, per joint) bounds the torque of the ``torque_joints``."""
         n, k = self.n, self.knots
         lo, hi = box
         q_lo = np.tile(lo[:, None], (1, k + 1))
@@ -147,8 +178,17 @@ class Transcription:
         a_hi = np.tile(a_max[:, None], (1, k))
         lbx = self.pack(q_lo, v_lo, -a_hi)
         ubx = self.pack(q_hi, v_hi, a_hi)
-        lbg = np.concatenate([np.zeros(self.n_dyn), np.tile(lo, k)])
-        ubg = np.concatenate([np.zeros(self.n_dyn), np.tile(hi, k)])
+        reps = 6 * k if self.exact_box else k
+        lbg_parts = [np.zeros(self.n_dyn), np.tile(lo, reps)]
+        ubg_parts = [np.zeros(self.n_dyn), np.tile(hi, reps)]
+        if self.torque_joints:
+            if tau_max is None:
+                raise ValueError("this transcription bounds the torque: give tau_max")
+            t_hi = np.tile(np.asarray(tau_max, dtype=float)[list(self.torque_joints)], 3 * k)
+            lbg_parts.append(-t_hi)
+            ubg_parts.append(t_hi)
+        lbg = np.concatenate(lbg_parts)
+        ubg = np.concatenate(ubg_parts)
         del n
         p = np.concatenate([xd.ravel(order="F"), np.asarray(weights, dtype=float)])
         sol = self._solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
