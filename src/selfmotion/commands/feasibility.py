@@ -49,6 +49,8 @@ COLUMNS = (
     "ipopt_status",
     "stages",
     "cached",
+    "peak_velocity_ratio",
+    "peak_torque_ratio",
     "note",
 )
 
@@ -69,7 +71,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--out", default="feasibility", help="output folder (./feasibility)")
     parser.add_argument(
-        "--margin", type=cli_number(MARGIN), default=1e-3, help="joint-limit margin, rad (1e-3)"
+        "--criterion",
+        choices=("limits", "kinematic-legacy"),  # oracle_settings.CRITERIA (not imported: startup)
+        default="limits",
+        help="what feasible means: limits (success's: position, velocity and effort limits, "
+        "the default) or kinematic-legacy (the oracle before issue 21)",
+    )
+    parser.add_argument(
+        "--margin",
+        type=cli_number(MARGIN),
+        default=None,
+        help="joint-limit margin, rad (the criterion's: 0 for limits, 1e-3 for kinematic-legacy)",
     )
     parser.add_argument(
         "--tolerance",
@@ -114,17 +126,20 @@ def run(args: argparse.Namespace) -> int:
     from selfmotion.scenarios.generate import GeneratorSettings
 
     require_casadi()
-    settings = OracleSettings(margin=args.margin, tolerance=args.tolerance, knots=args.knots)
+    settings = OracleSettings(
+        criterion=args.criterion, margin=args.margin, tolerance=args.tolerance, knots=args.knots
+    )
+    margin = float(settings.margin)  # type: ignore[arg-type]
     generator = GeneratorSettings(t_final=args.t_final, dt=args.dt)
     from selfmotion.bench.robots import load_robot
 
     robot = load_robot(args.robot, args.ee_frame)  # bad --robot fails here, before any work
     check_horizon(args.t_final, args.dt, robot.n, "--t-final", "--dt")
-    narrow = (robot.upper - robot.lower) / 2.0 <= args.margin
+    narrow = (robot.upper - robot.lower) / 2.0 <= margin
     if narrow.any():
         i = int(narrow.argmax())
         raise SelfmotionError(
-            f"--margin {args.margin:g} rad leaves no room inside joint {i + 1}'s limits "
+            f"--margin {margin:g} rad leaves no room inside joint {i + 1}'s limits "
             f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] rad"
         )
     if args.cache_dir is not None:
@@ -171,7 +186,9 @@ def run(args: argparse.Namespace) -> int:
     c = result.counts
     print(
         f"{args.robot}, seed {args.seed}, {args.scenarios} scenarios, {args.t_final:g} s: "
-        f"{c['feasible']} feasible, {c['infeasible']} infeasible, {c['unknown']} unknown "
+        f"{c['feasible']} feasible, {c['infeasible']} infeasible "
+        f"({sum(bool(r['proved']) for r in result.rows if r['status'] == 'infeasible')} proved), "
+        f"{c['unknown']} unknown [{settings.criterion}] "
         f"({meta['cached']} from the cache, {result.wall_time:.1f} s)"
     )
     for r in result.rows:
