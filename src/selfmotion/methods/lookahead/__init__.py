@@ -56,26 +56,28 @@ start state toward a *goal configuration*: a q in the plan's box with
 t = 0, then continued from the previous goal, or ``goal_batch`` new starts
 per replan). The plan with the lower cost is kept.
 
-**Real time.** The plan for [t_k+1, t_k+1 + H] is computed at t_k and installed
-at t_k+1 = t_k + replan_period (``latency=True``, the default), from the state
-predicted at t_k+1: the current plan's state there plus the present tracking
-offset (or the measured state moved on at its velocity when no plan is
-active). A replan (both solves and the goal search) must finish within
-``budget`` (default: the replan period), as it would have to on the arm,
-measured (``clock``) in the process's CPU time by default: what the solve
-costs on a core of its own, which a planner beside a 1 kHz loop would have;
-``clock="wall"`` judges wall time, which on a shared machine also counts the
-time the process waited for a CPU (on the 2-core machine at load 12-16 that
-turned 9 % of the replans into fallbacks). One that fails, fails the re-check,
-or takes longer than its
-budget is discarded, and from t_k+1 on the resolver uses the safety layer's
-law (``safe_qp``: the QP with the safe box) until a later plan is installed.
+**Real time.** The plan for [t_k+1, t_k+1 + H] is computed at t_k from the state
+predicted at t_k+1 = t_k + replan_period (``latency=True``, the default): the
+current plan's state there plus the present tracking offset (or the measured
+state moved on at its velocity when no plan is active). By default
+(``timing="measured"``, issue 21) the simulation does not wait for the solve: a
+replan whose solve took X s of wall time (``clock="wall"``) is installed at
+max(t_k+1, t_k + X), the previous plan (or the fallback) running meanwhile, and
+the next replan starts at the first period tick at or after t_k + X; a failed
+solve starts the safety layer's law (``safe_qp``: the QP with the safe box) at
+max(t_k+1, t_k + X) until a later plan is installed; a ``budget``, if given, is a
+deadline on the same clock. ``timing="stepped"`` is the model before issue 21: a
+replan must finish within ``budget`` (default: the replan period) measured in the
+process's CPU time (its ``clock`` default), is installed at t_k+1, and one that
+fails, fails the re-check or is over budget is discarded, the resolver using
+``safe_qp``'s law from t_k+1 on until a later plan is installed.
 The very first plan (t = 0, from the measured start state) is installed at
 once: it is the plan a real controller computes before it starts moving
 (``initial_budget``). Every solve is logged in :attr:`LookaheadResolver.events`
 as a :class:`PlanEvent` (t, solve_time, status, fallback, wall_time, ...).
-Because the budget is checked on a measured time, runs are deterministic only
-while no solve comes near its budget.
+Because solve times are measured, runs under ``timing="measured"`` depend on the
+machine's speed and load (a plan's arrival time does), and under ``"stepped"``
+they are deterministic only while no solve comes near its budget.
 
 **Tracking law** (between replans, every control step):
 

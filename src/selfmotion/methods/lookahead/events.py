@@ -30,8 +30,10 @@ class PlanEvent:
     (warm-started), reconfigured (the plan kept came from the reconfiguration start),
     budget (s, the time it was allowed: the replan period, or the initial budget),
     wall_time (s, its wall time; solve_time is the clock the budget is judged on,
-    ``LookaheadSettings.clock``: CPU time by default); following (a global plan's
-    event: it leaves the path, and the windows follow its joint path)."""
+    ``LookaheadSettings.clock``: wall time by default); following (a global plan's
+    event: it leaves the path, and the windows follow its joint path); arrival (s,
+    simulation time from which the plan is used: its start, or under
+    ``timing="measured"`` t + solve_time when that is later; NaN for a discarded one)."""
 
     t: float
     solve_time: float
@@ -44,3 +46,4 @@ class PlanEvent:
     budget: float = float("nan")
     wall_time: float = float("nan")
     following: bool = False
+    arrival: float = float("nan")

@@ -1,12 +1,19 @@
 """The lookahead resolver (selfmotion.methods.lookahead): when to replan, which
 plan is tracked, and the tracking law.
 
-**Real time.** The plan for [t_k+1, t_k+1 + H] is computed at t_k and installed
-at t_k+1 = t_k + replan_period (``latency=True``), from the state predicted at
-t_k+1: the current plan's state there plus the present tracking offset, decayed
-by exp(-k_p (t_k+1 - t_k)) (or the measured state moved on at its velocity). The
-very first plan (and the global plan before it) is installed at once. While no
-plan is active, safe_qp's law is used.
+**Real time.** The plan for [t_k+1, t_k+1 + H] is computed at t_k from the state
+predicted at t_k+1 = t_k + replan_period (``latency=True``): the current plan's
+state there plus the present tracking offset, decayed by exp(-k_p (t_k+1 - t_k))
+(or the measured state moved on at its velocity). ``timing="measured"`` (the
+default): a solve that took X s (on ``clock``, wall time by default) returns at
+t_k + X, as it would beside the arm, so its plan is installed at max(t_k+1, t_k + X)
+and the previous plan (or the fallback) keeps running until then; a solve that
+fails is known at t_k + X, the fallback starts at max(t_k+1, t_k + X); the next
+replan starts at the first period tick at or after t_k + X (one planner, busy until
+its solve returns). ``timing="stepped"`` (the model before issue 21): installed at
+t_k+1, a solve over its budget discarded (fallback from t_k+1), a replan every
+period. The very first plan (and the global plan before it) is installed at once.
+While no plan is active, safe_qp's law is used.
 
 **Tracking law** (every control step):
 
@@ -49,16 +56,23 @@ class LookaheadResolver(GlobalPlanner):
 
     def _replan(self, inp: ResolverInput) -> None:
         s = self.settings
-        budget = s.replan_period if s.budget is None else s.budget
+        measured = s.timing == "measured"
+        if s.budget is not None:
+            budget = s.budget
+        else:
+            budget = float("inf") if measured else s.replan_period
         if self.steps == 0:
             if s.global_plan and self.t_final is not None:
                 # Before the motion, like a trajectory planner: the whole known horizon.
                 self.solve_global(inp.t, inp.q, inp.qd)
             # The plan a controller computes before it moves: installed at once.
-            first = self.plan(inp.t, inp.t, inp.q, inp.qd, s.initial_budget)
+            first = self.plan(inp.t, inp.t, inp.q, inp.qd, s.initial_budget, at_once=True)
             self.active = first
             if first is None:
                 self._fallback_from = inp.t
+        if measured:
+            self._replan_measured(inp, budget)
+            return
         if s.latency:
             start = inp.t + s.replan_period
             q0, qd0 = self.predicted_start(inp, start)
@@ -73,12 +87,37 @@ class LookaheadResolver(GlobalPlanner):
                 self.active = new
         self.next_replan = inp.t + s.replan_period
 
+    def _replan_measured(self, inp: ResolverInput, budget: float) -> None:
+        """One replan under ``timing="measured"`` (module docstring): the plan arrives
+        when its solve would have returned; the planner is busy until then."""
+        s = self.settings
+        start = inp.t + s.replan_period if s.latency else inp.t
+        if s.latency:
+            q0, qd0 = self.predicted_start(inp, start)
+        else:
+            q0, qd0 = inp.q, inp.qd
+        plan = self.plan(inp.t, start, q0, qd0, budget)
+        event = self.events[-1]
+        busy = min(event.solve_time, budget)
+        if plan is None:
+            self._fallback_from = max(start, inp.t + busy)
+        else:
+            self.pending, self.pending_at = plan, event.arrival
+        ticks = max(1, int(np.ceil(busy / s.replan_period - 1e-9)))
+        self.next_replan = inp.t + ticks * s.replan_period
+
     def resolve(self, inp: ResolverInput) -> Resolution:
         t = inp.t
         # Install the plan due now before starting the next solve (which predicts from it).
-        if self.pending is not None and t >= self.pending.start - _EPS_T:
+        due = self.pending_at if self.settings.timing == "measured" else None
+        if self.pending is not None and t >= (self.pending.start if due is None else due) - _EPS_T:
             self.active, self.pending = self.pending, None
             self._fallback_from = None
+        if due is not None and self._fallback_from is not None:
+            # Measured timing: a fallback due now starts before the next solve can move
+            # it (under "stepped" a run of failed solves kept pushing it on).
+            if t >= self._fallback_from - _EPS_T:
+                self.active = None
         if t >= self.next_replan - _EPS_T:
             self._replan(inp)
         if self._fallback_from is not None and t >= self._fallback_from - _EPS_T:

@@ -22,7 +22,12 @@ from selfmotion.methods.common import alpha_vector
 from selfmotion.methods.joint_bounds import BoundSettings
 from selfmotion.robot.limits import DEFAULT_VELOCITY_LIMIT
 
-__all__ = ["LookaheadSettings"]
+__all__ = ["TIMINGS", "LookaheadSettings"]
+
+# How a replan's solve time enters the simulation (LookaheadSettings.timing): "measured",
+# applied when it would have returned on the arm (issue 21); "stepped", the model before
+# it (the simulation clock waits for the solve, a late plan is dropped).
+TIMINGS = ("measured", "stepped")
 
 
 _EPS_T = 1e-9  # s, slack on time comparisons (t = k dt in floating point)
@@ -36,9 +41,16 @@ class LookaheadSettings:
     plan's box; acceleration a (rad/s^2) and velocity_default (rad/s, where the model
     has none) bounds of the plan; final_weight w_T and regulariser rho of the cost;
     position_gain k_p (1/s) and alpha (1/s) of the tracking law; max_iter, tol and
-    acceptable_tol of IPOPT; budget (s, None: the replan period) and initial_budget
-    (s) of wall time per solve; latency: install a plan one replan period after the
-    solve started (True) or at once (False); warm_start; bounds: the safe box of the
+    acceptable_tol of IPOPT; budget (s, the deadline of a replan; None: the replan
+    period under ``timing="stepped"``, none under ``"measured"``) and initial_budget
+    (s) per solve; latency: plan from the state predicted one replan period ahead
+    (True) or from the measured one (False); timing (``TIMINGS``): ``"measured"`` (the
+    default): a plan is installed when its solve, timed on ``clock``, would have
+    returned, at max(its start, t_k + X), the previous plan (or the fallback) running
+    meanwhile, and the next replan waits for the planner; ``"stepped"`` (before issue
+    21): installed at its start, a solve over its budget discarded, one replan per
+    period; clock: ``"wall"`` or ``"cpu"`` (None: wall for measured, cpu for stepped);
+    warm_start; bounds: the safe box of the
     final clamp and of the fallback; damping mu (m^2) of the clamp's projection;
     follow_weight (m^2/rad^2, 0: off) and arrival_velocity (rad/s) of a global plan
     that leaves the path (package docstring).
@@ -77,7 +89,8 @@ class LookaheadSettings:
     terminal_weight: float = 1.0
     follow_weight: float = 100.0
     arrival_velocity: float = 0.0
-    clock: str = "cpu"
+    clock: str | None = None
+    timing: str = "measured"
     bounds: BoundSettings = field(default_factory=BoundSettings)
     damping: float = 1e-3
 
@@ -105,6 +118,12 @@ class LookaheadSettings:
             raise SelfmotionError(
                 f"correction must be auto, task, plan or blend, got {self.correction!r}"
             )
+        if self.timing not in TIMINGS:
+            raise SelfmotionError(
+                f"timing must be {' or '.join(repr(t) for t in TIMINGS)}, got {self.timing!r}"
+            )
+        if self.clock is None:
+            object.__setattr__(self, "clock", "wall" if self.timing == "measured" else "cpu")
         if self.clock not in ("cpu", "wall"):
             raise SelfmotionError(f"clock must be 'cpu' or 'wall', got {self.clock!r}")
         if self.max_iter < 1 or self.global_max_iter < 1:

@@ -81,6 +81,7 @@ class ResolverState:
         self.events = []
         self.active: Plan | None = None
         self.pending: Plan | None = None
+        self.pending_at = float("nan")  # s, when the pending plan arrives (timing "measured")
         self.last_solution: Plan | None = None  # the newest successful solve (warm start)
         self.next_replan = 0.0
         self.fallback_steps = 0
@@ -106,7 +107,7 @@ class ResolverState:
     def _elapsed(self, begin: tuple[float, float]) -> tuple[float, float]:
         """(the time a solve is judged by, its wall time) since ``begin`` (s): the
         process's CPU time with ``clock="cpu"`` (what the solve costs on a core of its
-        own), the wall time with ``clock="wall"``."""
+        own), the wall time with ``clock="wall"`` (the default, with ``timing="measured"``)."""
         cpu, wall = time.process_time() - begin[0], time.perf_counter() - begin[1]
         return (cpu if self.settings.clock == "cpu" else wall), wall
 

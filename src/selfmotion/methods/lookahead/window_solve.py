@@ -7,7 +7,7 @@ accelerations re-integrated in numpy, the knots within ``DYNAMICS_TOL`` of that
 integration and every bound within ``BOUND_TOL``. A plan ending more than
 ``stuck_error`` from its target gets a second start along q_0 + (q_goal - q_0)
 (3 tau^2 - 2 tau^3) toward a goal configuration; the cheaper plan is kept, and a
-solve over its budget is discarded."""
+solve over its budget is discarded. The event says when the plan arrives (``arrival``)."""
 
 from __future__ import annotations
 
@@ -138,9 +138,17 @@ class WindowPlanner(InitialGuesses, GoalSearch):
         return Plan(start, pb.h, q, qd, u, z, lam_x, lam_g, pb), status, iters, cost
 
     def plan(
-        self, t: float, start: float, q0: FloatArray, qd0: FloatArray, budget: float
+        self,
+        t: float,
+        start: float,
+        q0: FloatArray,
+        qd0: FloatArray,
+        budget: float,
+        at_once: bool = False,
     ) -> Plan | None:
-        """Solve the window starting at ``start`` from (q0, qd0); log the event.
+        """Solve the window starting at ``start`` from (q0, qd0); log the event (with
+        its ``arrival``: t for a plan installed ``at_once``, else its start, or under
+        ``timing="measured"`` t + the solve time when that is later).
 
         The start state is moved into the plan's box, and its velocity into the
         braking bound of that box (a joint that could not stop before the margin
@@ -181,8 +189,15 @@ class WindowPlanner(InitialGuesses, GoalSearch):
         elapsed, wall = self._elapsed(begin)
         if plan is not None and elapsed > budget:
             plan, status = None, "over_budget"
+        arrival = float("nan")
         if plan is not None:
             self.last_solution = plan
+            if at_once:
+                arrival = t
+            elif s.timing == "measured":
+                arrival = max(start, t + elapsed)
+            else:
+                arrival = start
         self._log(
             PlanEvent(
                 t=t,
@@ -195,6 +210,7 @@ class WindowPlanner(InitialGuesses, GoalSearch):
                 reconfigured=reconfigured,
                 budget=budget,
                 wall_time=wall,
+                arrival=arrival,
             )
         )
         return plan
