@@ -77,7 +77,7 @@ def test_a_slow_replan_is_applied_late_and_the_previous_plan_runs_meanwhile() ->
 def test_the_stepped_cpu_model_drops_the_slow_plan_as_before() -> None:
     s = LookaheadSettings(**SHORT, timing="stepped")  # type: ignore[arg-type]
     assert s.clock == "cpu"
-    result, r, used = _run(s, 0.35)
+    result, r, _ = _run(s, 0.35)
     assert result.status == "completed", result.stop
     later = r.events[1:]
     assert later and all(e.fallback and e.status == "over_budget" for e in later)

@@ -59,6 +59,7 @@ def test_defaults_are_success_criterion_and_legacy_keeps_its_bounds(wam: RobotMo
         joint_effort_limits(wam, OracleSettings(effort_limits=(1.0, 2.0)))
 
 
+@pytest.mark.slow
 def test_torque_need_above_a_lowered_effort_limit_is_not_feasible(wam: RobotModel) -> None:
     sc = _scenario(wam, np.zeros(3), 0.02)
     g2 = abs(float(wam.gravity(sc.q0)[1]))
@@ -78,6 +79,7 @@ def test_torque_need_above_a_lowered_effort_limit_is_not_feasible(wam: RobotMode
     assert free.status == "feasible" and np.isnan(free.peak_torque_ratio)
 
 
+@pytest.mark.slow
 def test_an_unproved_bound_is_unknown_not_infeasible(
     wam: RobotModel, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -97,12 +99,15 @@ def test_an_unproved_bound_is_unknown_not_infeasible(
 
 
 def test_reachable_box_without_an_acceleration_bound() -> None:
-    lo, hi = reachable_box(np.zeros(2), np.zeros(2), 2.0, np.array([1.0, np.inf]), np.full(2, np.inf))
+    v = np.array([1.0, np.inf])
+    lo, hi = reachable_box(np.zeros(2), np.zeros(2), 2.0, v, np.full(2, np.inf))
     np.testing.assert_allclose([lo[0], hi[0]], [-2.0, 2.0])
     assert lo[1] == -np.inf and hi[1] == np.inf
 
 
-def test_cache_separates_criteria_and_limits(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_cache_separates_criteria_and_limits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     gen = GeneratorSettings(t_final=0.5)
     new = batch.make_jobs("wam", None, 1, 0, gen, FAST, tmp_path, True)
     old = batch.make_jobs("wam", None, 1, 0, gen, LEGACY, tmp_path, True)

@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     settings = OracleSettings(
         criterion=args.criterion, margin=args.margin, tolerance=args.tolerance, knots=args.knots
     )
-    margin = float(settings.margin)  # type: ignore[arg-type]
+    margin = settings.box_margin
     generator = GeneratorSettings(t_final=args.t_final, dt=args.dt)
     from selfmotion.bench.robots import load_robot
 

@@ -116,21 +116,27 @@ class Oracle:
     def __init__(self, robot: RobotModel, settings: OracleSettings | None = None) -> None:
         self.robot = robot
         self.settings = settings or OracleSettings()
-        self._transcriptions: dict[tuple[int, float], Transcription] = {}
+        self._transcriptions: dict[tuple[int, float, tuple[int, ...]], Transcription] = {}
         self._static: StaticBoundSolver | None = None
 
-    def _transcription(self, t_final: float) -> Transcription:
-        key = (self.settings.knots, t_final)
+    def torque_joints(self) -> tuple[int, ...]:
+        """The joints (0-based) whose torque the criterion bounds (a finite effort limit)."""
+        tau = joint_effort_limits(self.robot, self.settings)
+        return tuple(int(i) for i in np.flatnonzero(np.isfinite(tau)))
+
+    def _transcription(self, t_final: float, torque: bool = False) -> Transcription:
+        """The NLP for horizon ``t_final``; with ``torque``, the one that bounds the
+        torque of :meth:`torque_joints` (built only when a scenario needs it)."""
+        joints = self.torque_joints() if torque else ()
+        key = (self.settings.knots, t_final, joints)
         if key not in self._transcriptions:
-            legacy = self.settings.legacy
-            tau = joint_effort_limits(self.robot, self.settings)
             self._transcriptions[key] = Transcription(
                 self.robot,
                 self.settings.knots,
                 t_final,
                 self.settings.max_iter,
-                exact_box=not legacy,
-                torque_joints=tuple(int(i) for i in np.flatnonzero(np.isfinite(tau))),
+                exact_box=not self.settings.legacy,
+                torque_joints=joints,
             )
         return self._transcriptions[key]
 
@@ -141,7 +147,7 @@ class Oracle:
 
     def box(self, pad: float = 0.0) -> tuple[FloatArray, FloatArray]:
         """[l + m + pad, u - m - pad] (rad)."""
-        m = float(self.settings.margin) + pad  # type: ignore[arg-type]
+        m = self.settings.box_margin + pad
         lo, hi = self.robot.lower + m, self.robot.upper - m
         if np.any(lo >= hi):
             raise SelfmotionError(f"margin {m:.4g} rad leaves no room inside the joint limits")
@@ -180,7 +186,9 @@ class Oracle:
         best: tuple[TrajectoryCheck, str] | None = None
         stages = 0
 
-        def stage(z0: FloatArray, weights: tuple[float, float, float]) -> FloatArray:
+        torque_later = bool(self.torque_joints())
+
+        def solve(z0: FloatArray, weights: tuple[float, float, float]) -> FloatArray:
             nonlocal best, stages
             stages += 1
             z1, ipopt_status, _ = tr.solve(
@@ -189,6 +197,19 @@ class Oracle:
             chk = check_trajectory(scenario, tr.unpack(z1)[2], h, v_true, a_max, s, tau_true)
             if best is None or _rank(chk) > _rank(best[0]):
                 best = (chk, ipopt_status)
+            return z1
+
+        def stage(z0: FloatArray, weights: tuple[float, float, float]) -> FloatArray:
+            nonlocal tr, torque_later
+            z1 = solve(z0, weights)
+            assert best is not None
+            if torque_later and not best[0].ok and best[0].peak_torque_ratio > 1.0:
+                # The NLP without torque found a trajectory the torque limits reject:
+                # from here on solve the one that bounds the torque, from that trajectory.
+                # (Most trajectories stay inside the effort limits, and the torque NLP
+                # costs several times more to build and to solve.)
+                tr, torque_later = self._transcription(float(scenario.t_final), True), False
+                z1 = solve(z1, weights)
             return z1
 
         final_only = (0.0, 1.0, 1e-3 * s.regulariser)
@@ -215,7 +236,7 @@ class Oracle:
             status="feasible" if chk.ok else "unknown",
             final_error=chk.final_error,
             rms_error=chk.rms_error,
-            margin=s.margin,
+            margin=s.box_margin,
             min_margin=chk.min_margin,
             solve_time=0.0,
             ipopt_status=ipopt_status,

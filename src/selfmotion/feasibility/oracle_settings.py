@@ -157,6 +157,11 @@ class OracleSettings:
             raise SelfmotionError("nlp_margin (rad) and nlp_inset must be in [0, 0.1)")
 
     @property
+    def box_margin(self) -> float:
+        """``margin`` resolved (rad): the criterion's default when it was None."""
+        return float(self.margin) if self.margin is not None else 0.0
+
+    @property
     def legacy(self) -> bool:
         """Whether this is the pre-issue-21 kinematic criterion."""
         return self.criterion == LEGACY

@@ -122,7 +122,7 @@ def check_trajectory(
             peak_velocity_ratio=v_ratio,
             peak_acceleration_ratio=a_ratio,
             ok=bool(
-                min_margin >= settings.margin  # type: ignore[operator]
+                min_margin >= settings.box_margin
                 and v_ratio <= 1.0
                 and a_ratio <= 1.0
                 and not t_ratio > 1.0
@@ -132,7 +132,7 @@ def check_trajectory(
         )
     slack = 1e-9
     ok = bool(
-        min_margin >= settings.margin - settings.check_tol
+        min_margin >= settings.box_margin - settings.check_tol
         and v_ratio <= 1.0 + slack
         and a_ratio <= 1.0 + slack
         and err[-1] < settings.tolerance

@@ -117,9 +117,8 @@ class Transcription:
         self.torque_joints = tuple(int(j) for j in torque_joints)
         if self.torque_joints:
             qa, qb, qc = ca.SX.sym("qa", n), ca.SX.sym("qb", n), ca.SX.sym("qc", n)
-            tau_of = ca.Function(
-                "tau_of", [qa, qb, qc], [torque_expression(robot, qa, qb, qc)[list(self.torque_joints)]]
-            )
+            tau_sel = torque_expression(robot, qa, qb, qc)[list(self.torque_joints)]
+            tau_of = ca.Function("tau_of", [qa, qb, qc], [tau_sel])
             tau_map = tau_of.map(big_n)
             for qq, vv in ((q[:, :-1], qd[:, :-1]), (q_mid, qd_mid), (q[:, 1:], qd[:, 1:])):
                 g_parts.append(ca.vec(tau_map(qq, vv, u)))
