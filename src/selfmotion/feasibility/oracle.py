@@ -45,7 +45,11 @@ works ``nlp_margin`` inside the joint box and ``nlp_inset`` inside v and tau^max
 (tau^max also less the Coulomb friction F_c, which covers either sign of qd), and
 the check judges on the true limits. ``infeasible`` only when the radial bound
 proves it (over the true joint box); a multi-start bound >= tol that is not proved
-is ``unknown``, with the bound kept in the row.
+is ``unknown``, with the bound kept in the row. Each stage first solves the NLP
+without the torque; once the check rejects the best trajectory for its torque, the
+stage is solved again with the torque bounded (from that trajectory) and so are the
+stages after it: the torque NLP costs several times more, and most trajectories
+stay inside the effort limits.
 """
 
 from __future__ import annotations
