@@ -1,4 +1,4 @@
-"""Static lower estimate of the task error over a joint box (the infeasibility certificate).
+"""The static bound: a multi-start estimate of min |x(q) - x*| over a joint box (not a proof).
 
 For a target x* (m) and a box B = [l + m, u - m] (joint limits l, u shrunk
 by the margin m, rad), the distance
