@@ -128,3 +128,12 @@ def test_cache_separates_criteria_and_limits(
         for s in (FAST, LEGACY, replace(FAST, effort_limits=(50.0,) * 7))
     }
     assert len(keys) == 3
+
+
+def test_the_ceiling_reports_proved_infeasible_apart() -> None:
+    from selfmotion.bench.feasibility_summary import feasibility_markdown, feasibility_summary
+
+    verdicts = {0: "feasible", 1: "infeasible", 2: "infeasible", 3: "unknown"}
+    f = feasibility_summary([], [], 4, verdicts, {"infeasible_proved": 1})
+    head = feasibility_markdown(f)[1]
+    assert "1 feasible, 2 infeasible (1 proved), 1 unknown of 4 scenarios" in head
