@@ -8,7 +8,8 @@ reads them back as views (no copy, no allocation).
 
 ``ip`` header (indices below), then the subtask block kinds (one per block),
 then each block's data offset in fp (-1 if none). ``fp`` holds, at the
-offsets the header names: the arm (``CHAIN_*`` layout, 29 n + 15 floats),
+offsets the header names: the arm (``unpack_chain``'s layout, 30 n + 15
+floats, the joint kinds last),
 friction (viscous, Coulomb), alpha (3), K (n), the subtask blocks' bounds
 (lower n, upper n per block), the method's parameters, and the distance
 blocks (obstacles, self-collision: geometry.block's flat block layout).
@@ -88,13 +89,13 @@ BLOCK_DISTANCE = 2  # ObstacleSubtask / SelfCollisionSubtask (geometry.block)
 
 def chain_size(n: int) -> int:
     """Floats of one packed chain."""
-    return 29 * n + 15
+    return 30 * n + 15
 
 
 def pack_chain(chain: SerialChain) -> tuple[np.ndarray, int]:
     """(floats, ee_joint) of a SerialChain, in the order ``unpack_chain`` reads."""
     a = chain.arrays
-    parts = [a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[9], a[10]]
+    parts = [a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[9], a[10], a[11]]
     flat = np.concatenate([np.ascontiguousarray(p, dtype=float).ravel() for p in parts])
     assert flat.size == chain_size(chain.n)
     return flat, int(a[8])
@@ -108,7 +109,7 @@ def same_kinematics(robot: RobotModel, chain: SerialChain) -> bool:
     except SelfmotionError:
         return False
     return other.n == chain.n and all(
-        np.array_equal(other.arrays[i], chain.arrays[i]) for i in range(3)
+        np.array_equal(other.arrays[i], chain.arrays[i]) for i in (0, 1, 2, 11)
     )
 
 

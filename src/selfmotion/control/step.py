@@ -99,7 +99,11 @@ def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArr
     ee_rot = fp[o : o + 9].reshape((3, 3))
     o += 9
     ee_trans = fp[o : o + 3]
-    return (prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans)
+    o += 3
+    kind = fp[o : o + n]
+    return (
+        prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans, kind
+    )
 
 
 def distance_stage(

@@ -67,9 +67,14 @@ def fk_expression(robot: RobotModel, q: Any) -> Any:
     ee_joint, ee_pos = int(arrays[8]), arrays[10]
     rot: Any = ca.DM(np.eye(3))
     pos: Any = ca.DM(np.zeros(3))
+    kind = arrays[11]
     for i in range(ee_joint + 1):
         pos = pos + rot @ ca.DM(ppos[i])
-        rot = rot @ ca.DM(prot[i]) @ _rodrigues(ca, axis[i], q[i])
+        rot = rot @ ca.DM(prot[i])
+        if kind[i] != 0.0:  # prismatic: slide q_i (m) along the axis
+            pos = pos + rot @ ca.DM(axis[i]) * q[i]
+        else:
+            rot = rot @ _rodrigues(ca, axis[i], q[i])
     return pos + rot @ ca.DM(ee_pos)
 
 

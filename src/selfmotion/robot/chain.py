@@ -1,4 +1,5 @@
-"""A serial revolute arm as flat arrays: SerialChain and the ChainArrays layout.
+"""A serial arm (revolute, continuous and prismatic joints) as flat arrays:
+SerialChain and the ChainArrays layout.
 
 Pinocchio is the project's rigid-body library (``RobotModel``). Each of its
 calls costs a few microseconds of Python-to-C++ overhead, and a control step
@@ -6,7 +7,8 @@ needs about ten of them, so in the thousands of 10 s runs of a tuning that
 overhead, not the arithmetic, dominates. The compiled simulation
 (``selfmotion.sim.compiled``) therefore needs the same quantities from inside
 numba: :class:`SerialChain` reads a Pinocchio model of a serial chain of
-revolute joints into the tuple of arrays (``ChainArrays``, units m, rad, kg,
+revolute and prismatic joints (a continuous joint is a revolute one to the
+kernels, selfmotion.robot.model) into the tuple of arrays (``ChainArrays``, units m, rad, kg,
 N m) the compiled kernels take, tested against Pinocchio
 (tests/robot/test_chain.py) to round-off:
 
@@ -28,13 +30,19 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.robot.model import RobotModel
 
-__all__ = ["ChainArrays", "SerialChain"]
+__all__ = ["PRISMATIC", "ChainArrays", "SerialChain"]
 
 _AXES = {
     "JointModelRX": (1.0, 0.0, 0.0),
     "JointModelRY": (0.0, 1.0, 0.0),
     "JointModelRZ": (0.0, 0.0, 1.0),
+    "JointModelPX": (1.0, 0.0, 0.0),
+    "JointModelPY": (0.0, 1.0, 0.0),
+    "JointModelPZ": (0.0, 0.0, 1.0),
 }
+_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+PRISMATIC = 1.0
+"""The kind code (ChainArrays[11]) of a prismatic joint; 0.0 is revolute."""
 
 ChainArrays = tuple[
     np.ndarray,  # 0 parent_rotation (n, 3, 3): joint placement in the parent joint frame
@@ -48,6 +56,7 @@ ChainArrays = tuple[
     int,  # 8 ee_joint: 0-based index of the joint carrying the end-effector frame
     np.ndarray,  # 9 ee_rotation (3, 3) in that joint's frame
     np.ndarray,  # 10 ee_translation (3,), m
+    np.ndarray,  # 11 kind (n,): 0.0 revolute (q in rad), 1.0 prismatic (q in m along the axis)
 ]
 
 
@@ -69,7 +78,8 @@ class SerialChain:
 
     @classmethod
     def from_model(cls, robot: RobotModel) -> SerialChain:
-        """Read ``robot``'s Pinocchio model; raise if it is not a serial revolute chain."""
+        """Read ``robot``'s Pinocchio model; raise if it is not a serial chain of
+        revolute and prismatic joints."""
         model = robot.model
         n = robot.n
         prot = np.zeros((n, 3, 3))
@@ -78,6 +88,7 @@ class SerialChain:
         mass = np.zeros(n)
         com = np.zeros((n, 3))
         inertia = np.zeros((n, 3, 3))
+        kinds = np.zeros(n)
         for i in range(n):
             jid = i + 1
             joint = model.joints[jid]
@@ -89,13 +100,15 @@ class SerialChain:
                 )
             if kind in _AXES:
                 axis[i] = _AXES[kind]
-            elif kind == "JointModelRevoluteUnaligned":
+            elif kind in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
                 axis[i] = np.asarray(joint.extract().axis, dtype=float)
             else:
                 raise SelfmotionError(
-                    f"the compiled kernels handle revolute joints only: joint "
+                    f"the compiled kernels handle revolute and prismatic joints only: joint "
                     f"{model.names[jid]!r} is a {kind}"
                 )
+            if kind in _PRISMATIC:
+                kinds[i] = PRISMATIC
             placement = model.jointPlacements[jid]
             prot[i] = placement.rotation
             ppos[i] = placement.translation
@@ -119,6 +132,7 @@ class SerialChain:
             ee_joint,
             np.array(frame.placement.rotation, dtype=float),
             np.array(frame.placement.translation, dtype=float),
+            kinds,
         )
         return cls(
             arrays=arrays,

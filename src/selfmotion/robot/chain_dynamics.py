@@ -15,6 +15,10 @@ dJw_i + B_i Jw_i), B_i = (S(w_i) I_i - S(I_i w_i) - I_i S(w_i)) / 2
 (selfmotion.robot.chain_reference, whose chain_dynamics these equal to
 round-off). The O(n) and CRBA kernels allow FMA contraction
 (fastmath={"contract"}, nothing else). Units m, rad, kg, N m.
+
+A chain with a prismatic joint (ChainArrays[11]) runs the recursions of
+selfmotion.robot.chain_joints instead; an all-revolute chain runs the
+revolute-only ones below, unchanged.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from selfmotion.robot.chain import ChainArrays
+from selfmotion.robot.chain_joints import has_prismatic, mixed_crba, mixed_recursive_dynamics
 from selfmotion.robot.chain_kinematics import FRAMES_PER_JOINT, _cr, _mvf, chain_frames_into
 
 __all__ = [
@@ -186,6 +191,25 @@ def _recursive_dynamics(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _dynamics(
+    chain: ChainArrays,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    with_acc: bool,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """The recursion for this chain's joint kinds (module docstring)."""
+    if has_prismatic(chain[11]):
+        mixed_recursive_dynamics(
+            chain[3], chain[6], chain[7], chain[11], qd, qd_r, qdd_r, with_acc, out, ws
+        )
+    else:
+        _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, with_acc, out, ws)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def chain_inverse_dynamics_from_frames(
     chain: ChainArrays,
     qd: np.ndarray,
@@ -195,7 +219,7 @@ def chain_inverse_dynamics_from_frames(
     ws: np.ndarray,
 ) -> None:
     """out = M(q) qdd_r + Vm(q, qd) qd_r + G(q) in O(n), q the one of the frames in ws."""
-    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, True, out, ws)
+    _dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
 
 
 @njit(cache=True, error_model="numpy")
@@ -210,7 +234,7 @@ def chain_inverse_dynamics_into(
 ) -> None:
     """out = M(q) qdd_r + Vm(q, qd) qd_r + G(q) (Christoffel Vm) in O(n); frames left in ws."""
     chain_frames_into(chain, q, ws)
-    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, True, out, ws)
+    _dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -218,7 +242,7 @@ def chain_bias_from_frames(
     chain: ChainArrays, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
 ) -> None:
     """out = Vm(q, qd) qd + G(q) (Pinocchio's non-linear effects), from the frames in ws."""
-    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd, qd, False, out, ws)
+    _dynamics(chain, qd, qd, qd, False, out, ws)
 
 
 @njit(cache=True, error_model="numpy")
@@ -227,13 +251,16 @@ def chain_bias_into(
 ) -> None:
     """out = Vm(q, qd) qd + G(q) in O(n); frames left in ws."""
     chain_frames_into(chain, q, ws)
-    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd, qd, False, out, ws)
+    _dynamics(chain, qd, qd, qd, False, out, ws)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def chain_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray) -> None:
     """M(q) (3), both triangles, from the frames in ws; O(n^2), no scratch (:func:`_crba`)."""
-    _crba(chain[3], chain[6], mass, ws)
+    if has_prismatic(chain[11]):
+        mixed_crba(chain[3], chain[6], chain[11], mass, ws)
+    else:
+        _crba(chain[3], chain[6], mass, ws)
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")

@@ -6,6 +6,12 @@
 them, ``chain_kinematics_into`` does both. x, J and the axes are bit for bit
 those of selfmotion.robot.chain_reference.chain_kinematics; the model terms
 that reuse the frames are in selfmotion.robot.chain_dynamics.
+
+Joint kinds (ChainArrays[11]): a revolute joint turns its frame by q about
+the axis (Rodrigues); a prismatic joint (kind 1) leaves the rotation and
+moves the origin by q z_i (m), so its Jacobian column is z_i and its entry in
+``axes`` (the angular Jacobian column) is zero. An all-revolute chain runs
+the same floating-point operations as before the kinds existed.
 """
 
 from __future__ import annotations
@@ -129,6 +135,14 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
         ws[z0 + 3 * i] = zx
         ws[z0 + 3 * i + 1] = zy
         ws[z0 + 3 * i + 2] = zz
+        if chain[11][i] != 0.0:  # prismatic: the rotation is rf, the origin slides along z_i
+            for r in range(9):
+                ws[ro + r] = ws[rf + r]
+            ws[po] += q[i] * zx
+            ws[po + 1] += q[i] * zy
+            ws[po + 2] += q[i] * zz
+            _body_terms(com, inertia, ws, i, ro, po, c0 + 3 * i, i0 + 9 * i, rf)
+            continue
         # Rodrigues, as _axis_rotation
         angle = q[i]
         c = np.cos(angle)
@@ -151,32 +165,46 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
                     + ws[rf + 3 * r + 1] * ws[rj + 3 + s]
                     + ws[rf + 3 * r + 2] * ws[rj + 6 + s]
                 )
-        # centre of mass and inertia in world axes; rf reused for R I
-        co = c0 + 3 * i
-        for r in range(3):
-            t = (
-                ws[ro + 3 * r] * com[i, 0]
-                + ws[ro + 3 * r + 1] * com[i, 1]
-                + ws[ro + 3 * r + 2] * com[i, 2]
+        _body_terms(com, inertia, ws, i, ro, po, c0 + 3 * i, i0 + 9 * i, rf)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _body_terms(
+    com: np.ndarray,
+    inertia: np.ndarray,
+    ws: np.ndarray,
+    i: int,
+    ro: int,
+    po: int,
+    co: int,
+    io: int,
+    rf: int,
+) -> None:
+    """Body i's centre of mass and inertia in world axes, from its frame at ws[ro], ws[po];
+    ws[rf : rf + 9] is scratch (R I)."""
+    for r in range(3):
+        t = (
+            ws[ro + 3 * r] * com[i, 0]
+            + ws[ro + 3 * r + 1] * com[i, 1]
+            + ws[ro + 3 * r + 2] * com[i, 2]
+        )
+        ws[co + r] = t + ws[po + r]
+    for r in range(3):
+        for s in range(3):
+            ws[rf + 3 * r + s] = (
+                ws[ro + 3 * r] * inertia[i, 0, s]
+                + ws[ro + 3 * r + 1] * inertia[i, 1, s]
+                + ws[ro + 3 * r + 2] * inertia[i, 2, s]
             )
-            ws[co + r] = t + ws[po + r]
-        for r in range(3):
-            for s in range(3):
-                ws[rf + 3 * r + s] = (
-                    ws[ro + 3 * r] * inertia[i, 0, s]
-                    + ws[ro + 3 * r + 1] * inertia[i, 1, s]
-                    + ws[ro + 3 * r + 2] * inertia[i, 2, s]
-                )
-        io = i0 + 9 * i
-        for r in range(3):  # R I R^T is symmetric: the upper triangle, mirrored
-            for s in range(r, 3):
-                t = (
-                    ws[rf + 3 * r] * ws[ro + 3 * s]
-                    + ws[rf + 3 * r + 1] * ws[ro + 3 * s + 1]
-                    + ws[rf + 3 * r + 2] * ws[ro + 3 * s + 2]
-                )
-                ws[io + 3 * r + s] = t
-                ws[io + 3 * s + r] = t
+    for r in range(3):  # R I R^T is symmetric: the upper triangle, mirrored
+        for s in range(r, 3):
+            t = (
+                ws[rf + 3 * r] * ws[ro + 3 * s]
+                + ws[rf + 3 * r + 1] * ws[ro + 3 * s + 1]
+                + ws[rf + 3 * r + 2] * ws[ro + 3 * s + 2]
+            )
+            ws[io + 3 * r + s] = t
+            ws[io + 3 * s + r] = t
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -192,8 +220,14 @@ def chain_kinematics_from_frames(
     for r in range(3):
         t = ws[ro + 3 * r] * ee[0] + ws[ro + 3 * r + 1] * ee[1] + ws[ro + 3 * r + 2] * ee[2]
         x[r] = t + ws[pk + r]
+    kind = chain[11]
     for j in range(n):
-        if j <= k:
+        if j <= k and kind[j] != 0.0:  # prismatic: J_j = z_j, no angular column
+            zo = 12 * n + 3 * j
+            for r in range(3):
+                jac[r, j] = ws[zo + r]
+                axes[r, j] = 0.0
+        elif j <= k:
             po = 9 * n + 3 * j
             zo = 12 * n + 3 * j
             cx, cy, cz = _cr(

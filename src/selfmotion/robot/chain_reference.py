@@ -21,7 +21,10 @@ G); ``chain_frames`` the world frames of the joints. They are the reference
 the allocation-free kernels of selfmotion.robot.chain_kinematics and
 selfmotion.robot.chain_dynamics are tested against (x, J and the axes bit for
 bit, M, Vm, G to round-off), and are tested against Pinocchio themselves
-(tests/robot/test_chain.py).
+(tests/robot/test_chain.py). ``chain_frames`` and ``chain_kinematics``
+handle prismatic joints (ChainArrays[11]); ``chain_dynamics`` is the
+revolute-only reference (a chain with a prismatic joint is tested against
+Pinocchio directly, tests/robot/test_robot_kinds.py).
 """
 
 from __future__ import annotations
@@ -94,6 +97,11 @@ def chain_frames(chain: ChainArrays, q: np.ndarray) -> tuple[np.ndarray, np.ndar
             _matmul3(rot[i - 1], prot[i], r_fixed)
         _matvec3(r_fixed, axis[i], tmp)
         z[i] = tmp
+        if chain[11][i] != 0.0:  # prismatic: no turn, the origin slides along z_i
+            rot[i] = r_fixed
+            for r in range(3):
+                pos[i, r] += q[i] * tmp[r]
+            continue
         _axis_rotation(axis[i], q[i], r_joint)
         _matmul3(r_fixed, r_joint, rot[i])
     return rot, pos, z
@@ -115,6 +123,10 @@ def chain_kinematics(
     arm = np.empty(3)
     col = np.empty(3)
     for j in range(k + 1):
+        if chain[11][j] != 0.0:  # prismatic: J_j = z_j, zero angular column
+            for r in range(3):
+                jac[r, j] = z[j, r]
+            continue
         for r in range(3):
             arm[r] = x[r] - pos[j, r]
         _cross(z[j], arm, col)

@@ -1,7 +1,18 @@
 """Kinematic and dynamic model of a serial arm (paper eqs. (1)-(3)) on Pinocchio.
 
 Only the end-effector *position* is a task (m = 3), as in the paper's Section 5.
-Units: rad, rad/s, m, N m, kg m^2.
+Units: rad, rad/s, m, N m, kg m^2 for revolute joints; a prismatic joint's
+coordinate is in m (its rate m/s, its effort N): ``RobotModel.units`` says
+which, per joint, and every message about a joint uses it.
+
+Joint kinds (``RobotModel.joint_kinds``, docs/robots.md): ``"revolute"``,
+``"prismatic"`` and ``"continuous"`` (an unbounded revolute joint). Pinocchio
+represents a continuous joint by (cos, sin), so nq != nv; the loaders
+(selfmotion.robot.urdf, selfmotion.robot.mjcf) hand this class a model in
+which it is a revolute joint about the same axis with the working range
+[-2 pi, 2 pi] (the same kinematics and dynamics at angle q as the (cos q,
+sin q) of the original, tests/robot/test_robot_kinds.py), so q is one angle
+per joint everywhere in the project.
 """
 
 from __future__ import annotations
@@ -29,7 +40,9 @@ class Kinematics:
     Attributes:
         x: end-effector position f(q) (1), shape (3,), m.
         jacobian: position Jacobian J = df/dq (2), shape (3, n), m/rad.
-        axes: joint axes z_i in the world frame, shape (3, n).
+        axes: the angular rows of the world-aligned frame Jacobian, shape (3, n):
+            the joint axis z_i of a revolute joint, zero for a prismatic one
+            (which turns nothing), so dJ_j/dq_k = axes_k x J_j holds for both.
     """
 
     x: FloatArray
@@ -65,7 +78,12 @@ class RobotModel:
     outputs (docs/usage.md, "Bad input").
     """
 
-    def __init__(self, model: pin.Model, ee_frame: str = "ee") -> None:
+    def __init__(
+        self,
+        model: pin.Model,
+        ee_frame: str = "ee",
+        joint_kinds: tuple[str, ...] | None = None,
+    ) -> None:
         if not model.existFrame(ee_frame):
             raise SelfmotionError(f"the model has no frame named {ee_frame!r}")
         if model.nq != model.nv:
@@ -85,6 +103,14 @@ class RobotModel:
         self._lower_idx = np.tril_indices(self.n, -1)
         self._shape = (self.n,)
         self.name = str(model.name)
+        self.joint_kinds: tuple[str, ...] = _kinds(model, joint_kinds)
+        self.units: tuple[str, ...] = tuple(
+            "m" if k == "prismatic" else "rad" for k in self.joint_kinds
+        )
+
+    def joint_axis(self, i: int) -> FloatArray:
+        """The unit axis of joint i (0-based) in its own joint frame."""
+        return _joint_axis(self.model.joints[i + 1])
 
     # ------------------------------------------------------------------ checks
     def _arg(self, value: ArrayLike, name: str) -> FloatArray:
@@ -127,8 +153,8 @@ class RobotModel:
         if bad.size:
             i = int(bad[0])
             raise SelfmotionError(
-                f"{name}[{i + 1}] = {qv[i]:.4f} rad is outside the joint limits "
-                f"[{self.lower[i]:.4f}, {self.upper[i]:.4f}]"
+                f"{name}[{i + 1}] = {qv[i]:.4f} {self.units[i]} is outside the joint limits "
+                f"[{self.lower[i]:.4f}, {self.upper[i]:.4f}] {self.units[i]}"
             )
         return qv
 
@@ -136,8 +162,9 @@ class RobotModel:
     def kinematics(self, q: ArrayLike) -> Kinematics:
         """x = f(q) (1), J = df/dq (2) and the joint axes, in one pass.
 
-        For revolute joints the angular rows of the world-aligned frame
-        Jacobian are the joint axes z_i, so they come for free.
+        The angular rows of the world-aligned frame Jacobian are the joint
+        axes z_i of the revolute joints (zero for prismatic ones), so they come
+        for free.
         """
         q = self._arg(q, "q")
         m, d = self.model, self.data
@@ -161,12 +188,15 @@ class RobotModel:
         return self.kinematics(q).jacobian
 
     def jacobian_hessian(self, kin: Kinematics) -> FloatArray:
-        """H[:, j, k] = d J[:, j] / d q_k for revolute joints, shape (3, n, n).
+        """H[:, j, k] = d J[:, j] / d q_k, shape (3, n, n).
 
-        Column j of J is z_j x (p - o_j). Joint k <= j turns z_j and p - o_j about
-        z_k, so dJ_j/dq_k = z_k x J_j; joint k > j only moves p, so
-        dJ_j/dq_k = z_j x J_k. Tests compare this with Pinocchio's kinematic
-        Hessian and with finite differences.
+        Column j of J is z_j x (p - o_j) for a revolute joint, z_j for a
+        prismatic one. Joint k <= j turns z_j and p - o_j about z_k, so
+        dJ_j/dq_k = w_k x J_j; joint k > j only moves p, so dJ_j/dq_k = w_j x
+        J_k, with w the angular Jacobian columns (``axes``: z for a revolute
+        joint, 0 for a prismatic one, which turns nothing and whose column z_j
+        no later joint changes). Tests compare this with Pinocchio's
+        kinematic Hessian and with finite differences.
         """
         if not isinstance(kin, Kinematics) or kin.jacobian.shape != (3, self.n):
             raise SelfmotionError(
@@ -234,3 +264,33 @@ class RobotModel:
         rhs = self._arg(tau, "tau") - self.bias(q, qd) - self.friction(qd)
         qdd: FloatArray = np.asarray(np.linalg.solve(self.mass_matrix(q), rhs), dtype=float)
         return qdd
+
+
+_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+_UNIT_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+def _joint_axis(joint: pin.JointModel) -> FloatArray:
+    """The unit axis of a revolute or prismatic joint in its joint frame."""
+    kind = joint.shortname()
+    if kind.endswith("Unaligned"):
+        return np.asarray(joint.extract().axis, dtype=float)
+    return np.array(_UNIT_AXES[kind[-1]]) if kind[-1] in _UNIT_AXES else np.zeros(3)
+
+
+def _kinds(model: pin.Model, given: tuple[str, ...] | None) -> tuple[str, ...]:
+    """Each joint's kind: ``given`` (checked) or read from the joint types."""
+    found = tuple(
+        "prismatic" if model.joints[j].shortname() in _PRISMATIC else "revolute"
+        for j in range(1, model.njoints)
+    )
+    if given is None:
+        return found
+    if len(given) != len(found):
+        raise SelfmotionError(f"joint_kinds has {len(given)} entries for {len(found)} joints")
+    for i, (g, f) in enumerate(zip(given, found, strict=True)):
+        if g not in ("revolute", "prismatic", "continuous") or (g == "prismatic") != (
+            f == "prismatic"
+        ):
+            raise SelfmotionError(f"joint {i + 1} is {f}, not {g!r}")
+    return tuple(given)
