@@ -38,6 +38,7 @@ class BenchmarkConfig:
     loop: str = "auto"
     engine: str = "local"
     address: str | None = None
+    base_frame: str | None = None
 
     def validated(self) -> BenchmarkConfig:
         if self.mode not in MODES:

@@ -129,6 +129,7 @@ def feasibility_jobs(config: BenchmarkConfig, options: FeasibilityOptions) -> li
         oracle_settings(config, options),
         str(cache_dir(options.cache).resolve()),
         options.use_cache,
+        config.base_frame,
     )
 
 

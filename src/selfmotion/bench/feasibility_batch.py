@@ -19,8 +19,8 @@ from selfmotion.scenarios.generate import GeneratorSettings
 
 __all__ = ["BatchJob", "BatchResult", "check_one", "check_scenarios", "make_jobs"]
 
-_ORACLES: dict[tuple[str, str | None, OracleSettings], Oracle] = {}
-_ROBOTS: dict[tuple[str, str | None], RobotModel] = {}
+_ORACLES: dict[tuple[str, str | None, OracleSettings, str | None], Oracle] = {}
+_ROBOTS: dict[tuple[str, str | None, str | None], RobotModel] = {}
 
 
 @dataclass(frozen=True)
@@ -35,19 +35,22 @@ class BatchJob:
     settings: OracleSettings
     cache: str | None
     use_cache: bool
+    base_frame: str | None = None
 
 
-def _oracle(robot: str, ee_frame: str | None, settings: OracleSettings) -> Oracle:
-    key = (robot, ee_frame, settings)
+def _oracle(
+    robot: str, ee_frame: str | None, settings: OracleSettings, base_frame: str | None = None
+) -> Oracle:
+    key = (robot, ee_frame, settings, base_frame)
     if key not in _ORACLES:
-        _ORACLES[key] = Oracle(_robot(robot, ee_frame), settings)
+        _ORACLES[key] = Oracle(_robot(robot, ee_frame, base_frame), settings)
     return _ORACLES[key]
 
 
-def _robot(robot: str, ee_frame: str | None) -> RobotModel:
-    key = (robot, ee_frame)
+def _robot(robot: str, ee_frame: str | None, base_frame: str | None = None) -> RobotModel:
+    key = (robot, ee_frame, base_frame)
     if key not in _ROBOTS:
-        _ROBOTS[key] = load_robot(robot, ee_frame)
+        _ROBOTS[key] = load_robot(robot, ee_frame, base_frame)
     return _ROBOTS[key]
 
 
@@ -56,7 +59,7 @@ def check_one(job: BatchJob) -> dict[str, Any]:
 
     The cache is read before the oracle is built, so a hit costs only the
     scenario's generation (no casadi function is built)."""
-    scenario = benchmark_scenario(_robot(job.robot, job.ee_frame), job.seed, job.index,
+    scenario = benchmark_scenario(_robot(job.robot, job.ee_frame, job.base_frame), job.seed, job.index,
                                  job.generator)
     cache = ResultCache(job.cache)
     key = scenario_key(scenario, job.seed, job.index, job.generator, job.settings)
@@ -65,7 +68,7 @@ def check_one(job: BatchJob) -> dict[str, Any]:
         if row is not None:
             row["cached"] = True
             return {"index": job.index, **row}
-    oracle = _oracle(job.robot, job.ee_frame, job.settings)
+    oracle = _oracle(job.robot, job.ee_frame, job.settings, job.base_frame)
     result: OracleResult = oracle.check(scenario)
     row = result.row()
     if job.use_cache:
@@ -102,6 +105,7 @@ def make_jobs(
     settings: OracleSettings,
     cache: str | Path | None,
     use_cache: bool,
+    base_frame: str | None = None,
 ) -> list[BatchJob]:
     return [
         BatchJob(
@@ -113,6 +117,7 @@ def make_jobs(
             settings=settings,
             cache=None if cache is None else str(cache),
             use_cache=use_cache,
+            base_frame=base_frame,
         )
         for i in range(count)
     ]

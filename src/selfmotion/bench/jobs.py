@@ -29,8 +29,8 @@ _STATE: dict[str, Any] = {}
 def _arm(config: BenchmarkConfig) -> RobotModel:
     """The arm of ``config``, loaded once per process (preflight, the parent's
     scenario names and every worker's scenarios share it)."""
-    arms: dict[tuple[str, str | None], RobotModel] = _STATE.setdefault("arms", {})
-    key = (config.robot, config.ee_frame)
+    arms: dict[tuple[str, str | None, str | None], RobotModel] = _STATE.setdefault("arms", {})
+    key = (config.robot, config.ee_frame, config.base_frame)
     if key not in arms:
         arms[key] = load_robot(*key)
     return arms[key]

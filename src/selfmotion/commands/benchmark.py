@@ -12,7 +12,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from selfmotion.bench.choices import ENGINES, LOOPS, MODES
-from selfmotion.commands.common import add_force_argument, check_engine_flags, open_run
+from selfmotion.commands.common import (
+    add_force_argument,
+    add_robot_arguments,
+    check_engine_flags,
+    open_run,
+)
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.extras import check_robot_extra
@@ -43,10 +48,7 @@ HELP = "Run every controller on N seeded scenarios in parallel; write a table, s
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--robot", default="wam", help="wam (default), panda, or a URDF file (with --ee-frame)"
-    )
-    parser.add_argument("--ee-frame", help="task frame of a URDF arm (default: its last frame)")
+    add_robot_arguments(parser)
     parser.add_argument(
         "--scenarios", type=cli_number(SCENARIOS), default=200, help="number of scenarios (200)"
     )
@@ -111,7 +113,7 @@ def identity(config: BenchmarkConfig) -> dict[str, Any]:
     """What decides a benchmark's rows: a resumed run must match it exactly
     (engine, address and workers do not change a row, the feasibility oracle
     is asked again at the end of every run, so neither is part of it)."""
-    return {
+    ident: dict[str, Any] = {
         "robot": config.robot,
         "ee_frame": config.ee_frame,
         "scenarios": config.scenarios,
@@ -122,6 +124,9 @@ def identity(config: BenchmarkConfig) -> dict[str, Any]:
         "generator": asdict(config.generator),
         "loop": config.loop,
     }
+    if config.base_frame is not None:  # absent before --base-frame existed: old runs resume
+        ident["base_frame"] = config.base_frame
+    return ident
 
 
 def resumable_rows(
@@ -188,6 +193,7 @@ def run(args: argparse.Namespace) -> int:
     config = BenchmarkConfig(
         robot=args.robot,
         ee_frame=args.ee_frame,
+        base_frame=args.base_frame,
         scenarios=args.scenarios,
         seed=args.seed,
         controllers=controllers,
@@ -277,6 +283,7 @@ def _write(
     meta = {
         "robot": args.robot,
         "ee_frame": args.ee_frame,
+        "base_frame": args.base_frame,
         "scenarios": args.scenarios,
         "seed": args.seed,
         "family": args.family or "mixed",

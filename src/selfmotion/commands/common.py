@@ -29,6 +29,7 @@ __all__ = [
     "controller_options",
     "load_z",
     "open_run",
+    "add_robot_arguments",
     "parse_vector",
     "prepare_output_dir",
 ]
@@ -83,12 +84,59 @@ def load_z(path: str | Path) -> FloatArray:
         raise SelfmotionError(f"z in {p}: {exc}") from None
 
 
-def parse_vector(text: str, name: str) -> FloatArray:
-    """A comma-separated list of numbers ("nan" is parsed, then rejected downstream)."""
+def parse_vector(text: str, name: str, size: int | None = None) -> FloatArray:
+    """A comma-separated list of numbers ("nan" is parsed, then rejected downstream).
+
+    An empty value (``--q0=``), an empty item (``1,,2``, a trailing comma) and,
+    with ``size``, a list of another length are refused: a vector flag given
+    is never silently the default.
+    """
+    items = text.split(",")
+    if not text.strip() or any(not v.strip() for v in items):
+        raise SelfmotionError(
+            f"{name} must be comma-separated numbers, got {text!r}"
+            + (" (an empty value)" if not text.strip() else " (an empty item)")
+        )
     try:
-        return np.array([float(v) for v in text.split(",")], dtype=float)
+        values = np.array([float(v) for v in items], dtype=float)
     except ValueError:
         raise SelfmotionError(f"{name} must be comma-separated numbers, got {text!r}") from None
+    if size is not None and values.size != size:
+        raise SelfmotionError(
+            f"{name} must have {size} comma-separated numbers (one per joint), got {values.size}"
+        )
+    return values
+
+
+def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
+    """--robot, --ee-frame, --base-frame (selfmotion.robot.catalogue.load_arm)."""
+    parser.add_argument(
+        "--robot",
+        default="wam",
+        type=_non_empty("--robot"),
+        help="wam (default), a catalogue name (selfmotion robots), a URDF file or a "
+        "MuJoCo .xml file (with --ee-frame, --base-frame)",
+    )
+    parser.add_argument(
+        "--ee-frame",
+        type=_non_empty("--ee-frame"),
+        help="task frame of a URDF / MJCF arm (default: its last frame)",
+    )
+    parser.add_argument(
+        "--base-frame",
+        type=_non_empty("--base-frame"),
+        help="frame the chain of a URDF / MJCF arm starts from (default: its root); the "
+        "joints off the chain from it to --ee-frame are locked",
+    )
+
+
+def _non_empty(flag: str):  # type: ignore[no-untyped-def]
+    def check(text: str) -> str:
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"{flag} must not be empty")
+        return text
+
+    return check
 
 
 def check_engine_flags(engine: str, address: str | None) -> None:

@@ -8,7 +8,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from selfmotion.commands.common import add_force_argument, open_run
+from selfmotion.commands.common import add_force_argument, add_robot_arguments, open_run
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.extras import check_robot_extra
@@ -54,8 +54,7 @@ COLUMNS = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--robot", default="wam", help="wam (default), panda, or a URDF file")
-    parser.add_argument("--ee-frame", help="task frame of a URDF arm (default: its last frame)")
+    add_robot_arguments(parser)
     parser.add_argument(
         "--scenarios", type=cli_number(SCENARIOS), default=200, help="number of scenarios (200)"
     )
@@ -118,14 +117,14 @@ def run(args: argparse.Namespace) -> int:
     generator = GeneratorSettings(t_final=args.t_final, dt=args.dt)
     from selfmotion.bench.robots import load_robot
 
-    robot = load_robot(args.robot, args.ee_frame)  # bad --robot fails here, before any work
+    robot = load_robot(args.robot, args.ee_frame, args.base_frame)  # bad --robot fails here
     check_horizon(args.t_final, args.dt, robot.n, "--t-final", "--dt")
     narrow = (robot.upper - robot.lower) / 2.0 <= args.margin
     if narrow.any():
         i = int(narrow.argmax())
         raise SelfmotionError(
             f"--margin {args.margin:g} rad leaves no room inside joint {i + 1}'s limits "
-            f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] rad"
+            f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] {robot.units[i]}"
         )
     if args.cache_dir is not None:
         check_folder_path(args.cache_dir, "--cache-dir")
@@ -140,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
             settings,
             args.cache_dir,
             not args.no_cache,
+            args.base_frame,
         )
         result = check_scenarios(jobs, args.workers)
         csv_path = write_csv(
@@ -152,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         meta = {
             "robot": args.robot,
             "ee_frame": args.ee_frame,
+            "base_frame": args.base_frame,
             "scenarios": args.scenarios,
             "seed": args.seed,
             "t_final": args.t_final,

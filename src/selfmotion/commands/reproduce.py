@@ -79,10 +79,14 @@ def settings_from(args: argparse.Namespace) -> ReproductionSettings:
         scenario_file=Path(args.scenario) if args.scenario else None,
         dt=args.dt,
         z=tuple(float(v) for v in load_z(args.z)) if args.z else None,
-        q0=tuple(float(v) for v in parse_vector(args.q0, "--q0")) if args.q0 else None,
+        q0=(
+            tuple(float(v) for v in parse_vector(args.q0, "--q0"))
+            if args.q0 is not None
+            else None
+        ),
         torque_limit=(
             tuple(float(v) for v in parse_vector(args.torque_limit, "--torque-limit"))
-            if args.torque_limit
+            if args.torque_limit is not None
             else None
         ),
     )

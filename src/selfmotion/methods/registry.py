@@ -18,6 +18,8 @@ safe_wln                  WLN inside the safety layer
 safe_proposed             proposed (eq45) inside the safety layer
 lookahead                 receding-horizon plan (IPOPT, 10 Hz) tracked in the safe box
 fuzzy_limits              APF with fuzzy W from the limit distance and its rate (uDEAS-tuned)
+pink                      pink's solve_ik (frame + posture task, limits, daqp); ``peers`` extra
+mink                      mink's solve_ik on the arm's MJCF, the same tasks; ``peers`` extra
 ========================  ==================================================
 
 A user adds a method with :func:`register`::
@@ -238,6 +240,8 @@ def _register_builtins() -> None:
         "APF, fuzzy W from the limit distance and its rate (uDEAS-tuned z)",
     )
     register("lookahead", _lookahead, "receding-horizon IPOPT plan on x_d(t), safe-box tracking")
+    register("pink", _pink, "pink's solve_ik: frame + posture task, limits, daqp (peers extra)")
+    register("mink", _mink, "mink's solve_ik on the arm's MJCF, same tasks (peers extra)")
 
 
 def _fuzzy_limits(s: Scenario) -> Resolver:
@@ -251,6 +255,19 @@ def _lookahead(s: Scenario) -> Resolver:
 
     settings = LookaheadSettings(alpha=_alpha(s))
     return LookaheadResolver(s.robot, s.trajectory, s.t_final, _vmax(s), settings, label=s.name)
+
+
+def _pink(s: Scenario) -> Resolver:
+    # Imported here: pink is an optional dependency (the 'peers' extra).
+    from selfmotion.methods.pink_ik import PinkResolver
+
+    return PinkResolver(s.robot, s.q0, _vmax(s))
+
+
+def _mink(s: Scenario) -> Resolver:
+    from selfmotion.methods.mink_ik import MinkResolver
+
+    return MinkResolver(s.robot, s.q0, _vmax(s))
 
 
 _register_builtins()

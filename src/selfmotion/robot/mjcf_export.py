@@ -4,9 +4,10 @@ One nested ``<body>`` per joint of the Pinocchio model, placed by its joint
 placement in the parent joint's frame (``pos``, ``quat`` in MuJoCo's w, x,
 y, z order), carrying one joint of the same kind:
 
-* revolute (bounded): ``hinge`` with ``range`` (rad);
-* continuous (unbounded revolute, docs/robots.md): ``hinge`` with
-  ``limited="false"``;
+* revolute: ``hinge`` with ``range`` (rad);
+* continuous: ``hinge`` on the working range the RobotModel gives it
+  ([-2 pi, 2 pi], docs/robots.md), the range every other method and the
+  safety monitor use too;
 * prismatic: ``slide`` with ``range`` (m),
 
 about / along the joint's axis in the body frame; the body's ``<inertial>``
@@ -64,11 +65,7 @@ def model_mjcf(robot: RobotModel, gravity: bool = True) -> str:
         i = j - 1
         kind = kinds[i]
         mtype = "slide" if kind == "prismatic" else "hinge"
-        limit = (
-            'limited="false"'
-            if kind == "continuous"
-            else f'limited="true" range="{robot.lower[i]:.17g} {robot.upper[i]:.17g}"'
-        )
+        limit = f'limited="true" range="{robot.lower[i]:.17g} {robot.upper[i]:.17g}"'
         lines.append(
             f'{pad}  <joint name="{name}" type="{mtype}" axis="{_v(robot.joint_axis(i))}" '
             f'{limit} armature="{float(model.armature[i]):.17g}" '

@@ -1,0 +1,101 @@
+"""mink (K. Zakka, differential IK on MuJoCo) as a selfmotion method.
+
+The same problem as pink's (selfmotion.methods.pink_ik, peer_common), solved
+on MuJoCo's kinematics: the arm is written as MJCF from the RobotModel
+(selfmotion.robot.mjcf_export.model_mjcf, whose MuJoCo kinematics equal
+Pinocchio's to round-off) with the end-effector frame as the site "ee".
+Tasks: mink's FrameTask on that site (position only, orientation cost 0) and
+PostureTask toward q0; limits: ConfigurationLimit (mink's default gain 0.95)
+and VelocityLimit; solver daqp. qd_ref = v (rad/s; m/s for a prismatic
+joint); a failed solve is SOLVER_FAILED with qd_ref = 0.
+
+Reference: K. Zakka, "Mink: Python inverse kinematics based on MuJoCo",
+https://github.com/kevinzakka/mink (mink >= 1.0).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
+from selfmotion.methods.common import no_reference
+from selfmotion.methods.peer_common import PeerSettings, require_peer
+from selfmotion.robot.mjcf_export import model_mjcf
+from selfmotion.robot.model import RobotModel
+
+__all__ = ["MinkResolver"]
+
+
+class MinkResolver:
+    """mink's solve_ik as a resolver (module docstring)."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        q0: FloatArray,
+        velocity_limit: FloatArray,
+        settings: PeerSettings | None = None,
+        name: str = "mink",
+    ) -> None:
+        require_peer("mink", name)
+        import mink
+        import mujoco
+
+        self.name = name
+        self.settings = s = settings or PeerSettings()
+        self.memory = np.zeros(0)
+        self._mink = mink
+        self._model = mujoco.MjModel.from_xml_string(model_mjcf(robot))
+        self._q0 = np.array(q0, dtype=float)
+        self._conf = mink.Configuration(self._model, self._q0.copy())
+        self._frame = mink.FrameTask(
+            "ee",
+            "site",
+            position_cost=s.position_cost,
+            orientation_cost=s.orientation_cost,
+            lm_damping=s.lm_damping,
+            gain=s.gain,
+        )
+        self._posture = mink.PostureTask(self._model, cost=s.posture_cost)
+        names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
+        vmax = np.array(velocity_limit, dtype=float)
+        self._limits = [
+            mink.ConfigurationLimit(self._model),
+            mink.VelocityLimit(self._model, {nm: float(v) for nm, v in zip(names, vmax, strict=True)}),
+        ]
+        self._rotation: Any = None
+        self.reset()
+
+    def reset(self) -> None:
+        self._conf.update(self._q0.copy())
+        self._posture.set_target(self._q0.copy())
+        self._rotation = self._conf.get_transform_frame_to_world("ee", "site").rotation()
+
+    def resolve(self, inp: ResolverInput) -> Resolution:
+        n = inp.q.size
+        mink = self._mink
+        try:
+            self._conf.update(np.array(inp.q, dtype=float))
+            target = mink.SE3.from_rotation_and_translation(
+                self._rotation, np.array(inp.x_d, dtype=float)
+            )
+            self._frame.set_target(target)
+            v = mink.solve_ik(
+                self._conf,
+                [self._frame, self._posture],
+                inp.dt,
+                solver=self.settings.solver,
+                limits=self._limits,
+            )
+        except Exception as exc:  # mink's NoSolutionFound, NotWithinConfigurationLimits, ...
+            return no_reference(
+                inp, f"mink: {type(exc).__name__}: {exc}".splitlines()[0],
+                status=StepStatus.SOLVER_FAILED,
+            )  # fmt: skip
+        qd_ref = np.asarray(v, dtype=float)
+        if qd_ref.shape != (n,) or not np.all(np.isfinite(qd_ref)):
+            return no_reference(inp, "mink returned no finite velocity", status=StepStatus.SOLVER_FAILED)
+        return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))

@@ -1,0 +1,100 @@
+"""pink (S. Caron et al., differential IK on Pinocchio) as a selfmotion method.
+
+Per step (selfmotion.methods.peer_common, docs/baselines.md "pink and mink"):
+
+    minimise   sum_tasks || J_e v dt + gain e ||^2_W + lm_damping ||e||^2 ||v dt||^2
+    subject to the configuration limit (pink's ConfigurationLimit, gain 0.5)
+               |v| <= qd_max (pink's VelocityLimit)
+
+with the frame task on the end-effector frame (e = x - x_d, position only,
+orientation cost 0) and the posture task toward q0, solved by daqp through
+qpsolvers; qd_ref = v (rad/s; m/s for a prismatic joint). pink works on the
+RobotModel's own Pinocchio model, so it sees the same arm as every other
+method. A QP without solution or a state outside the limits is the status
+SOLVER_FAILED (qd_ref = 0), never an exception out of the loop.
+
+Reference: S. Caron, Y. De Mont-Marin, R. Budhiraja, S. H. Bang, I. Domrachev,
+S. Nedelchev et al., "Pink: Python inverse kinematics based on Pinocchio",
+https://github.com/stephane-caron/pink (pin-pink >= 3.0).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
+from selfmotion.methods.common import no_reference
+from selfmotion.methods.peer_common import PeerSettings, require_peer
+from selfmotion.robot.model import RobotModel
+
+__all__ = ["PinkResolver"]
+
+
+class PinkResolver:
+    """pink's solve_ik as a resolver (module docstring)."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        q0: FloatArray,
+        velocity_limit: FloatArray,
+        settings: PeerSettings | None = None,
+        name: str = "pink",
+    ) -> None:
+        require_peer("pink", name)
+        import pink
+        from pink.limits import ConfigurationLimit, VelocityLimit
+        from pink.tasks import FrameTask, PostureTask
+
+        self.name = name
+        self.settings = s = settings or PeerSettings()
+        self.memory = np.zeros(0)
+        self._pink = pink
+        self._robot = robot
+        self._q0 = np.array(q0, dtype=float)
+        self._conf = pink.Configuration(robot.model, robot.model.createData(), self._q0.copy())
+        self._frame = FrameTask(
+            robot.ee_frame,
+            position_cost=s.position_cost,
+            orientation_cost=s.orientation_cost,
+            lm_damping=s.lm_damping,
+            gain=s.gain,
+        )
+        self._posture = PostureTask(cost=s.posture_cost)
+        self._limits = [
+            ConfigurationLimit(robot.model),
+            VelocityLimit(robot.model, np.array(velocity_limit, dtype=float)),
+        ]
+        self._target: Any = None
+        self.reset()
+
+    def reset(self) -> None:
+        self._conf.update(self._q0.copy())
+        self._posture.set_target(self._q0.copy())
+        self._target = self._conf.get_transform_frame_to_world(self._robot.ee_frame).copy()
+
+    def resolve(self, inp: ResolverInput) -> Resolution:
+        n = inp.q.size
+        try:
+            self._conf.update(np.array(inp.q, dtype=float))
+            self._target.translation = np.array(inp.x_d, dtype=float)
+            self._frame.set_target(self._target)
+            v = self._pink.solve_ik(
+                self._conf,
+                [self._frame, self._posture],
+                inp.dt,
+                solver=self.settings.solver,
+                limits=self._limits,
+            )
+        except Exception as exc:  # pink's NoSolutionFound, NotWithinConfigurationLimits, ...
+            return no_reference(
+                inp, f"pink: {type(exc).__name__}: {exc}".splitlines()[0],
+                status=StepStatus.SOLVER_FAILED,
+            )  # fmt: skip
+        qd_ref = np.asarray(v, dtype=float)
+        if qd_ref.shape != (n,) or not np.all(np.isfinite(qd_ref)):
+            return no_reference(inp, "pink returned no finite velocity", status=StepStatus.SOLVER_FAILED)
+        return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))
