@@ -89,7 +89,8 @@ def test_the_table_covers_every_command_and_flag_family() -> None:
     sub = next(a for a in parser._actions if a.dest == "command")
     commands = set(sub.choices)  # type: ignore[arg-type]
     assert commands <= {c.command for c in CASES}
-    for command in commands - {"view"}:  # view writes nothing (--export: docs/viewer.md)
+    # view and robots write nothing (view --export: docs/viewer.md; robots only prints)
+    for command in commands - {"view", "robots"}:
         flags = {a for c in CASES if c.command == command for a in c.argv[1:]}
         assert any(f.startswith("--out") for f in flags), command  # unwritable --out
     text = " ".join(" ".join(c.argv) for c in CASES)

@@ -64,20 +64,22 @@ def test_bad_files_and_frames_are_reported(tmp_path, arm_file):
         load_urdf(tmp_path / "missing.urdf")
     with pytest.raises(SelfmotionError, match="no frame 'hand'"):
         load_urdf(arm_file, "hand")
-    with pytest.raises(SelfmotionError, match=r"JointModelP"):
-        load_urdf(arm_file, "finger")
+    finger = load_urdf(arm_file, "finger")  # a prismatic joint ends this chain (issue 20)
+    assert finger.joint_kinds[-1] == "prismatic" and finger.units[-1] == "m"
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'/>")
     with pytest.raises(SelfmotionError, match="cannot read URDF"):
         load_urdf(bad)
 
 
-def test_continuous_joints_are_refused(tmp_path):
+def test_continuous_joints_get_the_working_range(tmp_path):
+    """A continuous joint is handled (issue 20): one angle, on [-2 pi, 2 pi]."""
     text = URDF.replace('name="j2" type="revolute"', 'name="j2" type="continuous"')
     p = tmp_path / "cont.urdf"
     p.write_text(text)
-    with pytest.raises(SelfmotionError, match="j2"):
-        load_urdf(p, "tool")
+    robot = load_urdf(p, "tool")
+    assert robot.joint_kinds[1] == "continuous" and robot.model.nq == robot.n
+    assert (robot.lower[1], robot.upper[1]) == pytest.approx((-2 * np.pi, 2 * np.pi))
 
 
 def test_panda_from_example_robot_data():

@@ -14,7 +14,7 @@ from tests.bench.arm_urdf import URDF
 
 
 def test_builtin_names_and_the_benchmark_re_export() -> None:
-    assert builtin_names() == ("wam", "panda")
+    assert builtin_names() == ("wam", "panda", "ur5", "ur10", "jaco", "tiago")
     assert load_robot is load_arm
     wam = load_arm("wam")
     assert wam.n == 7 and wam.name == "wam7"
@@ -29,9 +29,9 @@ def test_a_urdf_file_by_path_or_name(tmp_path: Path) -> None:
 
 
 def test_unknown_names_and_misplaced_frames_are_refused() -> None:
-    with pytest.raises(SelfmotionError, match="one of wam, panda or a URDF file"):
-        load_arm("ur5")
-    with pytest.raises(SelfmotionError, match="only used with a URDF file"):
+    with pytest.raises(SelfmotionError, match=r"one of wam, panda, .* or a URDF / MJCF file"):
+        load_arm("ur6")
+    with pytest.raises(SelfmotionError, match="only used with a robot file"):
         load_arm("wam", ee_frame="tool")
     with pytest.raises(SelfmotionError, match="no URDF file"):
         urdf_path("wam")
@@ -46,6 +46,30 @@ def test_scenario_files_name_arms_from_the_catalogue(tmp_path: Path) -> None:
     )
     f.write_text(body.format(name="wam"))
     assert load_scenario(f).robot.n == 7
-    f.write_text(body.format(name="ur5"))
-    with pytest.raises(SelfmotionError, match=r"robot\.name must be 'wam' or 'panda'"):
+    f.write_text(body.format(name="ur6"))
+    with pytest.raises(SelfmotionError, match=r"robot\.name must be 'wam' or 'panda' or 'ur5'"):
         load_scenario(f)
+
+
+@pytest.mark.parametrize(
+    ("name", "n", "kinds", "frame"),
+    [
+        ("panda", 7, ("revolute",) * 7, "panda_hand_tcp"),
+        ("ur5", 6, ("revolute",) * 6, "tool0"),
+        ("ur10", 6, ("revolute",) * 6, "tool0"),
+        ("jaco", 6, ("continuous", "revolute", "revolute", "continuous", "revolute",
+                     "continuous"), "j2s6s200_end_effector"),
+        ("tiago", 8, ("prismatic",) + ("revolute",) * 7, "arm_tool_link"),
+    ],
+)  # fmt: skip
+def test_catalogue_entries_load(name: str, n: int, kinds: tuple[str, ...], frame: str) -> None:
+    """Every catalogue arm loads with its joints, kinds and frame, and packs for the
+    compiled kernels (SerialChain)."""
+    from selfmotion.robot.catalogue import describe
+    from selfmotion.robot.chain import SerialChain
+
+    robot = load_arm(name)
+    assert (robot.n, robot.joint_kinds, robot.ee_frame, robot.name) == (n, kinds, frame, name)
+    assert SerialChain.from_model(robot).n == n
+    d = describe(name)
+    assert d["joints"] == n and len(str(d["kinds"])) == n

@@ -163,7 +163,7 @@ def test_jacobian_hessian_and_manipulability_gradient_with_prismatic_joints() ->
         q = rng.uniform(robot.lower * 0.8, robot.upper * 0.8)
         hess = robot.jacobian_hessian(robot.kinematics(q))
         kin = robot.kinematics(q)
-        beta, grad = manipulability_compiled(kin.jacobian, kin.axes)
+        _, grad = manipulability_compiled(kin.jacobian, kin.axes)
         for k in range(robot.n):
             e = np.zeros(robot.n)
             e[k] = h

@@ -59,8 +59,8 @@ def check_one(job: BatchJob) -> dict[str, Any]:
 
     The cache is read before the oracle is built, so a hit costs only the
     scenario's generation (no casadi function is built)."""
-    scenario = benchmark_scenario(_robot(job.robot, job.ee_frame, job.base_frame), job.seed, job.index,
-                                 job.generator)
+    robot = _robot(job.robot, job.ee_frame, job.base_frame)
+    scenario = benchmark_scenario(robot, job.seed, job.index, job.generator)
     cache = ResultCache(job.cache)
     key = scenario_key(scenario, job.seed, job.index, job.generator, job.settings)
     if job.use_cache:

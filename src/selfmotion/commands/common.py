@@ -25,11 +25,11 @@ from selfmotion.methods.options import ControllerOptions
 __all__ = [
     "add_controller_options",
     "add_force_argument",
+    "add_robot_arguments",
     "check_engine_flags",
     "controller_options",
     "load_z",
     "open_run",
-    "add_robot_arguments",
     "parse_vector",
     "prepare_output_dir",
 ]

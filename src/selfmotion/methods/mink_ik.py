@@ -48,7 +48,7 @@ class MinkResolver:
         self.settings = s = settings or PeerSettings()
         self.memory = np.zeros(0)
         self._mink = mink
-        self._model = mujoco.MjModel.from_xml_string(model_mjcf(robot))
+        self._model = mujoco.MjModel.from_xml_string(model_mjcf(robot, balance_inertia=True))
         self._q0 = np.array(q0, dtype=float)
         self._conf = mink.Configuration(self._model, self._q0.copy())
         self._frame = mink.FrameTask(
@@ -62,9 +62,10 @@ class MinkResolver:
         self._posture = mink.PostureTask(self._model, cost=s.posture_cost)
         names = [robot.model.names[j] for j in range(1, robot.model.njoints)]
         vmax = np.array(velocity_limit, dtype=float)
+        per_joint = {nm: float(v) for nm, v in zip(names, vmax, strict=True)}
         self._limits = [
             mink.ConfigurationLimit(self._model),
-            mink.VelocityLimit(self._model, {nm: float(v) for nm, v in zip(names, vmax, strict=True)}),
+            mink.VelocityLimit(self._model, per_joint),
         ]
         self._rotation: Any = None
         self.reset()
@@ -97,5 +98,7 @@ class MinkResolver:
             )  # fmt: skip
         qd_ref = np.asarray(v, dtype=float)
         if qd_ref.shape != (n,) or not np.all(np.isfinite(qd_ref)):
-            return no_reference(inp, "mink returned no finite velocity", status=StepStatus.SOLVER_FAILED)
+            return no_reference(
+                inp, "mink returned no finite velocity", status=StepStatus.SOLVER_FAILED
+            )
         return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))

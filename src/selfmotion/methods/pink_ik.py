@@ -96,5 +96,7 @@ class PinkResolver:
             )  # fmt: skip
         qd_ref = np.asarray(v, dtype=float)
         if qd_ref.shape != (n,) or not np.all(np.isfinite(qd_ref)):
-            return no_reference(inp, "pink returned no finite velocity", status=StepStatus.SOLVER_FAILED)
+            return no_reference(
+                inp, "pink returned no finite velocity", status=StepStatus.SOLVER_FAILED
+            )
         return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))

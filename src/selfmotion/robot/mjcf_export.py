@@ -35,8 +35,14 @@ def _v(a: np.ndarray) -> str:
     return " ".join(f"{float(x):.17g}" for x in np.ravel(a))
 
 
-def model_mjcf(robot: RobotModel, gravity: bool = True) -> str:
-    """MJCF text of ``robot`` (module docstring); ``gravity`` False sets it to 0."""
+def model_mjcf(robot: RobotModel, gravity: bool = True, balance_inertia: bool = False) -> str:
+    """MJCF text of ``robot`` (module docstring); ``gravity`` False sets it to 0.
+
+    ``balance_inertia``: let MuJoCo repair inertias that break its triangle
+    inequality (``balanceinertia``), which it otherwise refuses; the mass
+    matrix then differs from Pinocchio's, the kinematics do not (mink, which
+    uses only the kinematics, sets it).
+    """
     model = robot.model
     children: dict[int, list[int]] = {}
     for j in range(1, model.njoints):
@@ -87,7 +93,9 @@ def model_mjcf(robot: RobotModel, gravity: bool = True) -> str:
     return "\n".join(
         [
             f'<mujoco model="{robot.name or "arm"}">',
-            '  <compiler angle="radian"/>',
+            '  <compiler angle="radian"'
+            + (' balanceinertia="true"' if balance_inertia else "")
+            + "/>",
             f'  <option gravity="{g}"/>',
             '  <default><geom contype="0" conaffinity="0"/></default>',
             "  <worldbody>",

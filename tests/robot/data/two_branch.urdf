@@ -5,7 +5,7 @@
 <robot name="two_branch">
   <link name="base"><inertial><origin xyz="0 0 0.1"/><mass value="10"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
   <link name="torso"><inertial><origin xyz="0.01 0.02 0.2"/><mass value="3"/><inertia ixx="0.1" ixy="0.01" ixz="0" iyy="0.12" iyz="0.002" izz="0.05"/></inertial></link>
-  <link name="l1"><inertial><origin xyz="0.02 0 0.1"/><mass value="2"/><inertia ixx="0.02" ixy="0.001" ixz="0.002" iyy="0.03" iyz="0" izz="0.01"/></inertial></link>
+  <link name="l1"><inertial><origin xyz="0.02 0 0.1"/><mass value="2"/><inertia ixx="0.02" ixy="0.001" ixz="0.002" iyy="0.025" iyz="0" izz="0.015"/></inertial></link>
   <link name="l2"><inertial><origin xyz="0.15 0.01 0"/><mass value="1.5"/><inertia ixx="0.01" ixy="0" ixz="0.001" iyy="0.02" iyz="0.003" izz="0.02"/></inertial></link>
   <link name="l3"><inertial><origin xyz="0 0.1 0.02"/><mass value="1.2"/><inertia ixx="0.012" ixy="0.002" ixz="0" iyy="0.008" iyz="0" izz="0.011"/></inertial></link>
   <link name="l4"><inertial><origin xyz="0.05 0 0.05"/><mass value="0.8"/><inertia ixx="0.004" ixy="0" ixz="0.001" iyy="0.005" iyz="0" izz="0.003"/></inertial></link>
