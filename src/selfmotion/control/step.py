@@ -99,11 +99,8 @@ def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArr
     ee_rot = fp[o : o + 9].reshape((3, 3))
     o += 9
     ee_trans = fp[o : o + 3]
-    o += 3
-    kind = fp[o : o + n]
-    return (
-        prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans, kind
-    )
+    kind = fp[o + 3 : o + 3 + n]  # joint kinds (robot.chain.PRISMATIC)
+    return (prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans, kind)  # noqa: E501
 
 
 def distance_stage(
