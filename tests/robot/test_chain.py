@@ -104,10 +104,11 @@ def _model_with(joints: list[tuple[str, int]]) -> RobotModel:
     return RobotModel(model)
 
 
-def test_a_prismatic_joint_is_refused_with_its_name() -> None:
+def test_a_prismatic_joint_is_packed_with_its_kind() -> None:
+    """Prismatic joints are handled since issue 20 (tests/robot/test_robot_kinds.py
+    checks them against Pinocchio); the kind code is ChainArrays[11]."""
     robot = _model_with([("RZ", 0), ("PZ", 1)])
-    with pytest.raises(SelfmotionError, match="revolute joints only: joint 'PZ' is a JointModelPZ"):
-        SerialChain.from_model(robot)
+    np.testing.assert_array_equal(SerialChain.from_model(robot).arrays[11], [0.0, 1.0])
 
 
 def test_a_branching_tree_is_refused() -> None:
