@@ -25,4 +25,6 @@ BUILTIN_METHODS = (
     "safe_proposed",
     "fuzzy_limits",
     "lookahead",
+    "pink",
+    "mink",
 )
