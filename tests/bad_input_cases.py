@@ -254,7 +254,7 @@ CASES: tuple[Case, ...] = (
     _c("zero tolerance", "feasibility --tolerance 0", "--tolerance"),
     _c("negative horizon", "feasibility --t-final -1", "--t-final"),
     _c("time step too large", "feasibility --dt 1", "--dt"),
-    _c("unknown robot", "feasibility --robot ur5", "--robot", slow=True),  # imports casadi
+    _c("unknown robot", "feasibility --robot ur6", "--robot", slow=True),  # imports casadi
     _c("cache folder is a file", "feasibility --cache-dir {tmp}/blocker/c", "--cache-dir"),
     _c("unwritable --out", "feasibility --scenarios 1 --out {tmp}/blocker/out", "output folder"),
     # --------------------------------------------------------------- experiment
