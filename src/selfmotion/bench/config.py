@@ -1,5 +1,6 @@
 """What a benchmark runs and where: :class:`BenchmarkConfig` (robot spec, scenario
-count and seed, controllers, mode, the simulation loop, engine, address, workers),
+count and seed, controllers, mode, the simulation loop, what success counts
+(``limits``, with per-run velocity / effort overrides), engine, address, workers),
 the values its fields take (``MODES``, ``LOOPS``, ``ENGINES``) and
 :func:`controllers_for`. Its own module, below both, so the runner
 (selfmotion.bench.runner) and the oracle's part of a benchmark
@@ -11,9 +12,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from selfmotion.bench.choices import ENGINES, LOOPS, MODES
-from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
+from selfmotion.core.criteria import (
+    DEFAULT_ORIENTATION_TOLERANCE,
+    DEFAULT_TOLERANCE,
+    check_criterion,
+)
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods import registry
+from selfmotion.robot.limits import ArmLimits, arm_limits
+from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.generate import GeneratorSettings
 
 __all__ = ["ENGINES", "LOOPS", "MODES", "BenchmarkConfig", "controllers_for"]
@@ -40,6 +47,9 @@ class BenchmarkConfig:
     engine: str = "local"
     address: str | None = None
     base_frame: str | None = None
+    limits: str = "all"
+    velocity_limit: tuple[float, ...] | None = None
+    effort_limit: tuple[float, ...] | None = None
 
     def validated(self) -> BenchmarkConfig:
         if self.mode not in MODES:
@@ -61,7 +71,12 @@ class BenchmarkConfig:
             )
         for name in self.controllers:
             registry.entry(name)
+        check_criterion(self.limits)
         return self
+
+    def arm_limits(self, robot: RobotModel) -> ArmLimits:
+        """The limits runs are scored on: ``robot``'s, with this run's overrides."""
+        return arm_limits(robot).with_overrides(self.velocity_limit, self.effort_limit)
 
     def controller_names(self) -> tuple[str, ...]:
         return self.controllers or tuple(registry.names())

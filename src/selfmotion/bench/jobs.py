@@ -16,6 +16,7 @@ from selfmotion.bench.obstacles import obstacle_verdict
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.scenarios import benchmark_scenario
 from selfmotion.bench.single_run import run_single
+from selfmotion.robot.limits import ArmLimits
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.paper import Scenario
 
@@ -36,6 +37,14 @@ def _arm(config: BenchmarkConfig) -> RobotModel:
     return arms[key]
 
 
+def _limits(config: BenchmarkConfig) -> ArmLimits:
+    """The limits of ``config``'s runs (its arm's, with its overrides), once per process."""
+    cache: dict[BenchmarkConfig, ArmLimits] = _STATE.setdefault("limits", {})
+    if config not in cache:
+        cache[config] = config.arm_limits(_arm(config))
+    return cache[config]
+
+
 def _scenario(config: BenchmarkConfig, index: int) -> Scenario:
     cache: dict[int, Scenario] = _STATE.setdefault("scenarios", {})
     if _STATE.get("config") != config:
@@ -52,7 +61,8 @@ def _job(args: tuple[BenchmarkConfig, int, str]) -> dict[str, Any]:
     scenario = _scenario(config, index)
     loop = config.loop
     row = run_single(
-        scenario, controller, config.mode, config.tolerance, loop, config.orientation_tolerance
+        scenario, controller, config.mode, config.tolerance, loop,
+        config.orientation_tolerance, limits=config.limits, arm=_limits(config),
     ).row()
     if scenario.scene is not None:
         row["obstacle_feasible"] = obstacle_verdict(config.generator, index)

@@ -1,6 +1,6 @@
 """What one benchmark run is scored on (one row of the per-run table).
 
-success = completed (t_final reached, no stop) AND every logged q inside its
+success_position = completed (t_final reached, no stop) AND every logged q inside its
 limits AND every beta_i > 0 at every logged step AND |e(t_end)| < tolerance.
 With a scene (the ``obstacle`` family, selfmotion.sim.scene_setup) success
 also requires no contact (``contact``: the run stopped with ``collision``);
@@ -27,6 +27,20 @@ end and its RMS over the logged steps, and success also requires the final
 orientation error below ``orientation_tolerance`` (deg, 1 by default);
 final_error and rms_error stay the position error (m). Both orientation
 columns are NaN on a position task.
+Limits (issue 21; docs/benchmark.md "Success"). ``limits`` names what
+success counted (selfmotion.core.criteria.LIMIT_CRITERIA): ``position``
+is the success above, the criterion of every table before issue 21, kept
+in ``success_position`` whatever the criterion; ``position+velocity`` also
+requires every logged |qd_i| <= velocity_i; ``all`` also requires, in dynamic
+mode, every logged |tau_i| <= effort_i (and on the WAM every motor current
+<= 3.91 A). ``velocity_ratio`` / ``velocity_joint`` / ``velocity_time`` and
+``torque_ratio`` / ``torque_joint`` / ``torque_time`` are the peak load, where
+it is and the first time it exceeds 1 (selfmotion.robot.limit_load; NaN, 0,
+NaN when unknown or never), whatever the criterion. The first counted excess
+marks the run failed at that step: ``limit_fault`` is ``velocity_limit`` or
+``torque_limit`` (the earlier of the two counted; "" if none) and
+``fault_time`` its time. The simulation does not stop there (the log is the
+same under every criterion), so one run can be scored under each.
 ``loop`` is the simulation loop that made the run ("python" or "compiled");
 the timing columns' meaning depends on it (see selfmotion.bench.single_run).
 """
@@ -38,10 +52,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
+from selfmotion.core.criteria import (
+    DEFAULT_ORIENTATION_TOLERANCE,
+    DEFAULT_TOLERANCE,
+    check_criterion,
+)
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.obstacle_constraint import ClearanceRows
-from selfmotion.robot.limits import limit_margin
+from selfmotion.robot.limit_load import LimitLoad, torque_load, velocity_load
+from selfmotion.robot.limits import ArmLimits, limit_margin
 from selfmotion.sim.loop import RunResult
 
 if TYPE_CHECKING:
@@ -91,6 +111,16 @@ class RunMetrics:
     obstacle_feasible: str = ""
     final_orientation_error: float = float("nan")
     rms_orientation_error: float = float("nan")
+    limits: str = "position"
+    success_position: bool = False
+    velocity_ratio: float = float("nan")
+    velocity_joint: int = 0
+    velocity_time: float = float("nan")
+    torque_ratio: float = float("nan")
+    torque_joint: int = 0
+    torque_time: float = float("nan")
+    limit_fault: str = ""
+    fault_time: float = float("nan")
 
     def row(self) -> dict[str, Any]:
         return asdict(self)
@@ -113,11 +143,19 @@ def score_run(
     obstacle_feasible: str = "",
     effort_limit: FloatArray | None = None,
     orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
+    arm: ArmLimits | None = None,
+    criterion: str = "position",
 ) -> RunMetrics:
     """RunMetrics of ``result`` (a run of ``controller`` on ``scenario``); with
     ``clearance`` (the obstacle rows and their score) the run had a scene;
     ``effort_limit`` (N m per joint; values >= 1e300 or non-finite mean none) for
-    peak_torque_ratio; ``orientation_tolerance`` (deg) for a pose task's success."""
+    peak_torque_ratio; ``orientation_tolerance`` (deg) for a pose task's success;
+    ``arm`` the arm's limits for the velocity and torque loads
+    and ``criterion`` what success counts (module docstring; without ``arm`` no
+    load is known, so only the position criterion can be asked for)."""
+    check_criterion(criterion)
+    if arm is None and criterion != "position":
+        raise SelfmotionError(f"--limits {criterion} needs the arm's limits (ArmLimits)")
     log = result.log
     stop = result.stop
     q = log.q[np.isfinite(log.q).all(axis=1)]
@@ -156,6 +194,15 @@ def score_run(
     within = bool(margin >= 0.0)
     positive = bool(min_beta > 0.0)
     contact = clearance is not None and clearance[1].contact
+    success_position = bool(
+        completed and within and positive and final_error < tolerance and not contact
+        and oriented
+    )
+    vel = tor = LimitLoad()
+    if arm is not None:
+        vel = velocity_load(arm, log.t, log.qd)
+        tor = torque_load(arm, log.t, log.tau)
+    fault, fault_time = _first_fault(criterion, vel, tor)
     return RunMetrics(
         scenario=scenario,
         family=family,
@@ -172,10 +219,7 @@ def score_run(
         beta_positive=positive,
         final_error=final_error,
         rms_error=rms,
-        success=bool(
-            completed and within and positive and final_error < tolerance and not contact
-            and oriented
-        ),
+        success=success_position and not fault,
         limit_violation=stop is not None and stop.reason == "joint_limit",
         min_limit_margin=margin,
         min_beta=min_beta,
@@ -197,4 +241,28 @@ def score_run(
         obstacle_feasible=obstacle_feasible,
         final_orientation_error=final_rot,
         rms_orientation_error=rms_rot,
+        limits=criterion,
+        success_position=success_position,
+        velocity_ratio=vel.ratio,
+        velocity_joint=vel.joint,
+        velocity_time=vel.time,
+        torque_ratio=tor.ratio,
+        torque_joint=tor.joint,
+        torque_time=tor.time,
+        limit_fault=fault,
+        fault_time=fault_time,
     )
+
+
+def _first_fault(criterion: str, vel: LimitLoad, tor: LimitLoad) -> tuple[str, float]:
+    """The first limit ``criterion`` counts that the run exceeded, and when ("", NaN if none).
+    A kinematic run's torque load is unknown (NaN), so ``all`` counts velocity there."""
+    counted: list[tuple[float, str]] = []
+    if criterion in ("position+velocity", "all") and vel.exceeded:
+        counted.append((vel.time, "velocity_limit"))
+    if criterion == "all" and tor.exceeded:
+        counted.append((tor.time, "torque_limit"))
+    if not counted:
+        return "", float("nan")
+    time, name = min(counted)
+    return name, time

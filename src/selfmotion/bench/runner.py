@@ -72,6 +72,7 @@ def preflight(config: BenchmarkConfig) -> BenchmarkConfig:
     robot = _arm(cfg)  # fail early, in the parent, on a bad robot
     gen = cfg.generator
     check_horizon(gen.t_final, gen.dt, robot.n, "--t-final", "--dt")
+    cfg.arm_limits(robot)  # a limit override of the wrong length fails here
     if cfg.loop == "compiled":
         _check_compiled(cfg)
     return cfg

@@ -23,9 +23,10 @@ from selfmotion.bench.config import LOOPS
 from selfmotion.bench.metrics import RunMetrics, score_run
 from selfmotion.bench.timing import TimedResolver, median_p95_us, time_controller_steps
 from selfmotion.control.build import build_controller
-from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE
+from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, check_criterion
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods.obstacle_constraint import ClearanceRows
+from selfmotion.robot.limits import ArmLimits, arm_limits
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant, Plant, RigidBodyPlant
@@ -79,13 +80,20 @@ def run_single(
     tolerance: float,
     loop: str = "python",
     orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE,
+    *,
+    limits: str = "all",
+    arm: ArmLimits | None = None,
 ) -> RunMetrics:
     """One closed-loop run of registered method ``controller`` on ``scenario``.
 
     ``loop`` "python" (the default here, for per-call timings), "compiled"
     (raises if the method has no compiled form) or "auto" (compiled where there
     is one); the module docstring says what the timing columns hold for each.
+    ``limits`` is what success counts (selfmotion.core.criteria.LIMIT_CRITERIA,
+    default ``all``) and ``arm`` the limits it is scored on (default
+    :func:`~selfmotion.robot.limits.arm_limits` of the scenario's arm).
     """
+    check_criterion(limits)
     if loop not in LOOPS:
         raise SelfmotionError(f"unknown loop {loop!r}: use auto, python or compiled")
     ctrl, plant, monitor = _setup(scenario, controller, mode)
@@ -123,4 +131,6 @@ def run_single(
         clearance=None if rows is None else (rows, score_clearance(result, rows)),
         effort_limit=robot.model.effortLimit,
         orientation_tolerance=orientation_tolerance,
+        arm=arm_limits(robot) if arm is None else arm,
+        criterion=limits,
     )

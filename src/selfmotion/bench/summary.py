@@ -28,6 +28,8 @@ from selfmotion.core.output import write_json, write_text
 
 __all__ = [
     "aggregate",
+    "limit_loads",
+    "limits_markdown",
     "orientation_markdown",
     "pairwise",
     "summarize_runs",
@@ -77,6 +79,72 @@ def torque_and_cost(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def limit_loads(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Per group of runs (issue 21): the success rate under the position-only criterion
+    (``success_position``, the criterion before issue 21) beside the counted one, the
+    runs that criterion failed at a velocity or torque limit, the successes under
+    the position criterion that exceed a velocity or torque limit, and the median
+    and max peak loads. Rows without these columns (older tables) give None / NaN."""
+    if not rows or "success_position" not in rows[0]:
+        return {"success_rate_position": None}
+    n = len(rows)
+    old = [r for r in rows if _true(r["success_position"])]
+    out: dict[str, Any] = {
+        "success_rate_position": len(old) / n,
+        "success_rate_position_ci95": _ci(len(old), n),
+        "velocity_faults": sum(r.get("limit_fault") == "velocity_limit" for r in rows),
+        "torque_faults": sum(r.get("limit_fault") == "torque_limit" for r in rows),
+        "position_successes": len(old),
+        "position_successes_over_velocity": sum(_over(r["velocity_ratio"]) for r in old),
+        "position_successes_over_torque": sum(_over(r["torque_ratio"]) for r in old),
+    }
+    for key in ("velocity_ratio", "torque_ratio"):
+        vals = _finite([r.get(key, float("nan")) for r in rows])
+        out[f"median_{key}"] = float(np.median(vals)) if vals else float("nan")
+        out[f"max_{key}"] = float(np.max(vals)) if vals else float("nan")
+    return out
+
+
+def _true(v: Any) -> bool:
+    return v is True or str(v).lower() == "true"
+
+
+def _over(v: Any) -> bool:
+    try:
+        return float(v) > 1.0
+    except (TypeError, ValueError):
+        return False
+
+
+def limits_markdown(cs: dict[str, Any], criterion: str) -> list[str]:
+    """The limits table: success under the counted criterion and under the position
+    criterion, the faults, and how many position-criterion successes exceed a limit."""
+    if not any(a.get("success_rate_position") is not None for a in cs.values()):
+        return []
+    lines = [
+        "",
+        f"Limits (success counts `{criterion}`; `position` is the criterion before issue 21; "
+        "peak load = max |qd_i| / qd_i^max and max |tau_i| / tau_i^max, motor current on "
+        "the WAM; median / max over runs):",
+        "",
+        "| controller | success | success (position) | velocity faults | torque faults | "
+        "position successes over velocity / torque limit | velocity load | torque load |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, a in cs.items():
+        if a.get("success_rate_position") is None:
+            continue
+        lines.append(
+            f"| {name} | {a['success_rate']:.1%} | {a['success_rate_position']:.1%} "
+            f"| {a['velocity_faults']} | {a['torque_faults']} "
+            f"| {a['position_successes_over_velocity']} / {a['position_successes_over_torque']} "
+            f"of {a['position_successes']} "
+            f"| {_f(a['median_velocity_ratio'])} / {_f(a['max_velocity_ratio'])} "
+            f"| {_f(a['median_torque_ratio'])} / {_f(a['max_torque_ratio'])} |"
+        )
+    return lines
+
+
 def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Summary fields of a group of runs of one controller."""
     n = len(rows)
@@ -100,6 +168,7 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             out[f"median_{key}"] = float(np.median(vals))
             out[f"p95_{key}"] = float(np.percentile(vals, 95))
     out.update(torque_and_cost(rows))
+    out.update(limit_loads(rows))
     return out
 
 
@@ -211,6 +280,7 @@ def summary_markdown(summary: dict[str, Any], header: str) -> str:
         )
     lines += torque_markdown(cs)
     lines += orientation_markdown(cs)
+    lines += limits_markdown(cs, str(summary.get("limits", "position")))
     fams = summary["families"]
     lines += ["", "Success rate by scenario family:", ""]
     lines.append("| controller | " + " | ".join(fams) + " |")
@@ -238,6 +308,17 @@ def summary_markdown(summary: dict[str, Any], header: str) -> str:
     return "\n".join(lines)
 
 
+def _limits_clause(meta: dict[str, Any]) -> str:
+    """What the counted criterion adds to success, for the summary's header."""
+    criterion = meta.get("limits", "position")
+    if criterion == "position":
+        return ""
+    what = "every |qd_i| within its velocity limit"
+    if criterion == "all" and meta.get("mode") == "dynamic":
+        what += " and every |tau_i| within its effort limit (motor currents on the WAM)"
+    return f", {what} at every step (`--limits {criterion}`, {meta.get('split', '')} seed)"
+
+
 def write_summary(summary: dict[str, Any], meta: dict[str, Any], out: Path) -> list[Path]:
     """summary.json (meta + summary) and summary.md."""
     doc = {"meta": meta, **summary}
@@ -250,6 +331,7 @@ def write_summary(summary: dict[str, Any], meta: dict[str, Any], out: Path) -> l
         + (", no contact" if meta.get("family") == "obstacle" else "")
         + (f", final orientation error < {meta['orientation_tolerance']:g} deg on a pose task"
            if meta.get("task") == "pose" else "")
+        + _limits_clause(meta)
         + ". Medians over runs. "
         f"Wall time {meta['wall_time_s']:.0f} s on {meta['workers']} worker(s)."
     )

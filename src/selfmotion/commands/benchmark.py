@@ -7,6 +7,7 @@ import argparse
 import json
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -18,7 +19,12 @@ from selfmotion.commands.common import (
     check_engine_flags,
     open_run,
 )
-from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
+from selfmotion.core.criteria import (
+    DEFAULT_ORIENTATION_TOLERANCE,
+    DEFAULT_TOLERANCE,
+    check_criterion,
+    parse_limit_values,
+)
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.extras import check_robot_extra
 from selfmotion.core.interrupts import deferred_sigint
@@ -107,6 +113,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_TOLERANCE,
         help=f"final-error tolerance for success, m ({DEFAULT_TOLERANCE})",
     )
+    parser.add_argument(
+        "--limits", default="all", type=_criterion,
+        help="what success counts: position (the joint limits only, the criterion before "
+        "issue 21), position+velocity, or all (default: also the effort limits, dynamic mode)",
+    )
+    parser.add_argument(
+        "--velocity-limit", metavar="V[,V...]", type=_values("--velocity-limit"),
+        help="joint speed limits for scoring, rad/s: one for every joint or one per joint "
+        "(default: the arm's, docs/model.md 'Limits')",
+    )
+    parser.add_argument(
+        "--effort-limit", metavar="T[,T...]", type=_values("--effort-limit"),
+        help="joint torque limits for scoring, N m: one for every joint or one per joint "
+        "(default: the arm's; replaces the WAM's motor-current check)",
+    )
     parser.add_argument("--out", default="benchmark", help="output folder (default ./benchmark)")
     parser.add_argument(
         "--no-feasibility", action="store_true",
@@ -125,6 +146,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_force_argument(parser)
 
 
+def _criterion(text: str) -> str:
+    try:
+        return check_criterion(text)
+    except SelfmotionError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _values(flag: str) -> Callable[[str], tuple[float, ...]]:
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            return parse_limit_values(text, flag)
+        except SelfmotionError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
+
+
 def identity(config: BenchmarkConfig) -> dict[str, Any]:
     """What decides a benchmark's rows: a resumed run must match it exactly
     (engine, address and workers do not change a row, the feasibility oracle
@@ -141,6 +179,9 @@ def identity(config: BenchmarkConfig) -> dict[str, Any]:
            else {"orientation_tolerance": config.orientation_tolerance}),
         "generator": asdict(config.generator),
         "loop": config.loop,
+        "limits": config.limits,
+        "velocity_limit": config.velocity_limit,
+        "effort_limit": config.effort_limit,
     }
     if config.base_frame is not None:  # absent before --base-frame existed: old runs resume
         ident["base_frame"] = config.base_frame
@@ -250,6 +291,9 @@ def run(args: argparse.Namespace) -> int:
         loop=args.loop,
         engine=args.engine,
         address=args.address,
+        limits=args.limits,
+        velocity_limit=args.velocity_limit,
+        effort_limit=args.effort_limit,
     ).validated()
     # Every input checked before the output folder is made or its manifest
     # written: the arm, the horizon's memory, the methods' compiled forms
@@ -283,7 +327,7 @@ def run(args: argparse.Namespace) -> int:
             # held over the writing (about a second), so the files of the runs
             # that finished all get written; a Ctrl-C meanwhile comes after
             with deferred_sigint(patience=2):
-                written = _write(args, result, controllers, out)
+                written = _write(args, result, controllers, out, config)
                 if not result.interrupted:
                     run_out.discard(out / STREAM)  # complete: runs.csv has every row
     if not result.rows:
@@ -302,16 +346,23 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write(
-    args: argparse.Namespace, result: BenchmarkResult, controllers: tuple[str, ...], out: Path
+    args: argparse.Namespace,
+    result: BenchmarkResult,
+    controllers: tuple[str, ...],
+    out: Path,
+    config: BenchmarkConfig,
 ) -> list[Path]:
     """runs.csv (and .parquet), summary.json, summary.md and the three plots."""
     from selfmotion.bench import plots
     from selfmotion.bench.feasibility_summary import feasibility_summary
+    from selfmotion.bench.labels import limits_meta, run_labels
+    from selfmotion.bench.robots import load_robot
     from selfmotion.bench.run_table import write_table
     from selfmotion.bench.summary import summarize_runs, write_summary
 
     written = write_table(result.rows, out)
     summary = summarize_runs(result.rows, controllers)
+    summary["limits"] = args.limits
     ran = {r["controller"] for r in result.rows}
     controllers = tuple(c for c in controllers if c in ran)  # all, unless interrupted
     fr = result.feasibility
@@ -346,6 +397,8 @@ def _write(
         "controllers": list(controllers),
         "wall_time_s": result.wall_time,
         "cpu_count": os.cpu_count(),
+        **run_labels(args.seed, args.limits),
+        "arm_limits": limits_meta(config.arm_limits(load_robot(args.robot, args.ee_frame))),
     }
     written += write_summary(summary, meta, out)
     tag = f"{args.robot}, {args.scenarios} scenarios, {args.mode}"

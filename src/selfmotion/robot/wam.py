@@ -19,6 +19,17 @@ Sources of the numbers (transcribed here; nothing is read at run time):
   through j2mp (motors only; no Coulomb value is published).
 * Motor torque constants and the j2mp matrix (for current from torque):
   the same wiki page and libbarrett ``config/wam7w.conf`` ``low_level.j2mp``.
+* Torque limits (:func:`fault_torques`, :func:`current_map`): the safety
+  system faults when a motor's current exceeds 3.91 A (the paper's Section
+  5.2); through Kt and j2mp that is 75.0 N m at J1 and 32.2 N m at J4 (the
+  worked examples of the parameter sheet's "current to joint torque"). Barrett
+  publishes no per-joint peak torque; the sheet's other figures (continuous
+  motor torque through j2mp, libbarrett's PID saturation, third-party choices)
+  are kept below for comparison only.
+* Joint velocity limit: none is published (the sheet's motor no-load speeds
+  through the drive ratios give physical bounds of 2.39 rad/s at J1 and
+  5.57 rad/s at J4, not safe operating limits); the project uses 2 rad/s on
+  every joint, the value its methods already use (docs/baselines.md).
 """
 
 from __future__ import annotations
@@ -29,6 +40,7 @@ from selfmotion.robot.dh import DHLink, build_dh_model
 from selfmotion.robot.model import RobotModel
 
 __all__ = [
+    "CONTINUOUS_JOINT_TORQUE",
     "DH_A",
     "DH_ALPHA",
     "DH_D",
@@ -41,7 +53,10 @@ __all__ = [
     "MOTOR_KT",
     "ROTOR_INERTIA",
     "UPPER",
+    "VELOCITY_LIMIT",
     "VISCOUS_FRICTION",
+    "current_map",
+    "fault_torques",
     "joint_to_motor_current",
     "wam7",
     "wam7_links",
@@ -124,6 +139,13 @@ J2MP = (
 MOTOR_KT = (0.457, 0.457, 0.457, 0.457, 0.236, 0.236, 0.067)
 # Paper Section 5.2: the WAM's safety system faults at this motor current (A).
 FAULT_CURRENT_A = 3.91
+# Parameter sheet "torque_limits.derived_continuous_from_motor_specs_Nm" (DERIVED there:
+# |j2mp^T| @ the wiki's max continuous motor torque 1.490/0.356/0.091 N m), N m;
+# for comparison with fault_torques() only (a thermal rating, not a fault level).
+CONTINUOUS_JOINT_TORQUE = (62.58, 84.185, 50.11, 26.82, 6.906, 6.906, 1.359)
+# No published joint velocity limit (module docstring): the project's choice, rad/s,
+# equal to selfmotion.robot.limits.DEFAULT_VELOCITY_LIMIT.
+VELOCITY_LIMIT = 2.0
 
 
 def wam7_links(rotor_inertia: bool = True, friction: bool = True) -> list[DHLink]:
@@ -156,3 +178,24 @@ def joint_to_motor_current(tau: np.ndarray) -> np.ndarray:
     """
     tau_motor = np.linalg.solve(np.asarray(J2MP).T, np.asarray(tau, dtype=float))
     return tau_motor / np.asarray(MOTOR_KT)
+
+
+def current_map() -> np.ndarray:
+    """The (7, 7) matrix A with motor currents I = A tau (A per N m of joint torque).
+
+    tau_joint = J2MP^T tau_motor and tau_motor = Kt I, so A = diag(1/Kt) (J2MP^T)^-1;
+    the same map as :func:`joint_to_motor_current`, as a matrix for checking many steps.
+    """
+    return np.linalg.inv(np.asarray(J2MP).T) / np.asarray(MOTOR_KT)[:, None]
+
+
+def fault_torques() -> np.ndarray:
+    """Per joint, the largest |tau_j| (N m) that keeps every motor under the 3.91 A fault
+    when the other joints carry no torque: FAULT_CURRENT_A / max_m |A_mj|.
+
+    J1, J4 and J7 have a motor each, so this is their limit exactly (Kt N I: 75.0,
+    32.2, 3.91 N m); the differential pairs J2/J3 and J5/J6 share two motors, so
+    their torques together must keep both currents under the fault, which the
+    motor-current check (:func:`current_map`) decides exactly.
+    """
+    return FAULT_CURRENT_A / np.abs(current_map()).max(axis=0)
