@@ -70,7 +70,7 @@ def test_every_block_is_a_table_with_a_row_per_method(tmp_path: Path) -> None:
     (tmp_path / "walltime.txt").write_text("rerun 5 s wall\n")
     data = results_tables([("S", [_base(tmp_path), _rerun(tmp_path)])], times={"rerun": 5})
     out = blocks(data)
-    assert set(out) == {"ceiling", "methods", "runtimes"}
+    assert set(out) == {"ceiling", "methods", "runtimes", "history"}
     for key, text in out.items():
         rows = table_rows(text)
         assert len({len(r) for r in rows}) == 1, key  # every row as wide as the head
@@ -151,3 +151,38 @@ def test_the_committed_folders_give_the_docs_tables() -> None:
         m = re.search(rf"<!-- results:{key} begin -->\n(.*?)<!-- results:{key} end -->", text, re.S)
         assert m is not None, key
         assert m.group(1) == body + "\n", key
+
+
+def test_every_earlier_run_stays_labelled_in_the_history(tmp_path: Path) -> None:
+    """The held-out protocol's mechanism (issue 21): a later folder replaces an earlier
+    one in the figures only; both stay in the data, labelled with their criterion,
+    split, code version and date."""
+    base = _base(tmp_path)  # a folder from before issue 21: no labels in its meta
+    rerun_rows = [
+        row(i, "qp", feasible=VERDICTS[i], success=i not in (0, 3), limits="all")
+        for i in range(4)
+    ]
+    rerun = write_folder(
+        tmp_path / "rerun", rerun_rows, seed=100, limits="all", split="test",
+        code_version="0.1.0+abc", date="2026-12-23",
+    )  # fmt: skip
+    s = load_set("S", [base, rerun])
+    assert len(s.all_rows) == 12 and len(s.rows) == 8  # nothing dropped from the data
+    old_qp = [r for r in s.all_rows if r["controller"] == "qp" and r["run_folder"] == "base"]
+    assert [r["success"] for r in old_qp] == [True, True, True, False]
+    assert {r["run_limits"] for r in old_qp} == {"position"}
+    assert {r["run_split"] for r in old_qp} == {"development"}  # seed 0
+    data = results_tables([("S", [base, rerun])])
+    h = {(e["run_folder"], e["controller"]): e for e in data.history["S"]}
+    assert h[("base", "qp")]["used"] is False and h[("rerun", "qp")]["used"] is True
+    assert h[("base", "conventional")]["used"] is True
+    assert h[("base", "qp")]["wins"] == 3 and h[("rerun", "qp")]["wins"] == 2
+    assert h[("rerun", "qp")]["run_split"] == "test"
+    assert h[("rerun", "qp")]["run_code"] == "0.1.0+abc"
+    assert h[("base", "qp")]["run_code"] == "before issue 21"
+    text = blocks(data)["history"]
+    cells = {c[1]: c for c in table_rows(text)[1:]}  # one row per folder
+    assert cells["base"][2:6] == ["position", "development", "before issue 21", "-"]
+    assert cells["base"][6] == "conventional" and cells["base"][7] == "qp 75.0% (3/4)"
+    assert cells["rerun"][2:6] == ["all", "test", "0.1.0+abc", "2026-12-23"]
+    assert cells["rerun"][6] == "qp" and cells["rerun"][7] == "-"

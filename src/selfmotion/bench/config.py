@@ -50,6 +50,7 @@ class BenchmarkConfig:
     limits: str = "all"
     velocity_limit: tuple[float, ...] | None = None
     effort_limit: tuple[float, ...] | None = None
+    fault_filter: float | None = None
 
     def validated(self) -> BenchmarkConfig:
         if self.mode not in MODES:
@@ -76,7 +77,9 @@ class BenchmarkConfig:
 
     def arm_limits(self, robot: RobotModel) -> ArmLimits:
         """The limits runs are scored on: ``robot``'s, with this run's overrides."""
-        return arm_limits(robot).with_overrides(self.velocity_limit, self.effort_limit)
+        return arm_limits(robot).with_overrides(
+            self.velocity_limit, self.effort_limit, self.fault_filter
+        )
 
     def controller_names(self) -> tuple[str, ...]:
         return self.controllers or tuple(registry.names())

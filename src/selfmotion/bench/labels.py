@@ -83,5 +83,6 @@ def limits_meta(limits: ArmLimits) -> dict[str, Any]:
         for name in ("lower", "upper", "velocity", "effort", "acceleration")
     }
     out["current"] = None if limits.current is None else _json_list(limits.current)
+    out["current_filter_s"] = limits.current_filter if limits.current is not None else None
     out["sources"] = dict(limits.sources)
     return out

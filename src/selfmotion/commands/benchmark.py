@@ -31,6 +31,7 @@ from selfmotion.core.interrupts import deferred_sigint
 from selfmotion.core.manifest import MANIFEST, read_manifest
 from selfmotion.core.validation import (
     DT,
+    FILTER_TIME,
     SCENARIOS,
     SEED,
     T_FINAL,
@@ -128,6 +129,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="joint torque limits for scoring, N m: one for every joint or one per joint "
         "(default: the arm's; replaces the WAM's motor-current check)",
     )
+    parser.add_argument(
+        "--fault-filter", type=cli_number(FILTER_TIME), metavar="S",
+        help="time constant of the lag the WAM's motor currents pass through before the "
+        "3.91 A fault level, s (default 0.05, as `selfmotion experiment`; 0: instantaneous)",
+    )
     parser.add_argument("--out", default="benchmark", help="output folder (default ./benchmark)")
     parser.add_argument(
         "--no-feasibility", action="store_true",
@@ -182,6 +188,7 @@ def identity(config: BenchmarkConfig) -> dict[str, Any]:
         "limits": config.limits,
         "velocity_limit": config.velocity_limit,
         "effort_limit": config.effort_limit,
+        "fault_filter": config.fault_filter,
     }
     if config.base_frame is not None:  # absent before --base-frame existed: old runs resume
         ident["base_frame"] = config.base_frame
@@ -294,6 +301,7 @@ def run(args: argparse.Namespace) -> int:
         limits=args.limits,
         velocity_limit=args.velocity_limit,
         effort_limit=args.effort_limit,
+        fault_filter=args.fault_filter,
     ).validated()
     # Every input checked before the output folder is made or its manifest
     # written: the arm, the horizon's memory, the methods' compiled forms

@@ -16,7 +16,7 @@ from selfmotion.methods.options import ControllerOptions, Kind
 from selfmotion.mujoco.mjcf import PlantDifferences, build_wam7_model
 from selfmotion.mujoco.plant import EncoderModel, MujocoPlant, VelocityLoop
 from selfmotion.mujoco.safety import WamSafetySystem
-from selfmotion.robot.wam import FAULT_CURRENT_A
+from selfmotion.robot.wam import FAULT_CURRENT_A, FAULT_FILTER_S
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.loop import RunResult, simulate_scenario
@@ -36,7 +36,7 @@ __all__ = [
 # instantaneous 3.91 A rule trips in the first physics step for both
 # controllers, which the real arm evidently did not; 50 ms treats the level as
 # a (thermal) limit on a filtered current. fault_filter=0 is the literal rule.
-DEFAULT_FAULT_FILTER = 0.05
+DEFAULT_FAULT_FILTER = FAULT_FILTER_S  # 0.05 s, robot/wam.py
 
 
 @dataclass(frozen=True)

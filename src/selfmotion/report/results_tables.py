@@ -2,9 +2,10 @@
 
 Each function renders one block of :class:`~selfmotion.studies.results_tables.ResultsTables`;
 :func:`blocks` gives them all under their keys (``ceiling``, ``methods``,
-``runtimes``, and ``oracle`` / ``lookahead`` when there are oracle runs /
-event summaries), and :func:`write_docs` puts each between its
-``<!-- results:KEY begin -->`` and ``<!-- results:KEY end -->`` markers.
+``runtimes``, ``history`` (every folder's rows, labelled, issue 21), and
+``oracle`` / ``lookahead`` when there are oracle runs / event summaries), and
+:func:`write_docs` puts each between its ``<!-- results:KEY begin -->`` and
+``<!-- results:KEY end -->`` markers.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from selfmotion.studies.results_tables import OracleRun, ResultsTables
 __all__ = [
     "blocks",
     "ceiling_block",
+    "history_block",
     "lookahead_block",
     "methods_block",
     "oracle_block",
@@ -209,6 +211,31 @@ def lookahead_block(events: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def history_block(history: dict[str, list[dict[str, Any]]]) -> str:
+    """One row per folder of every set, labelled (criterion, split, code version,
+    date): the controllers the tables take from it, and those a later folder
+    replaced, with the success they had here (kept in the data, not shown above)."""
+    lines = [
+        "| set | folder | criterion | split | code | date | controllers used | "
+        "replaced by a later folder (success here) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for label, entries in history.items():
+        folders = list(dict.fromkeys(h["run_folder"] for h in entries))
+        for folder in folders:
+            mine = [h for h in entries if h["run_folder"] == folder]
+            h0 = mine[0]
+            used = [h["controller"] for h in mine if h["used"]]
+            old = [f"{h['controller']} {_pct(h['wins'], h['runs'])}" for h in mine if not h["used"]]
+            lines.append(
+                f"| {label} | {folder} | {h0['run_limits']} | {h0['run_split']} "
+                f"| {h0['run_code']} | {h0['run_date'] or '-'} "
+                f"| {len(used) if len(used) > 2 else ', '.join(used) or '-'} "
+                f"| {'; '.join(old) or '-'} |"
+            )
+    return "\n".join(lines)
+
+
 def blocks(data: ResultsTables) -> dict[str, str]:
     """Every block of ``data`` under its key (module docstring)."""
     out = {
@@ -216,6 +243,8 @@ def blocks(data: ResultsTables) -> dict[str, str]:
         "methods": methods_block(data.figures),
         "runtimes": runtimes_block(data.metas, data.times, data.oracles),
     }
+    if data.history:
+        out["history"] = history_block(data.history)
     if data.oracles:
         out["oracle"] = oracle_block(data.oracles)
     if data.events:

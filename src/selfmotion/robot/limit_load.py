@@ -4,9 +4,12 @@ The load of joint i at step k is a ratio: |qd_i(k)| / velocity_i for speed,
 |tau_i(k)| / effort_i for torque (dimensionless; above 1 the limit is
 exceeded). For an arm with a motor-current limit (the WAM,
 :class:`~selfmotion.robot.limits.ArmLimits` ``current_map``) the torque load
-also holds each motor's |I_m(k)| / current_m, I = current_map @ tau(k); its
-"joint" is then the motor's number (on the WAM motor i sits at joint i, and
-motors 2/3 and 5/6 drive the differential pairs J2/J3 and J5/J6 together). A
+holds each motor's f_m(k) / current_m instead, where f is |I|, I = current_map
+@ tau(k), through the first-order lag ``current_filter`` (f_k = f_(k-1) +
+h / (tau_f + h) (|I_k| - f_(k-1)), f_(-1) = 0, h the log's step: the rule of
+selfmotion.mujoco.safety); its "joint" is then the motor's number (on the WAM
+motor i sits at joint i, and motors 2/3 and 5/6 drive the differential pairs
+J2/J3 and J5/J6 together). A
 joint without a limit (+inf) has load 0. Rows holding NaN (a kinematic run's
 tau, the unwritten rows of a stopped run) are skipped.
 """
@@ -20,7 +23,7 @@ import numpy as np
 from selfmotion.core.validation import FloatArray
 from selfmotion.robot.limits import ArmLimits
 
-__all__ = ["LimitLoad", "torque_load", "velocity_load"]
+__all__ = ["LimitLoad", "lag", "torque_load", "velocity_load"]
 
 
 @dataclass(frozen=True)
@@ -74,11 +77,25 @@ def torque_load(limits: ArmLimits, t: FloatArray, tau: FloatArray) -> LimitLoad:
         return LimitLoad()
     rows = np.isfinite(tau).all(axis=1)
     tk, tau = np.asarray(t)[rows], tau[rows]
-    ratios = _ratio(tau, limits.effort)
-    if has_current:
-        assert limits.current_map is not None and limits.current is not None
-        currents = tau @ np.asarray(limits.current_map).T
-        # max(joint channel, motor channel) per index: on the WAM the motor current
-        # is the exact limit and the joint channel is implied by it (robot/wam.py).
-        ratios = np.maximum(ratios, _ratio(currents, limits.current))
-    return _load(tk, ratios)
+    if not has_current:
+        return _load(tk, _ratio(tau, limits.effort))
+    assert limits.current_map is not None and limits.current is not None
+    # On an arm with motor-current data the current is the limit (the per-joint
+    # effort is implied by it, robot/wam.py fault_torques).
+    currents = np.abs(tau @ np.asarray(limits.current_map).T)
+    return _load(tk, _ratio(lag(currents, tk, limits.current_filter), limits.current))
+
+
+def lag(values: FloatArray, t: FloatArray, time_constant: float) -> FloatArray:
+    """``values`` (rows at times ``t``) through a first-order lag of ``time_constant`` s,
+    backward Euler from 0 (module docstring); 0 returns them unchanged."""
+    if time_constant <= 0.0 or values.shape[0] == 0:
+        return values
+    h = float(t[1] - t[0]) if t.size > 1 else 0.0
+    a = h / (time_constant + h)
+    out = np.empty_like(values)
+    f = np.zeros(values.shape[1])
+    for k, row in enumerate(values):
+        f = f + a * (row - f)
+        out[k] = f
+    return out

@@ -11,7 +11,9 @@ N m, rad/s^2), +inf where the arm has none, with where each came from
   by Pinocchio as 0 or as the largest double, both meaning "none" here);
 - for the WAM (``robot/wam.py``, no URDF): effort is the joint torque at the
   3.91 A motor-current fault of the paper's Section 5.2, and the exact check is
-  on the motor currents themselves (``current_map``, ``current``); velocity is
+  on the motor currents themselves (``current_map``, ``current``), through the
+  50 ms first-order lag ``current_filter`` that the project's WAM safety model
+  applies (docs/experiment.md, "The 3.91 A fault at start-up"); velocity is
   the project's 2 rad/s choice (Barrett publishes none, docs/model.md "Limits");
 - acceleration: no arm here publishes one in its description: +inf.
 
@@ -26,6 +28,7 @@ flag parsing, and re-exported here).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
@@ -79,6 +82,8 @@ class ArmLimits:
             I = current_map @ tau (A per N m), or None for an arm without
             motor-current data.
         current: per-motor current limits |I_m| <= current_m (A), or None.
+        current_filter: time constant (s) of the first-order lag |I| passes through
+            before it is compared with ``current`` (0: the instantaneous rule).
         sources: field name -> where its values came from (one line each).
     """
 
@@ -89,6 +94,7 @@ class ArmLimits:
     acceleration: FloatArray
     current_map: FloatArray | None = None
     current: FloatArray | None = None
+    current_filter: float = 0.0
     sources: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -106,13 +112,23 @@ class ArmLimits:
         self,
         velocity: Sequence[float] | None = None,
         effort: Sequence[float] | None = None,
+        current_filter: float | None = None,
     ) -> ArmLimits:
         """These limits with ``velocity`` (rad/s) and/or ``effort`` (N m) replaced: one
         value for every joint or one per joint, each > 0 (+inf: no limit). An effort
         override also drops the motor-current check, so the given values are the
-        torque limits exactly."""
+        torque limits exactly. ``current_filter`` (s, >= 0) replaces the fault
+        rule's filter time constant."""
         out = self
         sources = dict(self.sources)
+        if current_filter is not None:
+            if not (math.isfinite(current_filter) and current_filter >= 0.0):
+                raise SelfmotionError(
+                    f"--fault-filter must be a number >= 0 s, got {current_filter!r}"
+                )
+            out = replace(out, current_filter=float(current_filter))
+            if "current" in sources:
+                sources["current"] += f"; filter overridden for this run ({current_filter:g} s)"
         if velocity is not None:
             out = replace(out, velocity=_override(velocity, self.n, "--velocity-limit", "rad/s"))
             sources["velocity"] = "overridden for this run (--velocity-limit)"
@@ -156,12 +172,14 @@ def arm_limits(robot: RobotModel) -> ArmLimits:
             acceleration=none,
             current_map=wam.current_map(),
             current=np.full(n, wam.FAULT_CURRENT_A),
+            current_filter=wam.FAULT_FILTER_S,
             sources={
                 "position": "the paper's Table IV (robot/wam.py LOWER, UPPER)",
                 "velocity": "a choice: 2 rad/s per joint, Barrett publishes none (docs/model.md)",
                 "effort": "torque at the 3.91 A fault, the pair partner carrying none "
                 "(paper Sec. 5.2, Kt and j2mp; robot/wam.py fault_torques)",
-                "current": "3.91 A per motor, the fault of the paper's Section 5.2",
+                "current": "3.91 A per motor, the fault of the paper's Section 5.2, on |I| "
+                "through a 50 ms first-order lag (docs/experiment.md)",
                 "acceleration": "none published: not limited",
             },
         )

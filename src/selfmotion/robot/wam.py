@@ -45,6 +45,7 @@ __all__ = [
     "DH_ALPHA",
     "DH_D",
     "FAULT_CURRENT_A",
+    "FAULT_FILTER_S",
     "J2MP",
     "LINK_COM",
     "LINK_INERTIA",
@@ -139,6 +140,11 @@ J2MP = (
 MOTOR_KT = (0.457, 0.457, 0.457, 0.457, 0.236, 0.236, 0.067)
 # Paper Section 5.2: the WAM's safety system faults at this motor current (A).
 FAULT_CURRENT_A = 3.91
+# The fault rule's filter (docs/experiment.md, "The 3.91 A fault at start-up"): the paper
+# does not say how the level is evaluated; the literal instantaneous rule trips at the
+# start-up transient of the paper's own scenario, which the real arm did not, so the
+# level is applied to |I| through a first-order lag of this time constant (s).
+FAULT_FILTER_S = 0.05
 # Parameter sheet "torque_limits.derived_continuous_from_motor_specs_Nm" (DERIVED there:
 # |j2mp^T| @ the wiki's max continuous motor torque 1.490/0.356/0.091 N m), N m;
 # for comparison with fault_torques() only (a thermal rating, not a fault level).

@@ -9,7 +9,9 @@ follow docs/results/README.md (``<arm>_seed<S>_<T>s_<family>_<kind>[_<variant>]`
 A set of several folders merges their runs (a controller in two: the later
 folder's rows win): the ``..._benchmark_lookahead`` folders are the
 ``lookahead``-only reruns after the follow stage (docs/baselines.md), which
-replace the ``lookahead`` rows of the full runs. A set, oracle or event
+replace the ``lookahead`` rows of the full runs in the figures; the earlier
+``lookahead`` rows (``..._lookahead_nofollow`` and the full runs') stay in the
+set's data and its ``history`` block, labelled (issue 21). A set, oracle or event
 summary whose folder is missing is left out, as the script did.
 """
 
@@ -24,6 +26,7 @@ __all__ = ["COMMITTED_EVENTS", "COMMITTED_ORACLES", "COMMITTED_SETS", "Committed
 
 COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("WAM seed 0, 4 s", ("wam_seed0_4s_mixed_benchmark_baselines",
+                         "wam_seed0_4s_mixed_benchmark_lookahead_nofollow",
                          "wam_seed0_4s_mixed_benchmark_lookahead")),
     ("WAM seed 0, 4 s, lookahead on the wall clock",
      ("wam_seed0_4s_mixed_benchmark_lookahead_wallclock",)),

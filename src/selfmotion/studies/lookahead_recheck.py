@@ -104,7 +104,9 @@ def recheck(
     before = old_outcomes(old)
     rows = []
     for sc in centred_scenarios(robot, seed, scenarios, t_final):
-        r = run_single(sc, "lookahead", "dynamic", 0.01, "auto").row()
+        # scored as the committed outcomes it is paired with were (the position
+        # criterion of the tables before issue 21), so the pairs compare like with like
+        r = run_single(sc, "lookahead", "dynamic", 0.01, "auto", limits="position").row()
         row = RecheckRow(
             sc.name,
             before.get(sc.name),

@@ -7,10 +7,20 @@ planner's solve times (``lookahead``) and the run times (``runtimes``);
 docs/feasibility.md quotes the oracle's own runs (``oracle``). A *set* is one
 configuration (robot, seed, horizon) made of one or more folders (say the
 baselines in one and ``lookahead`` in another): their rows are merged, a
-controller in two folders taking the later folder's rows, and every figure is
-recomputed from the rows with :mod:`selfmotion.bench.summary` (success rates
-and Wilson intervals, the oracle's verdicts in the ``feasible`` column, the
-peak-torque and task-cost columns), so no table holds a hand-copied number.
+controller in two folders taking the later folder's rows for the figures, and
+every figure is recomputed from the rows with :mod:`selfmotion.bench.summary`
+(success rates and Wilson intervals, the oracle's verdicts in the ``feasible``
+column, the peak-torque and task-cost columns), so no table holds a
+hand-copied number.
+
+No run is lost to a later one (issue 21, the held-out protocol of
+docs/benchmark.md): every folder's rows stay in the set (``RunSet.all_rows``),
+each labelled with its folder, the success criterion it was scored on
+(``limits``; ``position`` for folders from before issue 21), the split of its
+seed (``development`` / ``test``, selfmotion.bench.labels), the code version
+and the date (``before issue 21`` and "" where the folder's meta has none), and
+the ``history`` block lists every (folder, controller) with its success and
+whether the tables use it or a later folder replaced it.
 
 :func:`results_tables` returns the data; :mod:`selfmotion.report.results_tables`
 renders it; ``selfmotion tables results`` runs both.
@@ -24,30 +34,73 @@ from pathlib import Path
 from typing import Any
 
 from selfmotion.bench.feasibility_summary import feasibility_summary
+from selfmotion.bench.labels import split_of
 from selfmotion.bench.summary import aggregate
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.studies.folders import read_json, read_runs
 from selfmotion.studies.lookahead_events import load_events
 
 __all__ = [
+    "LABELS",
     "OracleRun",
     "ResultsTables",
     "RunSet",
+    "history",
     "load_oracle",
     "load_set",
     "results_tables",
+    "run_labels_of",
     "set_figures",
 ]
 
 
+# The labels of every row of a set (module docstring), as keys of RunSet.all_rows.
+LABELS = ("run_folder", "run_limits", "run_split", "run_code", "run_date")
+
+
 @dataclass(frozen=True)
 class RunSet:
-    """One set: its merged rows and the ``summary.json`` meta of each folder (with the
-    folder's name under ``"folder"``), in the order given."""
+    """One set: its merged rows (a controller in two folders: the later folder's),
+    the ``summary.json`` meta of each folder (with the folder's name under
+    ``"folder"``), in the order given, and every folder's rows with their labels
+    (``LABELS``), none replaced."""
 
     label: str
     rows: list[dict[str, Any]]
     metas: list[dict[str, Any]]
+    all_rows: list[dict[str, Any]] = field(default_factory=list)
+
+
+def run_labels_of(meta: dict[str, Any], folder: str) -> dict[str, Any]:
+    """The labels of a folder's rows from its summary.json meta (module docstring)."""
+    seed = meta.get("seed")
+    return {
+        "run_folder": folder,
+        "run_limits": str(meta.get("limits", "position")),
+        "run_split": str(meta.get("split") or (split_of(int(seed)) if seed is not None else "")),
+        "run_code": str(meta.get("code_version", "before issue 21")),
+        "run_date": str(meta.get("date", "")),
+    }
+
+
+def history(s: RunSet) -> list[dict[str, Any]]:
+    """One entry per (folder, controller) of ``s``, in order: its labels, runs, successes
+    and ``used`` (True: the set's figures come from it; False: a later folder's
+    rows of that controller replaced it in the figures, not in the data)."""
+    last = {str(r["controller"]): str(r["run_folder"]) for r in s.all_rows}
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in s.all_rows:
+        groups.setdefault((str(r["run_folder"]), str(r["controller"])), []).append(r)
+    out = []
+    for (folder, controller), rs in groups.items():
+        out.append({
+            **{k: rs[0][k] for k in LABELS},
+            "controller": controller,
+            "runs": len(rs),
+            "wins": sum(bool(r["success"]) for r in rs),
+            "used": last[controller] == folder,
+        })  # fmt: skip
+    return out
 
 
 @dataclass(frozen=True)
@@ -66,7 +119,8 @@ class ResultsTables:
     ``figures``: label -> :func:`set_figures` of the set; ``metas``: label ->
     the set's folder metas; ``oracles``: the oracle runs in the order given;
     ``events``: label -> event summary (:mod:`~selfmotion.studies.lookahead_events`);
-    ``times``: folder name -> wall time measured around the command (s).
+    ``times``: folder name -> wall time measured around the command (s);
+    ``history``: label -> :func:`history` of the set.
     """
 
     figures: dict[str, dict[str, Any]]
@@ -74,6 +128,7 @@ class ResultsTables:
     oracles: list[OracleRun] = field(default_factory=list)
     events: dict[str, dict[str, Any]] = field(default_factory=dict)
     times: dict[str, int] = field(default_factory=dict)
+    history: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
 
 
 def _check_folder(folder: Path, needs: str) -> None:
@@ -85,21 +140,24 @@ def _check_folder(folder: Path, needs: str) -> None:
 
 def load_set(label: str, folders: Sequence[Path]) -> RunSet:
     """The merged rows of ``folders`` (a controller in two: the later folder's rows
-    win) and their metas."""
+    win for the figures), their metas, and every folder's rows labelled."""
     if not folders:
         raise SelfmotionError(f"set {label!r} names no folder")
     by_controller: dict[str, list[dict[str, Any]]] = {}
     metas: list[dict[str, Any]] = []
+    every: list[dict[str, Any]] = []
     for folder in folders:
         _check_folder(folder, "summary.json")
+        summary = read_json(folder / "summary.json")
+        labels = run_labels_of(summary["meta"], folder.name)
         mine: dict[str, list[dict[str, Any]]] = {}
         for r in read_runs(folder):
             mine.setdefault(str(r["controller"]), []).append(r)
+            every.append({**r, **labels})
         by_controller.update(mine)
-        summary = read_json(folder / "summary.json")
         metas.append({**summary["meta"], "folder": folder.name})
     rows = [r for rs in by_controller.values() for r in rs]
-    return RunSet(label, rows, metas)
+    return RunSet(label, rows, metas, every)
 
 
 def _index(scenario: str) -> int:
@@ -160,4 +218,5 @@ def results_tables(
         oracles=[load_oracle(label, folder) for label, folder in oracles],
         events={label: load_events(path) for label, path in events},
         times=dict(times or {}),
+        history={s.label: history(s) for s in loaded},
     )
