@@ -101,6 +101,7 @@ def test_the_summary_counts_faults_and_old_successes_over_a_limit() -> None:
     a = aggregate(rows)
     assert a["success_rate"] == 0.5 and a["success_rate_position"] == 1.0
     assert a["torque_faults"] == 1 and a["position_successes_over_torque"] == 1
+    assert a["faults_at_start"] == 0  # the excess is at t = 0.1 s
     assert a["max_torque_ratio"] == pytest.approx(1.2)
 
 

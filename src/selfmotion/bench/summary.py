@@ -82,7 +82,8 @@ def torque_and_cost(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
 def limit_loads(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Per group of runs (issue 21): the success rate under the position-only criterion
     (``success_position``, the criterion before issue 21) beside the counted one, the
-    runs that criterion failed at a velocity or torque limit, the successes under
+    runs that criterion failed at a velocity or torque limit (and how many of those
+    at the first step, t = 0), the successes under
     the position criterion that exceed a velocity or torque limit, and the median
     and max peak loads. Rows without these columns (older tables) give None / NaN."""
     if not rows or "success_position" not in rows[0]:
@@ -94,6 +95,10 @@ def limit_loads(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "success_rate_position_ci95": _ci(len(old), n),
         "velocity_faults": sum(r.get("limit_fault") == "velocity_limit" for r in rows),
         "torque_faults": sum(r.get("limit_fault") == "torque_limit" for r in rows),
+        # the first logged step (t = 0): the torque law's answer to the start from rest
+        "faults_at_start": sum(
+            bool(r.get("limit_fault")) and _at_start(r.get("fault_time")) for r in rows
+        ),
         "position_successes": len(old),
         "position_successes_over_velocity": sum(_over(r["velocity_ratio"]) for r in old),
         "position_successes_over_torque": sum(_over(r["torque_ratio"]) for r in old),
@@ -103,6 +108,13 @@ def limit_loads(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         out[f"median_{key}"] = float(np.median(vals)) if vals else float("nan")
         out[f"max_{key}"] = float(np.max(vals)) if vals else float("nan")
     return out
+
+
+def _at_start(v: Any) -> bool:
+    try:
+        return float(v) == 0.0
+    except (TypeError, ValueError):
+        return False
 
 
 def _true(v: Any) -> bool:
@@ -128,15 +140,16 @@ def limits_markdown(cs: dict[str, Any], criterion: str) -> list[str]:
         "the WAM; median / max over runs):",
         "",
         "| controller | success | success (position) | velocity faults | torque faults | "
-        "position successes over velocity / torque limit | velocity load | torque load |",
-        "|---|---|---|---|---|---|---|---|",
+        "faults at t = 0 | position successes over velocity / torque limit | velocity load | "
+        "torque load |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, a in cs.items():
         if a.get("success_rate_position") is None:
             continue
         lines.append(
             f"| {name} | {a['success_rate']:.1%} | {a['success_rate_position']:.1%} "
-            f"| {a['velocity_faults']} | {a['torque_faults']} "
+            f"| {a['velocity_faults']} | {a['torque_faults']} | {a['faults_at_start']} "
             f"| {a['position_successes_over_velocity']} / {a['position_successes_over_torque']} "
             f"of {a['position_successes']} "
             f"| {_f(a['median_velocity_ratio'])} / {_f(a['max_velocity_ratio'])} "
