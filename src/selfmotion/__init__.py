@@ -47,6 +47,7 @@ if TYPE_CHECKING:
 __version__ = "0.1.0"
 
 _PUBLIC: dict[str, tuple[str, str]] = {
+    "ArmLimits": ("selfmotion.robot.limits", "ArmLimits"),
     "AxisRotation": ("selfmotion.scenarios.orientation", "AxisRotation"),
     "ConstantOrientation": ("selfmotion.scenarios.orientation", "ConstantOrientation"),
     "ControllerOptions": ("selfmotion.methods.options", "ControllerOptions"),
@@ -59,6 +60,7 @@ _PUBLIC: dict[str, tuple[str, str]] = {
     "Scenario": ("selfmotion.scenarios.paper", "Scenario"),
     "SlerpOrientation": ("selfmotion.scenarios.orientation", "SlerpOrientation"),
     "Status": ("selfmotion.core.status", "Status"),
+    "arm_limits": ("selfmotion.robot.limits", "arm_limits"),
     "build_controller": ("selfmotion.control.build", "build_controller"),
     "generate_scenario": ("selfmotion.scenarios.generate", "generate_scenario"),
     "load_arm": ("selfmotion.robot.catalogue", "load_arm"),
@@ -70,6 +72,7 @@ _PUBLIC: dict[str, tuple[str, str]] = {
 }
 
 __all__ = [
+    "ArmLimits",
     "AxisRotation",
     "ConstantOrientation",
     "ControllerOptions",
@@ -83,6 +86,7 @@ __all__ = [
     "SelfmotionError",
     "SlerpOrientation",
     "Status",
+    "arm_limits",
     "build_controller",
     "generate_scenario",
     "load_arm",

@@ -63,9 +63,14 @@ def ceiling_block(figures: dict[str, dict[str, Any]]) -> str:
     for label, fig in figures.items():
         f = fig["feasibility"]
         n = f["scenarios"]
+        # a set without an oracle run (every verdict unknown) has no ceiling, not 0 %
+        ceiling = (
+            "- (no oracle run)" if f["unknown"] == n
+            else f"{_pct(f['feasible'], n)} ({_ci(f['feasible'], n)})"
+        )
         lines.append(
             f"| {label} | {n} | {f['feasible']} | {f['infeasible']} | {f['unknown']} "
-            f"| {_pct(f['feasible'], n)} ({_ci(f['feasible'], n)}) "
+            f"| {ceiling} "
             f"| {', '.join(str(i) for i in f['infeasible_scenarios']) or '-'} |"
         )
     return "\n".join(lines)

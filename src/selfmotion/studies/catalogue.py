@@ -39,6 +39,10 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
                           "wam_seed2_10s_mixed_benchmark_lookahead")),
     ("Panda seed 1, 10 s", ("panda_seed1_10s_mixed_benchmark",)),
     ("Panda seed 2, 10 s", ("panda_seed2_10s_mixed_benchmark",)),
+    # issue 21: the compiled-loop methods again, success counting the arm's limits
+    # (--limits all, no oracle run: every verdict unknown)
+    ("WAM seed 0, 4 s, --limits all", ("wam_seed0_4s_mixed_benchmark_limits_all",)),
+    ("Panda seed 0, 4 s, --limits all", ("panda_seed0_4s_mixed_benchmark_limits_all",)),
 )  # fmt: skip
 """(label, folders) of docs/benchmark.md's sets, in the tables' order."""
 
