@@ -144,8 +144,14 @@ def test_feasible_by_construction(robot_name: str, index: int) -> None:
 @pytest.mark.slow
 def test_contact_fails_the_run_and_clearance_is_reported() -> None:
     sc = elbow_ball()
-    dls = run_single(sc, "dls", "kinematic", DEFAULT_TOLERANCE).row()
-    apf = run_single(sc, "conventional", "kinematic", DEFAULT_TOLERANCE).row()
+    # scored on the joint limits and the contact only (`--limits position`): this test is
+    # about the contact rule; under the default `all` the APF run also exceeds the WAM's
+    # 2 rad/s velocity limit, checked below
+    dls = run_single(sc, "dls", "kinematic", DEFAULT_TOLERANCE, limits="position").row()
+    apf = run_single(sc, "conventional", "kinematic", DEFAULT_TOLERANCE, limits="position").row()
+    strict = run_single(sc, "conventional", "kinematic", DEFAULT_TOLERANCE).row()
+    assert strict["success_position"] and not strict["success"]
+    assert strict["limit_fault"] == "velocity_limit" and strict["velocity_ratio"] > 1.0
     assert dls["contact"] and not dls["success"] and dls["stop_reason"] == "collision"
     assert dls["min_clearance"] <= 0.0 and dls["clearance_pair"] == "link4|ball"
     assert not apf["contact"] and apf["success"]
