@@ -7,7 +7,6 @@ import argparse
 import json
 import os
 import sys
-from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,19 +18,14 @@ from selfmotion.commands.common import (
     check_engine_flags,
     open_run,
 )
-from selfmotion.core.criteria import (
-    DEFAULT_ORIENTATION_TOLERANCE,
-    DEFAULT_TOLERANCE,
-    check_criterion,
-    parse_limit_values,
-)
+from selfmotion.commands.limit_flags import add_limit_arguments
+from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.extras import check_robot_extra
 from selfmotion.core.interrupts import deferred_sigint
 from selfmotion.core.manifest import MANIFEST, read_manifest
 from selfmotion.core.validation import (
     DT,
-    FILTER_TIME,
     SCENARIOS,
     SEED,
     T_FINAL,
@@ -114,26 +108,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_TOLERANCE,
         help=f"final-error tolerance for success, m ({DEFAULT_TOLERANCE})",
     )
-    parser.add_argument(
-        "--limits", default="all", type=_criterion,
-        help="what success counts: position (the joint limits only, the criterion before "
-        "issue 21), position+velocity, or all (default: also the effort limits, dynamic mode)",
-    )
-    parser.add_argument(
-        "--velocity-limit", metavar="V[,V...]", type=_values("--velocity-limit"),
-        help="joint speed limits for scoring, rad/s: one for every joint or one per joint "
-        "(default: the arm's, docs/model.md 'Limits')",
-    )
-    parser.add_argument(
-        "--effort-limit", metavar="T[,T...]", type=_values("--effort-limit"),
-        help="joint torque limits for scoring, N m: one for every joint or one per joint "
-        "(default: the arm's; replaces the WAM's motor-current check)",
-    )
-    parser.add_argument(
-        "--fault-filter", type=cli_number(FILTER_TIME), metavar="S",
-        help="time constant of the lag the WAM's motor currents pass through before the "
-        "3.91 A fault level, s (default 0.05, as `selfmotion experiment`; 0: instantaneous)",
-    )
+    add_limit_arguments(parser)
     parser.add_argument("--out", default="benchmark", help="output folder (default ./benchmark)")
     parser.add_argument(
         "--no-feasibility", action="store_true",
@@ -150,23 +125,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(the same settings are required; workers and engine may differ)",
     )
     add_force_argument(parser)
-
-
-def _criterion(text: str) -> str:
-    try:
-        return check_criterion(text)
-    except SelfmotionError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _values(flag: str) -> Callable[[str], tuple[float, ...]]:
-    def parse(text: str) -> tuple[float, ...]:
-        try:
-            return parse_limit_values(text, flag)
-        except SelfmotionError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
-
-    return parse
 
 
 def identity(config: BenchmarkConfig) -> dict[str, Any]:
