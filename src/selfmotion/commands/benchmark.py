@@ -18,6 +18,7 @@ from selfmotion.commands.common import (
     check_engine_flags,
     open_run,
 )
+from selfmotion.commands.limit_flags import add_limit_arguments
 from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.extras import check_robot_extra
@@ -107,6 +108,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_TOLERANCE,
         help=f"final-error tolerance for success, m ({DEFAULT_TOLERANCE})",
     )
+    add_limit_arguments(parser)
     parser.add_argument("--out", default="benchmark", help="output folder (default ./benchmark)")
     parser.add_argument(
         "--no-feasibility", action="store_true",
@@ -141,6 +143,10 @@ def identity(config: BenchmarkConfig) -> dict[str, Any]:
            else {"orientation_tolerance": config.orientation_tolerance}),
         "generator": asdict(config.generator),
         "loop": config.loop,
+        "limits": config.limits,
+        "velocity_limit": config.velocity_limit,
+        "effort_limit": config.effort_limit,
+        "fault_filter": config.fault_filter,
     }
     if config.base_frame is not None:  # absent before --base-frame existed: old runs resume
         ident["base_frame"] = config.base_frame
@@ -250,6 +256,10 @@ def run(args: argparse.Namespace) -> int:
         loop=args.loop,
         engine=args.engine,
         address=args.address,
+        limits=args.limits,
+        velocity_limit=args.velocity_limit,
+        effort_limit=args.effort_limit,
+        fault_filter=args.fault_filter,
     ).validated()
     # Every input checked before the output folder is made or its manifest
     # written: the arm, the horizon's memory, the methods' compiled forms
@@ -283,7 +293,7 @@ def run(args: argparse.Namespace) -> int:
             # held over the writing (about a second), so the files of the runs
             # that finished all get written; a Ctrl-C meanwhile comes after
             with deferred_sigint(patience=2):
-                written = _write(args, result, controllers, out)
+                written = _write(args, result, controllers, out, config)
                 if not result.interrupted:
                     run_out.discard(out / STREAM)  # complete: runs.csv has every row
     if not result.rows:
@@ -302,16 +312,23 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write(
-    args: argparse.Namespace, result: BenchmarkResult, controllers: tuple[str, ...], out: Path
+    args: argparse.Namespace,
+    result: BenchmarkResult,
+    controllers: tuple[str, ...],
+    out: Path,
+    config: BenchmarkConfig,
 ) -> list[Path]:
     """runs.csv (and .parquet), summary.json, summary.md and the three plots."""
     from selfmotion.bench import plots
     from selfmotion.bench.feasibility_summary import feasibility_summary
+    from selfmotion.bench.labels import limits_meta, run_labels
+    from selfmotion.bench.robots import load_robot
     from selfmotion.bench.run_table import write_table
     from selfmotion.bench.summary import summarize_runs, write_summary
 
     written = write_table(result.rows, out)
     summary = summarize_runs(result.rows, controllers)
+    summary["limits"] = args.limits
     ran = {r["controller"] for r in result.rows}
     controllers = tuple(c for c in controllers if c in ran)  # all, unless interrupted
     fr = result.feasibility
@@ -346,6 +363,8 @@ def _write(
         "controllers": list(controllers),
         "wall_time_s": result.wall_time,
         "cpu_count": os.cpu_count(),
+        **run_labels(args.seed, args.limits),
+        "arm_limits": limits_meta(config.arm_limits(load_robot(args.robot, args.ee_frame))),
     }
     written += write_summary(summary, meta, out)
     tag = f"{args.robot}, {args.scenarios} scenarios, {args.mode}"
