@@ -253,6 +253,9 @@ def test_realtime_reset_refuses_bad_starts(
     realtime: tuple[RealtimeController, Scenario], q0: Any
 ) -> None:
     rc, _ = realtime
+    if q0 is None:  # reset() without a start: nothing to check, nothing refused
+        rc.reset(q0)
+        return
     try:
         rc.reset(q0)
     except SelfmotionError:

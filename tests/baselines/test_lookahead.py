@@ -121,7 +121,8 @@ def test_the_registered_method_completes_the_start_of_the_paper_scenario():
     """The first 0.5 s of the paper's scenario (q1 is driven to its limit at about 0.5 s
     by the methods without look-ahead), default settings, the dynamic loop."""
     assert "lookahead" in registry.names()
-    assert registry.names()[-1] == "lookahead"
+    # registered after safe_qp, the fallback it tracks in
+    assert registry.names().index("lookahead") > registry.names().index("safe_qp")
     result, r = _run("lookahead", 0.5)
     assert result.status == "completed", result.stop
     robot = paper_scenario().robot

@@ -19,7 +19,9 @@ from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.run import run_scenario
 from selfmotion.tasks.so3 import angle_between, quaternion_to_matrix
 
-METHODS = [m for m in registry.names() if m != "lookahead"]
+# lookahead plans the position task only; pink and mink (the peers extra) are
+# configured with a position frame task (orientation cost 0, docs/baselines.md).
+METHODS = [m for m in registry.names() if m not in ("lookahead", "pink", "mink")]
 
 
 @pytest.fixture(scope="module")
