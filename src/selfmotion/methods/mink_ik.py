@@ -20,9 +20,8 @@ from typing import Any
 import numpy as np
 
 from selfmotion.core.validation import FloatArray
-from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
-from selfmotion.methods.common import no_reference
-from selfmotion.methods.peer_common import PeerSettings, require_peer
+from selfmotion.methods.base import Resolution, ResolverInput
+from selfmotion.methods.peer_common import PeerSettings, peer_resolution, require_peer
 from selfmotion.robot.mjcf_export import model_mjcf
 from selfmotion.robot.model import RobotModel
 
@@ -76,29 +75,20 @@ class MinkResolver:
         self._rotation = self._conf.get_transform_frame_to_world("ee", "site").rotation()
 
     def resolve(self, inp: ResolverInput) -> Resolution:
-        n = inp.q.size
         mink = self._mink
-        try:
+
+        def solve() -> object:
             self._conf.update(np.array(inp.q, dtype=float))
             target = mink.SE3.from_rotation_and_translation(
                 self._rotation, np.array(inp.x_d, dtype=float)
             )
             self._frame.set_target(target)
-            v = mink.solve_ik(
+            return mink.solve_ik(
                 self._conf,
                 [self._frame, self._posture],
                 inp.dt,
                 solver=self.settings.solver,
                 limits=self._limits,
             )
-        except Exception as exc:  # mink's NoSolutionFound, NotWithinConfigurationLimits, ...
-            return no_reference(
-                inp, f"mink: {type(exc).__name__}: {exc}".splitlines()[0],
-                status=StepStatus.SOLVER_FAILED,
-            )  # fmt: skip
-        qd_ref = np.asarray(v, dtype=float)
-        if qd_ref.shape != (n,) or not np.all(np.isfinite(qd_ref)):
-            return no_reference(
-                inp, "mink returned no finite velocity", status=StepStatus.SOLVER_FAILED
-            )
-        return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))
+
+        return peer_resolution(inp, "mink", solve)

@@ -16,13 +16,18 @@ feed-forward of xd_d; selfmotion's alpha does not enter.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import util
 
+import numpy as np
+
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import check_positive
+from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
+from selfmotion.methods.common import no_reference
 
-__all__ = ["PeerSettings", "require_peer"]
+__all__ = ["PeerSettings", "peer_resolution", "require_peer"]
 
 
 @dataclass(frozen=True)
@@ -60,3 +65,24 @@ def require_peer(module: str, method: str) -> None:
             f"method {method!r} needs the {module!r} package, which is not installed "
             "(pip install 'selfmotion[peers]')"
         )
+
+
+def peer_resolution(inp: ResolverInput, peer: str, solve: Callable[[], object]) -> Resolution:
+    """One peer IK step as a Resolution: ``solve()`` updates the peer's state and returns
+    its joint velocity; an error it raises (the peer's NoSolutionFound,
+    NotWithinConfigurationLimits, ...) or a velocity that is not finite or not of
+    length n gives SOLVER_FAILED with no reference."""
+    n = inp.q.size
+    try:
+        v = solve()
+    except Exception as exc:
+        return no_reference(
+            inp, f"{peer}: {type(exc).__name__}: {exc}".splitlines()[0],
+            status=StepStatus.SOLVER_FAILED,
+        )  # fmt: skip
+    qd_ref = np.asarray(v, dtype=float)
+    if qd_ref.shape != (n,) or not np.all(np.isfinite(qd_ref)):
+        return no_reference(
+            inp, f"{peer} returned no finite velocity", status=StepStatus.SOLVER_FAILED
+        )
+    return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))
