@@ -74,6 +74,16 @@ def _slider_to(page: Any, key: str) -> None:
     page.keyboard.press(key)
 
 
+def _shown(page: Any) -> tuple[float, str]:
+    """The time of the frame the panel shows and joint 1's level there, in one read."""
+    t, level = page.evaluate(
+        "() => { const p = document.querySelector('.sm-panel');"
+        " const e = p.querySelector('[data-kind=\"joint\"][data-index=\"1\"]');"
+        " return [parseFloat(p.dataset.t), e.dataset.level]; }"
+    )
+    return float(t), str(level)
+
+
 def _frame(page: Any) -> int:
     return int(page.locator(".sm-panel").first.get_attribute("data-frame"))
 
@@ -196,13 +206,13 @@ def test_exported_page_replays_from_disk(browser: Any, run_folder: Path, tmp_pat
         return _image(page.screenshot(clip={"x": 340, "y": 0, "width": 860, "height": 740}))
 
     early = at(0.05)
-    # viser's static playback plays on by itself after the click; on a loaded machine
-    # it can reach the limit within the wait, so the colour is checked only while the
-    # slider is still before the last fifth of the run
-    value = page.locator('[role="slider"]').first.get_attribute("aria-valuenow") or "0"
-    maximum = page.locator('[role="slider"]').first.get_attribute("aria-valuemax") or "1"
-    if float(value) < 0.8 * float(maximum):
-        assert _level(page, "joint", 1)[0] != "red"
+    # viser's static playback plays on by itself after the click, so the frame shown
+    # and its colour are read together from the DOM: joint 1 must be red exactly from
+    # the frame where its margin falls to 2 % (q1 = -2.496 rad, t = 1.24 s) on
+    t_shown, level = _shown(page)
+    t_red = 1.5 * (1.0 - 0.02 * 5.2 / 0.6)  # q1 = -2 - 0.6 t / 1.5; range 5.2 rad
+    if abs(t_shown - t_red) > 0.02:
+        assert (level == "red") == (t_shown > t_red), (t_shown, level)
     _not_blank(early)
     late = at(0.995)
     assert _changed(early, late) > 300
