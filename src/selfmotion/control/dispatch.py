@@ -8,11 +8,15 @@ returns the implementation for it. So a run compiles only what it uses: its
 method's kernel, and the distance kernels only when a distance block or the
 contact rule is present. Each spec is compiled once and cached on disk.
 
-spec = ``"<module>:<kernel>@<source hash>|d<0/1>|c<0/1>"``: the method's
-kernel (methods.kernel contract) named by module and name, with a hash of
-its source so that an edited kernel is compiled afresh rather than found in a
-stale cache entry; ``d1`` when the subtasks have a distance block (obstacles,
-self-collision), ``c1`` when the safety monitor checks contacts.
+spec = ``"<module>:<kernel>@<source hash>|d<0/1>|c<0/1>|m<0/1>|j<0/1>|t<0/1>"``:
+the method's kernel (methods.kernel contract) named by module and name, with a
+hash of its source so that an edited kernel is compiled afresh rather than
+found in a stale cache entry; ``d1`` when the subtasks have a distance block
+(obstacles, self-collision), ``c1`` when the safety monitor checks contacts,
+``m1`` when they have a manipulability block (63), ``j1`` when a chain of the
+run has a prismatic joint, ``t1`` for a pose task (control.variants). A flag
+that is left out of a spec string reads as on for m, j, t (the general code)
+and off for d, c.
 
 The kernel part may instead be ``*`` (:data:`GENERIC`): the compiled loop takes
 the kernel as a first-class function argument of type :data:`KERNEL` and is
@@ -48,6 +52,7 @@ __all__ = [
     "make_spec",
     "parse_spec",
     "resolve_stage",
+    "with_kernel",
 ]
 
 _V = types.float64[::1]
@@ -68,6 +73,9 @@ class Spec:
     name: str
     distance: bool
     contact: bool
+    manipulability: bool = True
+    prismatic: bool = True
+    pose: bool = True
 
     @property
     def generic(self) -> bool:
@@ -103,18 +111,36 @@ def kernel_key(kernel: Any) -> str:
     return f"{module}:{name}@{digest}"
 
 
-def make_spec(kernel: Any, distance: bool, contact: bool) -> str:
+def make_spec(
+    kernel: Any,
+    distance: bool,
+    contact: bool,
+    manipulability: bool = True,
+    prismatic: bool = True,
+    pose: bool = True,
+) -> str:
     """The spec string of a run (module docstring); ``kernel`` None for :data:`GENERIC`."""
     head = GENERIC if kernel is None else kernel_key(kernel)
-    return f"{head}|d{int(distance)}|c{int(contact)}"
+    flags = zip("dcmjt", (distance, contact, manipulability, prismatic, pose), strict=True)
+    return head + "".join(f"|{c}{int(bool(on))}" for c, on in flags)
+
+
+def with_kernel(spec: Spec, kernel: Any, contact: bool) -> str:
+    """The spec string of another kernel (None: generic) with ``spec``'s flags, but
+    the contact flag ``contact``."""
+    return make_spec(kernel, spec.distance, contact, spec.manipulability, spec.prismatic,
+                     spec.pose)  # fmt: skip
 
 
 def parse_spec(spec: str) -> Spec:
-    head, d, c = spec.split("|")
+    head, *parts = spec.split("|")
+    on = {part[0]: part[1:] == "1" for part in parts if part}
+    flags = (on.get("d", False), on.get("c", False), on.get("m", True), on.get("j", True),
+             on.get("t", True))  # fmt: skip
     if head == GENERIC:
-        return Spec(GENERIC, "", d == "d1", c == "c1")
+        return Spec(GENERIC, "", *flags)
     module, rest = head.split(":")
-    return Spec(module, rest.split("@")[0], d == "d1", c == "c1")
+    return Spec(module, rest.split("@")[0], *flags)
 
 
 def literal_spec(spec: Any) -> Spec | None:
@@ -151,7 +177,7 @@ def resolve_stage(
     raise SelfmotionError("resolve_stage runs only inside compiled code")
 
 
-@overload(resolve_stage, prefer_literal=True)
+@overload(resolve_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _resolve_stage(spec, kernel, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:

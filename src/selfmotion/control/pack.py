@@ -56,6 +56,7 @@ __all__ = [
     "I_TASK",
     "PackedController",
     "PackedPlant",
+    "chain_has_prismatic",
     "chain_size",
     "distance_scratch",
     "memory_size",
@@ -102,6 +103,11 @@ def pack_chain(chain: SerialChain) -> tuple[np.ndarray, int]:
     flat = np.concatenate([np.ascontiguousarray(p, dtype=float).ravel() for p in parts])
     assert flat.size == chain_size(chain.n)
     return flat, int(a[8])
+
+
+def chain_has_prismatic(chain: SerialChain) -> bool:
+    """Whether a joint of ``chain`` is prismatic (its kind code, ChainArrays[11])."""
+    return bool(np.any(np.asarray(chain.arrays[11]) != 0.0))
 
 
 def same_kinematics(robot: RobotModel, chain: SerialChain) -> bool:
@@ -152,11 +158,18 @@ class PackedController:
     kernel: Any
     distance: bool
     memory_size: int
+    manipulability: bool = True
+    """A manipulability block (63) among the subtasks (the spec's m flag)."""
+    prismatic: bool = True
+    """The chain has a prismatic joint (the spec's j flag)."""
+    pose: bool = True
+    """A pose task (the spec's t flag)."""
 
     def spec(self, contact: bool = False) -> str:
         """The specialisation key of this controller (control.dispatch), with the
         monitor's contact rule on or off."""
-        return make_spec(self.kernel, self.distance, contact)
+        return make_spec(self.kernel, self.distance, contact, self.manipulability,
+                         self.prismatic, self.pose)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -167,12 +180,15 @@ class PackedPlant:
     ee_joint: int
     viscous: np.ndarray
     coulomb: np.ndarray
+    prismatic: bool = True
+    """The chain has a prismatic joint (the spec's j flag)."""
 
 
 def pack_plant(model: RobotModel) -> PackedPlant:
     chain = SerialChain.from_model(model)
     fp, ee = pack_chain(chain)
-    return PackedPlant(fp, ee, chain.viscous.copy(), chain.coulomb.copy())
+    return PackedPlant(fp, ee, chain.viscous.copy(), chain.coulomb.copy(),
+                       chain_has_prismatic(chain))  # fmt: skip
 
 
 def pack_controller(controller: TaskSpaceController) -> PackedController | str:
@@ -287,4 +303,7 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
         kernel=spec.kernel,
         distance=BLOCK_DISTANCE in kinds,
         memory_size=memory_size(n, spec.memory_size),
+        manipulability=BLOCK_MANIPULABILITY in kinds,
+        prismatic=chain_has_prismatic(chain),
+        pose=pose,
     )

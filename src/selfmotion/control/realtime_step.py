@@ -18,7 +18,8 @@ import numpy as np
 from numba import literally, njit
 
 from selfmotion.control import pack as P
-from selfmotion.control.dispatch import make_spec, parse_spec
+from selfmotion.control import variants as cv
+from selfmotion.control.dispatch import parse_spec, with_kernel
 from selfmotion.control.step import (
     act_stage,
     control_step,
@@ -28,7 +29,7 @@ from selfmotion.control.step import (
     unpack_chain,
 )
 from selfmotion.core import status as S
-from selfmotion.tasks.compiled import pose_task_into, task_region_size
+from selfmotion.tasks.compiled import task_region_size
 
 __all__ = [
     "BUFFER_FIELDS",
@@ -169,8 +170,8 @@ def realtime_sense(
         jac, axes, _g, _r, _dd, _y, _v, cws, rest = step_views(ws, n, nb)
         x = out[4 * n : 4 * n + 3]
         a = ip[P.I_ALPHA]
-        code = pose_task_into(fp, ip[P.I_TASK], fp[a : a + 3], chain, cws, x, jac, axes, x_d,
-                              xd_d, rest[0 : task_region_size(n)])  # fmt: skip
+        code = cv.pose_rows_stage(gspec, fp, ip[P.I_TASK], fp[a : a + 3], chain, cws, x, jac,
+                                  axes, x_d, xd_d, rest[0 : task_region_size(n)])  # fmt: skip
         if code != S.OK:
             for i in range(out.size):
                 out[i] = 0.0
@@ -179,15 +180,16 @@ def realtime_sense(
 
 
 @njit(cache=True, error_model="numpy")
-def realtime_act(code: int, buf: np.ndarray, ip: np.ndarray, qd: np.ndarray) -> int:
+def realtime_act(gspec: str, code: int, buf: np.ndarray, ip: np.ndarray, qd: np.ndarray) -> int:
     """The real-time step after the resolver, for every method: the hold and the torque
     law (:func:`act_stage`); then a command that came out non-finite gives
     NON_FINITE, a zero output and the memory cleared as ``reset`` clears it
     (:func:`checked_control_step`)."""
+    literally(gspec)
     n = ip[P.I_N]
     fp, mem, ws, out, dt, dynamic = buffer_views(buf, ip)
     chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
-    act_stage(code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
+    act_stage(gspec, code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
     return checked_output(code, out, mem, n, dynamic)
 
 
@@ -202,7 +204,7 @@ def realtime_step(spec: str) -> Any:
     and the generic :func:`realtime_act`, so a new method costs its kernel and
     this wrapper to compile, and numba caches it under the spec."""
     s = parse_spec(spec)
-    gspec = make_spec(None, s.distance, False)
+    gspec = with_kernel(s, None, False)
 
     @njit(cache=True, error_model="numpy")
     def step(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
@@ -211,6 +213,6 @@ def realtime_step(spec: str) -> Any:
             return code
         fp, mem, ws, out, dt, _dynamic = buffer_views(buf, ip)
         code = resolver_call(spec, 0, fp, ip, mem, ws, out, q, qd, dt)
-        return realtime_act(code, buf, ip, qd)
+        return realtime_act(gspec, code, buf, ip, qd)
 
     return step

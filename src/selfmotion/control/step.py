@@ -21,16 +21,14 @@ from numba import literally, njit
 from numba.extending import overload
 
 from selfmotion.control import pack as P
+from selfmotion.control import variants as cv
 from selfmotion.control.dispatch import literal_spec, resolve_stage
 from selfmotion.control.stages import hold_stage, torque_stage
 from selfmotion.core import status as S
 from selfmotion.geometry import block as gb
 from selfmotion.robot import chain as ch
-from selfmotion.robot import chain_dynamics as cd
 from selfmotion.robot import chain_kinematics as ck
 from selfmotion.subtasks import joint_limits as jl
-from selfmotion.subtasks.manipulability import manipulability_into
-from selfmotion.tasks import compiled as tc
 
 __all__ = [
     "act_stage",
@@ -121,7 +119,7 @@ def distance_stage(
     raise NotImplementedError("compiled code only")
 
 
-@overload(distance_stage, prefer_literal=True)
+@overload(distance_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _distance_stage(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
@@ -171,7 +169,8 @@ def subtasks_stage(
             jl.joint_limit_terms_at(q, fp, lo, fp, lo + n, beta, grad, row)
             row += n
         elif kind == P.BLOCK_MANIPULABILITY:
-            manipulability_into(jac, axes, beta, grad, row, ws)
+            # int(): one compile, not one for the literal row 0 and one for the others
+            cv.manipulability_stage(spec, jac, axes, beta, grad, int(row), ws)
             row += 1
         else:
             row += distance_stage(spec, fp, ip[P.HEADER + nblocks + b], n, ws, frames, beta,
@@ -259,6 +258,7 @@ def sense_stage(
 
 @njit(cache=True, inline="always", error_model="numpy")
 def act_stage(
+    spec: str,
     code: int,
     chain: ch.ChainArrays,
     fp: np.ndarray,
@@ -276,8 +276,8 @@ def act_stage(
     nb = ip[P.I_NB]
     tau, qd_cmd, _w, e_n, _x, e, _beta = output_views(out, n, nb)
     jac, _axes, _grad, qd_ref, qdd_ref, y_phi, _v, cws, rest = step_views(ws, n, nb)
-    if ip[P.I_TASK] != 0:  # a pose task: its rows J_t, e_t in (41) (tasks.compiled)
-        jac, _v, e, rest = tc.task_operands(fp, ip[P.I_TASK], rest, n)
+    # a pose task: its rows J_t, e_t in (41) (tasks.compiled)
+    jac, _v, e, rest = cv.task_operands_stage(spec, fp, ip, rest, n, jac, _v, e)
     ok = code == S.OK
     if not ok:
         for i in range(n):
@@ -295,7 +295,7 @@ def act_stage(
     if ip[P.I_FEEDFORWARD] == 0:
         for i in range(n):
             qdd_ref[i] = 0.0
-    cd.chain_inverse_dynamics_from_frames(chain, qd, qd_cmd, qdd_ref, y_phi, cws)
+    cv.inverse_dynamics_stage(spec, chain, qd, qd_cmd, qdd_ref, y_phi, cws)
     fo = ip[P.I_FRICTION]
     go = ip[P.I_GAIN]
     torque_stage(
@@ -321,8 +321,8 @@ def resolver_call(
     nb = ip[P.I_NB]
     _tau, _qd_cmd, w, e_n, _x, _e, beta = output_views(out, n, nb)
     jac, axes, grad, qd_ref, _qdd_ref, _y_phi, v, _cws, rest = step_views(ws, n, nb)
-    if ip[P.I_TASK] != 0:  # a pose task: the resolver sees its rows J_t, v_t
-        jac, v, _e, rest = tc.task_operands(fp, ip[P.I_TASK], rest, n)
+    # a pose task: the resolver sees its rows J_t, v_t
+    jac, v, _e, rest = cv.task_operands_stage(spec, fp, ip, rest, n, jac, v, _e)
     p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
     return resolve_stage(
         spec, kernel, p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
@@ -356,7 +356,7 @@ def control_step_on(
     generic (control.dispatch), else unused (the spec names the kernel)."""
     sense_stage(spec, chain, fp, ip, ws, out, q, x_d, xd_d)
     code = resolver_call(spec, kernel, fp, ip, mem, ws, out, q, qd, dt)
-    act_stage(code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
+    act_stage(spec, code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
     return code
 
 

@@ -37,6 +37,10 @@ __all__ = [
     "chain_inverse_dynamics_into",
     "chain_mass_from_frames",
     "chain_mass_into",
+    "revolute_bias_from_frames",
+    "revolute_inverse_dynamics_from_frames",
+    "revolute_mass_from_frames",
+    "revolute_mass_into",
 ]
 
 
@@ -206,7 +210,23 @@ def _dynamics(
             chain[3], chain[6], chain[7], chain[11], qd, qd_r, qdd_r, with_acc, out, ws
         )
     else:
-        _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, with_acc, out, ws)
+        _revolute_dynamics(chain, qd, qd_r, qdd_r, with_acc, out, ws)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _revolute_dynamics(
+    chain: ChainArrays,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    with_acc: bool,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """The recursion of an all-revolute chain."""
+    # bool() makes the flag a plain boolean: a literal True or False would have numba
+    # compile the recursion twice (once for each constant) for the same code
+    _recursive_dynamics(chain[3], chain[6], chain[7], qd, qd_r, qdd_r, bool(with_acc), out, ws)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -318,3 +338,43 @@ def chain_mass_into(chain: ChainArrays, q: np.ndarray, mass: np.ndarray, ws: np.
     """M(q) (3) into mass (n, n); frames left in ws."""
     chain_frames_into(chain, q, ws)
     chain_mass_from_frames(chain, mass, ws)
+
+
+# The same terms for a chain known to have no prismatic joint (a compile-time
+# fact, control.variants): they skip the kind test, so code compiled for an
+# all-revolute arm holds no mixed recursion. On such a chain they run exactly
+# the operations of the general functions above.
+@njit(cache=True, inline="always", error_model="numpy")
+def revolute_inverse_dynamics_from_frames(
+    chain: ChainArrays,
+    qd: np.ndarray,
+    qd_r: np.ndarray,
+    qdd_r: np.ndarray,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    """:func:`chain_inverse_dynamics_from_frames` of an all-revolute chain."""
+    _revolute_dynamics(chain, qd, qd_r, qdd_r, True, out, ws)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def revolute_bias_from_frames(
+    chain: ChainArrays, qd: np.ndarray, out: np.ndarray, ws: np.ndarray
+) -> None:
+    """:func:`chain_bias_from_frames` of an all-revolute chain."""
+    _revolute_dynamics(chain, qd, qd, qd, False, out, ws)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def revolute_mass_from_frames(chain: ChainArrays, mass: np.ndarray, ws: np.ndarray) -> None:
+    """:func:`chain_mass_from_frames` of an all-revolute chain."""
+    _crba(chain[3], chain[6], mass, ws)
+
+
+@njit(cache=True, error_model="numpy")
+def revolute_mass_into(
+    chain: ChainArrays, q: np.ndarray, mass: np.ndarray, ws: np.ndarray
+) -> None:
+    """:func:`chain_mass_into` of an all-revolute chain."""
+    chain_frames_into(chain, q, ws)
+    _crba(chain[3], chain[6], mass, ws)

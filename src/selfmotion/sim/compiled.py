@@ -164,7 +164,8 @@ def simulate_compiled(
         ]
     )
     bounds, flags = monitor_vectors(mon, n, bounds)
-    run_loop = loop_for(pc.distance, bool(flags[M_CONTACT]))
+    run_loop = loop_for(pc.distance, bool(flags[M_CONTACT]), pc.manipulability,
+                        pc.prismatic or setup.plant.prismatic)  # fmt: skip
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
     pp = setup.plant

@@ -25,6 +25,7 @@ from numba import literally, njit, types
 from numba.extending import overload
 
 from selfmotion.control import pack as P
+from selfmotion.control import variants as cv
 from selfmotion.control.dispatch import KERNEL, literal_spec, make_spec
 from selfmotion.control.stages import plant_substep
 from selfmotion.control.step import (
@@ -37,7 +38,6 @@ from selfmotion.control.step import (
 from selfmotion.core import status as S
 from selfmotion.geometry import block as gb
 from selfmotion.geometry import pairs as gp
-from selfmotion.robot import chain_dynamics as cd
 from selfmotion.robot import chain_kinematics as ck
 from selfmotion.sim.safety import (
     RULE_LOWER,
@@ -107,7 +107,7 @@ def contact_distances(
     raise NotImplementedError("compiled code only")
 
 
-@overload(contact_distances, prefer_literal=True)
+@overload(contact_distances, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _contact_distances(spec, monitor, flags, q, mws, d):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
@@ -249,11 +249,11 @@ def run_loop(
                 qd_meas[i] = qd[i]
             for sub in range(substeps):
                 if sub == 0 and shared_frames:
-                    cd.chain_mass_from_frames(plant, big_m, ctrl_ws)
-                    cd.chain_bias_from_frames(plant, qd, bias, ctrl_ws)
+                    cv.mass_from_frames_stage(spec, plant, big_m, ctrl_ws)
+                    cv.bias_stage(spec, plant, qd, bias, ctrl_ws)
                 else:
-                    cd.chain_mass_into(plant, q, big_m, chain_ws)
-                    cd.chain_bias_from_frames(plant, qd, bias, chain_ws)
+                    cv.mass_stage(spec, plant, q, big_m, chain_ws)
+                    cv.bias_stage(spec, plant, qd, bias, chain_ws)
                 if not plant_substep(
                     big_m, bias, viscous, coulomb, tau, gain, qd_meas, h, q, qd, plant_ws
                 ):
@@ -328,13 +328,16 @@ LOOP_SIGNATURE = types.Tuple(
 
 
 @functools.cache
-def specialised_loop(distance: bool, contact: bool) -> Any:
+def specialised_loop(
+    distance: bool, contact: bool, manipulability: bool = True, prismatic: bool = True
+) -> Any:
     """:func:`run_loop` for runs with or without a distance block and the contact rule:
     a compiled function of the kernel (a first-class function, control.dispatch)
     and run_loop's other arguments. Every method shares it, so it is compiled
     once (per variant) and cached on disk; a method's own kernel is compiled
     when a run first uses it."""
-    spec = make_spec(None, distance, contact)
+    # the loop runs the position task only (sim.compiled), so no pose rows (t0)
+    spec = make_spec(None, distance, contact, manipulability, prismatic, False)
 
     @njit(cache=True, error_model="numpy")
     def run(  # type: ignore[no-untyped-def]
@@ -353,11 +356,13 @@ def specialised_loop(distance: bool, contact: bool) -> Any:
 
 
 @functools.cache
-def loop_for(distance: bool, contact: bool) -> Any:
+def loop_for(
+    distance: bool, contact: bool, manipulability: bool = True, prismatic: bool = True
+) -> Any:
     """:func:`specialised_loop` compiled (or loaded from the cache) for
     :data:`LOOP_SIGNATURE` and closed to other signatures, so the kernel argument
     is always a first-class function (one machine code for every method)."""
-    run = specialised_loop(distance, contact)
+    run = specialised_loop(distance, contact, manipulability, prismatic)
     run.compile(LOOP_SIGNATURE)
     run.disable_compile()
     return run
