@@ -11,6 +11,10 @@ run has them, and these overloads read the flag at compile time:
 * ``t``: a pose task (the task rows of tasks.compiled in place of the position
   rows).
 
+Every implementation is compiled with the error model of the code it replaces
+(jit_options, error_model "numpy", as every njit kernel here): a division by zero
+gives inf rather than an exception numba cannot report as a status.
+
 With the flag on, the stage is the general code, the same operations as
 before the flag existed; with it off, the code for the feature is absent and
 the stage runs what the general code runs on a run without the feature. The
@@ -43,12 +47,6 @@ __all__ = [
 ]
 
 
-# The implementations are compiled with the error model of the code they replace
-# (inlined into error_model="numpy" callers): a division by zero gives inf, as
-# before, rather than an exception numba cannot report as a status.
-_OPTIONS = {"error_model": "numpy"}
-
-
 def _compiled_only(*_args: Any) -> Any:
     raise NotImplementedError("compiled code only")
 
@@ -61,7 +59,7 @@ def manipulability_stage(
     _compiled_only()
 
 
-@overload(manipulability_stage, prefer_literal=True, jit_options=_OPTIONS)
+@overload(manipulability_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _manipulability_stage(spec, jac, axes, beta, grad, row, ws):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
@@ -87,7 +85,7 @@ def inverse_dynamics_stage(
     _compiled_only()
 
 
-@overload(inverse_dynamics_stage, prefer_literal=True, jit_options=_OPTIONS)
+@overload(inverse_dynamics_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _inverse_dynamics_stage(spec, chain, qd, qd_r, qdd_r, out, ws):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
@@ -110,7 +108,7 @@ def bias_stage(spec: str, chain: Any, qd: np.ndarray, out: np.ndarray, ws: np.nd
     _compiled_only()
 
 
-@overload(bias_stage, prefer_literal=True, jit_options=_OPTIONS)
+@overload(bias_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _bias_stage(spec, chain, qd, out, ws):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
@@ -133,7 +131,7 @@ def mass_from_frames_stage(spec: str, chain: Any, mass: np.ndarray, ws: np.ndarr
     _compiled_only()
 
 
-@overload(mass_from_frames_stage, prefer_literal=True, jit_options=_OPTIONS)
+@overload(mass_from_frames_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _mass_from_frames_stage(spec, chain, mass, ws):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
@@ -156,7 +154,7 @@ def mass_stage(spec: str, chain: Any, q: np.ndarray, mass: np.ndarray, ws: np.nd
     _compiled_only()
 
 
-@overload(mass_stage, prefer_literal=True, jit_options=_OPTIONS)
+@overload(mass_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _mass_stage(spec, chain, q, mass, ws):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
@@ -185,7 +183,7 @@ def task_operands_stage(
     raise AssertionError  # unreachable; for the type checker
 
 
-@overload(task_operands_stage, prefer_literal=True, jit_options=_OPTIONS)
+@overload(task_operands_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _task_operands_stage(spec, fp, ip, rest, n, jac, v, e):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
@@ -216,7 +214,7 @@ def pose_rows_stage(
     raise AssertionError  # unreachable; for the type checker
 
 
-@overload(pose_rows_stage, prefer_literal=True, jit_options=_OPTIONS)
+@overload(pose_rows_stage, prefer_literal=True, jit_options={"error_model": "numpy"})
 def _pose_rows_stage(spec, fp, to, alpha, chain, frames, x, jac, axes, x_d, xd_d, region):  # type: ignore[no-untyped-def]
     s = literal_spec(spec)
     if s is None:
