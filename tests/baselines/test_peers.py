@@ -10,9 +10,10 @@ import pytest
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods import registry
-from selfmotion.methods.peer_common import PeerSettings, require_peer
+from selfmotion.methods.peer_common import PeerSettings, frame_costs, require_peer
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.run import run_scenario
+from selfmotion.tasks.pose import PoseTask
 
 PEERS = {"pink": "pink", "mink": "mink"}
 
@@ -77,3 +78,21 @@ def test_a_missing_extra_is_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_peer_settings_are_checked() -> None:
     with pytest.raises(SelfmotionError, match="posture_cost"):
         PeerSettings(posture_cost=-1.0)
+
+
+def test_the_frame_task_costs_follow_the_task() -> None:
+    s = PeerSettings(position_cost=2.0, task_orientation_cost=0.5)
+    pos, rot = frame_costs(None, s)
+    assert pos.tolist() == [2.0] * 3 and rot.tolist() == [0.0] * 3  # the paper's task
+    pos, rot = frame_costs(PoseTask("pose"), s)
+    assert pos.tolist() == [2.0] * 3 and rot.tolist() == [0.5] * 3
+    pos, rot = frame_costs(PoseTask("orientation"), s)
+    assert pos.tolist() == [0.0] * 3 and rot.tolist() == [0.5] * 3
+    pos, rot = frame_costs(PoseTask("pose", frame="ee", weights=(1, 1, 1, 1, 1, 0)), s)
+    assert pos.tolist() == [2.0] * 3 and rot.tolist() == [0.5, 0.5, 0.0]  # tool z free
+    pos, rot = frame_costs(PoseTask("position", frame="ee", weights=(1, 0, 1)), s)
+    assert pos.tolist() == [2.0, 0.0, 2.0] and rot.tolist() == [0.0] * 3
+    # the peers weigh the task in the tool's axes: unequal world weights are refused
+    with pytest.raises(SelfmotionError, match="tool's axes") as info:
+        frame_costs(PoseTask("pose", weights=(1, 1, 1, 1, 1, 0)), s)
+    assert "\n" not in str(info.value)

@@ -4,6 +4,7 @@ refuses the pose task in one line; a pose scenario file loads and runs."""
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +20,9 @@ from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.run import run_scenario
 from selfmotion.tasks.so3 import angle_between, quaternion_to_matrix
 
-# lookahead plans the position task only; pink and mink (the peers extra) are
-# configured with a position frame task (orientation cost 0, docs/baselines.md).
-METHODS = [m for m in registry.names() if m not in ("lookahead", "pink", "mink")]
+# lookahead plans the position task only; pink and mink (the peers extra) get the
+# pose as their frame task's target (docs/baselines.md).
+METHODS = [m for m in registry.names() if m != "lookahead"]
 
 
 @pytest.fixture(scope="module")
@@ -44,11 +45,20 @@ def test_the_pose_scenario_starts_with_an_orientation_error(pose_scenario: Scena
 @pytest.mark.slow
 @pytest.mark.parametrize("method", METHODS)
 def test_every_method_converges_on_a_pose_task(pose_scenario: Scenario, method: str) -> None:
+    if method in ("pink", "mink") and importlib.util.find_spec(method) is None:
+        pytest.skip(f"the peers extra is not installed ({method} missing)")
     m = run_single(pose_scenario, method, "dynamic", tolerance=0.01, loop="auto")
     assert m.completed and m.within_limits, m
     assert m.final_orientation_error < 1.0, m.final_orientation_error  # deg
     assert m.final_error < 0.01, m.final_error  # m
-    assert m.success
+    if method in ("pink", "mink"):
+        # their frame task is dead-beat (gain 1): it asks for the whole 15 deg step in
+        # one control period, so the arm exceeds its velocity and effort limits in the
+        # first steps (docs/baselines.md) and the run is not a success under the
+        # default --limits all; it still converges, which is what is checked here
+        assert m.limit_fault in ("velocity_limit", "torque_limit"), m.limit_fault
+    else:
+        assert m.success
     # the log's orientation error is the world-frame log3 the task formed
     assert m.rms_orientation_error > m.final_orientation_error
 

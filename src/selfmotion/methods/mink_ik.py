@@ -21,9 +21,16 @@ import numpy as np
 
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput
-from selfmotion.methods.peer_common import PeerSettings, peer_resolution, require_peer
+from selfmotion.methods.peer_common import (
+    PeerSettings,
+    frame_costs,
+    peer_resolution,
+    require_peer,
+    target_rotation,
+)
 from selfmotion.robot.mjcf_export import model_mjcf
 from selfmotion.robot.model import RobotModel
+from selfmotion.tasks.pose import PoseTask
 
 __all__ = ["MinkResolver"]
 
@@ -38,6 +45,7 @@ class MinkResolver:
         velocity_limit: FloatArray,
         settings: PeerSettings | None = None,
         name: str = "mink",
+        task: PoseTask | None = None,
     ) -> None:
         require_peer("mink", name)
         import mink
@@ -49,12 +57,14 @@ class MinkResolver:
         self._mink = mink
         self._model = mujoco.MjModel.from_xml_string(model_mjcf(robot, balance_inertia=True))
         self._q0 = np.array(q0, dtype=float)
+        self._task = task
+        position_cost, orientation_cost = frame_costs(task, s)
         self._conf = mink.Configuration(self._model, self._q0.copy())
         self._frame = mink.FrameTask(
             "ee",
             "site",
-            position_cost=s.position_cost,
-            orientation_cost=s.orientation_cost,
+            position_cost=position_cost,
+            orientation_cost=orientation_cost,
             lm_damping=s.lm_damping,
             gain=s.gain,
         )
@@ -67,20 +77,26 @@ class MinkResolver:
             mink.VelocityLimit(self._model, per_joint),
         ]
         self._rotation: Any = None
+        self._held: FloatArray = np.eye(3)
         self.reset()
 
     def reset(self) -> None:
         self._conf.update(self._q0.copy())
         self._posture.set_target(self._q0.copy())
         self._rotation = self._conf.get_transform_frame_to_world("ee", "site").rotation()
+        self._held = self._rotation.as_matrix()
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         mink = self._mink
 
         def solve() -> object:
             self._conf.update(np.array(inp.q, dtype=float))
+            if self._task is None or not self._task.has_orientation:
+                rotation = self._rotation
+            else:
+                rotation = mink.SO3.from_matrix(target_rotation(self._task, inp.x_d, self._held))
             target = mink.SE3.from_rotation_and_translation(
-                self._rotation, np.array(inp.x_d, dtype=float)
+                rotation, np.array(inp.x_d[:3], dtype=float)
             )
             self._frame.set_target(target)
             return mink.solve_ik(

@@ -4,7 +4,8 @@ Both are run as their documentation recommends for end-effector tracking
 (docs/baselines.md, "pink and mink"): at every control step the library's
 configuration is updated with the measured q, a frame task on the
 end-effector frame gets the target x_d(t) (position only: orientation cost
-0), a posture task pulls toward the start configuration q0, the
+0; a pose task gives the target pose and the costs of :func:`frame_costs`), a
+posture task pulls toward the start configuration q0, the
 configuration limit and the velocity limit are hard constraints, and
 ``solve_ik(configuration, tasks, dt, solver="daqp", limits=...)`` returns the
 joint velocity (rad/s, m/s for a prismatic joint), used as qd_ref like every
@@ -23,11 +24,13 @@ from importlib import util
 import numpy as np
 
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.validation import check_positive
+from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.methods.base import Resolution, ResolverInput, StepStatus
 from selfmotion.methods.common import no_reference
+from selfmotion.tasks.pose import PoseTask
+from selfmotion.tasks.so3 import quaternion_to_matrix
 
-__all__ = ["PeerSettings", "peer_resolution", "require_peer"]
+__all__ = ["PeerSettings", "frame_costs", "peer_resolution", "require_peer", "target_rotation"]
 
 
 @dataclass(frozen=True)
@@ -39,7 +42,10 @@ class PeerSettings:
     Levenberg-Marquardt damping (1.0, as in mink's arm examples);
     posture_cost: the posture task's weight (1/rad), toward q0; gain: the
     frame task's gain (1.0, both libraries' default); solver: the QP solver
-    both documentations use in their arm examples (daqp).
+    both documentations use in their arm examples (daqp);
+    task_orientation_cost: the orientation weight (1/rad) of a task that has
+    an orientation (1.0, as the libraries' arm examples weigh position and
+    orientation alike).
     """
 
     position_cost: float = 1.0
@@ -48,11 +54,12 @@ class PeerSettings:
     posture_cost: float = 1e-3
     gain: float = 1.0
     solver: str = "daqp"
+    task_orientation_cost: float = 1.0
 
     def __post_init__(self) -> None:
         check_positive(self.position_cost, "position_cost")
         check_positive(self.gain, "gain")
-        for name in ("orientation_cost", "lm_damping", "posture_cost"):
+        for name in ("orientation_cost", "lm_damping", "posture_cost", "task_orientation_cost"):
             value = getattr(self, name)
             if not value >= 0.0:
                 raise SelfmotionError(f"{name} must be >= 0, got {value!r}")
@@ -86,3 +93,39 @@ def peer_resolution(inp: ResolverInput, peer: str, solve: Callable[[], object]) 
             inp, f"{peer} returned no finite velocity", status=StepStatus.SOLVER_FAILED
         )
     return Resolution(qd_ref=qd_ref, w=np.ones(n), e_n=np.zeros(n))
+
+
+def frame_costs(task: PoseTask | None, settings: PeerSettings) -> tuple[FloatArray, FloatArray]:
+    """(position cost (3,) 1/m, orientation cost (3,) 1/rad) of the peers' frame task.
+
+    The paper's position task (or none): the settings' costs. A task with an
+    orientation, or weights: the task's row weights times position_cost and
+    task_orientation_cost, 0 for the rows it leaves out. Both libraries weigh
+    the frame task in the frame's own axes, so weights that are not all equal
+    need the task in the tool's axes (frame "ee"); a "world" task with unequal
+    weights is refused, not silently re-read in other axes.
+    """
+    s = settings
+    if task is None or task.is_position:
+        return np.full(3, s.position_cost), np.full(3, s.orientation_cost)
+    weights = np.ones(6)
+    rows = {"position": slice(0, 3), "orientation": slice(3, 6), "pose": slice(0, 6)}[task.kind]
+    keep = np.zeros(6, dtype=bool)
+    keep[rows] = True
+    given = np.ones(int(keep.sum())) if task.weights is None else np.asarray(task.weights)
+    if task.frame == "world" and np.unique(given).size > 1:
+        raise SelfmotionError(
+            "pink and mink weigh the frame task in the tool's axes: give the pose task "
+            "frame 'ee' or equal weights"
+        )
+    weights[keep] = given
+    weights[~keep] = 0.0
+    return s.position_cost * weights[:3], s.task_orientation_cost * weights[3:]
+
+
+def target_rotation(task: PoseTask | None, x_d: FloatArray, held: FloatArray) -> FloatArray:
+    """The frame task's target rotation: the quaternion (w, x, y, z) of x_d = (p, quat)
+    for a task with an orientation, else ``held`` (the start's, unused at cost 0)."""
+    if task is None or not task.has_orientation:
+        return held
+    return quaternion_to_matrix(np.asarray(x_d, dtype=float)[3:7], "x_d quaternion")

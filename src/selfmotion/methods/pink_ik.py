@@ -7,7 +7,8 @@ Per step (selfmotion.methods.peer_common, docs/baselines.md "pink and mink"):
                |v| <= qd_max (pink's VelocityLimit)
 
 with the frame task on the end-effector frame (e = x - x_d, position only,
-orientation cost 0) and the posture task toward q0, solved by daqp through
+orientation cost 0; a pose task sets the target rotation and its costs,
+peer_common.frame_costs) and the posture task toward q0, solved by daqp through
 qpsolvers; qd_ref = v (rad/s; m/s for a prismatic joint). pink works on the
 RobotModel's own Pinocchio model, so it sees the same arm as every other
 method. A QP without solution or a state outside the limits is the status
@@ -26,8 +27,15 @@ import numpy as np
 
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput
-from selfmotion.methods.peer_common import PeerSettings, peer_resolution, require_peer
+from selfmotion.methods.peer_common import (
+    PeerSettings,
+    frame_costs,
+    peer_resolution,
+    require_peer,
+    target_rotation,
+)
 from selfmotion.robot.model import RobotModel
+from selfmotion.tasks.pose import PoseTask
 
 __all__ = ["PinkResolver"]
 
@@ -42,6 +50,7 @@ class PinkResolver:
         velocity_limit: FloatArray,
         settings: PeerSettings | None = None,
         name: str = "pink",
+        task: PoseTask | None = None,
     ) -> None:
         require_peer("pink", name)
         import pink
@@ -54,11 +63,13 @@ class PinkResolver:
         self._pink = pink
         self._robot = robot
         self._q0 = np.array(q0, dtype=float)
+        self._task = task
+        position_cost, orientation_cost = frame_costs(task, s)
         self._conf = pink.Configuration(robot.model, robot.model.createData(), self._q0.copy())
         self._frame = FrameTask(
             robot.ee_frame,
-            position_cost=s.position_cost,
-            orientation_cost=s.orientation_cost,
+            position_cost=position_cost,
+            orientation_cost=orientation_cost,
             lm_damping=s.lm_damping,
             gain=s.gain,
         )
@@ -68,17 +79,20 @@ class PinkResolver:
             VelocityLimit(robot.model, np.array(velocity_limit, dtype=float)),
         ]
         self._target: Any = None
+        self._held: FloatArray = np.eye(3)
         self.reset()
 
     def reset(self) -> None:
         self._conf.update(self._q0.copy())
         self._posture.set_target(self._q0.copy())
         self._target = self._conf.get_transform_frame_to_world(self._robot.ee_frame).copy()
+        self._held = np.array(self._target.rotation)
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         def solve() -> object:
             self._conf.update(np.array(inp.q, dtype=float))
-            self._target.translation = np.array(inp.x_d, dtype=float)
+            self._target.translation = np.array(inp.x_d[:3], dtype=float)
+            self._target.rotation = target_rotation(self._task, inp.x_d, self._held)
             self._frame.set_target(self._target)
             return self._pink.solve_ik(
                 self._conf,

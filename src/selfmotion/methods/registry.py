@@ -265,13 +265,13 @@ def _pink(s: Scenario) -> Resolver:
     # Imported here: pink is an optional dependency (the 'peers' extra).
     from selfmotion.methods.pink_ik import PinkResolver
 
-    return PinkResolver(s.robot, s.q0, _vmax(s))
+    return PinkResolver(s.robot, s.q0, _vmax(s), task=s.task)
 
 
 def _mink(s: Scenario) -> Resolver:
     from selfmotion.methods.mink_ik import MinkResolver
 
-    return MinkResolver(s.robot, s.q0, _vmax(s))
+    return MinkResolver(s.robot, s.q0, _vmax(s), task=s.task)
 
 
 _register_builtins()
