@@ -49,3 +49,15 @@ def test_cold_then_warm_then_stale(tmp_path: Path, monkeypatch: pytest.MonkeyPat
 
 def test_unknown_internals_never_claim_a_cold_cache() -> None:
     assert compile_note.is_cached(object())
+
+
+def test_a_paper_run_leaves_the_loop_it_takes_cached() -> None:
+    """The note checks the loop variant the paper's run compiles (its spec flags), so
+    it is silent once that run has been made."""
+    from dataclasses import replace
+
+    from selfmotion.scenarios.paper import paper_scenario
+    from selfmotion.sim.run import run_scenario
+
+    run_scenario(replace(paper_scenario(), t_final=0.01), "conventional")
+    assert not compile_note.cold("compiled", ("conventional",))

@@ -80,13 +80,27 @@ def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
     compiled into them): on the compiled loop, the loop (no scene) and each
     method's kernel; on the Python loop, the APF kernel and (41)."""
     if path == "compiled":
-        from selfmotion.sim.compiled_loop import specialised_loop
-
-        return [specialised_loop(False, False), *method_kernels(methods)]
+        return [_paper_loop(), *method_kernels(methods)]
     from selfmotion.control.stages import matrix_y_phi
     from selfmotion.methods.apf_kernel import resolve_apf
 
     return [resolve_apf, matrix_y_phi]  # the APF resolver and the torque law (41)
+
+
+def _paper_loop() -> Any:
+    """The compiled loop's variant a run on the paper's arm takes (no scene; the spec
+    flags of its packed controller, control.variants)."""
+    from selfmotion.control.build import build_controller
+    from selfmotion.control.pack import pack_controller, pack_plant
+    from selfmotion.scenarios.paper import paper_scenario
+    from selfmotion.sim.compiled_loop import specialised_loop
+
+    scenario = paper_scenario()
+    packed = pack_controller(build_controller(scenario, PAPER_METHODS[0]))
+    if isinstance(packed, str):  # cannot happen for the paper's arm; the general loop then
+        return specialised_loop(False, False)
+    prismatic = packed.prismatic or pack_plant(scenario.robot).prismatic
+    return specialised_loop(False, False, packed.manipulability, prismatic)
 
 
 def method_kernels(methods: Sequence[str]) -> list[Any]:
