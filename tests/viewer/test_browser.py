@@ -200,22 +200,42 @@ def test_exported_page_replays_from_disk(browser: Any, run_folder: Path, tmp_pat
     box = bar.bounding_box()
     assert box is not None
 
-    def at(fraction: float) -> np.ndarray:
-        page.mouse.click(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
-        page.wait_for_timeout(700)
-        return _image(page.screenshot(clip={"x": 340, "y": 0, "width": 860, "height": 740}))
+    clip = {"x": 340, "y": 0, "width": 860, "height": 740}
 
-    early = at(0.05)
-    # viser's static playback plays on by itself after the click, so the frame shown
-    # and its colour are read together from the DOM: joint 1 must be red exactly from
-    # the frame where its margin falls to 2 % (q1 = -2.496 rad, t = 1.24 s) on
+    def click(fraction: float) -> None:
+        page.mouse.click(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
+
+    def snap(fraction: float) -> tuple[np.ndarray, float]:
+        """A screenshot after a click at ``fraction`` of the bar, and the latest time
+        the panel showed while it was taken (viser's static playback plays on by
+        itself, faster than real time here, so the time is read around the shot)."""
+        click(fraction)
+        page.wait_for_timeout(100)
+        img = _image(page.screenshot(clip=clip))
+        return img, _shown(page)[0]
+
+    for _ in range(8):  # a shot early in the run: the playback may outrun one try
+        start, t_start = snap(0.02)
+        if t_start < 1.0:
+            break
+    assert t_start < 1.0, f"no screenshot before t = 1 s (last at {t_start} s)"
+    _not_blank(start)
+    click(0.05)
+    page.wait_for_timeout(700)
+    # the frame shown and its colour are read together from the DOM: joint 1 must be
+    # red exactly from the frame where its margin falls to 2 % (q1 = -2.496 rad,
+    # t = 1.24 s) on
     t_shown, level = _shown(page)
     t_red = 1.5 * (1.0 - 0.02 * 5.2 / 0.6)  # q1 = -2 - 0.6 t / 1.5; range 5.2 rad
     if abs(t_shown - t_red) > 0.02:
         assert (level == "red") == (t_shown > t_red), (t_shown, level)
-    _not_blank(early)
-    late = at(0.995)
-    assert _changed(early, late) > 300
+    click(0.995)
+    # the page can take longer than a fixed wait to show the clicked frame: wait for
+    # the panel to reach the end of the run, then for the scene to be drawn
+    page.wait_for_function("parseFloat(document.querySelector('.sm-panel').dataset.t) > 1.8")
+    page.wait_for_timeout(700)
+    late = _image(page.screenshot(clip=clip))
+    assert _changed(start, late) > 300
     assert _level(page, "joint", 1)[0] == "red"
     assert "joint_limit joint 1" in page.locator('[data-kind="stop"]').first.inner_text()
     _save(page, "viewer_export.png")
