@@ -1,0 +1,432 @@
+"""A small dense QP solver for the step kernels, allocation-free: the dual
+active-set method of Goldfarb and Idnani (1983).
+
+:func:`qp_dense` solves
+
+    minimise   1/2 x^T H x + f^T x
+    subject to lb <= x <= ub          (n bounds each side; +-inf for none)
+               G x <= h               (mg general rows)
+
+for H (n, n) symmetric positive definite. Each constraint i is written as
+n_i^T x >= b_i (a lower bound: n_i = e_j, b_i = lb_j; an upper bound:
+n_i = -e_j, b_i = -ub_j; a row of G: n_i = -G_k, b_i = -h_k), with the
+slack s_i(x) = n_i^T x - b_i. With H = L L^T (Cholesky) and the active
+normals N (n, q) (linearly independent), L^-1 N = Q [R; 0] (Householder, Q
+orthogonal, R upper triangular) and, for the constraint p being added,
+d = Q^T L^-1 n_p = (d1, d2) (q and n - q entries):
+
+    z = L^-T Q [0; d2]       primal step direction, z^T n_p = |d2|^2,
+                             n_j^T z = 0 for the active j
+    r = R^-1 d1              the active multipliers' rate of change
+
+From the unconstrained minimum x = -H^-1 f (all multipliers u = 0), the
+method repeatedly takes the most violated constraint p (s_p / |n_p| below
+-FEAS_TOL max(1, |b_p| / |n_p|)) and moves along (z, -r, +1 for u_p) by
+
+    t = min(t1, t2),   t1 = min_{r_j > 0} u_j / r_j   (a multiplier reaches 0),
+                       t2 = -s_p(x) / |d2|^2         (p becomes active),
+
+adding p (t = t2) or dropping the constraint j that reached u_j = 0 (t = t1)
+and repeating with the same p. n_p is taken as dependent on N (z = 0, t2 =
+inf) when |d2| <= DEP_TOL |d|. If t1 = t2 = inf no step can satisfy p with
+the others: the problem is infeasible. Every iterate is dual feasible (u >=
+0) and satisfies the active constraints with equality; on exit with SOLVED
+every constraint holds to its FEAS_TOL and
+
+    H x + f = sum_active u_i n_i,   u_i >= 0        (KKT).
+
+Each iteration (one add or one drop) rebuilds the QR of L^-1 N from scratch,
+O(n^2 q) flops: for n <= ~10 this is cheaper to get right than the update by
+Givens rotations of the original paper, and as accurate.
+
+Status (the first entry of the returned tuple): QP_SOLVED; QP_INFEASIBLE
+(no x meets all constraints, e.g. lb_j > ub_j or contradictory G rows);
+QP_MAX_ITER (after ``max_iter`` adds + drops; :func:`max_iterations` is the
+cap the kernels use); QP_INVALID (a non-finite H, f, G, h, a NaN bound, or H
+not numerically positive definite). Only SOLVED leaves a meaningful x.
+
+Reference: D. Goldfarb and A. Idnani, "A numerically stable dual method for
+solving strictly convex quadratic programs", Math. Programming 27, 1-33,
+1983. Tested against daqp through qpsolvers and by the KKT conditions
+(tests/core/test_qp_dense.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "DEP_TOL",
+    "FEAS_TOL",
+    "QP_INFEASIBLE",
+    "QP_INVALID",
+    "QP_MAX_ITER",
+    "QP_SOLVED",
+    "max_iterations",
+    "qp_dense",
+    "qp_dense_scratch",
+]
+
+QP_SOLVED = 0
+QP_INFEASIBLE = 1
+QP_MAX_ITER = 2
+QP_INVALID = 3
+
+# A constraint counts as violated when its slack, per unit normal, is below
+# -FEAS_TOL max(1, |b| / |n|): far above the rounding of an active row
+# (~1e-16 of the data), far below any tolerance of the callers (daqp's primal
+# tolerance is 1e-6).
+FEAS_TOL = 1e-10
+# n_p counts as a combination of the active normals when the part of L^-1 n_p
+# outside their span is below DEP_TOL of its length (a duplicate row: ~1e-16).
+DEP_TOL = 1e-9
+# Pivot of the Cholesky factor below this fraction of the largest diagonal
+# entry of H: H is not positive definite for the solver (QP_INVALID).
+PD_RCOND = 1e-14
+
+
+def max_iterations(n: int, n_constraints: int) -> int:
+    """The iteration cap the kernels pass: 4 (n + constraints) + 20 adds + drops.
+
+    Goldfarb-Idnani adds each constraint of the final active set once and
+    drops a constraint only after adding one, typically q to 2 q iterations
+    for q active constraints (q <= n)."""
+    return 4 * (n + n_constraints) + 20
+
+
+def qp_dense_scratch(n: int) -> int:
+    """Entries of ``ws`` :func:`qp_dense` uses for n variables."""
+    return 2 * n * n + 11 * n + 2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _normal(p: int, n: int, g: np.ndarray, out: np.ndarray, oo: int) -> None:
+    """out[oo:oo+n] = n_p (module docstring)."""
+    for j in range(n):
+        out[oo + j] = 0.0
+    if p < n:
+        out[oo + p] = 1.0
+    elif p < 2 * n:
+        out[oo + p - n] = -1.0
+    else:
+        k = p - 2 * n
+        for j in range(n):
+            out[oo + j] = -g[k, j]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _slack(
+    p: int, n: int, lb: np.ndarray, ub: np.ndarray, g: np.ndarray, gh: np.ndarray, x: np.ndarray
+) -> tuple[float, float, float]:
+    """(s_p(x), |n_p|, b_p) (module docstring)."""
+    if p < n:
+        return x[p] - lb[p], 1.0, lb[p]
+    if p < 2 * n:
+        return ub[p - n] - x[p - n], 1.0, -ub[p - n]
+    k = p - 2 * n
+    s = gh[k]
+    nn = 0.0
+    for j in range(n):
+        s -= g[k, j] * x[j]
+        nn += g[k, j] * g[k, j]
+    return s, np.sqrt(nn), -gh[k]
+
+
+@njit(cache=True, error_model="numpy")
+def _qr_active(
+    n: int, q: int, g: np.ndarray, act: np.ndarray, low: np.ndarray, m: np.ndarray,
+    beta: np.ndarray, rdiag: np.ndarray,
+) -> None:
+    """Householder QR of L^-1 N (N the q active normals): the reflectors in the
+    columns of m (n, n, row-major flat) at and below the diagonal, R's strict
+    upper part above it, R's diagonal in rdiag, the reflectors' 2 / v^T v in beta."""
+    for c in range(q):
+        p = int(act[c])
+        # column c = L^-1 n_p (forward substitution on the flat column)
+        for i in range(n):
+            if p < n:
+                t = 1.0 if i == p else 0.0
+            elif p < 2 * n:
+                t = -1.0 if i == p - n else 0.0
+            else:
+                t = -g[p - 2 * n, i]
+            for k in range(i):
+                t -= low[i * n + k] * m[k * n + c]
+            m[i * n + c] = t / low[i * n + i]
+    for c in range(q):
+        # reflector on m[c:, c]
+        s = 0.0
+        for i in range(c, n):
+            s += m[i * n + c] * m[i * n + c]
+        norm = np.sqrt(s)
+        alpha = -norm if m[c * n + c] >= 0.0 else norm
+        m[c * n + c] -= alpha  # v = x - alpha e1, no cancellation (alpha has x_0's opposite sign)
+        vv = 0.0
+        for i in range(c, n):
+            vv += m[i * n + c] * m[i * n + c]
+        b = 2.0 / vv if vv > 0.0 else 0.0
+        beta[c] = b
+        rdiag[c] = alpha
+        for j in range(c + 1, q):
+            t = 0.0
+            for i in range(c, n):
+                t += m[i * n + c] * m[i * n + j]
+            t *= b
+            for i in range(c, n):
+                m[i * n + j] -= t * m[i * n + c]
+
+
+@njit(cache=True, error_model="numpy")
+def _solve_active(
+    n: int, q: int, lb: np.ndarray, ub: np.ndarray, g: np.ndarray, gh: np.ndarray,
+    act: np.ndarray, low: np.ndarray, m: np.ndarray, beta: np.ndarray, rdiag: np.ndarray,
+    c: np.ndarray, x: np.ndarray, u: np.ndarray, y: np.ndarray,
+) -> None:
+    """x, u = the minimum and multipliers of the QP with the active constraints as
+    equalities, from the QR of L^-1 N: with y = L^T x, c = L^-1 f and Q^T y = (y1, y2),
+    R^T y1 = b_A, y2 = -(Q^T c)_2, R u = y1 + (Q^T c)_1.
+
+    After a full step this is where the iterate is in exact arithmetic; solving
+    it afresh drops the rounding the steps x += t z accumulate (about eps
+    cond(H) per step, 1e-9 for H = J^T J + 1e-6 I), so the active rows hold to
+    rounding and x depends on the active set only.
+    """
+    for i in range(n):
+        y[i] = c[i]
+    for k in range(q):  # y = Q^T c
+        t = 0.0
+        for i in range(k, n):
+            t += m[i * n + k] * y[i]
+        t *= beta[k]
+        for i in range(k, n):
+            y[i] -= t * m[i * n + k]
+    for i in range(q):  # keep (Q^T c)_1 in u for now
+        u[i] = y[i]
+    for i in range(q, n):
+        y[i] = -y[i]
+    for i in range(q):  # y1 = R^-T b_A
+        _, _, b = _slack(int(act[i]), n, lb, ub, g, gh, x)
+        t = b
+        for j in range(i):
+            t -= m[j * n + i] * y[j]
+        y[i] = t / rdiag[i]
+    for i in range(q):
+        u[i] += y[i]
+    for i in range(q - 1, -1, -1):  # u = R^-1 (y1 + (Q^T c)_1)
+        t = u[i]
+        for j in range(i + 1, q):
+            t -= m[i * n + j] * u[j]
+        u[i] = t / rdiag[i]
+        if u[i] < 0.0:  # a zero multiplier, negative by rounding
+            u[i] = 0.0
+    for k in range(q - 1, -1, -1):  # y = Q y
+        t = 0.0
+        for i in range(k, n):
+            t += m[i * n + k] * y[i]
+        t *= beta[k]
+        for i in range(k, n):
+            y[i] -= t * m[i * n + k]
+    for i in range(n - 1, -1, -1):  # x = L^-T y
+        t = y[i]
+        for k in range(i + 1, n):
+            t -= low[k * n + i] * x[k]
+        x[i] = t / low[i * n + i]
+
+
+@njit(cache=True, error_model="numpy")
+def qp_dense(
+    h: np.ndarray,
+    f: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    g: np.ndarray,
+    gh: np.ndarray,
+    x: np.ndarray,
+    lam: np.ndarray,
+    ws: np.ndarray,
+    max_iter: int,
+) -> tuple[int, int]:
+    """min 1/2 x^T H x + f^T x s.t. lb <= x <= ub, G x <= gh (module docstring).
+
+    h (n, n) symmetric positive definite, f, lb, ub (n,), g (mg, n), gh (mg,)
+    (mg may be 0). On exit x (n,) is the solution and lam (2 n + mg,) the
+    multipliers, >= 0, in the order [lower bounds, upper bounds, rows of G]
+    (H x + f + sum lam_i a_i = 0 with a_i the constraint's row in the "<="
+    form). Returns (status, iterations); uses :func:`qp_dense_scratch` (n)
+    entries of ws. Allocates nothing.
+    """
+    n = f.size
+    mg = gh.size
+    nc = 2 * n + mg
+    for i in range(nc):
+        lam[i] = 0.0
+    for i in range(n):
+        x[i] = 0.0
+    ok = True
+    for i in range(n):
+        ok = ok and np.isfinite(f[i]) and not np.isnan(lb[i]) and not np.isnan(ub[i])
+        for j in range(n):
+            ok = ok and np.isfinite(h[i, j])
+    for k in range(mg):
+        ok = ok and np.isfinite(gh[k])
+        for j in range(n):
+            ok = ok and np.isfinite(g[k, j])
+    if not ok:
+        return QP_INVALID, 0
+    low = ws[0 : n * n]
+    m = ws[n * n : 2 * n * n]
+    o = 2 * n * n
+    beta = ws[o : o + n]
+    rdiag = ws[o + n : o + 2 * n]
+    w = ws[o + 2 * n : o + 3 * n]
+    d = ws[o + 3 * n : o + 4 * n]
+    z = ws[o + 4 * n : o + 5 * n]
+    r = ws[o + 5 * n : o + 6 * n]
+    u = ws[o + 6 * n : o + 7 * n]
+    act = ws[o + 7 * n : o + 8 * n]
+    y = ws[o + 8 * n : o + 9 * n + 2]
+    cl = ws[o + 9 * n + 2 : o + 10 * n + 2]
+    yq = ws[o + 10 * n + 2 : o + 11 * n + 2]
+    # H = L L^T
+    big = 0.0
+    for i in range(n):
+        big = max(big, abs(h[i, i]))
+    for jc in range(n):
+        s = h[jc, jc]
+        for k in range(jc):
+            s -= low[jc * n + k] * low[jc * n + k]
+        if not s > PD_RCOND * big:
+            return QP_INVALID, 0
+        low[jc * n + jc] = np.sqrt(s)
+        for i in range(jc + 1, n):
+            t = h[i, jc]
+            for k in range(jc):
+                t -= low[i * n + k] * low[jc * n + k]
+            low[i * n + jc] = t / low[jc * n + jc]
+    # the unconstrained minimum x = -H^-1 f
+    for i in range(n):
+        t = -f[i]
+        for k in range(i):
+            t -= low[i * n + k] * x[k]
+        x[i] = t / low[i * n + i]
+    for i in range(n - 1, -1, -1):
+        t = x[i]
+        for k in range(i + 1, n):
+            t -= low[k * n + i] * x[k]
+        x[i] = t / low[i * n + i]
+    # c = L^-1 f, for the re-solve on an active set (_solve_active)
+    for i in range(n):
+        t = f[i]
+        for k in range(i):
+            t -= low[i * n + k] * cl[k]
+        cl[i] = t / low[i * n + i]
+    q = 0
+    iters = 0
+    while True:
+        # the most violated constraint (per unit normal), skipping the active ones
+        p = -1
+        worst = 0.0
+        for i in range(nc):
+            active = False
+            for j in range(q):
+                if int(act[j]) == i:
+                    active = True
+            if active:
+                continue
+            s, nn, b = _slack(i, n, lb, ub, g, gh, x)
+            if nn == 0.0:  # a zero row of G: 0 <= h_k or never
+                if s < -FEAS_TOL * max(1.0, abs(b)):
+                    return QP_INFEASIBLE, iters
+                continue
+            v = s / nn
+            if v < -FEAS_TOL * max(1.0, abs(b) / nn) and v < worst:
+                worst = v
+                p = i
+        if p < 0:
+            for j in range(q):
+                lam[int(act[j])] = u[j]
+            return QP_SOLVED, iters
+        up = 0.0  # u_p
+        while True:
+            iters += 1
+            if iters > max_iter:
+                return QP_MAX_ITER, iters - 1
+            _normal(p, n, g, y, 0)
+            # w = L^-1 n_p; d = Q^T w
+            wn = 0.0
+            for i in range(n):
+                t = y[i]
+                for k in range(i):
+                    t -= low[i * n + k] * w[k]
+                w[i] = t / low[i * n + i]
+                wn += w[i] * w[i]
+                d[i] = w[i]
+            for c in range(q):
+                t = 0.0
+                for i in range(c, n):
+                    t += m[i * n + c] * d[i]
+                t *= beta[c]
+                for i in range(c, n):
+                    d[i] -= t * m[i * n + c]
+            # r = R^-1 d1
+            for i in range(q - 1, -1, -1):
+                t = d[i]
+                for j in range(i + 1, q):
+                    t -= m[i * n + j] * r[j]
+                r[i] = t / rdiag[i]
+            # z = L^-T Q [0; d2]
+            zz = 0.0
+            for i in range(n):
+                if i < q:
+                    y[i] = 0.0
+                else:
+                    y[i] = d[i]
+                    zz += d[i] * d[i]
+            for c in range(q - 1, -1, -1):
+                t = 0.0
+                for i in range(c, n):
+                    t += m[i * n + c] * y[i]
+                t *= beta[c]
+                for i in range(c, n):
+                    y[i] -= t * m[i * n + c]
+            for i in range(n - 1, -1, -1):
+                t = y[i]
+                for k in range(i + 1, n):
+                    t -= low[k * n + i] * z[k]
+                z[i] = t / low[i * n + i]
+            dependent = not zz > DEP_TOL * DEP_TOL * wn
+            t1 = np.inf
+            kdrop = -1
+            for j in range(q):
+                if r[j] > 0.0:
+                    ratio = u[j] / r[j]
+                    if ratio < t1:
+                        t1 = ratio
+                        kdrop = j
+            s, _, _ = _slack(p, n, lb, ub, g, gh, x)
+            t2 = np.inf if dependent else -s / zz
+            if t2 < 0.0:  # p became satisfied by rounding on the way
+                t2 = 0.0
+            if kdrop < 0 and dependent:
+                return QP_INFEASIBLE, iters
+            t = t1 if t1 < t2 else t2
+            if not dependent:
+                for i in range(n):
+                    x[i] += t * z[i]
+            for j in range(q):
+                u[j] -= t * r[j]
+            up += t
+            if not dependent and t2 <= t1:  # full step: p joins the active set
+                act[q] = p
+                u[q] = up
+                q += 1
+                _qr_active(n, q, g, act, low, m, beta, rdiag)
+                _solve_active(n, q, lb, ub, g, gh, act, low, m, beta, rdiag, cl, x, u, yq)
+                break
+            # partial step: drop the constraint whose multiplier reached 0
+            for j in range(kdrop, q - 1):
+                act[j] = act[j + 1]
+                u[j] = u[j + 1]
+            q -= 1
+            _qr_active(n, q, g, act, low, m, beta, rdiag)
