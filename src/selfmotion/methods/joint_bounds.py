@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, check_positive
@@ -57,6 +58,7 @@ __all__ = [
     "BoundSettings",
     "JointBounds",
     "braking_bound",
+    "joint_box_into",
     "margin_from_log",
     "tracking_drift",
 ]
@@ -155,6 +157,57 @@ class JointBounds:
         lo = np.where(lo_empty, ub, np.where(hi_empty, lb, lo))
         hi = np.where(lo_empty, ub, np.where(hi_empty, lb, hi))
         return lo, hi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _braking_at(d: float, accel: float, vmax: float, dt: float) -> float:
+    """:func:`braking_bound` of one joint, the same operations in the same order."""
+    root = np.sqrt(2.0 * accel * abs(d))
+    if d >= 0.0:
+        return min(min(vmax, d / dt), root)
+    return -min(vmax, root)
+
+
+@njit(cache=True, error_model="numpy")
+def joint_box_into(
+    q: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    vmax: np.ndarray,
+    margin: float,
+    accel: float,
+    dt: float,
+    rate_limit: bool,
+    rate: float,
+    previous: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+) -> None:
+    """:meth:`JointBounds.box` in compiled form, into lb, ub (rad/s).
+
+    The position box of the module docstring (margin, braking distance,
+    one-step and velocity bounds), then, with ``rate_limit``, the window
+    previous +- rate dt with the position bound winning an empty
+    intersection. Bitwise the numpy form for finite input (np.minimum and
+    min agree there); tests/baselines/test_safe_qp_kernel.py checks it.
+    """
+    r = rate * dt
+    for i in range(q.size):
+        hi = _braking_at(upper[i] - margin - q[i], accel, vmax[i], dt)
+        lo = -_braking_at(q[i] - lower[i] - margin, accel, vmax[i], dt)
+        lo = min(lo, hi)
+        if rate_limit:
+            a = previous[i] - r
+            b = previous[i] + r
+            if a > hi:  # the window is above the position box: its top wins
+                lo = hi
+            elif b < lo:  # below it: its bottom wins
+                hi = lo
+            else:
+                lo = max(lo, a)
+                hi = min(hi, b)
+        lb[i] = lo
+        ub[i] = hi
 
 
 def tracking_drift(log: RunLog, window: float) -> FloatArray:

@@ -20,6 +20,14 @@ Obstacles (``use_clearance``): the velocity damper of
 (same parameters and the same fallback as in ``qp``: if infeasible, h clipped
 at 0, then a slack on the rows, obstacle_constraint.solve_with_damper; no
 reference only if the box itself is empty).
+
+Compiled form (``kernel_spec``): methods/safe_qp_kernel.py, the same box and
+QP (with the damper rows and their stages) solved by the dual active-set
+solver core.qp_dense (Goldfarb-Idnani) in numba, so the compiled loop and
+the real-time step run safe_qp. The Python path keeps ``solver`` (daqp
+through qpsolvers by default, its results unchanged); ``solver=
+"goldfarb_idnani"`` runs the kernel on the Python path too. docs/safe_qp_compiled.md
+gives the choices and the measured agreement.
 """
 
 from __future__ import annotations
@@ -31,23 +39,37 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput
-from selfmotion.methods.common import alpha_vector, check_limits, no_reference, task_velocity
+from selfmotion.core.qp_dense import max_iterations
+from selfmotion.core.status import OK
+from selfmotion.methods.common import (
+    alpha_vector,
+    call_kernel,
+    check_limits,
+    no_reference,
+    task_velocity,
+)
 from selfmotion.methods.joint_bounds import BoundSettings, JointBounds
+from selfmotion.methods.kernel import KernelSpec
 from selfmotion.methods.obstacle_constraint import (
     ClearanceRows,
     DamperSettings,
     damper_rows,
     solve_with_damper,
 )
+from selfmotion.methods.safe_qp_kernel import HEAD, STAGES, memory_size, resolve_safe_qp
 from selfmotion.methods.safety_layer import qp_solver
 
-__all__ = ["SafeQpResolver", "SafeQpSettings"]
+__all__ = ["COMPILED_SOLVER", "SafeQpResolver", "SafeQpSettings"]
+
+# The solver name that runs the compiled kernel (core.qp_dense) on the Python path too.
+COMPILED_SOLVER = "goldfarb_idnani"
 
 
 @dataclass(frozen=True)
 class SafeQpSettings:
     """alpha (1/s); bounds: margin, braking acceleration, rate limit; damping mu (m^2);
-    solver: a qpsolvers name."""
+    solver: a qpsolvers name for the Python path, or COMPILED_SOLVER (the kernel's);
+    the compiled path always uses the kernel's."""
 
     alpha: tuple[float, ...] = (2.0, 2.0, 2.0)
     bounds: BoundSettings = field(default_factory=BoundSettings)
@@ -77,8 +99,10 @@ class SafeQpResolver:
         self.bounds = JointBounds(self.lower, self.upper, velocity_limit, self.settings.bounds)
         self.name = name
         self._alpha = alpha_vector(self.settings.alpha)
-        self._solve_qp = qp_solver(self.settings.solver)
+        self._compiled = self.settings.solver == COMPILED_SOLVER
+        self._solve_qp = None if self._compiled else qp_solver(self.settings.solver)
         self._prev: FloatArray | None = None
+        self.memory = np.zeros(memory_size(self.lower.size))
         self.clearance: ClearanceRows | None = None
         self.last_stage = ""  # solve_with_damper's stage of the last step with rows
 
@@ -86,10 +110,44 @@ class SafeQpResolver:
         """Constrain the obstacle distances in these subtask rows (module docstring)."""
         self.clearance = rows
 
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """resolve_safe_qp's p = [mu, margin, a, rate_limit, rate, max_iter, clearance,
+        start, stop, d_safe, L, d_s, d_i, xi, q_min, q_max, qd_max] (its docstring)."""
+        if n != self.lower.size:
+            raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
+        s = self.settings
+        b = s.bounds
+        rows = self.clearance
+        clear = [0.0, 0.0, 0.0, 0.0, 1.0] if rows is None else [
+            1.0, float(rows.start), float(rows.stop), rows.d_safe, rows.length_scale
+        ]
+        head = [s.damping, b.margin, b.accel_max, float(b.rate_limit), b.rate]
+        # the cap of the largest problem, the slack stage's (n + k variables, 2 (n + k) + k rows)
+        k = 0 if rows is None else rows.stop - rows.start
+        head += [float(max_iterations(n + k, 2 * (n + k) + k))]
+        head += clear + [s.damper.d_safe, s.damper.d_influence, s.damper.xi]
+        assert len(head) == HEAD
+        params = np.concatenate([head, self.lower, self.upper, self.bounds.velocity_limit])
+        return KernelSpec(resolve_safe_qp, params, memory_size(n))
+
     def reset(self) -> None:
         self._prev = None
+        self.memory[:] = 0.0
+
+    def _resolve_compiled(self, inp: ResolverInput) -> Resolution:
+        """The kernel on the Python path (solver COMPILED_SOLVER)."""
+        v = task_velocity(inp, self._alpha)
+        spec = self.kernel_spec(inp.q.size)
+        status, qd_ref, w, e_n = call_kernel(spec.kernel, spec.params, self.memory, inp, v)
+        if self.clearance is not None:
+            self.last_stage = STAGES[int(self.memory[inp.q.size + 1])]
+        if status != OK:
+            return no_reference(inp, f"the QP solver {COMPILED_SOLVER!r} found no solution")
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n)
 
     def resolve(self, inp: ResolverInput) -> Resolution:
+        if self._compiled:
+            return self._resolve_compiled(inp)
         s = self.settings
         n = inp.q.size
         jac = inp.kin.jacobian
