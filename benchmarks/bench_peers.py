@@ -5,8 +5,9 @@ proposed run completes the 10 s; its logged states (q, qd, x_d, xd_d at every
 1 ms control step) are the input sequence every method steps through, in
 order, in one process:
 
-* ``RealtimeController.step`` (selfmotion.control.realtime), conventional and proposed:
-  the compiled control step, torque (41) out;
+* ``RealtimeController.step`` (selfmotion.control.realtime), conventional,
+  proposed and safe_qp (the QP with the safe box, core.qp_dense): the compiled
+  control step, torque (41) out;
 * ``TaskSpaceController.step``: the same controller stepped through its Python
   objects (Pinocchio kinematics and dynamics, the resolver's kernel, the
   stage kernels);
@@ -23,7 +24,8 @@ two ``perf_counter_ns`` reads, and the same call of a function that does
 nothing is timed too ("timer floor": the cost of the call and the clock
 reads, included in every figure). ``--warmup`` steps are run first and not
 timed. Prints median and p99 (us) and each method's median as a multiple of
-the real-time proposed step.
+the real-time proposed step, and pink's and mink's median as a multiple of
+the real-time safe_qp step (issue 22's target: >= 6).
 
     python benchmarks/bench_peers.py [--steps 5000] [--warmup 500] [--json FILE]
                                      [--task position|pose]
@@ -128,7 +130,7 @@ def main() -> None:
 
     from selfmotion.control.realtime import RealtimeController
 
-    for name in ("conventional", "proposed_sec51"):
+    for name in ("conventional", "proposed_sec51", "safe_qp"):
         rc = RealtimeController(scenario, name)
         rc.reset(scenario.q0)
         results[f"realtime {name}"] = _time(rc.step, inputs, args.warmup)
@@ -193,6 +195,11 @@ def main() -> None:
         p99 = float(np.percentile(us, 99))
         table[name] = {"median_us": med, "p99_us": p99, "ratio": med / ref}
         print(f"{name:40s} {med:10.2f} {p99:10.2f} {med / ref:20.1f}")
+    safe = float(np.median(results["realtime safe_qp"]))
+    for peer in ("pink solve_ik", "mink solve_ik"):
+        ratio = float(np.median(results[peer])) / safe
+        table[peer]["ratio_to_safe_qp"] = ratio
+        print(f"{peer} / realtime safe_qp (median): {ratio:.1f}x")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(table, f, indent=2)

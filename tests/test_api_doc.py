@@ -44,6 +44,8 @@ API: list[tuple[str, list[str]]] = [
     ("selfmotion.geometry.scene", ["Scene", "Obstacle"]),
     ("selfmotion.robot.catalogue", ["load_arm"]),
     ("selfmotion.robot.model", ["RobotModel"]),
+    ("selfmotion.methods.safe_qp", ["SafeQpResolver", "SafeQpSettings"]),
+    ("selfmotion.core.qp_dense", ["qp_dense", "max_iterations", "qp_dense_scratch"]),
     ("selfmotion.core.errors", ["SelfmotionError"]),
     ("selfmotion.core.status", ["Status"]),
 ]

@@ -66,8 +66,16 @@ def solve(h, f, lb, ub, g, rhs, max_iter=None):
     ws = np.full(qp_dense_scratch(n), np.nan)  # contents undefined on entry
     cap = max_iterations(n, 2 * n + rhs.size) if max_iter is None else max_iter
     status, iters = qp_dense(
-        np.ascontiguousarray(h), f, lb, ub, np.ascontiguousarray(g.reshape(-1, n)), rhs, x, lam,
-        ws, cap,
+        np.ascontiguousarray(h),
+        f,
+        lb,
+        ub,
+        np.ascontiguousarray(g.reshape(-1, n)),
+        rhs,
+        x,
+        lam,
+        ws,
+        cap,
     )
     return status, iters, x, lam
 
@@ -161,8 +169,9 @@ def _spd(n: int, seed: int = 0) -> np.ndarray:
 def test_unconstrained_is_the_newton_step_in_zero_iterations():
     h = _spd(7)
     f = np.arange(7.0) - 3.0
-    status, iters, x, lam = solve(h, f, np.full(7, -np.inf), np.full(7, np.inf), np.zeros((0, 7)),
-                                  np.zeros(0))
+    status, iters, x, lam = solve(
+        h, f, np.full(7, -np.inf), np.full(7, np.inf), np.zeros((0, 7)), np.zeros(0)
+    )
     assert (status, iters) == (QP_SOLVED, 0)
     np.testing.assert_allclose(x, np.linalg.solve(h, -f), rtol=1e-12)
     assert not np.any(lam)
@@ -245,9 +254,11 @@ def test_a_box_empty_by_less_than_daqps_tolerance_is_infeasible_here():
 
 def test_a_zero_row_that_holds_is_ignored():
     h = _spd(3, 4)
-    status, _, x, lam = solve(h, np.ones(3), np.full(3, -1.0), np.full(3, 1.0), np.zeros((1, 3)),
-                              np.array([0.0]))
+    box = (np.full(3, -1.0), np.full(3, 1.0))
+    status, _, x, lam = solve(h, np.ones(3), *box, np.zeros((1, 3)), np.array([0.0]))
     assert status == QP_SOLVED and lam[-1] == 0.0
+    # the same x as without the row
+    np.testing.assert_array_equal(x, solve(h, np.ones(3), *box, np.zeros((0, 3)), np.zeros(0))[2])
 
 
 def test_iteration_cap_and_invalid_input_end_with_a_status():
@@ -271,6 +282,16 @@ def test_qp_dense_allocates_nothing():
     rng = np.random.default_rng(9)
     h, f, lb, ub, g, rhs = random_problem(rng, 1)
     n = f.size
-    args = (h, f, lb, ub, g, rhs, np.zeros(n), np.zeros(2 * n + rhs.size),
-            np.zeros(qp_dense_scratch(n)), 100)
+    args = (
+        h,
+        f,
+        lb,
+        ub,
+        g,
+        rhs,
+        np.zeros(n),
+        np.zeros(2 * n + rhs.size),
+        np.zeros(qp_dense_scratch(n)),
+        100,
+    )
     assert allocations_per_call(qp_dense, *args) == 0

@@ -67,8 +67,18 @@ def test_compiled_box_is_joint_bounds_box_bit_for_bit(seed, margin, accel, rate_
     lb_ref, ub_ref = jb.box(q, dt, previous)
     lb, ub = np.empty(ROBOT.n), np.empty(ROBOT.n)
     joint_box_into(
-        q, jb.lower, jb.upper, jb.velocity_limit, margin, accel, dt, rate_limit, bs.rate,
-        previous, lb, ub,
+        q,
+        jb.lower,
+        jb.upper,
+        jb.velocity_limit,
+        margin,
+        accel,
+        dt,
+        rate_limit,
+        bs.rate,
+        previous,
+        lb,
+        ub,
     )
     np.testing.assert_array_equal(lb, lb_ref)
     np.testing.assert_array_equal(ub, ub_ref)
@@ -78,8 +88,15 @@ def _input(q, qd, rng, subtasks: SubtaskValues, task: float = 0.05) -> ResolverI
     kin = ROBOT.kinematics(q)
     x_d = kin.x + task * rng.normal(size=3)
     return ResolverInput(
-        t=0.0, q=q, qd=qd, kin=kin, x_d=x_d, xd_d=0.2 * rng.normal(size=3),
-        e=x_d - kin.x, subtasks=subtasks, dt=DT,
+        t=0.0,
+        q=q,
+        qd=qd,
+        kin=kin,
+        x_d=x_d,
+        xd_d=0.2 * rng.normal(size=3),
+        e=x_d - kin.x,
+        subtasks=subtasks,
+        dt=DT,
     )
 
 
@@ -167,10 +184,20 @@ def test_kernel_allocates_nothing():
     assert ws.size >= safe_qp_scratch(ROBOT.n, k)
     n = ROBOT.n
     args = (
-        spec.params, np.zeros(spec.memory_size), ws, q, np.zeros(n),
-        np.ascontiguousarray(inp.kin.jacobian), np.ascontiguousarray(inp.kin.axes),
-        sub.beta, np.ascontiguousarray(sub.gradient), np.ascontiguousarray(inp.e), DT,
-        np.zeros(n), np.zeros(n), np.zeros(n),
+        spec.params,
+        np.zeros(spec.memory_size),
+        ws,
+        q,
+        np.zeros(n),
+        np.ascontiguousarray(inp.kin.jacobian),
+        np.ascontiguousarray(inp.kin.axes),
+        sub.beta,
+        np.ascontiguousarray(sub.gradient),
+        np.ascontiguousarray(inp.e),
+        DT,
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
     )
     assert allocations_per_call(spec.kernel, *args) == 0
 
@@ -197,7 +224,9 @@ def test_realtime_step_gives_the_python_controllers_torque(solver, paper_states)
     ctrl = build_controller(sc, "safe_qp")
     if solver != "daqp":
         ctrl.resolver = SafeQpResolver(  # type: ignore[misc]
-            sc.robot.lower, sc.robot.upper, VMAX,
+            sc.robot.lower,
+            sc.robot.upper,
+            VMAX,
             SafeQpSettings(alpha=ctrl.resolver.settings.alpha, solver=solver),  # type: ignore[attr-defined]
         )
     ctrl.reset()

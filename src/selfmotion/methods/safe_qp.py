@@ -37,10 +37,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.validation import FloatArray
-from selfmotion.methods.base import Resolution, ResolverInput
 from selfmotion.core.qp_dense import max_iterations
 from selfmotion.core.status import OK
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.base import Resolution, ResolverInput
 from selfmotion.methods.common import (
     alpha_vector,
     call_kernel,
@@ -125,7 +125,7 @@ class SafeQpResolver:
         # the cap of the largest problem, the slack stage's (n + k variables, 2 (n + k) + k rows)
         k = 0 if rows is None else rows.stop - rows.start
         head += [float(max_iterations(n + k, 2 * (n + k) + k))]
-        head += clear + [s.damper.d_safe, s.damper.d_influence, s.damper.xi]
+        head += [*clear, s.damper.d_safe, s.damper.d_influence, s.damper.xi]
         assert len(head) == HEAD
         params = np.concatenate([head, self.lower, self.upper, self.bounds.velocity_limit])
         return KernelSpec(resolve_safe_qp, params, memory_size(n))
@@ -149,6 +149,8 @@ class SafeQpResolver:
         if self._compiled:
             return self._resolve_compiled(inp)
         s = self.settings
+        solve = self._solve_qp
+        assert solve is not None  # a qpsolvers solver unless _compiled
         n = inp.q.size
         jac = inp.kin.jacobian
         previous = inp.qd if self._prev is None else self._prev
@@ -156,12 +158,10 @@ class SafeQpResolver:
         hess = jac.T @ jac + s.damping * np.eye(n)
         lin = -jac.T @ task_velocity(inp, self._alpha)
         if self.clearance is None:
-            sol = self._solve_qp(hess, lin, lb=lb, ub=ub, solver=s.solver)
+            sol = solve(hess, lin, lb=lb, ub=ub, solver=s.solver)
         else:
             g, h, _ = damper_rows(self.clearance, inp.subtasks, s.damper)
-            sol, self.last_stage = solve_with_damper(
-                self._solve_qp, hess, lin, g, h, lb, ub, s.solver
-            )
+            sol, self.last_stage = solve_with_damper(solve, hess, lin, g, h, lb, ub, s.solver)
         if sol is None or not np.all(np.isfinite(sol)):
             return no_reference(inp, f"the QP solver {s.solver!r} found no solution")
         qd: FloatArray = np.clip(np.asarray(sol, dtype=float), lb, ub)

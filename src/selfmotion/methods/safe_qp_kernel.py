@@ -138,9 +138,7 @@ def resolve_safe_qp(
     x = ws[o : o + n]
     o += n
     rest = ws[o:]
-    joint_box_into(
-        q, lower, upper, vmax, p[1], p[2], dt, p[3] != 0.0, p[4], previous, lb, ub
-    )
+    joint_box_into(q, lower, upper, vmax, p[1], p[2], dt, p[3] != 0.0, p[4], previous, lb, ub)
     for i in range(n):
         for j in range(n):
             s = 0.0
