@@ -241,3 +241,29 @@ def test_realtime_step_gives_the_python_controllers_torque(solver, paper_states)
     # stopping tolerances on qd_ref, through the 1/dt of qdd_ref (measured 1.0e-7).
     tol = 1e-7 if solver == COMPILED_SOLVER else 1e-6
     assert worst < tol, f"tau differs by {worst:.2e} (relative)"
+
+
+def test_a_short_scratch_is_refused_not_overrun():
+    _, compiled = _pair()
+    spec = compiled.kernel_spec(ROBOT.n)
+    n = ROBOT.n
+    kin = ROBOT.kinematics(ROBOT.lower + 0.5 * (ROBOT.upper - ROBOT.lower))
+    ws = np.zeros(safe_qp_scratch(n, 0) // 4)
+    qd_ref = np.ones(n)
+    status = spec.kernel(
+        spec.params,
+        np.zeros(spec.memory_size),
+        ws,
+        ROBOT.lower + 0.5 * (ROBOT.upper - ROBOT.lower),
+        np.zeros(n),
+        np.ascontiguousarray(kin.jacobian),
+        np.ascontiguousarray(kin.axes),
+        np.zeros(0),
+        np.zeros((0, n)),
+        np.zeros(3),
+        DT,
+        qd_ref,
+        np.zeros(n),
+        np.zeros(n),
+    )
+    assert status == int(Status.SINGULAR) and not np.any(qd_ref)

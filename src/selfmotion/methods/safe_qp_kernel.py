@@ -57,8 +57,9 @@ def memory_size(n: int) -> int:
 
 def safe_qp_scratch(n: int, rows: int) -> int:
     """Entries of ws :func:`resolve_safe_qp` needs for n joints and ``rows`` damper rows."""
-    v = n + rows
-    return 3 * v * v + 2 * v * rows + 12 * v + 3 * rows + qp_dense_scratch(v)
+    v = n + rows  # the slack stage's variables
+    views = v * v + 6 * v + 3 * rows + rows * v + rows * n + n * n + 4 * n
+    return views + qp_dense_scratch(v)
 
 
 @njit(cache=True, error_model="numpy")
@@ -83,7 +84,8 @@ def resolve_safe_qp(
     p = [mu (m^2), margin (rad), a (rad/s^2), rate_limit (0/1), rate (rad/s^2),
     max_iter, clearance (0/1), start, stop, d_safe (m), L (m), d_s (m), d_i (m),
     xi (m/s), q_min (n), q_max (n), qd_max (n)]; mem = memory_size's layout.
-    w = ones, e_n = zeros. SINGULAR (qd_ref = 0) when the QP has no solution.
+    w = ones, e_n = zeros. SINGULAR (qd_ref = 0) when the QP has no solution (or ws is
+    shorter than safe_qp_scratch, which the step's workspace never is).
     """
     m, n = jac.shape
     for i in range(n):
@@ -106,6 +108,11 @@ def resolve_safe_qp(
             if d_safe + scale * beta[k] < d_i:
                 rows += 1
     nv = n + rows  # variables of the slack stage
+    # the views below, then qp_dense_scratch(nv): never read or write past ws
+    need = nv * nv + 6 * nv + 3 * rows + rows * nv + rows * n + n * n + 4 * n
+    if ws.size < need + 2 * nv * nv + 11 * nv + 2:
+        mem[1 + n] = 3
+        return SINGULAR
     o = 0
     hs = ws[o : o + nv * nv].reshape((nv, nv))
     o += nv * nv
