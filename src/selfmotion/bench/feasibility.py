@@ -111,11 +111,20 @@ def casadi_missing() -> str | None:
 
 
 def oracle_settings(config: BenchmarkConfig, options: FeasibilityOptions) -> OracleSettings:
+    """The oracle's settings for ``config``: ``options.settings`` if given, else the
+    oracle's defaults judged on the limits the runs' success counts (``--limits``,
+    the mode, the arm's limits with this run's overrides:
+    :func:`selfmotion.feasibility.arm_settings.arm_oracle_settings`); the
+    benchmark's tolerance in either case."""
     from dataclasses import replace
 
-    from selfmotion.feasibility.oracle_settings import OracleSettings
+    if options.settings is not None:
+        return replace(options.settings, tolerance=config.tolerance)
+    from selfmotion.bench.robots import load_robot
+    from selfmotion.feasibility.arm_settings import arm_oracle_settings
 
-    base = options.settings or OracleSettings()
+    robot = load_robot(config.robot, config.ee_frame, config.base_frame)
+    base = arm_oracle_settings(robot, config.arm_limits(robot), config.limits, config.mode)
     return replace(base, tolerance=config.tolerance)
 
 

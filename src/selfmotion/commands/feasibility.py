@@ -133,6 +133,11 @@ def run(args: argparse.Namespace) -> int:
     from selfmotion.bench.robots import load_robot
 
     robot = load_robot(args.robot, args.ee_frame, args.base_frame)  # bad --robot fails here
+    from selfmotion.feasibility.arm_settings import arm_oracle_settings
+    from selfmotion.robot.limits import arm_limits
+
+    # The limits success counts by default (--limits all, dynamic): the same arrays.
+    settings = arm_oracle_settings(robot, arm_limits(robot), base=settings)
     check_horizon(args.t_final, args.dt, robot.n, "--t-final", "--dt")
     narrow = (robot.upper - robot.lower) / 2.0 <= margin
     if narrow.any():
