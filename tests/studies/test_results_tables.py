@@ -13,7 +13,8 @@ import pytest
 from selfmotion.bench.stats import wilson
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.report.results_tables import blocks, write_docs
-from selfmotion.studies.catalogue import COMMITTED_SETS, committed
+from selfmotion.studies.catalogue import COMMITTED_SETS, HEADLINE_COLUMNS, committed
+from selfmotion.studies.headline import headline
 from selfmotion.studies.results_tables import load_set, results_tables, set_figures
 
 from .helpers import row, table_rows, write_folder
@@ -70,7 +71,7 @@ def test_every_block_is_a_table_with_a_row_per_method(tmp_path: Path) -> None:
     (tmp_path / "walltime.txt").write_text("rerun 5 s wall\n")
     data = results_tables([("S", [_base(tmp_path), _rerun(tmp_path)])], times={"rerun": 5})
     out = blocks(data)
-    assert set(out) == {"ceiling", "methods", "runtimes", "history"}
+    assert set(out) == {"ceiling", "methods", "runtimes", "history", "witness"}
     for key, text in out.items():
         rows = table_rows(text)
         assert len({len(r) for r in rows}) == 1, key  # every row as wide as the head
@@ -79,6 +80,11 @@ def test_every_block_is_a_table_with_a_row_per_method(tmp_path: Path) -> None:
     assert methods[1][1] == "50.0% (2/4)"
     ceiling = table_rows(out["ceiling"])[1]
     assert ceiling[:5] == ["S", "4", "3", "1", "0"]
+    # no oracle folder for S: the runs' own verdicts, no proof, so 3 is unknown; every
+    # scenario a method won (0, 1, 2) is a witness, all of them also the oracle's
+    witness = table_rows(out["witness"])[1]
+    assert witness[:10] == ["S", "position", "- (none)", "4", "3", "0", "0", "3", "0", "1"]
+    assert witness[-2:] == ["none", "none"]
     runtimes = {r[1]: r for r in table_rows(out["runtimes"])[1:]}
     assert runtimes["rerun"][-1] == "5 s (0 min 05 s)"
     assert runtimes["base"][-1] == "-"
@@ -142,8 +148,10 @@ def test_a_folder_without_summary_is_refused(tmp_path: Path) -> None:
 def test_the_committed_folders_give_the_docs_tables() -> None:
     """Regenerating from docs/results gives the blocks docs/ holds, byte for byte."""
     c = committed(REPO / "docs" / "results")
-    assert len(c.sets) == len(COMMITTED_SETS) and len(c.oracles) == 6 and len(c.events) == 7
-    out = blocks(results_tables(c.sets, c.oracles, c.events, c.times))
+    assert len(c.sets) >= len(COMMITTED_SETS) and len(c.oracles) >= 6 and len(c.events) == 7
+    data = results_tables(c.sets, c.oracles, c.events, c.times, c.set_oracles)
+    out = blocks(data, headline(data, HEADLINE_COLUMNS))
+    assert "headline" in out and "witness" in out
     text = (REPO / "docs" / "benchmark.md").read_text() + (
         REPO / "docs" / "feasibility.md"
     ).read_text()

@@ -230,12 +230,14 @@ def _results(args: argparse.Namespace) -> int:
     from selfmotion.report import results_tables as results_report
     from selfmotion.studies import catalogue
     from selfmotion.studies.folders import read_walltime
+    from selfmotion.studies.headline import headline
     from selfmotion.studies.results_tables import results_tables
 
     sets: list[tuple[str, list[Path]]] = []
     oracles = [(label, Path(d)) for label, d in args.oracle]
     events = [(label, Path(f)) for label, f in args.events]
     times: dict[str, int] = {}
+    set_oracles: list[tuple[str, Path]] = []
     if args.committed is not None:
         root = Path(args.committed)
         if not root.is_dir():
@@ -243,6 +245,7 @@ def _results(args: argparse.Namespace) -> int:
         found = catalogue.committed(root)
         sets, times = list(found.sets), dict(found.times)
         oracles, events = found.oracles + oracles, found.events + events
+        set_oracles = list(found.set_oracles)
     for label, *dirs in args.set:
         if not dirs:
             raise SelfmotionError(f"--set {label!r} names no folder: give LABEL DIR [DIR ...]")
@@ -251,11 +254,17 @@ def _results(args: argparse.Namespace) -> int:
         raise SelfmotionError("no set: give --set LABEL DIR [DIR ...] or --committed")
     if args.times is not None:
         times.update(read_walltime(read_text(args.times, "wall-time file")))
-    data = results_tables(sets, oracles, events, times)
-    rendered = results_report.blocks(data)
+    data = results_tables(sets, oracles, events, times, set_oracles)
+    # the opening table of docs/benchmark.md is the committed sets' (its columns name them)
+    opening = (
+        headline(data, catalogue.HEADLINE_COLUMNS) if args.committed is not None else None
+    )
+    rendered = results_report.blocks(data, opening)
     results_report.write_docs([Path(d) for d in args.docs], rendered)
     text = "\n\n".join(f"<!-- {key} -->\n{body}" for key, body in rendered.items())
-    _emit(args, text, {"figures": data.figures, "metas": data.metas, "times": data.times})
+    ceilings = {k: v.ceiling.as_dict() for k, v in data.ceilings.items()}
+    _emit(args, text, {"figures": data.figures, "metas": data.metas, "times": data.times,
+                       "ceilings": ceilings})
     return 0
 
 

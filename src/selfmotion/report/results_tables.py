@@ -15,18 +15,25 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from selfmotion.bench.stats import wilson
+from selfmotion.report.headline import headline_block, witness_block
 from selfmotion.report.markers import write_blocks
+from selfmotion.studies.ceiling import oracle_criterion
+from selfmotion.studies.headline import HeadlineData
 from selfmotion.studies.results_tables import OracleRun, ResultsTables
 
 __all__ = [
     "blocks",
     "ceiling_block",
+    "headline_block",
     "history_block",
     "lookahead_block",
     "methods_block",
     "oracle_block",
     "runtimes_block",
+    "witness_block",
     "write_docs",
 ]
 
@@ -76,13 +83,23 @@ def ceiling_block(figures: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def _solve_times(rows: Sequence[dict[str, Any]]) -> str:
+    """Median / p95 / max of the oracle's own solve time per scenario (s), over the
+    verdicts it solved (a row read from the cache carries the time of its first solve)."""
+    t = [float(r["solve_time"]) for r in rows if isinstance(r.get("solve_time"), int | float)]
+    if not t:
+        return "-"
+    q = np.percentile(t, [50, 95, 100])
+    return f"{q[0]:.1f} / {q[1]:.1f} / {q[2]:.1f}"
+
+
 def oracle_block(oracles: Sequence[OracleRun]) -> str:
     """The oracle's own runs (``selfmotion feasibility`` folders)."""
     lines = [
         "| oracle run | robot | seed | horizon (s) | scenarios | feasible | infeasible "
         "(proved) | unknown | ceiling (95 % CI) | infeasible / unknown scenarios | "
-        "solved / from cache | wall time |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "solved / from cache | wall time | solve s per scenario (med / p95 / max) | criterion |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for o in oracles:
         f = o.doc
@@ -94,7 +111,7 @@ def oracle_block(oracles: Sequence[OracleRun]) -> str:
             f"| {c['infeasible']} ({proved}) | {c['unknown']} "
             f"| {_pct(c['feasible'], n)} ({_ci(c['feasible'], n)}) "
             f"| {', '.join(bad) or '-'} | {n - f['cached']} / {f['cached']} "
-            f"| {f['wall_time_s']:.0f} s |"
+            f"| {f['wall_time_s']:.0f} s | {_solve_times(f['rows'])} | {oracle_criterion(f)} |"
         )
     lines.append("")
     lines.append("(`?`: unknown, neither a trajectory nor a certificate was found.)")
@@ -241,8 +258,9 @@ def history_block(history: dict[str, list[dict[str, Any]]]) -> str:
     return "\n".join(lines)
 
 
-def blocks(data: ResultsTables) -> dict[str, str]:
-    """Every block of ``data`` under its key (module docstring)."""
+def blocks(data: ResultsTables, headline: HeadlineData | None = None) -> dict[str, str]:
+    """Every block of ``data`` under its key (module docstring), and the opening
+    table ``headline`` (key ``headline``) when given."""
     out = {
         "ceiling": ceiling_block(data.figures),
         "methods": methods_block(data.figures),
@@ -250,6 +268,10 @@ def blocks(data: ResultsTables) -> dict[str, str]:
     }
     if data.history:
         out["history"] = history_block(data.history)
+    if data.ceilings:
+        out["witness"] = witness_block(data.ceilings)
+    if headline is not None:
+        out["headline"] = headline_block(headline)
     if data.oracles:
         out["oracle"] = oracle_block(data.oracles)
     if data.events:

@@ -17,12 +17,22 @@ summary whose folder is missing is left out, as the script did.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from selfmotion.studies.folders import read_walltime
+from selfmotion.studies.headline import HeadlineColumn
 
-__all__ = ["COMMITTED_EVENTS", "COMMITTED_ORACLES", "COMMITTED_SETS", "Committed", "committed"]
+__all__ = [
+    "COMMITTED_EVENTS",
+    "COMMITTED_ORACLES",
+    "COMMITTED_SETS",
+    "COMMITTED_SET_ORACLES",
+    "HEADLINE_COLUMNS",
+    "TEST_SETS",
+    "Committed",
+    "committed",
+]
 
 COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("WAM seed 0, 4 s", ("wam_seed0_4s_mixed_benchmark_baselines",
@@ -46,6 +56,54 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
 )  # fmt: skip
 """(label, folders) of docs/benchmark.md's sets, in the tables' order."""
 
+TEST_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("WAM seed 100, 4 s, --limits all", ("wam_seed100_4s_mixed_benchmark",)),
+    ("Panda seed 100, 4 s, --limits all", ("panda_seed100_4s_mixed_benchmark",)),
+)
+"""The test seeds' sets (docs/benchmark.md, "Development and test seeds"): run once,
+with the final code, every method; part of the tables once their folders are
+committed (until then the opening table says how to make them)."""
+
+
+_REST = "safe_qp sns safe_wln safe_proposed fuzzy_limits lookahead pink mink"
+
+
+def _oracle(arm: str, seed: int, folder: str) -> str:
+    return (f"selfmotion feasibility --robot {arm} --scenarios 200 --seed {seed} --t-final 4 "
+            f"--workers 1 --cache-dir CACHE --out docs/results/{folder}")
+
+
+def _bench(arm: str, seed: int, folder: str, controllers: str = "") -> str:
+    return (f"selfmotion benchmark --robot {arm} --scenarios 200 --seed {seed} --mode dynamic "
+            f"--t-final 4 --limits all --workers 2 --feasibility-cache CACHE"
+            + (f" --controllers {controllers}" if controllers else "")
+            + f" --out docs/results/{folder}")
+
+
+def _commands(arm: str, seed: int) -> tuple[str, ...]:
+    """What makes (or completes) a column of the opening table: the oracle first, so
+    the benchmark reads its 200 verdicts from the same cache. The development seed's
+    nine compiled-loop methods ran (``..._limits_all``); the rest go into a folder of
+    their own, added to the set's entry in COMMITTED_SETS."""
+    if seed in (100, 101, 102):
+        return (_oracle(arm, seed, f"{arm}_seed{seed}_4s_mixed_feasibility"),
+                _bench(arm, seed, f"{arm}_seed{seed}_4s_mixed_benchmark"))
+    return (_oracle(arm, seed, f"{arm}_seed{seed}_4s_mixed_feasibility_limits"),
+            _bench(arm, seed, f"{arm}_seed{seed}_4s_mixed_benchmark_limits_all_rest", _REST))
+
+
+HEADLINE_COLUMNS: tuple[HeadlineColumn, ...] = (
+    HeadlineColumn("WAM", "development seed 0", "WAM seed 0, 4 s, --limits all",
+                   _commands("wam", 0)),
+    HeadlineColumn("WAM", "test seed 100", "WAM seed 100, 4 s, --limits all",
+                   _commands("wam", 100)),
+    HeadlineColumn("Panda", "development seed 0", "Panda seed 0, 4 s, --limits all",
+                   _commands("panda", 0)),
+    HeadlineColumn("Panda", "test seed 100", "Panda seed 100, 4 s, --limits all",
+                   _commands("panda", 100)),
+)  # fmt: skip
+"""The column groups of docs/benchmark.md's opening table (selfmotion.studies.headline)."""
+
 COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
     ("WAM seed 0, 4 s (CPU-time budget)", "wam_seed0_4s_mixed_benchmark_lookahead"),
     ("WAM seed 0, 4 s (wall-clock budget)", "wam_seed0_4s_mixed_benchmark_lookahead_wallclock"),
@@ -67,6 +125,25 @@ COMMITTED_ORACLES: tuple[tuple[str, str], ...] = (
 )
 """(label, ``selfmotion feasibility`` folder) of docs/feasibility.md's oracle table."""
 
+COMMITTED_SET_ORACLES: tuple[tuple[str, str], ...] = (
+    # the sets scored on `position` against the kinematic-legacy oracle they were run with
+    ("WAM seed 0, 4 s", "wam_seed0_4s_mixed_feasibility"),
+    ("WAM seed 0, 4 s, lookahead on the wall clock", "wam_seed0_4s_mixed_feasibility"),
+    ("Panda seed 0, 4 s", "panda_seed0_4s_mixed_feasibility"),
+    ("WAM seed 1, 10 s", "wam_seed1_10s_mixed_feasibility"),
+    ("WAM seed 2, 10 s", "wam_seed2_10s_mixed_feasibility"),
+    ("Panda seed 1, 10 s", "panda_seed1_10s_mixed_feasibility"),
+    ("Panda seed 2, 10 s", "panda_seed2_10s_mixed_feasibility"),
+    # issue 21: the sets scored on `all` against the `limits` oracle on the arm's limits
+    ("WAM seed 0, 4 s, --limits all", "wam_seed0_4s_mixed_feasibility_limits"),
+    ("Panda seed 0, 4 s, --limits all", "panda_seed0_4s_mixed_feasibility_limits"),
+    ("WAM seed 100, 4 s, --limits all", "wam_seed100_4s_mixed_feasibility"),
+    ("Panda seed 100, 4 s, --limits all", "panda_seed100_4s_mixed_feasibility"),
+)
+"""(set label, ``selfmotion feasibility`` folder) whose verdicts and proofs each set's
+ceiling with its witnesses is judged against (docs/benchmark.md, "The ceiling and
+its witnesses"): the oracle of the set's own success criterion."""
+
 
 @dataclass(frozen=True)
 class Committed:
@@ -77,6 +154,7 @@ class Committed:
     oracles: list[tuple[str, Path]]
     events: list[tuple[str, Path]]
     times: dict[str, int]
+    set_oracles: list[tuple[str, Path]] = field(default_factory=list)
 
 
 def committed(root: Path) -> Committed:
@@ -84,21 +162,31 @@ def committed(root: Path) -> Committed:
     (normally ``docs/results``), and the wall times of their ``walltime.txt``."""
     sets = [
         (label, [root / f for f in folders])
-        for label, folders in COMMITTED_SETS
+        for label, folders in COMMITTED_SETS + TEST_SETS
         if all((root / f / "summary.json").is_file() for f in folders)
     ]
     oracles = [
         (label, root / f)
         for label, f in COMMITTED_ORACLES
-        if (root / f / "feasibility.json.gz").is_file() or (root / f / "feasibility.json").is_file()
+        if _has_oracle(root / f)
     ]
     events = [
         (label, root / f / "events_summary.json")
         for label, f in COMMITTED_EVENTS
         if (root / f / "events_summary.json").is_file()
     ]
+    present = {label for label, _ in sets}
+    set_oracles = [
+        (label, root / f)
+        for label, f in COMMITTED_SET_ORACLES
+        if label in present and _has_oracle(root / f)
+    ]
     times: dict[str, int] = {}
     for folder in [f for _, fs in sets for f in fs] + [f for _, f in oracles]:
         if (folder / "walltime.txt").is_file():
             times.update(read_walltime((folder / "walltime.txt").read_text()))
-    return Committed(sets, oracles, events, times)
+    return Committed(sets, oracles, events, times, set_oracles)
+
+
+def _has_oracle(folder: Path) -> bool:
+    return (folder / "feasibility.json.gz").is_file() or (folder / "feasibility.json").is_file()

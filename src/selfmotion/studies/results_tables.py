@@ -37,6 +37,7 @@ from selfmotion.bench.feasibility_summary import feasibility_summary
 from selfmotion.bench.labels import split_of
 from selfmotion.bench.summary import aggregate
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.studies.ceiling import SetCeiling, set_ceiling
 from selfmotion.studies.folders import read_json, read_runs
 from selfmotion.studies.lookahead_events import load_events
 
@@ -120,7 +121,9 @@ class ResultsTables:
     the set's folder metas; ``oracles``: the oracle runs in the order given;
     ``events``: label -> event summary (:mod:`~selfmotion.studies.lookahead_events`);
     ``times``: folder name -> wall time measured around the command (s);
-    ``history``: label -> :func:`history` of the set.
+    ``history``: label -> :func:`history` of the set; ``ceilings``: label -> the
+    set's ceiling with its witnesses (:func:`~selfmotion.studies.ceiling.set_ceiling`,
+    against the oracle folder given for the set, if any).
     """
 
     figures: dict[str, dict[str, Any]]
@@ -129,6 +132,7 @@ class ResultsTables:
     events: dict[str, dict[str, Any]] = field(default_factory=dict)
     times: dict[str, int] = field(default_factory=dict)
     history: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    ceilings: dict[str, SetCeiling] = field(default_factory=dict)
 
 
 def _check_folder(folder: Path, needs: str) -> None:
@@ -202,16 +206,46 @@ def load_oracle(label: str, folder: Path) -> OracleRun:
     return OracleRun(label, folder.name, read_json(folder / "feasibility.json"))
 
 
+def _same_scenarios(s: RunSet, o: OracleRun) -> None:
+    """The oracle run asked about the set's scenarios: same arm, seed and horizon."""
+    for m in s.metas:
+        for key in ("robot", "seed", "t_final"):
+            if key in o.doc and key in m and o.doc[key] != m[key]:
+                raise SelfmotionError(
+                    f"set {s.label!r}: folder {m['folder']} has {key} {m[key]!r}, the oracle "
+                    f"folder {o.folder} {o.doc[key]!r}: not the same scenarios"
+                )
+
+
 def results_tables(
     sets: Sequence[tuple[str, Sequence[Path]]],
     oracles: Sequence[tuple[str, Path]] = (),
     events: Sequence[tuple[str, Path]] = (),
     times: dict[str, int] | None = None,
+    set_oracles: Sequence[tuple[str, Path]] = (),
 ) -> ResultsTables:
-    """The data of the five tables: ``sets`` (label, folders), ``oracles`` (label,
+    """The data of the tables: ``sets`` (label, folders), ``oracles`` (label,
     feasibility folder), ``events`` (label, event log or events_summary.json) and
-    ``times`` (folder name -> s), each in the order the tables list them."""
+    ``times`` (folder name -> s), each in the order the tables list them;
+    ``set_oracles`` (set label, feasibility folder): the oracle run whose verdicts
+    and proofs a set's ceiling is judged against (a set not named: its rows'
+    ``feasible`` column, no proofs)."""
     loaded = [load_set(label, folders) for label, folders in sets]
+    known = {s.label for s in loaded}
+    oracle_of: dict[str, OracleRun] = {}
+    for label, folder in set_oracles:
+        if label not in known:
+            raise SelfmotionError(f"oracle folder {folder} is given for set {label!r}, "
+                                  "which is not one of the sets")
+        oracle_of[label] = load_oracle(label, folder)
+    ceilings = {}
+    for s in loaded:
+        o = oracle_of.get(s.label)
+        if o is not None:
+            _same_scenarios(s, o)
+        ceilings[s.label] = set_ceiling(
+            s.label, s.all_rows, None if o is None else o.doc, None if o is None else o.folder
+        )
     return ResultsTables(
         figures={s.label: set_figures(s.rows) for s in loaded},
         metas={s.label: s.metas for s in loaded},
@@ -219,4 +253,5 @@ def results_tables(
         events={label: load_events(path) for label, path in events},
         times=dict(times or {}),
         history={s.label: history(s) for s in loaded},
+        ceilings=ceilings,
     )
