@@ -33,6 +33,12 @@ def _data(tmp: Path):  # type: ignore[no-untyped-def]
     return results_tables([("dev", [folder])], set_oracles=[("dev", tmp / "oracle")])
 
 
+def test_a_run_without_verdicts_takes_its_oracle_folders(tmp_path: Path) -> None:
+    f = _data(tmp_path).figures["dev"]["feasibility"]
+    assert (f["feasible"], f["infeasible"], f["unknown"]) == (1, 1, 2)  # 3: not covered
+    assert f["infeasible_scenarios"] == [2]
+
+
 def test_the_cells_are_the_rates_on_all_and_on_the_ceiling(tmp_path: Path) -> None:
     h = headline(_data(tmp_path), COLUMNS, methods=("a", "b", "c"))
     assert h.present == {"dev": True, "test": False}

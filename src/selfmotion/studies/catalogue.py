@@ -122,8 +122,14 @@ COMMITTED_ORACLES: tuple[tuple[str, str], ...] = (
     ("WAM seed 2, 10 s", "wam_seed2_10s_mixed_feasibility"),
     ("Panda seed 1, 10 s", "panda_seed1_10s_mixed_feasibility"),
     ("Panda seed 2, 10 s", "panda_seed2_10s_mixed_feasibility"),
+    # issue 21: the limits criterion on the arm's limits (ArmLimits)
+    ("WAM seed 0, 4 s (limits)", "wam_seed0_4s_mixed_feasibility_limits"),
+    ("Panda seed 0, 4 s (limits)", "panda_seed0_4s_mixed_feasibility_limits"),
+    ("WAM seed 100, 4 s (limits)", "wam_seed100_4s_mixed_feasibility"),
+    ("Panda seed 100, 4 s (limits)", "panda_seed100_4s_mixed_feasibility"),
 )
-"""(label, ``selfmotion feasibility`` folder) of docs/feasibility.md's oracle table."""
+"""(label, ``selfmotion feasibility`` folder) of docs/feasibility.md's oracle table
+(a folder not committed is left out)."""
 
 COMMITTED_SET_ORACLES: tuple[tuple[str, str], ...] = (
     # the sets scored on `position` against the kinematic-legacy oracle they were run with

@@ -206,6 +206,20 @@ def load_oracle(label: str, folder: Path) -> OracleRun:
     return OracleRun(label, folder.name, read_json(folder / "feasibility.json"))
 
 
+def _with_verdicts(
+    rows: list[dict[str, Any]], oracle: OracleRun | None
+) -> list[dict[str, Any]]:
+    """The rows, each without a verdict of its own (a benchmark run without the oracle)
+    given the set's oracle folder's (a scenario it does not cover stays unknown)."""
+    if oracle is None:
+        return rows
+    verdict = {int(r["index"]): str(r["status"]) for r in oracle.doc["rows"]}
+    return [
+        r if r.get("feasible") else {**r, "feasible": verdict.get(_index(str(r["scenario"])), "")}
+        for r in rows
+    ]
+
+
 def _same_scenarios(s: RunSet, o: OracleRun) -> None:
     """The oracle run asked about the set's scenarios: same arm, seed and horizon."""
     for m in s.metas:
@@ -228,8 +242,9 @@ def results_tables(
     feasibility folder), ``events`` (label, event log or events_summary.json) and
     ``times`` (folder name -> s), each in the order the tables list them;
     ``set_oracles`` (set label, feasibility folder): the oracle run whose verdicts
-    and proofs a set's ceiling is judged against (a set not named: its rows'
-    ``feasible`` column, no proofs)."""
+    and proofs a set's ceiling is judged against, and whose verdicts fill the
+    ``feasible`` column of the set's rows that have none (a benchmark run with
+    ``--no-feasibility``); a set not named: its rows' ``feasible`` column, no proofs."""
     loaded = [load_set(label, folders) for label, folders in sets]
     known = {s.label for s in loaded}
     oracle_of: dict[str, OracleRun] = {}
@@ -247,7 +262,8 @@ def results_tables(
             s.label, s.all_rows, None if o is None else o.doc, None if o is None else o.folder
         )
     return ResultsTables(
-        figures={s.label: set_figures(s.rows) for s in loaded},
+        figures={s.label: set_figures(_with_verdicts(s.rows, oracle_of.get(s.label)))
+                 for s in loaded},
         metas={s.label: s.metas for s in loaded},
         oracles=[load_oracle(label, folder) for label, folder in oracles],
         events={label: load_events(path) for label, path in events},
