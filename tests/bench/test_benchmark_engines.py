@@ -225,13 +225,19 @@ def test_the_command_fails_fast_on_a_dead_dask_address(
 
 @pytest.mark.slow
 def test_ctrl_c_at_the_terminal_writes_the_finished_runs(tmp_path: Path) -> None:
-    """SIGINT to the whole process group, as a terminal sends it, on local processes."""
+    """SIGINT to the whole process group, as a terminal sends it, on local processes.
+
+    Scored on ``--limits position``, so that the oracle jobs queued before the runs ask
+    the position-only question (seconds each): under the default ``all`` the WAM's
+    oracle bounds its velocity and motor currents too, and two of these six 1 s
+    scenarios need the torque NLP (about a minute each on a loaded machine), which
+    would keep every run from starting within the 120 s this test waits."""
     out = tmp_path / "t"
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[2] / "src"))
     proc = subprocess.Popen(
         [sys.executable, "-m", "selfmotion.cli", "benchmark", "--scenarios", "6",
          "--controllers", "dls", "--loop", "python", "--t-final", "1.0", "--workers", "2",
-         "--out", str(out)],
+         "--limits", "position", "--out", str(out)],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True,
     )
