@@ -77,24 +77,20 @@ class MinkResolver:
             mink.VelocityLimit(self._model, per_joint),
         ]
         self._rotation: Any = None
-        self._held: FloatArray = np.eye(3)
         self.reset()
 
     def reset(self) -> None:
         self._conf.update(self._q0.copy())
         self._posture.set_target(self._q0.copy())
         self._rotation = self._conf.get_transform_frame_to_world("ee", "site").rotation()
-        self._held = self._rotation.as_matrix()
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         mink = self._mink
 
         def solve() -> object:
             self._conf.update(np.array(inp.q, dtype=float))
-            if self._task is None or not self._task.has_orientation:
-                rotation = self._rotation
-            else:
-                rotation = mink.SO3.from_matrix(target_rotation(self._task, inp.x_d, self._held))
+            wanted = target_rotation(self._task, inp.x_d)
+            rotation = self._rotation if wanted is None else mink.SO3.from_matrix(wanted)
             target = mink.SE3.from_rotation_and_translation(
                 rotation, np.array(inp.x_d[:3], dtype=float)
             )

@@ -108,24 +108,22 @@ def frame_costs(task: PoseTask | None, settings: PeerSettings) -> tuple[FloatArr
     s = settings
     if task is None or task.is_position:
         return np.full(3, s.position_cost), np.full(3, s.orientation_cost)
-    weights = np.ones(6)
-    rows = {"position": slice(0, 3), "orientation": slice(3, 6), "pose": slice(0, 6)}[task.kind]
-    keep = np.zeros(6, dtype=bool)
-    keep[rows] = True
-    given = np.ones(int(keep.sum())) if task.weights is None else np.asarray(task.weights)
+    rows = list(task.rows)
+    given = np.ones(len(rows)) if task.weights is None else np.asarray(task.weights)
     if task.frame == "world" and np.unique(given).size > 1:
         raise SelfmotionError(
             "pink and mink weigh the frame task in the tool's axes: give the pose task "
             "frame 'ee' or equal weights"
         )
-    weights[keep] = given
-    weights[~keep] = 0.0
+    weights = np.zeros(6)
+    weights[rows] = given
     return s.position_cost * weights[:3], s.task_orientation_cost * weights[3:]
 
 
-def target_rotation(task: PoseTask | None, x_d: FloatArray, held: FloatArray) -> FloatArray:
-    """The frame task's target rotation: the quaternion (w, x, y, z) of x_d = (p, quat)
-    for a task with an orientation, else ``held`` (the start's, unused at cost 0)."""
+def target_rotation(task: PoseTask | None, x_d: FloatArray) -> FloatArray | None:
+    """The frame task's target rotation, the quaternion (w, x, y, z) of x_d = (p, quat),
+    for a task with an orientation; None otherwise (the peer keeps the start's, unused
+    at orientation cost 0)."""
     if task is None or not task.has_orientation:
-        return held
+        return None
     return quaternion_to_matrix(np.asarray(x_d, dtype=float)[3:7], "x_d quaternion")

@@ -79,20 +79,20 @@ class PinkResolver:
             VelocityLimit(robot.model, np.array(velocity_limit, dtype=float)),
         ]
         self._target: Any = None
-        self._held: FloatArray = np.eye(3)
         self.reset()
 
     def reset(self) -> None:
         self._conf.update(self._q0.copy())
         self._posture.set_target(self._q0.copy())
         self._target = self._conf.get_transform_frame_to_world(self._robot.ee_frame).copy()
-        self._held = np.array(self._target.rotation)
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         def solve() -> object:
             self._conf.update(np.array(inp.q, dtype=float))
             self._target.translation = np.array(inp.x_d[:3], dtype=float)
-            self._target.rotation = target_rotation(self._task, inp.x_d, self._held)
+            rotation = target_rotation(self._task, inp.x_d)
+            if rotation is not None:
+                self._target.rotation = rotation
             self._frame.set_target(self._target)
             return self._pink.solve_ik(
                 self._conf,

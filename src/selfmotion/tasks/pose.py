@@ -128,6 +128,12 @@ class PoseTask:
         return self.kind != "position"
 
     @property
+    def rows(self) -> tuple[int, ...]:
+        """The rows of the full pose (0-2 position, 3-5 orientation) this kind tracks,
+        before weights mask any out; ``weights`` is given per row of this tuple."""
+        return _ROWS[self.kind]
+
+    @property
     def target_size(self) -> tuple[int, int]:
         """The lengths of x_d and xd_d this task takes: (3, 3) or (7, 6)."""
         return (3, 3) if self.kind == "position" else (7, 6)
