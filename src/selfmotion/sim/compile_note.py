@@ -78,49 +78,55 @@ def is_cached(dispatcher: Any) -> bool:
 
 def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
     """The compiled functions a run of ``methods`` on ``path`` calls (their callees are
-    compiled into them): on the compiled loop, the loop (no scene) and each
+    compiled into them): on the compiled loop, the loop variant the paper's arm takes
+    (no scene; its packed controller's spec flags, control.variants) and each
     method's kernel; on the Python loop, the APF kernel and (41)."""
     if path == "compiled":
-        return [_paper_loop(), *method_kernels(methods)]
+        from selfmotion.sim.compiled_loop import specialised_loop
+
+        packs = _paper_packs(methods) or _paper_packs(PAPER_METHODS[:1])
+        if not packs:  # cannot happen for the paper's arm; the general loop then
+            return [specialised_loop(False, False), *method_kernels(methods)]
+        # the plant of a paper run is the controller's own arm, so its flags are the pack's
+        loop = specialised_loop(False, False, packs[0].manipulability, packs[0].prismatic)
+        return [loop, *_unique_kernels(packs)]
     from selfmotion.control.stages import matrix_y_phi
     from selfmotion.methods.apf_kernel import resolve_apf
 
     return [resolve_apf, matrix_y_phi]  # the APF resolver and the torque law (41)
 
 
-def _paper_loop() -> Any:
-    """The compiled loop's variant a run on the paper's arm takes (no scene; the spec
-    flags of its packed controller, control.variants)."""
-    from selfmotion.control.build import build_controller
-    from selfmotion.control.pack import pack_controller, pack_plant
-    from selfmotion.scenarios.paper import paper_scenario
-    from selfmotion.sim.compiled_loop import specialised_loop
-
-    scenario = paper_scenario()
-    packed = pack_controller(build_controller(scenario, PAPER_METHODS[0]))
-    if isinstance(packed, str):  # cannot happen for the paper's arm; the general loop then
-        return specialised_loop(False, False)
-    prismatic = packed.prismatic or pack_plant(scenario.robot).prismatic
-    return specialised_loop(False, False, packed.manipulability, prismatic)
-
-
-def method_kernels(methods: Sequence[str]) -> list[Any]:
-    """The kernels (methods.kernel) of ``methods`` on the paper's arm; methods without a
+def _paper_packs(methods: Sequence[str]) -> list[Any]:
+    """The packed controllers of ``methods`` on the paper's arm; methods without a
     compiled form are left out."""
     from selfmotion.control.build import build_controller
     from selfmotion.control.pack import pack_controller
     from selfmotion.scenarios.paper import paper_scenario
 
     scenario = paper_scenario()
-    kernels: list[Any] = []
+    packs: list[Any] = []
     for name in methods:
         try:
             packed = pack_controller(build_controller(scenario, name))
         except Exception:  # a method that needs an extra, or a user's: no note for it
             continue
-        if not isinstance(packed, str) and packed.kernel not in kernels:
+        if not isinstance(packed, str):
+            packs.append(packed)
+    return packs
+
+
+def _unique_kernels(packs: Sequence[Any]) -> list[Any]:
+    kernels: list[Any] = []
+    for packed in packs:
+        if packed.kernel not in kernels:
             kernels.append(packed.kernel)
     return kernels
+
+
+def method_kernels(methods: Sequence[str]) -> list[Any]:
+    """The kernels (methods.kernel) of ``methods`` on the paper's arm; methods without a
+    compiled form are left out."""
+    return _unique_kernels(_paper_packs(methods))
 
 
 def cold(path: Path_ = "compiled", methods: Sequence[str] = PAPER_METHODS) -> bool:
