@@ -101,3 +101,19 @@ def test_the_markdown_has_the_torque_table():
         row[key] = 1.0
     md = summary_markdown(summarize_runs([row], ["c"]), "# t")
     assert "| c | 5 / 5 / 5 | 0.25 / 0.25 / 0.25 | 0 | 0.002 / 0.002 |" in md
+
+
+def test_a_family_some_methods_have_no_runs_in_is_summarised_without_them():
+    """An interrupted benchmark can hold a family's runs of one method only."""
+    row = {"scenario": "s", "family": "f", "controller": "c", "success": True,
+           "completed": True, "limit_violation": False, "stop_reason": "",
+           "beta_positive": True, "peak_torque": 5.0, "peak_torque_ratio": 0.25,
+           "task_error_integral": 0.002}  # fmt: skip
+    for key in ("min_limit_margin", "min_manipulability", "rms_error", "final_error",
+                "cost_qd", "cost_w", "resolve_us_median", "resolve_us_p95",
+                "step_us_median", "step_us_p95"):  # fmt: skip
+        row[key] = 1.0
+    other = {**row, "family": "g", "controller": "d"}
+    summary = summarize_runs([row, other], ["c", "d"])
+    assert set(summary["families"]["f"]) == {"c"}
+    assert set(summary["families"]["g"]) == {"d"}

@@ -216,8 +216,14 @@ def summarize_runs(rows: Sequence[dict[str, Any]], controllers: Sequence[str]) -
     return {
         **extra,
         "controllers": {c: aggregate(rs) for c, rs in by_c.items() if rs},
+        # an interrupted benchmark can hold a family's runs of some methods only: a
+        # method without runs in a family has no entry there (aggregate needs one run)
         "families": {
-            f: {c: aggregate([r for r in rs if r["family"] == f]) for c, rs in by_c.items() if rs}
+            f: {
+                c: aggregate(fr)
+                for c, rs in by_c.items()
+                if (fr := [r for r in rs if r["family"] == f])
+            }
             for f in families
         },
     }
