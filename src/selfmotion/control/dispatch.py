@@ -10,13 +10,14 @@ contact rule is present. Each spec is compiled once and cached on disk.
 
 spec = ``"<module>:<kernel>@<source hash>|d<0/1>|c<0/1>|m<0/1>|j<0/1>|t<0/1>"``:
 the method's kernel (methods.kernel contract) named by module and name, with a
-hash of its source so that an edited kernel is compiled afresh rather than
-found in a stale cache entry; ``d1`` when the subtasks have a distance block
-(obstacles, self-collision), ``c1`` when the safety monitor checks contacts,
-``m1`` when they have a manipulability block (63), ``j1`` when a chain of the
-run has a prismatic joint, ``t1`` for a pose task (control.variants). A flag
-that is left out of a spec string reads as on for m, j, t (the general code)
-and off for d, c.
+hash of its source and of its module's import closure (core.jit.closure_digest)
+so that an edited kernel, or an edited file the kernel takes code from, is
+compiled afresh rather than found in a stale cache entry; ``d1`` when the
+subtasks have a distance block (obstacles, self-collision), ``c1`` when the
+safety monitor checks contacts, ``m1`` when they have a manipulability block
+(63), ``j1`` when a chain of the run has a prismatic joint, ``t1`` for a pose
+task (control.variants). A flag that is left out of a spec string reads as on
+for m, j, t (the general code) and off for d, c.
 
 The kernel part may instead be ``*`` (:data:`GENERIC`): the compiled loop takes
 the kernel as a first-class function argument of type :data:`KERNEL` and is
@@ -41,6 +42,7 @@ from numba import types
 from numba.extending import overload
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import closure_digest
 
 __all__ = [
     "GENERIC",
@@ -107,6 +109,12 @@ def kernel_key(kernel: Any) -> str:
         source = inspect.getsource(py)
     except (OSError, TypeError):
         source = name
+    try:
+        # the step compiles the kernel into itself: what the kernel's module imports
+        # is part of the step's code too (core.jit)
+        source += closure_digest(inspect.getfile(py))
+    except (OSError, TypeError):
+        pass
     digest = hashlib.sha256(source.encode()).hexdigest()[:12]
     return f"{module}:{name}@{digest}"
 

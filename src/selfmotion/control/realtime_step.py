@@ -15,7 +15,7 @@ import functools
 from typing import Any
 
 import numpy as np
-from numba import literally, njit
+from numba import literally
 
 from selfmotion.control import pack as P
 from selfmotion.control import variants as cv
@@ -29,6 +29,7 @@ from selfmotion.control.step import (
     unpack_chain,
 )
 from selfmotion.core import status as S
+from selfmotion.core.jit import njit
 from selfmotion.tasks.compiled import task_region_size
 
 __all__ = [

@@ -18,9 +18,9 @@ call these kernels; they allocate nothing (outputs into arguments).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.cholesky import cholesky_factor_at, cholesky_solve_factored_at
+from selfmotion.core.jit import njit
 from selfmotion.robot.friction import friction_term
 
 __all__ = [

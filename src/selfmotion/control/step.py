@@ -17,7 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import literally, njit
+from numba import literally
 from numba.extending import overload
 
 from selfmotion.control import pack as P
@@ -25,6 +25,7 @@ from selfmotion.control import variants as cv
 from selfmotion.control.dispatch import literal_spec, resolve_stage
 from selfmotion.control.stages import hold_stage, torque_stage
 from selfmotion.core import status as S
+from selfmotion.core.jit import njit
 from selfmotion.geometry import block as gb
 from selfmotion.robot import chain as ch
 from selfmotion.robot import chain_kinematics as ck

@@ -10,7 +10,8 @@ qp_dense, which keeps the Goldfarb-Idnani iteration itself.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from selfmotion.core.jit import njit
 
 __all__ = ["constraint_normal", "constraint_slack", "qr_active", "solve_active"]
 

@@ -11,9 +11,9 @@ benchmarks/bench_box_qp.py). Returns a status of selfmotion.core.status.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.cholesky import cholesky_factor, cholesky_solve_vec
+from selfmotion.core.jit import njit
 from selfmotion.core.status import INVALID_STATE, OK, SOLVER_FAILED
 
 __all__ = ["box_qp"]

@@ -21,7 +21,8 @@ once, in the ``*_at`` form.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from selfmotion.core.jit import njit
 
 __all__ = [
     "SINGULAR_RCOND",

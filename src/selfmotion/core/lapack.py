@@ -22,9 +22,11 @@ from typing import Any
 
 import llvmlite.binding as llvm  # type: ignore[import-untyped]
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.core.extending import get_cython_function_address
 from numba.np.linalg import _LAPACK, F_INT_nbtype, F_INT_nptype
+
+from selfmotion.core.jit import njit
 
 __all__ = [
     "NUMPY_GESV",

@@ -10,7 +10,8 @@ BLAS: selfmotion.core.lapack.dot_into.)
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from selfmotion.core.jit import njit
 
 __all__ = ["matvec", "matvec_at", "matvec_t", "matvec_t_at"]
 

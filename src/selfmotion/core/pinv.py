@@ -26,7 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.cholesky import (
     SINGULAR_RCOND,
@@ -38,6 +37,7 @@ from selfmotion.core.cholesky import (
     cholesky_solve_factored_at,
 )
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray
 
 __all__ = [

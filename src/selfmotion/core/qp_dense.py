@@ -54,7 +54,6 @@ solving strictly convex quadratic programs", Math. Programming 27, 1-33,
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.active_set_qr import (
     constraint_normal,
@@ -62,6 +61,7 @@ from selfmotion.core.active_set_qr import (
     qr_active,
     solve_active,
 )
+from selfmotion.core.jit import njit
 
 __all__ = [
     "DEP_TOL",

@@ -15,8 +15,8 @@ is selfmotion.fuzzy.compiled.mamdani_at.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.fuzzy.packed import ENG_N_OUT, ENG_N_PTS, ENG_OUT_PTS, ENG_OUT_VALS
 
 __all__ = ["exact_centroid_at", "exact_centroid_into"]

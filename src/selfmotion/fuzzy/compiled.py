@@ -14,8 +14,8 @@ first call in a fresh install).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.fuzzy.centroid import exact_centroid_at
 from selfmotion.fuzzy.packed import (
     ENG_ERR_LEN,

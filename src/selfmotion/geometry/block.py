@@ -22,8 +22,8 @@ columns, from the frames of robot.chain_kinematics.chain_frames_into.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.geometry.pairs import PAIR_STRIDE, WORLD_STRIDE, pair_into
 
 __all__ = [

@@ -42,10 +42,10 @@ from dataclasses import dataclass
 import coal
 import numpy as np
 import pinocchio as pin
-from numba import njit
 from numpy.typing import NDArray
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray
 from selfmotion.geometry import block as gb
 from selfmotion.geometry import pairs as gp

@@ -38,8 +38,8 @@ half-length); a pair's result is ``PAIR_STRIDE`` floats [d, p1, p2, n].
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.geometry.primitives import (
     _deepest_t,
     point_cylinder,

@@ -40,7 +40,8 @@ selfmotion.geometry.pairs ((K2)).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from selfmotion.core.jit import njit
 
 __all__ = [
     "point_cylinder",

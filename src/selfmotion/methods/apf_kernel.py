@@ -47,10 +47,10 @@ starting W and e_N the one the failed inference was given.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core import matvec
 from selfmotion.core import pinv as wp
+from selfmotion.core.jit import njit
 from selfmotion.core.status import NO_RULE, OK, SINGULAR
 from selfmotion.fuzzy import compiled as fz
 

@@ -15,9 +15,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.core.workspace import workspace_size
 from selfmotion.methods.base import Resolution, ResolverInput, StepStatus

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.lapack import (
     damped_solve,
     determinant,

@@ -47,8 +47,8 @@ rule firing, which the rule base only allows for a non-finite q or qd0.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.core.status import NO_RULE, OK
 from selfmotion.fuzzy import compiled as fz
 from selfmotion.methods.apf_kernel import APF_HEADER, P_N, resolve_apf

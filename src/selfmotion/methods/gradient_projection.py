@@ -21,9 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.lapack import dot_into
 from selfmotion.core.pinv import weighted_pinv_blas
 from selfmotion.core.status import OK, SINGULAR

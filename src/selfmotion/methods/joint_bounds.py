@@ -43,9 +43,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.robot.limits import DEFAULT_VELOCITY_LIMIT
 

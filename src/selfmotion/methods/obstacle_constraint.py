@@ -48,9 +48,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray
 from selfmotion.subtasks.base import Subtask, SubtaskValues
 

@@ -46,10 +46,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core.box_qp import box_qp
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.status import INVALID_STATE, OK, SOLVER_FAILED
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.methods.base import Resolution, ResolverInput, StepStatus

@@ -29,8 +29,8 @@ SINGULAR with qd_ref = 0, and the rate window keeps the last good command.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.core.qp_dense import QP_SOLVED, qp_dense, qp_dense_scratch
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.methods.joint_bounds import joint_box_into

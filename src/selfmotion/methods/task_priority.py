@@ -31,8 +31,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.core.lapack import damped_solve, dot_into, pinv_projector
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.core.validation import FloatArray, check_positive

@@ -24,8 +24,8 @@ revolute-only ones below, unchanged.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.robot.chain import ChainArrays
 from selfmotion.robot.chain_joints import has_prismatic, mixed_crba, mixed_recursive_dynamics
 from selfmotion.robot.chain_kinematics import FRAMES_PER_JOINT, _cr, _mvf, chain_frames_into

@@ -24,8 +24,8 @@ computeCoriolisMatrix) to 1e-10. Units m, rad, kg, N m, N.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.robot.chain_kinematics import FRAMES_PER_JOINT, _cr, _mvf
 
 __all__ = ["has_prismatic", "mixed_crba", "mixed_recursive_dynamics"]

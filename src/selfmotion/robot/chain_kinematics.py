@@ -17,8 +17,8 @@ the same floating-point operations as before the kinds existed.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.robot.chain import ChainArrays
 
 __all__ = [

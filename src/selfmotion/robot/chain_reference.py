@@ -30,8 +30,8 @@ Pinocchio directly, tests/robot/test_robot_kinds.py).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.robot.chain import ChainArrays
 
 __all__ = ["chain_dynamics", "chain_frames", "chain_kinematics"]

@@ -7,7 +7,8 @@ into the compiled step and plant); ``friction`` applies it to every joint.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from selfmotion.core.jit import njit
 
 __all__ = ["friction", "friction_term"]
 

@@ -21,7 +21,7 @@ import functools
 from typing import Any
 
 import numpy as np
-from numba import literally, njit, types
+from numba import literally, types
 from numba.extending import overload
 
 from selfmotion.control import pack as P
@@ -36,6 +36,7 @@ from selfmotion.control.step import (
     unpack_chain,
 )
 from selfmotion.core import status as S
+from selfmotion.core.jit import njit
 from selfmotion.geometry import block as gb
 from selfmotion.geometry import pairs as gp
 from selfmotion.robot import chain_kinematics as ck

@@ -7,9 +7,9 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core import status as S
+from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray
 
 if TYPE_CHECKING:

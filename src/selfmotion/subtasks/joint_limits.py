@@ -8,8 +8,8 @@ positive strictly inside the limits, 1/4 at mid-range, zero at a limit
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues

@@ -16,10 +16,10 @@ reference (:func:`manipulability_compiled`), the step's allocation-free row
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core import cholesky
 from selfmotion.core.cholesky import cholesky_factor, cholesky_solve_factored
+from selfmotion.core.jit import njit
 from selfmotion.core.lapack import determinant
 from selfmotion.core.pinv import cholesky_solve
 from selfmotion.core.validation import FloatArray

@@ -34,10 +34,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.geometry import block as gb
 from selfmotion.geometry import pairs as gp

@@ -20,9 +20,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from selfmotion.core import status as S
+from selfmotion.core.jit import njit
 from selfmotion.robot.chain import ChainArrays
 from selfmotion.tasks.pose import NEAR_PI, PoseTask
 from selfmotion.tasks.so3 import QUATERNION_TOLERANCE
