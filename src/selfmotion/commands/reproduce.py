@@ -102,7 +102,9 @@ def run(args: argparse.Namespace) -> int:
     check_settings(settings)  # every input checked before the output folder is made
     with open_run(args, NAME) as run_out:
         # after the folder's rerun policy, so a refused folder prints one line
-        announce_compile("python" if settings.options.loop == "python" else "compiled")
+        announce_compile(
+            "python" if settings.options.loop == "python" else "compiled", prewarm=True
+        )
         out = run_out.folder
         result = reproduce(settings)
         md = write_reproduction(result, out)

@@ -35,7 +35,9 @@ from typing import Literal
 
 import numpy as np
 
+from selfmotion.control import prewarm as background
 from selfmotion.control.build import build_controller
+from selfmotion.control.kernel_pointer import kernel_addresses
 from selfmotion.control.pack import pack_controller
 from selfmotion.control.realtime_step import (
     BUFFER_FIELDS,
@@ -70,7 +72,10 @@ class RealtimeController:
     (``selfmotion.mujoco.run.capped_gains``; docs/realtime.md). ``options``
     (:class:`ControllerOptions`) as for ``run_scenario``: the reference hold
     and feed-forward of (41), and the projection and fuzzy engine of the APF
-    methods.
+    methods. ``prewarm``: on a cold numba cache, compile the method's kernel
+    in a child process on another CPU while this one compiles the step
+    (control.prewarm; also off with ``SELFMOTION_PREWARM=0``); the machine
+    code is the same either way.
     """
 
     def __init__(
@@ -82,6 +87,7 @@ class RealtimeController:
         gain: FloatArray | float | None = None,
         options: ControllerOptions | None = None,
         task: str | PoseTask | None = None,
+        prewarm: bool = True,
     ) -> None:
         if mode not in ("dynamic", "kinematic"):
             raise SelfmotionError(f"unknown mode {mode!r}: use 'dynamic' or 'kinematic'")
@@ -111,17 +117,24 @@ class RealtimeController:
         self._dynamic = mode == "dynamic"
         # fp, the memory, the scratch, the output vector and dt in one buffer
         # (control.step.buffer_layout); the attributes are views of it.
+        self.spec = packed.spec()
+        """The compiled step's specialisation key (control.dispatch): the method's kernel."""
+        # A cold kernel is compiled by a child process on the other core while this
+        # one compiles the step, which calls the kernel through its address
+        # (control.prewarm, control.kernel_pointer); then it is loaded from the cache.
+        if prewarm:
+            background.start([packed.kernel])
+        self._step_fn = realtime_step(self.spec)
+        background.wait_for(packed.kernel)
         ws_size = workspace(packed.n, packed.n_beta, 6 if self._pose else 3).size
         out_size = output_size(packed.n, packed.n_beta)
         self._buf, self._ip_buf = buffer_layout(
-            packed.fp, packed.ip, packed.memory_size, ws_size, out_size, self.dt, self._dynamic
-        )
-        ends = self._ip_buf[-BUFFER_FIELDS:-1]
+            packed.fp, packed.ip, packed.memory_size, ws_size, out_size, self.dt, self._dynamic,
+            kernel_addresses(packed.kernel),
+        )  # fmt: skip
+        ends = self._ip_buf[-BUFFER_FIELDS : -BUFFER_FIELDS + 4]
         self._fp = self._buf[: ends[0]]
         self._ip = packed.ip
-        self.spec = packed.spec()
-        """The compiled step's specialisation key (control.dispatch): the method's kernel."""
-        self._step_fn = realtime_step(self.spec)
         self._mem = self._buf[ends[0] : ends[1]]
         self._ws = self._buf[ends[1] : ends[2]]
         self._out = self._buf[ends[2] : ends[3]]

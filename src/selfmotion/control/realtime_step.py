@@ -3,10 +3,11 @@
 ``RealtimeController`` keeps the packed controller, its memory, the scratch,
 the output vector and dt in one float64 buffer (:func:`buffer_layout`), since
 every array argument costs numba's dispatcher about 50 ns per call from
-Python. :func:`realtime_step` is the step of one method: generic
-:func:`realtime_sense` and :func:`realtime_act` around a direct call of the
-method's kernel. :func:`checked_control_step` is the same step on separate
-arrays, for benchmarks and tests that time the stages.
+Python. :func:`realtime_step` is the step of every method: generic
+:func:`realtime_sense` and :func:`realtime_act` around a call of the method's
+kernel through its code address (control.kernel_pointer).
+:func:`checked_control_step` is the same step on separate arrays, for
+benchmarks and tests that time the stages.
 """
 
 from __future__ import annotations
@@ -15,11 +16,12 @@ import functools
 from typing import Any
 
 import numpy as np
-from numba import literally
+from numba import literally, types
 
 from selfmotion.control import pack as P
 from selfmotion.control import variants as cv
 from selfmotion.control.dispatch import parse_spec, with_kernel
+from selfmotion.control.kernel_pointer import kernel_at
 from selfmotion.control.step import (
     act_stage,
     control_step,
@@ -29,11 +31,13 @@ from selfmotion.control.step import (
     unpack_chain,
 )
 from selfmotion.core import status as S
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.jit import njit
 from selfmotion.tasks.compiled import task_region_size
 
 __all__ = [
     "BUFFER_FIELDS",
+    "STEP_ARGS",
     "WRONG_SHAPE",
     "buffer_layout",
     "checked_control_step",
@@ -114,21 +118,31 @@ def checked_control_step(
 # output vector and dt in one float64 buffer, carved by BUFFER_FIELDS offsets
 # appended to ip: every array argument costs numba's dispatcher about 50 ns
 # per call from Python, a third of the Python-side cost of a step.
-BUFFER_FIELDS = 5  # ip[-5:] = [end of fp, end of mem, end of ws, end of out, 1 = dynamic]
+BUFFER_FIELDS = 7
+"""ip[-7:] = [end of fp, end of mem, end of ws, end of out, 1 = dynamic, the kernel's C
+wrapper address, its numba entry address] (control.kernel_pointer)."""
 
 
 WRONG_SHAPE = -1
 
+STEP_ARGS = (types.float64[::1], types.int64[::1], *(types.float64[::1],) * 4)
+"""The argument types of :func:`realtime_step`'s step: buf, ip, q, qd, x_d, xd_d."""
+
 
 def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, out_size: int,
-                  dt: float, dynamic: bool) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+                  dt: float, dynamic: bool,
+                  kernel: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """(buf, ip_buf) for :func:`realtime_step`: buf = [fp | mem | ws | out | dt], zeros
-    but fp and dt; ip_buf = ip followed by the BUFFER_FIELDS offsets."""
+    but fp and dt; ip_buf = ip followed by the BUFFER_FIELDS fields, ``kernel`` the
+    method kernel's addresses (control.kernel_pointer.kernel_addresses)."""
+    if min(kernel) <= 0:
+        raise SelfmotionError("the real-time step needs the kernel's two code addresses")
     ends = np.cumsum([fp.size, mem_size, ws_size, out_size])
     buf = np.zeros(int(ends[-1]) + 1)
     buf[: fp.size] = fp
     buf[-1] = dt
-    ip_buf = np.concatenate([ip, ends.astype(ip.dtype), np.array([1 if dynamic else 0], ip.dtype)])
+    tail = np.array([1 if dynamic else 0, kernel[0], kernel[1]], ip.dtype)
+    ip_buf = np.concatenate([ip, ends.astype(ip.dtype), tail])
     return buf, ip_buf
 
 
@@ -194,26 +208,35 @@ def realtime_act(gspec: str, code: int, buf: np.ndarray, ip: np.ndarray, qd: np.
     return checked_output(code, out, mem, n, dynamic)
 
 
-@functools.cache
 def realtime_step(spec: str) -> Any:
-    """The real-time step of the method ``spec`` names (control.dispatch):
+    """The real-time step for the method ``spec`` names (control.dispatch):
     ``step(buf, ip, q, qd, x_d, xd_d) -> code``, the same operations as
     :func:`checked_control_step` on the buffer of :func:`buffer_layout`.
 
-    Only a thin function is specialised to the method: it calls the generic
-    :func:`realtime_sense`, the method's kernel (directly, no function pointer)
-    and the generic :func:`realtime_act`, so a new method costs its kernel and
-    this wrapper to compile, and numba caches it under the spec."""
-    s = parse_spec(spec)
-    gspec = with_kernel(s, None, False)
+    The step is generic: it calls :func:`realtime_sense`, the method's kernel
+    through the two addresses at the end of ``ip`` (control.kernel_pointer: one
+    indirect call) and :func:`realtime_act`, so it depends on the spec's flags
+    only; every method with the same flags shares one compiled (and cached)
+    step, and a method costs its own kernel to compile, once. Compiled (or
+    loaded) for :data:`STEP_ARGS` on the first call with these flags."""
+    return _generic_step(with_kernel(parse_spec(spec), None, False))
 
+
+@functools.cache
+def _generic_step(gspec: str) -> Any:
     @njit(cache=True, error_model="numpy")
     def step(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
         code = realtime_sense(gspec, buf, ip, q, qd, x_d, xd_d)
         if code != S.OK:
             return code
         fp, mem, ws, out, dt, _dynamic = buffer_views(buf, ip)
-        code = resolver_call(spec, 0, fp, ip, mem, ws, out, q, qd, dt)
+        b = ip.size - BUFFER_FIELDS
+        kernel = kernel_at(ip[b + 5], ip[b + 6])
+        code = resolver_call(gspec, kernel, fp, ip, mem, ws, out, q, qd, dt)
         return realtime_act(gspec, code, buf, ip, qd)
 
+    # compiled (or loaded) once for its one signature and closed to others, so an
+    # array of another dtype raises at the call instead of compiling in a control loop
+    step.compile(STEP_ARGS)
+    step.disable_compile()
     return step

@@ -20,7 +20,7 @@ import glob
 import os
 from typing import Any
 
-import llvmlite.binding as llvm  # type: ignore[import-untyped]
+import llvmlite.binding as llvm
 import numpy as np
 from numba import types
 from numba.core.extending import get_cython_function_address

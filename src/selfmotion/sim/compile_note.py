@@ -10,17 +10,18 @@ starts.
 A cold cache is detected cheaply and without compiling: numba keeps one index
 file per cached kernel, and the index is valid only if it was written for the
 kernel's current source file (numba compares a stamp of the file stored in the
-index); :func:`is_cached` reads that index through numba's own cache object. Any
+index); :func:`is_cached` (control.prewarm) reads that index through numba's own cache object. Any
 failure to tell (a numba version without these internals) counts as "cached",
 so the note can be missing but never printed on a warm run.
 """
 
 from __future__ import annotations
 
-import hashlib
 import sys
 from collections.abc import Sequence
 from typing import Any, Literal, TextIO
+
+from selfmotion.control.prewarm import is_cached
 
 __all__ = [
     "ETA",
@@ -50,30 +51,6 @@ flags kept their code out of runs without them (docs/simulation.md, "What a cold
 compile costs");
 each further method adds its own kernel (a few to 25 s). The Python loop's
 kernels: under a minute."""
-
-
-def is_cached(dispatcher: Any) -> bool:
-    """Whether numba holds valid cached machine code of ``dispatcher`` (an ``njit(cache=True)``
-    function, a closure included) on disk or in memory; True when that cannot be told.
-
-    A closure made per spec (sim.compiled_loop.specialised_loop) shares one index
-    file with its siblings; its entries are those whose key holds the hash of
-    the values it captures, as numba's cache computes it.
-    """
-    try:
-        if dispatcher.overloads:
-            return True  # compiled or loaded in this process already
-        index = dispatcher._cache._cache_file._load_index()
-        closure = dispatcher.py_func.__closure__
-        if closure is None:
-            return bool(index)
-        from numba.core.serialize import dumps
-
-        cvars = tuple(c.cell_contents for c in closure)
-        want = hashlib.sha256(dumps(cvars)).hexdigest()
-        return any(key[2][1] == want for key in index)
-    except Exception:  # numba internals differ: never claim a cold cache
-        return True
 
 
 def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
@@ -139,11 +116,19 @@ def announce_compile(
     path: Path_ = "compiled",
     stream: TextIO | None = None,
     methods: Sequence[str] = PAPER_METHODS,
+    prewarm: bool = False,
 ) -> bool:
     """Print the note on ``stream`` (stderr) if a run of ``methods`` will compile first;
-    return whether it printed."""
-    if not cold(path, methods):
+    return whether it printed. With ``prewarm`` (a run of this process on the compiled
+    loop), the methods' cold kernels are compiled meanwhile by a child process on the
+    second core (control.prewarm)."""
+    kernels = _kernels(path, methods)
+    if all(is_cached(k) for k in kernels):
         return False
     out = sys.stderr if stream is None else stream
     print(NOTE.format(eta=ETA[path]), file=out, flush=True)
+    if prewarm and path == "compiled":
+        from selfmotion.control import prewarm as background
+
+        background.start(kernels[1:])
     return True

@@ -141,6 +141,7 @@ def simulate_compiled(
     On return the plant holds the final state, and the controller's and the
     resolver's ``memory`` the state the Python loop would leave.
     """
+    from selfmotion.control.prewarm import wait_for
     from selfmotion.control.step import output_size
     from selfmotion.core.interrupts import deferred_sigint
     from selfmotion.sim.compiled_loop import M_CONTACT, loop_for
@@ -166,6 +167,7 @@ def simulate_compiled(
     bounds, flags = monitor_vectors(mon, n, bounds)
     run_loop = loop_for(pc.distance, bool(flags[M_CONTACT]), pc.manipulability,
                         pc.prismatic or setup.plant.prismatic)  # fmt: skip
+    wait_for(pc.kernel)  # a child compiling it on the other core (control.prewarm) finishes first
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
     pp = setup.plant

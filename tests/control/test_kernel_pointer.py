@@ -1,0 +1,49 @@
+"""control.kernel_pointer: a kernel called through its two addresses is the kernel itself."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from selfmotion.control.kernel_pointer import kernel_addresses, kernel_at
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
+from tests.prewarm_kernel import scaled_kernel
+
+
+@njit(cache=True, error_model="numpy")
+def _through(c_addr, jit_addr, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):  # type: ignore[no-untyped-def]
+    kernel = kernel_at(c_addr, jit_addr)
+    return kernel(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)
+
+
+def _args(seed: int) -> tuple[np.ndarray | float, ...]:
+    rng = np.random.default_rng(seed)
+    n = 7
+    v = lambda *s: np.ascontiguousarray(rng.normal(size=s))  # noqa: E731
+    return (v(4), v(3), v(20), v(n), v(n), v(3, n), v(3, n), v(2), v(2, n), v(3), 1e-3,
+            np.zeros(n), np.zeros(n), np.zeros(n))  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_call_through_the_addresses_matches_the_direct_call_bit_for_bit(seed: int) -> None:
+    direct = _args(seed)
+    through = _args(seed)
+    code = scaled_kernel(*direct)
+    assert _through(*kernel_addresses(scaled_kernel), *through) == code
+    for a, b in zip(direct, through, strict=True):
+        np.testing.assert_array_equal(a, b)  # every output and the memory, exactly
+    assert np.any(direct[11] != 0.0)  # the kernel wrote qd_ref: the comparison is not 0 == 0
+
+
+def test_the_status_comes_back_through_the_pointer() -> None:
+    args = _args(3)
+    p = args[0]
+    assert isinstance(p, np.ndarray)
+    p[0] = -1.0  # scaled_kernel's refused input
+    assert _through(*kernel_addresses(scaled_kernel), *args) == 3
+
+
+def test_a_python_function_is_refused_with_a_clear_error() -> None:
+    with pytest.raises(SelfmotionError, match="not a numba njit function"):
+        kernel_addresses(lambda *a: 0)
