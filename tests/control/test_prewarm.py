@@ -1,4 +1,4 @@
-"""control.prewarm: a child process compiles a kernel into the disk cache this process then loads."""
+"""control.prewarm: a child process compiles a kernel into the disk cache this one loads."""
 
 from __future__ import annotations
 

@@ -19,6 +19,7 @@ from selfmotion.fuzzy import (
     triangular_family,
 )
 from selfmotion.fuzzy.membership import check_z
+from tests.fuzzy.polyline import polyline_centroid
 
 GRID = 401
 
@@ -59,7 +60,8 @@ def reference_weight(z: np.ndarray, family, e_i: float, total: float) -> float:
 
 
 def test_exact_centroid_against_scikit_fuzzy_on_a_fine_grid(rng: np.random.Generator) -> None:
-    """The default exact centroid (32) equals skfuzzy's centroid in the fine-grid limit."""
+    """The default exact centroid (32) equals skfuzzy's centroid in the fine-grid limit
+    (skfuzzy's polyline centroid, vectorised: tests/fuzzy/polyline.py)."""
     fine = 200_001
     for _ in range(10):
         z = Z_LOWER + (Z_UPPER - Z_LOWER) * rng.uniform(size=6)
@@ -74,7 +76,7 @@ def test_exact_centroid_against_scikit_fuzzy_on_a_fine_grid(rng: np.random.Gener
                 a = _skfuzzy_membership(sets.error[r.error], e[i])
                 b = _skfuzzy_membership(sets.total[r.total], total)
                 agg = np.fmax(agg, min(a, b) * sets.weight[r.weight](grid))
-            assert exact[i] == pytest.approx(skfuzzy.defuzz(grid, agg, "centroid"), rel=1e-8)
+            assert exact[i] == pytest.approx(polyline_centroid(grid, agg), rel=1e-8)
 
 
 def test_exact_and_grid_centroids_converge(rng: np.random.Generator) -> None:
@@ -188,3 +190,4 @@ def test_input_scale_reads_errors_in_other_units() -> None:
 def test_bad_z_is_rejected(z: list[float], message: str) -> None:
     with pytest.raises(SelfmotionError, match=message):
         check_z(np.asarray(z))
+

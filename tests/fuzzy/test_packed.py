@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import skfuzzy
 
 from selfmotion.fuzzy import (
     PAPER_Z,
@@ -19,6 +18,7 @@ from selfmotion.fuzzy import compiled as fz
 from selfmotion.fuzzy.centroid import exact_centroid_into
 from tests import reference_kernels
 from tests.alloc import allocations_per_call
+from tests.fuzzy.polyline import polyline_centroid
 
 TOL = 1e-14
 FAMILIES = {"triangular": triangular_family, "gaussian": gaussian_family}
@@ -103,7 +103,8 @@ def test_no_rule_is_reported() -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("family", list(FAMILIES))
 def test_packed_exact_centroid_against_scikit_fuzzy(family: str, rng: np.random.Generator) -> None:
-    """The packed kernel's exact centroid (32) equals skfuzzy's defuzz on a fine grid."""
+    """The packed kernel's exact centroid (32) equals skfuzzy's defuzz on a fine grid
+    (skfuzzy's polyline centroid, vectorised: tests/fuzzy/polyline.py)."""
     fine = 200_001
     out = np.empty(7)
     for _ in range(4):
@@ -119,7 +120,7 @@ def test_packed_exact_centroid_against_scikit_fuzzy(family: str, rng: np.random.
                 a = float(sets.error[r.error](e[i]))
                 b = float(sets.total[r.total](e.sum()))
                 agg = np.fmax(agg, min(a, b) * sets.weight[r.weight](grid))
-            assert out[i] == pytest.approx(skfuzzy.defuzz(grid, agg, "centroid"), rel=1e-8)
+            assert out[i] == pytest.approx(polyline_centroid(grid, agg), rel=1e-8)
 
 
 def test_packed_mamdani_allocates_nothing(rng: np.random.Generator) -> None:
@@ -129,3 +130,4 @@ def test_packed_mamdani_allocates_nothing(rng: np.random.Generator) -> None:
         for grid in (0, 401):
             packed = FuzzyWeights(PAPER_Z, family, grid_points=grid).engine.packed
             assert allocations_per_call(fz.mamdani_into, e, e.sum(), packed, e.copy(), ws) == 0
+
