@@ -122,13 +122,12 @@ def announce_compile(
     return whether it printed. With ``prewarm`` (a run of this process on the compiled
     loop), the methods' cold kernels are compiled meanwhile by a child process on the
     second core (control.prewarm)."""
-    kernels = _kernels(path, methods)
-    if all(is_cached(k) for k in kernels):
+    if not cold(path, methods):
         return False
     out = sys.stderr if stream is None else stream
     print(NOTE.format(eta=ETA[path]), file=out, flush=True)
-    if prewarm and path == "compiled":
+    if prewarm and path == "compiled":  # packs again, but only before a cold compile
         from selfmotion.control import prewarm as background
 
-        background.start(kernels[1:])
+        background.start(_kernels(path, methods)[1:])
     return True
