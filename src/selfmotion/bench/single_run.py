@@ -97,6 +97,8 @@ def run_single(
     if loop not in LOOPS:
         raise SelfmotionError(f"unknown loop {loop!r}: use auto, python or compiled")
     ctrl, plant, monitor = _setup(scenario, controller, mode)
+    if arm is not None and hasattr(ctrl.resolver, "use_limits"):
+        ctrl.resolver.use_limits(arm)  # a torque-keeping method keeps the limits it is scored on
     on_compiled = loop == "compiled" or (
         loop == "auto" and no_compiled_form(scenario, controller, mode) is None
     )

@@ -20,6 +20,8 @@ class TimedResolver:
     def __init__(self, inner: Resolver) -> None:
         self.inner = inner
         self.name = inner.name
+        # A torque-keeping resolver still gets its TorqueMap (methods/base.py).
+        self.needs_torque_map = bool(getattr(inner, "needs_torque_map", False))
         self.samples_ns: list[int] = []
 
     def reset(self) -> None:

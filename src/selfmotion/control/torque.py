@@ -16,15 +16,21 @@ xd_t (m,), m = 3 or 6 (fewer with a mask); the orientation rows of e are
 log3(R_d R^T) (rad) and of J the angular rows of the LOCAL_WORLD_ALIGNED
 frame Jacobian, so J_t^T e_t adds J_w^T e_o (N m) to (41) with the same unit
 gain as the position rows. The subtasks still see the position kinematics.
+
+A resolver with ``needs_torque_map = True`` (methods/torque_qp.py) gets, in
+dynamic mode (``step``), this step's law as an affine map of its qd_ref in
+``ResolverInput.torque`` (control/torque_map.py); for every other resolver,
+and in kinematic mode, nothing is computed and the input is as before.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from selfmotion.control import stages
+from selfmotion.control.torque_map import torque_map
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.methods.base import Resolution, Resolver, ResolverInput, StepStatus
@@ -155,13 +161,21 @@ class TaskSpaceController:
         self.name = name or resolver.name
         self.gain = gains.vector(model.n)
         self.memory = np.zeros(model.n + 1)
+        self._with_torque = False  # this step hands the resolver a TorqueMap
 
     def reset(self) -> None:
         self.resolver.reset()
         self.memory[:] = 0.0
 
     def reference(
-        self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
+        self,
+        t: float,
+        q: FloatArray,
+        qd: FloatArray,
+        x_d: FloatArray,
+        xd_d: FloatArray,
+        dt: float,
+        with_torque: bool = False,
     ) -> Reference:
         """The velocity-level part: resolver output, the held command and qdd_ref.
 
@@ -171,7 +185,10 @@ class TaskSpaceController:
         extrapolated to the middle of the hold interval, which removes the
         half-period delay of a zero-order hold (the loop then converges as dt^2
         instead of dt); with "zoh" qd_cmd = qd_ref (control.stages.hold_stage).
+        ``with_torque`` (dynamic mode): hand a resolver that asks for it
+        (``needs_torque_map``) the TorqueMap of this step (module docstring).
         """
+        self._with_torque = with_torque and bool(getattr(self.resolver, "needs_torque_map", False))
         kin = self.model.kinematics(q)
         e_pos = e_rot = None
         if self.task.is_position:  # the paper's task: the original code, bit for bit
@@ -180,7 +197,7 @@ class TaskSpaceController:
             inp = ResolverInput(
                 t=t, q=q, qd=qd, kin=kin, x_d=x_d, xd_d=xd_d, e=e, subtasks=sub, dt=dt
             )
-            res = self.resolver.resolve(inp)
+            res = self.resolver.resolve(self._torque_input(inp))
         else:
             inp, res, e_pos, e_rot = self._task_resolve(t, q, qd, kin, x_d, xd_d, dt)
             kin = inp.kin
@@ -224,13 +241,25 @@ class TaskSpaceController:
             n = q.size
             res = Resolution(np.zeros(n), np.ones(n), np.zeros(n), terms.status, terms.message)
             return inp, res, terms.position_error, e_rot
-        return inp, self.resolver.resolve(inp), terms.position_error, e_rot
+        return inp, self.resolver.resolve(self._torque_input(inp)), terms.position_error, e_rot
+
+    def _torque_input(self, inp: ResolverInput) -> ResolverInput:
+        """``inp`` with this step's TorqueMap when the resolver asks for it in dynamic mode."""
+        if not self._with_torque:
+            return inp
+        g = self.gains
+        tmap = torque_map(
+            self.model, np.ascontiguousarray(inp.q, dtype=float),
+            np.ascontiguousarray(inp.qd, dtype=float), inp.kin.jacobian, inp.e, self.gain,
+            self.memory, inp.dt, g.reference_hold == "midpoint", g.feedforward_acceleration,
+        )  # fmt: skip
+        return replace(inp, torque=tmap)
 
     def step(
         self, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray, dt: float
     ) -> ControlOutput:
         """tau of (41) at the measured state (q, qd)."""
-        ref = self.reference(t, q, qd, x_d, xd_d, dt)
+        ref = self.reference(t, q, qd, x_d, xd_d, dt, with_torque=True)
         n = q.size
         if ref.res.status is not StepStatus.OK:
             return ref.output(np.zeros(n), self.gain)

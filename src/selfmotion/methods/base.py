@@ -3,6 +3,12 @@
 A resolver turns the state and the task into a joint-velocity reference
 qd_ref (rad/s). The task-space torque law (control/torque.py) and the
 kinematic plant both consume qd_ref, so every method runs in both modes.
+
+A resolver that keeps torque limits (methods/torque_qp.py) declares
+``needs_torque_map = True``; in dynamic mode the torque controller then hands
+it, in ``ResolverInput.torque``, the torque law (41) of this step as an affine
+map of the step's qd_ref (:class:`TorqueMap`, control/torque_map.py). Every
+other resolver gets ``torque = None`` and the controller computes nothing more.
 """
 
 from __future__ import annotations
@@ -20,10 +26,28 @@ __all__ = [
     "Resolver",
     "ResolverInput",
     "StepStatus",
+    "TorqueMap",
 ]
 
 # One code set for steps, stops and runs (selfmotion.core.status); the old name stays.
 StepStatus = Status
+
+
+@dataclass(frozen=True)
+class TorqueMap:
+    """The torque law (41) of one control step as a function of its qd_ref.
+
+    tau = a @ qd_ref + b (N m), a (n, n) in N m s/rad, b (n,) in N m, exact for
+    the measured state, the task error and the controller's previous reference
+    (control/torque_map.py; tests/control/test_torque_map.py checks it against
+    TaskSpaceController.step to 1e-9). The command the hold sends over the
+    period is qd_cmd = hold_gain qd_ref + hold_offset (rad/s; offset None: 0).
+    """
+
+    a: FloatArray
+    b: FloatArray
+    hold_gain: float = 1.0
+    hold_offset: FloatArray | None = None
 
 
 @dataclass(frozen=True)
@@ -32,7 +56,9 @@ class ResolverInput:
 
     q, qd: measured joint position (rad) and velocity (rad/s); kin: forward
     kinematics at q; x_d, xd_d: desired position (m) and velocity (m/s); e =
-    x_d - x (34); subtasks: the subtask functions at q; dt: control period (s).
+    x_d - x (34); subtasks: the subtask functions at q; dt: control period (s);
+    torque: the step's :class:`TorqueMap` for a resolver that asks for it
+    (``needs_torque_map``) in dynamic mode, else None.
     """
 
     t: float
@@ -44,6 +70,7 @@ class ResolverInput:
     e: FloatArray
     subtasks: SubtaskValues
     dt: float
+    torque: TorqueMap | None = None
 
 
 @dataclass(frozen=True)

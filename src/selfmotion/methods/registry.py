@@ -13,6 +13,7 @@ dls                       damped least squares, variable damping
 task_priority             Chiaverini 1997, APF subtasks as secondary task
 qp                        QP differential IK (pink/mink formulation)
 safe_qp                   the QP with the safe box (margin, braking, rate)
+torque_qp                 safe_qp + the torque law's effort (current) rows
 sns                       Saturation in the Null Space, task scaling
 safe_wln                  WLN inside the safety layer
 safe_proposed             proposed (eq45) inside the safety layer
@@ -53,9 +54,10 @@ from selfmotion.methods.safe_qp import SafeQpResolver, SafeQpSettings
 from selfmotion.methods.safety_layer import SafeResolver
 from selfmotion.methods.sns import SnsResolver, SnsSettings
 from selfmotion.methods.task_priority import TaskPriorityResolver, TaskPrioritySettings
+from selfmotion.methods.torque_qp import TorqueQpResolver, TorqueQpSettings
 from selfmotion.methods.wln import WlnResolver, WlnSettings
 from selfmotion.methods.wln_nullspace import WlnNullspaceResolver, WlnNullspaceSettings
-from selfmotion.robot.limits import velocity_limits
+from selfmotion.robot.limits import arm_limits, velocity_limits
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.subtasks.apf import Projection
 
@@ -224,6 +226,11 @@ def _register_builtins() -> None:
         "QP with margin, braking-distance, one-step, velocity and rate bounds",
     )
     register(
+        "torque_qp",
+        _torque_qp,
+        "safe_qp + the torque law's effort/current limits as rows (dynamic mode)",
+    )
+    register(
         "sns",
         lambda s: SnsResolver(s.robot.lower, s.robot.upper, _vmax(s), SnsSettings(alpha=_alpha(s))),
         "Saturation in the Null Space with task scaling (Flacco et al.)",
@@ -242,6 +249,11 @@ def _register_builtins() -> None:
     register("lookahead", _lookahead, "receding-horizon IPOPT plan on x_d(t), safe-box tracking")
     register("pink", _pink, "pink's solve_ik: frame + posture task, limits, daqp (peers extra)")
     register("mink", _mink, "mink's solve_ik on the arm's MJCF, same tasks (peers extra)")
+
+
+def _torque_qp(s: Scenario) -> Resolver:
+    settings = TorqueQpSettings(qp=SafeQpSettings(alpha=_alpha(s)))
+    return TorqueQpResolver(s.robot.lower, s.robot.upper, _vmax(s), arm_limits(s.robot), settings)
 
 
 def _fuzzy_limits(s: Scenario) -> Resolver:

@@ -1,0 +1,279 @@
+"""safe_qp with the arm's torque limits as constraints: a method that keeps
+position, velocity and torque limits in the dynamic loop.
+
+Decision variable x = qd_ref (rad/s), the QP of methods/safe_qp.py
+
+    minimise   1/2 |J x - v|^2 + mu/2 |x|^2,      v = xd_d + alpha e
+    subject to lb(q) <= x <= ub(q)                 (the safe joint box, joint_bounds.py)
+               -c <= R (A x + b) <= c              (the torque rows)
+
+where tau = A x + b is the torque law (41) of this step as an affine map of
+its qd_ref (control/torque_map.py: M qdd_ref + Vm qd_cmd + G + F + K (qd_cmd -
+qd) + J^T e with the backward-difference qdd_ref and the reference hold of
+docs/discrete_time.md, given the measured state and the previous reference).
+R and c are the arm's limits (robot/limits.py ``ArmLimits``): the identity
+rows with c = effort_i for every joint with a finite effort limit (the
+Panda's URDF), and on an arm with motor-current data (the WAM) the rows of
+``current_map`` with c = the current limit, |I| = |current_map tau| <= I_max
+at every step (which keeps the fault rule's lagged current below it too,
+robot/current_box.py). Each row is divided by its c (rows dimensionless) and
+c is ``effort_fraction`` (0.99) of the limit: the logged torque is exactly
+A x + b, so the fraction only has to absorb the solver's tolerance and the
+final clip into the box (docs/torque_qp.md). The box is also narrowed so that
+the command the hold sends, qd_cmd = (1 + c) x - c qd_ref,k-1 with the
+midpoint hold, stays within ``velocity_fraction`` (0.99) of the velocity
+limit: the box bounds x, and the midpoint hold's extrapolation can carry the
+command (and the arm) past it otherwise (safe_qp's panda-0030: 1.002).
+
+Stages, so that every step has a command (``last_stage``, ``stage_counts``;
+the Resolution's message names the stage when it is not the first):
+
+1. ``exact``: the box with the rate window, the torque rows (and the
+   obstacle damper rows as given, if ``use_clearance``);
+2. ``clipped`` (only with damper rows): their h clipped at 0, as in safe_qp;
+3. ``free_rate``: the position box without the rate window (the rate limit is
+   a smoothness choice, the torque limit a hard one: when the two conflict,
+   for instance a lagging arm whose K r term needs a faster change of the
+   command than the rate allows, the rate gives way);
+4. ``slack``: the position box, every general row softened by a slack s >= 0
+   at the cost (rho/2) |s|^2, rho = SLACK_WEIGHT (1e6, obstacle_constraint.py)
+   times the largest diagonal entry of the Hessian; a torque row's slack is a
+   share of its limit, so an excess of 1 % of the limit costs as much as a
+   task-velocity error of about 10 m/s: the torque limit is exceeded as
+   little as the box allows;
+5. ``failed``: the box itself is empty or the solver failed (SOLVER_FAILED).
+
+A state or map with a NaN or an infinity gives the status NON_FINITE.
+Without a TorqueMap (kinematic mode: there is no torque; or a caller that
+does not supply one) the step is safe_qp's, bit for bit (``SafeQpResolver``).
+No compiled form yet (docs/torque_qp.md): the compiled loop and the
+real-time step answer "no compiled form" and the benchmark runs it on the
+Python loop.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.validation import FloatArray
+from selfmotion.methods.base import Resolution, ResolverInput, StepStatus, TorqueMap
+from selfmotion.methods.common import alpha_vector, check_limits, no_reference, task_velocity
+from selfmotion.methods.obstacle_constraint import SLACK_WEIGHT, ClearanceRows, damper_rows
+from selfmotion.methods.safe_qp import SafeQpResolver, SafeQpSettings
+from selfmotion.methods.safety_layer import qp_solver
+from selfmotion.robot.limits import ArmLimits
+
+__all__ = ["STAGES", "TorqueQpResolver", "TorqueQpSettings", "torque_rows"]
+
+STAGES = ("exact", "clipped", "free_rate", "slack", "failed")
+
+# The share of each torque (current) limit the rows allow: the logged torque is
+# A x + b itself, so this only absorbs the QP's tolerance and the clip into the box.
+DEFAULT_EFFORT_FRACTION = 0.99
+# The share of the velocity limit the held command may reach: the arm's speed
+# follows the command with a small lag and overshoot (docs/torque_qp.md).
+DEFAULT_VELOCITY_FRACTION = 0.99
+
+
+@dataclass(frozen=True)
+class TorqueQpSettings:
+    """qp: safe_qp's settings (alpha, box, damping mu, solver, damper); effort_fraction:
+    the share of each limit the torque rows allow; velocity_fraction: the share of
+    each velocity limit the held command qd_cmd may reach; both in (0, 1]."""
+
+    qp: SafeQpSettings = field(default_factory=SafeQpSettings)
+    effort_fraction: float = DEFAULT_EFFORT_FRACTION
+    velocity_fraction: float = DEFAULT_VELOCITY_FRACTION
+
+    def __post_init__(self) -> None:
+        for name in ("effort_fraction", "velocity_fraction"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and 0.0 < v <= 1.0):
+                raise SelfmotionError(f"{name} must be in (0, 1], got {v!r}")
+        if self.qp.solver == "goldfarb_idnani":
+            raise SelfmotionError("torque_qp has no compiled form yet: use a qpsolvers solver")
+
+
+def torque_rows(limits: ArmLimits, fraction: float) -> FloatArray:
+    """R / c (rows, n): |(R / c) tau| <= 1 keeps ``limits`` (module docstring), 1/(N m)."""
+    n = limits.n
+    effort = np.asarray(limits.effort, dtype=float)
+    finite = np.isfinite(effort)
+    rows = [np.eye(n)[finite] / (fraction * effort[finite])[:, None]]
+    if limits.current_map is not None and limits.current is not None:
+        cmap = np.asarray(limits.current_map, dtype=float)
+        cur = np.asarray(limits.current, dtype=float)
+        rows.append(cmap / (fraction * cur)[:, None])
+    out: FloatArray = np.vstack(rows)
+    return out
+
+
+class TorqueQpResolver:
+    """safe_qp plus the torque rows of this step (module docstring)."""
+
+    needs_torque_map = True  # the torque controller supplies ResolverInput.torque
+
+    def __init__(
+        self,
+        lower: FloatArray,
+        upper: FloatArray,
+        velocity_limit: FloatArray | None,
+        limits: ArmLimits,
+        settings: TorqueQpSettings | None = None,
+        name: str = "torque_qp",
+    ) -> None:
+        self.settings = settings or TorqueQpSettings()
+        self.lower, self.upper = check_limits(lower, upper)
+        self.name = name
+        # Kinematic mode (no TorqueMap) is safe_qp's step itself.
+        self.safe = SafeQpResolver(lower, upper, velocity_limit, self.settings.qp, name=name)
+        self.bounds = self.safe.bounds
+        self._alpha = alpha_vector(self.settings.qp.alpha)
+        self._solve = qp_solver(self.settings.qp.solver)
+        self.use_limits(limits)
+        self._prev: FloatArray | None = None
+        self.memory = np.zeros(0)
+        self.clearance: ClearanceRows | None = None
+        self.last_stage = ""
+        self.stage_counts: Counter[str] = Counter()
+
+    def use_limits(self, limits: ArmLimits) -> None:
+        """Keep these limits (e.g. a run's ``--effort-limit`` override)."""
+        if limits.n != self.lower.size:
+            raise SelfmotionError(f"the limits have {limits.n} joints, not {self.lower.size}")
+        self.limits = limits
+        self.rows = torque_rows(limits, self.settings.effort_fraction)
+
+    def use_clearance(self, rows: ClearanceRows | None) -> None:
+        """Constrain the obstacle distances in these subtask rows (safe_qp's damper)."""
+        self.clearance = rows
+        self.safe.use_clearance(rows)
+
+    def reset(self) -> None:
+        self._prev = None
+        self.safe.reset()
+        self.last_stage = ""
+        self.stage_counts.clear()
+
+    def resolve(self, inp: ResolverInput) -> Resolution:
+        if inp.torque is None:
+            return self.safe.resolve(inp)
+        bad = _non_finite(inp, inp.torque)
+        if bad:
+            return no_reference(inp, f"non-finite {bad}", status=StepStatus.NON_FINITE)
+        s = self.settings.qp
+        n = inp.q.size
+        jac = inp.kin.jacobian
+        hess = jac.T @ jac + s.damping * np.eye(n)
+        lin = -jac.T @ task_velocity(inp, self._alpha)
+        ra = self.rows @ inp.torque.a
+        rb = self.rows @ inp.torque.b
+        g = np.vstack([ra, -ra])
+        h = np.concatenate([1.0 - rb, 1.0 + rb])
+        if self.clearance is not None:
+            gd, hd, _ = damper_rows(self.clearance, inp.subtasks, s.damper)
+        else:
+            gd, hd = np.zeros((0, n)), np.zeros(0)
+        previous = inp.qd if self._prev is None else self._prev
+        box = self._command_box(self.bounds.box(inp.q, inp.dt, previous), inp.torque)
+        pos = self._command_box(self.bounds.position_box(inp.q, inp.dt), inp.torque)
+        sol, stage, (lb, ub) = self._stages(hess, lin, g, h, gd, hd, box, pos)
+        self.last_stage = stage
+        self.stage_counts[stage] += 1
+        if sol is None:
+            msg = f"the QP solver {s.solver!r} found no solution"
+            return no_reference(inp, msg, status=StepStatus.SOLVER_FAILED)
+        qd: FloatArray = np.clip(sol, lb, ub)
+        self._prev = qd
+        msg = "" if stage == "exact" else f"torque_qp stage {stage}"
+        return Resolution(qd_ref=qd, w=np.ones(n), e_n=np.zeros(n), message=msg)
+
+    def _command_box(
+        self, box: tuple[FloatArray, FloatArray], tmap: TorqueMap
+    ) -> tuple[FloatArray, FloatArray]:
+        """``box`` narrowed so that the held command |qd_cmd| = |hold_gain x + hold_offset|
+        stays within velocity_fraction of the velocity limit; where the two do not
+        meet, ``box`` is kept (its position bound wins, as in joint_bounds)."""
+        vmax = self.settings.velocity_fraction * self.bounds.velocity_limit
+        off = np.zeros_like(vmax) if tmap.hold_offset is None else tmap.hold_offset
+        lo = np.maximum(box[0], (-vmax - off) / tmap.hold_gain)
+        hi = np.minimum(box[1], (vmax - off) / tmap.hold_gain)
+        keep = lo > hi
+        return np.where(keep, box[0], lo), np.where(keep, box[1], hi)
+
+    def _stages(
+        self,
+        hess: FloatArray,
+        lin: FloatArray,
+        g: FloatArray,
+        h: FloatArray,
+        gd: FloatArray,
+        hd: FloatArray,
+        box: tuple[FloatArray, FloatArray],
+        pos: tuple[FloatArray, FloatArray],
+    ) -> tuple[FloatArray | None, str, tuple[FloatArray, FloatArray]]:
+        """The module docstring's stages in order: (solution or None, stage, its box)."""
+        solver = self.settings.qp.solver
+        hd0 = np.maximum(hd, 0.0)
+        tries = [("exact", hd, box)]
+        if hd.size:
+            tries.append(("clipped", hd0, box))
+        tries.append(("free_rate", hd0, pos))
+        big_g = np.vstack([g, gd])
+        for stage, rhs, (lb, ub) in tries:
+            sol = _finite(
+                self._solve(hess, lin, G=big_g, h=np.concatenate([h, rhs]), lb=lb, ub=ub,
+                            solver=solver)
+            )  # fmt: skip
+            if sol is not None:
+                return sol, stage, (lb, ub)
+        sol = _slack(self._solve, hess, lin, big_g, np.concatenate([h, hd0]), pos, solver)
+        return sol, "slack" if sol is not None else "failed", pos
+
+
+def _slack(
+    solve: object,
+    hess: FloatArray,
+    lin: FloatArray,
+    g: FloatArray,
+    h: FloatArray,
+    box: tuple[FloatArray, FloatArray],
+    solver: str,
+) -> FloatArray | None:
+    """min 1/2 x^T H x + c^T x + (rho/2)|s|^2 s.t. the box, G x - s <= h, s >= 0."""
+    n, k = hess.shape[0], g.shape[0]
+    rho = SLACK_WEIGHT * float(np.max(np.diag(hess)))
+    big_h = np.zeros((n + k, n + k))
+    big_h[:n, :n] = hess
+    big_h[n:, n:] = rho * np.eye(k)
+    lb, ub = box
+    sol = _finite(
+        solve(  # type: ignore[operator]
+            big_h, np.concatenate([lin, np.zeros(k)]), G=np.hstack([g, -np.eye(k)]), h=h,
+            lb=np.concatenate([lb, np.zeros(k)]), ub=np.concatenate([ub, np.full(k, np.inf)]),
+            solver=solver,
+        )
+    )  # fmt: skip
+    return None if sol is None else sol[:n]
+
+
+def _finite(x: FloatArray | None) -> FloatArray | None:
+    if x is None:
+        return None
+    x = np.asarray(x, dtype=float)
+    return x if bool(np.all(np.isfinite(x))) else None
+
+
+def _non_finite(inp: ResolverInput, tmap: TorqueMap) -> str:
+    """The name of the first input that holds a NaN or an infinity ("" if none)."""
+    for name, value in (
+        ("q", inp.q), ("qd", inp.qd), ("Jacobian", inp.kin.jacobian), ("task error", inp.e),
+        ("desired velocity", inp.xd_d), ("torque map A", tmap.a), ("torque map b", tmap.b),
+    ):  # fmt: skip
+        if not np.all(np.isfinite(value)):
+            return name
+    return ""
