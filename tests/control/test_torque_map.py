@@ -18,6 +18,7 @@ from selfmotion.bench.robots import load_robot
 from selfmotion.control.torque import TaskSpaceController, TorqueGains
 from selfmotion.methods.base import Resolution, ResolverInput, TorqueMap
 from selfmotion.robot.model import RobotModel
+from selfmotion.subtasks.base import Subtask
 from selfmotion.subtasks.joint_limits import JointLimitSubtask
 from selfmotion.subtasks.manipulability import ManipulabilitySubtask
 
@@ -58,7 +59,7 @@ def test_the_map_gives_the_torque_the_controller_sends(
     n = robot.n
     probe = _Probe(rng, n)
     gains = TorqueGains(k=40.0, feedforward_acceleration=feedforward, reference_hold=hold)
-    subtasks = [JointLimitSubtask(robot.lower, robot.upper), ManipulabilitySubtask()]
+    subtasks: list[Subtask] = [JointLimitSubtask(robot.lower, robot.upper), ManipulabilitySubtask()]
     ctrl = TaskSpaceController(robot, probe, subtasks, gains)
     dt = 1e-3
     worst = 0.0
@@ -82,7 +83,7 @@ def test_the_map_is_the_first_step_without_a_previous_reference(robot: RobotMode
     """At the first step (no previous reference) A = Vm + K: no M / dt term."""
     rng = np.random.default_rng(3)
     probe = _Probe(rng, robot.n)
-    subtasks = [JointLimitSubtask(robot.lower, robot.upper), ManipulabilitySubtask()]
+    subtasks: list[Subtask] = [JointLimitSubtask(robot.lower, robot.upper), ManipulabilitySubtask()]
     ctrl = TaskSpaceController(robot, probe, subtasks, TorqueGains(k=40.0))
     q = 0.5 * (robot.lower + robot.upper)
     qd = rng.uniform(-1.0, 1.0, robot.n)
@@ -96,7 +97,7 @@ def test_the_map_is_the_first_step_without_a_previous_reference(robot: RobotMode
 def test_no_map_for_a_resolver_that_does_not_ask_or_in_kinematic_mode(robot: RobotModel) -> None:
     rng = np.random.default_rng(5)
     probe = _Probe(rng, robot.n)
-    subtasks = [JointLimitSubtask(robot.lower, robot.upper)]
+    subtasks: list[Subtask] = [JointLimitSubtask(robot.lower, robot.upper)]
     ctrl = TaskSpaceController(robot, probe, subtasks, TorqueGains())
     q = 0.5 * (robot.lower + robot.upper)
     ctrl.reference(0.0, q, np.zeros(robot.n), np.zeros(3), np.zeros(3), 1e-3)  # kinematic

@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from selfmotion.methods.safety_layer import SafeResolver, SafetyLayerSettings
     from selfmotion.methods.sns import SnsResolver, SnsSettings
     from selfmotion.methods.task_priority import TaskPriorityResolver, TaskPrioritySettings
+    from selfmotion.methods.torque_qp import TorqueQpResolver, TorqueQpSettings
     from selfmotion.methods.wln import WlnResolver, WlnSettings
     from selfmotion.methods.wln_nullspace import WlnNullspaceResolver, WlnNullspaceSettings
 
@@ -37,6 +38,8 @@ __all__ = [
     "SnsSettings",
     "TaskPriorityResolver",
     "TaskPrioritySettings",
+    "TorqueQpResolver",
+    "TorqueQpSettings",
     "WlnNullspaceResolver",
     "WlnNullspaceSettings",
     "WlnResolver",
@@ -60,6 +63,8 @@ __getattr__, __dir__ = lazy_exports(
         "SnsSettings": "selfmotion.methods.sns",
         "TaskPriorityResolver": "selfmotion.methods.task_priority",
         "TaskPrioritySettings": "selfmotion.methods.task_priority",
+        "TorqueQpResolver": "selfmotion.methods.torque_qp",
+        "TorqueQpSettings": "selfmotion.methods.torque_qp",
         "WlnNullspaceResolver": "selfmotion.methods.wln_nullspace",
         "WlnNullspaceSettings": "selfmotion.methods.wln_nullspace",
         "WlnResolver": "selfmotion.methods.wln",
