@@ -27,4 +27,5 @@ BUILTIN_METHODS = (
     "lookahead",
     "pink",
     "mink",
+    "torque_qp",
 )

@@ -13,7 +13,6 @@ dls                       damped least squares, variable damping
 task_priority             Chiaverini 1997, APF subtasks as secondary task
 qp                        QP differential IK (pink/mink formulation)
 safe_qp                   the QP with the safe box (margin, braking, rate)
-torque_qp                 safe_qp + the torque law's effort (current) rows
 sns                       Saturation in the Null Space, task scaling
 safe_wln                  WLN inside the safety layer
 safe_proposed             proposed (eq45) inside the safety layer
@@ -21,6 +20,7 @@ lookahead                 receding-horizon plan (IPOPT, 10 Hz) tracked in the sa
 fuzzy_limits              APF with fuzzy W from the limit distance and its rate (uDEAS-tuned)
 pink                      pink's solve_ik (frame + posture task, limits, daqp); ``peers`` extra
 mink                      mink's solve_ik on the arm's MJCF, the same tasks; ``peers`` extra
+torque_qp                 safe_qp + the torque law's effort (current) limits as rows
 ========================  ==================================================
 
 A user adds a method with :func:`register`::
@@ -226,11 +226,6 @@ def _register_builtins() -> None:
         "QP with margin, braking-distance, one-step, velocity and rate bounds",
     )
     register(
-        "torque_qp",
-        _torque_qp,
-        "safe_qp + the torque law's effort/current limits as rows (dynamic mode)",
-    )
-    register(
         "sns",
         lambda s: SnsResolver(s.robot.lower, s.robot.upper, _vmax(s), SnsSettings(alpha=_alpha(s))),
         "Saturation in the Null Space with task scaling (Flacco et al.)",
@@ -249,6 +244,11 @@ def _register_builtins() -> None:
     register("lookahead", _lookahead, "receding-horizon IPOPT plan on x_d(t), safe-box tracking")
     register("pink", _pink, "pink's solve_ik: frame + posture task, limits, daqp (peers extra)")
     register("mink", _mink, "mink's solve_ik on the arm's MJCF, same tasks (peers extra)")
+    register(
+        "torque_qp",
+        _torque_qp,
+        "safe_qp + the torque law's effort/current limits as rows (dynamic mode)",
+    )
 
 
 def _torque_qp(s: Scenario) -> Resolver:
