@@ -21,6 +21,7 @@ from selfmotion.robot.model import RobotModel
 from selfmotion.subtasks.base import Subtask
 from selfmotion.subtasks.joint_limits import JointLimitSubtask
 from selfmotion.subtasks.manipulability import ManipulabilitySubtask
+from selfmotion.tasks.pose import PoseTask
 
 
 class _Probe:
@@ -105,3 +106,26 @@ def test_no_map_for_a_resolver_that_does_not_ask_or_in_kinematic_mode(robot: Rob
     probe.needs_torque_map = False
     ctrl.step(0.0, q, np.zeros(robot.n), np.zeros(3), np.zeros(3), 1e-3)
     assert probe.maps == [None, None]
+
+
+def test_the_map_holds_for_a_pose_task(robot: RobotModel) -> None:
+    """With a pose task the law's J^T e is the task's rows (6 here): the map uses the same."""
+    rng = np.random.default_rng(11)
+    n = robot.n
+    probe = _Probe(rng, n)
+    subtasks: list[Subtask] = [JointLimitSubtask(robot.lower, robot.upper)]
+    ctrl = TaskSpaceController(robot, probe, subtasks, TorqueGains(), task=PoseTask(kind="pose"))
+    for k in range(4):
+        q = robot.lower + (robot.upper - robot.lower) * rng.uniform(0.2, 0.8, n)
+        qd = rng.uniform(-0.5, 0.5, n)
+        quat = rng.normal(size=4)
+        x_d = np.concatenate([rng.uniform(-0.5, 0.5, 3), quat / np.linalg.norm(quat)])
+        xd_d = rng.uniform(-0.2, 0.2, 6)
+        before = len(probe.maps)
+        out = ctrl.step(k * 1e-3, q, qd, x_d, xd_d, 1e-3)
+        if len(probe.maps) == before:  # a task error near pi cannot be formed: no resolve
+            continue
+        tmap = probe.maps[-1]
+        assert tmap is not None
+        np.testing.assert_allclose(tmap.a @ probe.answers[-1] + tmap.b, out.tau, rtol=0, atol=1e-9)
+    assert any(m is not None for m in probe.maps)
