@@ -52,7 +52,9 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # issue 21: the compiled-loop methods again, success counting the arm's limits
     # (--limits all, no oracle run: every verdict unknown)
     ("WAM seed 0, 4 s, --limits all", ("wam_seed0_4s_mixed_benchmark_limits_all",)),
-    ("Panda seed 0, 4 s, --limits all", ("panda_seed0_4s_mixed_benchmark_limits_all",)),
+    # issue 22, item 2: torque_qp with safe_qp, both on the Python loop
+    ("Panda seed 0, 4 s, --limits all", ("panda_seed0_4s_mixed_benchmark_limits_all",
+                                         "panda_seed0_4s_mixed_benchmark_torque_qp")),
 )  # fmt: skip
 """(label, folders) of docs/benchmark.md's sets, in the tables' order."""
 
