@@ -246,7 +246,10 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
     for name, robot in geometry_robots:
         if robot is not model and not same_kinematics(robot, chain):
             return f"the subtask {name!r} hangs its geometry on another arm than the controller's"
-    alpha_setting = getattr(getattr(resolver, "settings", None), "alpha", None)
+    # the task gain: the resolver's settings', or a wrapper's own (the safety layer's inner)
+    alpha_setting = getattr(resolver, "task_alpha", None)
+    if alpha_setting is None:
+        alpha_setting = getattr(getattr(resolver, "settings", None), "alpha", None)
     if alpha_setting is None:
         return f"the resolver {resolver.name!r} has no task gain alpha in its settings"
     alpha = np.broadcast_to(np.asarray(alpha_setting, dtype=np.float64), (3,))
