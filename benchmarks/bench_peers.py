@@ -6,8 +6,9 @@ proposed run completes the 10 s; its logged states (q, qd, x_d, xd_d at every
 order, in one process:
 
 * ``RealtimeController.step`` (selfmotion.control.realtime), conventional,
-  proposed and safe_qp (the QP with the safe box, core.qp_dense): the compiled
-  control step, torque (41) out;
+  proposed and the limit-keeping methods with a compiled form (``SAFE``:
+  safe_qp, the QP with the safe box, and safe_wln, safe_proposed, the safety
+  layer; core.qp_dense): the compiled control step, torque (41) out;
 * ``TaskSpaceController.step``: the same controller stepped through its Python
   objects (Pinocchio kinematics and dynamics, the resolver's kernel, the
   stage kernels);
@@ -25,7 +26,7 @@ nothing is timed too ("timer floor": the cost of the call and the clock
 reads, included in every figure). ``--warmup`` steps are run first and not
 timed. Prints median and p99 (us) and each method's median as a multiple of
 the real-time proposed step, and pink's and mink's median as a multiple of
-the real-time safe_qp step (issue 22's target: >= 6).
+each real-time step of ``SAFE`` (issue 22's target: >= 6).
 
     python benchmarks/bench_peers.py [--steps 5000] [--warmup 500] [--json FILE]
                                      [--task position|pose]
@@ -56,6 +57,9 @@ from selfmotion.control.build import build_controller
 from selfmotion.methods.options import ControllerOptions
 from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.run import run_scenario
+
+# The limit-keeping methods with a compiled form (issue 22's target: pink and mink >= 6x).
+SAFE = ("safe_qp", "safe_wln", "safe_proposed")
 
 
 def _scenario(task: str) -> Scenario:
@@ -130,11 +134,10 @@ def main() -> None:
 
     from selfmotion.control.realtime import RealtimeController
 
-    for name in ("conventional", "proposed_sec51", "safe_qp"):
+    for name in ("conventional", "proposed_sec51", *SAFE):
         rc = RealtimeController(scenario, name)
         rc.reset(scenario.q0)
         results[f"realtime {name}"] = _time(rc.step, inputs, args.warmup)
-
 
     ctrl = build_controller(scenario, "proposed_sec51")
     ctrl.reset()
@@ -195,11 +198,12 @@ def main() -> None:
         p99 = float(np.percentile(us, 99))
         table[name] = {"median_us": med, "p99_us": p99, "ratio": med / ref}
         print(f"{name:40s} {med:10.2f} {p99:10.2f} {med / ref:20.1f}")
-    safe = float(np.median(results["realtime safe_qp"]))
-    for peer in ("pink solve_ik", "mink solve_ik"):
-        ratio = float(np.median(results[peer])) / safe
-        table[peer]["ratio_to_safe_qp"] = ratio
-        print(f"{peer} / realtime safe_qp (median): {ratio:.1f}x")
+    for name in SAFE:
+        safe = float(np.median(results[f"realtime {name}"]))
+        for peer in ("pink solve_ik", "mink solve_ik"):
+            ratio = float(np.median(results[peer])) / safe
+            table[peer][f"ratio_to_{name}"] = ratio
+            print(f"{peer} / realtime {name} (median): {ratio:.1f}x")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(table, f, indent=2)

@@ -59,6 +59,11 @@ equation is given up (``Sns.feasible`` is False); (4) an exactly singular J
 with nothing saturated is reported SINGULAR, as by the other methods; (5) the
 tolerance 1e-12 rad/s on the box check.
 
+Compiled form (``kernel_spec``): methods/sns_kernel.py, the same box, increment
+form and loop in numba, with (J W)^# from a one-sided Jacobi SVD instead of
+LAPACK's (the one numerical difference; docs/safe_qp_compiled.md, "SNS"), so
+the compiled loop and the real-time step run SNS. The Python path is unchanged.
+
 References: F. Flacco, A. De Luca and O. Khatib, "Motion control of redundant
 robots under joint constraints: Saturation in the Null Space", ICRA 2012,
 285-292; "Control of redundant robots under hard joint constraints:
@@ -82,6 +87,8 @@ from selfmotion.methods.common import (
     task_velocity,
 )
 from selfmotion.methods.joint_bounds import BoundSettings, JointBounds
+from selfmotion.methods.kernel import KernelSpec
+from selfmotion.methods.sns_kernel import HEAD, memory_size, resolve_sns
 
 __all__ = [
     "A_TOL",
@@ -215,10 +222,26 @@ class SnsResolver:
         self._alpha = alpha_vector(self.settings.alpha)
         self._prev: FloatArray | None = None
         self.last: Sns | None = None
+        # the kernel's memory (sns_kernel.memory_size); the Python path keeps _prev, the
+        # compiled loop hands its final memory back here
+        self.memory = np.zeros(memory_size(self.lower.size))
 
     def reset(self) -> None:
         self._prev = None
         self.last = None
+        self.memory[:] = 0.0
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """sns_kernel.resolve_sns's p = [rate_limit, margin, a, rate, k0, rank_tol, q_min,
+        q_max, qd_max]; memory [has_previous, previous command, s, iterations, feasible]."""
+        if n != self.lower.size:
+            raise SelfmotionError(f"the resolver has {self.lower.size} joints, not {n}")
+        s = self.settings
+        b = s.bounds
+        head = [float(b.rate_limit), b.margin, b.accel_max, b.rate, s.null_gain, s.rank_tol]
+        assert len(head) == HEAD
+        params = np.concatenate([head, self.lower, self.upper, self.bounds.velocity_limit])
+        return KernelSpec(resolve_sns, params, memory_size(n))
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         s = self.settings
