@@ -140,8 +140,19 @@ def test_bad_input_is_a_clear_error() -> None:
         rc.step(0.0, np.zeros(7, dtype=np.int64), np.zeros(7), x_d, xd_d)
     with pytest.raises(SelfmotionError, match="unknown controller"):
         RealtimeController(sc, "nope")
-    with pytest.raises(SelfmotionError, match="no compiled step for 'sns'"):
-        RealtimeController(sc, "sns")  # a Python-only method (docs/simulation.md)
+    from selfmotion.methods import registry
+    from selfmotion.methods.dls import DlsResolver
+    from selfmotion.methods.safety_layer import SafeResolver
+
+    # a Python-only method: the safety layer around an inner without a layer kernel
+    registry.register(
+        "python_only", lambda s: SafeResolver(DlsResolver(), s.robot.lower, s.robot.upper)
+    )
+    try:
+        with pytest.raises(SelfmotionError, match="no compiled step for 'python_only'"):
+            RealtimeController(sc, "python_only")
+    finally:
+        registry.unregister("python_only")
     with pytest.raises(SelfmotionError, match="mode"):
         RealtimeController(sc, "proposed", mode="torque")  # type: ignore[arg-type]
     with pytest.raises(SelfmotionError, match="q0"):
