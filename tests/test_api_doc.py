@@ -49,6 +49,8 @@ API: list[tuple[str, list[str]]] = [
     ("selfmotion.robot.model", ["RobotModel"]),
     ("selfmotion.methods.safe_qp", ["SafeQpResolver", "SafeQpSettings"]),
     ("selfmotion.methods.torque_qp", ["TorqueQpResolver", "TorqueQpSettings"]),
+    ("selfmotion.methods.safety_layer", ["SafeResolver", "SafetyLayerSettings"]),
+    ("selfmotion.methods.sns", ["SnsResolver", "SnsSettings"]),
     ("selfmotion.core.qp_dense", ["qp_dense", "max_iterations", "qp_dense_scratch"]),
     ("selfmotion.core.errors", ["SelfmotionError"]),
     ("selfmotion.core.status", ["Status"]),
