@@ -1,6 +1,6 @@
 """The compile-only-what-is-used rule (issue 19) with the safety layer's kernels in the
 package: a run of ``proposed`` (the compiled loop and the real-time step) neither
-compiles nor loads the layer kernels, nor safe_qp's (docs/architecture.md)."""
+compiles nor loads the layer kernels, SNS's or safe_qp's (docs/architecture.md)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from pathlib import Path
 _PROBE = """
 import json
 from selfmotion.control.realtime import RealtimeController
-from selfmotion.methods import safe_qp_kernel, safety_layer_kernel
+from selfmotion.methods import safe_qp_kernel, safety_layer_kernel, sns_kernel
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.run import run_scenario
 import dataclasses
@@ -28,6 +28,7 @@ kernels = {
     "resolve_safe_apf": safety_layer_kernel.resolve_safe_apf,
     "safety_project": safety_layer_kernel.safety_project,
     "resolve_safe_qp": safe_qp_kernel.resolve_safe_qp,
+    "resolve_sns": sns_kernel.resolve_sns,
 }
 print(json.dumps({k: len(f.signatures) for k, f in kernels.items()}))
 """
