@@ -41,8 +41,8 @@ kernel to its layer kernel.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.core.qp_dense import QP_SOLVED, qp_dense
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.methods.apf_kernel import resolve_apf

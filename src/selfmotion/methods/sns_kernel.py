@@ -28,8 +28,8 @@ no_reference.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from selfmotion.core.jit import njit
 from selfmotion.core.status import OK, SINGULAR
 from selfmotion.methods.common import range_gradient_into
 from selfmotion.methods.joint_bounds import joint_box_into
