@@ -104,6 +104,13 @@ class Prewarm:
                 return
             if line.startswith(_DONE):
                 self.done.add(line[len(_DONE) :].strip())
+        if self.done >= set(self.keys):
+            # the child exits after its last kernel: let it go before this process
+            # starts timing-critical work (a control loop right after the constructor)
+            try:
+                self.process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.stop()
 
     def stop(self) -> None:
         if self.process.poll() is None:
