@@ -51,10 +51,13 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("Panda seed 2, 10 s", ("panda_seed2_10s_mixed_benchmark",)),
     # issue 21: the compiled-loop methods again, success counting the arm's limits
     # (--limits all, no oracle run: every verdict unknown)
-    ("WAM seed 0, 4 s, --limits all", ("wam_seed0_4s_mixed_benchmark_limits_all",)),
+    # issue 22, item 1: the limit-keeping methods on the compiled loop
+    ("WAM seed 0, 4 s, --limits all", ("wam_seed0_4s_mixed_benchmark_limits_all",
+                                       "wam_seed0_4s_mixed_benchmark_limits_all_safe")),
     # issue 22, item 2: torque_qp with safe_qp, both on the Python loop
     ("Panda seed 0, 4 s, --limits all", ("panda_seed0_4s_mixed_benchmark_limits_all",
-                                         "panda_seed0_4s_mixed_benchmark_torque_qp")),
+                                         "panda_seed0_4s_mixed_benchmark_torque_qp",
+                                         "panda_seed0_4s_mixed_benchmark_limits_all_safe")),
 )  # fmt: skip
 """(label, folders) of docs/benchmark.md's sets, in the tables' order."""
 
