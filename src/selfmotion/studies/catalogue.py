@@ -70,7 +70,13 @@ with the final code, every method; part of the tables once their folders are
 committed (until then the opening table says how to make them)."""
 
 
-_REST = "safe_qp sns safe_wln safe_proposed fuzzy_limits lookahead pink mink"
+_REST = {
+    # the methods with no --limits all rows on the development seed yet (the
+    # limit-keeping ones ran in ..._limits_all_safe, torque_qp on the Panda in
+    # ..._torque_qp)
+    "wam": "lookahead pink mink torque_qp",
+    "panda": "lookahead pink mink",
+}
 
 
 def _oracle(arm: str, seed: int, folder: str) -> str:
@@ -88,13 +94,13 @@ def _bench(arm: str, seed: int, folder: str, controllers: str = "") -> str:
 def _commands(arm: str, seed: int) -> tuple[str, ...]:
     """What makes (or completes) a column of the opening table: the oracle first, so
     the benchmark reads its 200 verdicts from the same cache. The development seed's
-    nine compiled-loop methods ran (``..._limits_all``); the rest go into a folder of
-    their own, added to the set's entry in COMMITTED_SETS."""
+    compiled-loop methods ran (``..._limits_all``, ``..._limits_all_safe``); the rest
+    go into a folder of their own, added to the set's entry in COMMITTED_SETS."""
     if seed in (100, 101, 102):
         return (_oracle(arm, seed, f"{arm}_seed{seed}_4s_mixed_feasibility"),
                 _bench(arm, seed, f"{arm}_seed{seed}_4s_mixed_benchmark"))
     return (_oracle(arm, seed, f"{arm}_seed{seed}_4s_mixed_feasibility_limits"),
-            _bench(arm, seed, f"{arm}_seed{seed}_4s_mixed_benchmark_limits_all_rest", _REST))
+            _bench(arm, seed, f"{arm}_seed{seed}_4s_mixed_benchmark_limits_all_rest", _REST[arm]))
 
 
 HEADLINE_COLUMNS: tuple[HeadlineColumn, ...] = (
