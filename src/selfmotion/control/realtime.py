@@ -115,8 +115,6 @@ class RealtimeController:
         self.n = packed.n
         self.n_beta = packed.n_beta
         self._dynamic = mode == "dynamic"
-        # fp, the memory, the scratch, the output vector and dt in one buffer
-        # (control.step.buffer_layout); the attributes are views of it.
         self.spec = packed.spec()
         """The compiled step's specialisation key (control.dispatch): the method's kernel."""
         # A cold kernel is compiled by a child process on the other core while this
@@ -126,6 +124,8 @@ class RealtimeController:
             background.start([packed.kernel])
         self._step_fn = realtime_step(self.spec)
         background.wait_for(packed.kernel)
+        # fp, the memory, the scratch, the output vector, dt and the kernel's addresses
+        # in one buffer (control.realtime_step.buffer_layout); the attributes are views of it.
         ws_size = workspace(packed.n, packed.n_beta, 6 if self._pose else 3).size
         out_size = output_size(packed.n, packed.n_beta)
         self._buf, self._ip_buf = buffer_layout(
@@ -152,11 +152,11 @@ class RealtimeController:
         self._warm_up(scenario)
 
     def _warm_up(self, scenario: Scenario) -> None:
-        """Load (or compile) the step now, not in the first real step, then forbid recompiling.
+        """Run one step now, so the first real step pays no first-call cost.
 
-        After this the dispatcher accepts only the float64 signature, so an
-        array of another dtype raises at once instead of compiling a new
-        version inside a control loop.
+        The step itself was compiled (or loaded) for its one float64 signature
+        and closed to others by ``realtime_step``, so an array of another dtype
+        raises at once instead of compiling a new version inside a control loop.
         """
         x_d, xd_d = scenario.trajectory(0.0)
         q = np.ascontiguousarray(scenario.q0, dtype=float)
@@ -166,7 +166,6 @@ class RealtimeController:
             x_d = np.concatenate([kin.x, matrix_to_quaternion(kin.rotation)])
             xd_d = np.zeros(6)
         self.step(0.0, q, np.zeros(self.n), np.asarray(x_d, float), np.asarray(xd_d, float))
-        self._step_fn.disable_compile()
         self.reset()
 
     def reset(self, q0: FloatArray | None = None) -> None:
