@@ -47,3 +47,41 @@ def test_the_status_comes_back_through_the_pointer() -> None:
 def test_a_python_function_is_refused_with_a_clear_error() -> None:
     with pytest.raises(SelfmotionError, match="not a numba njit function"):
         kernel_addresses(lambda *a: 0)
+
+
+_DIRECT = (
+    "import numpy as np\n"
+    "from tests.prewarm_kernel import scaled_kernel as k\n"
+    "from tests.control.test_kernel_pointer import _args\n"
+    "k(*_args(0))\n"
+)
+_POINTER = (
+    "from tests.prewarm_kernel import scaled_kernel as k\n"
+    "from selfmotion.control.kernel_pointer import kernel_addresses\n"
+    "kernel_addresses(k)\n"
+)
+_COUNTS = "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))\n"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("first,second", [(_DIRECT, _POINTER), (_POINTER, _DIRECT)],
+                         ids=["direct-then-pointer", "pointer-then-direct"])  # fmt: skip
+def test_a_direct_call_and_the_step_share_one_cache_entry(
+    first: str, second: str, tmp_path: object
+) -> None:
+    """A kernel compiled in one process by a call from Python is loaded, not compiled
+    again, by kernel_addresses in the next, and the other way round (numba keys its cache
+    by the signature as given, so the two forms once compiled the kernel twice)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    counts = []
+    for probe in (first, second):
+        out = subprocess.run([sys.executable, "-c", probe + _COUNTS], capture_output=True,
+                             text=True, check=True, timeout=120, cwd=root, env=env)  # fmt: skip
+        counts.append(out.stdout.split())
+    assert counts == [["0", "1"], ["1", "0"]]  # a miss (compiled), then a hit (loaded)

@@ -47,7 +47,7 @@ def test_the_child_writes_the_cache_that_a_later_process_loads(
     probe = (
         "from tests.prewarm_kernel import zero_kernel as k\n"
         "from selfmotion.control.dispatch import KERNEL_SIGNATURE as s\n"
-        "k.compile(s)\n"
+        "k.compile(tuple(s.args))\n"
         "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))\n"
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,

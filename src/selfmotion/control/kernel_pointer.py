@@ -41,6 +41,14 @@ def kernel_addresses(kernel: Any) -> tuple[int, int]:
     """(C wrapper, numba entry point) addresses of ``kernel`` (an ``njit`` function of the
     methods.kernel contract), compiling or loading it for :data:`KERNEL_SIGNATURE`."""
     try:
+        args = tuple(KERNEL_SIGNATURE.args)
+        if args not in kernel.overloads:
+            # numba keys its disk cache by the signature as given: a call from Python
+            # gives the argument types alone, get_compile_result the full signature,
+            # so one kernel would be compiled once per form, in every fresh process
+            # that needs the other. Compiling by the argument types here makes the
+            # step, the compiled loop, prewarm and a direct call share one entry.
+            kernel.compile(args)
         cres = kernel.get_compile_result(KERNEL_SIGNATURE)
     except AttributeError:
         raise SelfmotionError(

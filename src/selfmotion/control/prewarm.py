@@ -5,7 +5,8 @@ the compiled loop (``sim.compiled_loop.loop_for``, the kernel an argument) or
 the generic real-time step (``control.realtime_step``, the kernel called
 through its address), and each method's kernel. :func:`start` hands the
 kernels to a child process (``python -m selfmotion.control.prewarm``), which
-compiles each for :data:`selfmotion.control.dispatch.KERNEL_SIGNATURE` and so
+compiles each for the argument types of
+:data:`selfmotion.control.dispatch.KERNEL_SIGNATURE` and so
 writes numba's disk cache; this process meanwhile compiles the loop or the
 step, and :func:`wait_for` blocks before this process needs a kernel until the
 child has written it, and the kernel is then loaded from the cache instead of
@@ -156,7 +157,9 @@ def _main(keys: Sequence[str]) -> int:
 
     for key in keys:
         module, name = key.split(":")
-        getattr(importlib.import_module(module), name).compile(KERNEL_SIGNATURE)
+        # by the argument types: the cache key a direct call and the step use
+        # (control.kernel_pointer.kernel_addresses)
+        getattr(importlib.import_module(module), name).compile(tuple(KERNEL_SIGNATURE.args))
         print(_DONE + key, flush=True)
     return 0
 
