@@ -17,7 +17,6 @@ from selfmotion.methods.obstacle_constraint import (
 )
 from selfmotion.sim.loop import simulate_scenario
 from selfmotion.sim.plant import KinematicPlant
-from selfmotion.sim.safety import SafetyMonitor
 from selfmotion.sim.scene_setup import add_scene
 from selfmotion.subtasks.base import SubtaskValues
 from tests.bench.test_obstacle_family import elbow_ball
@@ -50,14 +49,15 @@ def test_damper_keeps_the_clearance(method: str) -> None:
     assert result.stop is None
     d = rows.distances(result.log.beta).min()
     assert d >= damper.d_safe - 1e-3
-    # without the constraint (same subtasks logged, plain monitor) the elbow hits the ball
+    # without the constraint (the same subtasks, the same collision monitor) the elbow
+    # hits the ball: the run stops at the contact. The same monitor as above, so the
+    # compiled loop is the one the run with the constraint used (one compile fewer).
     plain = build_controller(sc, method)
-    _, plain_rows = add_scene(plain, sc)
+    plain_monitor, plain_rows = add_scene(plain, sc)
     plain.resolver.use_clearance(None)  # type: ignore[attr-defined]
-    res2 = simulate_scenario(
-        sc, plain, KinematicPlant(robot.n), SafetyMonitor(robot.lower, robot.upper), "kinematic"
-    )
-    assert plain_rows.distances(res2.log.beta).min() < 0.0
+    res2 = simulate_scenario(sc, plain, KinematicPlant(robot.n), plain_monitor, "kinematic")
+    assert res2.stop is not None and res2.stop.reason == "collision"
+    assert plain_rows.distances(res2.log.beta).min() < damper.d_safe - 1e-3
 
 
 # ------------------------------------------------ the null-space obstacle push
