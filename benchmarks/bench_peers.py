@@ -8,7 +8,9 @@ order, in one process:
 * ``RealtimeController.step`` (selfmotion.control.realtime), conventional,
   proposed and the limit-keeping methods with a compiled form (``SAFE``:
   safe_qp, the QP with the safe box, safe_wln, safe_proposed, the safety
-  layer, on core.qp_dense, and sns): the compiled control step, torque (41) out;
+  layer, on core.qp_dense, sns, and torque_qp, safe_qp with the torque
+  (motor-current) rows on the step's torque map): the compiled control step,
+  torque (41) out;
 * ``TaskSpaceController.step``: the same controller stepped through its Python
   objects (Pinocchio kinematics and dynamics, the resolver's kernel, the
   stage kernels);
@@ -59,7 +61,7 @@ from selfmotion.scenarios.paper import Scenario, paper_scenario
 from selfmotion.sim.run import run_scenario
 
 # The limit-keeping methods with a compiled form (issue 22's target: pink and mink >= 6x).
-SAFE = ("safe_qp", "safe_wln", "safe_proposed", "sns")
+SAFE = ("safe_qp", "safe_wln", "safe_proposed", "sns", "torque_qp")
 
 
 def _scenario(task: str) -> Scenario:

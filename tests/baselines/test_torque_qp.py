@@ -187,8 +187,6 @@ def test_bad_settings_are_one_line_errors() -> None:
         TorqueQpSettings(effort_fraction=1.5)
     with pytest.raises(SelfmotionError, match="velocity_fraction"):
         TorqueQpSettings(velocity_fraction=float("nan"))
-    with pytest.raises(SelfmotionError, match="no compiled form"):
-        TorqueQpSettings(qp=SafeQpSettings(solver="goldfarb_idnani"))
 
 
 def test_the_wam_rows_are_its_motor_currents() -> None:

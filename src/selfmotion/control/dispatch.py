@@ -8,7 +8,7 @@ returns the implementation for it. So a run compiles only what it uses: its
 method's kernel, and the distance kernels only when a distance block or the
 contact rule is present. Each spec is compiled once and cached on disk.
 
-spec = ``"<module>:<kernel>@<source hash>|d<0/1>|c<0/1>|m<0/1>|j<0/1>|t<0/1>"``:
+spec = ``"<module>:<kernel>@<source hash>|d<0/1>|c<0/1>|m<0/1>|j<0/1>|t<0/1>|r<0/1>"``:
 the method's kernel (methods.kernel contract) named by module and name, with a
 hash of its source and of its module's import closure (core.jit.closure_digest)
 so that an edited kernel, or an edited file the kernel takes code from, is
@@ -16,8 +16,11 @@ compiled afresh rather than found in a stale cache entry; ``d1`` when the
 subtasks have a distance block (obstacles, self-collision), ``c1`` when the
 safety monitor checks contacts, ``m1`` when they have a manipulability block
 (63), ``j1`` when a chain of the run has a prismatic joint, ``t1`` for a pose
-task (control.variants). A flag that is left out of a spec string reads as on
-for m, j, t (the general code) and off for d, c.
+task (control.variants), ``r1`` when the method's kernel takes the step's
+torque map tau = A qd_ref + b in the head of its scratch (a torque-keeping
+method, methods.kernel; control.torque_map forms it). A flag that is left
+out of a spec string reads as on for m, j, t (the general code) and off for
+d, c, r (no kernel before the r flag takes a map).
 
 The kernel part may instead be ``*`` (:data:`GENERIC`): the compiled loop takes
 the kernel as a first-class function argument of type :data:`KERNEL` and is
@@ -78,6 +81,7 @@ class Spec:
     manipulability: bool = True
     prismatic: bool = True
     pose: bool = True
+    torque_map: bool = False
 
     @property
     def generic(self) -> bool:
@@ -126,10 +130,12 @@ def make_spec(
     manipulability: bool = True,
     prismatic: bool = True,
     pose: bool = True,
+    torque_map: bool = False,
 ) -> str:
     """The spec string of a run (module docstring); ``kernel`` None for :data:`GENERIC`."""
     head = GENERIC if kernel is None else kernel_key(kernel)
-    flags = zip("dcmjt", (distance, contact, manipulability, prismatic, pose), strict=True)
+    flags = zip("dcmjtr", (distance, contact, manipulability, prismatic, pose, torque_map),
+                strict=True)  # fmt: skip
     return head + "".join(f"|{c}{int(bool(on))}" for c, on in flags)
 
 
@@ -137,14 +143,14 @@ def with_kernel(spec: Spec, kernel: Any, contact: bool) -> str:
     """The spec string of another kernel (None: generic) with ``spec``'s flags, but
     the contact flag ``contact``."""
     return make_spec(kernel, spec.distance, contact, spec.manipulability, spec.prismatic,
-                     spec.pose)  # fmt: skip
+                     spec.pose, spec.torque_map)  # fmt: skip
 
 
 def parse_spec(spec: str) -> Spec:
     head, *parts = spec.split("|")
     on = {part[0]: part[1:] == "1" for part in parts if part}
     flags = (on.get("d", False), on.get("c", False), on.get("m", True), on.get("j", True),
-             on.get("t", True))  # fmt: skip
+             on.get("t", True), on.get("r", False))  # fmt: skip
     if head == GENERIC:
         return Spec(GENERIC, "", *flags)
     module, rest = head.split(":")

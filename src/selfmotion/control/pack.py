@@ -27,8 +27,10 @@ import numpy as np
 
 from selfmotion.control.dispatch import make_spec
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.jit import njit
+from selfmotion.robot import chain as ch
 from selfmotion.robot.chain import SerialChain
-from selfmotion.tasks.compiled import pack_task
+from selfmotion.tasks.compiled import pack_task, task_region_size
 
 if TYPE_CHECKING:
     from selfmotion.control.torque import TaskSpaceController
@@ -65,6 +67,7 @@ __all__ = [
     "pack_plant",
     "rest_size",
     "same_kinematics",
+    "unpack_chain",
 ]
 
 # ip header
@@ -103,6 +106,33 @@ def pack_chain(chain: SerialChain) -> tuple[np.ndarray, int]:
     flat = np.concatenate([np.ascontiguousarray(p, dtype=float).ravel() for p in parts])
     assert flat.size == chain_size(chain.n)
     return flat, int(a[8])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
+    """Views of a packed chain (control.pack.pack_chain) as the chain kernels' tuple."""
+    o = off
+    prot = fp[o : o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    ppos = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    axis = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    mass = fp[o : o + n]
+    o += n
+    com = fp[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    inertia = fp[o : o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    armature = fp[o : o + n]
+    o += n
+    gravity = fp[o : o + 3]
+    o += 3
+    ee_rot = fp[o : o + 9].reshape((3, 3))
+    o += 9
+    ee_trans = fp[o : o + 3]
+    kind = fp[o + 3 : o + 3 + n]  # joint kinds (robot.chain.PRISMATIC)
+    return (prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans, kind)  # noqa: E501
 
 
 def chain_has_prismatic(chain: SerialChain) -> bool:
@@ -164,12 +194,14 @@ class PackedController:
     """The chain has a prismatic joint (the spec's j flag)."""
     pose: bool = True
     """A pose task (the spec's t flag)."""
+    torque_map: bool = False
+    """The kernel takes the step's torque map (the spec's r flag, methods.kernel)."""
 
     def spec(self, contact: bool = False) -> str:
         """The specialisation key of this controller (control.dispatch), with the
         monitor's contact rule on or off."""
         return make_spec(self.kernel, self.distance, contact, self.manipulability,
-                         self.prismatic, self.pose)  # fmt: skip
+                         self.prismatic, self.pose, self.torque_map)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -276,6 +308,14 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
     for blk in blocks:
         if blk is not None and distance_scratch(blk, n) > rest_size(n, n_beta):
             return "a distance block needs more scratch than the step's workspace holds"
+    # the kernel's scratch (a torque-keeping kernel's grows with its rows), after the
+    # pose task's region when there is one (tasks.compiled)
+    room = rest_size(n, n_beta) - (task_region_size(n) if pose else 0)
+    if spec.scratch > room:
+        return (
+            f"the resolver {resolver.name!r} needs {spec.scratch} entries of scratch, more than "
+            f"the step's workspace leaves it ({room})"
+        )
     block_off = np.full(len(kinds), -1, dtype=np.int64)
     for b, blk in enumerate(blocks):
         if blk is not None:
@@ -309,4 +349,5 @@ def pack_controller(controller: TaskSpaceController) -> PackedController | str:
         manipulability=BLOCK_MANIPULABILITY in kinds,
         prismatic=chain_has_prismatic(chain),
         pose=pose,
+        torque_map=spec.torque_map,
     )

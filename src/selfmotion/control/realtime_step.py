@@ -229,10 +229,10 @@ def _generic_step(gspec: str) -> Any:
         code = realtime_sense(gspec, buf, ip, q, qd, x_d, xd_d)
         if code != S.OK:
             return code
-        fp, mem, ws, out, dt, _dynamic = buffer_views(buf, ip)
+        fp, mem, ws, out, dt, dynamic = buffer_views(buf, ip)
         b = ip.size - BUFFER_FIELDS
         kernel = kernel_at(ip[b + 5], ip[b + 6])
-        code = resolver_call(gspec, kernel, fp, ip, mem, ws, out, q, qd, dt)
+        code = resolver_call(gspec, kernel, fp, ip, mem, ws, out, q, qd, dt, dynamic)
         return realtime_act(gspec, code, buf, ip, qd)
 
     # compiled (or loaded) once for its one signature and closed to others, so an

@@ -21,8 +21,10 @@ from numba import literally
 from numba.extending import overload
 
 from selfmotion.control import pack as P
+from selfmotion.control import torque_map as tm
 from selfmotion.control import variants as cv
 from selfmotion.control.dispatch import literal_spec, resolve_stage
+from selfmotion.control.pack import unpack_chain
 from selfmotion.control.stages import hold_stage, torque_stage
 from selfmotion.core import status as S
 from selfmotion.core.jit import njit
@@ -74,33 +76,6 @@ def frames_offset(n: int, nb: int) -> int:
     """Where in ws :func:`control_step_on` leaves the chain frames at q (chain kernels' layout):
     after jac, axes (3 n each), grad (nb n), qd_ref, qdd_ref, y_phi (n each) and v (3)."""
     return 9 * n + nb * n + 3
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def unpack_chain(fp: np.ndarray, off: int, ee_joint: int, n: int) -> ch.ChainArrays:
-    """Views of a packed chain (control.pack.pack_chain) as the chain kernels' tuple."""
-    o = off
-    prot = fp[o : o + 9 * n].reshape((n, 3, 3))
-    o += 9 * n
-    ppos = fp[o : o + 3 * n].reshape((n, 3))
-    o += 3 * n
-    axis = fp[o : o + 3 * n].reshape((n, 3))
-    o += 3 * n
-    mass = fp[o : o + n]
-    o += n
-    com = fp[o : o + 3 * n].reshape((n, 3))
-    o += 3 * n
-    inertia = fp[o : o + 9 * n].reshape((n, 3, 3))
-    o += 9 * n
-    armature = fp[o : o + n]
-    o += n
-    gravity = fp[o : o + 3]
-    o += 3
-    ee_rot = fp[o : o + 9].reshape((3, 3))
-    o += 9
-    ee_trans = fp[o : o + 3]
-    kind = fp[o + 3 : o + 3 + n]  # joint kinds (robot.chain.PRISMATIC)
-    return (prot, ppos, axis, mass, com, inertia, armature, gravity, ee_joint, ee_rot, ee_trans, kind)  # noqa: E501
 
 
 def distance_stage(
@@ -316,14 +291,18 @@ def resolver_call(
     q: np.ndarray,
     qd: np.ndarray,
     dt: float,
+    dynamic: bool,
 ) -> int:
-    """The method's kernel (control.dispatch.resolve_stage) on the step's arrays."""
+    """The method's kernel (control.dispatch.resolve_stage) on the step's arrays; a kernel
+    that takes the torque map (the spec's r1) finds it at the head of its ws."""
     n = ip[P.I_N]
     nb = ip[P.I_NB]
     _tau, _qd_cmd, w, e_n, _x, _e, beta = output_views(out, n, nb)
     jac, axes, grad, qd_ref, _qdd_ref, _y_phi, v, _cws, rest = step_views(ws, n, nb)
     # a pose task: the resolver sees its rows J_t, v_t
     jac, v, _e, rest = cv.task_operands_stage(spec, fp, ip, rest, n, jac, v, _e)
+    tm.torque_map_stage(spec, fp, ip, mem, qd, jac, _e, qd_ref, _qdd_ref, _y_phi, _cws, rest,
+                        dt, dynamic)  # fmt: skip
     p = fp[ip[P.I_P_OFF] : ip[P.I_P_OFF] + ip[P.I_P_LEN]]
     return resolve_stage(
         spec, kernel, p, mem[n + 1 :], rest, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n
@@ -356,7 +335,7 @@ def control_step_on(
     ``kernel`` is the method's kernel as a first-class function when ``spec`` is
     generic (control.dispatch), else unused (the spec names the kernel)."""
     sense_stage(spec, chain, fp, ip, ws, out, q, x_d, xd_d)
-    code = resolver_call(spec, kernel, fp, ip, mem, ws, out, q, qd, dt)
+    code = resolver_call(spec, kernel, fp, ip, mem, ws, out, q, qd, dt, dynamic)
     act_stage(spec, code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
     return code
 

@@ -54,16 +54,19 @@ def call_kernel(
     mem: FloatArray,
     inp: ResolverInput,
     v: FloatArray,
+    ws: FloatArray | None = None,
 ) -> tuple[int, FloatArray, FloatArray, FloatArray]:
     """Run a method kernel (methods.kernel contract) on ``inp``: (status, qd_ref, w, e_n).
 
-    The outputs and a scratch ``ws`` are allocated here, so the kernel itself
+    The outputs and a scratch ``ws`` are allocated here (or ``ws`` given, for a
+    kernel that reads the torque map at its head), so the kernel itself
     allocates nothing; ``mem`` is updated in place.
     """
     n = inp.q.size
     beta = np.ascontiguousarray(inp.subtasks.beta, dtype=float)
     grad = np.ascontiguousarray(inp.subtasks.gradient, dtype=float).reshape((beta.size, n))
-    ws = np.empty(workspace_size(n, beta.size))
+    if ws is None:
+        ws = np.empty(workspace_size(n, beta.size))
     qd_ref = np.zeros(n)
     w = np.ones(n)
     e_n = np.zeros(n)

@@ -21,6 +21,16 @@ A built-in method's velocity-level resolution is one numba kernel
 * returns a code of core.status (OK, SINGULAR, NO_RULE, INVALID_STATE,
   SOLVER_FAILED).
 
+A kernel that keeps torque limits (``KernelSpec.torque_map``, methods/torque_qp.py)
+also needs the torque law (41) of the step as an affine map of its qd_ref,
+tau = A qd_ref + b (control/torque_map.py). The kernel signature has no
+dynamics, so the compiled step forms the map (its stage is compiled in only
+for such a kernel, the spec's ``r1`` flag, control.dispatch) and hands it in
+the head of ws, ``ws[0 : torque_map_size(n)]`` = [valid (1: dynamic mode; 0:
+no torque, kinematic mode) | hold_gain (1 + c) | A (n x n, row-major,
+N m s/rad) | b (n, N m) | hold_offset (n, rad/s)], the fields of
+methods.base.TorqueMap; the kernel's own scratch is the rest of ws.
+
 Kernels allocate nothing (tests/alloc.py). The Python resolver object is a
 thin adapter: it owns p and mem and calls the kernel, so the Python loop, the
 compiled loop and the real-time API run the same code.
@@ -33,7 +43,18 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["KernelSpec"]
+__all__ = ["TM_A", "TM_GAIN", "TM_VALID", "KernelSpec", "torque_map_size"]
+
+# The torque map's fields at the head of ws (module docstring); b and the hold
+# offset follow A, at TM_A + n * n and TM_A + n * n + n.
+TM_VALID = 0
+TM_GAIN = 1
+TM_A = 2
+
+
+def torque_map_size(n: int) -> int:
+    """Floats of the torque map at the head of ws for n joints (module docstring)."""
+    return n * n + 2 * n + 2
 
 
 @dataclass(frozen=True)
@@ -49,3 +70,8 @@ class KernelSpec:
     kernel: Any
     params: np.ndarray
     memory_size: int
+    torque_map: bool = False
+    """The kernel reads the step's torque map at the head of ws (module docstring)."""
+    scratch: int = 0
+    """The most entries of ws the kernel uses, the map included (0: within the step's
+    workspace by construction); a controller whose step has less does not pack."""

@@ -46,9 +46,13 @@ the Resolution's message names the stage when it is not the first):
 A state or map with a NaN or an infinity gives the status NON_FINITE.
 Without a TorqueMap (kinematic mode: there is no torque; or a caller that
 does not supply one) the step is safe_qp's, bit for bit (``SafeQpResolver``).
-No compiled form yet (docs/torque_qp.md): the compiled loop and the
-real-time step answer "no compiled form" and the benchmark runs it on the
-Python loop.
+Compiled form (``kernel_spec``): methods/torque_qp_kernel.py, the same box,
+rows and stages solved by core.qp_dense (Goldfarb-Idnani) in numba, with the
+map formed by the compiled step (control/torque_map.py, ``torque_map_stage``),
+so the compiled loop and the real-time step run torque_qp. The Python path
+keeps ``solver`` (daqp through qpsolvers by default, its results unchanged);
+``solver="goldfarb_idnani"`` runs the kernel on the Python path too, on the
+map the Python controller forms (docs/torque_qp.md).
 """
 
 from __future__ import annotations
@@ -59,12 +63,28 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.qp_dense import max_iterations
+from selfmotion.core.status import NON_FINITE, OK
 from selfmotion.core.validation import FloatArray
+from selfmotion.core.workspace import workspace_size
 from selfmotion.methods.base import Resolution, ResolverInput, StepStatus, TorqueMap
-from selfmotion.methods.common import alpha_vector, check_limits, no_reference, task_velocity
+from selfmotion.methods.common import (
+    alpha_vector,
+    call_kernel,
+    check_limits,
+    no_reference,
+    task_velocity,
+)
+from selfmotion.methods.kernel import KernelSpec, torque_map_size
 from selfmotion.methods.obstacle_constraint import SLACK_WEIGHT, ClearanceRows, damper_rows
-from selfmotion.methods.safe_qp import SafeQpResolver, SafeQpSettings
+from selfmotion.methods.safe_qp import COMPILED_SOLVER, SafeQpResolver, SafeQpSettings
 from selfmotion.methods.safety_layer import qp_solver
+from selfmotion.methods.torque_qp_kernel import (
+    FAILED,
+    memory_size,
+    resolve_torque_qp,
+    torque_qp_scratch,
+)
 from selfmotion.robot.limits import ArmLimits
 
 __all__ = ["STAGES", "TorqueQpResolver", "TorqueQpSettings", "torque_rows"]
@@ -94,8 +114,6 @@ class TorqueQpSettings:
             v = getattr(self, name)
             if not (np.isfinite(v) and 0.0 < v <= 1.0):
                 raise SelfmotionError(f"{name} must be in (0, 1], got {v!r}")
-        if self.qp.solver == "goldfarb_idnani":
-            raise SelfmotionError("torque_qp has no compiled form yet: use a qpsolvers solver")
 
 
 def torque_rows(limits: ArmLimits, fraction: float) -> FloatArray:
@@ -133,13 +151,47 @@ class TorqueQpResolver:
         self.safe = SafeQpResolver(lower, upper, velocity_limit, self.settings.qp, name=name)
         self.bounds = self.safe.bounds
         self._alpha = alpha_vector(self.settings.qp.alpha)
-        self._solve = qp_solver(self.settings.qp.solver)
+        self._compiled = self.settings.qp.solver == COMPILED_SOLVER
+        self._solve = None if self._compiled else qp_solver(self.settings.qp.solver)
         self.use_limits(limits)
         self._prev: FloatArray | None = None
-        self.memory = np.zeros(0)
         self.clearance: ClearanceRows | None = None
         self.last_stage = ""
         self.stage_counts: Counter[str] = Counter()
+        self.memory = np.zeros(memory_size(self.lower.size))
+
+    @property
+    def task_alpha(self) -> tuple[float, ...]:
+        """The task gain alpha (1/s) of (34), safe_qp's (what the compiled step packs)."""
+        return self.settings.qp.alpha
+
+    @property
+    def memory(self) -> FloatArray:
+        """The kernel's memory (torque_qp_kernel's layout): the compiled loop hands its
+        final memory back here, and ``last_stage``, ``stage_counts`` are read from it."""
+        return self._memory
+
+    @memory.setter
+    def memory(self, value: FloatArray) -> None:
+        self._memory = value
+        n = self.lower.size
+        counts = value[n + 3 : n + 4 + FAILED] if value.size == memory_size(n) else np.zeros(0)
+        if counts.size and counts.sum() > 0:  # a torque step ran (not only kinematic ones)
+            self.stage_counts = Counter({STAGES[i]: int(c) for i, c in enumerate(counts) if c})
+            self.last_stage = STAGES[int(value[n + 1])]
+
+    def kernel_spec(self, n: int) -> KernelSpec:
+        """resolve_torque_qp's p = [safe_qp's p | k, velocity_fraction, max_iter | R/c]
+        (torque_qp_kernel's docstring); the kernel takes the step's torque map."""
+        base = self.safe.kernel_spec(n)  # checks n, carries the damper rows
+        k = self.rows.shape[0]
+        damper = 0 if self.clearance is None else self.clearance.stop - self.clearance.start
+        rows = 2 * k + damper  # the slack stage's problem is the largest
+        head = [float(k), self.settings.velocity_fraction,
+                float(max_iterations(n + rows, 2 * (n + rows) + rows))]  # fmt: skip
+        params = np.concatenate([base.params, head, self.rows.ravel()])
+        return KernelSpec(resolve_torque_qp, params, memory_size(n), torque_map=True,
+                          scratch=torque_qp_scratch(n, k, damper))  # fmt: skip
 
     def use_limits(self, limits: ArmLimits) -> None:
         """Keep these limits (e.g. a run's ``--effort-limit`` override)."""
@@ -156,12 +208,15 @@ class TorqueQpResolver:
     def reset(self) -> None:
         self._prev = None
         self.safe.reset()
+        self._memory[:] = 0.0
         self.last_stage = ""
         self.stage_counts.clear()
 
     def resolve(self, inp: ResolverInput) -> Resolution:
         if inp.torque is None:
             return self.safe.resolve(inp)
+        if self._compiled:
+            return self._resolve_compiled(inp, inp.torque)
         bad = _non_finite(inp, inp.torque)
         if bad:
             return no_reference(inp, f"non-finite {bad}", status=StepStatus.NON_FINITE)
@@ -192,6 +247,24 @@ class TorqueQpResolver:
         msg = "" if stage == "exact" else f"torque_qp stage {stage}"
         return Resolution(qd_ref=qd, w=np.ones(n), e_n=np.zeros(n), message=msg)
 
+    def _resolve_compiled(self, inp: ResolverInput, tmap: TorqueMap) -> Resolution:
+        """The kernel on the Python path (solver COMPILED_SOLVER), on this step's map."""
+        n = inp.q.size
+        spec = self.kernel_spec(n)
+        nb = np.size(inp.subtasks.beta)
+        ws = np.zeros(max(workspace_size(n, nb, inp.kin.jacobian.shape[0]), spec.scratch))
+        ws[:torque_map_size(n)] = _map_head(tmap)
+        v = task_velocity(inp, self._alpha)
+        status, qd_ref, w, e_n = call_kernel(spec.kernel, spec.params, self._memory, inp, v, ws)
+        self.memory = self._memory  # last_stage, stage_counts
+        if status == NON_FINITE:
+            return no_reference(inp, "non-finite input", status=StepStatus.NON_FINITE)
+        if status != OK:
+            msg = f"the QP solver {COMPILED_SOLVER!r} found no solution"
+            return no_reference(inp, msg, status=StepStatus.SOLVER_FAILED)
+        msg = "" if self.last_stage == "exact" else f"torque_qp stage {self.last_stage}"
+        return Resolution(qd_ref=qd_ref, w=w, e_n=e_n, message=msg)
+
     def _command_box(
         self, box: tuple[FloatArray, FloatArray], tmap: TorqueMap
     ) -> tuple[FloatArray, FloatArray]:
@@ -218,6 +291,8 @@ class TorqueQpResolver:
     ) -> tuple[FloatArray | None, str, tuple[FloatArray, FloatArray]]:
         """The module docstring's stages in order: (solution or None, stage, its box)."""
         solver = self.settings.qp.solver
+        solve = self._solve
+        assert solve is not None  # a qpsolvers solver unless _compiled
         hd0 = np.maximum(hd, 0.0)
         tries = [("exact", hd, box)]
         if hd.size:
@@ -226,12 +301,12 @@ class TorqueQpResolver:
         big_g = np.vstack([g, gd])
         for stage, rhs, (lb, ub) in tries:
             sol = _finite(
-                self._solve(hess, lin, G=big_g, h=np.concatenate([h, rhs]), lb=lb, ub=ub,
-                            solver=solver)
+                solve(hess, lin, G=big_g, h=np.concatenate([h, rhs]), lb=lb, ub=ub,
+                      solver=solver)
             )  # fmt: skip
             if sol is not None:
                 return sol, stage, (lb, ub)
-        sol = _slack(self._solve, hess, lin, big_g, np.concatenate([h, hd0]), pos, solver)
+        sol = _slack(solve, hess, lin, big_g, np.concatenate([h, hd0]), pos, solver)
         return sol, "slack" if sol is not None else "failed", pos
 
 
@@ -259,6 +334,14 @@ def _slack(
         )
     )  # fmt: skip
     return None if sol is None else sol[:n]
+
+
+def _map_head(tmap: TorqueMap) -> FloatArray:
+    """The map in the kernel's layout (methods.kernel): [1 | hold_gain | A | b | hold_offset]."""
+    n = tmap.b.size
+    off = np.zeros(n) if tmap.hold_offset is None else tmap.hold_offset
+    head: FloatArray = np.concatenate([[1.0, tmap.hold_gain], np.ravel(tmap.a), tmap.b, off])
+    return head
 
 
 def _finite(x: FloatArray | None) -> FloatArray | None:

@@ -65,7 +65,8 @@ def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
         if not packs:  # cannot happen for the paper's arm; the general loop then
             return [specialised_loop(False, False), *method_kernels(methods)]
         # the plant of a paper run is the controller's own arm, so its flags are the pack's
-        loop = specialised_loop(False, False, packs[0].manipulability, packs[0].prismatic)
+        loop = specialised_loop(False, False, packs[0].manipulability, packs[0].prismatic,
+                                packs[0].torque_map)  # fmt: skip
         return [loop, *_unique_kernels(packs)]
     from selfmotion.control.stages import matrix_y_phi
     from selfmotion.methods.apf_kernel import resolve_apf

@@ -166,7 +166,7 @@ def simulate_compiled(
     )
     bounds, flags = monitor_vectors(mon, n, bounds)
     run_loop = loop_for(pc.distance, bool(flags[M_CONTACT]), pc.manipulability,
-                        pc.prismatic or setup.plant.prismatic)  # fmt: skip
+                        pc.prismatic or setup.plant.prismatic, pc.torque_map)  # fmt: skip
     wait_for(pc.kernel)  # a child compiling it on the other core (control.prewarm) finishes first
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)

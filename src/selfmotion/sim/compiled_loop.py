@@ -330,15 +330,20 @@ LOOP_SIGNATURE = types.Tuple(
 
 @functools.cache
 def specialised_loop(
-    distance: bool, contact: bool, manipulability: bool = True, prismatic: bool = True
+    distance: bool,
+    contact: bool,
+    manipulability: bool = True,
+    prismatic: bool = True,
+    torque_map: bool = False,
 ) -> Any:
     """:func:`run_loop` for runs with or without a distance block and the contact rule:
     a compiled function of the kernel (a first-class function, control.dispatch)
     and run_loop's other arguments. Every method shares it, so it is compiled
     once (per variant) and cached on disk; a method's own kernel is compiled
-    when a run first uses it."""
+    when a run first uses it. ``torque_map``: the kernel takes the step's torque map
+    (a torque-keeping method, the spec's r flag)."""
     # the loop runs the position task only (sim.compiled), so no pose rows (t0)
-    spec = make_spec(None, distance, contact, manipulability, prismatic, False)
+    spec = make_spec(None, distance, contact, manipulability, prismatic, False, torque_map)
 
     @njit(cache=True, error_model="numpy")
     def run(  # type: ignore[no-untyped-def]
@@ -358,12 +363,16 @@ def specialised_loop(
 
 @functools.cache
 def loop_for(
-    distance: bool, contact: bool, manipulability: bool = True, prismatic: bool = True
+    distance: bool,
+    contact: bool,
+    manipulability: bool = True,
+    prismatic: bool = True,
+    torque_map: bool = False,
 ) -> Any:
     """:func:`specialised_loop` compiled (or loaded from the cache) for
     :data:`LOOP_SIGNATURE` and closed to other signatures, so the kernel argument
     is always a first-class function (one machine code for every method)."""
-    run = specialised_loop(distance, contact, manipulability, prismatic)
+    run = specialised_loop(distance, contact, manipulability, prismatic, torque_map)
     run.compile(LOOP_SIGNATURE)
     run.disable_compile()
     return run
