@@ -7,7 +7,8 @@
   against control.torque_map.torque_map (Pinocchio's M, Vm, G);
 * the real-time step's torque against the Python controller's, with the kernel
   and with daqp on the Python side;
-* no allocation in the kernel; its scratch is exactly torque_qp_scratch;
+* no allocation in the kernel nor in the real-time step; the kernel's scratch is
+  exactly torque_qp_scratch;
 * a compiled-loop run on a Panda scenario where safe_qp exceeds the effort limit
   keeps every limit.
 """
@@ -161,6 +162,19 @@ def _kernel_args(compiled: TorqueQpResolver, ws: np.ndarray) -> tuple[object, ..
     )  # fmt: skip
 
 
+def test_only_a_kernel_that_takes_the_map_gets_the_map_stage():
+    """The spec's r flag (control.dispatch): on for torque_qp, off for every other method,
+    whose step then has no map stage (its r0 implementation is empty)."""
+    from selfmotion.control.dispatch import parse_spec
+    from selfmotion.control.pack import pack_controller
+
+    sc = benchmark_scenario(ROBOT, 0, 62, GeneratorSettings(t_final=0.2))
+    for method in ("torque_qp", "safe_qp", "proposed", "qp"):
+        packed = pack_controller(build_controller(sc, method))
+        assert not isinstance(packed, str), packed
+        assert parse_spec(packed.spec()).torque_map is (method == "torque_qp"), method
+
+
 def test_kernel_allocates_nothing():
     _, compiled = _pair(0.3)
     spec = compiled.kernel_spec(ROBOT.n)
@@ -248,6 +262,14 @@ def test_realtime_step_gives_the_python_controllers_torque(solver, panda_run):
         worst = max(worst, float(np.max(np.abs(tau - out.tau) / np.maximum(1.0, np.abs(out.tau)))))
     tol = 1e-7 if solver == COMPILED_SOLVER else 1e-5
     assert worst < tol, f"tau differs by {worst:.2e} (relative)"
+
+
+def test_the_real_time_step_allocates_nothing(panda_run):
+    """The step with the map stage (r1) and the kernel, called as rc.step calls it."""
+    sc, (_ts, qs, qds, xs, xds) = panda_run
+    rc = RealtimeController(sc, "torque_qp")
+    args = (rc._buf, rc._ip_buf, qs[5], qds[5], xs[5], xds[5])
+    assert allocations_per_call(rc._step_fn, *args) == 0
 
 
 def test_kinematic_mode_is_safe_qps_step():

@@ -1,7 +1,7 @@
 """The compile-only-what-is-used rule (issue 19) with the safety layer's kernels in the
 package: a run of ``proposed`` (the compiled loop and the real-time step) neither
-compiles nor loads the layer kernels, SNS's, safe_qp's or torque_qp's, nor the
-compiled torque map (docs/architecture.md)."""
+compiles nor loads the layer kernels, SNS's, safe_qp's or torque_qp's
+(docs/architecture.md)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,6 @@ from pathlib import Path
 _PROBE = """
 import json
 from selfmotion.control.realtime import RealtimeController
-from selfmotion.control import torque_map
 from selfmotion.methods import safe_qp_kernel, safety_layer_kernel, sns_kernel, torque_qp_kernel
 from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.sim.run import run_scenario
@@ -32,7 +31,6 @@ kernels = {
     "resolve_safe_qp": safe_qp_kernel.resolve_safe_qp,
     "resolve_sns": sns_kernel.resolve_sns,
     "resolve_torque_qp": torque_qp_kernel.resolve_torque_qp,
-    "torque_map_into": torque_map.torque_map_into,
 }
 print(json.dumps({k: len(f.signatures) for k, f in kernels.items()}))
 """
