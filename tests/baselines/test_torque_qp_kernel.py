@@ -300,3 +300,27 @@ def test_a_compiled_loop_run_keeps_every_limit():
     assert row["torque_ratio"] <= 1.0 and row["velocity_ratio"] <= 1.0
     safe = run_single(sc, "safe_qp", "dynamic", 0.01, "compiled").row()
     assert safe["torque_ratio"] > 1.0  # the case is a real test
+
+
+def test_a_pose_task_on_the_real_time_step():
+    """The pose task's rows J_t, e_t in the map as in (41) (tasks.compiled): the real-time
+    step (t1, r1) against the Python controller running the kernel, along a logged
+    pose run of torque_qp on the WAM (its rows include the motor currents)."""
+    from selfmotion.robot.wam import wam7
+    from selfmotion.scenarios.generate import POSE_FAMILIES, generate_scenario
+    from selfmotion.sim.run import run_scenario
+    from selfmotion.tasks.pose import PoseTask
+
+    base = generate_scenario(wam7(), 0, 1, GeneratorSettings(families=POSE_FAMILIES, t_final=0.2))
+    sc = base.with_(task=PoseTask("pose"))
+    log = run_scenario(sc, "torque_qp", mode="dynamic").log
+    rc = RealtimeController(sc, "torque_qp")
+    ctrl = _python_controller(sc, COMPILED_SOLVER)
+    worst = 0.0
+    for k in range(log.t.size - 1):
+        x_d, xd_d = sc.trajectory(float(log.t[k]))
+        tau = rc.step(float(log.t[k]), log.q[k].copy(), log.qd[k].copy(), x_d, xd_d).copy()
+        ref = ctrl.step(float(log.t[k]), log.q[k], log.qd[k], x_d, xd_d, sc.dt)
+        assert rc.status is Status.OK and ref.status is Status.OK
+        worst = max(worst, float(np.max(np.abs(tau - ref.tau) / np.maximum(1.0, np.abs(ref.tau)))))
+    assert worst < 1e-7, f"tau differs by {worst:.2e} (relative)"
