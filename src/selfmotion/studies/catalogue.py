@@ -52,8 +52,10 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # issue 21: the compiled-loop methods again, success counting the arm's limits
     # (--limits all, no oracle run: every verdict unknown)
     # issue 22, item 1: the limit-keeping methods on the compiled loop
+    # issue 22, item 2: torque_qp on the compiled loop (eleventh session)
     ("WAM seed 0, 4 s, --limits all", ("wam_seed0_4s_mixed_benchmark_limits_all",
-                                       "wam_seed0_4s_mixed_benchmark_limits_all_safe")),
+                                       "wam_seed0_4s_mixed_benchmark_limits_all_safe",
+                                       "wam_seed0_4s_mixed_benchmark_torque_qp")),
     # issue 22, item 2: torque_qp with safe_qp, both on the Python loop
     ("Panda seed 0, 4 s, --limits all", ("panda_seed0_4s_mixed_benchmark_limits_all",
                                          "panda_seed0_4s_mixed_benchmark_torque_qp",
@@ -72,9 +74,8 @@ committed (until then the opening table says how to make them)."""
 
 _REST = {
     # the methods with no --limits all rows on the development seed yet (the
-    # limit-keeping ones ran in ..._limits_all_safe, torque_qp on the Panda in
-    # ..._torque_qp)
-    "wam": "lookahead pink mink torque_qp",
+    # limit-keeping ones ran in ..._limits_all_safe, torque_qp in ..._torque_qp)
+    "wam": "lookahead pink mink",
     "panda": "lookahead pink mink",
 }
 
