@@ -15,7 +15,10 @@ else ``~/.cache/selfmotion/feasibility/``. The key is the SHA-256 of
   under the ``limits`` criterion also the criterion's name, the resolved velocity
   and effort limits it judges on and ``LIMITS_CACHE_VERSION``, so its verdicts
   never share a key with the ``kinematic-legacy`` ones (whose keys are unchanged,
-  so caches filled before issue 21 still answer the legacy criterion).
+  so caches filled before issue 21 still answer the legacy criterion);
+* for a pose scenario (a task with an orientation, issue 20) also the task, the
+  angle tolerance, the target pose x_d(T) and ``POSE_CACHE_VERSION``, so pose and
+  position verdicts never share a key; a position scenario's key is what it was.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ __all__ = [
     "CACHE_VERSION",
     "ENV_VAR",
     "LIMITS_CACHE_VERSION",
+    "POSE_CACHE_VERSION",
     "ResultCache",
     "cache_dir",
     "robot_fingerprint",
@@ -49,6 +53,7 @@ __all__ = [
 
 CACHE_VERSION = 2
 LIMITS_CACHE_VERSION = 3
+POSE_CACHE_VERSION = 1
 ENV_VAR = "SELFMOTION_CACHE"
 
 
@@ -106,6 +111,16 @@ def scenario_key(scenario: Scenario, seed: int, index: int, generator: Any, orac
         payload["criterion"] = oracle.criterion
         payload["velocity_limits"] = joint_velocity_limits(scenario.robot, oracle).tolist()
         payload["effort_limits"] = joint_effort_limits(scenario.robot, oracle).tolist()
+    task = getattr(scenario, "task", None)
+    if task is not None and task.has_orientation:
+        # A pose verdict: the task, its angle tolerance and the target pose at T (the
+        # trajectory's repr holds the orientation too; the sample makes it explicit),
+        # so a pose verdict never answers a position question or another tolerance.
+        payload["pose_version"] = POSE_CACHE_VERSION
+        payload["task"] = repr(task)
+        payload["orientation_tolerance"] = float(oracle.orientation_tolerance)
+        x_t = scenario.trajectory(float(scenario.t_final))[0]
+        payload["target_pose"] = np.asarray(x_t, dtype=float).round(15).tolist()
     text = json.dumps(payload, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 

@@ -10,7 +10,8 @@ axis u_i in its own frame. With ^0T_0 = I,
 Rot(u, a) = I + sin(a) S(u) + (1 - cos(a)) S(u)^2 (Rodrigues, S(u) b = u x b),
 and the task point is x(q) = R_e t_ee + p_e with (R_e, p_e) = ^0T_e of the
 joint e carrying the end-effector frame and t_ee that frame's translation
-in joint e's frame. Units: rad in, m out. The Jacobian J = dx/dq (3 x n,
+in joint e's frame; its orientation R(q) = R_e R_ee (:func:`pose_expression`,
+the pose oracle's). Units: rad in, m out. The Jacobian J = dx/dq (3 x n,
 m/rad) is casadi's algorithmic derivative of the same expression, so the two
 agree to round-off with Pinocchio (tests/feasibility/test_casadi_fk.py).
 """
@@ -27,7 +28,7 @@ from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.robot.chain import SerialChain
 from selfmotion.robot.model import RobotModel
 
-__all__ = ["CasadiKinematics", "casadi_kinematics", "fk_expression"]
+__all__ = ["CasadiKinematics", "casadi_kinematics", "fk_expression", "pose_expression"]
 
 
 @dataclass(frozen=True)
@@ -59,12 +60,12 @@ def _rodrigues(ca: Any, u: FloatArray, a: Any) -> Any:
     return ca.DM(np.eye(3)) + ca.sin(a) * ca.DM(s) + (1.0 - ca.cos(a)) * ca.DM(s @ s)
 
 
-def fk_expression(robot: RobotModel, q: Any) -> Any:
-    """x(q) (3 x 1) as a casadi expression of the symbol ``q`` (SX or MX, n x 1)."""
+def _end_joint_frame(robot: RobotModel, q: Any) -> tuple[Any, Any, Any]:
+    """(p_e, R_e) of ^0T_e, the joint carrying the end-effector frame, and the chain arrays."""
     ca = require_casadi()
     arrays = SerialChain.from_model(robot).arrays
     prot, ppos, axis = arrays[0], arrays[1], arrays[2]
-    ee_joint, ee_pos = int(arrays[8]), arrays[10]
+    ee_joint = int(arrays[8])
     rot: Any = ca.DM(np.eye(3))
     pos: Any = ca.DM(np.zeros(3))
     kind = arrays[11]
@@ -75,7 +76,23 @@ def fk_expression(robot: RobotModel, q: Any) -> Any:
             pos = pos + rot @ ca.DM(axis[i]) * q[i]
         else:
             rot = rot @ _rodrigues(ca, axis[i], q[i])
-    return pos + rot @ ca.DM(ee_pos)
+    return pos, rot, arrays
+
+
+def fk_expression(robot: RobotModel, q: Any) -> Any:
+    """x(q) (3 x 1) as a casadi expression of the symbol ``q`` (SX or MX, n x 1)."""
+    ca = require_casadi()
+    pos, rot, arrays = _end_joint_frame(robot, q)
+    return pos + rot @ ca.DM(arrays[10])
+
+
+def pose_expression(robot: RobotModel, q: Any) -> tuple[Any, Any]:
+    """(x(q) (3 x 1), R(q) (3 x 3)) of the end-effector frame as casadi expressions:
+    x as :func:`fk_expression`, R = R_e R_ee with R_ee the frame's rotation in joint
+    e's frame (world from end effector, as ``RobotModel.kinematics(q).rotation``)."""
+    ca = require_casadi()
+    pos, rot, arrays = _end_joint_frame(robot, q)
+    return pos + rot @ ca.DM(arrays[10]), rot @ ca.DM(arrays[9])
 
 
 def casadi_kinematics(robot: RobotModel) -> CasadiKinematics:

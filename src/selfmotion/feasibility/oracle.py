@@ -61,6 +61,7 @@ import numpy as np
 
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
+from selfmotion.feasibility.casadi_orientation import orientation_length
 from selfmotion.feasibility.oracle_result import OracleResult
 from selfmotion.feasibility.oracle_settings import (
     OracleSettings,
@@ -68,6 +69,8 @@ from selfmotion.feasibility.oracle_settings import (
     joint_effort_limits,
     joint_velocity_limits,
 )
+from selfmotion.feasibility.pose_bound import PoseBound, PoseBoundSolver
+from selfmotion.feasibility.pose_targets import knot_targets, pose_at, pose_dls_guess
 from selfmotion.feasibility.rigorous import radial_certificate
 from selfmotion.feasibility.static_bound import StaticBound, StaticBoundSolver, reachable_box
 from selfmotion.feasibility.trajectory_check import TrajectoryCheck, check_trajectory
@@ -108,10 +111,16 @@ def dls_guess(
     return out
 
 
-def _rank(chk: TrajectoryCheck) -> tuple[bool, float]:
+def _rank(chk: TrajectoryCheck, settings: OracleSettings) -> tuple[bool, float]:
     """Order of preference: a trajectory that passes the check, then the lower RMS error;
-    else the lower final error."""
-    return (chk.ok, -chk.rms_error if chk.ok else -chk.final_error)
+    else the lower final error (on a pose task the larger of the final position and
+    orientation errors, each over its tolerance)."""
+    if chk.ok:
+        return (True, -chk.rms_error)
+    if np.isnan(chk.final_orientation_error):
+        return (False, -chk.final_error)
+    return (False, -max(chk.final_error / settings.tolerance,
+                        chk.final_orientation_error / settings.orientation_tolerance))  # fmt: skip
 
 
 class Oracle:
@@ -120,19 +129,25 @@ class Oracle:
     def __init__(self, robot: RobotModel, settings: OracleSettings | None = None) -> None:
         self.robot = robot
         self.settings = settings or OracleSettings()
-        self._transcriptions: dict[tuple[int, float, tuple[int, ...]], Transcription] = {}
+        self._transcriptions: dict[
+            tuple[int, float, tuple[int, ...], float | None], Transcription
+        ] = {}
         self._static: StaticBoundSolver | None = None
+        self._pose: dict[float, PoseBoundSolver] = {}
 
     def torque_joints(self) -> tuple[int, ...]:
         """The joints (0-based) whose torque the criterion bounds (a finite effort limit)."""
         tau = joint_effort_limits(self.robot, self.settings)
         return tuple(int(i) for i in np.flatnonzero(np.isfinite(tau)))
 
-    def _transcription(self, t_final: float, torque: bool = False) -> Transcription:
+    def _transcription(
+        self, t_final: float, torque: bool = False, length: float | None = None
+    ) -> Transcription:
         """The NLP for horizon ``t_final``; with ``torque``, the one that bounds the
-        torque of :meth:`torque_joints` (built only when a scenario needs it)."""
+        torque of :meth:`torque_joints` (built only when a scenario needs it); with
+        ``length`` L (m/rad), the pose task's (selfmotion.feasibility.pose_targets)."""
         joints = self.torque_joints() if torque else ()
-        key = (self.settings.knots, t_final, joints)
+        key = (self.settings.knots, t_final, joints, length)
         if key not in self._transcriptions:
             self._transcriptions[key] = Transcription(
                 self.robot,
@@ -141,8 +156,15 @@ class Oracle:
                 self.settings.max_iter,
                 exact_box=not self.settings.legacy,
                 torque_joints=joints,
+                orientation_length=length,
             )
         return self._transcriptions[key]
+
+    def pose_solver(self, length: float) -> PoseBoundSolver:
+        """The nearest-static-pose solver for L = ``length`` (m/rad), built once."""
+        if length not in self._pose:
+            self._pose[length] = PoseBoundSolver(self.robot, length)
+        return self._pose[length]
 
     def static_solver(self) -> StaticBoundSolver:
         if self._static is None:
@@ -163,7 +185,9 @@ class Oracle:
             raise SelfmotionError("the scenario's arm is not the oracle's")
         s = self.settings
         t0 = time.perf_counter()
-        tr = self._transcription(float(scenario.t_final))
+        pose = scenario.task.has_orientation
+        length = orientation_length(s.tolerance, s.orientation_tolerance) if pose else None
+        tr = self._transcription(float(scenario.t_final), length=length)
         h = tr.h
         v_true = joint_velocity_limits(self.robot, s)
         a_max = acceleration_limits(self.robot, s)
@@ -184,8 +208,11 @@ class Oracle:
         if np.any(np.abs(scenario.qd0) > v_true):
             notes.append("|qd0| exceeds the velocity bound")
         t_knots: FloatArray = np.arange(tr.knots + 1, dtype=float) * h
-        xd = np.array([scenario.trajectory(float(t))[0] for t in t_knots]).T
-        q_guess = dls_guess(scenario, t_knots, box, v_max, s)
+        xd = knot_targets(scenario, t_knots)
+        if length is None:
+            q_guess = dls_guess(scenario, t_knots, box, v_max, s)
+        else:
+            q_guess = pose_dls_guess(scenario, t_knots, box, v_max, s, length)
         z = tr.pack(*first_guess(q_guess, h, scenario.qd0, v_max, a_max))
         best: tuple[TrajectoryCheck, str] | None = None
         stages = 0
@@ -199,7 +226,7 @@ class Oracle:
                 z0, xd, weights, scenario.q0, scenario.qd0, box, v_max, a_max, tau_max=tau_nlp
             )
             chk = check_trajectory(scenario, tr.unpack(z1)[2], h, v_true, a_max, s, tau_true)
-            if best is None or _rank(chk) > _rank(best[0]):
+            if best is None or _rank(chk, s) > _rank(best[0], s):
                 best = (chk, ipopt_status)
             return z1
 
@@ -212,7 +239,8 @@ class Oracle:
                 # from here on solve the one that bounds the torque, from that trajectory.
                 # (Most trajectories stay inside the effort limits, and the torque NLP
                 # costs several times more to build and to solve.)
-                tr, torque_later = self._transcription(float(scenario.t_final), True), False
+                tr = self._transcription(float(scenario.t_final), True, length)
+                torque_later = False
                 z1 = solve(z1, weights)
             return z1
 
@@ -221,11 +249,22 @@ class Oracle:
         if not best or not best[0].ok:
             z = stage(z, final_only)
         bounds: tuple[StaticBound, StaticBound] | None = None
+        pose_bound: PoseBound | None = None
         if not best or not best[0].ok:
-            bounds = self.certificate(scenario, v_true, a_max, tr.unpack(z)[0][:, -1])
+            q_end = tr.unpack(z)[0][:, -1]
+            bounds = self.certificate(scenario, v_true, a_max, q_end)
+            goal: FloatArray | None = None
             if bounds[1].distance < s.tolerance:
+                goal = bounds[1].q
+                if pose:
+                    # The position is within reach: look for a static pose within both
+                    # tolerances (the position minimiser says nothing about orientation).
+                    pose_bound = self.nearest_pose(scenario, v_true, a_max, (q_end, goal))
+                    goal = pose_bound.q if pose_bound.within(
+                        s.tolerance, s.orientation_tolerance) else None  # fmt: skip
+            if goal is not None:
                 # Stage 3: head for the static minimiser along a smooth joint-space path.
-                q_goal = np.clip(bounds[1].q, *box)
+                q_goal = np.clip(goal, *box)
                 tau = t_knots / scenario.t_final
                 blend = 3.0 * tau**2 - 2.0 * tau**3
                 q_path = scenario.q0[:, None] + np.outer(q_goal - scenario.q0, blend)
@@ -247,7 +286,21 @@ class Oracle:
             stages=stages,
             peak_velocity_ratio=chk.peak_velocity_ratio,
             peak_torque_ratio=chk.peak_torque_ratio,
+            final_orientation_error=chk.final_orientation_error,
+            rms_orientation_error=chk.rms_orientation_error,
         )
+        if pose_bound is not None:
+            result.extra["pose_bound"] = {
+                "position_error": pose_bound.position_error,
+                "orientation_error": pose_bound.orientation_error,
+                "q": [float(v) for v in pose_bound.q],
+            }
+            if not chk.ok and not pose_bound.within(s.tolerance, s.orientation_tolerance):
+                notes.append(
+                    "no start reached the pose within tolerance (nearest static pose "
+                    f"{pose_bound.position_error:.3g} m, {pose_bound.orientation_error:.3g} deg)"
+                    ", but not proved"
+                )
         if bounds is not None:
             joint, reach = bounds
             result.static_bound = joint.distance
@@ -256,7 +309,7 @@ class Oracle:
             result.bound_q = tuple(float(v) for v in reach.q)
             if not chk.ok and reach.distance >= s.tolerance:
                 result.status = "infeasible"
-                x_t = np.asarray(scenario.trajectory(float(scenario.t_final))[0], dtype=float)
+                x_t = np.asarray(scenario.trajectory(float(scenario.t_final))[0], dtype=float)[:3]
                 cert = radial_certificate(
                     self.robot, x_t, *self.box(), s.tolerance, goal=joint.distance
                 )
@@ -266,7 +319,8 @@ class Oracle:
                     # Only a proof makes a verdict of infeasibility under this criterion.
                     result.status = "unknown"
                     notes.append("no start came within tolerance, but not proved")
-        if not chk.ok and chk.final_error < s.tolerance:
+        oriented = not pose or chk.final_orientation_error < s.orientation_tolerance
+        if not chk.ok and chk.final_error < s.tolerance and oriented:
             notes.append(
                 "final error below tolerance but a bound was violated "
                 f"(min margin {chk.min_margin:.3g} rad, velocity x{chk.peak_velocity_ratio:.3g},"
@@ -284,7 +338,7 @@ class Oracle:
         """The static bound of x_d(T) over the margin box, and over the box ∩ reachable box."""
         s = self.settings
         solver = self.static_solver()
-        x_t = np.asarray(scenario.trajectory(float(scenario.t_final))[0], dtype=float)
+        x_t = np.asarray(scenario.trajectory(float(scenario.t_final))[0], dtype=float)[:3]
         lo, hi = self.box()
         guesses = (scenario.q0, q_end)
         joint = solver.solve(x_t, lo, hi, starts=s.starts, guesses=guesses)
@@ -296,3 +350,20 @@ class Oracle:
         if reach.distance < joint.distance:  # a smaller box cannot bring the target closer
             reach = joint
         return joint, reach
+
+    def nearest_pose(
+        self,
+        scenario: Scenario,
+        v_max: FloatArray,
+        a_max: FloatArray,
+        guesses: tuple[FloatArray, ...],
+    ) -> PoseBound:
+        """The nearest static pose to x_d(T) over the joint box ∩ the reachable box
+        (selfmotion.feasibility.pose_bound), from q0, ``guesses`` and ``starts`` in all."""
+        s = self.settings
+        lo, hi = self.box()
+        r_lo, r_hi = reachable_box(scenario.q0, scenario.qd0, scenario.t_final, v_max, a_max)
+        lo2, hi2 = np.maximum(lo, r_lo), np.minimum(hi, r_hi)
+        p, rot = pose_at(scenario, float(scenario.t_final))
+        solver = self.pose_solver(orientation_length(s.tolerance, s.orientation_tolerance))
+        return solver.solve(p, rot, lo2, hi2, starts=s.starts, guesses=(scenario.q0, *guesses))

@@ -5,6 +5,7 @@ the row it is stored as (selfmotion.feasibility.cache, the benchmark's tables)."
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -27,7 +28,8 @@ class OracleResult:
     the margin box, and proved = proved_bound >= tolerance; peak_velocity_ratio and
     peak_torque_ratio (max_i |qd_i| / v_i, |tau_i| / tau_i^max of the best trajectory,
     NaN where no joint has a finite limit or, for the torque, under the legacy
-    criterion).
+    criterion); final_orientation_error, rms_orientation_error (deg, |log3(R_d R^T)|
+    of the best trajectory) on a pose task, NaN on a position task.
     """
 
     scenario: str
@@ -50,9 +52,15 @@ class OracleResult:
     peak_velocity_ratio: float = float("nan")
     peak_torque_ratio: float = float("nan")
     extra: dict[str, Any] = field(default_factory=dict)
+    final_orientation_error: float = float("nan")
+    rms_orientation_error: float = float("nan")
 
     def row(self) -> dict[str, Any]:
+        """The stored row; a position scenario's has no orientation keys (its rows are
+        what they were before the pose oracle)."""
         d = asdict(self)
+        if math.isnan(self.final_orientation_error) and math.isnan(self.rms_orientation_error):
+            del d["final_orientation_error"], d["rms_orientation_error"]
         d["limiting_joints"] = list(self.limiting_joints)
         d["bound_q"] = list(self.bound_q)
         return d

@@ -24,7 +24,9 @@ default above (resolved at construction: build new settings to change criterion,
 do not ``dataclasses.replace`` one criterion's into another). The rest: the
 benchmark's tolerance, the knots N, the cost's w_T and rho, the first guess's DLS
 lambda and alpha, the static bound's starts, the legacy check's slack and IPOPT's
-iteration cap."""
+iteration cap; ``orientation_tolerance`` (deg, success's 1 by default) is the angle
+a pose scenario's final orientation error must stay under (the pose oracle,
+docs/feasibility.md "Pose tasks"; a position scenario ignores it)."""
 
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from selfmotion.core.criteria import DEFAULT_TOLERANCE
+from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray, check_positive
 from selfmotion.robot.limits import DEFAULT_VELOCITY_LIMIT, velocity_limits
@@ -98,7 +100,8 @@ class OracleSettings:
     overrides of the model's (inf: none); final_weight w_T and regulariser rho;
     dls_damping lambda (m) and dls_gain alpha (1/s); starts of the static bound;
     check_tol (rad, the legacy check's slack on the margin box); max_iter of IPOPT;
-    nlp_margin (rad) and nlp_inset (relative) of the limits criterion's NLP."""
+    nlp_margin (rad) and nlp_inset (relative) of the limits criterion's NLP;
+    orientation_tolerance (deg) of a pose scenario's success."""
 
     criterion: str = LIMITS
     margin: float | None = None
@@ -117,6 +120,7 @@ class OracleSettings:
     max_iter: int = 500
     nlp_margin: float = 1e-6
     nlp_inset: float = 1e-3
+    orientation_tolerance: float = DEFAULT_ORIENTATION_TOLERANCE
 
     def __post_init__(self) -> None:
         if self.criterion not in CRITERIA:
@@ -155,6 +159,11 @@ class OracleSettings:
             raise SelfmotionError("regulariser, dls_damping and check_tol must be >= 0")
         if not (0.0 <= self.nlp_margin < 0.1 and 0.0 <= self.nlp_inset < 0.1):
             raise SelfmotionError("nlp_margin (rad) and nlp_inset must be in [0, 0.1)")
+        o = self.orientation_tolerance
+        if isinstance(o, bool) or not isinstance(o, int | float) or not 0.0 < o <= 180.0:
+            raise SelfmotionError(
+                f"orientation_tolerance must be in (0, 180] deg, got {o!r}"
+            )
 
     @property
     def box_margin(self) -> float:
@@ -166,11 +175,17 @@ class OracleSettings:
         """Whether this is the pre-issue-21 kinematic criterion."""
         return self.criterion == LEGACY
 
-    def as_dict(self) -> dict[str, Any]:
-        """The settings as a dict; the legacy criterion's has exactly its old fields."""
+    def as_dict(self, pose: bool = False) -> dict[str, Any]:
+        """The settings as a dict; the legacy criterion's has exactly its old fields.
+        ``orientation_tolerance`` only with ``pose`` (it judges pose scenarios only, so
+        a position scenario's dict, and its cache key, are what they were before the
+        pose oracle)."""
         d = asdict(self)
+        orientation = d.pop("orientation_tolerance")
         if self.legacy:
-            return {k: d[k] for k in _LEGACY_FIELDS}
+            d = {k: d[k] for k in _LEGACY_FIELDS}
+        if pose:
+            d["orientation_tolerance"] = orientation
         return d
 
 

@@ -13,7 +13,11 @@ slack: every sample inside [lower, upper] (no margin, no ``check_tol``),
 |qd_i| <= v_i, and |tau_i| <= tau_i^max for the torque of model (3) that the
 plant needs to follow the trajectory, tau = rnea(q, qd, qdd) + F(qd) (Pinocchio's
 ``rnea``, an implementation independent of the transcription's casadi one, plus
-the viscous and Coulomb friction of selfmotion.robot.friction)."""
+the viscous and Coulomb friction of selfmotion.robot.friction).
+
+On a pose task (``scenario.task.has_orientation``) the check also asks success's
+orientation criterion: the final |log3(R_d R^T)| (deg, :func:`orientation_errors`,
+the function success's log uses) below ``settings.orientation_tolerance``."""
 
 from __future__ import annotations
 
@@ -26,11 +30,18 @@ import pinocchio as pin
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility.oracle_settings import OracleSettings
 from selfmotion.robot.model import RobotModel
+from selfmotion.tasks.so3 import log3, quaternion_to_matrix
 
 if TYPE_CHECKING:
     from selfmotion.scenarios.paper import Scenario
 
-__all__ = ["TrajectoryCheck", "check_trajectory", "integrate", "peak_torque_ratio"]
+__all__ = [
+    "TrajectoryCheck",
+    "check_trajectory",
+    "integrate",
+    "orientation_errors",
+    "peak_torque_ratio",
+]
 
 
 @dataclass(frozen=True)
@@ -41,7 +52,9 @@ class TrajectoryCheck:
     smallest distance to a joint limit); peak_velocity_ratio, peak_acceleration_ratio
     (max_i |qd_i| / v_i, |qdd_i| / a_i); peak_torque_ratio (max_i |tau_i| / tau_i^max
     over the joints with a finite effort limit, NaN if none or legacy); ok: every bound
-    held and final_error < tol.
+    held and final_error < tol; on a pose task final_orientation_error and
+    rms_orientation_error (deg, |log3(R_d R^T)| at every sample, NaN on a position task)
+    and ok also needs final_orientation_error < the orientation tolerance.
     """
 
     final_error: float
@@ -51,6 +64,8 @@ class TrajectoryCheck:
     peak_acceleration_ratio: float
     ok: bool
     peak_torque_ratio: float = float("nan")
+    final_orientation_error: float = float("nan")
+    rms_orientation_error: float = float("nan")
 
 
 def peak_torque_ratio(
@@ -105,8 +120,19 @@ def check_trajectory(
     steps = round(t_final / scenario.dt)
     t = np.linspace(0.0, t_final, steps + 1)
     q, qd, qdd = integrate(scenario.q0, scenario.qd0, u, h, t)
+    pose = scenario.task.has_orientation
+    if pose:
+        rot_err = orientation_errors(scenario, q, t)
+        x_d = np.array([scenario.trajectory(float(ti))[0][:3] for ti in t])
+        oriented = bool(rot_err[-1] < settings.orientation_tolerance)
+        rot_fields = {
+            "final_orientation_error": float(rot_err[-1]),
+            "rms_orientation_error": float(np.sqrt(np.mean(rot_err**2))),
+        }
+    else:
+        x_d = np.array([scenario.trajectory(float(ti))[0] for ti in t])
+        oriented, rot_fields = True, {}
     x = np.array([robot.forward_kinematics(qi) for qi in q])
-    x_d = np.array([scenario.trajectory(float(ti))[0] for ti in t])
     err = np.linalg.norm(x - x_d, axis=1)
     margin = np.minimum(q - robot.lower, robot.upper - q)
     min_margin = float(np.min(margin))
@@ -127,8 +153,10 @@ def check_trajectory(
                 and a_ratio <= 1.0
                 and not t_ratio > 1.0
                 and err[-1] < settings.tolerance
+                and oriented
             ),
             peak_torque_ratio=t_ratio,
+            **rot_fields,
         )
     slack = 1e-9
     ok = bool(
@@ -136,6 +164,7 @@ def check_trajectory(
         and v_ratio <= 1.0 + slack
         and a_ratio <= 1.0 + slack
         and err[-1] < settings.tolerance
+        and oriented
     )
     return TrajectoryCheck(
         final_error=float(err[-1]),
@@ -144,4 +173,19 @@ def check_trajectory(
         peak_velocity_ratio=v_ratio,
         peak_acceleration_ratio=a_ratio,
         ok=ok,
+        **rot_fields,
     )
+
+
+def orientation_errors(scenario: Scenario, q: FloatArray, t: FloatArray) -> FloatArray:
+    """|log3(R_d(t) R(q)^T)| (deg) at each sample (rows of q at the times t): success's
+    orientation error (selfmotion.bench.metrics: the norm of the logged e_rot, the same
+    log3), from Pinocchio's FK and the scenario's desired quaternion (w, x, y, z)."""
+    robot = scenario.robot
+    out = np.empty(len(t))
+    for k, (qi, ti) in enumerate(zip(q, t, strict=True)):
+        rot = robot.kinematics(qi).rotation
+        assert rot is not None
+        rot_d = quaternion_to_matrix(np.asarray(scenario.trajectory(float(ti))[0])[3:7])
+        out[k] = np.degrees(np.linalg.norm(log3(rot_d @ rot.T)))
+    return out

@@ -25,7 +25,10 @@ joints is bounded at the same three points of every interval.
     J = w (1/T) sum_k c_k h |x(q_k) - x_d(t_k)|^2 + w_T |x(q_N) - x_d(T)|^2
         + rho (1/T) sum_k h |u_k|^2,
 
-c_k the trapezoid weights; the weights (w, w_T, rho) are parameters of the
+c_k the trapezoid weights. For a pose task (``orientation_length`` L) the squared
+error of a knot is |x(q_k) - x_d(t_k)|^2 + L^2 psi(R(q_k), R_d(t_k)), psi the chordal
+orientation error of selfmotion.feasibility.casadi_orientation (m^2), and the
+targets are 12 rows per knot: x_d, then R_d column by column. The weights (w, w_T, rho) are parameters of the
 solve, so one NLP serves every stage of the oracle (selfmotion.feasibility.oracle)
 and of the lookahead planner's global plan (selfmotion.methods.lookahead).
 Here too: the decision vector's layout (:func:`pack_trajectory`,
@@ -39,7 +42,8 @@ import numpy as np
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_dynamics import torque_expression
-from selfmotion.feasibility.casadi_fk import fk_expression
+from selfmotion.feasibility.casadi_fk import fk_expression, pose_expression
+from selfmotion.feasibility.casadi_orientation import chordal_error
 from selfmotion.robot.model import RobotModel
 
 __all__ = ["Transcription", "first_guess", "pack_trajectory", "unpack_trajectory"]
@@ -76,11 +80,14 @@ class Transcription:
         constr_viol_tol: float = 1e-10,
         exact_box: bool = False,
         torque_joints: tuple[int, ...] = (),
+        orientation_length: float | None = None,
     ) -> None:
         """IPOPT's ``tol`` and ``constr_viol_tol``: the oracle's 1e-9 / 1e-10 by default;
         the lookahead planner's initial global plan uses looser ones (it is refined by
         the receding windows). ``exact_box`` and ``torque_joints`` (0-based): see the
-        module docstring; off by default (the legacy oracle and the lookahead planner)."""
+        module docstring; off by default (the legacy oracle and the lookahead planner).
+        ``orientation_length`` L (m/rad): a pose task, the cost's squared error
+        |x - x_d|^2 + L^2 psi(R, R_d) (module docstring); None: the position task."""
         ca = require_casadi()
         n, big_n = robot.n, knots
         self.robot, self.n, self.knots, self.t_final = robot, n, big_n, t_final
@@ -89,16 +96,30 @@ class Transcription:
         q = ca.SX.sym("q", n, big_n + 1)
         qd = ca.SX.sym("qd", n, big_n + 1)
         u = ca.SX.sym("u", n, big_n)
-        xd = ca.SX.sym("xd", 3, big_n + 1)
+        self.orientation_length = orientation_length
+        rows = 3 if orientation_length is None else 12
+        self.target_rows = rows
+        xd = ca.SX.sym("xd", rows, big_n + 1)
         w = ca.SX.sym("w", 3)  # tracking weight, final weight w_T, regulariser rho
         qs = ca.SX.sym("qs", n)
-        x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
-        x_all = x_of.map(big_n + 1)(q)
-        err = x_all - xd
         c = np.full(big_n + 1, h / t_final)
         c[0] = c[-1] = 0.5 * h / t_final
-        track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
-        final = ca.sumsqr(err[:, big_n])
+        if orientation_length is None:
+            x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
+            x_all = x_of.map(big_n + 1)(q)
+            err = x_all - xd
+            track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
+            final = ca.sumsqr(err[:, big_n])
+        else:
+            # |x - x_d|^2 + L^2 psi(R, R_d) per knot (selfmotion.feasibility.casadi_orientation)
+            target = ca.SX.sym("target", 12)
+            x_q, rot_q = pose_expression(robot, qs)
+            sq = ca.sumsqr(x_q - target[:3]) + orientation_length**2 * chordal_error(
+                rot_q, ca.reshape(target[3:], 3, 3)
+            )
+            sq_all = ca.Function("pose_sq", [qs, target], [sq]).map(big_n + 1)(q, xd)
+            track = ca.sum2(sq_all * ca.DM(c).T)
+            final = sq_all[big_n]
         reg = ca.sumsqr(u) * h / t_final
         cost = w[0] * track + w[1] * final + w[2] * reg
         g_dyn = ca.vertcat(
@@ -160,7 +181,8 @@ class Transcription:
         v_final: FloatArray | None = None,
         tau_max: FloatArray | None = None,
     ) -> tuple[FloatArray, str, bool]:
-        """(z, IPOPT return status, success) for targets xd (3, N+1) at the knots;
+        """(z, IPOPT return status, success) for targets xd (3, N+1) at the knots (12 rows
+        for a pose task: x_d, then R_d column-major);
         ``v_final`` (rad/s) bounds |qd| at the last knot tighter than v_max; ``tau_max``
         (N m, per joint) bounds the torque of the ``torque_joints``."""
         n, k = self.n, self.knots
