@@ -295,7 +295,17 @@ class Oracle:
                 "orientation_error": pose_bound.orientation_error,
                 "q": [float(v) for v in pose_bound.q],
             }
-            if not chk.ok and not pose_bound.within(s.tolerance, s.orientation_tolerance):
+            result.extra["orientation_bound"] = pose_bound.orientation_bound
+            if chk.ok or pose_bound.within(s.tolerance, s.orientation_tolerance):
+                pass
+            elif pose_bound.orientation_bound >= s.orientation_tolerance:
+                # Proved: no configuration the horizon can reach is within the angle.
+                result.status, result.proved = "infeasible", True
+                notes.append(
+                    "orientation out of reach: every reachable q is at least "
+                    f"{pose_bound.orientation_bound:.3g} deg from the target (proved)"
+                )
+            else:
                 notes.append(
                     "no start reached the pose within tolerance (nearest static pose "
                     f"{pose_bound.position_error:.3g} m, {pose_bound.orientation_error:.3g} deg)"
