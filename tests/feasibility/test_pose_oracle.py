@@ -5,7 +5,6 @@ position met with the orientation off, the cache keys, bad input."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -84,8 +83,13 @@ def test_casadi_pose_matches_pinocchio(make: type[RobotModel]) -> None:
         np.testing.assert_allclose(rot, kin.rotation, rtol=0.0, atol=1e-12)
 
 
-def _held(wam: RobotModel, q0: np.ndarray, q_t: np.ndarray, turn: np.ndarray, t_final: float,
-          ) -> Scenario:
+def _held(
+    wam: RobotModel,
+    q0: np.ndarray,
+    q_t: np.ndarray,
+    turn: np.ndarray,
+    t_final: float,
+) -> Scenario:
     """Hold the pose of q_t, its orientation turned by the rotation vector ``turn`` (world)."""
     kin = wam.kinematics(q_t)
     quat = matrix_to_quaternion(exp3(turn) @ kin.rotation)
@@ -196,5 +200,3 @@ def test_a_bad_orientation_tolerance_is_one_line(bad: float) -> None:
         OracleSettings(orientation_tolerance=bad)
     with pytest.raises(SelfmotionError, match="orientation tolerance"):
         chordal_threshold(-1.0)
-
-

@@ -1,12 +1,13 @@
 """The feasibility oracle inside a benchmark: one verdict per scenario.
 
 ``selfmotion benchmark`` asks the oracle (:mod:`selfmotion.feasibility`,
-docs/feasibility.md) about every scenario it runs, with the same robot,
-seed, index and generator settings, and the benchmark's success tolerance as
-the oracle's. The jobs are the oracle's own :class:`~selfmotion.feasibility.
-batch.BatchJob` s, run on the benchmark's engine next to the runs, through
-the oracle's per-scenario cache (``--feasibility-cache``, else
-``$SELFMOTION_CACHE``, else ``~/.cache/selfmotion/feasibility``), so a rerun
+docs/feasibility.md) about every scenario it runs, with the same robot, seed, index
+and generator settings, and the benchmark's success tolerances as the oracle's (the
+position tolerance, and the angle tolerance that a pose scenario's verdict is judged
+on: the pose oracle, docs/feasibility.md "Pose tasks"). The jobs are the oracle's
+own :class:`~selfmotion.feasibility.batch.BatchJob` s, run on the benchmark's engine
+next to the runs, through the oracle's per-scenario cache (``--feasibility-cache``,
+else ``$SELFMOTION_CACHE``, else ``~/.cache/selfmotion/feasibility``), so a rerun
 reads the verdicts back and solves nothing.
 
 Nothing here makes the benchmark fail: without casadi (the ``feasibility``
@@ -28,7 +29,6 @@ if TYPE_CHECKING:
     from selfmotion.feasibility.oracle_settings import OracleSettings
 
 __all__ = [
-    "POSE_NOTE",
     "VERDICTS",
     "FeasibilityOptions",
     "FeasibilityResult",
@@ -41,7 +41,6 @@ __all__ = [
 ]
 
 VERDICTS = ("feasible", "infeasible", "unknown")
-POSE_NOTE = "no feasibility oracle for pose tasks yet: the ceiling of a pose scenario is unknown"
 
 
 @dataclass(frozen=True)
@@ -119,13 +118,19 @@ def oracle_settings(config: BenchmarkConfig, options: FeasibilityOptions) -> Ora
     from dataclasses import replace
 
     if options.settings is not None:
-        return replace(options.settings, tolerance=config.tolerance)
+        return replace(
+            options.settings,
+            tolerance=config.tolerance,
+            orientation_tolerance=config.orientation_tolerance,
+        )
     from selfmotion.bench.robots import load_robot
     from selfmotion.feasibility.arm_settings import arm_oracle_settings
 
     robot = load_robot(config.robot, config.ee_frame, config.base_frame)
     base = arm_oracle_settings(robot, config.arm_limits(robot), config.limits, config.mode)
-    return replace(base, tolerance=config.tolerance)
+    return replace(
+        base, tolerance=config.tolerance, orientation_tolerance=config.orientation_tolerance
+    )
 
 
 def feasibility_jobs(config: BenchmarkConfig, options: FeasibilityOptions) -> list[BatchJob]:
@@ -150,13 +155,7 @@ def feasibility_jobs(config: BenchmarkConfig, options: FeasibilityOptions) -> li
 def feasibility_job(job: BatchJob) -> dict[str, Any]:
     """The oracle's row for one scenario; ``unknown`` (error in ``note``) if it raises."""
     from selfmotion.bench.feasibility_batch import check_one
-    from selfmotion.scenarios.generate import POSE_FAMILIES
 
-    families = job.generator.families
-    if families[job.index % len(families)] in POSE_FAMILIES:
-        # The oracle transcribes the position task only; a pose oracle is issue 20, item 4.
-        return {"index": job.index, "status": "unknown", "cached": False,
-                "note": POSE_NOTE}
     try:
         return check_one(job)
     except Exception as exc:  # the oracle must never stop the benchmark
@@ -177,6 +176,7 @@ def collect(
 ) -> FeasibilityResult:
     """The result of the oracle rows that came back (missing ones, after Ctrl-C, ``unknown``)."""
     from selfmotion.feasibility.cache import cache_dir
+    from selfmotion.scenarios.families import POSE_FAMILIES
 
     rows = sorted(rows, key=lambda r: int(r["index"]))
     verdicts = {i: "unknown" for i in range(config.scenarios)}
@@ -192,5 +192,7 @@ def collect(
         rows=rows,
         reason=reason,
         cache_dir=str(cache_dir(options.cache).resolve()),
-        settings=oracle_settings(config, options).as_dict(),
+        settings=oracle_settings(config, options).as_dict(
+            pose=any(f in POSE_FAMILIES for f in config.generator.families)
+        ),
     )

@@ -20,7 +20,6 @@ from collections.abc import Sequence
 from typing import Any
 
 from selfmotion.bench.cells import _ci_cell, _pct
-from selfmotion.bench.feasibility import POSE_NOTE
 from selfmotion.bench.stats import _ci, _rate
 
 __all__ = ["clean_end", "feasibility_markdown", "feasibility_summary"]
@@ -105,8 +104,6 @@ def feasibility_markdown(f: dict[str, Any]) -> list[str]:
     if f.get("cached") is not None and f.get("reason") is None:
         head += f"; {f['cached']} verdicts from the cache"
     head += "."
-    if POSE_NOTE in f.get("unknown_notes", ()):
-        head += f" Pose scenarios: {POSE_NOTE} (their verdict is not a ceiling of 0)."
     lines = ["", head]
     if f.get("reason"):
         lines += ["", f"Feasibility unknown: {f['reason']}"]

@@ -19,6 +19,7 @@ from selfmotion.commands.common import (
     open_run,
 )
 from selfmotion.commands.limit_flags import add_limit_arguments
+from selfmotion.commands.task_flags import TASKS, add_task_arguments, task_families
 from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.extras import check_robot_extra
@@ -31,7 +32,6 @@ from selfmotion.core.validation import (
     T_FINAL,
     TOLERANCE,
     WORKERS,
-    Bound,
     check_folder_path,
     cli_number,
 )
@@ -45,8 +45,6 @@ if TYPE_CHECKING:
 
 __all__ = ["HELP", "NAME", "TASKS", "add_arguments", "identity", "resumable_rows", "run"]
 
-TASKS = ("position", "pose")
-ORIENTATION_TOLERANCE = Bound(0.0, 180.0, "deg", low_open=True)
 POSITION_ONLY = "lookahead"  # the one method that refuses a pose task (docs/tasks.md)
 
 NAME = "benchmark"
@@ -80,22 +78,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="simulation loop: auto (default: compiled where a method has one), python "
         "(per-call resolve/step timings) or compiled (fail for methods without one)",
     )
-    parser.add_argument(
-        "--family", choices=KNOWN_FAMILIES,
-        help="draw every scenario from one family, e.g. 'obstacle' (docs/obstacles.md); "
+    add_task_arguments(
+        parser, KNOWN_FAMILIES,
+        "draw every scenario from one family, e.g. 'obstacle' (docs/obstacles.md); "
         "default: the cycle " + ", ".join(FAMILIES),
-    )
-    parser.add_argument(
-        "--task", choices=TASKS,
-        help="position or pose: with pose and no --family, the pose families "
-        + ", ".join(POSE_FAMILIES) + " (docs/tasks.md); default: what the family defines",
-    )
-    parser.add_argument(
-        "--orientation-tolerance", type=cli_number(ORIENTATION_TOLERANCE),
-        default=DEFAULT_ORIENTATION_TOLERANCE,
-        help=f"final orientation error for success on a pose task, deg "
-        f"({DEFAULT_ORIENTATION_TOLERANCE:g})",
-    )
+    )  # fmt: skip
     parser.add_argument(
         "--t-final", type=cli_number(T_FINAL), default=4.0, help="horizon per scenario, s (4)"
     )
@@ -197,20 +184,6 @@ def resumable_rows(
     return done
 
 
-def _families(family: str | None, task: str | None) -> tuple[str, ...]:
-    """The scenario families of --family and --task (a family defines its task)."""
-    if family is None:
-        return POSE_FAMILIES if task == "pose" else FAMILIES
-    is_pose = family in POSE_FAMILIES
-    if task is not None and (task == "pose") != is_pose:
-        kinds = ", ".join(POSE_FAMILIES) if task == "pose" else "a position family"
-        raise SelfmotionError(
-            f"--family {family} is a {'pose' if is_pose else 'position'} family; "
-            f"--task {task} needs {kinds}"
-        )
-    return (family,)
-
-
 def run(args: argparse.Namespace) -> int:
     """Ctrl-C (exit 130) keeps every finished run: runs.partial.csv gets each
     row as its run finishes, and the table, summary and plots of the finished
@@ -228,7 +201,7 @@ def run(args: argparse.Namespace) -> int:
     from selfmotion.scenarios.generate import GeneratorSettings, ObstacleSettings
 
     controllers = controllers_for(args.controllers)
-    families = _families(args.family, args.task)
+    families = task_families(args.family, args.task)
     if any(f in POSE_FAMILIES for f in families) and POSITION_ONLY in controllers:
         if args.controllers:  # asked for by name: say why not
             raise SelfmotionError(

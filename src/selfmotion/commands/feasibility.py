@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from selfmotion.commands.common import add_force_argument, add_robot_arguments, open_run
+from selfmotion.commands.task_flags import add_task_arguments, task_families
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.extras import check_robot_extra
@@ -26,6 +27,7 @@ from selfmotion.core.validation import (
     check_horizon,
     cli_number,
 )
+from selfmotion.scenarios.families import FAMILIES, POSE_FAMILIES
 
 __all__ = ["COLUMNS", "HELP", "NAME", "add_arguments", "run"]
 
@@ -51,6 +53,8 @@ COLUMNS = (
     "cached",
     "peak_velocity_ratio",
     "peak_torque_ratio",
+    "final_orientation_error",
+    "rms_orientation_error",
     "note",
 )
 
@@ -69,6 +73,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workers", type=cli_number(WORKERS), default=1, help="processes (default 1)"
     )
     parser.add_argument("--out", default="feasibility", help="output folder (./feasibility)")
+    add_task_arguments(
+        parser, (*FAMILIES, *POSE_FAMILIES),
+        "draw every scenario from one family (default: the cycle " + ", ".join(FAMILIES)
+        + "; the obstacle family is not judged by the oracle)",
+    )  # fmt: skip
     parser.add_argument(
         "--criterion",
         choices=("limits", "kinematic-legacy"),  # oracle_settings.CRITERIA (not imported: startup)
@@ -124,12 +133,22 @@ def run(args: argparse.Namespace) -> int:
     from selfmotion.feasibility.oracle_settings import OracleSettings
     from selfmotion.scenarios.generate import GeneratorSettings
 
+    families = task_families(args.family, args.task)  # a bad pairing fails before casadi
     require_casadi()
     settings = OracleSettings(
-        criterion=args.criterion, margin=args.margin, tolerance=args.tolerance, knots=args.knots
+        criterion=args.criterion,
+        margin=args.margin,
+        tolerance=args.tolerance,
+        knots=args.knots,
+        orientation_tolerance=args.orientation_tolerance,
     )
     margin = settings.box_margin
-    generator = GeneratorSettings(t_final=args.t_final, dt=args.dt)
+    pose = any(f in POSE_FAMILIES for f in families)
+    generator = (
+        GeneratorSettings(t_final=args.t_final, dt=args.dt)
+        if families == FAMILIES  # the position cycle: the settings (and cache keys) as before
+        else GeneratorSettings(t_final=args.t_final, dt=args.dt, families=families)
+    )
     from selfmotion.bench.robots import load_robot
 
     robot = load_robot(args.robot, args.ee_frame, args.base_frame)  # bad --robot fails here
@@ -178,7 +197,9 @@ def run(args: argparse.Namespace) -> int:
             "t_final": args.t_final,
             "dt": args.dt,
             "workers": args.workers,
-            "oracle": settings.as_dict(),
+            **({"family": args.family} if args.family else {}),
+            **({"task": "pose"} if pose else {}),
+            "oracle": settings.as_dict(pose=pose),
             "counts": result.counts,
             "infeasible": infeasible,
             "unknown": unknown,
@@ -191,7 +212,8 @@ def run(args: argparse.Namespace) -> int:
         )
     c = result.counts
     print(
-        f"{args.robot}, seed {args.seed}, {args.scenarios} scenarios, {args.t_final:g} s: "
+        f"{args.robot}, seed {args.seed}, {args.scenarios} "
+        f"{'pose ' if pose else ''}scenarios, {args.t_final:g} s: "
         f"{c['feasible']} feasible, {c['infeasible']} infeasible "
         f"({sum(bool(r['proved']) for r in result.rows if r['status'] == 'infeasible')} proved), "
         f"{c['unknown']} unknown [{settings.criterion}] "

@@ -50,6 +50,16 @@ without the torque; once the check rejects the best trajectory for its torque, t
 stage is solved again with the torque bounded (from that trajectory) and so are the
 stages after it: the torque NLP costs several times more, and most trajectories
 stay inside the effort limits.
+
+**Pose tasks** (a scenario whose task has an orientation, issue 20; docs/feasibility.md
+"Pose tasks"): the question adds success's orientation criterion, the final
+|log3(R_d(T) R(q(T))^T)| under ``orientation_tolerance`` (deg). The transcription's
+squared error per knot becomes |x - x_d|^2 + L^2 psi(R, R_d), psi the chordal form
+of the angle (:mod:`.casadi_orientation`, L = tol / theta_tol), the first guess a
+six-row DLS run (:mod:`.pose_targets`), stage 3 starts from the nearest static pose
+(:mod:`.pose_bound`) instead of the position minimiser, and the check judges the
+angle with log3 as success does. ``infeasible`` needs a proof as before: the radial
+bound on the position, or the orientation reach bound of :mod:`.pose_bound`.
 """
 
 from __future__ import annotations

@@ -161,9 +161,7 @@ class OracleSettings:
             raise SelfmotionError("nlp_margin (rad) and nlp_inset must be in [0, 0.1)")
         o = self.orientation_tolerance
         if isinstance(o, bool) or not isinstance(o, int | float) or not 0.0 < o <= 180.0:
-            raise SelfmotionError(
-                f"orientation_tolerance must be in (0, 180] deg, got {o!r}"
-            )
+            raise SelfmotionError(f"orientation_tolerance must be in (0, 180] deg, got {o!r}")
 
     @property
     def box_margin(self) -> float:

@@ -26,14 +26,14 @@ joints is bounded at the same three points of every interval.
         + rho (1/T) sum_k h |u_k|^2,
 
 c_k the trapezoid weights. For a pose task (``orientation_length`` L) the squared
-error of a knot is |x(q_k) - x_d(t_k)|^2 + L^2 psi(R(q_k), R_d(t_k)), psi the chordal
-orientation error of selfmotion.feasibility.casadi_orientation (m^2), and the
-targets are 12 rows per knot: x_d, then R_d column by column. The weights (w, w_T, rho) are parameters of the
-solve, so one NLP serves every stage of the oracle (selfmotion.feasibility.oracle)
-and of the lookahead planner's global plan (selfmotion.methods.lookahead).
-Here too: the decision vector's layout (:func:`pack_trajectory`,
-:func:`unpack_trajectory`) and the knot arrays of a guess from knot positions
-(:func:`first_guess`)."""
+error of a knot is |x(q_k) - x_d(t_k)|^2 + L^2 psi(R(q_k), R_d(t_k)), psi the
+chordal orientation error of selfmotion.feasibility.casadi_orientation (m^2), and
+the targets are 12 rows per knot: x_d, then R_d column by column. The weights (w,
+w_T, rho) are parameters of the solve, so one NLP serves every stage of the oracle
+(selfmotion.feasibility.oracle) and of the lookahead planner's global plan
+(selfmotion.methods.lookahead). Here too: the decision vector's layout
+(:func:`pack_trajectory`, :func:`unpack_trajectory`) and the knot arrays of a guess
+from knot positions (:func:`first_guess`)."""
 
 from __future__ import annotations
 
