@@ -260,6 +260,14 @@ CASES: tuple[Case, ...] = (
     _c("negative horizon", "feasibility --t-final -1", "--t-final"),
     _c("time step too large", "feasibility --dt 1", "--dt"),
     _c("unknown robot", "feasibility --robot ur6", "--robot", slow=True),  # imports casadi
+    _c("unknown task", "feasibility --task twist", "--task"),
+    _c("obstacle family to the oracle", "feasibility --family obstacle", "--family"),
+    _c("pose task on a position family", "feasibility --task pose --family line",
+       "--family line"),
+    _c("zero orientation tolerance", "feasibility --task pose --orientation-tolerance 0",
+       "--orientation-tolerance"),
+    _c("NaN orientation tolerance", "feasibility --orientation-tolerance nan",
+       "--orientation-tolerance"),
     _c("cache folder is a file", "feasibility --cache-dir {tmp}/blocker/c", "--cache-dir"),
     _c("unwritable --out", "feasibility --scenarios 1 --out {tmp}/blocker/out", "output folder"),
     # --------------------------------------------------------------- experiment

@@ -54,3 +54,26 @@ def test_bad_input_one_line_exit_2(tmp_path: Path, args: list[str], message: str
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_pose_families_are_judged_on_the_angle_too(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "pose"
+    args = ["feasibility", "--task", "pose", "--scenarios", "2", "--t-final", "1.5"]
+    args += ["--knots", "10", "--out", str(out), "--cache-dir", str(tmp_path / "cache")]
+    assert main(args) == 0
+    data = json.loads((out / "feasibility.json").read_text())
+    assert data["task"] == "pose" and data["oracle"]["orientation_tolerance"] == 1.0
+    with (out / "feasibility.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    # both targets are the FK of in-limit configurations (pose_hold, pose_path)
+    assert [r["scenario"].split("-")[-1] for r in rows] == ["pose_hold", "pose_path"]
+    assert [r["status"] for r in rows] == ["feasible", "feasible"]
+    assert all(float(r["final_orientation_error"]) < 1.0 for r in rows)
+    assert "2 pose scenarios" in capsys.readouterr().out
+    # the position cycle's verdicts are other cache entries: nothing is read back for it
+    position = tmp_path / "position"
+    pos_args = ["feasibility", "--scenarios", "1", "--t-final", "1.5", "--knots", "10"]
+    assert main([*pos_args, "--out", str(position), "--cache-dir", str(tmp_path / "cache")]) == 0
+    assert json.loads((position / "feasibility.json").read_text())["cached"] == 0
