@@ -68,3 +68,13 @@ def test_the_benchmark_asks_its_own_criterion_and_overrides() -> None:
     assert s.effort_limits is not None and all(math.isfinite(v) for v in s.effort_limits)
     given = OracleSettings(knots=20)
     assert oracle_settings(config, FeasibilityOptions(settings=given)).velocity_limits is None
+
+
+def test_the_benchmark_passes_its_angle_tolerance_to_the_oracle() -> None:
+    config = BenchmarkConfig(robot="wam", scenarios=1, orientation_tolerance=2.5)
+    assert oracle_settings(config, FeasibilityOptions()).orientation_tolerance == 2.5
+    given = FeasibilityOptions(settings=OracleSettings(knots=20))
+    assert oracle_settings(config, given).orientation_tolerance == 2.5
+    # the position dict (and so a position verdict's cache key) does not carry it
+    assert "orientation_tolerance" not in oracle_settings(config, given).as_dict()
+    assert oracle_settings(config, given).as_dict(pose=True)["orientation_tolerance"] == 2.5
