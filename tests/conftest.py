@@ -54,29 +54,12 @@ if os.environ.get("SELFMOTION_COMPILE_LOG"):
         compile_log.set_test(item.nodeid)
 
 
-# The files that take longest on a cold cache (pytest --durations, a cold suite on
-# 2026-12-24: each compiles a compiled-loop or real-time variant of its own, the
-# viewer's through the commands it starts), run first. xdist hands files to its
-# workers in collection order (--dist loadfile), and the viewer's, last in
-# alphabetical order and about 4 minutes cold, made the suite's tail.
-FIRST = (
-    "tests/viewer/test_browser.py",
-    "tests/baselines/test_obstacle_constraint.py",
-    "tests/bench/test_arm_kinds.py",
-    "tests/bench/test_obstacle_family.py",
-    "tests/tasks/test_pose_realtime.py",
-    "tests/test_golden.py",
-)
-
-
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         path = item.nodeid.split("::", 1)[0]
         name = getattr(item, "originalname", item.name)
         if name in SLOW.get(path, ()):
             item.add_marker(pytest.mark.slow)
-    rank = {path: k for k, path in enumerate(FIRST)}
-    items.sort(key=lambda item: rank.get(item.nodeid.split("::", 1)[0], len(FIRST)))  # stable
 
 
 @pytest.fixture(autouse=True)
