@@ -205,21 +205,34 @@ def test_exported_page_replays_from_disk(browser: Any, run_folder: Path, tmp_pat
     def click(fraction: float) -> None:
         page.mouse.click(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
 
-    def snap(fraction: float) -> tuple[np.ndarray, float]:
-        """A screenshot after a click at ``fraction`` of the bar, and the latest time
-        the panel showed while it was taken (viser's static playback plays on by
-        itself, faster than real time here, so the time is read around the shot)."""
-        click(fraction)
-        page.wait_for_timeout(100)
-        img = _image(page.screenshot(clip=clip))
-        return img, _shown(page)[0]
+    def drawn(ok: Any, timeout_s: float = 30.0) -> np.ndarray:
+        """Screenshots every 200 ms until ``ok(image)`` or the timeout; the last one.
+        Software WebGL on a busy machine (the other xdist worker compiling) draws a
+        frame seconds after the slider moved, so a fixed wait shot a blank scene."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            img = _image(page.screenshot(clip=clip))
+            if ok(img) or time.monotonic() > deadline:
+                return img
+            page.wait_for_timeout(200)
 
-    for _ in range(8):  # a shot early in the run: the playback may outrun one try
-        start, t_start = snap(0.02)
-        if t_start < 1.0:
-            break
-    assert t_start < 1.0, f"no screenshot before t = 1 s (last at {t_start} s)"
+    # viser's static playback plays on by itself from load: the panel's time moves
+    t0 = _shown(page)[0]
+    page.wait_for_function(f"parseFloat(document.querySelector('.sm-panel').dataset.t) != {t0}")
+    # pause it (its space-bar toggle) so that each shot below shows the frame clicked
+    page.locator("body").focus()
+    page.keyboard.press("Space")
+    page.wait_for_timeout(300)
+    paused = _shown(page)[0]
+    page.wait_for_timeout(500)
+    assert _shown(page)[0] == paused, "the exported page did not pause on the space bar"
+
+    click(0.02)
+    start = drawn(lambda img: _arm_pixels(img).sum() > 300)
+    t_start = _shown(page)[0]
+    assert t_start < 1.0, f"the click at 2 % of the bar showed t = {t_start} s"
     _not_blank(start)
+    assert _arm_pixels(start).sum() > 300, "the arm is not drawn"
     click(0.05)
     page.wait_for_timeout(700)
     # the frame shown and its colour are read together from the DOM: joint 1 must be
@@ -230,11 +243,8 @@ def test_exported_page_replays_from_disk(browser: Any, run_folder: Path, tmp_pat
     if abs(t_shown - t_red) > 0.02:
         assert (level == "red") == (t_shown > t_red), (t_shown, level)
     click(0.995)
-    # the page can take longer than a fixed wait to show the clicked frame: wait for
-    # the panel to reach the end of the run, then for the scene to be drawn
     page.wait_for_function("parseFloat(document.querySelector('.sm-panel').dataset.t) > 1.8")
-    page.wait_for_timeout(700)
-    late = _image(page.screenshot(clip=clip))
+    late = drawn(lambda img: _changed(start, img) > 300)
     assert _changed(start, late) > 300
     assert _level(page, "joint", 1)[0] == "red"
     assert "joint_limit joint 1" in page.locator('[data-kind="stop"]').first.inner_text()
