@@ -80,6 +80,7 @@ def _run(root: Path, guard: bool) -> float:
     return float(out.stdout.strip())
 
 
+@pytest.mark.slow
 def test_an_edit_to_a_callee_in_another_file_recompiles_the_caller(tmp_path: Path) -> None:
     _package(tmp_path, 1.0)
     assert _run(tmp_path, guard=False) == 4.0

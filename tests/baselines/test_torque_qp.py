@@ -210,6 +210,7 @@ def test_the_wam_rows_are_its_motor_currents() -> None:
     assert 0 < agree < 500  # both outcomes occurred
 
 
+@pytest.mark.slow
 def test_registered_and_keeps_the_limits_in_a_closed_loop_run(panda: RobotModel) -> None:
     assert "torque_qp" in registry.names()
     scenario = benchmark_scenario(panda, 0, 62, GeneratorSettings(t_final=4.0))

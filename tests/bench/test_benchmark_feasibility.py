@@ -157,6 +157,7 @@ def test_missing_casadi_gives_unknown_with_the_reason(
     assert len(lines) == 1 and lines[0].startswith("Feasibility unknown:")
 
 
+@pytest.mark.slow
 def test_the_real_oracle_end_to_end_and_its_cache_on_a_rerun(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

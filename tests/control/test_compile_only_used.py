@@ -11,6 +11,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 _PROBE = """
 import json
 from selfmotion.control.realtime import RealtimeController
@@ -36,6 +38,7 @@ print(json.dumps({k: len(f.signatures) for k, f in kernels.items()}))
 """
 
 
+@pytest.mark.slow
 def test_a_proposed_run_compiles_no_safety_kernel() -> None:
     src = Path(__file__).resolve().parents[2] / "src"
     env = {**os.environ, "PYTHONPATH": str(src)}

@@ -25,6 +25,7 @@ def test_it_is_off_when_asked_or_with_one_cpu(monkeypatch: pytest.MonkeyPatch) -
     assert not prewarm.enabled()
 
 
+@pytest.mark.slow
 def test_the_child_writes_the_cache_that_a_later_process_loads(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
