@@ -60,18 +60,35 @@ _POINTER = (
     "from selfmotion.control.kernel_pointer import kernel_addresses\n"
     "kernel_addresses(k)\n"
 )
+# the compiled loop's path (sim.compiled): the kernel handed to compiled code as a
+# first-class function, which numba compiles by get_compile_result's full signature
+_FIRST_CLASS = (
+    "from numba import njit, types\n"
+    "from selfmotion.control.dispatch import KERNEL, KERNEL_SIGNATURE\n"
+    "from selfmotion.control.kernel_pointer import compile_kernel\n"
+    "from tests.prewarm_kernel import scaled_kernel as k\n"
+    "from tests.control.test_kernel_pointer import _args\n"
+    "def call(f, p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n):\n"
+    "    return f(p, mem, ws, q, qd, jac, axes, beta, grad, v, dt, qd_ref, w, e_n)\n"
+    "compile_kernel(k)\n"
+    "njit(types.int64(KERNEL, *KERNEL_SIGNATURE.args))(call)(k, *_args(0))\n"
+)
 _COUNTS = "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values()))\n"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("first,second", [(_DIRECT, _POINTER), (_POINTER, _DIRECT)],
-                         ids=["direct-then-pointer", "pointer-then-direct"])  # fmt: skip
+@pytest.mark.parametrize(
+    "first,second",
+    [(_DIRECT, _POINTER), (_POINTER, _DIRECT), (_DIRECT, _FIRST_CLASS), (_FIRST_CLASS, _DIRECT)],
+    ids=["direct-then-pointer", "pointer-then-direct", "direct-then-loop", "loop-then-direct"],
+)
 def test_a_direct_call_and_the_step_share_one_cache_entry(
     first: str, second: str, tmp_path: object
 ) -> None:
     """A kernel compiled in one process by a call from Python is loaded, not compiled
-    again, by kernel_addresses in the next, and the other way round (numba keys its cache
-    by the signature as given, so the two forms once compiled the kernel twice)."""
+    again, by kernel_addresses or as the compiled loop's first-class function argument in
+    the next, and the other way round (numba keys its cache by the signature as given, so
+    the forms once compiled the kernel twice)."""
     import os
     import subprocess
     import sys

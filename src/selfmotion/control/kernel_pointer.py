@@ -34,26 +34,38 @@ from numba.extending import intrinsic
 from selfmotion.control.dispatch import KERNEL, KERNEL_SIGNATURE
 from selfmotion.core.errors import SelfmotionError
 
-__all__ = ["kernel_addresses", "kernel_at"]
+__all__ = ["compile_kernel", "kernel_addresses", "kernel_at"]
 
 
-def kernel_addresses(kernel: Any) -> tuple[int, int]:
-    """(C wrapper, numba entry point) addresses of ``kernel`` (an ``njit`` function of the
-    methods.kernel contract), compiling or loading it for :data:`KERNEL_SIGNATURE`."""
+def compile_kernel(kernel: Any) -> None:
+    """Compile ``kernel`` (an ``njit`` function of the methods.kernel contract) for
+    :data:`KERNEL_SIGNATURE`, or load it from numba's disk cache, keyed by the argument
+    types alone.
+
+    numba keys its disk cache by the signature as given: a call from Python gives the
+    argument types alone, ``get_compile_result`` (the real-time step's addresses, and
+    numba itself when the compiled loop takes the kernel as a first-class function) the
+    full signature with its return type. So one kernel would be compiled once per form,
+    in every fresh process that needs the other form. Every path that hands a kernel to
+    compiled code calls this first, so the step, the compiled loop, prewarm and a
+    direct call share one cache entry; once the overload is in memory numba finds it
+    under either form."""
     try:
         args = tuple(KERNEL_SIGNATURE.args)
         if args not in kernel.overloads:
-            # numba keys its disk cache by the signature as given: a call from Python
-            # gives the argument types alone, get_compile_result the full signature,
-            # so one kernel would be compiled once per form, in every fresh process
-            # that needs the other. Compiling by the argument types here makes the
-            # step, the compiled loop, prewarm and a direct call share one entry.
             kernel.compile(args)
-        cres = kernel.get_compile_result(KERNEL_SIGNATURE)
     except AttributeError:
         raise SelfmotionError(
             f"{kernel!r} is not a numba njit function: it cannot be called from the step"
         ) from None
+
+
+def kernel_addresses(kernel: Any) -> tuple[int, int]:
+    """(C wrapper, numba entry point) addresses of ``kernel`` (an ``njit`` function of the
+    methods.kernel contract), compiling or loading it for :data:`KERNEL_SIGNATURE`
+    (:func:`compile_kernel`)."""
+    compile_kernel(kernel)
+    cres = kernel.get_compile_result(KERNEL_SIGNATURE)
     library = cres.library
     c_addr = int(library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name))
     jit_addr = int(library.get_pointer_to_function(cres.fndesc.llvm_func_name))

@@ -141,6 +141,7 @@ def simulate_compiled(
     On return the plant holds the final state, and the controller's and the
     resolver's ``memory`` the state the Python loop would leave.
     """
+    from selfmotion.control.kernel_pointer import compile_kernel
     from selfmotion.control.prewarm import wait_for
     from selfmotion.control.step import output_size
     from selfmotion.core.interrupts import deferred_sigint
@@ -168,6 +169,7 @@ def simulate_compiled(
     run_loop = loop_for(pc.distance, bool(flags[M_CONTACT]), pc.manipulability,
                         pc.prismatic or setup.plant.prismatic, pc.torque_map)  # fmt: skip
     wait_for(pc.kernel)  # a child compiling it on the other core (control.prewarm) finishes first
+    compile_kernel(pc.kernel)  # loaded by the one cache key every path uses
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
     pp = setup.plant
