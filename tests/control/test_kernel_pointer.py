@@ -60,8 +60,9 @@ _POINTER = (
     "from selfmotion.control.kernel_pointer import kernel_addresses\n"
     "kernel_addresses(k)\n"
 )
-# the compiled loop's path (sim.compiled): the kernel handed to compiled code as a
-# first-class function, which numba compiles by get_compile_result's full signature
+# a kernel handed to compiled code as a first-class function (a user's compiled code, or
+# the compiled loop until it took the real-time step), which numba compiles by
+# get_compile_result's full signature
 _FIRST_CLASS = (
     "from numba import njit, types\n"
     "from selfmotion.control.dispatch import KERNEL, KERNEL_SIGNATURE\n"
@@ -80,15 +81,16 @@ _COUNTS = "print(sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.valu
 @pytest.mark.parametrize(
     "first,second",
     [(_DIRECT, _POINTER), (_POINTER, _DIRECT), (_DIRECT, _FIRST_CLASS), (_FIRST_CLASS, _DIRECT)],
-    ids=["direct-then-pointer", "pointer-then-direct", "direct-then-loop", "loop-then-direct"],
+    ids=["direct-then-pointer", "pointer-then-direct", "direct-then-first-class",
+         "first-class-then-direct"],
 )
 def test_a_direct_call_and_the_step_share_one_cache_entry(
     first: str, second: str, tmp_path: object
 ) -> None:
     """A kernel compiled in one process by a call from Python is loaded, not compiled
-    again, by kernel_addresses or as the compiled loop's first-class function argument in
-    the next, and the other way round (numba keys its cache by the signature as given, so
-    the forms once compiled the kernel twice)."""
+    again, by kernel_addresses or as a first-class function argument in the next, and
+    the other way round (numba keys its cache by the signature as given, so the forms
+    once compiled the kernel twice)."""
     import os
     import subprocess
     import sys

@@ -214,7 +214,7 @@ def test_the_loop_choice_reaches_the_run() -> None:
 
 @dataclass(frozen=True)
 class _BreaksAt:
-    """The paper's figure-eight until ``t_break``, then NaN: drives the state non-finite."""
+    """The paper's figure-eight until ``t_break``, then NaN."""
 
     inner: object
     t_break: float
@@ -226,12 +226,44 @@ class _BreaksAt:
         return x, xd
 
 
-def test_a_non_finite_state_stops_both_loops_with_a_status() -> None:
+def test_a_non_finite_target_is_refused_by_both_loops_with_a_status() -> None:
+    """A trajectory that turns NaN stops the run at that step, before any command is formed
+    from it (the real-time step's input check), on both loops alike."""
     base = paper_scenario()
     sc = base.with_(trajectory=_BreaksAt(base.trajectory, 0.005), t_final=0.05)
     a, b, _, _ = _both(sc, "proposed", ControllerOptions(), lambda: RigidBodyPlant(sc.robot))
+    assert a.stop is not None and a.stop.reason == "invalid_state"
+    assert a.stop.time == pytest.approx(0.005)
+    assert "desired trajectory" in a.stop.detail and "0.0050 s" in a.stop.detail
+    assert np.isfinite(a.log.q).all() and np.isfinite(a.log.tau[:-1]).all()
+    assert (a.log.tau[-1] == 0.0).all() and np.isnan(a.log.beta[-1]).all()
+    _assert_same(a, b)
+
+
+@dataclass
+class _Absurd:
+    """The paper's figure-eight with a finite but absurd desired velocity from ``t_from``."""
+
+    inner: object
+    t_from: float
+
+    def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
+        x, xd = self.inner(t)  # type: ignore[operator]
+        return x, (np.full(3, 1.7e308) if t >= self.t_from else xd)
+
+
+def test_a_non_finite_command_stops_both_loops_with_a_zero_command() -> None:
+    """A finite but absurd input (xd_d = 1.7e308 m/s: the command overflows) gives a
+    non-finite torque: both loops stop at that step with NON_FINITE, log a zero command
+    and x, e, beta as sensed, and leave the controller's memory cleared."""
+    base = paper_scenario()
+    sc = base.with_(trajectory=_Absurd(base.trajectory, 0.005), t_final=0.05)
+    a, b, _, _ = _both(sc, "proposed", ControllerOptions(), lambda: RigidBodyPlant(sc.robot))
     assert a.stop is not None and a.stop.reason == "non_finite"
-    assert np.isnan(a.log.beta[-1]).all()  # the terminal row holds the state, no beta
+    assert a.stop.time == pytest.approx(0.005) and "command came out non-finite" in a.stop.detail
+    assert (a.log.tau[-1] == 0.0).all() and (a.log.qd_ref[-1] == 0.0).all()
+    assert np.isfinite(a.log.x[-1]).all() and np.isfinite(a.log.beta[-1]).all()
+    assert np.isfinite(a.log.tau[:-1]).all()
     _assert_same(a, b)
 
 

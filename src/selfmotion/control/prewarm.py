@@ -1,9 +1,9 @@
 """Compile a cold run's method kernels on the second core, while this process compiles the rest.
 
 A cold start compiles independent things one after the other on one core:
-the compiled loop (``sim.compiled_loop.loop_for``, the kernel an argument) or
 the generic real-time step (``control.realtime_step``, the kernel called
-through its address), and each method's kernel. :func:`start` hands the
+through its address; the compiled loop, ``sim.compiled_loop.loop_for``, takes
+that step as its control step), and each method's kernel. :func:`start` hands the
 kernels to a child process (``python -m selfmotion.control.prewarm``), which
 compiles each for the argument types of
 :data:`selfmotion.control.dispatch.KERNEL_SIGNATURE` and so

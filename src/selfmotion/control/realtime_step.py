@@ -37,15 +37,20 @@ from selfmotion.tasks.compiled import task_region_size
 
 __all__ = [
     "BUFFER_FIELDS",
+    "STEP",
     "STEP_ARGS",
+    "STEP_SIGNATURE",
     "WRONG_SHAPE",
     "buffer_layout",
     "checked_control_step",
     "checked_output",
     "inputs_finite",
+    "observe_function",
     "realtime_act",
+    "realtime_observe",
     "realtime_sense",
     "realtime_step",
+    "step_function",
 ]
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -127,6 +132,10 @@ WRONG_SHAPE = -1
 
 STEP_ARGS = (types.float64[::1], types.int64[::1], *(types.float64[::1],) * 4)
 """The argument types of :func:`realtime_step`'s step: buf, ip, q, qd, x_d, xd_d."""
+STEP_SIGNATURE = types.int64(*STEP_ARGS)
+STEP = types.FunctionType(STEP_SIGNATURE)
+"""A real-time step (or :func:`realtime_observe`) passed to compiled code as a first-class
+function: the compiled loop's control step (sim.compiled_loop)."""
 
 
 def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, out_size: int,
@@ -222,8 +231,20 @@ def realtime_step(spec: str) -> Any:
     return _generic_step(with_kernel(parse_spec(spec), None, False))
 
 
+def realtime_observe(spec: str) -> Any:
+    """``observe(buf, ip, q, qd, x_d, xd_d) -> code``: :func:`realtime_sense` alone for the
+    flags of ``spec``, the step up to the resolver without forming a command (x, e and
+    beta at q in the buffer's output; the memory untouched). The compiled loop's
+    terminal row (sim.compiled_loop). Compiled (or loaded) for :data:`STEP_ARGS`."""
+    return _generic_observe(with_kernel(parse_spec(spec), None, False))
+
+
 @functools.cache
-def _generic_step(gspec: str) -> Any:
+def step_function(gspec: str) -> Any:
+    """The generic real-time step for the flags of ``gspec`` (a generic spec), not yet
+    compiled: :func:`realtime_step` compiles it; the compile note asks whether it is
+    cached (sim.compile_note)."""
+
     @njit(cache=True, error_model="numpy")
     def step(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
         code = realtime_sense(gspec, buf, ip, q, qd, x_d, xd_d)
@@ -235,8 +256,34 @@ def _generic_step(gspec: str) -> Any:
         code = resolver_call(gspec, kernel, fp, ip, mem, ws, out, q, qd, dt, dynamic)
         return realtime_act(gspec, code, buf, ip, qd)
 
+    return step
+
+
+@functools.cache
+def observe_function(gspec: str) -> Any:
+    """:func:`realtime_sense` alone for the flags of ``gspec``, not yet compiled
+    (:func:`realtime_observe` compiles it)."""
+
+    @njit(cache=True, error_model="numpy")
+    def observe(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
+        return realtime_sense(gspec, buf, ip, q, qd, x_d, xd_d)
+
+    return observe
+
+
+@functools.cache
+def _generic_step(gspec: str) -> Any:
+    step = step_function(gspec)
     # compiled (or loaded) once for its one signature and closed to others, so an
     # array of another dtype raises at the call instead of compiling in a control loop
     step.compile(STEP_ARGS)
     step.disable_compile()
     return step
+
+
+@functools.cache
+def _generic_observe(gspec: str) -> Any:
+    observe = observe_function(gspec)
+    observe.compile(STEP_ARGS)
+    observe.disable_compile()
+    return observe

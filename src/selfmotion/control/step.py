@@ -39,7 +39,6 @@ __all__ = [
     "control_step_on",
     "distance_stage",
     "frames_offset",
-    "observe_stage",
     "output_size",
     "output_views",
     "resolver_call",
@@ -338,31 +337,3 @@ def control_step_on(
     code = resolver_call(spec, kernel, fp, ip, mem, ws, out, q, qd, dt, dynamic)
     act_stage(spec, code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
     return code
-
-
-@njit(cache=True, error_model="numpy")
-def observe_stage(
-    spec: str,
-    fp: np.ndarray,
-    ip: np.ndarray,
-    ws: np.ndarray,
-    q: np.ndarray,
-    x_d: np.ndarray,
-    x: np.ndarray,
-    e: np.ndarray,
-    beta: np.ndarray,
-) -> None:
-    """x, e = x_d - x and beta at q, without forming a command (a run's terminal row)."""
-    literally(spec)
-    n = ip[P.I_N]
-    nb = ip[P.I_NB]
-    jac = ws[0 : 3 * n].reshape((3, n))
-    axes = ws[3 * n : 6 * n].reshape((3, n))
-    grad = ws[6 * n : 6 * n + nb * n].reshape((nb, n))
-    cws = ws[6 * n + nb * n :]
-    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
-    ck.chain_kinematics_into(chain, q, x, jac, axes, cws)
-    for r in range(3):
-        e[r] = x_d[r] - x[r]
-    subtasks_stage(spec, fp, ip, q, jac, axes, beta, grad, cws[ck.chain_workspace_size(n) :],
-                   cws)  # fmt: skip

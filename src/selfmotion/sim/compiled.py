@@ -33,7 +33,13 @@ from selfmotion.core.workspace import workspace
 from selfmotion.robot.chain import SerialChain
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.plant import KinematicPlant, RigidBodyPlant
-from selfmotion.sim.safety import CollisionMonitor, SafetyMonitor, StopEvent
+from selfmotion.sim.safety import (
+    CollisionMonitor,
+    SafetyMonitor,
+    StopEvent,
+    command_stop,
+    input_stop,
+)
 
 if TYPE_CHECKING:
     from selfmotion.control.torque import TaskSpaceController
@@ -141,8 +147,14 @@ def simulate_compiled(
     On return the plant holds the final state, and the controller's and the
     resolver's ``memory`` the state the Python loop would leave.
     """
-    from selfmotion.control.kernel_pointer import compile_kernel
+    from selfmotion.control.kernel_pointer import kernel_addresses
     from selfmotion.control.prewarm import wait_for
+    from selfmotion.control.realtime_step import (
+        BUFFER_FIELDS,
+        buffer_layout,
+        realtime_observe,
+        realtime_step,
+    )
     from selfmotion.control.step import output_size
     from selfmotion.core.interrupts import deferred_sigint
     from selfmotion.sim.compiled_loop import M_CONTACT, loop_for
@@ -155,7 +167,6 @@ def simulate_compiled(
     log = RunLog.allocate(steps + 2, n, nb)
     controller.reset()
     plant.reset(q0, qd0)
-    mem = np.zeros(pc.memory_size)
     mon = monitor
     limit = mon.torque_limit if mon is not None and mon.torque_limit is not None else np.zeros(n)
     bounds = np.concatenate(
@@ -166,10 +177,16 @@ def simulate_compiled(
         ]
     )
     bounds, flags = monitor_vectors(mon, n, bounds)
-    run_loop = loop_for(pc.distance, bool(flags[M_CONTACT]), pc.manipulability,
-                        pc.prismatic or setup.plant.prismatic, pc.torque_map)  # fmt: skip
+    run_loop = loop_for(bool(flags[M_CONTACT]), setup.plant.prismatic)
+    # the control step: the real-time step of the controller's flags (control.realtime_step)
+    spec = pc.spec()
+    step, observe = realtime_step(spec), realtime_observe(spec)
     wait_for(pc.kernel)  # a child compiling it on the other core (control.prewarm) finishes first
-    compile_kernel(pc.kernel)  # loaded by the one cache key every path uses
+    # the memory starts at zero, as controller.reset() leaves it (buffer_layout's zeros)
+    buf, ip_buf = buffer_layout(pc.fp, pc.ip, pc.memory_size, workspace(n, nb).size,
+                                output_size(n, nb), dt, setup.dynamic,
+                                kernel_addresses(pc.kernel))  # fmt: skip
+    ends = ip_buf[-BUFFER_FIELDS : -BUFFER_FIELDS + 2]
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
     pp = setup.plant
@@ -179,23 +196,19 @@ def simulate_compiled(
     # once (a cold compile takes over a minute).
     with deferred_sigint(patience=2):
         rows, code, joint, value, t_stop, distance = run_loop(
-            pc.kernel,
-            pc.fp,
-            pc.ip,
-            mem,
-            workspace(n, nb),
-            np.zeros(output_size(n, nb)),
+            step,
+            observe,
+            buf,
+            ip_buf,
             pp.fp,
             pp.ee_joint,
             np.concatenate([pp.viscous, pp.coulomb]),
-            setup.dynamic,
             setup.substeps,
             shares_frames(pc, pp),
             q,
             qd,
             xs_d,
             xds_d,
-            dt,
             steps,
             bounds,
             flags,
@@ -211,12 +224,21 @@ def simulate_compiled(
             log.e,
             log.e_n,
         )
+    mem = buf[ends[0] : ends[1]]
     plant.q = q
     plant.qd = qd
     controller.memory[:] = mem[: n + 1]
     resolver: Any = controller.resolver  # a built-in method: pack_controller checked it
     resolver.memory = mem[n + 1 :].copy()
     log.truncate(int(rows))
+    if code != S.OK and log.t[-1] == t_stop:  # the step itself stopped the run, no monitor
+        k = int(rows) - 1
+        if code == S.INVALID_STATE:
+            refused = input_stop(float(t_stop), log.q[k], log.qd[k], xs_d[k], xds_d[k])
+            if refused is not None:
+                return log, refused
+        if code == S.NON_FINITE:
+            return log, command_stop(float(t_stop))
     if code == S.COLLISION:
         assert isinstance(mon, CollisionMonitor)
         return log, mon.stop(int(joint), float(value), float(distance), t_stop, t_stop + dt)

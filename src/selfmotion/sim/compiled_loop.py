@@ -1,12 +1,23 @@
 """The compiled simulation loop: a short loop over the step's stages.
 
 Per control step k (t = k dt), as the Python loop (sim/loop.py): the control
-step (control.step.control_step) at the measured state, the log row, then
-``substeps`` implicit plant substeps (control.stages.plant_substep) on the
-plant's own model (or q += dt qd_cmd in kinematic mode), then the safety
-rules (sim.safety.check_step). A run ends at t_final, at the first step that
-is not OK, or at the first safety stop, whose terminal row records the state
-reached (control.step.observe_stage).
+step at the measured state, the log row, then ``substeps`` implicit plant
+substeps (control.stages.plant_substep) on the plant's own model (or
+q += dt qd_cmd in kinematic mode), then the safety rules
+(sim.safety.check_step). A run ends at t_final, at the first step that is not
+OK, or at the first safety stop, whose terminal row records the state reached
+(x, e and beta from the step's sense stage alone).
+
+The control step is the real-time API's (control.realtime_step: the same
+stages as control.step.control_step, with its input and output checks), passed
+in as a first-class function. So the loop itself is compiled only per plant and
+monitor variant, and the step once per set of controller flags for the loop and
+the real-time API alike, instead of once more inside every loop variant (about
+45 s of compile each, docs/simulation.md, "What a cold compile costs"). Where
+the checks differ from the bare step: a step whose command comes out non-finite
+stops the run with NON_FINITE at that step (zero command logged), and a
+non-finite state with no monitor to stop it ends the run with INVALID_STATE at
+the next step, instead of integrating NaN.
 
 The collision rule (sim.safety.CollisionMonitor) rides in the monitor
 vectors: monitor = [lower (n) | upper (n) | torque limit (n) | margin (1) |
@@ -26,15 +37,10 @@ from numba.extending import overload
 
 from selfmotion.control import pack as P
 from selfmotion.control import variants as cv
-from selfmotion.control.dispatch import KERNEL, literal_spec, make_spec
+from selfmotion.control.dispatch import literal_spec, make_spec
+from selfmotion.control.realtime_step import STEP, buffer_views, inputs_finite
 from selfmotion.control.stages import plant_substep
-from selfmotion.control.step import (
-    control_step_on,
-    frames_offset,
-    observe_stage,
-    output_views,
-    unpack_chain,
-)
+from selfmotion.control.step import frames_offset, output_views, unpack_chain
 from selfmotion.core import status as S
 from selfmotion.core.jit import njit
 from selfmotion.geometry import block as gb
@@ -129,23 +135,19 @@ def _contact_distances(spec, monitor, flags, q, mws, d):  # type: ignore[no-unty
 @njit(cache=True, error_model="numpy")
 def run_loop(
     spec: str,
-    kernel: Any,
-    fp: np.ndarray,
+    step: Any,
+    observe: Any,
+    buf: np.ndarray,
     ip: np.ndarray,
-    mem: np.ndarray,
-    ws: np.ndarray,
-    out: np.ndarray,
     plant_fp: np.ndarray,
     plant_ee: int,
     plant_friction: np.ndarray,
-    dynamic: bool,
     substeps: int,
     shared_frames: bool,
     q: np.ndarray,
     qd: np.ndarray,
     xs_d: np.ndarray,
     xds_d: np.ndarray,
-    dt: float,
     steps: int,
     monitor: np.ndarray,
     monitor_flags: np.ndarray,
@@ -161,12 +163,22 @@ def run_loop(
     log_e: np.ndarray,
     log_e_n: np.ndarray,
 ) -> tuple[int, int, int, float, float, float]:
-    """Run the loop; q and qd hold the final state on return.
+    """Run the loop; q and qd hold the final state on return, the buffer the
+    controller's memory.
+
+    step, observe: the real-time step of the run's method and its sense stage
+    alone (control.realtime_step.realtime_step, realtime_observe; first-class
+    functions, so the control step is compiled once per set of spec flags, for
+    this loop and the real-time API alike); buf, ip: its buffer
+    (control.realtime_step.buffer_layout: the packed controller, memory, scratch,
+    output, dt, kinematic or dynamic, the kernel's addresses). ``spec`` carries
+    the plant's and the monitor's flags only (a prismatic joint in the plant's
+    chain, the contact rule).
 
     shared_frames: the plant's chain is the controller's (the same packed
     floats), so the plant's first substep, at the q the control step just
-    saw, takes M(q) and the bias from the frames the control step left in ws
-    instead of computing them again (the same numbers).
+    saw, takes M(q) and the bias from the frames the control step left in its
+    scratch instead of computing them again (the same numbers).
 
     monitor, monitor_flags: the module docstring. Returns (rows, code, joint,
     value, t_stop, distance): code is a core.status code (OK = completed),
@@ -178,16 +190,17 @@ def run_loop(
     literally(spec)
     n = q.size
     nb = ip[P.I_NB]
+    fp, _mem, ws, out, dt, dynamic = buffer_views(buf, ip)
     tau, qd_cmd, w, e_n, x, e, beta = output_views(out, n, nb)
     q_before = np.empty(n)
     qd_meas = np.empty(n)
+    no_qd = np.zeros(n)
     bias = np.empty(n)
     plant_ws = np.empty(2 * n * n + n)
     chain_ws = np.empty(ck.chain_workspace_size(n))
     ctrl_ws = ws[frames_offset(n, nb) : frames_offset(n, nb) + ck.chain_workspace_size(n)]
     big_m = np.empty((n, n))
     plant = unpack_chain(plant_fp, 0, plant_ee, n)
-    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
     gain = fp[ip[P.I_GAIN] : ip[P.I_GAIN] + n]
     viscous = plant_friction[0:n]
     coulomb = plant_friction[n : 2 * n]
@@ -218,9 +231,21 @@ def run_loop(
     h = dt / substeps
     for k in range(steps + 1):
         t = k * dt
-        code = control_step_on(
-            spec, kernel, chain, fp, ip, mem, ws, out, q, qd, xs_d[k], xds_d[k], dt, dynamic
-        )
+        if not inputs_finite(q, qd, xs_d[k], xds_d[k], n):
+            # sim.safety.input_stop: no command (zeros), nothing sensed (NaN)
+            code = S.INVALID_STATE
+            for i in range(out.size):
+                out[i] = 0.0
+            for r in range(3):
+                x[r] = np.nan
+                e[r] = np.nan
+            for b in range(nb):
+                beta[b] = np.nan
+        else:
+            code = step(buf, ip, q, qd, xs_d[k], xds_d[k])
+            if code == S.NON_FINITE:
+                # the step zeroed its output for a non-finite command: x, e, beta again
+                observe(buf, ip, q, no_qd, xs_d[k], xds_d[k])
         # the log row element by element: a row view (log_q[rows] = q) costs
         # numba more than the copy itself at this size
         log_t[rows] = t
@@ -300,7 +325,14 @@ def run_loop(
                 else:
                     code = S.COLLISION
                 t_stop = t
-                observe_stage(spec, fp, ip, ws, q, xs_d[k + 1], x, e, beta)
+                # the terminal row: x, e, beta at the state reached (the sense stage
+                # alone; the velocity is not used there, and a non-finite q gives NaN)
+                if observe(buf, ip, q, no_qd, xs_d[k + 1], xds_d[k + 1]) != S.OK:
+                    for r in range(3):
+                        x[r] = np.nan
+                        e[r] = np.nan
+                    for b in range(nb):
+                        beta[b] = np.nan
                 log_t[rows] = t + dt
                 log_q[rows] = q
                 log_qd[rows] = qd
@@ -319,42 +351,36 @@ _I = types.int64[::1]
 LOOP_SIGNATURE = types.Tuple(
     (types.int64, types.int64, types.int64, types.float64, types.float64, types.float64)
 )(
-    KERNEL, _V, _I, _V, _V, _V,  # kernel, fp, ip, mem, ws, out
-    _V, types.int64, _V, types.boolean, types.int64, types.boolean,  # the plant
-    _V, _V, _M, _M, types.float64, types.int64,  # q, qd, xs_d, xds_d, dt, steps
+    STEP, STEP, _V, _I,  # step, observe, buf, ip
+    _V, types.int64, _V, types.int64, types.boolean,  # the plant
+    _V, _V, _M, _M, types.int64,  # q, qd, xs_d, xds_d, steps
     _V, _I,  # monitor, monitor_flags
     _V, _M, _M, _M, _M, _M, _M, _M, _M, _M, _M,  # the log: t, q, ..., e_n
 )  # fmt: skip
-"""run_loop's arguments after the spec, the kernel first (control.dispatch.KERNEL)."""
+"""run_loop's arguments after the spec: the step and its sense stage first
+(control.realtime_step.STEP)."""
 
 
 @functools.cache
-def specialised_loop(
-    distance: bool,
-    contact: bool,
-    manipulability: bool = True,
-    prismatic: bool = True,
-    torque_map: bool = False,
-) -> Any:
-    """:func:`run_loop` for runs with or without a distance block and the contact rule:
-    a compiled function of the kernel (a first-class function, control.dispatch)
-    and run_loop's other arguments. Every method shares it, so it is compiled
-    once (per variant) and cached on disk; a method's own kernel is compiled
-    when a run first uses it. ``torque_map``: the kernel takes the step's torque map
-    (a torque-keeping method, the spec's r flag)."""
-    # the loop runs the position task only (sim.compiled), so no pose rows (t0)
-    spec = make_spec(None, distance, contact, manipulability, prismatic, False, torque_map)
+def specialised_loop(contact: bool, prismatic: bool = True) -> Any:
+    """:func:`run_loop` for runs with or without the contact rule and a prismatic joint in
+    the plant's chain: a compiled function of the control step (a first-class
+    function, control.realtime_step) and run_loop's other arguments. Every method
+    and every set of controller flags shares it, so it is compiled once (per
+    variant) and cached on disk; the control step is the real-time step's, compiled
+    once per set of spec flags, and a method's own kernel when a run first uses it."""
+    # only the plant's and the monitor's stages read the spec here
+    spec = make_spec(None, False, contact, False, prismatic, False, False)
 
     @njit(cache=True, error_model="numpy")
     def run(  # type: ignore[no-untyped-def]
-        kernel, fp, ip, mem, ws, out, plant_fp, plant_ee, plant_friction, dynamic, substeps,
-        shared_frames, q, qd, xs_d, xds_d, dt, steps, monitor, monitor_flags, log_t, log_q,
-        log_qd, log_qd_ref, log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
+        step, observe, buf, ip, plant_fp, plant_ee, plant_friction, substeps, shared_frames, q,
+        qd, xs_d, xds_d, steps, monitor, monitor_flags, log_t, log_q, log_qd, log_qd_ref,
+        log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
     ):
         return run_loop(
-            spec, kernel,
-            fp, ip, mem, ws, out, plant_fp, plant_ee, plant_friction, dynamic, substeps,
-            shared_frames, q, qd, xs_d, xds_d, dt, steps, monitor, monitor_flags, log_t, log_q,
+            spec, step, observe, buf, ip, plant_fp, plant_ee, plant_friction, substeps,
+            shared_frames, q, qd, xs_d, xds_d, steps, monitor, monitor_flags, log_t, log_q,
             log_qd, log_qd_ref, log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
         )  # fmt: skip
 
@@ -362,17 +388,11 @@ def specialised_loop(
 
 
 @functools.cache
-def loop_for(
-    distance: bool,
-    contact: bool,
-    manipulability: bool = True,
-    prismatic: bool = True,
-    torque_map: bool = False,
-) -> Any:
+def loop_for(contact: bool, prismatic: bool = True) -> Any:
     """:func:`specialised_loop` compiled (or loaded from the cache) for
-    :data:`LOOP_SIGNATURE` and closed to other signatures, so the kernel argument
-    is always a first-class function (one machine code for every method)."""
-    run = specialised_loop(distance, contact, manipulability, prismatic, torque_map)
+    :data:`LOOP_SIGNATURE` and closed to other signatures, so the step argument is
+    always a first-class function (one machine code for every method)."""
+    run = specialised_loop(contact, prismatic)
     run.compile(LOOP_SIGNATURE)
     run.disable_compile()
     return run

@@ -10,7 +10,7 @@ OK; the log always holds everything up to that point and ``stop`` says why.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -24,7 +24,7 @@ from selfmotion.methods.options import Engine
 from selfmotion.scenarios.trajectory import Trajectory
 from selfmotion.sim.log import RunLog
 from selfmotion.sim.plant import Plant, PlantError
-from selfmotion.sim.safety import SafetyMonitor, StopEvent
+from selfmotion.sim.safety import SafetyMonitor, StopEvent, command_stop, input_stop
 from selfmotion.subtasks.base import evaluate_subtasks
 
 if TYPE_CHECKING:
@@ -102,12 +102,23 @@ def simulate(
         t = k * dt
         q, qd = plant.q, plant.qd
         x_d, xd_d = trajectory(t)
+        stop = input_stop(t, q, qd, x_d, xd_d)
+        if stop is not None:
+            _record_refused(log, rows, t, q, qd, x_d)
+            rows += 1
+            break
         if plant.needs_torque:
             out = controller.step(t, q, qd, x_d, xd_d, dt)
         else:
             out = _kinematic_output(controller, t, q, qd, x_d, xd_d, dt)
+        if out.status is StepStatus.OK and not _command_finite(out, plant.needs_torque):
+            controller.reset()  # no non-finite history kept (the real-time step's rule)
+            out = _zero_command(out)
+            stop = command_stop(t)
         _record(log, rows, t, q, qd, x_d, out)
         rows += 1
+        if stop is not None:
+            break
         if out.status is not StepStatus.OK:
             stop = StopEvent(t, out.status.reason, None, None, out.message)
             break
@@ -210,6 +221,38 @@ def _record(
     log.e_n[k] = out.e_n
     if log.e_rot is not None and out.e_rot is not None:
         log.e_rot[k] = out.e_rot
+
+
+def _command_finite(out: ControlOutput, dynamic: bool) -> bool:
+    """The step's command (qd_ref, and tau in dynamic mode) is finite."""
+    return bool(np.isfinite(out.qd_ref).all() and (not dynamic or np.isfinite(out.tau).all()))
+
+
+def _zero_command(out: ControlOutput) -> ControlOutput:
+    """``out`` with a zero command (tau, qd_ref, W, e_N) and status NON_FINITE; x, e and
+    beta as the step computed them."""
+    z = np.zeros_like(out.qd_ref)
+    message = "the command came out non-finite"
+    return replace(out, tau=z, qd_ref=z, w=z, e_n=z, status=StepStatus.NON_FINITE,
+                   message=message)  # fmt: skip
+
+
+def _record_refused(
+    log: RunLog, k: int, t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray
+) -> None:
+    """A step refused for a non-finite input (sim.safety.input_stop): no command (zeros),
+    nothing sensed (NaN x, e, beta)."""
+    log.t[k] = t
+    log.q[k] = q
+    log.qd[k] = qd
+    log.qd_ref[k] = 0.0
+    log.tau[k] = 0.0
+    log.w[k] = 0.0
+    log.e_n[k] = 0.0
+    log.beta[k] = np.nan
+    log.x[k] = np.nan
+    log.x_d[k] = np.asarray(x_d, dtype=float)[:3]
+    log.e[k] = np.nan
 
 
 def _record_terminal(

@@ -28,7 +28,9 @@ __all__ = [
     "SafetyMonitor",
     "StopEvent",
     "check_step",
+    "command_stop",
     "contact_rule",
+    "input_stop",
     "stop_event",
 ]
 
@@ -179,6 +181,33 @@ def stop_event(
         bound,
         f"q_{joint + 1} crossed its {side} limit {bound:.4f} rad",
     )
+
+
+def input_stop(
+    t: float, q: FloatArray, qd: FloatArray, x_d: FloatArray, xd_d: FloatArray
+) -> StopEvent | None:
+    """INVALID_STATE when an input of the control step at t (s) is not finite, else None.
+
+    Both loops check the step's inputs as the real-time step does
+    (control.realtime_step.inputs_finite) and form no command from them: a
+    trajectory that returns NaN stops the run at that step with this status,
+    instead of a NaN command reaching the plant."""
+    target = bool(np.isfinite(x_d).all() and np.isfinite(xd_d).all())
+    state = bool(np.isfinite(q).all() and np.isfinite(qd).all())
+    if target and state:
+        return None
+    what = "the desired trajectory (x_d, xd_d)" if not target else "the measured state (q, qd)"
+    return StopEvent(t, S.Status.INVALID_STATE.reason, None, None,
+                     f"{what} is not finite at t = {t:.4f} s: no command was formed")  # fmt: skip
+
+
+def command_stop(t: float) -> StopEvent:
+    """NON_FINITE for a step at t (s) whose command came out non-finite from finite inputs
+    (the real-time step's output check, control.realtime_step.checked_output): the run
+    stops there with a zero command and the controller's memory cleared."""
+    return StopEvent(t, S.Status.NON_FINITE.reason, None, None,
+                     f"the command came out non-finite at t = {t:.4f} s (an input far out of "
+                     "range?); the run stopped with a zero command")  # fmt: skip
 
 
 COLLISION = "collision"
