@@ -69,18 +69,38 @@ def test_lookahead_refuses_a_pose_task_in_one_line(pose_scenario: Scenario) -> N
     assert "\n" not in str(info.value)
 
 
-def test_a_pose_task_has_no_compiled_loop_yet(pose_scenario: Scenario) -> None:
+@pytest.mark.parametrize(
+    "method,mode", [("wln", "dynamic"), ("proposed", "dynamic"), ("safe_qp", "kinematic")]
+)
+def test_a_pose_task_gives_the_same_run_on_both_loops(
+    pose_scenario: Scenario, method: str, mode: str
+) -> None:
+    """The compiled loop runs a pose task (the real-time step's pose rows): its log, the
+    orientation error included, is the Python loop's to round-off."""
     from selfmotion.control.build import build_controller
+    from selfmotion.sim.log import _ARRAYS
     from selfmotion.sim.loop import simulate_scenario
-    from selfmotion.sim.plant import KinematicPlant
+    from selfmotion.sim.plant import KinematicPlant, RigidBodyPlant
+    from selfmotion.sim.safety import SafetyMonitor
 
-    short = pose_scenario.with_(t_final=0.01)
-    ctrl = build_controller(short, "wln")
-    with pytest.raises(SelfmotionError, match="pose task has no compiled loop yet") as info:
-        simulate_scenario(short, ctrl, KinematicPlant(7), mode="kinematic", engine="compiled")
-    assert "\n" not in str(info.value)
-    auto = simulate_scenario(short, ctrl, KinematicPlant(7), mode="kinematic")
-    assert auto.log.meta["engine"] == "python"
+    short = pose_scenario.with_(t_final=0.5)
+    robot = short.robot
+    runs = []
+    for engine in ("python", "compiled"):
+        ctrl = build_controller(short, method)
+        plant = (RigidBodyPlant(robot, short.plant_substeps) if mode == "dynamic"
+                 else KinematicPlant(robot.n))  # fmt: skip
+        monitor = SafetyMonitor(robot.lower, robot.upper)
+        runs.append(simulate_scenario(short, ctrl, plant, monitor, mode, engine=engine))
+    a, b = runs
+    assert (a.log.meta["engine"], b.log.meta["engine"]) == ("python", "compiled")
+    assert a.stop is None and b.stop is None
+    assert a.log.e_rot is not None and b.log.e_rot is not None
+    for name in (*_ARRAYS, "e_rot"):
+        np.testing.assert_allclose(getattr(b.log, name), getattr(a.log, name), atol=1e-9,
+                                   rtol=0.0, err_msg=name)  # fmt: skip
+    angle = np.linalg.norm(b.log.e_rot, axis=1)
+    assert angle[0] > np.radians(10.0) and angle[-1] < 0.5 * angle[0]  # it turned
 
 
 POSE_TOML = """\

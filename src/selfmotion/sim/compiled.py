@@ -5,8 +5,9 @@ packed form:
 
 * controller: a :class:`TaskSpaceController` (exactly that class: a subclass
   may change ``step``) whose resolver has a compiled kernel (every built-in
-  method: ``kernel_spec``) and whose subtasks are joint-limit (62) and
-  manipulability (63) blocks, on a serial revolute arm (control.pack);
+  method: ``kernel_spec``), whose subtasks and task the packer takes (joint
+  limits (62), manipulability (63), distance blocks; a position or a pose
+  task), on a serial chain (control.pack);
 * plant: :class:`RigidBodyPlant` (any substeps, its own model) or
   :class:`KinematicPlant`;
 * monitor: :class:`SafetyMonitor`, :class:`CollisionMonitor` (when its
@@ -14,7 +15,9 @@ packed form:
   (sampled at the control instants before the run).
 
 Anything else (a user's resolver, weight policy, subtask or plant, MuJoCo)
-runs on the Python loop, which calls the same stage kernels.
+runs on the Python loop, which calls the same stage kernels. The control step
+is the real-time API's (control.realtime_step), on one buffer laid out as
+``RealtimeController``'s.
 """
 
 from __future__ import annotations
@@ -75,11 +78,6 @@ def prepare(
 
     if type(controller) is not TaskSpaceController:
         return f"the controller is a {type(controller).__name__}, not a TaskSpaceController"
-    if not controller.task.is_position:
-        return (
-            f"the {controller.task.kind} task has no compiled loop yet: it runs on the Python "
-            "loop (its compiled step is the real-time step's, docs/tasks.md)"
-        )
     packed = pack_controller(controller)
     if isinstance(packed, str):
         return packed
@@ -165,6 +163,8 @@ def simulate_compiled(
     # one instant past t_final, for the terminal row of a stop in the last step
     xs_d, xds_d = sample_trajectory(trajectory, np.arange(steps + 2, dtype=float) * dt)
     log = RunLog.allocate(steps + 2, n, nb)
+    e_rot = np.full((steps + 2, 3), np.nan)  # a task with an orientation logs it
+    pose = not controller.task.is_position
     controller.reset()
     plant.reset(q0, qd0)
     mon = monitor
@@ -183,9 +183,9 @@ def simulate_compiled(
     step, observe = realtime_step(spec), realtime_observe(spec)
     wait_for(pc.kernel)  # a child compiling it on the other core (control.prewarm) finishes first
     # the memory starts at zero, as controller.reset() leaves it (buffer_layout's zeros)
-    buf, ip_buf = buffer_layout(pc.fp, pc.ip, pc.memory_size, workspace(n, nb).size,
-                                output_size(n, nb), dt, setup.dynamic,
-                                kernel_addresses(pc.kernel))  # fmt: skip
+    ws_size = workspace(n, nb, 6 if pose else 3).size
+    buf, ip_buf = buffer_layout(pc.fp, pc.ip, pc.memory_size, ws_size, output_size(n, nb), dt,
+                                setup.dynamic, kernel_addresses(pc.kernel))  # fmt: skip
     ends = ip_buf[-BUFFER_FIELDS : -BUFFER_FIELDS + 2]
     q = np.array(plant.q, dtype=float)
     qd = np.array(plant.qd, dtype=float)
@@ -223,8 +223,11 @@ def simulate_compiled(
             log.x_d,
             log.e,
             log.e_n,
+            e_rot,
         )
     mem = buf[ends[0] : ends[1]]
+    if controller.task.has_orientation:
+        log.e_rot = e_rot
     plant.q = q
     plant.qd = qd
     controller.memory[:] = mem[: n + 1]

@@ -38,7 +38,7 @@ from numba.extending import overload
 from selfmotion.control import pack as P
 from selfmotion.control import variants as cv
 from selfmotion.control.dispatch import literal_spec, make_spec
-from selfmotion.control.realtime_step import STEP, buffer_views, inputs_finite
+from selfmotion.control.realtime_step import STEP, buffer_views
 from selfmotion.control.stages import plant_substep
 from selfmotion.control.step import frames_offset, output_views, unpack_chain
 from selfmotion.core import status as S
@@ -132,6 +132,17 @@ def _contact_distances(spec, monitor, flags, q, mws, d):  # type: ignore[no-unty
     return impl
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _inputs_finite(q: np.ndarray, qd: np.ndarray, x_d: np.ndarray, xd_d: np.ndarray) -> bool:
+    """Every entry of the step's inputs is finite (sim.safety.input_stop; a pose target's
+    quaternion included)."""
+    for v in (q, qd, x_d, xd_d):
+        for i in range(v.size):
+            if not np.isfinite(v[i]):
+                return False
+    return True
+
+
 @njit(cache=True, error_model="numpy")
 def run_loop(
     spec: str,
@@ -162,6 +173,7 @@ def run_loop(
     log_x_d: np.ndarray,
     log_e: np.ndarray,
     log_e_n: np.ndarray,
+    log_e_rot: np.ndarray,
 ) -> tuple[int, int, int, float, float, float]:
     """Run the loop; q and qd hold the final state on return, the buffer the
     controller's memory.
@@ -174,6 +186,11 @@ def run_loop(
     output, dt, kinematic or dynamic, the kernel's addresses). ``spec`` carries
     the plant's and the monitor's flags only (a prismatic joint in the plant's
     chain, the contact rule).
+
+    A pose task (the packed controller's ``ip[I_TASK]`` != 0) takes rows of 7
+    (position, quaternion w x y z) in xs_d and of 6 (m/s, rad/s) in xds_d; the log
+    keeps the position part in log_x_d, and the orientation error log3(R_d R^T)
+    (rad) of every row in log_e_rot (untouched for a position task).
 
     shared_frames: the plant's chain is the controller's (the same packed
     floats), so the plant's first substep, at the q the control step just
@@ -228,10 +245,15 @@ def run_loop(
     d_cur = np.empty(nk)
     if contact:
         contact_distances(spec, monitor, monitor_flags, q, mws, d_prev)
+    pose = ip[P.I_TASK] != 0
+    # the task region's orientation error (control.realtime_step: the sense stage's
+    # rest region, tasks.compiled.task_region_views)
+    eo = frames_offset(n, nb) + ck.chain_workspace_size(n) + 6 * n + 12
+    e_rot = ws[eo : eo + 3]
     h = dt / substeps
     for k in range(steps + 1):
         t = k * dt
-        if not inputs_finite(q, qd, xs_d[k], xds_d[k], n):
+        if not _inputs_finite(q, qd, xs_d[k], xds_d[k]):
             # sim.safety.input_stop: no command (zeros), nothing sensed (NaN)
             code = S.INVALID_STATE
             for i in range(out.size):
@@ -241,6 +263,8 @@ def run_loop(
                 e[r] = np.nan
             for b in range(nb):
                 beta[b] = np.nan
+            for r in range(3):
+                e_rot[r] = np.nan
         else:
             code = step(buf, ip, q, qd, xs_d[k], xds_d[k])
             if code == S.NON_FINITE:
@@ -262,6 +286,8 @@ def run_loop(
             log_x[rows, r] = x[r]
             log_x_d[rows, r] = xs_d[k, r]
             log_e[rows, r] = e[r]
+            if pose:
+                log_e_rot[rows, r] = e_rot[r]
         rows += 1
         if code != S.OK:
             t_stop = t
@@ -331,15 +357,19 @@ def run_loop(
                     for r in range(3):
                         x[r] = np.nan
                         e[r] = np.nan
+                        e_rot[r] = np.nan
                     for b in range(nb):
                         beta[b] = np.nan
                 log_t[rows] = t + dt
                 log_q[rows] = q
                 log_qd[rows] = qd
                 log_beta[rows] = beta
-                log_x[rows] = x
-                log_x_d[rows] = xs_d[k + 1]
-                log_e[rows] = e
+                for r in range(3):
+                    log_x[rows, r] = x[r]
+                    log_x_d[rows, r] = xs_d[k + 1, r]
+                    log_e[rows, r] = e[r]
+                    if pose:
+                        log_e_rot[rows, r] = e_rot[r]
                 rows += 1
                 break
     return rows, code, joint, value, t_stop, distance
@@ -355,7 +385,7 @@ LOOP_SIGNATURE = types.Tuple(
     _V, types.int64, _V, types.int64, types.boolean,  # the plant
     _V, _V, _M, _M, types.int64,  # q, qd, xs_d, xds_d, steps
     _V, _I,  # monitor, monitor_flags
-    _V, _M, _M, _M, _M, _M, _M, _M, _M, _M, _M,  # the log: t, q, ..., e_n
+    _V, _M, _M, _M, _M, _M, _M, _M, _M, _M, _M, _M,  # the log: t, q, ..., e_n, e_rot
 )  # fmt: skip
 """run_loop's arguments after the spec: the step and its sense stage first
 (control.realtime_step.STEP)."""
@@ -376,12 +406,13 @@ def specialised_loop(contact: bool, prismatic: bool = True) -> Any:
     def run(  # type: ignore[no-untyped-def]
         step, observe, buf, ip, plant_fp, plant_ee, plant_friction, substeps, shared_frames, q,
         qd, xs_d, xds_d, steps, monitor, monitor_flags, log_t, log_q, log_qd, log_qd_ref,
-        log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
+        log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n, log_e_rot,
     ):
         return run_loop(
             spec, step, observe, buf, ip, plant_fp, plant_ee, plant_friction, substeps,
             shared_frames, q, qd, xs_d, xds_d, steps, monitor, monitor_flags, log_t, log_q,
             log_qd, log_qd_ref, log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
+            log_e_rot,
         )  # fmt: skip
 
     return run
