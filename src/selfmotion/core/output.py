@@ -127,17 +127,23 @@ def save_npz(path: str | Path, **arrays: Any) -> Path:
 
 
 def save_figure(fig: Any, path: str | Path, **kwargs: Any) -> Path:
-    """``fig.savefig(path, **kwargs)`` atomically (format from the suffix)."""
+    """``fig.savefig(path, **kwargs)`` atomically (format from the suffix).
+
+    A Ctrl-C is held while matplotlib draws and delivered after the file is
+    written (a second one aborts at once): a SIGINT inside the Agg renderer's C++
+    code surfaced as "ValueError: Invalid bounding box" instead of an interrupt,
+    and a command stopped by Ctrl-C then reported an internal error."""
     target = Path(path)
-    with atomic(target) as tmp:
+    with atomic(target) as tmp, deferred_sigint(patience=2):
         fig.savefig(tmp, **kwargs)
     return target
 
 
 def save_image(image: Any, path: str | Path, **kwargs: Any) -> Path:
-    """A PIL image's ``save(path, **kwargs)`` atomically (format from the suffix)."""
+    """A PIL image's ``save(path, **kwargs)`` atomically (format from the suffix), a
+    Ctrl-C held until it is written (:func:`save_figure`)."""
     target = Path(path)
-    with atomic(target) as tmp:
+    with atomic(target) as tmp, deferred_sigint(patience=2):
         image.save(tmp, **kwargs)
     return target
 

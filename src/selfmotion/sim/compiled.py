@@ -155,7 +155,8 @@ def simulate_compiled(
     )
     from selfmotion.control.step import output_size
     from selfmotion.core.interrupts import deferred_sigint
-    from selfmotion.sim.compiled_loop import M_CONTACT, loop_for
+    from selfmotion.sim.compiled_loop import loop_for
+    from selfmotion.sim.monitor_kernels import M_CONTACT
 
     pc = setup.controller
     n, nb = pc.n, pc.n_beta
@@ -255,7 +256,7 @@ def monitor_vectors(
     torque limit], then for a CollisionMonitor the margin, its arm's chain and
     its distance block (one group per monitored geometry pair)."""
     from selfmotion.control.pack import pack_chain
-    from selfmotion.sim import compiled_loop as L
+    from selfmotion.sim import monitor_kernels as L
 
     flags = np.zeros(L.MONITOR_FLAGS, dtype=np.int64)
     if monitor is None:
