@@ -3,9 +3,10 @@
 ``RealtimeController`` keeps the packed controller, its memory, the scratch,
 the output vector and dt in one float64 buffer (:func:`buffer_layout`), since
 every array argument costs numba's dispatcher about 50 ns per call from
-Python. :func:`realtime_step` is the step of every method: generic
-:func:`realtime_sense` and :func:`realtime_act` around a call of the method's
-kernel through its code address (control.kernel_pointer).
+Python. :func:`realtime_step` is the step of every method: the generic sense
+stage (:func:`sense_checked`) and act stage (control.step.act_stage) around a
+call of the method's kernel through its code address (control.kernel_pointer),
+in one compiled function.
 :func:`checked_control_step` is the same step on separate arrays, for
 benchmarks and tests that time the stages.
 """
@@ -37,6 +38,7 @@ from selfmotion.tasks.compiled import task_region_size
 
 __all__ = [
     "BUFFER_FIELDS",
+    "SENSE_ONLY",
     "STEP",
     "STEP_ARGS",
     "STEP_SIGNATURE",
@@ -45,10 +47,6 @@ __all__ = [
     "checked_control_step",
     "checked_output",
     "inputs_finite",
-    "observe_function",
-    "realtime_act",
-    "realtime_observe",
-    "realtime_sense",
     "realtime_step",
     "step_function",
 ]
@@ -123,9 +121,13 @@ def checked_control_step(
 # output vector and dt in one float64 buffer, carved by BUFFER_FIELDS offsets
 # appended to ip: every array argument costs numba's dispatcher about 50 ns
 # per call from Python, a third of the Python-side cost of a step.
-BUFFER_FIELDS = 7
-"""ip[-7:] = [end of fp, end of mem, end of ws, end of out, 1 = dynamic, the kernel's C
-wrapper address, its numba entry address] (control.kernel_pointer)."""
+BUFFER_FIELDS = 8
+"""ip[-8:] = [end of fp, end of mem, end of ws, end of out, 1 = dynamic, the kernel's C
+wrapper address, its numba entry address (control.kernel_pointer), 1 = sense only]."""
+SENSE_ONLY = 7
+"""ip[-BUFFER_FIELDS + SENSE_ONLY]: 1 makes the step stop after its sense stage (x, e, beta
+at q; no command, the memory untouched): the compiled loop's terminal row. 0 for the
+real-time API."""
 
 
 WRONG_SHAPE = -1
@@ -134,8 +136,8 @@ STEP_ARGS = (types.float64[::1], types.int64[::1], *(types.float64[::1],) * 4)
 """The argument types of :func:`realtime_step`'s step: buf, ip, q, qd, x_d, xd_d."""
 STEP_SIGNATURE = types.int64(*STEP_ARGS)
 STEP = types.FunctionType(STEP_SIGNATURE)
-"""A real-time step (or :func:`realtime_observe`) passed to compiled code as a first-class
-function: the compiled loop's control step (sim.compiled_loop)."""
+"""A real-time step passed to compiled code as a first-class function: the compiled loop's
+control step (sim.compiled_loop)."""
 
 
 def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, out_size: int,
@@ -150,7 +152,7 @@ def buffer_layout(fp: np.ndarray, ip: np.ndarray, mem_size: int, ws_size: int, o
     buf = np.zeros(int(ends[-1]) + 1)
     buf[: fp.size] = fp
     buf[-1] = dt
-    tail = np.array([1 if dynamic else 0, kernel[0], kernel[1]], ip.dtype)
+    tail = np.array([1 if dynamic else 0, kernel[0], kernel[1], 0], ip.dtype)
     ip_buf = np.concatenate([ip, ends.astype(ip.dtype), tail])
     return buf, ip_buf
 
@@ -167,29 +169,22 @@ def buffer_views(
             buf[ip[b + 2] : ip[b + 3]], buf[ip[b + 3]], ip[b + 4] != 0)  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy")
-def realtime_sense(
-    gspec: str, buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray,
-    x_d: np.ndarray, xd_d: np.ndarray,
+@njit(cache=True, inline="always", error_model="numpy")
+def sense_checked(
+    gspec: str, chain: Any, fp: np.ndarray, ip: np.ndarray, ws: np.ndarray, out: np.ndarray,
+    q: np.ndarray, qd: np.ndarray, x_d: np.ndarray, xd_d: np.ndarray,
 ) -> int:  # fmt: skip
-    """The real-time step up to the resolver, for every method (``gspec`` generic: only its
-    distance flag counts): WRONG_SHAPE (nothing computed) for inputs of the wrong
-    length, INVALID_STATE and a zero output for a non-finite input (memory kept),
-    else OK with x, e, v, beta and the frames in the buffer."""
-    literally(gspec)
+    """The real-time step up to the resolver, for inputs of the right length: INVALID_STATE
+    and a zero output for a non-finite input (memory kept), the pose rows' status (a
+    zero output if not OK) for a pose task, else OK with x, e, v, beta and the frames
+    in the buffer (control.step.sense_stage)."""
     n = ip[P.I_N]
-    pose = ip[P.I_TASK] != 0  # x_d = (p, quaternion) (7,), xd_d = (v, w) (6,)
-    if q.size != n or qd.size != n or x_d.size != (7 if pose else 3) \
-            or xd_d.size != (6 if pose else 3):  # fmt: skip
-        return WRONG_SHAPE
-    fp, _mem, ws, out, _dt, _dynamic = buffer_views(buf, ip)
     if not inputs_finite(q, qd, x_d, xd_d, n):
         for i in range(out.size):
             out[i] = 0.0
         return S.INVALID_STATE
-    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
     sense_stage(gspec, chain, fp, ip, ws, out, q, x_d, xd_d)
-    if pose:  # the task rows after the subtasks, which use the same scratch
+    if ip[P.I_TASK] != 0:  # the task rows after the subtasks, which use the same scratch
         nb = ip[P.I_NB]
         jac, axes, _g, _r, _dd, _y, _v, cws, rest = step_views(ws, n, nb)
         x = out[4 * n : 4 * n + 3]
@@ -203,40 +198,19 @@ def realtime_sense(
     return S.OK
 
 
-@njit(cache=True, error_model="numpy")
-def realtime_act(gspec: str, code: int, buf: np.ndarray, ip: np.ndarray, qd: np.ndarray) -> int:
-    """The real-time step after the resolver, for every method: the hold and the torque
-    law (:func:`act_stage`); then a command that came out non-finite gives
-    NON_FINITE, a zero output and the memory cleared as ``reset`` clears it
-    (:func:`checked_control_step`)."""
-    literally(gspec)
-    n = ip[P.I_N]
-    fp, mem, ws, out, dt, dynamic = buffer_views(buf, ip)
-    chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
-    act_stage(gspec, code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
-    return checked_output(code, out, mem, n, dynamic)
-
-
 def realtime_step(spec: str) -> Any:
     """The real-time step for the method ``spec`` names (control.dispatch):
     ``step(buf, ip, q, qd, x_d, xd_d) -> code``, the same operations as
     :func:`checked_control_step` on the buffer of :func:`buffer_layout`.
 
-    The step is generic: it calls :func:`realtime_sense`, the method's kernel
+    The step is generic: it runs :func:`sense_checked`, the method's kernel
     through the two addresses at the end of ``ip`` (control.kernel_pointer: one
-    indirect call) and :func:`realtime_act`, so it depends on the spec's flags
-    only; every method with the same flags shares one compiled (and cached)
-    step, and a method costs its own kernel to compile, once. Compiled (or
-    loaded) for :data:`STEP_ARGS` on the first call with these flags."""
+    indirect call) and the act stage, so it depends on the spec's flags only;
+    every method with the same flags shares one compiled (and cached) step, and
+    a method costs its own kernel to compile, once. Compiled (or loaded) for
+    :data:`STEP_ARGS` on the first call with these flags. With ``ip``'s
+    :data:`SENSE_ONLY` field set it stops after the sense stage."""
     return _generic_step(with_kernel(parse_spec(spec), None, False))
-
-
-def realtime_observe(spec: str) -> Any:
-    """``observe(buf, ip, q, qd, x_d, xd_d) -> code``: :func:`realtime_sense` alone for the
-    flags of ``spec``, the step up to the resolver without forming a command (x, e and
-    beta at q in the buffer's output; the memory untouched). The compiled loop's
-    terminal row (sim.compiled_loop). Compiled (or loaded) for :data:`STEP_ARGS`."""
-    return _generic_observe(with_kernel(parse_spec(spec), None, False))
 
 
 @functools.cache
@@ -247,28 +221,25 @@ def step_function(gspec: str) -> Any:
 
     @njit(cache=True, error_model="numpy")
     def step(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
-        code = realtime_sense(gspec, buf, ip, q, qd, x_d, xd_d)
-        if code != S.OK:
-            return code
+        # one function, the chain unpacked once: a sense and an act stage compiled as
+        # functions of their own cost about 0.5 us a step in calls and array views
+        n = ip[P.I_N]
+        pose = ip[P.I_TASK] != 0  # x_d = (p, quaternion) (7,), xd_d = (v, w) (6,)
+        if q.size != n or qd.size != n or x_d.size != (7 if pose else 3) \
+                or xd_d.size != (6 if pose else 3):  # fmt: skip
+            return WRONG_SHAPE
         fp, mem, ws, out, dt, dynamic = buffer_views(buf, ip)
+        chain = unpack_chain(fp, ip[P.I_CHAIN], ip[P.I_EE_JOINT], n)
+        code = sense_checked(gspec, chain, fp, ip, ws, out, q, qd, x_d, xd_d)
         b = ip.size - BUFFER_FIELDS
+        if code != S.OK or ip[b + SENSE_ONLY] != 0:
+            return code
         kernel = kernel_at(ip[b + 5], ip[b + 6])
         code = resolver_call(gspec, kernel, fp, ip, mem, ws, out, q, qd, dt, dynamic)
-        return realtime_act(gspec, code, buf, ip, qd)
+        act_stage(gspec, code, chain, fp, ip, mem, ws, out, qd, dt, dynamic)
+        return checked_output(code, out, mem, n, dynamic)
 
     return step
-
-
-@functools.cache
-def observe_function(gspec: str) -> Any:
-    """:func:`realtime_sense` alone for the flags of ``gspec``, not yet compiled
-    (:func:`realtime_observe` compiles it)."""
-
-    @njit(cache=True, error_model="numpy")
-    def observe(buf, ip, q, qd, x_d, xd_d):  # type: ignore[no-untyped-def]
-        return realtime_sense(gspec, buf, ip, q, qd, x_d, xd_d)
-
-    return observe
 
 
 @functools.cache
@@ -279,11 +250,3 @@ def _generic_step(gspec: str) -> Any:
     step.compile(STEP_ARGS)
     step.disable_compile()
     return step
-
-
-@functools.cache
-def _generic_observe(gspec: str) -> Any:
-    observe = observe_function(gspec)
-    observe.compile(STEP_ARGS)
-    observe.disable_compile()
-    return observe

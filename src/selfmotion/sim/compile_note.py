@@ -60,7 +60,7 @@ def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
     method's kernel; on the Python loop, the APF kernel and (41)."""
     if path == "compiled":
         from selfmotion.control.dispatch import parse_spec, with_kernel
-        from selfmotion.control.realtime_step import observe_function, step_function
+        from selfmotion.control.realtime_step import step_function
         from selfmotion.sim.compiled_loop import specialised_loop
 
         packs = _paper_packs(methods) or _paper_packs(PAPER_METHODS[:1])
@@ -69,7 +69,7 @@ def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
         # the plant of a paper run is the controller's own arm, so its flag is the pack's;
         # the control step is the real-time step of each pack's flags
         gspecs = sorted({with_kernel(parse_spec(p.spec()), None, False) for p in packs})
-        steps = [f(g) for g in gspecs for f in (step_function, observe_function)]
+        steps = [step_function(g) for g in gspecs]
         return [specialised_loop(False, packs[0].prismatic), *steps, *_unique_kernels(packs)]
     from selfmotion.control.stages import matrix_y_phi
     from selfmotion.methods.apf_kernel import resolve_apf

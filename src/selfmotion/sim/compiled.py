@@ -150,7 +150,6 @@ def simulate_compiled(
     from selfmotion.control.realtime_step import (
         BUFFER_FIELDS,
         buffer_layout,
-        realtime_observe,
         realtime_step,
     )
     from selfmotion.control.step import output_size
@@ -181,7 +180,7 @@ def simulate_compiled(
     run_loop = loop_for(bool(flags[M_CONTACT]), setup.plant.prismatic)
     # the control step: the real-time step of the controller's flags (control.realtime_step)
     spec = pc.spec()
-    step, observe = realtime_step(spec), realtime_observe(spec)
+    step = realtime_step(spec)
     wait_for(pc.kernel)  # a child compiling it on the other core (control.prewarm) finishes first
     # the memory starts at zero, as controller.reset() leaves it (buffer_layout's zeros)
     ws_size = workspace(n, nb, 6 if pose else 3).size
@@ -198,7 +197,6 @@ def simulate_compiled(
     with deferred_sigint(patience=2):
         rows, code, joint, value, t_stop, distance = run_loop(
             step,
-            observe,
             buf,
             ip_buf,
             pp.fp,

@@ -34,7 +34,7 @@ from numba import literally, types
 from selfmotion.control import pack as P
 from selfmotion.control import variants as cv
 from selfmotion.control.dispatch import make_spec
-from selfmotion.control.realtime_step import STEP, buffer_views
+from selfmotion.control.realtime_step import BUFFER_FIELDS, SENSE_ONLY, STEP, buffer_views
 from selfmotion.control.stages import plant_substep
 from selfmotion.control.step import frames_offset, output_views, unpack_chain
 from selfmotion.core import status as S
@@ -77,11 +77,24 @@ def _inputs_finite(q: np.ndarray, qd: np.ndarray, x_d: np.ndarray, xd_d: np.ndar
     return True
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _sense(
+    step: Any, buf: np.ndarray, ip: np.ndarray, q: np.ndarray, qd: np.ndarray,
+    x_d: np.ndarray, xd_d: np.ndarray,
+) -> int:  # fmt: skip
+    """The step's sense stage alone (x, e, beta and a pose task's e_rot at q; no command,
+    the memory untouched): its status."""
+    b = ip.size - BUFFER_FIELDS + SENSE_ONLY
+    ip[b] = 1
+    code = step(buf, ip, q, qd, x_d, xd_d)
+    ip[b] = 0
+    return code
+
+
 @njit(cache=True, error_model="numpy")
 def run_loop(
     spec: str,
     step: Any,
-    observe: Any,
     buf: np.ndarray,
     ip: np.ndarray,
     plant_fp: np.ndarray,
@@ -112,10 +125,10 @@ def run_loop(
     """Run the loop; q and qd hold the final state on return, the buffer the
     controller's memory.
 
-    step, observe: the real-time step of the run's method and its sense stage
-    alone (control.realtime_step.realtime_step, realtime_observe; first-class
-    functions, so the control step is compiled once per set of spec flags, for
-    this loop and the real-time API alike); buf, ip: its buffer
+    step: the real-time step of the run's method (control.realtime_step.realtime_step,
+    a first-class function, so the control step is compiled once per set of spec
+    flags, for this loop and the real-time API alike), its sense stage alone for the
+    terminal row (ip's SENSE_ONLY field); buf, ip: its buffer
     (control.realtime_step.buffer_layout: the packed controller, memory, scratch,
     output, dt, kinematic or dynamic, the kernel's addresses). ``spec`` carries
     the plant's and the monitor's flags only (a prismatic joint in the plant's
@@ -203,7 +216,7 @@ def run_loop(
             code = step(buf, ip, q, qd, xs_d[k], xds_d[k])
             if code == S.NON_FINITE:
                 # the step zeroed its output for a non-finite command: x, e, beta again
-                observe(buf, ip, q, no_qd, xs_d[k], xds_d[k])
+                _sense(step, buf, ip, q, no_qd, xs_d[k], xds_d[k])
         # the log row element by element: a row view (log_q[rows] = q) costs
         # numba more than the copy itself at this size
         log_t[rows] = t
@@ -287,7 +300,7 @@ def run_loop(
                 t_stop = t
                 # the terminal row: x, e, beta at the state reached (the sense stage
                 # alone; the velocity is not used there, and a non-finite q gives NaN)
-                if observe(buf, ip, q, no_qd, xs_d[k + 1], xds_d[k + 1]) != S.OK:
+                if _sense(step, buf, ip, q, no_qd, xs_d[k + 1], xds_d[k + 1]) != S.OK:
                     for r in range(3):
                         x[r] = np.nan
                         e[r] = np.nan
@@ -315,14 +328,13 @@ _I = types.int64[::1]
 LOOP_SIGNATURE = types.Tuple(
     (types.int64, types.int64, types.int64, types.float64, types.float64, types.float64)
 )(
-    STEP, STEP, _V, _I,  # step, observe, buf, ip
+    STEP, _V, _I,  # step, buf, ip
     _V, types.int64, _V, types.int64, types.boolean,  # the plant
     _V, _V, _M, _M, types.int64,  # q, qd, xs_d, xds_d, steps
     _V, _I,  # monitor, monitor_flags
     _V, _M, _M, _M, _M, _M, _M, _M, _M, _M, _M, _M,  # the log: t, q, ..., e_n, e_rot
 )  # fmt: skip
-"""run_loop's arguments after the spec: the step and its sense stage first
-(control.realtime_step.STEP)."""
+"""run_loop's arguments after the spec: the step first (control.realtime_step.STEP)."""
 
 
 @functools.cache
@@ -338,12 +350,12 @@ def specialised_loop(contact: bool, prismatic: bool = True) -> Any:
 
     @njit(cache=True, error_model="numpy")
     def run(  # type: ignore[no-untyped-def]
-        step, observe, buf, ip, plant_fp, plant_ee, plant_friction, substeps, shared_frames, q,
+        step, buf, ip, plant_fp, plant_ee, plant_friction, substeps, shared_frames, q,
         qd, xs_d, xds_d, steps, monitor, monitor_flags, log_t, log_q, log_qd, log_qd_ref,
         log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n, log_e_rot,
     ):
         return run_loop(
-            spec, step, observe, buf, ip, plant_fp, plant_ee, plant_friction, substeps,
+            spec, step, buf, ip, plant_fp, plant_ee, plant_friction, substeps,
             shared_frames, q, qd, xs_d, xds_d, steps, monitor, monitor_flags, log_t, log_q,
             log_qd, log_qd_ref, log_tau, log_w, log_beta, log_x, log_x_d, log_e, log_e_n,
             log_e_rot,
