@@ -260,3 +260,36 @@ def test_cli_refuses_a_foreign_folder_in_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "--force" in err[0]
     assert _names(tmp_path) == {"thesis.tex"}
+
+
+def test_a_ctrl_c_while_a_figure_is_drawn_comes_after_the_whole_file(tmp_path: Path) -> None:
+    """save_figure holds SIGINT while matplotlib draws (a SIGINT inside the Agg renderer
+    once came out as "ValueError: Invalid bounding box"): the PNG is whole, and the
+    interrupt arrives as a KeyboardInterrupt once it is written."""
+    import threading
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    fig, ax = plt.subplots()
+    rng = np.random.default_rng(0)
+    for _ in range(6):
+        ax.plot(rng.random(200_000))  # about half a second to draw here
+    path = tmp_path / "fig.png"
+    timer = threading.Timer(0.05, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            output.save_figure(fig, path, dpi=80)
+            import time
+
+            time.sleep(2.0)  # the interrupt lands here at the latest
+    finally:
+        timer.cancel()
+        plt.close(fig)
+    with Image.open(path) as im:
+        im.verify()
+    assert not [p for p in tmp_path.iterdir() if TMP_MARK in p.name]

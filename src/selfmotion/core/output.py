@@ -134,7 +134,7 @@ def save_figure(fig: Any, path: str | Path, **kwargs: Any) -> Path:
     code surfaced as "ValueError: Invalid bounding box" instead of an interrupt,
     and a command stopped by Ctrl-C then reported an internal error."""
     target = Path(path)
-    with atomic(target) as tmp, deferred_sigint(patience=2):
+    with deferred_sigint(patience=2), atomic(target) as tmp:
         fig.savefig(tmp, **kwargs)
     return target
 
@@ -143,7 +143,7 @@ def save_image(image: Any, path: str | Path, **kwargs: Any) -> Path:
     """A PIL image's ``save(path, **kwargs)`` atomically (format from the suffix), a
     Ctrl-C held until it is written (:func:`save_figure`)."""
     target = Path(path)
-    with atomic(target) as tmp, deferred_sigint(patience=2):
+    with deferred_sigint(patience=2), atomic(target) as tmp:
         image.save(tmp, **kwargs)
     return target
 
