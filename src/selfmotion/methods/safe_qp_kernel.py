@@ -42,6 +42,8 @@ __all__ = [
     "memory_size",
     "resolve_safe_qp",
     "safe_qp_scratch",
+    "stage_size",
+    "stage_views",
 ]
 
 # Length of the scalar head of p (resolve_safe_qp's docstring).
@@ -58,8 +60,55 @@ def memory_size(n: int) -> int:
 def safe_qp_scratch(n: int, rows: int) -> int:
     """Entries of ws :func:`resolve_safe_qp` needs for n joints and ``rows`` damper rows."""
     v = n + rows  # the slack stage's variables
-    views = v * v + 6 * v + 3 * rows + rows * v + rows * n + n * n + 4 * n
-    return views + qp_dense_scratch(v)
+    return stage_size(n, v, rows) + n + qp_dense_scratch(v)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def stage_views(ws: np.ndarray, o: int, n: int, nv: int, rows: int) -> tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int,
+]:  # fmt: skip
+    """The slack and main QP stages' arrays in ws from offset o, for n joints, nv = n +
+    rows variables of the slack stage and ``rows`` clearance rows: (hs (nv, nv), fs, lbs,
+    ubs, xs (nv,), lam (2 nv + rows,), gs (rows, nv), g (rows, n), hv, hc (rows,), hmat
+    (n, n), f, lb, ub (n,), the offset after them), :func:`stage_size` floats. The
+    kernels that run the two stages (safe_qp, the safety layer, torque_qp) carve their
+    own vectors after them."""
+    hs = ws[o : o + nv * nv].reshape((nv, nv))
+    o += nv * nv
+    fs = ws[o : o + nv]
+    o += nv
+    lbs = ws[o : o + nv]
+    o += nv
+    ubs = ws[o : o + nv]
+    o += nv
+    xs = ws[o : o + nv]
+    o += nv
+    lam = ws[o : o + 2 * nv + rows]
+    o += 2 * nv + rows
+    gs = ws[o : o + rows * nv].reshape((rows, nv))
+    o += rows * nv
+    g = ws[o : o + rows * n].reshape((rows, n))
+    o += rows * n
+    hv = ws[o : o + rows]
+    o += rows
+    hc = ws[o : o + rows]
+    o += rows
+    hmat = ws[o : o + n * n].reshape((n, n))
+    o += n * n
+    f = ws[o : o + n]
+    o += n
+    lb = ws[o : o + n]
+    o += n
+    ub = ws[o : o + n]
+    o += n
+    return hs, fs, lbs, ubs, xs, lam, gs, g, hv, hc, hmat, f, lb, ub, o
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def stage_size(n: int, nv: int, rows: int) -> int:
+    """Floats of :func:`stage_views`."""
+    return nv * nv + 6 * nv + 3 * rows + rows * nv + rows * n + n * n + 3 * n
 
 
 @njit(cache=True, error_model="numpy")
@@ -109,39 +158,12 @@ def resolve_safe_qp(
                 rows += 1
     nv = n + rows  # variables of the slack stage
     # the views below, then qp_dense_scratch(nv): never read or write past ws
-    need = nv * nv + 6 * nv + 3 * rows + rows * nv + rows * n + n * n + 4 * n
+    need = stage_size(n, nv, rows) + n
     if ws.size < need + 2 * nv * nv + 11 * nv + 2:
         mem[1 + n] = 3
         return SINGULAR
     o = 0
-    hs = ws[o : o + nv * nv].reshape((nv, nv))
-    o += nv * nv
-    fs = ws[o : o + nv]
-    o += nv
-    lbs = ws[o : o + nv]
-    o += nv
-    ubs = ws[o : o + nv]
-    o += nv
-    xs = ws[o : o + nv]
-    o += nv
-    lam = ws[o : o + 2 * nv + rows]
-    o += 2 * nv + rows
-    gs = ws[o : o + rows * nv].reshape((rows, nv))
-    o += rows * nv
-    g = ws[o : o + rows * n].reshape((rows, n))
-    o += rows * n
-    hv = ws[o : o + rows]
-    o += rows
-    hc = ws[o : o + rows]
-    o += rows
-    hmat = ws[o : o + n * n].reshape((n, n))
-    o += n * n
-    f = ws[o : o + n]
-    o += n
-    lb = ws[o : o + n]
-    o += n
-    ub = ws[o : o + n]
-    o += n
+    hs, fs, lbs, ubs, xs, lam, gs, g, hv, hc, hmat, f, lb, ub, o = stage_views(ws, o, n, nv, rows)
     x = ws[o : o + n]
     o += n
     rest = ws[o:]

@@ -48,6 +48,7 @@ from selfmotion.core.status import OK, SINGULAR
 from selfmotion.methods.apf_kernel import resolve_apf
 from selfmotion.methods.joint_bounds import joint_box_into
 from selfmotion.methods.obstacle_constraint import SLACK_WEIGHT
+from selfmotion.methods.safe_qp_kernel import stage_size, stage_views
 from selfmotion.methods.wln import resolve_wln
 
 __all__ = [
@@ -114,40 +115,13 @@ def safety_project(
             if d_safe + scale * beta[k] < d_i:
                 rows += 1
     nv = n + rows
-    need = nv * nv + 6 * nv + 3 * rows + rows * nv + rows * n + n * n + 5 * n
+    need = stage_size(n, nv, rows) + 2 * n
     if ws.size < need + 2 * nv * nv + 11 * nv + 2:
         for i in range(n):
             qd_ref[i] = 0.0
         return SINGULAR
     o = 0
-    hs = ws[o : o + nv * nv].reshape((nv, nv))
-    o += nv * nv
-    fs = ws[o : o + nv]
-    o += nv
-    lbs = ws[o : o + nv]
-    o += nv
-    ubs = ws[o : o + nv]
-    o += nv
-    xs = ws[o : o + nv]
-    o += nv
-    lam = ws[o : o + 2 * nv + rows]
-    o += 2 * nv + rows
-    gs = ws[o : o + rows * nv].reshape((rows, nv))
-    o += rows * nv
-    g = ws[o : o + rows * n].reshape((rows, n))
-    o += rows * n
-    hv = ws[o : o + rows]
-    o += rows
-    hc = ws[o : o + rows]
-    o += rows
-    hmat = ws[o : o + n * n].reshape((n, n))
-    o += n * n
-    f = ws[o : o + n]
-    o += n
-    lb = ws[o : o + n]
-    o += n
-    ub = ws[o : o + n]
-    o += n
+    hs, fs, lbs, ubs, xs, lam, gs, g, hv, hc, hmat, f, lb, ub, o = stage_views(ws, o, n, nv, rows)
     x = ws[o : o + n]
     o += n
     qin = ws[o : o + n]

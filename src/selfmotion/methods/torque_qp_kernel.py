@@ -44,7 +44,7 @@ from selfmotion.core.status import NON_FINITE, OK, SOLVER_FAILED
 from selfmotion.methods.joint_bounds import joint_box_into
 from selfmotion.methods.kernel import TM_A, TM_GAIN, TM_VALID, torque_map_size
 from selfmotion.methods.obstacle_constraint import SLACK_WEIGHT
-from selfmotion.methods.safe_qp_kernel import HEAD, resolve_safe_qp
+from selfmotion.methods.safe_qp_kernel import HEAD, resolve_safe_qp, stage_size, stage_views
 from selfmotion.methods.safe_qp_kernel import memory_size as safe_memory_size
 
 __all__ = ["FAILED", "memory_size", "resolve_torque_qp", "torque_qp_scratch"]
@@ -163,40 +163,13 @@ def resolve_torque_qp(
     rows = 2 * k + nd
     nv = n + rows
     # the views below, then qp_dense_scratch(nv): never read or write past ws
-    need = nv * nv + 6 * nv + 3 * rows + rows * nv + rows * n + n * n + 6 * n
+    need = stage_size(n, nv, rows) + 3 * n
     if ws.size < tm + need + 2 * nv * nv + 11 * nv + 2:
         mem[1 + n] = FAILED
         mem[ms + FAILED] += 1.0
         return SOLVER_FAILED
     o = tm
-    hs = ws[o : o + nv * nv].reshape((nv, nv))
-    o += nv * nv
-    fs = ws[o : o + nv]
-    o += nv
-    lbs = ws[o : o + nv]
-    o += nv
-    ubs = ws[o : o + nv]
-    o += nv
-    xs = ws[o : o + nv]
-    o += nv
-    lam = ws[o : o + 2 * nv + rows]
-    o += 2 * nv + rows
-    gs = ws[o : o + rows * nv].reshape((rows, nv))
-    o += rows * nv
-    g = ws[o : o + rows * n].reshape((rows, n))
-    o += rows * n
-    hv = ws[o : o + rows]
-    o += rows
-    hc = ws[o : o + rows]
-    o += rows
-    hmat = ws[o : o + n * n].reshape((n, n))
-    o += n * n
-    f = ws[o : o + n]
-    o += n
-    lb = ws[o : o + n]
-    o += n
-    ub = ws[o : o + n]
-    o += n
+    hs, fs, lbs, ubs, xs, lam, gs, g, hv, hc, hmat, f, lb, ub, o = stage_views(ws, o, n, nv, rows)
     plb = ws[o : o + n]
     o += n
     pub = ws[o : o + n]
