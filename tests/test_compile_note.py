@@ -62,3 +62,19 @@ def test_a_paper_run_leaves_the_loop_it_takes_cached() -> None:
 
     run_scenario(replace(paper_scenario(), t_final=0.01), "conventional")
     assert not compile_note.cold("compiled", ("conventional",))
+
+
+def test_the_prewarm_child_is_given_the_method_kernels_only(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """On a cold start the child compiles the methods' kernels for the kernel contract's
+    signature; the loop and the real-time step (which this process compiles) are not
+    in its list (they once were, and the child then compiled nothing)."""
+    from selfmotion.control import prewarm
+    from selfmotion.methods.apf_kernel import resolve_apf
+
+    given: list[object] = []
+    monkeypatch.setattr(compile_note, "cold", lambda path, methods: True)
+    monkeypatch.setattr(prewarm, "start", lambda kernels: given.extend(kernels))
+    assert compile_note.announce_compile("compiled", io.StringIO(), ("conventional",), True)
+    assert given == [resolve_apf]

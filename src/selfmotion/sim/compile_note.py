@@ -56,8 +56,9 @@ kernels: under a minute."""
 def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
     """The compiled functions a run of ``methods`` on ``path`` calls (their callees are
     compiled into them): on the compiled loop, the loop variant the paper's arm takes
-    (no scene; its packed controller's spec flags, control.variants) and each
-    method's kernel; on the Python loop, the APF kernel and (41)."""
+    (no scene, its plant's prismatic flag), the real-time step of each packed
+    controller's spec flags (control.variants), which the loop takes as its control
+    step, and each method's kernel; on the Python loop, the APF kernel and (41)."""
     if path == "compiled":
         from selfmotion.control.dispatch import parse_spec, with_kernel
         from selfmotion.control.realtime_step import step_function
@@ -133,5 +134,7 @@ def announce_compile(
     if prewarm and path == "compiled":  # packs again, but only before a cold compile
         from selfmotion.control import prewarm as background
 
-        background.start(_kernels(path, methods)[1:])
+        # the method kernels only: the child compiles each for the kernel contract's
+        # signature; the loop and the step are this process's to compile
+        background.start(method_kernels(methods) or method_kernels(PAPER_METHODS[:1]))
     return True
