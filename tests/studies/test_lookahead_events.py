@@ -71,7 +71,16 @@ def test_counts_add_up() -> None:
 
 def test_stats_of_nothing_and_of_one() -> None:
     assert solve_stats([]) == {"count": 0}
-    assert solve_stats([0.002]) == {"count": 1, "median_ms": 2.0, "p95_ms": 2.0, "max_ms": 2.0}
+    assert solve_stats([0.002]) == {"count": 1, "median_ms": 2.0, "p95_ms": 2.0, "p99_ms": 2.0,
+                                    "max_ms": 2.0}  # fmt: skip
+
+
+def test_a_run_judged_on_the_wall_clock_reads_as_wall() -> None:
+    """Every event carries wall_time now; on the wall clock (the default) solve_time is
+    it, so the summary says "wall" (it once said "cpu" whenever wall_time was there)."""
+    events = [dict(e, solve_time=e["wall_time"]) for e in _events()]
+    assert event_summary(events)["clock"] == "wall"
+    assert event_summary(_events())["clock"] == "cpu"
 
 
 def test_log_and_summary_files_agree(tmp_path: Path) -> None:

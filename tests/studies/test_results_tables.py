@@ -13,7 +13,12 @@ import pytest
 from selfmotion.bench.stats import wilson
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.report.results_tables import blocks, write_docs
-from selfmotion.studies.catalogue import COMMITTED_SETS, HEADLINE_COLUMNS, committed
+from selfmotion.studies.catalogue import (
+    COMMITTED_EVENTS,
+    COMMITTED_SETS,
+    HEADLINE_COLUMNS,
+    committed,
+)
 from selfmotion.studies.headline import headline
 from selfmotion.studies.results_tables import load_set, results_tables, set_figures
 
@@ -148,7 +153,8 @@ def test_a_folder_without_summary_is_refused(tmp_path: Path) -> None:
 def test_the_committed_folders_give_the_docs_tables() -> None:
     """Regenerating from docs/results gives the blocks docs/ holds, byte for byte."""
     c = committed(REPO / "docs" / "results")
-    assert len(c.sets) >= len(COMMITTED_SETS) and len(c.oracles) >= 6 and len(c.events) == 7
+    assert len(c.sets) >= len(COMMITTED_SETS) and len(c.oracles) >= 6
+    assert len(c.events) == len(COMMITTED_EVENTS)
     data = results_tables(c.sets, c.oracles, c.events, c.times, c.set_oracles)
     out = blocks(data, headline(data, HEADLINE_COLUMNS))
     assert "headline" in out and "witness" in out

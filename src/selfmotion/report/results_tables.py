@@ -201,10 +201,12 @@ def _stats(
     last: str | None = None,
 ) -> str:
     """"a / b / c" of the solve-time statistics ``st`` (ms) divided by ``scale``, the
-    last one with format ``last`` if given; "-" when there were no solves."""
+    last one with format ``last`` if given; "-" when there were no solves, and for a
+    statistic the summary does not hold (p99 before the twelfth session)."""
     if not st.get("count"):
         return "-"
-    cells = [format(st[k] / scale, last if (last and k == keys[-1]) else fmt) for k in keys]
+    cells = [format(st[k] / scale, last if (last and k == keys[-1]) else fmt) if k in st
+             else "-" for k in keys]  # fmt: skip
     return " / ".join(cells)
 
 
@@ -213,7 +215,7 @@ def lookahead_block(events: dict[str, dict[str, Any]]) -> str:
     lines = [
         "| set | budget clock | runs | global plan s (med / p95 / max) | global plan wall s "
         "(med / max) | initial window ms (med / p95 / max) | replans | replan ms "
-        "(med / p95 / max) | replan wall ms (med / p95 / max) | fallbacks (late / failed) | "
+        "(med / p95 / max) | replan wall ms (med / p95 / p99 / max) | fallbacks (late / failed) | "
         "runs with a fallback |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -226,7 +228,7 @@ def lookahead_block(events: dict[str, dict[str, Any]]) -> str:
             f"| {_stats(g, 1e3, '.2f')} | {_stats(gw, 1e3, '.2f', ('median_ms', 'max_ms'))} "
             f"| {_stats(i, 1.0, '.0f')} "
             f"| {r['count']} | {_stats(r, 1.0, '.1f', last='.0f')} "
-            f"| {_stats(rw, 1.0, '.1f', last='.0f')} "
+            f"| {_stats(rw, 1.0, '.1f', ('median_ms', 'p95_ms', 'p99_ms', 'max_ms'), '.0f')} "
             f"| {e['fallbacks']} ({late} / {e['fallbacks'] - late}) "
             f"| {len(e['runs_with_fallback'])} |"
         )

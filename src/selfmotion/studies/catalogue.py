@@ -124,6 +124,8 @@ COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
     ("WAM seed 2, 10 s (CPU-time budget)", "wam_seed2_10s_mixed_benchmark_lookahead"),
     ("Panda seed 1, 10 s (CPU-time budget)", "panda_seed1_10s_mixed_benchmark"),
     ("Panda seed 2, 10 s (CPU-time budget)", "panda_seed2_10s_mixed_benchmark"),
+    # issue 21: the test seed (the WAM's ran without the event log: no row)
+    ("Panda seed 100, 4 s (wall-clock budget)", "panda_seed100_4s_mixed_benchmark"),
 )
 """(label, folder with events_summary.json) of the lookahead table."""
 

@@ -24,8 +24,8 @@ __all__ = ["event_summary", "load_events", "solve_stats"]
 
 
 def solve_stats(values: Sequence[float]) -> dict[str, float]:
-    """count, and median / p95 / max in ms of solve times given in s (count 0 only
-    when there are none)."""
+    """count, and median / p95 / p99 / max in ms of solve times given in s (count 0 only
+    when there are none; summaries written before the twelfth session have no p99)."""
     a = np.asarray(values, dtype=float)
     if a.size == 0:
         return {"count": 0}
@@ -33,8 +33,13 @@ def solve_stats(values: Sequence[float]) -> dict[str, float]:
         "count": int(a.size),
         "median_ms": float(1e3 * np.median(a)),
         "p95_ms": float(1e3 * np.percentile(a, 95)),
+        "p99_ms": float(1e3 * np.percentile(a, 99)),
         "max_ms": float(1e3 * a.max()),
     }
+
+
+def _judged_on_cpu(events: Sequence[dict[str, Any]]) -> bool:
+    return any(e.get("wall_time", e["solve_time"]) != e["solve_time"] for e in events)
 
 
 def event_summary(events: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -43,7 +48,9 @@ def event_summary(events: Sequence[dict[str, Any]]) -> dict[str, Any]:
     A global plan is an event whose status starts with ``global:``; an initial
     window one at its own start (``start == t``) with a budget beyond 0.5 s;
     every other event a replan. Events from before the CPU-time budget have no
-    ``wall_time``: their ``solve_time`` is it, and the clock is then ``wall``.
+    ``wall_time``: their ``solve_time`` is it. The clock is ``wall`` when every
+    solve_time is its wall time (the default, ``LookaheadSettings.clock``), else
+    ``cpu`` (a solve judged on CPU time differs from its wall time).
     """
     glob = [e for e in events if str(e["status"]).startswith("global:")]
     rest = [e for e in events if not str(e["status"]).startswith("global:")]
@@ -68,7 +75,9 @@ def event_summary(events: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "replans": solve_stats([e["solve_time"] for e in replans]),
         "global_wall": solve_stats([e.get("wall_time", e["solve_time"]) for e in glob]),
         "replans_wall": solve_stats([e.get("wall_time", e["solve_time"]) for e in replans]),
-        "clock": "cpu" if any("wall_time" in e for e in events) else "wall",
+        # judged on the wall clock, a solve's solve_time is its wall_time; older logs
+        # (before the CPU-time budget) have no wall_time and were wall-clock runs
+        "clock": "cpu" if _judged_on_cpu(events) else "wall",
         "replans_over_budget": sum(e["solve_time"] > e["budget"] for e in replans),
         "fallbacks": len(falls),
         "fallback_reasons": reasons,
