@@ -295,8 +295,7 @@ def test_the_compile_note_is_printed_only_on_a_cold_cache(
     assert main(["sensitivity", "--out", str(tmp_path / "s")]) == 130
     lines = capsys.readouterr().err.strip().splitlines()
     note = (
-        "selfmotion: compiling the control step (first use, about a minute and a half on a free "
-        "core; "
+        "selfmotion: compiling the control step (first use, about a minute on a free core; "
         "cached afterwards)"
     )
     assert lines == ([note] if cold else []) + ["selfmotion: interrupted"]

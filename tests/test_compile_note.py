@@ -31,8 +31,7 @@ def test_cold_then_warm_then_stale(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     out = io.StringIO()
     assert compile_note.announce_compile("compiled", out)  # nothing cached yet
     assert out.getvalue() == (
-        "selfmotion: compiling the control step (first use, about a minute and a half on a free "
-        "core; "
+        "selfmotion: compiling the control step (first use, about a minute on a free core; "
         "cached afterwards)\n"
     )
     assert first.f(1.0) == 2.0  # compiles and writes the cache

@@ -1,6 +1,6 @@
 """A one-line note on stderr when numba is about to compile the control step.
 
-numba compiles the control kernels on first use (about a minute and a half for the
+numba compiles the control kernels on first use (about a minute for the
 paper's run on the compiled loop, see :data:`ETA`) and caches the
 machine code on disk next to the sources; every later run loads it in well
 under a second. Without a word a first run looks like a hang, so the CLI
@@ -39,7 +39,7 @@ PAPER_METHODS = ("conventional", "proposed")
 
 NOTE = "selfmotion: compiling the control step (first use, {eta}; cached afterwards)"
 ETA: dict[str, str] = {
-    "compiled": "about a minute and a half on a free core",
+    "compiled": "about a minute on a free core",
     "python": "up to about a minute",
 }
 """How long the first use takes (measured 2026-12-23 on this 2-core machine with the
@@ -48,7 +48,8 @@ the compiled loop once and the APF kernel, 78 s for the whole command (it was
 about 5 minutes when every built-in method's kernel was compiled into the loop),
 127 s after the pose task and the prismatic joints were merged, 94 s once the spec
 flags kept their code out of runs without them (docs/simulation.md, "What a cold
-compile costs");
+compile costs"), 42 s wall (66 s of CPU, the kernel on the second core) once the
+loop took the real-time step as its control step (2026-12-24, alone on the machine);
 each further method adds its own kernel (a few to 25 s). The Python loop's
 kernels: under a minute."""
 
