@@ -46,6 +46,7 @@ __all__ = [
     "buffer_layout",
     "checked_control_step",
     "checked_output",
+    "generic_spec",
     "inputs_finite",
     "realtime_step",
     "step_function",
@@ -210,7 +211,13 @@ def realtime_step(spec: str) -> Any:
     a method costs its own kernel to compile, once. Compiled (or loaded) for
     :data:`STEP_ARGS` on the first call with these flags. With ``ip``'s
     :data:`SENSE_ONLY` field set it stops after the sense stage."""
-    return _generic_step(with_kernel(parse_spec(spec), None, False))
+    return _generic_step(generic_spec(spec))
+
+
+def generic_spec(spec: str) -> str:
+    """The spec of the generic step ``spec``'s flags select (:data:`control.dispatch.GENERIC`
+    kernel, no contact flag): the key of :func:`step_function`."""
+    return with_kernel(parse_spec(spec), None, False)
 
 
 @functools.cache

@@ -61,16 +61,15 @@ def _kernels(path: Path_, methods: Sequence[str]) -> list[Any]:
     controller's spec flags (control.variants), which the loop takes as its control
     step, and each method's kernel; on the Python loop, the APF kernel and (41)."""
     if path == "compiled":
-        from selfmotion.control.dispatch import parse_spec, with_kernel
-        from selfmotion.control.realtime_step import step_function
+        from selfmotion.control.realtime_step import generic_spec, step_function
         from selfmotion.sim.compiled_loop import specialised_loop
 
-        packs = _paper_packs(methods) or _paper_packs(PAPER_METHODS[:1])
+        packs = _run_packs(methods)
         if not packs:  # cannot happen for the paper's arm; the general loop then
             return [specialised_loop(False), *method_kernels(methods)]
         # the plant of a paper run is the controller's own arm, so its flag is the pack's;
         # the control step is the real-time step of each pack's flags
-        gspecs = sorted({with_kernel(parse_spec(p.spec()), None, False) for p in packs})
+        gspecs = sorted({generic_spec(p.spec()) for p in packs})
         steps = [step_function(g) for g in gspecs]
         return [specialised_loop(False, packs[0].prismatic), *steps, *_unique_kernels(packs)]
     from selfmotion.control.stages import matrix_y_phi
@@ -96,6 +95,12 @@ def _paper_packs(methods: Sequence[str]) -> list[Any]:
         if not isinstance(packed, str):
             packs.append(packed)
     return packs
+
+
+def _run_packs(methods: Sequence[str]) -> list[Any]:
+    """The packs a run of ``methods`` compiles for: theirs, or the paper's first method's
+    when none of them has a compiled form."""
+    return _paper_packs(methods) or _paper_packs(PAPER_METHODS[:1])
 
 
 def _unique_kernels(packs: Sequence[Any]) -> list[Any]:
@@ -137,5 +142,5 @@ def announce_compile(
 
         # the method kernels only: the child compiles each for the kernel contract's
         # signature; the loop and the step are this process's to compile
-        background.start(method_kernels(methods) or method_kernels(PAPER_METHODS[:1]))
+        background.start(_unique_kernels(_run_packs(methods)))
     return True

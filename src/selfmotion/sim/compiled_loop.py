@@ -91,6 +91,15 @@ def _sense(
     return code
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _unsensed(x: np.ndarray, e: np.ndarray, beta: np.ndarray, e_rot: np.ndarray) -> None:
+    """x, e, beta and e_rot NaN: a row where nothing was sensed (a non-finite input or
+    state), as the Python loop logs it."""
+    for v in (x, e, beta, e_rot):
+        for i in range(v.size):
+            v[i] = np.nan
+
+
 @njit(cache=True, error_model="numpy")
 def run_loop(
     spec: str,
@@ -205,13 +214,7 @@ def run_loop(
             code = S.INVALID_STATE
             for i in range(out.size):
                 out[i] = 0.0
-            for r in range(3):
-                x[r] = np.nan
-                e[r] = np.nan
-            for b in range(nb):
-                beta[b] = np.nan
-            for r in range(3):
-                e_rot[r] = np.nan
+            _unsensed(x, e, beta, e_rot)
         else:
             code = step(buf, ip, q, qd, xs_d[k], xds_d[k])
             if code == S.NON_FINITE:
@@ -301,12 +304,7 @@ def run_loop(
                 # the terminal row: x, e, beta at the state reached (the sense stage
                 # alone; the velocity is not used there, and a non-finite q gives NaN)
                 if _sense(step, buf, ip, q, no_qd, xs_d[k + 1], xds_d[k + 1]) != S.OK:
-                    for r in range(3):
-                        x[r] = np.nan
-                        e[r] = np.nan
-                        e_rot[r] = np.nan
-                    for b in range(nb):
-                        beta[b] = np.nan
+                    _unsensed(x, e, beta, e_rot)
                 log_t[rows] = t + dt
                 log_q[rows] = q
                 log_qd[rows] = qd
