@@ -177,9 +177,14 @@ def test_benchmark_table_and_a_second_translucent_method(browser: Any, bench_fol
             "Array.from(document.querySelectorAll('.sm-panel .sm-h'))"
             ".some(e => e.textContent.startsWith('proposed'))"
         )
-        page.wait_for_timeout(800)
-        two = _image(page.screenshot(clip=SCENE_CLIP))
         orange = lambda im: ((im[..., 0] - im[..., 2] > 60) & (im[..., 0] > 150)).sum()  # noqa: E731
+        # the panel is DOM, the arm a scene message: on a loaded machine (the suite's
+        # other worker compiling) the scene can draw a few hundred ms after the panel
+        for _ in range(20):
+            page.wait_for_timeout(400)
+            two = _image(page.screenshot(clip=SCENE_CLIP))
+            if orange(two) > orange(one) + 200:
+                break
         assert orange(two) > orange(one) + 200, (orange(one), orange(two))
         _save(page, "viewer_benchmark.png")
         page.close()

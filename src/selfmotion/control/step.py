@@ -109,7 +109,10 @@ def _distance_stage(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ign
     def impl(spec, fp, off, n, ws, frames, beta, grad, row):  # type: ignore[no-untyped-def]
         jo = gb.FRAME_STRIDE * (n + 1)
         gb.chain_frames_to_block(frames, n, ws, 0, ws, jo)
-        gb.distance_block_into(fp, off, ws, 0, ws, jo, beta, grad, row, ws, jo + 6 * n)
+        # int(0): numba types a bare 0 as a literal and would compile the distance kernels
+        # a second time (the Python and monitor callers pass an int64)
+        fo = int(0)  # noqa: UP018, RUF046
+        gb.distance_block_into(fp, off, ws, fo, ws, jo, beta, grad, row, ws, jo + 6 * n)
         return int(fp[off + gb.B_B])
 
     return impl

@@ -118,7 +118,10 @@ def mamdani_into(x1: np.ndarray, x2: float, e: np.ndarray, out: np.ndarray, ws: 
     n_grid entries of the grid envelope the grid centroid is summed point by
     point, slower, same result).
     """
-    return mamdani_at(x1, 0, x1.size, x2, e, out, ws, 0)
+    # int(): numba types a bare 0 as a literal, which would compile the inference once
+    # more for this caller
+    zero = int(0)  # noqa: UP018, RUF046
+    return mamdani_at(x1, zero, x1.size, x2, e, out, ws, zero)
 
 
 # Not inlined: it is the largest stage of the APF kernel and called once per step

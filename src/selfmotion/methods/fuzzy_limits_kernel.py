@@ -109,7 +109,10 @@ def _weights_at(
     for i in range(n):
         ws[0], rate = limit_input(q[i], qd0[i], p[lo + i], p[hi + i])
         # one joint: input 1 = d_i at ws[0], input 2 = r_i, crisp w_i into ws[1]
-        if not fz.mamdani_at(ws, 0, 1, rate, engine, ws[1:2], ws, 2):
+        # int(): bare constants are literal types to numba, one more compile of the
+        # inference than the APF kernel's
+        w0, w1, w2 = int(0), int(1), int(2)  # noqa: UP018, RUF046
+        if not fz.mamdani_at(ws, w0, w1, rate, engine, ws[1:2], ws, w2):
             return False
         mem[1 + i] = ws[1]
     mem[0] = 1.0

@@ -206,8 +206,9 @@ def _dynamics(
 ) -> None:
     """The recursion for this chain's joint kinds (module docstring)."""
     if has_prismatic(chain[11]):
+        # bool(): one compile for both values of the flag (see _revolute_dynamics)
         mixed_recursive_dynamics(
-            chain[3], chain[6], chain[7], chain[11], qd, qd_r, qdd_r, with_acc, out, ws
+            chain[3], chain[6], chain[7], chain[11], qd, qd_r, qdd_r, bool(with_acc), out, ws
         )
     else:
         _revolute_dynamics(chain, qd, qd_r, qdd_r, with_acc, out, ws)

@@ -102,7 +102,19 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
     order, so rot, pos, z and c are the same bits; I_i = R_i I R_i^T is formed
     from its upper triangle, so it is exactly symmetric.
     """
-    prot, ppos, axis, com, inertia = chain[0], chain[1], chain[2], chain[4], chain[5]
+    _frames_into(chain[0], chain[1], chain[2], chain[4], chain[5], chain[11], q, ws)
+
+
+# A function of its own, not inlined: inlined, it made up half of the compile time of
+# every variant of the real-time step (8.6 of 16.4 s) and of the compiled loop, and it
+# takes the six arrays it reads rather than the chain tuple, which a call would pass
+# whole (the step is 1-3 % slower than with it inlined, paired A/B, docs/simulation.md).
+@njit(cache=True, error_model="numpy")
+def _frames_into(
+    prot: np.ndarray, ppos: np.ndarray, axis: np.ndarray, com: np.ndarray,
+    inertia: np.ndarray, kind: np.ndarray, q: np.ndarray, ws: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`chain_frames_into` on the chain arrays it reads (kind: 1 for a prismatic joint)."""
     n = q.size
     p0, z0, c0, i0 = 9 * n, 12 * n, 15 * n, 18 * n
     rf = FRAMES_PER_JOINT * n  # R_parent P_i (3 x 3), then the joint rotation at rf + 9
@@ -135,7 +147,7 @@ def chain_frames_into(chain: ChainArrays, q: np.ndarray, ws: np.ndarray) -> None
         ws[z0 + 3 * i] = zx
         ws[z0 + 3 * i + 1] = zy
         ws[z0 + 3 * i + 2] = zz
-        if chain[11][i] != 0.0:  # prismatic: the rotation is rf, the origin slides along z_i
+        if kind[i] != 0.0:  # prismatic: the rotation is rf, the origin slides along z_i
             for r in range(9):
                 ws[ro + r] = ws[rf + r]
             ws[po] += q[i] * zx

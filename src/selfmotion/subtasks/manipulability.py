@@ -92,7 +92,9 @@ def manipulability_compiled(jac: np.ndarray, axes: np.ndarray) -> tuple[float, n
     return beta, grad
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+# Not inlined: the step compiles it into each of its variants (control.variants), and
+# a call costs no measurable time (paired A/B of the real-time step, 2026-12-24)
+@njit(cache=True, error_model="numpy")
 def manipulability_into(
     jac: np.ndarray, axes: np.ndarray, beta: np.ndarray, grad: np.ndarray, row: int, ws: np.ndarray
 ) -> None:
