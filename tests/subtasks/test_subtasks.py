@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
-import numpy as np
+from dataclasses import replace
 
+import numpy as np
+import pytest
+
+from selfmotion.control.build import paper_subtasks
+from selfmotion.core.errors import SelfmotionError
+from selfmotion.robot.catalogue import load_arm
 from selfmotion.robot.model import RobotModel
+from selfmotion.scenarios.paper import paper_scenario
 from selfmotion.subtasks import (
     JointLimitSubtask,
     ManipulabilitySubtask,
     evaluate_subtasks,
     manipulability,
 )
+from selfmotion.subtasks.joint_limits import joint_limit_terms, joint_limit_terms_at
 from tests.conftest import random_configurations
 from tests.fd import assert_gradient
 
@@ -78,3 +86,40 @@ def test_stacking_keeps_order(wam: RobotModel) -> None:
     assert values.beta.shape == (8,)
     assert values.gradient.shape == (8, 7)
     assert values.beta[7] == manipulability(wam.jacobian(q))
+
+
+def test_a_joint_without_limits_has_no_term_62(wam: RobotModel, rng: np.random.Generator) -> None:
+    """A continuous joint's row: beta = 1/4 and a zero gradient row; the other rows are
+    those of the full subtask, bit for bit, on the Python and the compiled forms."""
+    active = np.ones(wam.n, dtype=bool)
+    active[[0, 3]] = False
+    full = JointLimitSubtask(wam.lower, wam.upper)
+    part = JointLimitSubtask(wam.lower, wam.upper, active)
+    assert list(part.active) == list(active)
+    for q in random_configurations(wam, rng, 5):
+        a = full.evaluate(q, wam.kinematics(q))
+        b = part.evaluate(q, wam.kinematics(q))
+        assert np.array_equal(b.beta[active], a.beta[active])
+        assert np.array_equal(b.gradient[active], a.gradient[active])
+        assert np.all(b.beta[~active] == 0.25) and not b.gradient[~active].any()
+        # the compiled step's form (control.step.subtasks_stage) on the packed bounds
+        beta, grad = np.zeros(wam.n + 2), np.full((wam.n + 2, wam.n), 7.0)
+        joint_limit_terms_at(q, part.lower, 0, part.upper, 0, beta, grad, 1)
+        assert np.array_equal(beta[1:-1], b.beta) and np.array_equal(grad[1:-1], b.gradient)
+        assert np.array_equal(joint_limit_terms(q, part.lower, part.upper)[0], b.beta)
+
+
+def test_active_needs_one_flag_per_joint(wam: RobotModel) -> None:
+    with pytest.raises(SelfmotionError, match="one flag per joint"):
+        JointLimitSubtask(wam.lower, wam.upper, [True, False])
+
+
+def test_the_paper_subtasks_switch_62_off_for_continuous_joints() -> None:
+    jaco = load_arm("jaco")
+    kinds = jaco.joint_kinds
+    scenario = replace(paper_scenario(), robot=jaco, q0=np.zeros(jaco.n), qd0=np.zeros(jaco.n))
+    sub = paper_subtasks(scenario)
+    limits = sub[0]
+    assert isinstance(limits, JointLimitSubtask)
+    assert [bool(a) for a in limits.active] == [k != "continuous" for k in kinds]
+    assert "continuous" in kinds and "revolute" in kinds

@@ -20,9 +20,11 @@ __all__ = ["build_controller", "paper_subtasks"]
 
 
 def paper_subtasks(scenario: Scenario) -> list[Subtask]:
-    """beta_1..beta_7 (62) and beta_8 (63)."""
+    """beta_1..beta_n (62) and beta_n+1 (63); a continuous joint has no term (62)
+    (subtasks.joint_limits: beta 1/4, zero gradient)."""
     robot = scenario.robot
-    return [JointLimitSubtask(robot.lower, robot.upper), ManipulabilitySubtask()]
+    active = [kind != "continuous" for kind in robot.joint_kinds]
+    return [JointLimitSubtask(robot.lower, robot.upper, active), ManipulabilitySubtask()]
 
 
 def build_controller(

@@ -3,18 +3,27 @@
 beta_i = ((q_i - q_i^min)/(q_i^max - q_i^min)) ((q_i^max - q_i)/(q_i^max - q_i^min)),
 positive strictly inside the limits, 1/4 at mid-range, zero at a limit
 (dimensionless). d beta_i / d q_i = (q_i^max + q_i^min - 2 q_i)/(q_i^max - q_i^min)^2.
+
+A joint without limits (a continuous joint, docs/robots.md) has no term (62): its
+bounds are stored as -inf, +inf and its row is beta_i = 1/4 (the mid-range value)
+with a zero gradient, so it pushes nothing and never is the smallest margin, and
+the rows keep their order and number (one per joint).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.jit import njit
 from selfmotion.core.validation import FloatArray
 from selfmotion.robot.model import Kinematics
 from selfmotion.subtasks.base import SubtaskValues
 
 __all__ = [
+    "MID_RANGE_BETA",
     "JointLimitSubtask",
     "joint_limit_beta",
     "joint_limit_terms",
@@ -23,21 +32,48 @@ __all__ = [
 ]
 
 
+MID_RANGE_BETA = 0.25
+"""beta_i of a joint without limits (module docstring): (62) at mid-range."""
+
+
 def joint_limit_beta(q: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
-    """beta_i(q) of (62) for every joint, shape (n,)."""
-    span = upper - lower
-    return (q - lower) * (upper - q) / span**2
+    """beta_i(q) of (62) for every joint, shape (n,); 1/4 where a bound is infinite."""
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    off = ~(np.isfinite(lower) & np.isfinite(upper))
+    lw, up = np.where(off, 0.0, lower), np.where(off, 1.0, upper)
+    span = up - lw
+    beta: FloatArray = np.where(off, MID_RANGE_BETA, (q - lw) * (up - q) / span**2)
+    return beta
 
 
 class JointLimitSubtask:
-    """One beta_i per joint (62); the gradient matrix is diagonal."""
+    """One beta_i per joint (62); the gradient matrix is diagonal.
+
+    ``active`` (one flag per joint, default all): a joint that is not active has
+    no term (62) (module docstring), for a continuous joint (``control.build``
+    passes the robot's joint kinds)."""
 
     name = "joint_limits"
 
-    def __init__(self, lower: FloatArray, upper: FloatArray) -> None:
-        self.lower = np.asarray(lower, dtype=float)
-        self.upper = np.asarray(upper, dtype=float)
+    def __init__(self, lower: FloatArray, upper: FloatArray,
+                 active: Sequence[bool] | np.ndarray | None = None) -> None:  # fmt: skip
+        self.lower = np.asarray(lower, dtype=float).copy()
+        self.upper = np.asarray(upper, dtype=float).copy()
         self.size = int(self.lower.size)
+        if active is not None:
+            on = np.asarray(active, dtype=bool).reshape(-1)
+            if on.size != self.size:
+                raise SelfmotionError(
+                    f"active must have one flag per joint ({self.size}), got {on.size}"
+                )
+            self.lower[~on] = -np.inf
+            self.upper[~on] = np.inf
+
+    @property
+    def active(self) -> np.ndarray:
+        """Whether each joint has its term (62): both of its bounds are finite."""
+        on: np.ndarray = np.isfinite(self.lower) & np.isfinite(self.upper)
+        return on
 
     def evaluate(self, q: FloatArray, kin: Kinematics) -> SubtaskValues:
         """beta (62) and d beta/dq = diag((q_max + q_min - 2 q)/span^2)."""
@@ -59,6 +95,10 @@ def joint_limit_terms(
     beta = np.empty(n)
     slope = np.empty(n)
     for i in range(n):
+        if not (np.isfinite(lower[i]) and np.isfinite(upper[i])):  # no limits: no term
+            beta[i] = MID_RANGE_BETA
+            slope[i] = 0.0
+            continue
         span2 = (upper[i] - lower[i]) ** 2
         beta[i] = (q[i] - lower[i]) * (upper[i] - q[i]) / span2
         slope[i] = (upper[i] + lower[i] - 2.0 * q[i]) / span2
@@ -85,8 +125,11 @@ def joint_limit_terms_at(
         qi = q[i]
         lw = lower[lo + i]
         up = upper[hi + i]
-        span2 = (up - lw) ** 2
-        beta[row + i] = (qi - lw) * (up - qi) / span2
         for j in range(n):
             grad[row + i, j] = 0.0
+        if not (np.isfinite(lw) and np.isfinite(up)):  # no limits: no term, zero gradient
+            beta[row + i] = MID_RANGE_BETA
+            continue
+        span2 = (up - lw) ** 2
+        beta[row + i] = (qi - lw) * (up - qi) / span2
         grad[row + i, i] = (up + lw - 2.0 * qi) / span2
