@@ -25,6 +25,14 @@ def test_generation_is_seeded_per_index(wam):
     assert not np.allclose(a.q0, c.q0)
 
 
+def test_a_scenario_that_needs_more_than_fifty_draws_is_drawn(wam):
+    """WAM seed 101, scenario 158 (near_singular): its first draw that passes the reach
+    check is the 60th; the limit was 50, which stopped a 200-scenario benchmark."""
+    sc = generate_scenario(wam, 101, 158, GeneratorSettings(t_final=10.0))
+    assert sc.name == "wam7-0158-near_singular"
+    check_reachable(wam, sc.trajectory, sc.t_final, margin=0.9)
+
+
 def test_generated_scenarios_are_valid_and_reachable(wam):
     s = GeneratorSettings(t_final=4.0, start_error_max=0.05)
     for i in range(10):

@@ -120,7 +120,12 @@ class ObstacleSettings:
             raise SelfmotionError("tolerance must be > 0 m")
 
 
-_MAX_TRIES = 50
+# Draws per scenario before giving up. A near_singular draw (q_c near full stretch,
+# a radial line outward) passes the reach check rarely: WAM seed 101, scenarios 158
+# and 163, first pass at the 60th and 59th draw, so 50 failed a whole 200-scenario
+# benchmark. The draws are one rng stream, so every scenario that passed within 50
+# draws before is the same scenario now.
+_MAX_TRIES = 500
 _REACH_MARGIN = 0.9
 
 
