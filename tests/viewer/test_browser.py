@@ -63,8 +63,10 @@ def _level(page: Any, kind: str, index: int) -> tuple[str, str]:
 
 
 def _wait_scene(page: Any) -> None:
-    page.wait_for_selector("canvas", timeout=30000)
-    page.wait_for_selector('[data-kind="joint"]', timeout=30000)
+    # generous: software WebGL on a loaded 2-core machine (the suite's other worker and
+    # two benchmarks) has taken more than 30 s to lay the canvas out
+    page.wait_for_selector("canvas", timeout=90000)
+    page.wait_for_selector('[data-kind="joint"]', timeout=90000)
     page.wait_for_timeout(800)  # let the first frames render
 
 
