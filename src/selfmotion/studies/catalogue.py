@@ -66,6 +66,8 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
 TEST_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("WAM seed 100, 4 s, --limits all", ("wam_seed100_4s_mixed_benchmark",)),
     ("Panda seed 100, 4 s, --limits all", ("panda_seed100_4s_mixed_benchmark",)),
+    ("WAM seed 101, 10 s, --limits all", ("wam_seed101_10s_mixed_benchmark",)),
+    ("Panda seed 101, 10 s, --limits all", ("panda_seed101_10s_mixed_benchmark",)),
 )
 """The test seeds' sets (docs/benchmark.md, "Development and test seeds"): run once,
 with the final code, every method; part of the tables once their folders are
@@ -80,26 +82,28 @@ _REST = {
 }
 
 
-def _oracle(arm: str, seed: int, folder: str) -> str:
-    return (f"selfmotion feasibility --robot {arm} --scenarios 200 --seed {seed} --t-final 4 "
+def _oracle(arm: str, seed: int, folder: str, t_final: int = 4) -> str:
+    return (f"selfmotion feasibility --robot {arm} --scenarios 200 --seed {seed} "
+            f"--t-final {t_final} "
             f"--workers 1 --cache-dir CACHE --out docs/results/{folder}")
 
 
-def _bench(arm: str, seed: int, folder: str, controllers: str = "") -> str:
+def _bench(arm: str, seed: int, folder: str, controllers: str = "", t_final: int = 4) -> str:
     return (f"selfmotion benchmark --robot {arm} --scenarios 200 --seed {seed} --mode dynamic "
-            f"--t-final 4 --limits all --workers 2 --feasibility-cache CACHE"
+            f"--t-final {t_final} --limits all --workers 2 --feasibility-cache CACHE"
             + (f" --controllers {controllers}" if controllers else "")
             + f" --out docs/results/{folder}")
 
 
-def _commands(arm: str, seed: int) -> tuple[str, ...]:
+def _commands(arm: str, seed: int, t_final: int = 4) -> tuple[str, ...]:
     """What makes (or completes) a column of the opening table: the oracle first, so
     the benchmark reads its 200 verdicts from the same cache. The development seed's
     compiled-loop methods ran (``..._limits_all``, ``..._limits_all_safe``); the rest
     go into a folder of their own, added to the set's entry in COMMITTED_SETS."""
     if seed in (100, 101, 102):
-        return (_oracle(arm, seed, f"{arm}_seed{seed}_4s_mixed_feasibility"),
-                _bench(arm, seed, f"{arm}_seed{seed}_4s_mixed_benchmark"))
+        h = f"{seed}_{t_final}s"
+        return (_oracle(arm, seed, f"{arm}_seed{h}_mixed_feasibility", t_final),
+                _bench(arm, seed, f"{arm}_seed{h}_mixed_benchmark", t_final=t_final))
     return (_oracle(arm, seed, f"{arm}_seed{seed}_4s_mixed_feasibility_limits"),
             _bench(arm, seed, f"{arm}_seed{seed}_4s_mixed_benchmark_limits_all_rest", _REST[arm]))
 
@@ -109,10 +113,14 @@ HEADLINE_COLUMNS: tuple[HeadlineColumn, ...] = (
                    _commands("wam", 0)),
     HeadlineColumn("WAM", "test seed 100", "WAM seed 100, 4 s, --limits all",
                    _commands("wam", 100)),
+    HeadlineColumn("WAM", "test seed 101, 10 s", "WAM seed 101, 10 s, --limits all",
+                   _commands("wam", 101, 10)),
     HeadlineColumn("Panda", "development seed 0", "Panda seed 0, 4 s, --limits all",
                    _commands("panda", 0)),
     HeadlineColumn("Panda", "test seed 100", "Panda seed 100, 4 s, --limits all",
                    _commands("panda", 100)),
+    HeadlineColumn("Panda", "test seed 101, 10 s", "Panda seed 101, 10 s, --limits all",
+                   _commands("panda", 101, 10)),
 )  # fmt: skip
 """The column groups of docs/benchmark.md's opening table (selfmotion.studies.headline)."""
 
@@ -126,6 +134,9 @@ COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
     ("Panda seed 2, 10 s (CPU-time budget)", "panda_seed2_10s_mixed_benchmark"),
     # issue 21: the test seed (the WAM's ran without the event log: no row)
     ("Panda seed 100, 4 s (wall-clock budget)", "panda_seed100_4s_mixed_benchmark"),
+    # the second test seed, 10 s (the WAM's benchmark was still running at the end of
+    # the thirteenth session: its row joins when its folder is committed)
+    ("Panda seed 101, 10 s (wall-clock budget)", "panda_seed101_10s_mixed_benchmark"),
 )
 """(label, folder with events_summary.json) of the lookahead table."""
 
@@ -141,6 +152,8 @@ COMMITTED_ORACLES: tuple[tuple[str, str], ...] = (
     ("Panda seed 0, 4 s (limits)", "panda_seed0_4s_mixed_feasibility_limits"),
     ("WAM seed 100, 4 s (limits)", "wam_seed100_4s_mixed_feasibility"),
     ("Panda seed 100, 4 s (limits)", "panda_seed100_4s_mixed_feasibility"),
+    ("WAM seed 101, 10 s (limits)", "wam_seed101_10s_mixed_feasibility"),
+    ("Panda seed 101, 10 s (limits)", "panda_seed101_10s_mixed_feasibility"),
 )
 """(label, ``selfmotion feasibility`` folder) of docs/feasibility.md's oracle table
 (a folder not committed is left out)."""
@@ -159,6 +172,8 @@ COMMITTED_SET_ORACLES: tuple[tuple[str, str], ...] = (
     ("Panda seed 0, 4 s, --limits all", "panda_seed0_4s_mixed_feasibility_limits"),
     ("WAM seed 100, 4 s, --limits all", "wam_seed100_4s_mixed_feasibility"),
     ("Panda seed 100, 4 s, --limits all", "panda_seed100_4s_mixed_feasibility"),
+    ("WAM seed 101, 10 s, --limits all", "wam_seed101_10s_mixed_feasibility"),
+    ("Panda seed 101, 10 s, --limits all", "panda_seed101_10s_mixed_feasibility"),
 )
 """(set label, ``selfmotion feasibility`` folder) whose verdicts and proofs each set's
 ceiling with its witnesses is judged against (docs/benchmark.md, "The ceiling and
