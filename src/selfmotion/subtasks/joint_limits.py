@@ -26,6 +26,7 @@ __all__ = [
     "MID_RANGE_BETA",
     "JointLimitSubtask",
     "joint_limit_beta",
+    "joint_limit_term",
     "joint_limit_terms",
     "joint_limit_terms_at",
     "joint_limit_terms_into",
@@ -38,11 +39,10 @@ MID_RANGE_BETA = 0.25
 
 def joint_limit_beta(q: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
     """beta_i(q) of (62) for every joint, shape (n,); 1/4 where a bound is infinite."""
-    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
-    off = ~(np.isfinite(lower) & np.isfinite(upper))
-    lw, up = np.where(off, 0.0, lower), np.where(off, 1.0, upper)
-    span = up - lw
-    beta: FloatArray = np.where(off, MID_RANGE_BETA, (q - lw) * (up - q) / span**2)
+    beta: FloatArray = joint_limit_terms(
+        np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(lower, dtype=float),
+        np.ascontiguousarray(upper, dtype=float),
+    )[0]  # fmt: skip
     return beta
 
 
@@ -86,6 +86,15 @@ class JointLimitSubtask:
         return [f"beta_{i + 1}" for i in range(self.size)]
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def joint_limit_term(qi: float, lw: float, up: float) -> tuple[float, float]:
+    """(beta_i, d beta_i / d q_i) of (62) for one joint; (1/4, 0) without limits."""
+    if not (np.isfinite(lw) and np.isfinite(up)):  # no limits: no term, zero gradient
+        return MID_RANGE_BETA, 0.0
+    span2 = (up - lw) ** 2
+    return (qi - lw) * (up - qi) / span2, (up + lw - 2.0 * qi) / span2
+
+
 @njit(cache=True, error_model="numpy")
 def joint_limit_terms(
     q: np.ndarray, lower: np.ndarray, upper: np.ndarray
@@ -95,13 +104,7 @@ def joint_limit_terms(
     beta = np.empty(n)
     slope = np.empty(n)
     for i in range(n):
-        if not (np.isfinite(lower[i]) and np.isfinite(upper[i])):  # no limits: no term
-            beta[i] = MID_RANGE_BETA
-            slope[i] = 0.0
-            continue
-        span2 = (upper[i] - lower[i]) ** 2
-        beta[i] = (q[i] - lower[i]) * (upper[i] - q[i]) / span2
-        slope[i] = (upper[i] + lower[i] - 2.0 * q[i]) / span2
+        beta[i], slope[i] = joint_limit_term(q[i], lower[i], upper[i])
     return beta, slope
 
 
@@ -122,14 +125,6 @@ def joint_limit_terms_at(
     and the rows row .. row + n - 1 of grad (no array views)."""
     n = q.size
     for i in range(n):
-        qi = q[i]
-        lw = lower[lo + i]
-        up = upper[hi + i]
         for j in range(n):
             grad[row + i, j] = 0.0
-        if not (np.isfinite(lw) and np.isfinite(up)):  # no limits: no term, zero gradient
-            beta[row + i] = MID_RANGE_BETA
-            continue
-        span2 = (up - lw) ** 2
-        beta[row + i] = (qi - lw) * (up - qi) / span2
-        grad[row + i, i] = (up + lw - 2.0 * qi) / span2
+        beta[row + i], grad[row + i, i] = joint_limit_term(q[i], lower[lo + i], upper[hi + i])
