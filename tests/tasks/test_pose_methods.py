@@ -22,7 +22,7 @@ from selfmotion.tasks.so3 import angle_between, quaternion_to_matrix
 
 # lookahead plans the position task only; pink and mink (the peers extra) get the
 # pose as their frame task's target (docs/baselines.md).
-METHODS = [m for m in registry.names() if m != "lookahead"]
+METHODS = [m for m in registry.names() if m not in ("lookahead", "torque_lookahead")]
 
 
 @pytest.fixture(scope="module")
@@ -63,9 +63,10 @@ def test_every_method_converges_on_a_pose_task(pose_scenario: Scenario, method: 
     assert m.rms_orientation_error > m.final_orientation_error
 
 
-def test_lookahead_refuses_a_pose_task_in_one_line(pose_scenario: Scenario) -> None:
+@pytest.mark.parametrize("method", ["lookahead", "torque_lookahead"])
+def test_lookahead_refuses_a_pose_task_in_one_line(pose_scenario: Scenario, method: str) -> None:
     with pytest.raises(SelfmotionError, match="position task only") as info:
-        run_scenario(pose_scenario, "lookahead")
+        run_scenario(pose_scenario, method)
     assert "\n" not in str(info.value)
 
 

@@ -37,6 +37,8 @@ from knot positions (:func:`first_guess`)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from selfmotion.core.validation import FloatArray
@@ -46,7 +48,36 @@ from selfmotion.feasibility.casadi_fk import fk_expression, pose_expression
 from selfmotion.feasibility.casadi_orientation import chordal_error
 from selfmotion.robot.model import RobotModel
 
-__all__ = ["Transcription", "first_guess", "pack_trajectory", "unpack_trajectory"]
+__all__ = [
+    "Transcription",
+    "first_guess",
+    "pack_trajectory",
+    "torque_row_constraints",
+    "unpack_trajectory",
+]
+
+
+def torque_row_constraints(
+    robot: RobotModel, rows: FloatArray, q: Any, qd: Any, u: Any, h: float
+) -> Any:
+    """R tau at the start, midpoint and end of every interval (casadi, 3 k N x 1, in
+    that order), tau = rnea(q, qd, u_j) + B qd the smooth torque the plant needs
+    (:func:`selfmotion.feasibility.casadi_dynamics.torque_expression`) and R (k, n)
+    rows on it (1/(N m): the identity scaled by 1 / tau^max, or an arm's motor-current
+    map scaled by 1 / I^max, methods/torque_qp.py ``torque_rows``). Bounded by the
+    caller (the lookahead planner's plan: +-(fraction - |R| F_c))."""
+    ca = require_casadi()
+    n = robot.n
+    qa, qb, qc = ca.SX.sym("qa", n), ca.SX.sym("qb", n), ca.SX.sym("qc", n)
+    row_of = ca.Function(
+        "row_of", [qa, qb, qc], [ca.DM(rows) @ torque_expression(robot, qa, qb, qc)]
+    )
+    big_n = int(u.shape[1])
+    row_map = row_of.map(big_n)
+    q_mid = q[:, :-1] + 0.5 * h * qd[:, :-1] + 0.125 * h**2 * u
+    qd_mid = qd[:, :-1] + 0.5 * h * u
+    points = ((q[:, :-1], qd[:, :-1]), (q_mid, qd_mid), (q[:, 1:], qd[:, 1:]))
+    return ca.vertcat(*[ca.vec(row_map(qq, vv, u)) for qq, vv in points])
 
 
 def pack_trajectory(q: FloatArray, qd: FloatArray, u: FloatArray) -> FloatArray:
@@ -81,13 +112,17 @@ class Transcription:
         exact_box: bool = False,
         torque_joints: tuple[int, ...] = (),
         orientation_length: float | None = None,
+        torque_rows: FloatArray | None = None,
     ) -> None:
         """IPOPT's ``tol`` and ``constr_viol_tol``: the oracle's 1e-9 / 1e-10 by default;
         the lookahead planner's initial global plan uses looser ones (it is refined by
         the receding windows). ``exact_box`` and ``torque_joints`` (0-based): see the
         module docstring; off by default (the legacy oracle and the lookahead planner).
         ``orientation_length`` L (m/rad): a pose task, the cost's squared error
-        |x - x_d|^2 + L^2 psi(R, R_d) (module docstring); None: the position task."""
+        |x - x_d|^2 + L^2 psi(R, R_d) (module docstring); None: the position task.
+        ``torque_rows`` R (k, n): the rows of :func:`torque_row_constraints` bounded by
+        ``row_max`` in :meth:`solve` (the lookahead planner's global plan with torque
+        limits); None: none."""
         ca = require_casadi()
         n, big_n = robot.n, knots
         self.robot, self.n, self.knots, self.t_final = robot, n, big_n, t_final
@@ -143,6 +178,9 @@ class Transcription:
             tau_map = tau_of.map(big_n)
             for qq, vv in ((q[:, :-1], qd[:, :-1]), (q_mid, qd_mid), (q[:, 1:], qd[:, 1:])):
                 g_parts.append(ca.vec(tau_map(qq, vv, u)))
+        self.n_rows = 0 if torque_rows is None else int(np.shape(torque_rows)[0])
+        if self.n_rows:
+            g_parts.append(torque_row_constraints(robot, np.asarray(torque_rows), q, qd, u, h))
         z = ca.vertcat(ca.vec(q), ca.vec(qd), ca.vec(u))
         self.n_dyn = int(g_dyn.shape[0])
         self.n_mid = int(g_mid.shape[0])
@@ -180,11 +218,13 @@ class Transcription:
         a_max: FloatArray,
         v_final: FloatArray | None = None,
         tau_max: FloatArray | None = None,
+        row_max: FloatArray | None = None,
     ) -> tuple[FloatArray, str, bool]:
         """(z, IPOPT return status, success) for targets xd (3, N+1) at the knots (12 rows
         for a pose task: x_d, then R_d column-major);
         ``v_final`` (rad/s) bounds |qd| at the last knot tighter than v_max; ``tau_max``
-        (N m, per joint) bounds the torque of the ``torque_joints``."""
+        (N m, per joint) bounds the torque of the ``torque_joints``; ``row_max`` (k,
+        dimensionless) bounds |R tau| of the ``torque_rows``."""
         n, k = self.n, self.knots
         lo, hi = box
         q_lo = np.tile(lo[:, None], (1, k + 1))
@@ -208,6 +248,12 @@ class Transcription:
             t_hi = np.tile(np.asarray(tau_max, dtype=float)[list(self.torque_joints)], 3 * k)
             lbg_parts.append(-t_hi)
             ubg_parts.append(t_hi)
+        if self.n_rows:
+            if row_max is None:
+                raise ValueError("this transcription bounds torque rows: give row_max")
+            r_hi = np.tile(np.asarray(row_max, dtype=float), 3 * k)
+            lbg_parts.append(-r_hi)
+            ubg_parts.append(r_hi)
         lbg = np.concatenate(lbg_parts)
         ubg = np.concatenate(ubg_parts)
         del n

@@ -28,4 +28,5 @@ BUILTIN_METHODS = (
     "pink",
     "mink",
     "torque_qp",
+    "torque_lookahead",
 )

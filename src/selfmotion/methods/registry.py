@@ -21,6 +21,7 @@ fuzzy_limits              APF with fuzzy W from the limit distance and its rate 
 pink                      pink's solve_ik (frame + posture task, limits, daqp); ``peers`` extra
 mink                      mink's solve_ik on the arm's MJCF, the same tasks; ``peers`` extra
 torque_qp                 safe_qp + the torque law's effort (current) limits as rows
+torque_lookahead          lookahead, its plans and tracking inside the torque limits
 ========================  ==================================================
 
 A user adds a method with :func:`register`::
@@ -249,6 +250,11 @@ def _register_builtins() -> None:
         _torque_qp,
         "safe_qp + the torque law's effort/current limits as rows (dynamic mode)",
     )
+    register(
+        "torque_lookahead",
+        _torque_lookahead,
+        "lookahead planning and tracking inside the torque/current limits (dynamic mode)",
+    )
 
 
 def _torque_qp(s: Scenario) -> Resolver:
@@ -271,6 +277,21 @@ def _lookahead(s: Scenario) -> Resolver:
         )
     settings = LookaheadSettings(alpha=_alpha(s))
     return LookaheadResolver(s.robot, s.trajectory, s.t_final, _vmax(s), settings, label=s.name)
+
+
+def _torque_lookahead(s: Scenario) -> Resolver:
+    from selfmotion.methods.lookahead import LookaheadResolver, LookaheadSettings
+
+    if not s.task.is_position:
+        raise SelfmotionError(
+            f"torque_lookahead plans the position task only; the {s.task.kind} task is not"
+            " supported yet"
+        )
+    settings = LookaheadSettings(alpha=_alpha(s), torque_limits=True)
+    return LookaheadResolver(
+        s.robot, s.trajectory, s.t_final, _vmax(s), settings, label=s.name,
+        name="torque_lookahead", limits=arm_limits(s.robot),
+    )  # fmt: skip
 
 
 def _pink(s: Scenario) -> Resolver:

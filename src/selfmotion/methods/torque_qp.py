@@ -225,27 +225,47 @@ class TorqueQpResolver:
         jac = inp.kin.jacobian
         hess = jac.T @ jac + s.damping * np.eye(n)
         lin = -jac.T @ task_velocity(inp, self._alpha)
-        ra = self.rows @ inp.torque.a
-        rb = self.rows @ inp.torque.b
+        previous = inp.qd if self._prev is None else self._prev
+        qd = self.project(inp, inp.torque, hess, lin, previous)
+        if qd is None:
+            msg = f"the QP solver {s.solver!r} found no solution"
+            return no_reference(inp, msg, status=StepStatus.SOLVER_FAILED)
+        self._prev = qd
+        stage = self.last_stage
+        msg = "" if stage == "exact" else f"torque_qp stage {stage}"
+        return Resolution(qd_ref=qd, w=np.ones(n), e_n=np.zeros(n), message=msg)
+
+    def project(
+        self,
+        inp: ResolverInput,
+        tmap: TorqueMap,
+        hess: FloatArray,
+        lin: FloatArray,
+        previous: FloatArray,
+    ) -> FloatArray | None:
+        """argmin 1/2 x^T H x + c^T x in this step's safe box (its rate window from
+        ``previous``, rad/s), the command box and the torque rows of ``tmap``, in the
+        module docstring's stages; None when every stage fails. Records the stage
+        (``last_stage``, ``stage_counts``). ``resolve`` calls it with safe_qp's H and c;
+        the lookahead planner's tracking law with its own (methods/lookahead)."""
+        n = inp.q.size
+        ra = self.rows @ tmap.a
+        rb = self.rows @ tmap.b
         g = np.vstack([ra, -ra])
         h = np.concatenate([1.0 - rb, 1.0 + rb])
         if self.clearance is not None:
-            gd, hd, _ = damper_rows(self.clearance, inp.subtasks, s.damper)
+            gd, hd, _ = damper_rows(self.clearance, inp.subtasks, self.settings.qp.damper)
         else:
             gd, hd = np.zeros((0, n)), np.zeros(0)
-        previous = inp.qd if self._prev is None else self._prev
-        box = self._command_box(self.bounds.box(inp.q, inp.dt, previous), inp.torque)
-        pos = self._command_box(self.bounds.position_box(inp.q, inp.dt), inp.torque)
+        box = self._command_box(self.bounds.box(inp.q, inp.dt, previous), tmap)
+        pos = self._command_box(self.bounds.position_box(inp.q, inp.dt), tmap)
         sol, stage, (lb, ub) = self._stages(hess, lin, g, h, gd, hd, box, pos)
         self.last_stage = stage
         self.stage_counts[stage] += 1
         if sol is None:
-            msg = f"the QP solver {s.solver!r} found no solution"
-            return no_reference(inp, msg, status=StepStatus.SOLVER_FAILED)
+            return None
         qd: FloatArray = np.clip(sol, lb, ub)
-        self._prev = qd
-        msg = "" if stage == "exact" else f"torque_qp stage {stage}"
-        return Resolution(qd_ref=qd, w=np.ones(n), e_n=np.zeros(n), message=msg)
+        return qd
 
     def _resolve_compiled(self, inp: ResolverInput, tmap: TorqueMap) -> Resolution:
         """The kernel on the Python path (solver COMPILED_SOLVER), on this step's map."""

@@ -33,8 +33,10 @@ class GlobalPlanner(WindowPlanner):
         """The oracle's transcription over ``big_n`` knots of the window's h (cached)."""
         if self._global_tr is None or self._global_tr.knots != big_n:
             s, h = self.settings, self.problem.h
+            rows = self.plan_rows
+            extra = () if rows is None else (("torque_rows", rows.shape, rows.tobytes()),)
             self._global_tr = _cached(
-                ("global", big_n, h, s.global_max_iter, s.global_tol),
+                ("global", big_n, h, s.global_max_iter, s.global_tol, *extra),
                 self.robot,
                 lambda: Transcription(
                     self.robot,
@@ -43,6 +45,7 @@ class GlobalPlanner(WindowPlanner):
                     s.global_max_iter,
                     tol=s.global_tol,
                     constr_viol_tol=1e-8,
+                    torque_rows=rows,
                 ),
             )
         return self._global_tr
@@ -90,8 +93,9 @@ class GlobalPlanner(WindowPlanner):
         ) -> FloatArray:
             nonlocal iters
             z, status, _ = tr.solve(
-                z0, xd, weights, q0, qd0, box, self.v_max, self.a_max, v_final
-            )
+                z0, xd, weights, q0, qd0, box, self.v_max, self.a_max, v_final,
+                row_max=self.row_max,
+            )  # fmt: skip
             iters += tr.last_iterations
             ok, q, qd, u = self.check_plan(q0, qd0, z, tr)
             if ok:
@@ -160,9 +164,7 @@ class GlobalPlanner(WindowPlanner):
         # A plan that reaches x_d(T) only by leaving the path (a swing round, WAM seed 1
         # at 10 s) is a joint-space manoeuvre: windows that track x_d, or only the
         # plan's hand, end in another null-space configuration and miss the target.
-        self.following = (
-            s.follow_weight > 0.0 and self.global_reaches and best[4] > s.stuck_error
-        )
+        self.following = s.follow_weight > 0.0 and self.global_reaches and best[4] > s.stuck_error
         self._log(
             PlanEvent(
                 t=t,

@@ -124,19 +124,16 @@ class InitialGuesses(ResolverState):
             _shift_columns(lx_v, shift, "zero"),
             _shift_columns(lx_u, shift, "zero"),
         )
-        # lam_g: three blocks (q dynamics, qd dynamics, midpoints), each (n, N) in F order.
+        # lam_g: three blocks (q dynamics, qd dynamics, midpoints), each (n, N) in F order,
+        # then with torque rows three (k, N) blocks (interval starts, midpoints, ends).
         n, k = pb.n, pb.knots
-        size = n * k
-        lam_g = np.concatenate(
-            [
-                _shift_columns(
-                    prev.lam_g[i * size : (i + 1) * size].reshape((n, k), order="F"),
-                    shift,
-                    "zero",
-                ).ravel(order="F")
-                for i in range(3)
-            ]
-        )
+        shapes = [n] * 3 + [pb.n_rows] * (3 if pb.n_rows else 0)
+        blocks, at = [], 0
+        for rows in shapes:
+            block = prev.lam_g[at : at + rows * k].reshape((rows, k), order="F")
+            blocks.append(_shift_columns(block, shift, "zero").ravel(order="F"))
+            at += rows * k
+        lam_g = np.concatenate(blocks)
         return z0, (lam_x, lam_g)
 
     def guess(

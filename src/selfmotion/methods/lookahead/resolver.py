@@ -23,7 +23,10 @@ While no plan is active, safe_qp's law is used.
                                              (with a global plan: correction "blend")
 
 projected into the safe joint box of :mod:`selfmotion.methods.joint_bounds` in the
-task metric, argmin |J (qd - qd_nom)|^2 + mu |qd - qd_nom|^2 in the box."""
+task metric, argmin |J (qd - qd_nom)|^2 + mu |qd - qd_nom|^2 in the box; with
+``torque_limits`` (``torque_lookahead``) in torque_qp's command box and under the rows
+of this step's torque map as well (``TorqueQpResolver.project``, its stages), the
+plain box projection only where every stage fails."""
 
 from __future__ import annotations
 
@@ -148,8 +151,15 @@ class LookaheadResolver(GlobalPlanner):
             qd_p + s.position_gain * (q_p - inp.q) + damped_inverse(jac, 0.0) @ (self._alpha * e)
         )
         previous = inp.qd if self._prev is None else self._prev
-        lb, ub = self.bounds.box(inp.q, inp.dt, previous)
-        qd = self._project(qd_nom, jac, lb, ub)
+        qd = None
+        if self.torque_law is not None and inp.torque is not None:
+            # torque_limits: torque_qp's box, command box and this step's torque rows,
+            # in the same task metric (its stages give every step a command)
+            hess = jac.T @ jac + s.damping * np.eye(inp.q.size)
+            qd = self.torque_law.project(inp, inp.torque, hess, -hess @ qd_nom, previous)
+        if qd is None:
+            lb, ub = self.bounds.box(inp.q, inp.dt, previous)
+            qd = self._project(qd_nom, jac, lb, ub)
         self._prev = qd
         n = inp.q.size
         return Resolution(qd_ref=qd, w=np.ones(n), e_n=np.zeros(n))

@@ -53,7 +53,12 @@ class LookaheadSettings:
     warm_start; bounds: the safe box of the
     final clamp and of the fallback; damping mu (m^2) of the clamp's projection;
     follow_weight (m^2/rad^2, 0: off) and arrival_velocity (rad/s) of a global plan
-    that leaves the path (package docstring).
+    that leaves the path (package docstring); torque_limits: plan and track inside the
+    arm's torque (and motor-current) limits (``torque_lookahead``, docs/torque_qp.md),
+    the plans' rows at ``plan_effort_fraction`` of each limit less its Coulomb share,
+    their speeds at ``plan_velocity_fraction`` of each velocity limit, and the
+    tracking law and the fallback torque_qp's (the command box and the rows of this
+    step's torque map); both fractions in (0, 1], used only with torque_limits.
     """
 
     replan_period: float = 0.1
@@ -93,6 +98,9 @@ class LookaheadSettings:
     timing: str = "measured"
     bounds: BoundSettings = field(default_factory=BoundSettings)
     damping: float = 1e-3
+    torque_limits: bool = False
+    plan_effort_fraction: float = 0.85
+    plan_velocity_fraction: float = 0.95
 
     def __post_init__(self) -> None:
         for name in (
@@ -141,6 +149,10 @@ class LookaheadSettings:
             raise SelfmotionError("margin, regulariser and position_gain must be >= 0")
         if self.budget is not None:
             check_positive(self.budget, "budget")
+        for name in ("plan_effort_fraction", "plan_velocity_fraction"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0.0 < value <= 1.0):
+                raise SelfmotionError(f"{name} must be in (0, 1], got {value!r}")
         if self.replan_period > self.horizon:
             raise SelfmotionError("replan_period must not exceed the horizon")
 

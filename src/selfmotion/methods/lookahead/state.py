@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility.transcription import Transcription
 from selfmotion.methods.common import alpha_vector, check_limits
@@ -24,7 +25,8 @@ from selfmotion.methods.lookahead.settings import LookaheadSettings
 from selfmotion.methods.lookahead.window_problem import WindowProblem, _cached, _window_key
 from selfmotion.methods.safe_qp import SafeQpResolver, SafeQpSettings
 from selfmotion.methods.safety_layer import qp_solver
-from selfmotion.robot.limits import velocity_limits
+from selfmotion.methods.torque_qp import TorqueQpResolver, TorqueQpSettings, torque_rows
+from selfmotion.robot.limits import ArmLimits, arm_limits, velocity_limits
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.trajectory import Trajectory
 
@@ -44,6 +46,7 @@ class ResolverState:
         settings: LookaheadSettings | None = None,
         name: str = "lookahead",
         label: str = "",
+        limits: ArmLimits | None = None,
     ) -> None:
         self.settings = s = settings or LookaheadSettings()
         self.robot, self.trajectory, self.t_final = robot, trajectory, t_final
@@ -57,25 +60,65 @@ class ResolverState:
             if velocity_limit is None
             else np.asarray(velocity_limit, dtype=float)
         )
-        self.v_max = vlim
+        # the plans' speed bound (the box's stays the limit itself)
+        self.v_max = vlim * s.plan_velocity_fraction if s.torque_limits else vlim
         self.a_max = np.full(n, s.acceleration)
         self.bounds = JointBounds(self.lower, self.upper, vlim, s.bounds)
-        self.fallback_law = SafeQpResolver(
-            self.lower, self.upper, vlim, SafeQpSettings(alpha=s.alpha, bounds=s.bounds)
-        )
-        self.problem = _cached(
-            ("window", s.horizon, s.knots, _window_key(s)),
-            robot,
-            lambda: WindowProblem(robot, s, s.horizon, s.knots),
-        )
-        self.plan_box = self.problem.box
-        self._follow_problem: WindowProblem | None = None
+        self.torque_law: TorqueQpResolver | None = None
+        self.fallback_law: SafeQpResolver | TorqueQpResolver
+        qp = SafeQpSettings(alpha=s.alpha, bounds=s.bounds)
+        if s.torque_limits:
+            # torque_qp's step: the fallback, and the tracking law's projection
+            self.torque_law = TorqueQpResolver(
+                self.lower, self.upper, vlim, limits or arm_limits(robot), TorqueQpSettings(qp=qp)
+            )
+            self.fallback_law = self.torque_law
+        else:
+            self.fallback_law = SafeQpResolver(self.lower, self.upper, vlim, qp)
+        # the torque controller hands a TorqueMap to the tracking law (methods.base)
+        self.needs_torque_map = s.torque_limits
         self._alpha = alpha_vector(s.alpha)
         self._solve_qp = qp_solver("daqp")
         self.events: list[PlanEvent] = []
         self._goal_solver: Any = None
-        self._global_tr: Transcription | None = None
+        self._set_problems()
         self.reset()
+
+    def _set_problems(self) -> None:
+        """The window NLP for this arm and settings (with the plan's torque rows R and
+        their bound |R tau| <= plan_effort_fraction - |R| F_c under torque_limits)."""
+        s, robot = self.settings, self.robot
+        self.plan_rows: FloatArray | None = None
+        self.row_max: FloatArray | None = None
+        if self.torque_law is not None:
+            rows = torque_rows(self.torque_law.limits, 1.0)
+            if rows.shape[0]:
+                cap = s.plan_effort_fraction - np.abs(rows) @ robot.coulomb
+                if np.any(cap <= 0.0):
+                    i = int(np.argmin(cap))
+                    share = s.plan_effort_fraction - cap[i]
+                    raise SelfmotionError(
+                        f"torque row {i + 1}: the Coulomb friction alone takes {share:.3g} of"
+                        f" its limit, no less than the plan may use"
+                        f" (plan_effort_fraction {s.plan_effort_fraction:g})"
+                    )
+                self.plan_rows, self.row_max = rows, cap
+        rows_now = self.plan_rows
+        self.problem = _cached(
+            ("window", s.horizon, s.knots, _window_key(s, rows_now)),
+            robot,
+            lambda: WindowProblem(robot, s, s.horizon, s.knots, torque_rows=rows_now),
+        )
+        self.plan_box = self.problem.box
+        self._follow_problem: WindowProblem | None = None
+        self._global_tr: Transcription | None = None
+
+    def use_limits(self, limits: ArmLimits) -> None:
+        """Keep these limits (a run's ``--effort-limit`` override, bench/single_run.py):
+        under torque_limits the plan's rows and the tracking law's; otherwise unused."""
+        if self.torque_law is not None:
+            self.torque_law.use_limits(limits)
+            self._set_problems()
 
     def reset(self) -> None:
         self.events = []

@@ -36,7 +36,11 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
-from selfmotion.feasibility.transcription import pack_trajectory, unpack_trajectory
+from selfmotion.feasibility.transcription import (
+    pack_trajectory,
+    torque_row_constraints,
+    unpack_trajectory,
+)
 from selfmotion.methods.lookahead.settings import LookaheadSettings
 from selfmotion.robot.model import RobotModel
 
@@ -53,6 +57,7 @@ class WindowProblem:
         horizon: float,
         knots: int,
         follow: bool = False,
+        torque_rows: FloatArray | None = None,
     ) -> None:
         ca = require_casadi()
         s = settings
@@ -91,15 +96,20 @@ class WindowProblem:
             ca.vec(qd[:, 1:] - qd[:, :-1] - h * u),
         )
         g_mid = ca.vec(q[:, :-1] + 0.5 * h * qd[:, :-1] + 0.125 * h**2 * u)
+        g_parts = [g_dyn, g_mid]
+        # The torque rows R tau at three points of every interval (torque_limits).
+        self.n_rows = 0 if torque_rows is None else int(np.shape(torque_rows)[0])
+        if self.n_rows:
+            g_parts.append(torque_row_constraints(robot, np.asarray(torque_rows), q, qd, u, h))
         z = ca.vertcat(ca.vec(q), ca.vec(qd), ca.vec(u))
         self.n_dyn = int(g_dyn.shape[0])
         self.n_z = int(z.shape[0])
-        self.n_g = self.n_dyn + int(g_mid.shape[0])
+        self.n_g = self.n_dyn + int(g_mid.shape[0]) + 3 * big_n * self.n_rows
         self._nlp = {
             "x": z,
             "p": ca.vertcat(ca.vec(xd), ca.vec(q_ref), w_ref),
             "f": cost,
-            "g": ca.vertcat(g_dyn, g_mid),
+            "g": ca.vertcat(*g_parts),
         }
         self._ca, self._s = ca, s
         self._solver = self._build("lookahead", {})
@@ -156,10 +166,12 @@ class WindowProblem:
         a_max: FloatArray,
         multipliers: tuple[FloatArray, FloatArray] | None = None,
         terminal: tuple[FloatArray, float] | None = None,
+        row_max: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray, str, bool, int, float]:
         """(z, lam_x, lam_g, IPOPT status, success, iterations, cost) for targets xd
         (3, N+1); ``terminal`` = (q_ref, w): the cost w |q_N - q_ref|^2 (none: w = 0),
-        or for a ``follow`` problem q_ref (n, N+1) and w sum_k c_k |q_k - q_ref,k|^2."""
+        or for a ``follow`` problem q_ref (n, N+1) and w sum_k c_k |q_k - q_ref,k|^2;
+        ``row_max`` (k): the bound on |R tau| of a problem built with torque rows."""
         k = self.knots
         lo, hi = box
         q_lo = np.tile(lo[:, None], (1, k + 1))
@@ -185,6 +197,12 @@ class WindowProblem:
             "lbg": np.concatenate([np.zeros(self.n_dyn), np.tile(lo, k)]),
             "ubg": np.concatenate([np.zeros(self.n_dyn), np.tile(hi, k)]),
         }
+        if self.n_rows:
+            if row_max is None:
+                raise SelfmotionError("this window bounds torque rows: give row_max")
+            r_hi = np.tile(np.asarray(row_max, dtype=float), 3 * k)
+            args["lbg"] = np.concatenate([args["lbg"], -r_hi])
+            args["ubg"] = np.concatenate([args["ubg"], r_hi])
         solver = self._solver
         if multipliers is not None:
             solver = self._warm()
@@ -205,9 +223,11 @@ class WindowProblem:
 _PROBLEMS: dict[tuple[Any, ...], Any] = {}
 
 
-def _window_key(s: LookaheadSettings) -> tuple[Any, ...]:
-    """The settings a WindowProblem depends on."""
+def _window_key(s: LookaheadSettings, rows: FloatArray | None = None) -> tuple[Any, ...]:
+    """The settings a WindowProblem depends on (and its torque rows, if any)."""
+    extra = () if rows is None else (("torque_rows", rows.shape, rows.tobytes()),)
     return (
+        *extra,
         s.margin,
         s.acceleration,
         s.final_weight,

@@ -12,6 +12,7 @@ solve over its budget is discarded. The event says when the plan arrives (``arri
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility.transcription import Transcription, first_guess
@@ -60,10 +61,11 @@ class WindowPlanner(InitialGuesses, GoalSearch):
             return self.problem
         if self._follow_problem is None:
             s, robot = self.settings, self.robot
+            rows = self.plan_rows
             self._follow_problem = _cached(
-                ("follow", s.horizon, s.knots, _window_key(s)),
+                ("follow", s.horizon, s.knots, _window_key(s, rows)),
                 robot,
-                lambda: WindowProblem(robot, s, s.horizon, s.knots, follow=True),
+                lambda: WindowProblem(robot, s, s.horizon, s.knots, follow=True, torque_rows=rows),
             )
         return self._follow_problem
 
@@ -105,7 +107,26 @@ class WindowPlanner(InitialGuesses, GoalSearch):
         ok = ok and bool(np.all(np.abs(v) <= self.v_max[:, None] + BOUND_TOL))
         residual = max(float(np.max(np.abs(q - q_s))), float(np.max(np.abs(v - qd_s))))
         ok = ok and residual <= DYNAMICS_TOL
+        if ok and self.plan_rows is not None:
+            ok = self.plan_torque_ratio(q, v, u, h) <= 1.0 + BOUND_TOL
         return ok, q, v, u
+
+    def plan_torque_ratio(self, q: FloatArray, v: FloatArray, u: FloatArray, h: float) -> float:
+        """max over the interval starts, midpoints and ends of |R tau| + |R| F_c, the
+        share of its limit each torque row needs (1: at the limit), tau = rnea(q, qd, u)
+        + B qd by Pinocchio (independent of the NLP's casadi recursion); the plan passes
+        with a ratio <= 1, the true limits (the NLP bounds it by plan_effort_fraction)."""
+        rows, robot = self.plan_rows, self.robot
+        assert rows is not None
+        coulomb = np.abs(rows) @ robot.coulomb
+        worst = 0.0
+        for j in range(u.shape[1]):
+            mid_q = q[:, j] + 0.5 * h * v[:, j] + 0.125 * h * h * u[:, j]
+            mid_v = v[:, j] + 0.5 * h * u[:, j]
+            for qq, vv in ((q[:, j], v[:, j]), (mid_q, mid_v), (q[:, j + 1], v[:, j + 1])):
+                tau = pin.rnea(robot.model, robot.data, qq, vv, u[:, j]) + robot.viscous * vv
+                worst = max(worst, float(np.max(np.abs(rows @ tau) + coulomb)))
+        return worst
 
     def _attempt(
         self,
@@ -128,7 +149,7 @@ class WindowPlanner(InitialGuesses, GoalSearch):
             q_ref = np.clip(self.global_.at(start + pb.horizon)[0], *pb.box)
             terminal = (q_ref, s.terminal_weight)
         z, lam_x, lam_g, status, converged, iters, cost = pb.solve(
-            z0, xd, q0, qd0, pb.box, self.v_max, self.a_max, mult, terminal
+            z0, xd, q0, qd0, pb.box, self.v_max, self.a_max, mult, terminal, self.row_max
         )
         ok, q, qd, u = self.check_plan(q0, qd0, z, pb)
         if not ok:
