@@ -7,7 +7,7 @@ inside the arm's torque (motor-current) limits.
   millisecond (between the knots too), where the plain plan on the same state
   does not;
 * the warm start shifts the torque rows' multipliers with the rest;
-* without a torque map (kinematic mode) the tracking law is lookahead's own;
+* without a torque map (kinematic mode) it runs on the box alone;
 * closed loop: the Panda scenario (seed 0, 4) on which lookahead exceeds an
   effort limit is a success with every limit kept;
 * bad settings and limits the friction alone uses up are one-line errors.
@@ -130,12 +130,12 @@ def test_the_warm_start_shifts_the_torque_rows_multipliers(panda: RobotModel) ->
 
 
 @pytest.mark.slow
-def test_without_a_torque_map_the_tracking_law_is_lookaheads(panda: RobotModel) -> None:
-    s = _scenario(panda, 0)
-    a = run_single(s, "lookahead", "kinematic", 0.01, "python").row()
-    b = run_single(s, "torque_lookahead", "kinematic", 0.01, "python").row()
-    # the plans differ (torque rows, speed fraction), the law does not fail without a map
-    assert b["completed"] and b["success"] == a["success"]
+def test_without_a_torque_map_it_runs_on_the_box_alone(panda: RobotModel) -> None:
+    # kinematic mode has no torque map: the tracking law projects into the box only
+    s = _scenario(panda, 0).with_(t_final=1.0)
+    row = run_single(s, "torque_lookahead", "kinematic", 0.01, "python").row()
+    assert row["completed"] and row["within_limits"] and row["velocity_ratio"] <= 1.0
+    assert row["final_error"] < 0.01
 
 
 @pytest.mark.slow
