@@ -193,8 +193,6 @@ CASES: tuple[Case, ...] = (
     _c("unknown task", "benchmark --task twist", "--task"),
     _c("pose task on a position family", "benchmark --task pose --family figure8",
        "--family figure8"),
-    _c("lookahead on a pose task", "benchmark --task pose --controllers lookahead",
-       "--controllers lookahead"),
     _c("unknown robot", "benchmark --robot ur6", "--robot"),
     _c("empty robot", "benchmark --robot=", "--robot"),
     _c("empty task frame", "benchmark --robot {tmp}/branch.urdf --ee-frame=", "--ee-frame"),

@@ -1,6 +1,7 @@
 """Every velocity-level method on a short pose scenario of the WAM: the orientation
-and position errors fall below the pose task's success tolerances; lookahead
-refuses the pose task in one line; a pose scenario file loads and runs."""
+and position errors fall below the pose task's success tolerances (lookahead and
+torque_lookahead plan the full pose); they refuse an orientation-only task in one
+line; a pose scenario file loads and runs."""
 
 from __future__ import annotations
 
@@ -18,11 +19,12 @@ from selfmotion.scenarios.files import load_scenario
 from selfmotion.scenarios.generate import POSE_FAMILIES, GeneratorSettings, generate_scenario
 from selfmotion.scenarios.paper import Scenario
 from selfmotion.sim.run import run_scenario
+from selfmotion.tasks.pose import PoseTask
 from selfmotion.tasks.so3 import angle_between, quaternion_to_matrix
 
-# lookahead plans the position task only; pink and mink (the peers extra) get the
-# pose as their frame task's target (docs/baselines.md).
-METHODS = [m for m in registry.names() if m not in ("lookahead", "torque_lookahead")]
+# pink and mink (the peers extra) get the pose as their frame task's target
+# (docs/baselines.md); lookahead and torque_lookahead plan the full pose.
+METHODS = list(registry.names())
 
 
 @pytest.fixture(scope="module")
@@ -64,9 +66,12 @@ def test_every_method_converges_on_a_pose_task(pose_scenario: Scenario, method: 
 
 
 @pytest.mark.parametrize("method", ["lookahead", "torque_lookahead"])
-def test_lookahead_refuses_a_pose_task_in_one_line(pose_scenario: Scenario, method: str) -> None:
-    with pytest.raises(SelfmotionError, match="position task only") as info:
-        run_scenario(pose_scenario, method)
+def test_lookahead_refuses_an_orientation_task_in_one_line(
+    pose_scenario: Scenario, method: str
+) -> None:
+    scenario = pose_scenario.with_(task=PoseTask(kind="orientation"))
+    with pytest.raises(SelfmotionError, match="position or a full-pose task") as info:
+        run_scenario(scenario, method)
     assert "\n" not in str(info.value)
 
 

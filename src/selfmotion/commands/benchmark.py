@@ -45,7 +45,6 @@ if TYPE_CHECKING:
 
 __all__ = ["HELP", "NAME", "TASKS", "add_arguments", "identity", "resumable_rows", "run"]
 
-POSITION_ONLY = "lookahead"  # the one method that refuses a pose task (docs/tasks.md)
 
 NAME = "benchmark"
 HELP = "Run every controller on N seeded scenarios in parallel; write a table, summary, plots."
@@ -202,13 +201,6 @@ def run(args: argparse.Namespace) -> int:
 
     controllers = controllers_for(args.controllers)
     families = task_families(args.family, args.task)
-    if any(f in POSE_FAMILIES for f in families) and POSITION_ONLY in controllers:
-        if args.controllers:  # asked for by name: say why not
-            raise SelfmotionError(
-                f"--controllers {POSITION_ONLY}: it plans the position task only; "
-                "leave it out for a pose task"
-            )
-        controllers = tuple(c for c in controllers if c != POSITION_ONLY)  # docs/tasks.md
     config = BenchmarkConfig(
         robot=args.robot,
         ee_frame=args.ee_frame,

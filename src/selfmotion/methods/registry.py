@@ -271,26 +271,19 @@ def _lookahead(s: Scenario) -> Resolver:
     # Imported here: the planner needs casadi (the 'feasibility' extra), the rest does not.
     from selfmotion.methods.lookahead import LookaheadResolver, LookaheadSettings
 
-    if not s.task.is_position:
-        raise SelfmotionError(
-            f"lookahead plans the position task only; the {s.task.kind} task is not supported yet"
-        )
     settings = LookaheadSettings(alpha=_alpha(s))
-    return LookaheadResolver(s.robot, s.trajectory, s.t_final, _vmax(s), settings, label=s.name)
+    return LookaheadResolver(
+        s.robot, s.trajectory, s.t_final, _vmax(s), settings, label=s.name, task=s.task
+    )
 
 
 def _torque_lookahead(s: Scenario) -> Resolver:
     from selfmotion.methods.lookahead import LookaheadResolver, LookaheadSettings
 
-    if not s.task.is_position:
-        raise SelfmotionError(
-            f"torque_lookahead plans the position task only; the {s.task.kind} task is not"
-            " supported yet"
-        )
     settings = LookaheadSettings(alpha=_alpha(s), torque_limits=True)
     return LookaheadResolver(
         s.robot, s.trajectory, s.t_final, _vmax(s), settings, label=s.name,
-        name="torque_lookahead", limits=arm_limits(s.robot),
+        name="torque_lookahead", limits=arm_limits(s.robot), task=s.task,
     )  # fmt: skip
 
 

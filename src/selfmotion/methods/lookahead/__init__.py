@@ -98,7 +98,17 @@ log), :mod:`.plan` (Plan), :mod:`.window_problem` (the window's NLP and the
 problem cache), :mod:`.state` (the resolver's state), :mod:`.guesses` (warm and
 cold starts), :mod:`.goal` (the goal-configuration search), :mod:`.window_solve`
 (one window's solve and re-check), :mod:`.global_plan` (the whole-horizon plan),
-:mod:`.resolver` (LookaheadResolver: replanning and the tracking law).
+:mod:`.resolver` (LookaheadResolver: replanning and the tracking law), :mod:`.targets`
+(what the plans aim at: the position, or on a pose task the full pose).
+
+**Pose tasks.** On a task with an orientation (kind "pose") every plan weighs a knot's
+error as the pose oracle does, |x - p_d|^2 + L^2 psi(R, R_d) (L = ``orientation_length``,
+psi the chordal error), on 12-row targets (p_d, R_d column-major); the goal search,
+the rollout (six DLS rows) and the thresholds in metres use the same distance; the
+tracking law takes the task's rows. An orientation-only task is refused.
+
+**Torque limits** (``torque_limits``, the method ``torque_lookahead``): the plans bound
+the torque rows R tau and the tracking law is torque_qp's projection (docs/torque_qp.md).
 """
 
 from selfmotion.methods.lookahead.resolver import LookaheadResolver

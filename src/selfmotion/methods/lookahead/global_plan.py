@@ -33,8 +33,12 @@ class GlobalPlanner(WindowPlanner):
         """The oracle's transcription over ``big_n`` knots of the window's h (cached)."""
         if self._global_tr is None or self._global_tr.knots != big_n:
             s, h = self.settings, self.problem.h
-            rows = self.plan_rows
-            extra = () if rows is None else (("torque_rows", rows.shape, rows.tobytes()),)
+            rows, length = self.plan_rows, self.length
+            extra: tuple[Any, ...] = ()
+            if rows is not None:
+                extra = (("torque_rows", rows.shape, rows.tobytes()),)
+            if length is not None:
+                extra = (*extra, ("orientation_length", length))
             self._global_tr = _cached(
                 ("global", big_n, h, s.global_max_iter, s.global_tol, *extra),
                 self.robot,
@@ -46,6 +50,7 @@ class GlobalPlanner(WindowPlanner):
                     tol=s.global_tol,
                     constr_viol_tol=1e-8,
                     torque_rows=rows,
+                    orientation_length=length,
                 ),
             )
         return self._global_tr
@@ -100,8 +105,11 @@ class GlobalPlanner(WindowPlanner):
             ok, q, qd, u = self.check_plan(q0, qd0, z, tr)
             if ok:
                 plan = Plan(t, h, q, qd, u, z, np.zeros(0), np.zeros(0), tr)
-                x = np.array([self.robot.forward_kinematics(qk) for qk in q.T]).T
-                err = np.linalg.norm(x - xd, axis=0)
+                if self.aims.pose:
+                    err = np.array([self.aims.distance(qk, xd[:, k]) for k, qk in enumerate(q.T)])
+                else:
+                    x = np.array([self.robot.forward_kinematics(qk) for qk in q.T]).T
+                    err = np.linalg.norm(x - xd, axis=0)
                 rms = float(np.sqrt(np.mean(err**2)))
                 hit = bool(err[-1] < reach)
                 rank = (hit, -rms if hit else -float(err[-1]))

@@ -13,7 +13,8 @@ from scipy.stats import qmc
 
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
-from selfmotion.feasibility.casadi_fk import fk_expression
+from selfmotion.feasibility.casadi_fk import fk_expression, pose_expression
+from selfmotion.feasibility.casadi_orientation import chordal_error
 from selfmotion.methods.lookahead.state import ResolverState
 
 __all__ = ["GoalSearch"]
@@ -63,16 +64,24 @@ class GoalSearch(ResolverState):
         return best
 
     def _goal_solve(self, target: FloatArray, q_start: FloatArray) -> tuple[FloatArray, float]:
-        """min |x(q) - target|^2 over the plan's box from q_start: (q, distance)."""
+        """min |x(q) - target|^2 over the plan's box from q_start: (q, distance); on a
+        pose task min d^2 = |x - p_d|^2 + L^2 psi(R, R_d) (methods.lookahead.targets)."""
         if self._goal_solver is None:
             ca = require_casadi()
             qs = ca.SX.sym("q", self.robot.n)
-            p = ca.SX.sym("p", 3)
-            e = fk_expression(self.robot, qs) - p
+            p = ca.SX.sym("p", self.aims.rows)
+            if self.length is None:
+                e = fk_expression(self.robot, qs) - p
+                f = ca.dot(e, e)
+            else:
+                x_q, rot_q = pose_expression(self.robot, qs)
+                f = ca.sumsqr(x_q - p[:3]) + self.length**2 * chordal_error(
+                    rot_q, ca.reshape(p[3:], 3, 3)
+                )
             self._goal_solver = ca.nlpsol(
                 "lookahead_goal",
                 "ipopt",
-                {"x": qs, "p": p, "f": ca.dot(e, e)},
+                {"x": qs, "p": p, "f": f},
                 {
                     "print_time": False,
                     "ipopt.print_level": 0,

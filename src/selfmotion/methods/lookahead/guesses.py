@@ -18,6 +18,7 @@ from selfmotion.methods.common import damped_inverse
 from selfmotion.methods.lookahead.settings import _EPS_T
 from selfmotion.methods.lookahead.state import ResolverState
 from selfmotion.methods.lookahead.window_problem import WindowProblem
+from selfmotion.tasks.so3 import log3, quaternion_to_matrix
 
 __all__ = ["InitialGuesses"]
 
@@ -74,17 +75,33 @@ class InitialGuesses(ResolverState):
                 t = start + (j - 1 + i / sub) * h
                 if self.t_final is not None:
                     t = min(t, self.t_final)
-                x_d, xd_d = self.trajectory(float(t))
-                kin = robot.kinematics(q)
-                v = np.asarray(xd_d) + 5.0 * (np.asarray(x_d) - kin.x)
-                jp = damped_inverse(kin.jacobian, 0.05)
+                jac, v = self._rollout_rows(float(t), q)
+                jp = damped_inverse(jac, 0.05)
                 qd = jp @ v
                 if centring > 0.0:
                     g = -(q - mid) / half**2
-                    qd = qd + centring * (g - jp @ (kin.jacobian @ g))
+                    qd = qd + centring * (g - jp @ (jac @ g))
                 q = np.clip(q + (h / sub) * np.clip(qd, -self.v_max, self.v_max), lo, hi)
             knots[:, j] = q
         return first_guess(knots, h, qd0, self.v_max, self.a_max)
+
+    def _rollout_rows(self, t: float, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(J, v) of the rollout at (t, q): J (3, n) and v = xd_d + 5 (x_d - x); on a pose
+        task six rows, J = [J_p ; L J_w] and v = [v_d + 5 (p_d - p) ; L (w_d + 5
+        log3(R_d R^T))], as the pose oracle's first guess (feasibility.pose_targets)."""
+        x_d, xd_d = self.trajectory(t)
+        kin = self.robot.kinematics(q)
+        if self.length is None:
+            return kin.jacobian, np.asarray(xd_d) + 5.0 * (np.asarray(x_d) - kin.x)
+        assert kin.rotation is not None and kin.angular is not None
+        x_d, xd_d = np.asarray(x_d, dtype=float), np.asarray(xd_d, dtype=float)
+        length = self.length
+        e_o = log3(quaternion_to_matrix(x_d[3:7], "x_d's quaternion") @ kin.rotation.T)
+        jac = np.vstack([kin.jacobian, length * kin.angular])
+        v = np.concatenate(
+            [xd_d[:3] + 5.0 * (x_d[:3] - kin.x), length * (xd_d[3:6] + 5.0 * e_o)]
+        )
+        return jac, v
 
     def resampled_guess(self, start: float, pb: WindowProblem) -> FloatArray:
         """The last solution evaluated at ``pb``'s knots from ``start`` (held at its end)."""

@@ -34,7 +34,7 @@ import numpy as np
 
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput
-from selfmotion.methods.common import damped_inverse
+from selfmotion.methods.common import damped_inverse, task_gain
 from selfmotion.methods.lookahead.global_plan import GlobalPlanner
 from selfmotion.methods.lookahead.settings import _EPS_T
 
@@ -137,6 +137,11 @@ class LookaheadResolver(GlobalPlanner):
             correction = "task" if self.global_ is None else "blend"
         if correction == "task":
             e = inp.e
+        elif self.aims.pose:
+            e, d = self._toward_plan_pose(inp, q_p)
+            if correction == "blend":
+                w = min(max(1.0 - d / s.stuck_error, 0.0), 1.0)
+                e = w * inp.e + (1.0 - w) * e
         else:  # toward the plan's own task point, x(q_p) - x
             x_p = np.asarray(self.robot.forward_kinematics(q_p))
             e = x_p - inp.kin.x
@@ -147,9 +152,8 @@ class LookaheadResolver(GlobalPlanner):
                 d = float(np.linalg.norm(x_p - inp.x_d))
                 w = min(max(1.0 - d / s.stuck_error, 0.0), 1.0)
                 e = w * inp.e + (1.0 - w) * e
-        qd_nom = (
-            qd_p + s.position_gain * (q_p - inp.q) + damped_inverse(jac, 0.0) @ (self._alpha * e)
-        )
+        gain = self._alpha if e.size == 3 else task_gain(self._alpha, e.size)
+        qd_nom = qd_p + s.position_gain * (q_p - inp.q) + damped_inverse(jac, 0.0) @ (gain * e)
         previous = inp.qd if self._prev is None else self._prev
         qd = None
         if self.torque_law is not None and inp.torque is not None:
@@ -163,6 +167,19 @@ class LookaheadResolver(GlobalPlanner):
         self._prev = qd
         n = inp.q.size
         return Resolution(qd_ref=qd, w=np.ones(n), e_n=np.zeros(n))
+
+    def _toward_plan_pose(self, inp: ResolverInput, q_p: FloatArray) -> tuple[FloatArray, float]:
+        """On a pose task: the task's error rows toward the plan's pose at q_p (its own
+        rows, frame and weights, selfmotion.tasks.pose), and the distance d of that pose
+        from x_d (m, selfmotion.methods.lookahead.targets)."""
+        kin = self.robot.kinematics(inp.q)
+        assert kin.rotation is not None and kin.angular is not None
+        x_p = self.aims.pose7(q_p)
+        terms = self.task.terms(
+            kin.x, kin.rotation, kin.jacobian, kin.angular, x_p, np.zeros(6)
+        )
+        d = self.aims.gap(self.aims.hand(q_p), self.aims.at(inp.t))
+        return np.asarray(terms.error, dtype=float), d
 
     def _project(
         self, qd_in: FloatArray, jac: FloatArray, lb: FloatArray, ub: FloatArray

@@ -58,7 +58,9 @@ class LookaheadSettings:
     the plans' rows at ``plan_effort_fraction`` of each limit less its Coulomb share,
     their speeds at ``plan_velocity_fraction`` of each velocity limit, and the
     tracking law and the fallback torque_qp's (the command box and the rows of this
-    step's torque map); both fractions in (0, 1], used only with torque_limits.
+    step's torque map); both fractions in (0, 1], used only with torque_limits;
+    orientation_length L (m/rad) the plans weigh a pose task's orientation error at
+    (None: the pose oracle's tol / theta_tol of the default success tolerances).
     """
 
     replan_period: float = 0.1
@@ -101,6 +103,7 @@ class LookaheadSettings:
     torque_limits: bool = False
     plan_effort_fraction: float = 0.85
     plan_velocity_fraction: float = 0.95
+    orientation_length: float | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -153,6 +156,8 @@ class LookaheadSettings:
             value = getattr(self, name)
             if not (np.isfinite(value) and 0.0 < value <= 1.0):
                 raise SelfmotionError(f"{name} must be in (0, 1], got {value!r}")
+        if self.orientation_length is not None:
+            check_positive(self.orientation_length, "orientation_length")
         if self.replan_period > self.horizon:
             raise SelfmotionError("replan_period must not exceed the horizon")
 

@@ -14,14 +14,17 @@ from typing import Any
 
 import numpy as np
 
+from selfmotion.core.criteria import DEFAULT_ORIENTATION_TOLERANCE, DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
+from selfmotion.feasibility.casadi_orientation import orientation_length
 from selfmotion.feasibility.transcription import Transcription
 from selfmotion.methods.common import alpha_vector, check_limits
 from selfmotion.methods.joint_bounds import JointBounds
 from selfmotion.methods.lookahead.events import EVENT_LOG_ENV, LOG, PlanEvent
 from selfmotion.methods.lookahead.plan import Plan
 from selfmotion.methods.lookahead.settings import LookaheadSettings
+from selfmotion.methods.lookahead.targets import TaskTargets
 from selfmotion.methods.lookahead.window_problem import WindowProblem, _cached, _window_key
 from selfmotion.methods.safe_qp import SafeQpResolver, SafeQpSettings
 from selfmotion.methods.safety_layer import qp_solver
@@ -29,6 +32,7 @@ from selfmotion.methods.torque_qp import TorqueQpResolver, TorqueQpSettings, tor
 from selfmotion.robot.limits import ArmLimits, arm_limits, velocity_limits
 from selfmotion.robot.model import RobotModel
 from selfmotion.scenarios.trajectory import Trajectory
+from selfmotion.tasks.pose import PoseTask
 
 __all__ = ["ResolverState"]
 
@@ -47,9 +51,24 @@ class ResolverState:
         name: str = "lookahead",
         label: str = "",
         limits: ArmLimits | None = None,
+        task: PoseTask | None = None,
     ) -> None:
         self.settings = s = settings or LookaheadSettings()
         self.robot, self.trajectory, self.t_final = robot, trajectory, t_final
+        self.task = task or PoseTask()
+        if self.task.kind == "orientation":
+            raise SelfmotionError(
+                "lookahead plans a position or a full-pose task; the orientation task"
+                " is not supported yet"
+            )
+        # L (m/rad) on a pose task: the plans weigh the orientation as the pose oracle does
+        length = None
+        if self.task.has_orientation:
+            length = s.orientation_length or orientation_length(
+                DEFAULT_TOLERANCE, DEFAULT_ORIENTATION_TOLERANCE
+            )
+        self.length = length
+        self.aims = TaskTargets(robot, trajectory, length)
         self.name = name
         self.label = label  # names the run in the event log (the scenario's name)
         self.event_log = os.environ.get(EVENT_LOG_ENV) or None
@@ -103,11 +122,13 @@ class ResolverState:
                         f" (plan_effort_fraction {s.plan_effort_fraction:g})"
                     )
                 self.plan_rows, self.row_max = rows, cap
-        rows_now = self.plan_rows
+        rows_now, length = self.plan_rows, self.length
         self.problem = _cached(
-            ("window", s.horizon, s.knots, _window_key(s, rows_now)),
+            ("window", s.horizon, s.knots, _window_key(s, rows_now, length)),
             robot,
-            lambda: WindowProblem(robot, s, s.horizon, s.knots, torque_rows=rows_now),
+            lambda: WindowProblem(
+                robot, s, s.horizon, s.knots, torque_rows=rows_now, orientation_length=length
+            ),
         )
         self.plan_box = self.problem.box
         self._follow_problem: WindowProblem | None = None

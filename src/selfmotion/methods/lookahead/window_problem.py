@@ -16,7 +16,10 @@ between the samples (the oracle's argument), and the cost
     J = (1/H) sum_j c_j h |x(q_j) - x_d(t_j)|^2 + w_T |x(q_N) - x_d(t_N)|^2
         + rho (1/H) sum_j h |u_j|^2 + w_ref T_ref,
 
-c_j the trapezoid weights; T_ref = |q_N - q_ref|^2 toward the global plan's knot
+c_j the trapezoid weights (on a pose task, ``orientation_length`` L, the squared error
+of a knot is |x - p_d|^2 + L^2 psi(R, R_d), the pose oracle's, and the targets are 12
+rows: p_d, then R_d column by column, selfmotion.methods.lookahead.targets);
+T_ref = |q_N - q_ref|^2 toward the global plan's knot
 (w_ref = ``terminal_weight``), or for a ``follow`` problem
 T_ref = sum_j c_j |q_j - q_ref,j|^2 along its joint path (w_ref = ``follow_weight``);
 w_ref = 0 without a global plan. IPOPT solves it with loose tolerances (1e-4) and
@@ -35,7 +38,8 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
-from selfmotion.feasibility.casadi_fk import fk_expression
+from selfmotion.feasibility.casadi_fk import fk_expression, pose_expression
+from selfmotion.feasibility.casadi_orientation import chordal_error
 from selfmotion.feasibility.transcription import (
     pack_trajectory,
     torque_row_constraints,
@@ -58,6 +62,7 @@ class WindowProblem:
         knots: int,
         follow: bool = False,
         torque_rows: FloatArray | None = None,
+        orientation_length: float | None = None,
     ) -> None:
         ca = require_casadi()
         s = settings
@@ -71,19 +76,33 @@ class WindowProblem:
         q = ca.SX.sym("q", n, big_n + 1)
         qd = ca.SX.sym("qd", n, big_n + 1)
         u = ca.SX.sym("u", n, big_n)
-        xd = ca.SX.sym("xd", 3, big_n + 1)
+        # targets: x_d (3 rows), or on a pose task p_d and R_d column-major (12 rows)
+        self.orientation_length = orientation_length
+        self.target_rows = 3 if orientation_length is None else 12
+        xd = ca.SX.sym("xd", self.target_rows, big_n + 1)
         # The global plan at the window's end (follow: at every knot) and its weight
         # (m^2/rad^2; 0 without a global plan).
         self.follow = follow
         q_ref = ca.SX.sym("q_ref", n, big_n + 1) if follow else ca.SX.sym("q_ref", n)
         w_ref = ca.SX.sym("w_ref")
         qs = ca.SX.sym("qs", n)
-        x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
-        err = x_of.map(big_n + 1)(q) - xd
         c = np.full(big_n + 1, h / horizon)
         c[0] = c[-1] = 0.5 * h / horizon
-        track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
-        final = ca.sumsqr(err[:, big_n])
+        if orientation_length is None:
+            x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
+            err = x_of.map(big_n + 1)(q) - xd
+            track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
+            final = ca.sumsqr(err[:, big_n])
+        else:
+            # |x - p_d|^2 + L^2 psi(R, R_d) per knot, as the pose oracle's transcription
+            target = ca.SX.sym("target", 12)
+            x_q, rot_q = pose_expression(robot, qs)
+            sq = ca.sumsqr(x_q - target[:3]) + orientation_length**2 * chordal_error(
+                rot_q, ca.reshape(target[3:], 3, 3)
+            )
+            sq_all = ca.Function("pose_sq", [qs, target], [sq]).map(big_n + 1)(q, xd)
+            track = ca.sum2(sq_all * ca.DM(c).T)
+            final = sq_all[big_n]
         reg = ca.sumsqr(u) * h / horizon
         if follow:
             # the joint path itself, with the trapezoid weights of the task term
@@ -169,8 +188,9 @@ class WindowProblem:
         row_max: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray, str, bool, int, float]:
         """(z, lam_x, lam_g, IPOPT status, success, iterations, cost) for targets xd
-        (3, N+1); ``terminal`` = (q_ref, w): the cost w |q_N - q_ref|^2 (none: w = 0),
-        or for a ``follow`` problem q_ref (n, N+1) and w sum_k c_k |q_k - q_ref,k|^2;
+        (3, N+1; 12 rows on a pose problem); ``terminal`` = (q_ref, w): the cost
+        w |q_N - q_ref|^2 (none: w = 0), or for a ``follow`` problem q_ref (n, N+1)
+        and w sum_k c_k |q_k - q_ref,k|^2;
         ``row_max`` (k): the bound on |R tau| of a problem built with torque rows."""
         k = self.knots
         lo, hi = box
@@ -223,9 +243,14 @@ class WindowProblem:
 _PROBLEMS: dict[tuple[Any, ...], Any] = {}
 
 
-def _window_key(s: LookaheadSettings, rows: FloatArray | None = None) -> tuple[Any, ...]:
-    """The settings a WindowProblem depends on (and its torque rows, if any)."""
-    extra = () if rows is None else (("torque_rows", rows.shape, rows.tobytes()),)
+def _window_key(
+    s: LookaheadSettings, rows: FloatArray | None = None, length: float | None = None
+) -> tuple[Any, ...]:
+    """The settings a WindowProblem depends on (and its torque rows and orientation
+    length, if any)."""
+    extra: tuple[Any, ...] = () if rows is None else (("torque_rows", rows.shape, rows.tobytes()),)
+    if length is not None:
+        extra = (*extra, ("orientation_length", length))
     return (
         *extra,
         s.margin,

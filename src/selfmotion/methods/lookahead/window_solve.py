@@ -38,10 +38,11 @@ class WindowPlanner(InitialGuesses, GoalSearch):
     """The receding window's solve, its re-check and its reconfiguration start."""
 
     def targets(self, start: float, pb: WindowProblem | Transcription) -> FloatArray:
-        """x_d at the window's knots (3, N+1), held at x_d(T) past the scenario's end;
+        """x_d at the window's knots (3, N+1; on a pose task the 12-row targets of
+        selfmotion.methods.lookahead.targets), held at x_d(T) past the scenario's end;
         for a window that follows the global plan, that plan's hand x(q_g(t_j))."""
         h, big_n = pb.h, pb.knots
-        out = np.empty((3, big_n + 1))
+        out = np.empty((self.aims.rows, big_n + 1))
         follow = isinstance(pb, WindowProblem) and pb.follow and self.global_ is not None
         for j in range(big_n + 1):
             t = start + j * h
@@ -49,9 +50,9 @@ class WindowPlanner(InitialGuesses, GoalSearch):
                 t = min(t, self.t_final)
             if follow:
                 assert self.global_ is not None
-                out[:, j] = self.robot.forward_kinematics(self.global_.at(float(t))[0])
+                out[:, j] = self.aims.hand(self.global_.at(float(t))[0])
             else:
-                out[:, j] = np.asarray(self.trajectory(float(t))[0], dtype=float)
+                out[:, j] = self.aims.at(float(t))
         return out
 
     def window_problem(self) -> WindowProblem:
@@ -61,12 +62,15 @@ class WindowPlanner(InitialGuesses, GoalSearch):
             return self.problem
         if self._follow_problem is None:
             s, robot = self.settings, self.robot
-            rows = self.plan_rows
+            rows, length = self.plan_rows, self.length
             self._follow_problem = _cached(
-                ("follow", s.horizon, s.knots, _window_key(s, rows)),
+                ("follow", s.horizon, s.knots, _window_key(s, rows, length)),
                 robot,
-                lambda: WindowProblem(robot, s, s.horizon, s.knots, follow=True, torque_rows=rows),
-            )
+                lambda: WindowProblem(
+                    robot, s, s.horizon, s.knots, follow=True, torque_rows=rows,
+                    orientation_length=length,
+                ),
+            )  # fmt: skip
         return self._follow_problem
 
     def stoppable(self, q0: FloatArray, qd0: FloatArray, pb: WindowProblem) -> FloatArray:
@@ -237,6 +241,9 @@ class WindowPlanner(InitialGuesses, GoalSearch):
         return plan
 
     def end_error(self, plan: Plan, xd: FloatArray) -> float:
-        """|x(q_N) - x_d(t_N)| of a plan (m)."""
+        """|x(q_N) - x_d(t_N)| of a plan (m; on a pose task the distance d of
+        selfmotion.methods.lookahead.targets)."""
+        if self.aims.pose:
+            return self.aims.distance(plan.q[:, -1], xd[:, -1])
         x_end = self.robot.forward_kinematics(plan.q[:, -1])
         return float(np.linalg.norm(np.asarray(x_end) - xd[:, -1]))
