@@ -11,7 +11,8 @@ every real-time step output equal, before and after.
 Cases: the paper's scenario with both controllers, (45) and Section 5.1,
 dynamic and kinematic, on the compiled and the Python loop; WAM scenarios
 0-4 (one of each family) and Panda scenario 0 of seed 0, 2 s, every
-registered method but ``lookahead`` on the loop the benchmark takes
+registered method but the planners (``lookahead``, ``torque_lookahead``: their plans
+arrive on the wall clock) on the loop the benchmark takes
 ("auto"); the obstacle example scene with four methods; and the real-time
 step of every compiled method on a recorded state sequence. The data stay
 outside the repository: bits depend on the machine's libraries and CPU.
@@ -76,7 +77,7 @@ def _scene(method: str) -> Callable[[], Any]:
 def _methods() -> list[str]:
     from selfmotion.methods import registry
 
-    return [m for m in registry.names() if m != "lookahead"]
+    return [m for m in registry.names() if m not in ("lookahead", "torque_lookahead")]
 
 
 def run_cases() -> Iterator[tuple[str, Callable[[], Any]]]:
