@@ -134,8 +134,8 @@ COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
     ("Panda seed 2, 10 s (CPU-time budget)", "panda_seed2_10s_mixed_benchmark"),
     # issue 21: the test seed (the WAM's ran without the event log: no row)
     ("Panda seed 100, 4 s (wall-clock budget)", "panda_seed100_4s_mixed_benchmark"),
-    # the second test seed, 10 s (the WAM's benchmark was still running at the end of
-    # the thirteenth session: its row joins when its folder is committed)
+    # the second test seed, 10 s
+    ("WAM seed 101, 10 s (wall-clock budget)", "wam_seed101_10s_mixed_benchmark"),
     ("Panda seed 101, 10 s (wall-clock budget)", "panda_seed101_10s_mixed_benchmark"),
 )
 """(label, folder with events_summary.json) of the lookahead table."""
