@@ -54,7 +54,10 @@ def _resolver(robot: RobotModel, torque: bool, effort_scale: float = 1.0, **kw: 
     settings = LookaheadSettings(**{**SHORT, "torque_limits": torque, **kw})  # type: ignore[arg-type]
     limits = arm_limits(robot)
     limits = replace(limits, effort=limits.effort * effort_scale)
-    r = LookaheadResolver(s.robot, s.trajectory, s.t_final, settings=settings, limits=limits)
+    name = "torque_lookahead" if torque else "lookahead"
+    r = LookaheadResolver(
+        s.robot, s.trajectory, s.t_final, settings=settings, limits=limits, name=name
+    )
     return r, s, limits
 
 
@@ -165,3 +168,17 @@ def test_bad_settings_and_limits_are_one_line_errors(panda: RobotModel, monkeypa
     message = r"torque row 5: the Coulomb friction alone takes 0\.9"
     with pytest.raises(SelfmotionError, match=message):
         LookaheadResolver(s.robot, s.trajectory, s.t_final, settings=settings, limits=tiny)
+
+
+def test_its_event_log_lines_name_the_method(panda: RobotModel, tmp_path, monkeypatch) -> None:
+    import json
+
+    log = tmp_path / "events.jsonl"
+    monkeypatch.setenv("SELFMOTION_LOOKAHEAD_LOG", str(log))
+    for torque in (False, True):
+        r, s, _ = _resolver(panda, torque)
+        r.label = s.name
+        assert r.plan(0.0, 0.0, s.q0, s.qd0, budget=30.0) is not None
+    plain, kept = (json.loads(line) for line in log.read_text().splitlines())
+    assert "method" not in plain  # lookahead's lines are as they were
+    assert kept["method"] == "torque_lookahead" and kept["run"] == plain["run"] == s.name

@@ -1,8 +1,9 @@
 """The lookahead resolver's state (selfmotion.methods.lookahead): its arm and known
 trajectory, bounds (the safe box of :mod:`selfmotion.methods.joint_bounds`, the
-``safe_qp`` fallback law), the window NLP, the active and pending plans, the goal
-search's and the global plan's results, and the log of its solves with the clock
-a solve's budget is judged on (process CPU time, or wall time)."""
+``safe_qp`` fallback law, ``torque_qp``'s under torque_limits), the window NLP, the
+active and pending plans, the goal search's and the global plan's results, and the
+log of its solves with the clock a solve's budget is judged on (process CPU time, or
+wall time)."""
 
 from __future__ import annotations
 
@@ -183,16 +184,21 @@ class ResolverState:
         if event.fallback:
             LOG.warning(
                 "%s: plan solved at t = %.3f s discarded (%s, %.1f ms of %.1f ms): "
-                "safe_qp's law from t = %.3f s until the next plan",
+                "%s's law from t = %.3f s until the next plan",
                 self.label or self.name,
                 event.t,
                 event.status,
                 1e3 * event.solve_time,
                 1e3 * event.budget,
+                self.fallback_law.name,
                 event.start,
             )
         if self.event_log:
-            line = json.dumps({"run": self.label, **asdict(event)})
+            # a variant (torque_lookahead) names itself: a benchmark's runs of both
+            # methods share the scenario's label and the log file
+            head = {"run": self.label} if self.name == "lookahead" else {
+                "run": self.label, "method": self.name}  # fmt: skip
+            line = json.dumps({**head, **asdict(event)})
             with open(self.event_log, "a") as fh:
                 fh.write(line + "\n")
 
