@@ -57,9 +57,11 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
                                        "wam_seed0_4s_mixed_benchmark_limits_all_safe",
                                        "wam_seed0_4s_mixed_benchmark_torque_qp")),
     # issue 22, item 2: torque_qp with safe_qp, both on the Python loop
+    # issue 22, item 2: lookahead beside torque_lookahead (fourteenth session)
     ("Panda seed 0, 4 s, --limits all", ("panda_seed0_4s_mixed_benchmark_limits_all",
                                          "panda_seed0_4s_mixed_benchmark_torque_qp",
-                                         "panda_seed0_4s_mixed_benchmark_limits_all_safe")),
+                                         "panda_seed0_4s_mixed_benchmark_limits_all_safe",
+                                         "panda_seed0_4s_mixed_benchmark_torque_lookahead")),
 )  # fmt: skip
 """(label, folders) of docs/benchmark.md's sets, in the tables' order."""
 
