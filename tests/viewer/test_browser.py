@@ -46,6 +46,11 @@ def _arm_pixels(img: np.ndarray) -> np.ndarray:
     return (b - r > 40) & (b > 90)
 
 
+def _coloured(img: np.ndarray) -> int:
+    """Pixels that are neither white nor grey (the grid): the arm, the paths."""
+    return int((img.max(axis=2) - img.min(axis=2) > 40).sum())
+
+
 def _changed(a: np.ndarray, b: np.ndarray) -> int:
     return int((_arm_pixels(a) ^ _arm_pixels(b)).sum())
 
@@ -121,37 +126,62 @@ def test_live_viewer_slider_moves_the_arm_and_marks_the_limit(browser: Any, app:
     page.close()
 
 
+# Counts, for 1.2 s of wall time while playing, (a) the 3-D frames the browser drew
+# in which the scene differs from the frame drawn before (every node's world
+# matrix compared, in viser's own test hook window.__viserMutable; the drawing
+# runs on demand, so an unchanged scene is not drawn again) and (b) the distinct
+# panel frames seen on animation frames; both are what a person sees move.
+_PLAY_MEASURE = """() => new Promise(done => {
+    const sc = window.__viserMutable.scene; let last = null, drawn = 0, changed = 0;
+    sc.onAfterRender = () => {
+      const now = []; sc.traverse(o => { for (const v of o.matrixWorld.elements) now.push(v); });
+      drawn += 1;
+      if (last !== null && (now.length !== last.length || now.some((v, i) => v !== last[i])))
+        changed += 1;
+      last = now;
+    };
+    const seen = new Set(); let n = 0; const t0 = performance.now();
+    const t_first = parseFloat(document.querySelector('.sm-panel').dataset.t);
+    function tick() {
+      n += 1; seen.add(document.querySelector('.sm-panel').dataset.frame);
+      const el = performance.now() - t0;
+      if (el < 1200) { requestAnimationFrame(tick); return; }
+      sc.onAfterRender = () => {};
+      const t_last = parseFloat(document.querySelector('.sm-panel').dataset.t);
+      done({scene: changed, drawn: drawn, distinct: seen.size, raf: n, wall: el / 1000,
+            run: t_last - t_first});
+    }
+    requestAnimationFrame(tick);
+})"""
+
+
 @pytest.mark.xfail(
-    reason="issue 23's 30 fps is not met yet: software-rendered headless Chromium shows "
-    "~3 scene updates/s while playing (docs/viewer.md, 'Measured'); kept as the measurement",
+    reason="issue 23's 30 fps is not met on this machine: software-rendered headless "
+    "Chromium (SwiftShader) draws the viewer's scene at ~5-7 changed frames/s under the "
+    "shared load, viser's own one-sphere scene at ~20-30 (docs/viewer.md, 'Measured'); "
+    "kept as the measurement",
     strict=False,
 )
 def test_play_runs_at_real_speed_and_30_fps(browser: Any, app: Any) -> None:
     page = browser.new_page(viewport=VIEWPORT)
-    page.goto(app.url)
-    _wait_scene(page)
-    page.get_by_role("button", name="Play").click()
-    page.wait_for_function("document.querySelector('.sm-panel').dataset.frame > 2")
-    # sample the displayed frame on every animation frame for 1.2 s of wall time
-    result = page.evaluate("""() => new Promise(done => {
-        const seen = new Set(); let n = 0; const t0 = performance.now();
-        const t_first = parseFloat(document.querySelector('.sm-panel').dataset.t);
-        function tick() {
-          n += 1; seen.add(document.querySelector('.sm-panel').dataset.frame);
-          const el = performance.now() - t0;
-          if (el < 1200) { requestAnimationFrame(tick); return; }
-          const t_last = parseFloat(document.querySelector('.sm-panel').dataset.t);
-          done({distinct: seen.size, raf: n, wall: el / 1000, run: t_last - t_first});
-        }
-        requestAnimationFrame(tick);
-    })""")
-    fps = result["distinct"] / result["wall"]
-    speed = result["run"] / result["wall"]
-    print(f"\nplayback: {fps:.1f} distinct frames/s, {result['raf'] / result['wall']:.1f} "
-          f"animation frames/s, {speed:.2f} s of run per s")  # fmt: skip
-    assert fps >= 30.0, result
-    assert 0.8 <= speed <= 1.2, result
-    page.close()
+    try:  # closed also when an assertion fails: a page left drawing slows the next test
+        page.goto(app.url)
+        _wait_scene(page)
+        page.get_by_role("button", name="Play").click()
+        page.wait_for_function("document.querySelector('.sm-panel').dataset.frame > 2")
+        result = page.evaluate(_PLAY_MEASURE)
+        scene_fps = result["scene"] / result["wall"]
+        fps = result["distinct"] / result["wall"]
+        speed = result["run"] / result["wall"]
+        drawn, raf = result["drawn"] / result["wall"], result["raf"] / result["wall"]
+        print(f"\nplayback: {scene_fps:.1f} changed 3-D frames/s ({drawn:.1f} drawn), "
+              f"{fps:.1f} distinct panel frames/s, {raf:.1f} animation frames/s, "
+              f"{speed:.2f} s of run per s")  # fmt: skip
+        assert scene_fps >= 30.0, result
+        assert fps >= 30.0, result
+        assert 0.8 <= speed <= 1.2, result
+    finally:
+        page.close()
 
 
 def test_benchmark_table_and_a_second_translucent_method(browser: Any, bench_folder: Path) -> None:
@@ -289,7 +319,13 @@ def test_view_command_opens_the_paper_sized_run_within_5_s(
         assert printed < 5.0
         page = browser.new_page(viewport=VIEWPORT)
         page.goto(url)
-        _wait_scene(page)
+        # shown = the first screenshot (what a person sees) with the scene drawn (the
+        # arm and the paths: coloured pixels below viser's notice) and the state panel
+        # on the page; no settling wait counted
+        page.wait_for_selector('[data-kind="joint"]', timeout=90000)
+        deadline = time.monotonic() + 90.0
+        while _coloured(_image(page.screenshot(clip=SCENE_CLIP))[160:]) <= 500:
+            assert time.monotonic() < deadline, "the scene was never drawn"
         shown = time.perf_counter() - start
         print(f"\nview: URL after {printed:.2f} s, scene shown after {shown:.2f} s")
         assert shown < 5.0

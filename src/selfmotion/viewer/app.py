@@ -143,6 +143,7 @@ class ViewerApp:
     def _build_gui(self) -> None:
         gui = self.server.gui
         gui.configure_theme(control_width="large")
+        gui.main_panel.dock_right()
         self._gui["title"] = gui.add_markdown("")
         if self.bench is not None:
             t = self.bench.table

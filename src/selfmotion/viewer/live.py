@@ -85,23 +85,25 @@ def _viewer_main(spec: str, slot_name: str, n: int, n_beta: int, host: str, port
     """The viewer process: a viser server that shows the slot's state at ``rate``."""
     try:
         from selfmotion.viewer.app import check_port, quiet_server
+        from selfmotion.viewer.arm_mesh import add_arm
         from selfmotion.viewer.geometry import arm_shapes
         from selfmotion.viewer.live_panel import live_panel_html
-        from selfmotion.viewer.scene import ARM_COLOURS, DESIRED, add_arm
+        from selfmotion.viewer.scene import ARM_COLOURS, DESIRED, add_grid, add_paths
         from selfmotion.viewer.sources import arm_urdf, load_arm
 
         robot = load_arm(spec)
         arm = arm_shapes(robot, arm_urdf(spec))
         check_port(host, port)
         server = quiet_server(host, port)
-        server.scene.add_grid("/grid", width=2.0, height=2.0, cell_size=0.1,
-                              position=(0.0, 0.0, -0.35))  # fmt: skip
+        add_grid(server)
         nodes = add_arm(server, arm, "/arm0", ARM_COLOURS[0])
         if desired is not None and len(desired) > 1:
-            seg = np.stack([desired[:-1], desired[1:]], axis=1)
-            server.scene.add_line_segments("/desired", seg, DESIRED, thickness=0.004)
-        hand = server.scene.add_icosphere("/hand0", radius=0.015, color=ARM_COLOURS[0])
-        target = server.scene.add_icosphere("/target", radius=0.012, color=DESIRED)
+            add_paths(server, "/desired", [(np.asarray(desired, dtype=float), DESIRED)])
+        # subdivisions 2, not viser's 3: a quarter of the triangles (docs/viewer.md)
+        hand = server.scene.add_icosphere("/hand0", radius=0.015, subdivisions=2,
+                                          color=ARM_COLOURS[0])  # fmt: skip
+        target = server.scene.add_icosphere("/target", radius=0.012, subdivisions=2,
+                                            color=DESIRED)  # fmt: skip
         server.gui.add_markdown(f"**live: {robot.name}** ({arm.source})")
         panel = server.gui.add_html("<p>waiting for the first state ...</p>")
         slot = Slot(n, n_beta, slot_name)
