@@ -157,9 +157,9 @@ _PLAY_MEASURE = """() => new Promise(done => {
 
 @pytest.mark.xfail(
     reason="issue 23's 30 fps is not met on this machine: software-rendered headless "
-    "Chromium (SwiftShader) draws the viewer's scene at ~5-7 changed frames/s under the "
-    "shared load, viser's own one-sphere scene at ~20-30 (docs/viewer.md, 'Measured'); "
-    "kept as the measurement",
+    "Chromium (SwiftShader) shows ~5-14 changed 3-D frames/s of the viewer's scene under the "
+    "shared load (was 0-3.4), viser's own one-sphere scene 21-34 (docs/viewer.md, "
+    "'Measured'); kept as the measurement",
     strict=False,
 )
 def test_play_runs_at_real_speed_and_30_fps(browser: Any, app: Any) -> None:
@@ -290,8 +290,9 @@ def test_exported_page_replays_from_disk(browser: Any, run_folder: Path, tmp_pat
 
 
 @pytest.mark.xfail(
-    reason="issue 23's 5 s is not met here: the URL is printed after ~2.7 s, but software-"
-    "rendered Chromium on the shared 2 cores took ~19 s to show the scene (docs/viewer.md)",
+    reason="issue 23's 5 s is not met reliably here: the URL is printed after ~1.1 s, the "
+    "scene shown after 3.8-7.0 s (was 4.9-7.8 s) in software-rendered Chromium on the shared "
+    "2 cores (docs/viewer.md, 'Measured')",
     strict=False,
 )
 def test_view_command_opens_the_paper_sized_run_within_5_s(
