@@ -291,7 +291,7 @@ def test_exported_page_replays_from_disk(browser: Any, run_folder: Path, tmp_pat
 
 @pytest.mark.xfail(
     reason="issue 23's 5 s is not met reliably here: the URL is printed after ~1.1 s, the "
-    "scene shown after 3.8-7.0 s (was 4.9-7.8 s) in software-rendered Chromium on the shared "
+    "scene shown after 3.8-7.3 s (was 4.9-7.8 s) in software-rendered Chromium on the shared "
     "2 cores (docs/viewer.md, 'Measured')",
     strict=False,
 )
