@@ -55,7 +55,8 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # issue 22, item 2: torque_qp on the compiled loop (eleventh session)
     ("WAM seed 0, 4 s, --limits all", ("wam_seed0_4s_mixed_benchmark_limits_all",
                                        "wam_seed0_4s_mixed_benchmark_limits_all_safe",
-                                       "wam_seed0_4s_mixed_benchmark_torque_qp")),
+                                       "wam_seed0_4s_mixed_benchmark_torque_qp",
+                                       "wam_seed0_4s_mixed_benchmark_torque_lookahead")),
     # issue 22, item 2: torque_qp with safe_qp, both on the Python loop
     # issue 22, item 2: lookahead beside torque_lookahead (fourteenth session)
     ("Panda seed 0, 4 s, --limits all", ("panda_seed0_4s_mixed_benchmark_limits_all",
