@@ -51,10 +51,36 @@ from selfmotion.robot.model import RobotModel
 __all__ = [
     "Transcription",
     "first_guess",
+    "knot_cost",
     "pack_trajectory",
     "torque_row_constraints",
     "unpack_trajectory",
 ]
+
+
+def knot_cost(
+    robot: RobotModel, q: Any, xd: Any, c: FloatArray, orientation_length: float | None
+) -> tuple[Any, Any]:
+    """(sum_k c_k |e_k|^2, |e_N|^2) over the knots q (n x N+1) toward the targets xd
+    (casadi): |e_k|^2 = |x(q_k) - x_d(t_k)|^2 (m^2, 3 target rows), or on a pose task
+    (``orientation_length`` L) |x(q_k) - p_d|^2 + L^2 psi(R(q_k), R_d), psi the chordal
+    error of selfmotion.feasibility.casadi_orientation (12 target rows: p_d, then R_d
+    column by column). The tracking and final terms of the module docstring's cost,
+    shared with the lookahead planner's window (selfmotion.methods.lookahead)."""
+    ca = require_casadi()
+    big_n = int(q.shape[1]) - 1
+    qs = ca.SX.sym("qs", robot.n)
+    if orientation_length is None:
+        x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
+        err = x_of.map(big_n + 1)(q) - xd
+        return ca.sum2(ca.sum1(err**2) * ca.DM(c).T), ca.sumsqr(err[:, big_n])
+    target = ca.SX.sym("target", 12)
+    x_q, rot_q = pose_expression(robot, qs)
+    sq = ca.sumsqr(x_q - target[:3]) + orientation_length**2 * chordal_error(
+        rot_q, ca.reshape(target[3:], 3, 3)
+    )
+    sq_all = ca.Function("pose_sq", [qs, target], [sq]).map(big_n + 1)(q, xd)
+    return ca.sum2(sq_all * ca.DM(c).T), sq_all[big_n]
 
 
 def torque_row_constraints(
@@ -136,25 +162,9 @@ class Transcription:
         self.target_rows = rows
         xd = ca.SX.sym("xd", rows, big_n + 1)
         w = ca.SX.sym("w", 3)  # tracking weight, final weight w_T, regulariser rho
-        qs = ca.SX.sym("qs", n)
         c = np.full(big_n + 1, h / t_final)
         c[0] = c[-1] = 0.5 * h / t_final
-        if orientation_length is None:
-            x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
-            x_all = x_of.map(big_n + 1)(q)
-            err = x_all - xd
-            track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
-            final = ca.sumsqr(err[:, big_n])
-        else:
-            # |x - x_d|^2 + L^2 psi(R, R_d) per knot (selfmotion.feasibility.casadi_orientation)
-            target = ca.SX.sym("target", 12)
-            x_q, rot_q = pose_expression(robot, qs)
-            sq = ca.sumsqr(x_q - target[:3]) + orientation_length**2 * chordal_error(
-                rot_q, ca.reshape(target[3:], 3, 3)
-            )
-            sq_all = ca.Function("pose_sq", [qs, target], [sq]).map(big_n + 1)(q, xd)
-            track = ca.sum2(sq_all * ca.DM(c).T)
-            final = sq_all[big_n]
+        track, final = knot_cost(robot, q, xd, c, orientation_length)
         reg = ca.sumsqr(u) * h / t_final
         cost = w[0] * track + w[1] * final + w[2] * reg
         g_dyn = ca.vertcat(

@@ -20,7 +20,7 @@ from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility.transcription import Transcription, first_guess
 from selfmotion.methods.lookahead.events import PlanEvent
 from selfmotion.methods.lookahead.plan import Plan
-from selfmotion.methods.lookahead.window_problem import _cached
+from selfmotion.methods.lookahead.window_problem import _cached, _problem_key
 from selfmotion.methods.lookahead.window_solve import WindowPlanner
 
 __all__ = ["GlobalPlanner"]
@@ -34,13 +34,8 @@ class GlobalPlanner(WindowPlanner):
         if self._global_tr is None or self._global_tr.knots != big_n:
             s, h = self.settings, self.problem.h
             rows, length = self.plan_rows, self.length
-            extra: tuple[Any, ...] = ()
-            if rows is not None:
-                extra = (("torque_rows", rows.shape, rows.tobytes()),)
-            if length is not None:
-                extra = (*extra, ("orientation_length", length))
             self._global_tr = _cached(
-                ("global", big_n, h, s.global_max_iter, s.global_tol, *extra),
+                ("global", big_n, h, s.global_max_iter, s.global_tol, *_problem_key(rows, length)),
                 self.robot,
                 lambda: Transcription(
                     self.robot,

@@ -152,7 +152,7 @@ class LookaheadResolver(GlobalPlanner):
                 d = float(np.linalg.norm(x_p - inp.x_d))
                 w = min(max(1.0 - d / s.stuck_error, 0.0), 1.0)
                 e = w * inp.e + (1.0 - w) * e
-        gain = self._alpha if e.size == 3 else task_gain(self._alpha, e.size)
+        gain = task_gain(self._alpha, e.size)
         qd_nom = qd_p + s.position_gain * (q_p - inp.q) + damped_inverse(jac, 0.0) @ (gain * e)
         previous = inp.qd if self._prev is None else self._prev
         qd = None
@@ -174,11 +174,11 @@ class LookaheadResolver(GlobalPlanner):
         from x_d (m, selfmotion.methods.lookahead.targets)."""
         kin = self.robot.kinematics(inp.q)
         assert kin.rotation is not None and kin.angular is not None
-        x_p = self.aims.pose7(q_p)
+        hand_p, x_p = self.aims.hand_pose(q_p)
         terms = self.task.terms(
             kin.x, kin.rotation, kin.jacobian, kin.angular, x_p, np.zeros(6)
         )
-        d = self.aims.gap(self.aims.hand(q_p), self.aims.at(inp.t))
+        d = self.aims.gap(hand_p, self.aims.of(np.asarray(inp.x_d, dtype=float)))
         return np.asarray(terms.error, dtype=float), d
 
     def _project(

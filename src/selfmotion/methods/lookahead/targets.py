@@ -37,11 +37,14 @@ class TaskTargets:
 
     def at(self, t: float) -> FloatArray:
         """The target of x_d(t): (3,) position, or (12,) p_d and R_d column-major."""
-        x = np.asarray(self.trajectory(float(t))[0], dtype=float)
+        return self.of(np.asarray(self.trajectory(float(t))[0], dtype=float))
+
+    def of(self, x_d: FloatArray) -> FloatArray:
+        """The target of a desired x_d as the trajectory gives it (3 or 7 rows)."""
         if not self.pose:
-            return x
-        rot = quaternion_to_matrix(x[3:7], "x_d's quaternion")
-        return np.concatenate([x[:3], rot.ravel(order="F")])
+            return x_d
+        rot = quaternion_to_matrix(x_d[3:7], "x_d's quaternion")
+        return np.concatenate([x_d[:3], rot.ravel(order="F")])
 
     def hand(self, q: FloatArray) -> FloatArray:
         """The hand at q in the target's layout."""
@@ -52,11 +55,13 @@ class TaskTargets:
         assert kin.rotation is not None
         return np.concatenate([kin.x, kin.rotation.ravel(order="F")])
 
-    def pose7(self, q: FloatArray) -> FloatArray:
-        """The hand at q as x_d is given on a pose task: (p, quaternion (w, x, y, z))."""
+    def hand_pose(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """On a pose task, the hand at q from one kinematics pass: in the target's layout
+        (12,), and as x_d is given, (p, quaternion (w, x, y, z)) (7,)."""
         kin = self.robot.kinematics(q)
         assert kin.rotation is not None
-        return np.concatenate([kin.x, matrix_to_quaternion(kin.rotation)])
+        hand = np.concatenate([kin.x, kin.rotation.ravel(order="F")])
+        return hand, np.concatenate([kin.x, matrix_to_quaternion(kin.rotation)])
 
     def gap(self, a: FloatArray, b: FloatArray) -> float:
         """d between two targets (m, module docstring)."""

@@ -38,9 +38,8 @@ import numpy as np
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
-from selfmotion.feasibility.casadi_fk import fk_expression, pose_expression
-from selfmotion.feasibility.casadi_orientation import chordal_error
 from selfmotion.feasibility.transcription import (
+    knot_cost,
     pack_trajectory,
     torque_row_constraints,
     unpack_trajectory,
@@ -85,24 +84,10 @@ class WindowProblem:
         self.follow = follow
         q_ref = ca.SX.sym("q_ref", n, big_n + 1) if follow else ca.SX.sym("q_ref", n)
         w_ref = ca.SX.sym("w_ref")
-        qs = ca.SX.sym("qs", n)
         c = np.full(big_n + 1, h / horizon)
         c[0] = c[-1] = 0.5 * h / horizon
-        if orientation_length is None:
-            x_of = ca.Function("x_of", [qs], [fk_expression(robot, qs)])
-            err = x_of.map(big_n + 1)(q) - xd
-            track = ca.sum2(ca.sum1(err**2) * ca.DM(c).T)
-            final = ca.sumsqr(err[:, big_n])
-        else:
-            # |x - p_d|^2 + L^2 psi(R, R_d) per knot, as the pose oracle's transcription
-            target = ca.SX.sym("target", 12)
-            x_q, rot_q = pose_expression(robot, qs)
-            sq = ca.sumsqr(x_q - target[:3]) + orientation_length**2 * chordal_error(
-                rot_q, ca.reshape(target[3:], 3, 3)
-            )
-            sq_all = ca.Function("pose_sq", [qs, target], [sq]).map(big_n + 1)(q, xd)
-            track = ca.sum2(sq_all * ca.DM(c).T)
-            final = sq_all[big_n]
+        # the oracle's tracking and final terms (the pose oracle's on a pose task)
+        track, final = knot_cost(robot, q, xd, c, orientation_length)
         reg = ca.sumsqr(u) * h / horizon
         if follow:
             # the joint path itself, with the trapezoid weights of the task term
@@ -243,16 +228,23 @@ class WindowProblem:
 _PROBLEMS: dict[tuple[Any, ...], Any] = {}
 
 
+def _problem_key(rows: FloatArray | None, length: float | None) -> tuple[Any, ...]:
+    """What a window or global problem adds to its cache key: its torque rows and its
+    orientation length, each only when it has them (so a plain problem's key is as it
+    was)."""
+    extra: tuple[Any, ...] = () if rows is None else (("torque_rows", rows.shape, rows.tobytes()),)
+    if length is not None:
+        extra = (*extra, ("orientation_length", length))
+    return extra
+
+
 def _window_key(
     s: LookaheadSettings, rows: FloatArray | None = None, length: float | None = None
 ) -> tuple[Any, ...]:
     """The settings a WindowProblem depends on (and its torque rows and orientation
     length, if any)."""
-    extra: tuple[Any, ...] = () if rows is None else (("torque_rows", rows.shape, rows.tobytes()),)
-    if length is not None:
-        extra = (*extra, ("orientation_length", length))
     return (
-        *extra,
+        *_problem_key(rows, length),
         s.margin,
         s.acceleration,
         s.final_weight,
