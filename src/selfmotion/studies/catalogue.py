@@ -71,6 +71,8 @@ TEST_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("Panda seed 100, 4 s, --limits all", ("panda_seed100_4s_mixed_benchmark",)),
     ("WAM seed 101, 10 s, --limits all", ("wam_seed101_10s_mixed_benchmark",)),
     ("Panda seed 101, 10 s, --limits all", ("panda_seed101_10s_mixed_benchmark",)),
+    ("WAM seed 102, 4 s, --limits all", ("wam_seed102_4s_mixed_benchmark",)),
+    ("Panda seed 102, 4 s, --limits all", ("panda_seed102_4s_mixed_benchmark",)),
 )
 """The test seeds' sets (docs/benchmark.md, "Development and test seeds"): run once,
 with the final code, every method; part of the tables once their folders are
@@ -91,9 +93,10 @@ def _oracle(arm: str, seed: int, folder: str, t_final: int = 4) -> str:
             f"--workers 1 --cache-dir CACHE --out docs/results/{folder}")
 
 
-def _bench(arm: str, seed: int, folder: str, controllers: str = "", t_final: int = 4) -> str:
+def _bench(arm: str, seed: int, folder: str, controllers: str = "", t_final: int = 4,
+           oracle: str = "--feasibility-cache CACHE") -> str:
     return (f"selfmotion benchmark --robot {arm} --scenarios 200 --seed {seed} --mode dynamic "
-            f"--t-final {t_final} --limits all --workers 2 --feasibility-cache CACHE"
+            f"--t-final {t_final} --limits all --workers 2 {oracle}"
             + (f" --controllers {controllers}" if controllers else "")
             + f" --out docs/results/{folder}")
 
@@ -105,8 +108,13 @@ def _commands(arm: str, seed: int, t_final: int = 4) -> tuple[str, ...]:
     go into a folder of their own, added to the set's entry in COMMITTED_SETS."""
     if seed in (100, 101, 102):
         h = f"{seed}_{t_final}s"
+        # seed 102's oracle and benchmark ran side by side: the benchmark asks no
+        # oracle and its rows take their verdicts from the oracle folder
+        # (COMMITTED_SET_ORACLES)
+        oracle = "--no-feasibility" if seed == 102 else "--feasibility-cache CACHE"
         return (_oracle(arm, seed, f"{arm}_seed{h}_mixed_feasibility", t_final),
-                _bench(arm, seed, f"{arm}_seed{h}_mixed_benchmark", t_final=t_final))
+                _bench(arm, seed, f"{arm}_seed{h}_mixed_benchmark", t_final=t_final,
+                       oracle=oracle))
     return (_oracle(arm, seed, f"{arm}_seed{seed}_4s_mixed_feasibility_limits"),
             _bench(arm, seed, f"{arm}_seed{seed}_4s_mixed_benchmark_limits_all_rest", _REST[arm]))
 
@@ -118,12 +126,16 @@ HEADLINE_COLUMNS: tuple[HeadlineColumn, ...] = (
                    _commands("wam", 100)),
     HeadlineColumn("WAM", "test seed 101, 10 s", "WAM seed 101, 10 s, --limits all",
                    _commands("wam", 101, 10)),
+    HeadlineColumn("WAM", "test seed 102", "WAM seed 102, 4 s, --limits all",
+                   _commands("wam", 102)),
     HeadlineColumn("Panda", "development seed 0", "Panda seed 0, 4 s, --limits all",
                    _commands("panda", 0)),
     HeadlineColumn("Panda", "test seed 100", "Panda seed 100, 4 s, --limits all",
                    _commands("panda", 100)),
     HeadlineColumn("Panda", "test seed 101, 10 s", "Panda seed 101, 10 s, --limits all",
                    _commands("panda", 101, 10)),
+    HeadlineColumn("Panda", "test seed 102", "Panda seed 102, 4 s, --limits all",
+                   _commands("panda", 102)),
 )  # fmt: skip
 """The column groups of docs/benchmark.md's opening table (selfmotion.studies.headline)."""
 
@@ -157,6 +169,8 @@ COMMITTED_ORACLES: tuple[tuple[str, str], ...] = (
     ("Panda seed 100, 4 s (limits)", "panda_seed100_4s_mixed_feasibility"),
     ("WAM seed 101, 10 s (limits)", "wam_seed101_10s_mixed_feasibility"),
     ("Panda seed 101, 10 s (limits)", "panda_seed101_10s_mixed_feasibility"),
+    ("WAM seed 102, 4 s (limits)", "wam_seed102_4s_mixed_feasibility"),
+    ("Panda seed 102, 4 s (limits)", "panda_seed102_4s_mixed_feasibility"),
 )
 """(label, ``selfmotion feasibility`` folder) of docs/feasibility.md's oracle table
 (a folder not committed is left out)."""
@@ -177,6 +191,8 @@ COMMITTED_SET_ORACLES: tuple[tuple[str, str], ...] = (
     ("Panda seed 100, 4 s, --limits all", "panda_seed100_4s_mixed_feasibility"),
     ("WAM seed 101, 10 s, --limits all", "wam_seed101_10s_mixed_feasibility"),
     ("Panda seed 101, 10 s, --limits all", "panda_seed101_10s_mixed_feasibility"),
+    ("WAM seed 102, 4 s, --limits all", "wam_seed102_4s_mixed_feasibility"),
+    ("Panda seed 102, 4 s, --limits all", "panda_seed102_4s_mixed_feasibility"),
 )
 """(set label, ``selfmotion feasibility`` folder) whose verdicts and proofs each set's
 ceiling with its witnesses is judged against (docs/benchmark.md, "The ceiling and
