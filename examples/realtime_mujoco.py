@@ -28,12 +28,17 @@ runs into the q1 limit at ~0.53 s on it, as in docs/experiment.md.
 ``selfmotion experiment`` closes K r in a fast inner servo instead
 (``--velocity-loop analog``, its default).
 
-    python examples/realtime_mujoco.py [--t-final S] [--view] [--port P]
+    python examples/realtime_mujoco.py [--t-final S] [--view] [--port P] [--cpu N]
 
 ``--view`` streams the loop into the browser viewer (selfmotion.viewer.LiveViewer,
 ``pip install 'selfmotion[view]'``): a separate process shows the latest state at
 30 Hz; the loop only hands it a copy of the state 30 times a second
 (docs/viewer.md has the measured cost on the step time).
+
+``--cpu N`` runs the loop on core N only and the viewer on the other cores, as a
+controller PC keeps its loop's core to itself (Linux). A browser on the same
+machine should stay off core N too (``taskset -c`` the others when starting it);
+docs/viewer.md has the step times with and without that.
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from selfmotion.control.realtime import RealtimeController
+from selfmotion.core.errors import SelfmotionError
 from selfmotion.mujoco.mjcf import build_wam7_model
 from selfmotion.mujoco.plant import MujocoPlant
 from selfmotion.mujoco.run import capped_gains
@@ -63,7 +69,19 @@ class TorqueCommand:
     tau: np.ndarray
 
 
-def main(t_final: float = 2.0, view: bool = False, port: int = 8080) -> None:
+def main(
+    t_final: float = 2.0, view: bool = False, port: int = 8080, cpu: int | None = None
+) -> None:
+    # check the core first, so a bad one is refused before anything is built; pin
+    # after the viewer has started (it may run only where this process may)
+    others = None
+    if cpu is not None:
+        from selfmotion.viewer.live import allowed_cpus, check_cpus
+
+        others = allowed_cpus() - check_cpus({cpu}, "--cpu")
+        if view and not others:
+            raise SystemExit(f"--cpu {cpu}: no other core is left for the viewer")
+
     dt = 1.0 / RATE_HZ
     scenario = paper_scenario(dt=dt).with_(t_final=t_final)
     robot = scenario.robot
@@ -71,9 +89,7 @@ def main(t_final: float = 2.0, view: bool = False, port: int = 8080) -> None:
     rc = RealtimeController(scenario, METHOD, gain=capped_gains(scenario, GAIN_CAP))
 
     substeps = 2  # MuJoCo steps per control period (0.5 ms each)
-    plant = MujocoPlant(
-        build_wam7_model(timestep=dt / substeps), substeps, velocity_loop="digital"
-    )
+    plant = MujocoPlant(build_wam7_model(timestep=dt / substeps), substeps, velocity_loop="digital")
     safety = WamSafetySystem(plant, robot.lower, robot.upper, fault_filter=0.05)
     plant.reset(scenario.q0, scenario.qd0)
     rc.reset(scenario.q0)
@@ -83,8 +99,15 @@ def main(t_final: float = 2.0, view: bool = False, port: int = 8080) -> None:
         from selfmotion.viewer import LiveViewer
 
         path = np.array([scenario.trajectory(t)[0] for t in np.linspace(0.0, t_final, 400)])
-        viewer = LiveViewer("wam", n=robot.n, n_beta=rc.n_beta, port=port, desired=path)
+        viewer = LiveViewer(
+            "wam", n=robot.n, n_beta=rc.n_beta, port=port, desired=path, cpus=others
+        )
         print(f"live viewer: open {viewer.url}", flush=True)
+    if cpu is not None:
+        from selfmotion.viewer.live import pin_this_process
+
+        pin_this_process({cpu})
+        print(f"loop pinned to core {cpu}" + (f", viewer to {sorted(others)}" if view else ""))
 
     steps = round(t_final / dt)
     compute = np.zeros(steps)
@@ -132,5 +155,14 @@ if __name__ == "__main__":
     parser.add_argument("--t-final", type=float, default=2.0, help="run length in s (default 2)")
     parser.add_argument("--view", action="store_true", help="stream the loop into the viewer")
     parser.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    parser.add_argument(
+        "--cpu",
+        type=int,
+        default=None,
+        help="run the loop on this core only, the viewer on the others",
+    )
     args = parser.parse_args()
-    main(args.t_final, args.view, args.port)
+    try:
+        main(args.t_final, args.view, args.port, args.cpu)
+    except SelfmotionError as exc:
+        raise SystemExit(f"realtime_mujoco: {exc}") from None

@@ -16,12 +16,21 @@ sequence counter (a seqlock: odd while writing), and only at the display rate
 (``rate``, default 30 Hz); between those, ``push`` is one clock read and a
 comparison. The viewer process polls the block at the display rate and shows
 the latest complete state. docs/viewer.md has the measured cost.
+
+On a machine whose cores the loop shares with the viewer (and a browser), keep
+them apart: ``cpus`` pins the viewer process to those cores, and
+:func:`pin_this_process` pins the loop to its own (``examples/realtime_mujoco.py
+--cpu N`` does both). A controller PC would also keep every other process off the
+loop's core (``isolcpus`` or a cpuset); docs/viewer.md has the figures with and
+without pinning.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import time
+from collections.abc import Collection
 from multiprocessing import shared_memory
 from typing import Any
 
@@ -29,7 +38,48 @@ import numpy as np
 
 from selfmotion.viewer.sources import FloatArray, SelfmotionError
 
-__all__ = ["LiveViewer", "Slot"]
+__all__ = ["LiveViewer", "Slot", "allowed_cpus", "check_cpus", "pin_this_process"]
+
+
+def allowed_cpus() -> set[int]:
+    """The cores this process may run on (Linux), or an empty set where the system
+    does not say (then nothing can be pinned)."""
+    getter = getattr(os, "sched_getaffinity", None)
+    return set(getter(0)) if getter is not None else set()
+
+
+def check_cpus(cpus: Collection[int], what: str) -> set[int]:
+    """``cpus`` as a set, refused with one line unless it is a non-empty subset of
+    :func:`allowed_cpus`."""
+    allowed = allowed_cpus()
+    if not allowed:
+        raise SelfmotionError(
+            f"{what}: this system cannot pin a process to cores "
+            "(os.sched_setaffinity is Linux-only)"
+        )
+    chosen = set()
+    for c in cpus:
+        if isinstance(c, bool) or not isinstance(c, int | np.integer):
+            raise SelfmotionError(f"{what}: core {c!r} is not an integer")
+        chosen.add(int(c))
+    if not chosen:
+        raise SelfmotionError(f"{what}: no core given")
+    outside = sorted(chosen - allowed)
+    if outside:
+        raise SelfmotionError(
+            f"{what}: core(s) {outside} not available to this process "
+            f"(available: {sorted(allowed)})"
+        )
+    return chosen
+
+
+def pin_this_process(cpus: Collection[int]) -> set[int]:
+    """Run this process (the control loop) only on ``cpus`` from now on; returns the
+    cores it had before. Refused with one line if a core is not available."""
+    chosen = check_cpus(cpus, "pin the loop")
+    before = allowed_cpus()
+    os.sched_setaffinity(0, chosen)
+    return before
 
 
 class Slot:
@@ -141,6 +191,8 @@ class LiveViewer:
     ``push`` never blocks and copies only at ``rate`` Hz; the viewer runs in a
     separate process (module docstring). ``desired``: (k, 3) points of the
     desired path to draw (m). ``n_beta``: the number of subtask functions pushed.
+    ``cpus``: the cores the viewer process may run on (default: those of this
+    process), so that it leaves the loop's core alone.
     """
 
     def __init__(
@@ -153,7 +205,9 @@ class LiveViewer:
         rate: float = 30.0,
         desired: FloatArray | None = None,
         timeout: float = 60.0,
+        cpus: Collection[int] | None = None,
     ) -> None:
+        chosen = None if cpus is None else check_cpus(cpus, "LiveViewer cpus")
         self.slot = Slot(n, n_beta)
         self.period = 1.0 / rate
         self._next = 0.0
@@ -166,6 +220,11 @@ class LiveViewer:
             name="selfmotion-live-viewer",
         )
         self._proc.start()
+        if chosen is not None and self._proc.pid is not None:
+            # set from here, before the child has imported anything heavy; its
+            # threads (viser's server, the encoder) inherit the mask
+            os.sched_setaffinity(self._proc.pid, chosen)
+        self.cpus = allowed_cpus() if chosen is None else chosen
         if not self._conn.poll(timeout):
             self.close()
             raise SelfmotionError(f"the live viewer did not start within {timeout:g} s")
