@@ -12,7 +12,8 @@ the others) and starts the browser on the other cores too, as a controller PC
 would keep its loop's core to itself; without it every process may run anywhere.
 Needs the ``view`` extra, playwright and Debian's ``chromium``. Other work on the
 machine lands on the loop's core as well: run it on a quiet machine (or a
-cpuset) and quote the load beside the figures.
+cpuset) and quote the load beside the figures. ``--fifo`` runs the example under
+``chrt --fifo 50`` (the real-time scheduling class; needs the privilege).
 """
 
 from __future__ import annotations
@@ -53,10 +54,14 @@ def _browse(url: str, until: threading.Event, cores: set[int] | None, seen: list
         seen.append(f"failed: {type(exc).__name__}")
 
 
-def run(view: bool, t_final: float, pin: bool) -> tuple[float, float, int, float, str]:
+def run(
+    view: bool, t_final: float, pin: bool, fifo: bool = False
+) -> tuple[float, float, int, float, str]:
     """One run of the example: (median us, p99 us, steps over 1 ms, 1-min load, how
     long the page was open)."""
     cmd = [sys.executable, str(EXAMPLE), "--t-final", str(t_final)]
+    if fifo:  # the real-time class a controller PC gives its loop (needs the privilege)
+        cmd = ["chrt", "--fifo", "50", *cmd]
     if pin:
         cmd += ["--cpu", "0"]
     if view:
@@ -91,16 +96,20 @@ def main() -> None:
     parser.add_argument("--pairs", type=int, default=2)
     parser.add_argument("--t-final", type=float, default=12.0)
     parser.add_argument("--pin", action="store_true", help="loop on core 0, the rest elsewhere")
+    parser.add_argument(
+        "--fifo", action="store_true", help="run the example under SCHED_FIFO 50 (chrt; root)"
+    )
     args = parser.parse_args()
     if args.pin and len(os.sched_getaffinity(0)) < 2:
         raise SystemExit("bench_live_viewer: --pin needs two cores")
-    run(False, 0.05, args.pin)  # warm the numba cache so no run pays for a compile
-    print(f"# {time.strftime('%Y-%m-%d %H:%M:%S')}  pin={args.pin}  t_final={args.t_final}")
+    run(False, 0.05, args.pin, args.fifo)  # warm the numba cache so no run pays for a compile
+    when = time.strftime("%Y-%m-%d %H:%M:%S")
+    print(f"# {when}  pin={args.pin}  fifo={args.fifo}  t_final={args.t_final}")
     print("| run | viewer + browser | median (us) | p99 (us) | steps over 1 ms | load | page |")
     print("|---|---|---|---|---|---|---|")
     for i in range(args.pairs):
         for view in (False, True):
-            med, p99, over, load, page = run(view, args.t_final, args.pin)
+            med, p99, over, load, page = run(view, args.t_final, args.pin, args.fifo)
             print(f"| {i + 1} | {'yes' if view else 'no'} | {med:.1f} | {p99:.1f} | {over} | "
                   f"{load:.1f} | {page} |", flush=True)  # fmt: skip
 

@@ -152,6 +152,9 @@ COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
     # the second test seed, 10 s
     ("WAM seed 101, 10 s (wall-clock budget)", "wam_seed101_10s_mixed_benchmark"),
     ("Panda seed 101, 10 s (wall-clock budget)", "panda_seed101_10s_mixed_benchmark"),
+    # the third test seed, 4 s (fifteenth session)
+    ("WAM seed 102, 4 s (wall-clock budget)", "wam_seed102_4s_mixed_benchmark"),
+    ("Panda seed 102, 4 s (wall-clock budget)", "panda_seed102_4s_mixed_benchmark"),
 )
 """(label, folder with events_summary.json) of the lookahead table."""
 
