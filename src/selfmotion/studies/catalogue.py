@@ -65,6 +65,7 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
                                          "panda_seed0_4s_mixed_benchmark_torque_lookahead")),
     # issue 20: every method on the WAM's pose families (fifteenth session)
     ("WAM seed 0, 4 s, pose, --limits all", ("wam_seed0_4s_pose_benchmark",)),
+    ("Panda seed 0, 4 s, pose, --limits all", ("panda_seed0_4s_pose_benchmark",)),
 )  # fmt: skip
 """(label, folders) of docs/benchmark.md's sets, in the tables' order."""
 
@@ -158,6 +159,7 @@ COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
     ("WAM seed 102, 4 s (wall-clock budget)", "wam_seed102_4s_mixed_benchmark"),
     ("Panda seed 102, 4 s (wall-clock budget)", "panda_seed102_4s_mixed_benchmark"),
     ("WAM seed 0, 4 s, pose (wall-clock budget)", "wam_seed0_4s_pose_benchmark"),
+    ("Panda seed 0, 4 s, pose (wall-clock budget)", "panda_seed0_4s_pose_benchmark"),
 )
 """(label, folder with events_summary.json) of the lookahead table."""
 
