@@ -74,8 +74,10 @@ def check_cpus(cpus: Collection[int], what: str) -> set[int]:
 
 
 def pin_this_process(cpus: Collection[int]) -> set[int]:
-    """Run this process (the control loop) only on ``cpus`` from now on; returns the
-    cores it had before. Refused with one line if a core is not available."""
+    """Run the calling thread (the control loop) only on ``cpus`` from now on; returns
+    the cores it had before. On Linux the mask is per thread: threads the caller
+    starts afterwards inherit it, threads already running keep theirs. Refused with
+    one line if a core is not available."""
     chosen = check_cpus(cpus, "pin the loop")
     before = allowed_cpus()
     os.sched_setaffinity(0, chosen)
