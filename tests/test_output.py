@@ -18,7 +18,7 @@ from selfmotion import cli
 from selfmotion.bench.run_table import STREAM_INDEX, RowStream, read_stream
 from selfmotion.core import output
 from selfmotion.core.errors import SelfmotionError
-from selfmotion.core.interrupts import deferred_sigint
+from selfmotion.core.interrupts import deferred_sigint, surfaced_sigint
 from selfmotion.core.manifest import MANIFEST, RunOutput, read_manifest
 from selfmotion.core.output import TMP_MARK
 
@@ -178,6 +178,49 @@ def test_deferred_sigint_delivers_once_after_the_block() -> None:
         signal.raise_signal(signal.SIGINT)  # the impatient second one raises here
         seen.append("not reached")
     assert seen == ["block finished"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_surfaced_sigint_raises_after_code_that_swallowed_it() -> None:
+    seen: list[str] = []
+    with pytest.raises(KeyboardInterrupt), surfaced_sigint():
+        try:
+            signal.raise_signal(signal.SIGINT)
+            seen.append("not reached: the handler raises inside the block")
+        except KeyboardInterrupt:
+            seen.append("swallowed")  # what CasADi's IPOPT interface does with it
+        seen.append("block returned")
+    assert seen == ["swallowed", "block returned"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with surfaced_sigint():  # no signal: nothing raised, the handler put back
+        seen.append("quiet")
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_surfaced_sigint_leaves_an_ignored_sigint_ignored() -> None:
+    """A pool worker ignores SIGINT (its parent takes the Ctrl-C): the block must not
+    start answering it."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with surfaced_sigint():
+            signal.raise_signal(signal.SIGINT)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_surfaced_sigint_inside_a_deferral_stops_the_deferred_block() -> None:
+    """The serial engine defers Ctrl-C over a candidate; an aborted solve inside it must
+    still end the candidate, not hand its non-result on."""
+    seen: list[str] = []
+    with pytest.raises(KeyboardInterrupt), deferred_sigint(patience=2):
+        with surfaced_sigint():
+            try:
+                signal.raise_signal(signal.SIGINT)
+            except KeyboardInterrupt:
+                pass
+        seen.append("not reached")
+    assert seen == []
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 

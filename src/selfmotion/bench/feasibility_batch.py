@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from selfmotion.bench.robots import load_robot
 from selfmotion.bench.scenarios import benchmark_scenario
+from selfmotion.core.engines import Engine, ProcessEngine, SerialEngine
 from selfmotion.feasibility.cache import ResultCache, scenario_key
 from selfmotion.feasibility.oracle import Oracle
 from selfmotion.feasibility.oracle_result import STATUSES, OracleResult
@@ -78,22 +78,41 @@ def check_one(job: BatchJob) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class BatchResult:
+    """The rows that finished (index order), their counts by status, the wall time;
+    ``interrupted``: a Ctrl-C ended the batch, so ``rows`` may be fewer than the jobs."""
+
     rows: list[dict[str, Any]]
     counts: dict[str, int]
     wall_time: float
+    interrupted: bool = False
+    total: int = 0
 
 
 def check_scenarios(jobs: list[BatchJob], workers: int = 1) -> BatchResult:
-    """Run ``jobs`` (in ``workers`` processes when > 1); rows in index order."""
+    """Run ``jobs`` (in ``workers`` processes when > 1); rows in index order.
+
+    On Ctrl-C the batch stops (a solve in progress is abandoned, not cached:
+    ``surfaced_sigint`` in the solvers) and the rows that had finished are
+    returned with ``interrupted`` set; each of them is in the cache already,
+    so the same command continues from there."""
     t0 = time.perf_counter()
-    if workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            rows = list(pool.map(check_one, jobs))
-    else:
-        rows = [check_one(j) for j in jobs]
+    rows: list[dict[str, Any]] = []
+    interrupted = False
+    engine: Engine = (
+        ProcessEngine(workers, start_method="fork") if workers > 1 and len(jobs) > 1
+        else SerialEngine()
+    )
+    with engine:
+        try:
+            engine.map(check_one, jobs, lambda i, row: rows.append(row))
+        except KeyboardInterrupt:
+            interrupted = True
     rows.sort(key=lambda r: int(r["index"]))
     counts = {s: sum(r["status"] == s for r in rows) for s in STATUSES}
-    return BatchResult(rows=rows, counts=counts, wall_time=time.perf_counter() - t0)
+    return BatchResult(
+        rows=rows, counts=counts, wall_time=time.perf_counter() - t0,
+        interrupted=interrupted, total=len(jobs),
+    )
 
 
 def make_jobs(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -181,6 +182,12 @@ def run(args: argparse.Namespace) -> int:
             args.base_frame,
         )
         result = check_scenarios(jobs, args.workers)
+        if result.interrupted:
+            run_out.status = "interrupted"
+            if not result.rows:
+                print(f"selfmotion: interrupted before any of the {result.total} scenarios "
+                      "was decided", file=sys.stderr)
+                return 130
         csv_path = write_csv(
             Path(out) / "feasibility.csv",
             COLUMNS,
@@ -204,6 +211,8 @@ def run(args: argparse.Namespace) -> int:
             "infeasible": infeasible,
             "unknown": unknown,
             "cached": sum(bool(r.get("cached")) for r in result.rows),
+            "interrupted": result.interrupted,
+            "decided": len(result.rows),
             "wall_time_s": result.wall_time,
             "cpu_count": os.cpu_count(),
         }
@@ -211,8 +220,9 @@ def run(args: argparse.Namespace) -> int:
             Path(out) / "feasibility.json", _json_safe({**meta, "rows": result.rows}), indent=1
         )
     c = result.counts
+    decided = f"{len(result.rows)} of " if result.interrupted else ""
     print(
-        f"{args.robot}, seed {args.seed}, {args.scenarios} "
+        f"{args.robot}, seed {args.seed}, {decided}{args.scenarios} "
         f"{'pose ' if pose else ''}scenarios, {args.t_final:g} s: "
         f"{c['feasible']} feasible, {c['infeasible']} infeasible "
         f"({sum(bool(r['proved']) for r in result.rows if r['status'] == 'infeasible')} proved), "
@@ -227,4 +237,10 @@ def run(args: argparse.Namespace) -> int:
                 f"{'yes' if r['proved'] else 'no'}), limiting joints {r['limiting_joints']}"
             )
     print(f"wrote {csv_path}, {json_path}")
+    if result.interrupted:
+        done = sorted(int(r["index"]) for r in result.rows)
+        print(f"selfmotion: interrupted: wrote the {len(done)} of {result.total} scenarios "
+              "that had been decided (each is in the cache: the same command continues "
+              "from there)", file=sys.stderr)
+        return 130
     return 0

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import qmc
 
+from selfmotion.core.interrupts import surfaced_sigint
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import pose_expression
@@ -104,7 +105,8 @@ class PoseBoundSolver:
         target = np.concatenate([p, rot.ravel(order="F")])
         best_f, best_q = math.inf, cands[0]
         for q_start in cands:
-            sol = self._solver(x0=q_start, p=target, lbx=lo, ubx=hi)
+            with surfaced_sigint():  # IPOPT would take a Ctrl-C as "stop this solve"
+                sol = self._solver(x0=q_start, p=target, lbx=lo, ubx=hi)
             f = float(sol["f"])
             if f < best_f:
                 best_f, best_q = f, np.clip(np.asarray(sol["x"], dtype=float).reshape(-1), lo, hi)

@@ -38,6 +38,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.interrupts import surfaced_sigint
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_fk import fk_expression
@@ -123,7 +124,8 @@ class StaticBoundSolver:
             cands += list(lo + unit * (hi - lo))
         best_f, best_q, converged = np.inf, cands[0], 0
         for q_start in cands:
-            sol = self._solver(x0=q_start, p=target, lbx=lo, ubx=hi)
+            with surfaced_sigint():  # IPOPT would take a Ctrl-C as "stop this solve"
+                sol = self._solver(x0=q_start, p=target, lbx=lo, ubx=hi)
             if self._solver.stats()["success"]:
                 converged += 1
             f = float(sol["f"])

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from selfmotion.core.interrupts import surfaced_sigint
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.casadi_dynamics import torque_expression
@@ -268,7 +269,8 @@ class Transcription:
         ubg = np.concatenate(ubg_parts)
         del n
         p = np.concatenate([xd.ravel(order="F"), np.asarray(weights, dtype=float)])
-        sol = self._solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        with surfaced_sigint():  # IPOPT would take a Ctrl-C as "stop this solve"
+            sol = self._solver(x0=z0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         stats = self._solver.stats()
         self.last_iterations = int(stats.get("iter_count", -1))
         z = np.asarray(sol["x"], dtype=float).reshape(-1)

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from selfmotion.core.errors import SelfmotionError
+from selfmotion.core.interrupts import surfaced_sigint
 from selfmotion.core.validation import FloatArray
 from selfmotion.feasibility._casadi import require_casadi
 from selfmotion.feasibility.transcription import (
@@ -212,7 +213,8 @@ class WindowProblem:
         if multipliers is not None:
             solver = self._warm()
             args["lam_x0"], args["lam_g0"] = multipliers
-        sol = solver(**args)
+        with surfaced_sigint():  # IPOPT would take a Ctrl-C as "stop this solve"
+            sol = solver(**args)
         stats = solver.stats()
         z = np.asarray(sol["x"], dtype=float).reshape(-1)
         lam_x = np.asarray(sol["lam_x"], dtype=float).reshape(-1)
