@@ -314,3 +314,31 @@ def test_settings_are_checked():
         LookaheadSettings(clock="sundial")
     with pytest.raises(SelfmotionError, match="global_max_iter"):
         LookaheadSettings(global_max_iter=0)
+
+
+def test_the_tracking_inverse_is_damped_only_near_a_singularity():
+    """The sigma_min schedule of dls: zero (the undamped inverse, to the bit) at or above
+    the threshold; below it the correction J^# (alpha e) stays bounded by |alpha e| /
+    (2 lambda), where the undamped one grows as 1 / sigma_min (wam7-0199-pose_path:
+    sigma_min 0.004 m/rad turned a 3 mm error into about 1 rad/s)."""
+    from selfmotion.core.errors import SelfmotionError
+    from selfmotion.methods.common import damped_inverse
+    from selfmotion.methods.lookahead.resolver import tracking_damping
+
+    rng = np.random.default_rng(3)
+    u, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+    v, _ = np.linalg.qr(rng.standard_normal((7, 7)))
+    for sigma_min, expect_zero in ((0.3, True), (0.0501, True), (0.004, False), (0.0, False)):
+        sv = np.array([1.9, 1.7, 1.1, 0.55, 0.4, sigma_min])
+        jac = u @ np.diag(sv) @ v[:6]
+        lam = tracking_damping(jac, 0.05, 0.05)
+        assert (lam == 0.0) == expect_zero, (sigma_min, lam)
+        if not expect_zero:
+            assert lam == pytest.approx(0.05 * np.sqrt(1.0 - (sigma_min / 0.05) ** 2), rel=1e-6)
+            e = 2.0 * 3e-3 * u[:, 5]  # alpha e along the weakest direction: 6 mm/s
+            assert np.linalg.norm(damped_inverse(jac, lam) @ e) <= 6e-3 / (2 * lam) * (1 + 1e-9)
+    assert tracking_damping(jac, 0.0, 0.05) == 0.0  # off: the law of before
+    with pytest.raises(SelfmotionError):
+        LookaheadSettings(tracking_damping=-0.1)
+    with pytest.raises(SelfmotionError):
+        LookaheadSettings(tracking_threshold=0.0)

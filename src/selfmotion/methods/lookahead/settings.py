@@ -40,7 +40,11 @@ class LookaheadSettings:
     replan_period (s); horizon H (s) over ``knots`` N intervals; margin (rad) of the
     plan's box; acceleration a (rad/s^2) and velocity_default (rad/s, where the model
     has none) bounds of the plan; final_weight w_T and regulariser rho of the cost;
-    position_gain k_p (1/s) and alpha (1/s) of the tracking law; max_iter, tol and
+    position_gain k_p (1/s) and alpha (1/s) of the tracking law, and the damping of
+    its inverse J^# (the sigma_min schedule of ``dls``: lambda = tracking_damping
+    sqrt(1 - (sigma_min / tracking_threshold)^2) below the threshold, else 0; both
+    m/rad; tracking_damping 0: the undamped inverse of before the sixteenth session);
+    max_iter, tol and
     acceptable_tol of IPOPT; budget (s, the deadline of a replan; None: the replan
     period under ``timing="stepped"``, none under ``"measured"``) and initial_budget
     (s) per solve; latency: plan from the state predicted one replan period ahead
@@ -72,6 +76,8 @@ class LookaheadSettings:
     final_weight: float = 10.0
     regulariser: float = 1e-6
     position_gain: float = 5.0
+    tracking_damping: float = 0.05
+    tracking_threshold: float = 0.05
     alpha: tuple[float, ...] = (2.0, 2.0, 2.0)
     max_iter: int = 40
     tol: float = 1e-4
@@ -120,6 +126,7 @@ class LookaheadSettings:
             "stuck_error",
             "global_tol",
             "global_budget",
+            "tracking_threshold",
         ):
             check_positive(getattr(self, name), name)
         alpha_vector(self.alpha)
@@ -144,7 +151,7 @@ class LookaheadSettings:
             )
         if not np.isfinite(self.centring) or self.centring < 0.0:
             raise SelfmotionError(f"centring must be >= 0, got {self.centring}")
-        for name in ("terminal_weight", "follow_weight", "arrival_velocity"):
+        for name in ("terminal_weight", "follow_weight", "arrival_velocity", "tracking_damping"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0.0:
                 raise SelfmotionError(f"{name} must be >= 0, got {value}")
