@@ -35,6 +35,7 @@ import numpy as np
 from selfmotion.core.validation import FloatArray
 from selfmotion.methods.base import Resolution, ResolverInput
 from selfmotion.methods.common import damped_inverse, task_gain
+from selfmotion.methods.dls import DlsSettings, variable_damping
 from selfmotion.methods.lookahead.global_plan import GlobalPlanner
 from selfmotion.methods.lookahead.settings import _EPS_T
 
@@ -44,7 +45,8 @@ __all__ = ["LookaheadResolver", "tracking_damping"]
 
 def tracking_damping(jac: FloatArray, lambda0: float, threshold: float) -> float:
     """lambda (m/rad) of the tracking law's J^# = J^T (J J^T + lambda^2 I)^-1: the
-    sigma_min schedule of ``dls``, lambda0 sqrt(1 - (sigma_min / threshold)^2) for
+    sigma_min schedule of ``dls`` (its :func:`~selfmotion.methods.dls.variable_damping`,
+    the formula's one home), lambda0 sqrt(1 - (sigma_min / threshold)^2) for
     sigma_min < threshold (m/rad), else 0; lambda0 = 0 turns it off.
 
     Undamped, the correction J^+ (alpha e) grows as 1 / sigma_min: on a pose task the
@@ -55,10 +57,10 @@ def tracking_damping(jac: FloatArray, lambda0: float, threshold: float) -> float
     is the undamped one there, to the bit."""
     if lambda0 == 0.0:
         return 0.0
-    sigma_min = float(np.linalg.svd(jac, compute_uv=False)[-1])
-    if sigma_min >= threshold:
-        return 0.0
-    return lambda0 * float(np.sqrt(1.0 - (sigma_min / threshold) ** 2))
+    return variable_damping(
+        jac, DlsSettings(schedule="sigma_min", lambda0=lambda0, threshold=threshold)
+    )
+
 
 class LookaheadResolver(GlobalPlanner):
     """The receding-horizon planner and its tracking law (package docstring)."""
