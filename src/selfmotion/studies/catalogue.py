@@ -64,8 +64,11 @@ COMMITTED_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
                                          "panda_seed0_4s_mixed_benchmark_limits_all_safe",
                                          "panda_seed0_4s_mixed_benchmark_torque_lookahead")),
     # issue 20: every method on the WAM's pose families (fifteenth session)
-    ("WAM seed 0, 4 s, pose, --limits all", ("wam_seed0_4s_pose_benchmark",)),
-    ("Panda seed 0, 4 s, pose, --limits all", ("panda_seed0_4s_pose_benchmark",)),
+    # and the two planners again after the tracking law's damping (sixteenth session)
+    ("WAM seed 0, 4 s, pose, --limits all", ("wam_seed0_4s_pose_benchmark",
+                                             "wam_seed0_4s_pose_benchmark_planners")),
+    ("Panda seed 0, 4 s, pose, --limits all", ("panda_seed0_4s_pose_benchmark",
+                                               "panda_seed0_4s_pose_benchmark_planners")),
 )  # fmt: skip
 """(label, folders) of docs/benchmark.md's sets, in the tables' order."""
 
@@ -160,6 +163,10 @@ COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
     ("Panda seed 102, 4 s (wall-clock budget)", "panda_seed102_4s_mixed_benchmark"),
     ("WAM seed 0, 4 s, pose (wall-clock budget)", "wam_seed0_4s_pose_benchmark"),
     ("Panda seed 0, 4 s, pose (wall-clock budget)", "panda_seed0_4s_pose_benchmark"),
+    ("WAM seed 0, 4 s, pose, damped tracking (wall-clock budget)",
+     "wam_seed0_4s_pose_benchmark_planners"),
+    ("Panda seed 0, 4 s, pose, damped tracking (wall-clock budget)",
+     "panda_seed0_4s_pose_benchmark_planners"),
 )
 """(label, folder with events_summary.json) of the lookahead table."""
 
