@@ -331,13 +331,14 @@ def test_the_tracking_inverse_is_damped_only_near_a_singularity():
     for sigma_min, expect_zero in ((0.3, True), (0.0501, True), (0.004, False), (0.0, False)):
         sv = np.array([1.9, 1.7, 1.1, 0.55, 0.4, sigma_min])
         jac = u @ np.diag(sv) @ v[:6]
-        lam = tracking_damping(jac, 0.05, 0.05)
+        lam = tracking_damping(jac, LookaheadSettings().tracking_schedule())
         assert (lam == 0.0) == expect_zero, (sigma_min, lam)
         if not expect_zero:
             assert lam == pytest.approx(0.05 * np.sqrt(1.0 - (sigma_min / 0.05) ** 2), rel=1e-6)
             e = 2.0 * 3e-3 * u[:, 5]  # alpha e along the weakest direction: 6 mm/s
             assert np.linalg.norm(damped_inverse(jac, lam) @ e) <= 6e-3 / (2 * lam) * (1 + 1e-9)
-    assert tracking_damping(jac, 0.0, 0.05) == 0.0  # off: the law of before
+    off = LookaheadSettings(tracking_damping=0.0).tracking_schedule()
+    assert off is None and tracking_damping(jac, off) == 0.0  # off: the law of before
     with pytest.raises(SelfmotionError):
         LookaheadSettings(tracking_damping=-0.1)
     with pytest.raises(SelfmotionError):

@@ -238,8 +238,7 @@ def run(args: argparse.Namespace) -> int:
             )
     print(f"wrote {csv_path}, {json_path}")
     if result.interrupted:
-        done = sorted(int(r["index"]) for r in result.rows)
-        print(f"selfmotion: interrupted: wrote the {len(done)} of {result.total} scenarios "
+        print(f"selfmotion: interrupted: wrote the {len(result.rows)} of {result.total} scenarios "
               "that had been decided (each is in the cache: the same command continues "
               "from there)", file=sys.stderr)
         return 130

@@ -42,24 +42,19 @@ from selfmotion.methods.lookahead.settings import _EPS_T
 __all__ = ["LookaheadResolver", "tracking_damping"]
 
 
-
-def tracking_damping(jac: FloatArray, lambda0: float, threshold: float) -> float:
-    """lambda (m/rad) of the tracking law's J^# = J^T (J J^T + lambda^2 I)^-1: the
-    sigma_min schedule of ``dls`` (its :func:`~selfmotion.methods.dls.variable_damping`,
-    the formula's one home), lambda0 sqrt(1 - (sigma_min / threshold)^2) for
-    sigma_min < threshold (m/rad), else 0; lambda0 = 0 turns it off.
+def tracking_damping(jac: FloatArray, schedule: DlsSettings | None) -> float:
+    """lambda (m/rad) of the tracking law's J^# = J^T (J J^T + lambda^2 I)^-1: ``dls``'s
+    :func:`~selfmotion.methods.dls.variable_damping` under ``schedule``
+    (:meth:`LookaheadSettings.tracking_schedule`: lambda0 sqrt(1 - (sigma_min /
+    eps)^2) for sigma_min < eps, else 0); None: 0, the undamped inverse.
 
     Undamped, the correction J^+ (alpha e) grows as 1 / sigma_min: on a pose task the
     WAM's 6 x 7 Jacobian passes sigma_min = 0.004 m/rad on wam7-0199-pose_path
     (seed 0), where a 3 mm error became about 1 rad/s of joint motion that cancelled
     the plan's own velocity, and the arm drifted off the plan to 10.3 mm at T
-    (docs/baselines.md, "lookahead"). 0 wherever sigma_min >= threshold, so the law
-    is the undamped one there, to the bit."""
-    if lambda0 == 0.0:
-        return 0.0
-    return variable_damping(
-        jac, DlsSettings(schedule="sigma_min", lambda0=lambda0, threshold=threshold)
-    )
+    (docs/baselines.md, "lookahead"). 0 wherever sigma_min >= eps, so the law is the
+    undamped one there, to the bit."""
+    return 0.0 if schedule is None else variable_damping(jac, schedule)
 
 
 class LookaheadResolver(GlobalPlanner):
@@ -174,7 +169,7 @@ class LookaheadResolver(GlobalPlanner):
                 w = min(max(1.0 - d / s.stuck_error, 0.0), 1.0)
                 e = w * inp.e + (1.0 - w) * e
         gain = task_gain(self._alpha, e.size)
-        lam = tracking_damping(jac, s.tracking_damping, s.tracking_threshold)
+        lam = tracking_damping(jac, self._tracking)
         qd_nom = qd_p + s.position_gain * (q_p - inp.q) + damped_inverse(jac, lam) @ (gain * e)
         previous = inp.qd if self._prev is None else self._prev
         qd = None

@@ -19,6 +19,7 @@ from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.validation import check_positive
 from selfmotion.feasibility.oracle_settings import DEFAULT_ACCELERATION_LIMIT
 from selfmotion.methods.common import alpha_vector
+from selfmotion.methods.dls import DlsSettings
 from selfmotion.methods.joint_bounds import BoundSettings
 from selfmotion.robot.limits import DEFAULT_VELOCITY_LIMIT
 
@@ -110,6 +111,15 @@ class LookaheadSettings:
     plan_effort_fraction: float = 0.85
     plan_velocity_fraction: float = 0.95
     orientation_length: float | None = None
+
+    def tracking_schedule(self) -> DlsSettings | None:
+        """The damping of the tracking law's inverse as ``dls``'s sigma_min schedule
+        (lambda0 = tracking_damping, eps = tracking_threshold); None when it is off."""
+        if self.tracking_damping == 0.0:
+            return None
+        return DlsSettings(
+            schedule="sigma_min", lambda0=self.tracking_damping, threshold=self.tracking_threshold
+        )
 
     def __post_init__(self) -> None:
         for name in (

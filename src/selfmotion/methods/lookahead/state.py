@@ -98,6 +98,7 @@ class ResolverState:
         # the torque controller hands a TorqueMap to the tracking law (methods.base)
         self.needs_torque_map = s.torque_limits
         self._alpha = alpha_vector(s.alpha)
+        self._tracking = s.tracking_schedule()  # once: the law runs every control step
         self._solve_qp = qp_solver("daqp")
         self.events: list[PlanEvent] = []
         self._goal_solver: Any = None
