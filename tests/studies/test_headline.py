@@ -65,3 +65,12 @@ def test_the_cells_are_the_rates_on_all_and_on_the_ceiling(tmp_path: Path) -> No
 def _ci(k: int, n: int) -> str:
     lo, hi = wilson(k, n)
     return f"{100 * lo:.1f}-{100 * hi:.1f}%"
+
+
+def test_the_scope_names_what_the_runs_were(tmp_path: Path) -> None:
+    """The pose tables (docs/benchmark.md) are the same block under another heading."""
+    h = headline(_data(tmp_path), COLUMNS, methods=("a", "b"))
+    assert headline_block(h).startswith("**WAM**, 200 scenarios, dynamic, 4 s, `--limits all`:")
+    pose = headline_block(h, "the pose families")
+    assert pose.startswith("**WAM**, the pose families:")
+    assert pose.split("\n", 1)[1] == headline_block(h).split("\n", 1)[1]

@@ -17,6 +17,7 @@ from selfmotion.studies.catalogue import (
     COMMITTED_EVENTS,
     COMMITTED_SETS,
     HEADLINE_COLUMNS,
+    POSE_HEADLINE_COLUMNS,
     committed,
 )
 from selfmotion.studies.headline import headline
@@ -156,8 +157,8 @@ def test_the_committed_folders_give_the_docs_tables() -> None:
     assert len(c.sets) >= len(COMMITTED_SETS) and len(c.oracles) >= 6
     assert len(c.events) == len(COMMITTED_EVENTS)
     data = results_tables(c.sets, c.oracles, c.events, c.times, c.set_oracles)
-    out = blocks(data, headline(data, HEADLINE_COLUMNS))
-    assert "headline" in out and "witness" in out
+    out = blocks(data, headline(data, HEADLINE_COLUMNS), headline(data, POSE_HEADLINE_COLUMNS))
+    assert "headline" in out and "pose_headline" in out and "witness" in out
     text = (REPO / "docs" / "benchmark.md").read_text() + (
         REPO / "docs" / "feasibility.md"
     ).read_text()

@@ -256,10 +256,10 @@ def _results(args: argparse.Namespace) -> int:
         times.update(read_walltime(read_text(args.times, "wall-time file")))
     data = results_tables(sets, oracles, events, times, set_oracles)
     # the opening table of docs/benchmark.md is the committed sets' (its columns name them)
-    opening = (
-        headline(data, catalogue.HEADLINE_COLUMNS) if args.committed is not None else None
-    )
-    rendered = results_report.blocks(data, opening)
+    committed = args.committed is not None
+    opening = headline(data, catalogue.HEADLINE_COLUMNS) if committed else None
+    pose = headline(data, catalogue.POSE_HEADLINE_COLUMNS) if committed else None
+    rendered = results_report.blocks(data, opening, pose)
     results_report.write_docs([Path(d) for d in args.docs], rendered)
     text = "\n\n".join(f"<!-- {key} -->\n{body}" for key, body in rendered.items())
     ceilings = {k: v.ceiling.as_dict() for k, v in data.ceilings.items()}

@@ -15,7 +15,7 @@ from selfmotion.bench.stats import wilson
 from selfmotion.studies.ceiling import SetCeiling
 from selfmotion.studies.headline import HeadlineCell, HeadlineColumn, HeadlineData
 
-__all__ = ["headline_block", "witness_block"]
+__all__ = ["DEFAULT_SCOPE", "headline_block", "witness_block"]
 
 
 def _pct(k: int, n: int) -> str:
@@ -127,15 +127,20 @@ def _headline_notes(h: HeadlineData, c: HeadlineColumn) -> list[str]:
     return lines
 
 
-def headline_block(h: HeadlineData) -> str:
+DEFAULT_SCOPE = "200 scenarios, dynamic, 4 s, `--limits all`"
+"""What every table of the opening block ran on (the heading after the arm's name)."""
+
+
+def headline_block(h: HeadlineData, scope: str = DEFAULT_SCOPE) -> str:
     """docs/benchmark.md's opening table (selfmotion.studies.headline), one per arm: the
     ceiling, then every method's success on all scenarios and on the feasible ones
-    per column, with Wilson 95 % intervals; then how each column was made or is to be."""
+    per column, with Wilson 95 % intervals; then how each column was made or is to be.
+    ``scope`` says what the runs were (the heading after the arm's name)."""
     arms = list(dict.fromkeys(c.arm for c in h.columns))
     lines: list[str] = []
     for arm in arms:
         cols = [c for c in h.columns if c.arm == arm]
-        lines += [f"**{arm}**, 200 scenarios, dynamic, 4 s, `--limits all`:", ""]
+        lines += [f"**{arm}**, {scope}:", ""]
         lines += _headline_table(h, cols)
         lines.append("")
     lines.append(

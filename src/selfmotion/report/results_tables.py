@@ -24,7 +24,14 @@ from selfmotion.studies.ceiling import oracle_criterion
 from selfmotion.studies.headline import HeadlineData
 from selfmotion.studies.results_tables import OracleRun, ResultsTables
 
+POSE_SCOPE = (
+    "the pose families (pose_hold, pose_path), 200 scenarios, dynamic, 4 s, "
+    "`--limits all` (success also asks the final orientation error under 1 deg)"
+)
+"""The pose tables' heading (docs/tasks.md: success on a pose task)."""
+
 __all__ = [
+    "POSE_SCOPE",
     "blocks",
     "ceiling_block",
     "headline_block",
@@ -260,9 +267,14 @@ def history_block(history: dict[str, list[dict[str, Any]]]) -> str:
     return "\n".join(lines)
 
 
-def blocks(data: ResultsTables, headline: HeadlineData | None = None) -> dict[str, str]:
-    """Every block of ``data`` under its key (module docstring), and the opening
-    table ``headline`` (key ``headline``) when given."""
+def blocks(
+    data: ResultsTables,
+    headline: HeadlineData | None = None,
+    pose_headline: HeadlineData | None = None,
+) -> dict[str, str]:
+    """Every block of ``data`` under its key (module docstring), the opening table
+    ``headline`` (key ``headline``) and its pose-task twin ``pose_headline`` (key
+    ``pose_headline``) when given."""
     out = {
         "ceiling": ceiling_block(data.figures),
         "methods": methods_block(data.figures),
@@ -274,6 +286,8 @@ def blocks(data: ResultsTables, headline: HeadlineData | None = None) -> dict[st
         out["witness"] = witness_block(data.ceilings)
     if headline is not None:
         out["headline"] = headline_block(headline)
+    if pose_headline is not None:
+        out["pose_headline"] = headline_block(pose_headline, POSE_SCOPE)
     if data.oracles:
         out["oracle"] = oracle_block(data.oracles)
     if data.events:

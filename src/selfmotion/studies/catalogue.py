@@ -29,6 +29,7 @@ __all__ = [
     "COMMITTED_SETS",
     "COMMITTED_SET_ORACLES",
     "HEADLINE_COLUMNS",
+    "POSE_HEADLINE_COLUMNS",
     "TEST_SETS",
     "Committed",
     "committed",
@@ -79,6 +80,11 @@ TEST_SETS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("Panda seed 101, 10 s, --limits all", ("panda_seed101_10s_mixed_benchmark",)),
     ("WAM seed 102, 4 s, --limits all", ("wam_seed102_4s_mixed_benchmark",)),
     ("Panda seed 102, 4 s, --limits all", ("panda_seed102_4s_mixed_benchmark",)),
+    # issue 20: every method on the pose families, two test seeds (seventeenth session)
+    ("WAM seed 100, 4 s, pose, --limits all", ("wam_seed100_4s_pose_benchmark",)),
+    ("Panda seed 100, 4 s, pose, --limits all", ("panda_seed100_4s_pose_benchmark",)),
+    ("WAM seed 101, 4 s, pose, --limits all", ("wam_seed101_4s_pose_benchmark",)),
+    ("Panda seed 101, 4 s, pose, --limits all", ("panda_seed101_4s_pose_benchmark",)),
 )
 """The test seeds' sets (docs/benchmark.md, "Development and test seeds"): run once,
 with the final code, every method; part of the tables once their folders are
@@ -144,6 +150,27 @@ HEADLINE_COLUMNS: tuple[HeadlineColumn, ...] = (
                    _commands("panda", 102)),
 )  # fmt: skip
 """The column groups of docs/benchmark.md's opening table (selfmotion.studies.headline)."""
+
+
+def _pose_bench(arm: str, seed: int) -> tuple[str, ...]:
+    """A pose set's one command: no pose oracle has run on these scenarios, so the
+    ceiling is the methods' witnesses (every target is the FK of an in-limit
+    configuration, docs/tasks.md)."""
+    return (f"SELFMOTION_LOOKAHEAD_LOG=events.jsonl selfmotion benchmark --robot {arm} "
+            f"--task pose --scenarios 200 --seed {seed} --mode dynamic --t-final 4 "
+            f"--limits all --workers 2 --no-feasibility "
+            f"--out docs/results/{arm}_seed{seed}_4s_pose_benchmark",)
+
+
+POSE_HEADLINE_COLUMNS: tuple[HeadlineColumn, ...] = tuple(
+    HeadlineColumn(name, split, f"{name} seed {seed}, 4 s, pose, --limits all",
+                   _pose_bench(arm, seed))
+    for arm, name in (("wam", "WAM"), ("panda", "Panda"))
+    for seed, split in ((0, "development seed 0"), (100, "test seed 100"),
+                        (101, "test seed 101"))
+)
+"""The column groups of docs/benchmark.md's pose table: the opening table's twin on
+the pose families (issue 20, item 6)."""
 
 COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
     ("WAM seed 0, 4 s (CPU-time budget)", "wam_seed0_4s_mixed_benchmark_lookahead"),
