@@ -314,6 +314,8 @@ CASES: tuple[Case, ...] = (
     _c("zero recheck horizon", "tables lookahead-recheck --t-final 0", "--t-final"),
     _c("missing event log", "tables events {tmp}/none.jsonl", "lookahead event file"),
     _c("event log not JSON", "tables events {tmp}/syntax.toml", "lookahead event file"),
+    _c("zero peer gain", "tables peer-gain --gains 0", "--gains"),
+    _c("unknown peer", "tables peer-gain --peer drake", "--peer"),
     # ------------------------------------------------------------------ no command
     _c("unknown command", "fly", "fly"),
 )

@@ -22,6 +22,7 @@ Actions (``selfmotion tables ACTION --help`` for the flags):
 - ``obstacle-gain``: the k_clear sweep of docs/obstacles.md section 9.
 - ``lookahead-recheck``: the scenarios the lookahead's centred stage touches.
 - ``events``: a lookahead event log summarised (``events_summary.json``).
+- ``peer-gain``: pink's or mink's frame-task gain swept (docs/benchmark.md).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from selfmotion.commands import peer_gain_table, results_table
 from selfmotion.commands.common import add_force_argument, open_run
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.core.output import write_json, write_text
@@ -46,7 +48,6 @@ from selfmotion.core.validation import (
     Bound,
     check_folder_path,
     cli_number,
-    read_text,
 )
 from selfmotion.studies.defaults import DEFAULT_GAINS, GAIN_METHODS
 
@@ -66,53 +67,6 @@ WALL_TIME = Bound(0.0, 1e7, "s")
 def _out(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", help="also write ACTION.md and ACTION.json here")
     add_force_argument(p)
-
-
-def _add_results(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--set",
-        nargs="+",
-        action="append",
-        default=[],
-        metavar="LABEL DIR",
-        help="a set: its label, then its benchmark folders (later rows win)",
-    )
-    p.add_argument(
-        "--oracle",
-        nargs=2,
-        action="append",
-        default=[],
-        metavar=("LABEL", "DIR"),
-        help="a selfmotion feasibility folder for the oracle table",
-    )
-    p.add_argument(
-        "--events",
-        nargs=2,
-        action="append",
-        default=[],
-        metavar=("LABEL", "FILE"),
-        help="a lookahead event log (.jsonl) or events_summary.json",
-    )
-    p.add_argument(
-        "--times",
-        metavar="FILE",
-        help="wall times, lines 'FOLDER SECONDS s wall ...' (walltime.txt)",
-    )
-    p.add_argument(
-        "--committed",
-        nargs="?",
-        const="docs/results",
-        metavar="ROOT",
-        help="the sets kept in ROOT (default docs/results), before any --set",
-    )
-    p.add_argument(
-        "--docs",
-        nargs="+",
-        default=[],
-        metavar="FILE",
-        help="replace the results:KEY blocks of these Markdown files",
-    )
-    _out(p)  # fmt: skip
 
 
 def _add_obstacle(p: argparse.ArgumentParser) -> None:
@@ -202,7 +156,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     for name, add, help_ in (
-        ("results", _add_results, "docs/benchmark.md and docs/feasibility.md result tables"),
+        ("results", results_table.add_arguments,
+         "docs/benchmark.md and docs/feasibility.md result tables"),
         ("obstacle", _add_obstacle, "docs/obstacles.md: the obstacle-family table"),
         ("fuzzy-limits", _add_fuzzy, "docs/fuzzy.md: fuzzy_limits on the test seed"),
         ("fuzzy-limits-benchmark", benchmark.add_arguments,
@@ -211,6 +166,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         ("obstacle-gain", _add_gain, "docs/obstacles.md section 9: the k_clear sweep"),
         ("lookahead-recheck", _add_recheck, "the scenarios the centred stage touches"),
         ("events", _add_events, "a lookahead event log summarised"),
+        ("peer-gain", peer_gain_table.add_arguments,
+         "docs/benchmark.md: the peers' frame-task gain swept"),
     ):  # fmt: skip
         add(sub.add_parser(name, help=help_, description=help_))
 
@@ -227,44 +184,7 @@ def _emit(args: argparse.Namespace, markdown: str, data: Any = None) -> None:
 
 
 def _results(args: argparse.Namespace) -> int:
-    from selfmotion.report import results_tables as results_report
-    from selfmotion.studies import catalogue
-    from selfmotion.studies.folders import read_walltime
-    from selfmotion.studies.headline import headline
-    from selfmotion.studies.results_tables import results_tables
-
-    sets: list[tuple[str, list[Path]]] = []
-    oracles = [(label, Path(d)) for label, d in args.oracle]
-    events = [(label, Path(f)) for label, f in args.events]
-    times: dict[str, int] = {}
-    set_oracles: list[tuple[str, Path]] = []
-    if args.committed is not None:
-        root = Path(args.committed)
-        if not root.is_dir():
-            raise SelfmotionError(f"--committed {root}: no such folder")
-        found = catalogue.committed(root)
-        sets, times = list(found.sets), dict(found.times)
-        oracles, events = found.oracles + oracles, found.events + events
-        set_oracles = list(found.set_oracles)
-    for label, *dirs in args.set:
-        if not dirs:
-            raise SelfmotionError(f"--set {label!r} names no folder: give LABEL DIR [DIR ...]")
-        sets.append((label, [Path(d) for d in dirs]))
-    if not sets:
-        raise SelfmotionError("no set: give --set LABEL DIR [DIR ...] or --committed")
-    if args.times is not None:
-        times.update(read_walltime(read_text(args.times, "wall-time file")))
-    data = results_tables(sets, oracles, events, times, set_oracles)
-    # the opening table of docs/benchmark.md is the committed sets' (its columns name them)
-    committed = args.committed is not None
-    opening = headline(data, catalogue.HEADLINE_COLUMNS) if committed else None
-    pose = headline(data, catalogue.POSE_HEADLINE_COLUMNS) if committed else None
-    rendered = results_report.blocks(data, opening, pose)
-    results_report.write_docs([Path(d) for d in args.docs], rendered)
-    text = "\n\n".join(f"<!-- {key} -->\n{body}" for key, body in rendered.items())
-    ceilings = {k: v.ceiling.as_dict() for k, v in data.ceilings.items()}
-    _emit(args, text, {"figures": data.figures, "metas": data.metas, "times": data.times,
-                       "ceilings": ceilings})
+    _emit(args, *results_table.run(args))
     return 0
 
 
@@ -379,6 +299,11 @@ def _events(args: argparse.Namespace) -> int:
     return 0
 
 
+def _peer_gain(args: argparse.Namespace) -> int:
+    _emit(args, *peer_gain_table.run(args))
+    return 0
+
+
 _ACTIONS: dict[str, Callable[[argparse.Namespace], int]] = {
     "results": _results,
     "obstacle": _obstacle,
@@ -388,6 +313,7 @@ _ACTIONS: dict[str, Callable[[argparse.Namespace], int]] = {
     "obstacle-gain": _gain,
     "lookahead-recheck": _recheck,
     "events": _events,
+    "peer-gain": _peer_gain,
 }
 
 
