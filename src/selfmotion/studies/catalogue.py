@@ -194,6 +194,8 @@ COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
      "wam_seed0_4s_pose_benchmark_planners"),
     ("Panda seed 0, 4 s, pose, damped tracking (wall-clock budget)",
      "panda_seed0_4s_pose_benchmark_planners"),
+    # issue 20: the pose families' test seed 100 (seventeenth session)
+    ("WAM seed 100, 4 s, pose (wall-clock budget)", "wam_seed100_4s_pose_benchmark"),
 )
 """(label, folder with events_summary.json) of the lookahead table."""
 
