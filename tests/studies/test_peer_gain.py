@@ -60,3 +60,24 @@ def test_gain_1_is_the_benchmarks_own_peer_and_the_gain_changes_the_run(peer: st
 def test_bad_arguments_are_one_line(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(SelfmotionError, match=message):
         peer_gain_sweep(**kwargs)  # type: ignore[arg-type]
+
+
+def test_the_docs_quote_the_committed_sweeps_as_the_command_wrote_them() -> None:
+    """docs/benchmark.md's gain tables are the committed folders' peer-gain.md, and each
+    folder's data gives its table again (report.peer_gain on peer-gain.json)."""
+    import json
+    from pathlib import Path
+
+    from selfmotion.report.peer_gain import peer_gain_table
+    from selfmotion.studies.peer_gain import PeerGainRow, PeerGainSweep
+
+    root = Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "benchmark.md").read_text()
+    folders = sorted((root / "docs" / "results").glob("*_peer_gain"))
+    assert folders
+    for folder in folders:
+        table = (folder / "peer-gain.md").read_text().strip()
+        assert table in doc, folder.name
+        data = json.loads((folder / "peer-gain.json").read_text())
+        rows = [PeerGainRow(**r) for r in data.pop("rows")]
+        assert peer_gain_table(PeerGainSweep(**data, rows=rows)) == table

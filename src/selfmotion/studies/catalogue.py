@@ -196,6 +196,7 @@ COMMITTED_EVENTS: tuple[tuple[str, str], ...] = (
      "panda_seed0_4s_pose_benchmark_planners"),
     # issue 20: the pose families' test seed 100 (seventeenth session)
     ("WAM seed 100, 4 s, pose (wall-clock budget)", "wam_seed100_4s_pose_benchmark"),
+    ("Panda seed 100, 4 s, pose (wall-clock budget)", "panda_seed100_4s_pose_benchmark"),
 )
 """(label, folder with events_summary.json) of the lookahead table."""
 
