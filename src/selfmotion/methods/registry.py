@@ -50,6 +50,7 @@ from selfmotion.methods.gradient_projection import (
     GradientProjectionSettings,
 )
 from selfmotion.methods.options import ControllerOptions, Kind
+from selfmotion.methods.peer_common import PeerSettings
 from selfmotion.methods.qp import QpResolver, QpSettings
 from selfmotion.methods.safe_qp import SafeQpResolver, SafeQpSettings
 from selfmotion.methods.safety_layer import SafeResolver
@@ -69,6 +70,7 @@ __all__ = [
     "build_resolver",
     "entry",
     "names",
+    "peer_factory",
     "register",
     "unregister",
 ]
@@ -243,8 +245,14 @@ def _register_builtins() -> None:
         "APF, fuzzy W from the limit distance and its rate (uDEAS-tuned z)",
     )
     register("lookahead", _lookahead, "receding-horizon IPOPT plan on x_d(t), safe-box tracking")
-    register("pink", _pink, "pink's solve_ik: frame + posture task, limits, daqp (peers extra)")
-    register("mink", _mink, "mink's solve_ik on the arm's MJCF, same tasks (peers extra)")
+    register(
+        "pink", peer_factory("pink"),
+        "pink's solve_ik: frame + posture task, limits, daqp (peers extra)",
+    )  # fmt: skip
+    register(
+        "mink", peer_factory("mink"),
+        "mink's solve_ik on the arm's MJCF, same tasks (peers extra)",
+    )  # fmt: skip
     register(
         "torque_qp",
         _torque_qp,
@@ -287,17 +295,23 @@ def _torque_lookahead(s: Scenario) -> Resolver:
     )  # fmt: skip
 
 
-def _pink(s: Scenario) -> Resolver:
-    # Imported here: pink is an optional dependency (the 'peers' extra).
-    from selfmotion.methods.pink_ik import PinkResolver
+def peer_factory(peer: str, settings: PeerSettings | None = None) -> ResolverFactory:
+    """The factory of the registered ``pink`` or ``mink`` with ``settings`` (None: the
+    defaults the registry uses): the velocity limit and task every method gets."""
 
-    return PinkResolver(s.robot, s.q0, _vmax(s), task=s.task)
+    def build(s: Scenario) -> Resolver:
+        # Imported here: pink and mink are optional dependencies (the 'peers' extra).
+        if peer == "pink":
+            from selfmotion.methods.pink_ik import PinkResolver
 
+            return PinkResolver(s.robot, s.q0, _vmax(s), settings, task=s.task)
+        if peer == "mink":
+            from selfmotion.methods.mink_ik import MinkResolver
 
-def _mink(s: Scenario) -> Resolver:
-    from selfmotion.methods.mink_ik import MinkResolver
+            return MinkResolver(s.robot, s.q0, _vmax(s), settings, task=s.task)
+        raise SelfmotionError(f"peer must be one of pink, mink, got {peer!r}")
 
-    return MinkResolver(s.robot, s.q0, _vmax(s), task=s.task)
+    return build
 
 
 _register_builtins()

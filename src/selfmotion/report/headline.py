@@ -15,7 +15,7 @@ from selfmotion.bench.stats import wilson
 from selfmotion.studies.ceiling import SetCeiling
 from selfmotion.studies.headline import HeadlineCell, HeadlineColumn, HeadlineData
 
-__all__ = ["DEFAULT_SCOPE", "headline_block", "witness_block"]
+__all__ = ["DEFAULT_SCOPE", "POSE_SCOPE", "headline_block", "witness_block"]
 
 
 def _pct(k: int, n: int) -> str:
@@ -129,6 +129,12 @@ def _headline_notes(h: HeadlineData, c: HeadlineColumn) -> list[str]:
 
 DEFAULT_SCOPE = "200 scenarios, dynamic, 4 s, `--limits all`"
 """What every table of the opening block ran on (the heading after the arm's name)."""
+
+POSE_SCOPE = (
+    "the pose families (pose_hold, pose_path), 200 scenarios, dynamic, 4 s, "
+    "`--limits all` (success also asks the final orientation error under 1 deg)"
+)
+"""The pose tables' heading (docs/tasks.md: success on a pose task)."""
 
 
 def headline_block(h: HeadlineData, scope: str = DEFAULT_SCOPE) -> str:

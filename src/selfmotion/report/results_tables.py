@@ -18,20 +18,13 @@ from typing import Any
 import numpy as np
 
 from selfmotion.bench.stats import wilson
-from selfmotion.report.headline import headline_block, witness_block
+from selfmotion.report.headline import POSE_SCOPE, headline_block, witness_block
 from selfmotion.report.markers import write_blocks
 from selfmotion.studies.ceiling import oracle_criterion
 from selfmotion.studies.headline import HeadlineData
 from selfmotion.studies.results_tables import OracleRun, ResultsTables
 
-POSE_SCOPE = (
-    "the pose families (pose_hold, pose_path), 200 scenarios, dynamic, 4 s, "
-    "`--limits all` (success also asks the final orientation error under 1 deg)"
-)
-"""The pose tables' heading (docs/tasks.md: success on a pose task)."""
-
 __all__ = [
-    "POSE_SCOPE",
     "blocks",
     "ceiling_block",
     "headline_block",

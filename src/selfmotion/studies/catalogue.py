@@ -106,8 +106,10 @@ def _oracle(arm: str, seed: int, folder: str, t_final: int = 4) -> str:
 
 
 def _bench(arm: str, seed: int, folder: str, controllers: str = "", t_final: int = 4,
-           oracle: str = "--feasibility-cache CACHE") -> str:
-    return (f"selfmotion benchmark --robot {arm} --scenarios 200 --seed {seed} --mode dynamic "
+           oracle: str = "--feasibility-cache CACHE", task: str = "") -> str:
+    return (f"selfmotion benchmark --robot {arm} "
+            + (f"--task {task} " if task else "")
+            + f"--scenarios 200 --seed {seed} --mode dynamic "
             f"--t-final {t_final} --limits all --workers 2 {oracle}"
             + (f" --controllers {controllers}" if controllers else "")
             + f" --out docs/results/{folder}")
@@ -156,10 +158,9 @@ def _pose_bench(arm: str, seed: int) -> tuple[str, ...]:
     """A pose set's one command: no pose oracle has run on these scenarios, so the
     ceiling is the methods' witnesses (every target is the FK of an in-limit
     configuration, docs/tasks.md)."""
-    return (f"SELFMOTION_LOOKAHEAD_LOG=events.jsonl selfmotion benchmark --robot {arm} "
-            f"--task pose --scenarios 200 --seed {seed} --mode dynamic --t-final 4 "
-            f"--limits all --workers 2 --no-feasibility "
-            f"--out docs/results/{arm}_seed{seed}_4s_pose_benchmark",)
+    folder = f"{arm}_seed{seed}_4s_pose_benchmark"
+    return ("SELFMOTION_LOOKAHEAD_LOG=events.jsonl "
+            + _bench(arm, seed, folder, oracle="--no-feasibility", task="pose"),)
 
 
 POSE_HEADLINE_COLUMNS: tuple[HeadlineColumn, ...] = tuple(

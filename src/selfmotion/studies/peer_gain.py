@@ -28,12 +28,9 @@ from selfmotion.bench.scenarios import benchmark_scenario
 from selfmotion.core.criteria import DEFAULT_TOLERANCE
 from selfmotion.core.errors import SelfmotionError
 from selfmotion.methods import registry
-from selfmotion.methods.base import Resolver
 from selfmotion.methods.peer_common import PeerSettings
-from selfmotion.robot.limits import velocity_limits
 from selfmotion.scenarios.families import FAMILIES, POSE_FAMILIES
 from selfmotion.scenarios.generate import GeneratorSettings
-from selfmotion.scenarios.paper import Scenario
 
 __all__ = ["PEERS", "PeerGainRow", "PeerGainSweep", "peer_gain_sweep"]
 
@@ -72,21 +69,6 @@ class PeerGainSweep:
     rows: list[PeerGainRow]
 
 
-def _factory(peer: str, gain: float) -> registry.ResolverFactory:
-    def build(s: Scenario) -> Resolver:
-        vmax = velocity_limits(s.robot.model.velocityLimit)  # as the benchmark's peers
-        settings = PeerSettings(gain=gain)
-        if peer == "pink":
-            from selfmotion.methods.pink_ik import PinkResolver
-
-            return PinkResolver(s.robot, s.q0, vmax, settings, name="pink", task=s.task)
-        from selfmotion.methods.mink_ik import MinkResolver
-
-        return MinkResolver(s.robot, s.q0, vmax, settings, name="mink", task=s.task)
-
-    return build
-
-
 def peer_gain_sweep(
     robot: str = "wam",
     peer: str = "pink",
@@ -114,7 +96,8 @@ def peer_gain_sweep(
     name = f"_{peer}_gain_sweep"
     rows: list[PeerGainRow] = []
     for g in gains:
-        registry.register(name, _factory(peer, g), f"{peer}, frame-task gain {g}")
+        factory = registry.peer_factory(peer, PeerSettings(gain=g))
+        registry.register(name, factory, f"{peer}, frame-task gain {g}")
         try:
             runs = [
                 single_run.run_single(s, name, "dynamic", DEFAULT_TOLERANCE, limits=limits)
